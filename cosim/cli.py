@@ -1,0 +1,167 @@
+"""Command-line interface ``buscosim``: the only module that prints or exits.
+
+Exit codes: 0 ok, 2 configuration/FMU error, 3 model error, 4 output error,
+130 interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from . import __version__
+from .errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
+    UnsupportedFmuError
+
+EXIT_OK, EXIT_CONFIG, EXIT_MODEL, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
+
+
+def _add_case_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--load", default="empty",
+                   help="load case: empty, full, front_empty_trailer_full, front_full_trailer_empty")
+    p.add_argument("--c", default="0", help="joint damping, e.g. 1e4 or '1e4 N*m*s/rad' (SI default)")
+    p.add_argument("--k", default="0", help="joint stiffness, e.g. 8.6e5 or '15000 N*m/deg'")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a parameter (Table 1 name or derived, e.g. C1=-20%%, "
+                        "b_R_frac=6%%, mass_scale=1.1); repeatable")
+
+
+def cmd_critical_speed(args) -> int:
+    from .cases import build_case
+    from .stability import critical_speed
+    from .units import parse_quantity
+    case = build_case(args.load, args.c, args.k, args.set)
+    c3 = None if args.c3 is None else parse_quantity(args.c3, "N/rad", "--c3")
+    v_max = parse_quantity(args.v_max, "km/h", "--v-max")
+    res = critical_speed(case, c3, v_max_kmh=v_max)
+    data = {"v_crit_kmh": res.v_crit_kmh, "kind": res.kind, "frequency_hz": res.frequency_hz,
+            "eigenvalues": [[float(e.real), float(e.imag)] for e in res.eigenvalues]}
+    if args.json:
+        print(json.dumps(data))
+    elif res.v_crit_kmh is None:
+        print(f"stable up to {v_max:g} km/h")
+    else:
+        print(f"critical speed {res.v_crit_kmh:.2f} km/h ({res.kind}, {res.frequency_hz:.3f} Hz)")
+    return EXIT_OK
+
+
+def cmd_map(args) -> int:
+    from .cases import build_case, family
+    from .maps import Family, MapGrid, compute, plot, write_csv
+    from .units import parse_range
+    base = build_case(args.load, args.c, args.k, args.set)
+    grid = MapGrid.from_ranges(parse_range(args.v0, "km/h", "--v0"),
+                               parse_range(args.c3, "N/rad", "--c3"))
+    families = [Family(*family(base, spec)) for spec in args.vary] or \
+        [Family("base", (("base", base),))]
+    results = [compute(f, grid, base) for f in families]
+    if args.csv:
+        write_csv(results, args.csv)
+    if args.plot:
+        title = f"load {args.load}, c = {base.c:g} N m s/rad, k = {base.k:g} N m/rad"
+        plot(results[0], args.plot, title + (f" ({args.source})" if args.source else ""))
+    n = sum(len(th.v_kmh) for r in results for th in r.curves.values())
+    print(f"{n} threshold points" + (f" -> {args.csv}" if args.csv else "")
+          + (f", plot {args.plot}" if args.plot else ""))
+    return EXIT_OK
+
+
+def cmd_paper_figures(args) -> int:
+    from .paper import make_figures
+    paths = make_figures(args.out, progress=lambda name: print(f"  {name}", file=sys.stderr))
+    print(f"{len(paths)} panels written to {args.out}")
+    return EXIT_OK
+
+
+def cmd_paper_claims(args) -> int:
+    from .claims import evaluate_claims, format_claims
+    claims = evaluate_claims()
+    text = format_claims(claims)
+    print(text)
+    if args.out:
+        from .output import atomic_write_text
+        atomic_write_text(args.out, text + "\n")
+    return EXIT_OK
+
+
+def cmd_demo(args) -> int:
+    """Main job: stability map of the default bus and the paper claims."""
+    from pathlib import Path
+
+    from .cases import build_case
+    from .claims import evaluate_claims, format_claims
+    from .maps import Family, MapGrid, compute, plot, write_csv
+    from .output import atomic_write_text, ensure_dir
+    out = ensure_dir(args.out)
+    base = build_case("empty", "1e4", "0")
+    from .cases import family
+    fam = Family(*family(base, "k=0,1e4,2e4,3e4,4e4"), highlight="0")
+    result = compute(fam, MapGrid.from_ranges(), base)
+    write_csv([result], out / "stability_thresholds.csv")
+    plot(result, out / "stability_map.png", "empty bus, c = 1e4 N m s/rad, k varied")
+    atomic_write_text(out / "paper_claims.txt", format_claims(evaluate_claims()) + "\n")
+    print(f"wrote {Path(out) / 'stability_map.png'}, stability_thresholds.csv, paper_claims.txt")
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="buscosim", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"buscosim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("demo", help="main job: FMUs, default co-simulation, CSV, plots, stability map")
+    p.add_argument("--out", default="out", help="output folder (default out/)")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("critical-speed", help="lowest speed where straight running loses stability")
+    _add_case_options(p)
+    p.add_argument("--c3", default=None, help="trailer cornering stiffness (default Table 1, 152e3 N/rad)")
+    p.add_argument("--v-max", default="300", help="upper end of the speed scan [km/h] (default 300)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_critical_speed)
+
+    p = sub.add_parser("map", help="stability map V0 x C3 with threshold families")
+    _add_case_options(p)
+    p.add_argument("--vary", action="append", default=[], metavar="NAME=v1,v2,...",
+                   help="family of thresholds, e.g. C1=-20%%,0%%,20%% or c=0,2e3,4e3; repeatable")
+    p.add_argument("--v0", default="0:150:301", help="speed grid start:stop:count [km/h]")
+    p.add_argument("--c3", default="50e3:300e3:251", help="C3 grid start:stop:count [N/rad]")
+    p.add_argument("--plot", help="PNG of the (first) family")
+    p.add_argument("--csv", help="thresholds CSV (family,value,c3_n_per_rad,v_crit_kmh,kind)")
+    p.add_argument("--source", default="", help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_map)
+
+    p = sub.add_parser("paper-figures", help="regenerate every panel of the paper's Figs. 5-15")
+    p.add_argument("--out", default="out/paper-figures", help="output folder")
+    p.set_defaults(func=cmd_paper_figures)
+
+    p = sub.add_parser("paper-claims", help="check the claims of section 3.2 against this model")
+    p.add_argument("--out", help="also write the report to this file")
+    p.set_defaults(func=cmd_paper_claims)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except (ConfigError, FmuFileError, UnsupportedFmuError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_CONFIG
+    except ModelError as exc:
+        print(f"model error: {exc}", file=sys.stderr)
+        return EXIT_MODEL
+    except OutputError as exc:
+        print(f"output error: {exc}", file=sys.stderr)
+        return EXIT_OUTPUT
+    except CosimError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_CONFIG
+
+
+if __name__ == "__main__":
+    sys.exit(main())

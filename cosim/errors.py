@@ -1,0 +1,34 @@
+"""Exception hierarchy of buscosim.
+
+Every error the toolkit raises on purpose derives from :class:`CosimError` and
+from the closest built-in, so callers can catch either. The CLI maps them to
+exit codes: 2 config/FMU, 3 model, 4 output.
+"""
+
+
+class CosimError(Exception):
+    """Base class of all buscosim errors."""
+
+
+class ConfigError(CosimError, ValueError):
+    """A user-supplied value, option or file content is invalid."""
+
+
+class FmuFileError(CosimError, OSError):
+    """An FMU file cannot be read or is unsafe to unpack."""
+
+
+class UnsupportedFmuError(CosimError, ValueError):
+    """The FMU is valid but not of a kind we can run (FMI version, kind, platform)."""
+
+
+class SystemStructureError(ConfigError):
+    """A system description is inconsistent (variables, causality, connections)."""
+
+
+class ModelError(CosimError, RuntimeError):
+    """A model failed while running (non-finite output, failed step)."""
+
+
+class OutputError(CosimError, OSError):
+    """A result file cannot be written."""
