@@ -1,0 +1,161 @@
+"""Joint models with a co-simulation step interface: hydraulic designs and the linear reference.
+
+Both classes follow the FMU's contract (joint spec §1): inputs θ_k, s_k (and the
+vehicle speed) are held over a communication step as θ(t_k + τ) = θ_k + s_k τ;
+the reported torque belongs to t_k + Δt with θ_k + s_k Δt and s_k.
+"""
+from __future__ import annotations
+
+import math
+
+from .circuit import Circuit, Outputs, Settings
+from .design import Design, load_design
+from .integrator import Bdf2
+
+
+def _check_inputs(theta: float, s: float, speed_mps: float, dt: float) -> None:
+    for name, value in (("theta_rad", theta), ("theta_dot_radps", s), ("speed_mps", speed_mps)):
+        if not math.isfinite(value):
+            raise ValueError(f"input {name} = {value!r} is not finite")
+    if not dt > 0:
+        raise ValueError(f"step size {dt!r} s must be > 0")
+
+
+class HydraulicJoint:
+    """A valve design integrated with BDF2 at sub-steps of at most ``max_substep_s``.
+
+    Parameters
+    ----------
+    design : Design or str
+        A :class:`~joint_model.design.Design` or a design name/path.
+    settings : Settings
+    max_substep_s : float
+        Largest internal step [s] (1 ms default; ≤ 5 ms is acceptable for smooth inputs).
+    """
+
+    def __init__(self, design, settings: Settings = Settings(), max_substep_s: float = 1e-3):
+        if not isinstance(design, Design):
+            design = load_design(design)
+        if not max_substep_s > 0:
+            raise ValueError(f"max_substep_s = {max_substep_s!r} must be > 0")
+        self.circuit = Circuit(design, settings)
+        self.max_substep_s = max_substep_s
+        c = self.circuit
+        typical = [1e5, 1e5] + [1e-4] * c.n_acc + ([1e-10] if c.prop else [])
+        self.solver = Bdf2(c.tolerances(), typical, positive=(0, 1))
+        self.energy_dissipated_j = 0.0
+        self.last = Outputs(0.0, c.p_charge, c.p_charge, 0.0)
+        self.reset()
+
+    def reset(self, theta0: float = 0.0, speed_mps: float = 0.0) -> None:
+        """Trim state (or the quasi-static preload at ``theta0``) and zero dissipated energy."""
+        self.solver.reset(self.circuit.trim_state(speed_mps, theta0))
+        self.theta_int = None      # set by the first step's θ input
+        self.energy_dissipated_j = 0.0
+        self.last = self.circuit.outputs(self.solver.x, theta0, 0.0, speed_mps)
+
+    def outputs(self, theta: float, s: float, speed_mps: float = 0.0) -> Outputs:
+        """Outputs at the current state with the given inputs (direct feedthrough)."""
+        return self.circuit.outputs(self.solver.x, theta, s, speed_mps)
+
+    def step(self, theta: float, s: float, speed_mps: float, dt: float) -> Outputs:
+        """Advance by ``dt`` [s] with held inputs; return the outputs at the step end.
+
+        The oil is displaced along the path from the joint's own position θ_int
+        (where the previous step ended) to θ_k + s_k Δt, at the rate
+        s_eff = s_k + (θ_k − θ_int)/Δt. For smooth inputs s_eff is the midpoint
+        rate, so the pressures follow θ to second order; with s alone held the
+        integrated displacement would lag θ by s Δt/2 (an apparent damping error
+        of −k Δt/2, 8 % for the stiff design Bhi at 1 ms).
+        """
+        _check_inputs(theta, s, speed_mps, dt)
+        c = self.circuit
+        n = max(1, math.ceil(dt / self.max_substep_s - 1e-9))
+        h = dt / n
+        th0 = theta if self.theta_int is None else self.theta_int
+        s_eff = s + (theta - th0) / dt
+        p_start = c.outputs(self.solver.x, th0, s, speed_mps).power_dissipated_w
+
+        def make_f(tau):
+            th = th0 + s_eff * tau
+            return lambda x: c.rhs(x, th, s_eff, speed_mps)
+        for i in range(n):
+            self.solver.advance(make_f, i * h, h)
+            out = c.outputs(self.solver.x, th0 + s_eff * (i + 1) * h, s, speed_mps)
+            self.energy_dissipated_j += 0.5 * h * (p_start + out.power_dissipated_w)
+            p_start = out.power_dissipated_w
+        self.theta_int = theta + s * dt
+        self.last = out
+        return out
+
+    def get_state(self) -> dict:
+        """Everything needed to resume exactly (JSON-serializable)."""
+        return {"solver": self.solver.get_state(), "energy": self.energy_dissipated_j,
+                "theta_int": self.theta_int, "last": list(self.last)}
+
+    def set_state(self, state: dict) -> None:
+        self.solver.set_state(state["solver"])
+        self.theta_int = state["theta_int"]
+        self.energy_dissipated_j = float(state["energy"])
+        self.last = Outputs(*state["last"])
+
+
+class LinearJoint:
+    """Kelvin–Voigt joint M = c s + k θ, optionally with a series stiffness on the damper.
+
+    With ``k_series_nm_per_rad`` the damper c sits in series with a spring k_s
+    (Maxwell branch, state M_d), the whole in parallel with k:
+    M = k θ + M_d, dM_d/dt = k_s (s − M_d / c); integrated exactly for held s.
+    """
+
+    def __init__(self, c_nms_per_rad: float, k_nm_per_rad: float,
+                 k_series_nm_per_rad: float | None = None):
+        for name, v in (("c_nms_per_rad", c_nms_per_rad), ("k_nm_per_rad", k_nm_per_rad)):
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} = {v!r} must be finite and >= 0")
+        if k_series_nm_per_rad is not None and not k_series_nm_per_rad > 0:
+            raise ValueError(f"k_series_nm_per_rad = {k_series_nm_per_rad!r} must be > 0")
+        self.c, self.k, self.k_s = c_nms_per_rad, k_nm_per_rad, k_series_nm_per_rad
+        self.m_damper = 0.0
+        self.energy_dissipated_j = 0.0
+        self.last = Outputs(0.0, 0.0, 0.0, 0.0)
+
+    def reset(self, theta0: float = 0.0, speed_mps: float = 0.0) -> None:
+        self.m_damper = 0.0
+        self.energy_dissipated_j = 0.0
+        self.last = self.outputs(theta0, 0.0)
+
+    def outputs(self, theta: float, s: float, speed_mps: float = 0.0) -> Outputs:
+        if self.k_s is None:
+            m_d, power = self.c * s, self.c * s * s
+        else:
+            m_d = self.m_damper
+            power = m_d * m_d / self.c if self.c > 0 else 0.0
+        return Outputs(self.k * theta + m_d, 0.0, 0.0, power)
+
+    def step(self, theta: float, s: float, speed_mps: float, dt: float) -> Outputs:
+        _check_inputs(theta, s, speed_mps, dt)
+        if self.k_s is None:
+            self.energy_dissipated_j += self.c * s * s * dt
+        else:
+            m0, m_inf = self.m_damper, self.c * s
+            if self.c > 0:
+                tau = self.c / self.k_s
+                decay = math.exp(-dt / tau)
+                self.m_damper = m_inf + (m0 - m_inf) * decay
+                # exact ∫ M_d² / c dt of the exponential
+                a, b = m_inf, m0 - m_inf
+                integral = a * a * dt + 2 * a * b * tau * (1 - decay) + b * b * tau / 2 * (1 - decay ** 2)
+                self.energy_dissipated_j += integral / self.c
+            else:
+                self.m_damper = 0.0
+        self.last = self.outputs(theta + s * dt, s)
+        return self.last
+
+    def get_state(self) -> dict:
+        return {"m_damper": self.m_damper, "energy": self.energy_dissipated_j, "last": list(self.last)}
+
+    def set_state(self, state: dict) -> None:
+        self.m_damper = float(state["m_damper"])
+        self.energy_dissipated_j = float(state["energy"])
+        self.last = Outputs(*state["last"])
