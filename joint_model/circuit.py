@@ -88,8 +88,16 @@ class Circuit:
         self.n_states = 2 + self.n_acc + (1 if self.prop else 0)
 
     def _compile_branches(self, design: Design, idx: dict) -> None:
+        def partners(line):
+            return {lam["b"] if lam["a"] == line else lam["a"] for lam in design.laminar
+                    if line in (lam["a"], lam["b"])}
+        # a bleed joins a line to an accumulator that the other line also reaches (common
+        # accumulator); a node reached from one line only is that line's private accumulator
+        common = (partners("X") & partners("Y")) - {"X", "Y"}
+        self.private_nodes = {line: sorted(partners(line) - common - {"X", "Y"})
+                              for line in ("X", "Y")}
         bleed = sum(lam.get("conductance_m3_per_s_pa", 0.0) for lam in design.laminar
-                    if "X" in (lam["a"], lam["b"]) and "Y" not in (lam["a"], lam["b"]))
+                    if {lam["a"], lam["b"]} & {"X"} and {lam["a"], lam["b"]} & common)
         self.bleed_per_line = bleed * self.visc_scale
         self.laminar = []
         for lam in design.laminar:
@@ -153,13 +161,9 @@ class Circuit:
         return x
 
     def _private_accumulator(self, line: int):
-        """Index of the accumulator joined to ``line`` by a laminar restriction only, if any."""
-        for a, b, _, _ in self.laminar:
-            other = b if a == line else a if b == line else None
-            if other is not None and other >= 2:
-                if not self.shuttle or self.shuttle[0] != other:
-                    return other - 2
-        return None
+        """Index of the accumulator joined by a restriction to ``line`` only, if any."""
+        nodes = self.private_nodes["XY"[line]]
+        return self.node_index[nodes[0]] - 2 if nodes else None
 
     # ------------------------------------------------------------------ right-hand side
     def rhs(self, x, theta: float, s: float, speed_mps: float, want_outputs: bool = False):

@@ -51,14 +51,15 @@ class Bdf2:
 
     # ------------------------------------------------------------------ state
     def get_state(self) -> dict:
+        # the cached Jacobian is part of the state so that a restored run repeats bit for bit
         return {"x": list(self.x), "x_prev": None if self.x_prev is None else list(self.x_prev),
-                "h_prev": self.h_prev}
+                "h_prev": self.h_prev, "jac": self._jac, "w": self._w, "gh": self._gh}
 
     def set_state(self, state: dict) -> None:
         self.x = list(state["x"])
         self.x_prev = None if state["x_prev"] is None else list(state["x_prev"])
         self.h_prev = float(state["h_prev"])
-        self._jac = self._w = self._gh = None
+        self._jac, self._w, self._gh = state.get("jac"), state.get("w"), state.get("gh")
 
     # ------------------------------------------------------------------ stepping
     def advance(self, make_f, tau0: float, h: float) -> None:

@@ -31,9 +31,16 @@ class HydraulicJoint:
     settings : Settings
     max_substep_s : float
         Largest internal step [s] (1 ms default; ≤ 5 ms is acceptable for smooth inputs).
+    input_order : int
+        1: inputs held as the spec's first-order hold; 2: the rate extrapolated
+        linearly from the previous step (see :meth:`step`).
     """
 
-    def __init__(self, design, settings: Settings = Settings(), max_substep_s: float = 1e-3):
+    def __init__(self, design, settings: Settings = Settings(), max_substep_s: float = 1e-3,
+                 input_order: int = 2):
+        if input_order not in (1, 2):
+            raise ValueError(f"input_order = {input_order!r} must be 1 or 2")
+        self.input_order = input_order
         if not isinstance(design, Design):
             design = load_design(design)
         if not max_substep_s > 0:
@@ -51,6 +58,7 @@ class HydraulicJoint:
         """Trim state (or the quasi-static preload at ``theta0``) and zero dissipated energy."""
         self.solver.reset(self.circuit.trim_state(speed_mps, theta0))
         self.theta_int = None      # set by the first step's θ input
+        self.s_prev, self.dt_prev = None, 0.0
         self.energy_dissipated_j = 0.0
         self.last = self.circuit.outputs(self.solver.x, theta0, 0.0, speed_mps)
 
@@ -59,43 +67,58 @@ class HydraulicJoint:
         return self.circuit.outputs(self.solver.x, theta, s, speed_mps)
 
     def step(self, theta: float, s: float, speed_mps: float, dt: float) -> Outputs:
-        """Advance by ``dt`` [s] with held inputs; return the outputs at the step end.
+        """Advance by ``dt`` [s]; return the outputs at the step end.
 
-        The oil is displaced along the path from the joint's own position θ_int
-        (where the previous step ended) to θ_k + s_k Δt, at the rate
-        s_eff = s_k + (θ_k − θ_int)/Δt. For smooth inputs s_eff is the midpoint
-        rate, so the pressures follow θ to second order; with s alone held the
-        integrated displacement would lag θ by s Δt/2 (an apparent damping error
-        of −k Δt/2, 8 % for the stiff design Bhi at 1 ms).
+        Input path inside the step (τ ∈ [0, Δt]), for ``input_order`` = 1 the
+        spec's first-order hold θ_k + s_k τ, for 2 (default) with the rate's
+        slope a = (s_k − s_{k−1})/Δt_{k−1} extrapolated from the previous step::
+
+            θ(τ) = θ_k + s_k τ + ½ a τ² + (θ_int − θ_k)(1 − τ/Δt)
+
+        θ_int is where the previous step's path ended, so the displaced oil
+        volume is continuous; the last term spreads a mismatch over the step.
+        Why: with s merely held, the displacement ∫s dt lags θ by s Δt/2 and
+        BDF2 lags a piecewise-constant rate by another Δt/2; for the stiff
+        design Bhi that is an apparent damping error of −k Δt/2 (8 % at 1 ms).
         """
         _check_inputs(theta, s, speed_mps, dt)
         c = self.circuit
         n = max(1, math.ceil(dt / self.max_substep_s - 1e-9))
         h = dt / n
-        th0 = theta if self.theta_int is None else self.theta_int
-        s_eff = s + (theta - th0) / dt
-        p_start = c.outputs(self.solver.x, th0, s, speed_mps).power_dissipated_w
+        th_start = theta if self.theta_int is None else self.theta_int
+        a = 0.0
+        if self.input_order == 2 and self.s_prev is not None:
+            a = (s - self.s_prev) / self.dt_prev
+        mismatch = (theta - th_start) / dt
+
+        def path(tau):
+            return (theta + s * tau + 0.5 * a * tau * tau - mismatch * (dt - tau),
+                    s + a * tau + mismatch)
 
         def make_f(tau):
-            th = th0 + s_eff * tau
-            return lambda x: c.rhs(x, th, s_eff, speed_mps)
+            th, rate = path(tau)
+            return lambda x: c.rhs(x, th, rate, speed_mps)
+        p_start = c.outputs(self.solver.x, th_start, path(0.0)[1], speed_mps).power_dissipated_w
         for i in range(n):
             self.solver.advance(make_f, i * h, h)
-            out = c.outputs(self.solver.x, th0 + s_eff * (i + 1) * h, s, speed_mps)
+            out = c.outputs(self.solver.x, *path((i + 1) * h), speed_mps)
             self.energy_dissipated_j += 0.5 * h * (p_start + out.power_dissipated_w)
             p_start = out.power_dissipated_w
-        self.theta_int = theta + s * dt
+        self.theta_int = path(dt)[0]
+        self.s_prev, self.dt_prev = s, dt
         self.last = out
         return out
 
     def get_state(self) -> dict:
         """Everything needed to resume exactly (JSON-serializable)."""
         return {"solver": self.solver.get_state(), "energy": self.energy_dissipated_j,
-                "theta_int": self.theta_int, "last": list(self.last)}
+                "theta_int": self.theta_int, "s_prev": self.s_prev, "dt_prev": self.dt_prev,
+                "last": list(self.last)}
 
     def set_state(self, state: dict) -> None:
         self.solver.set_state(state["solver"])
         self.theta_int = state["theta_int"]
+        self.s_prev, self.dt_prev = state["s_prev"], float(state["dt_prev"])
         self.energy_dissipated_j = float(state["energy"])
         self.last = Outputs(*state["last"])
 

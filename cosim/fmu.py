@@ -1,0 +1,273 @@
+"""Safe loading of FMI 2.0 co-simulation FMUs and a thin slave wrapper over fmpy.
+
+Before fmpy reads anything, the archive is checked: entry names (absolute, ``..``,
+``\\``, ``:``, NUL), duplicates, symlinks, entry count, total size and
+compression ratio; the model description may not contain a DOCTYPE or ENTITY.
+Then every problem of the model description is reported at once (fmpy's
+validation plus ours: FMI 2.0, CoSimulation, a ``binaries/linux64`` library).
+This is the only module that speaks FMI's camelCase.
+"""
+from __future__ import annotations
+
+import hashlib
+import stat
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+
+from .errors import FmuFileError, ModelError, UnsupportedFmuError
+
+MAX_ENTRIES = 20_000
+MAX_TOTAL_BYTES = 1 << 30
+MAX_RATIO = 200.0
+_STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One scalar variable of a model description."""
+
+    name: str
+    value_reference: int
+    type: str            # Real, Integer, Boolean, String, Enumeration
+    causality: str       # input, output, parameter, calculatedParameter, local, independent
+    variability: str
+    start: object = None
+    description: str = ""
+    unit: str = ""
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What we need to know of an FMU, read once and checked."""
+
+    path: Path
+    model_name: str
+    model_identifier: str
+    guid: str
+    generation_tool: str
+    can_get_set_state: bool
+    variables: dict = field(repr=False)    # name -> Variable
+    sha256: str = ""
+    default_step_s: float | None = None
+
+
+def _entry_problems(info: zipfile.ZipInfo) -> list[str]:
+    name = info.filename
+    out = []
+    if "\x00" in name:
+        out.append(f"entry {name!r} contains a NUL character")
+    if "\\" in name:
+        out.append(f"entry {name!r} contains a backslash")
+    if ":" in name:
+        out.append(f"entry {name!r} contains ':' (drive letter or stream)")
+    if name.startswith("/") or PurePosixPath(name).is_absolute():
+        out.append(f"entry {name!r} is an absolute path")
+    if ".." in PurePosixPath(name).parts:
+        out.append(f"entry {name!r} contains '..'")
+    if stat.S_ISLNK(info.external_attr >> 16):
+        out.append(f"entry {name!r} is a symbolic link")
+    return out
+
+
+def check_archive(path) -> list[zipfile.ZipInfo]:
+    """Check the FMU archive; raise :class:`FmuFileError` listing every problem."""
+    path = Path(path)
+    if not path.is_file():
+        raise FmuFileError(f"{path}: no such FMU file")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            infos = zf.infolist()
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise FmuFileError(f"{path}: not a readable zip archive ({exc})") from None
+    problems = []
+    if len(infos) > MAX_ENTRIES:
+        problems.append(f"{len(infos)} entries exceed the limit of {MAX_ENTRIES}")
+    seen = set()
+    total = 0
+    for info in infos:
+        problems.extend(_entry_problems(info))
+        if info.filename in seen:
+            problems.append(f"duplicate entry {info.filename!r}")
+        seen.add(info.filename)
+        total += info.file_size
+        if info.compress_size and info.file_size / info.compress_size > MAX_RATIO \
+                and info.file_size > 1 << 20:
+            problems.append(f"entry {info.filename!r} has a compression ratio of "
+                            f"{info.file_size / info.compress_size:.0f} (limit {MAX_RATIO:.0f})")
+    if total > MAX_TOTAL_BYTES:
+        problems.append(f"uncompressed size {total} B exceeds the limit of {MAX_TOTAL_BYTES} B")
+    if "modelDescription.xml" not in seen:
+        problems.append("no modelDescription.xml at the archive root")
+    if problems:
+        raise FmuFileError(f"{path}: unsafe or broken FMU archive: " + "; ".join(problems))
+    return infos
+
+
+def _refuse_entities(path: Path, xml: bytes) -> None:
+    upper = xml.upper()
+    if b"<!DOCTYPE" in upper or b"<!ENTITY" in upper:
+        raise FmuFileError(f"{path}: modelDescription.xml contains a DOCTYPE/ENTITY "
+                           "declaration (refused: entity expansion)")
+
+
+def load_model_info(path) -> ModelInfo:
+    """Check ``path`` and read its model description; raise typed errors with all problems."""
+    import fmpy
+    from fmpy.validation import validate_fmu
+    path = Path(path)
+    infos = check_archive(path)
+    names = {i.filename for i in infos}
+    with zipfile.ZipFile(path) as zf:
+        xml = zf.read("modelDescription.xml")
+    _refuse_entities(path, xml)
+    try:
+        md = fmpy.read_model_description(str(path), validate=False)
+    except Exception as exc:
+        raise FmuFileError(f"{path}: cannot read modelDescription.xml ({exc})") from None
+    unsupported = []
+    if md.fmiVersion != "2.0":
+        unsupported.append(f"FMI version {md.fmiVersion} (need 2.0)")
+    if md.coSimulation is None:
+        unsupported.append("no CoSimulation interface (Model Exchange only)")
+    else:
+        lib = f"binaries/linux64/{md.coSimulation.modelIdentifier}.so"
+        if lib not in names:
+            unsupported.append(f"no {lib} (no binary for this platform)")
+    if unsupported:
+        raise UnsupportedFmuError(f"{path}: " + "; ".join(unsupported))
+    problems = validate_fmu(str(path))
+    if problems:
+        raise FmuFileError(f"{path}: invalid model description: " + "; ".join(problems))
+    return _model_info(path, md)
+
+
+def _model_info(path: Path, md) -> ModelInfo:
+    variables = {}
+    for v in md.modelVariables:
+        unit = getattr(v, "unit", None) or (v.declaredType.unit if v.declaredType else None)
+        variables[v.name] = Variable(v.name, v.valueReference, v.type, v.causality,
+                                     v.variability, v.start, v.description or "", unit or "")
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    step = md.defaultExperiment.stepSize if md.defaultExperiment else None
+    return ModelInfo(path, md.modelName, md.coSimulation.modelIdentifier, md.guid,
+                     md.generationTool or "", bool(md.coSimulation.canGetAndSetFMUstate),
+                     variables, digest, float(step) if step else None)
+
+
+class Slave:
+    """One FMU instance (FMI 2.0 CS) driven through fmpy, with its log collected.
+
+    Errors: a call returning error/fatal raises :class:`ModelError` carrying
+    the last log messages; ``do_step`` returns the status name instead of
+    raising on discard so that the caller decides (FMI 2.0.2 §4.2.2).
+    """
+
+    def __init__(self, info: ModelInfo, instance_name: str, unzip_dir: str | None = None):
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
+            defaultCallbacks
+        self.info, self.name = info, instance_name
+        self.log: list[str] = []
+        self._tmp = None
+        if unzip_dir is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="buscosim_fmu_")
+            with zipfile.ZipFile(info.path) as zf:
+                zf.extractall(self._tmp.name)
+            unzip_dir = self._tmp.name
+        self._fmu = FMU2Slave(guid=info.guid, unzipDirectory=unzip_dir,
+                              modelIdentifier=info.model_identifier, instanceName=instance_name)
+
+        def logger(env, name, status, category, message):
+            text = message.decode("utf-8", "replace") if message else ""
+            self.log.append(f"[{_STATUS.get(status, status)}] {text}")
+            del self.log[:-200]
+        self._logger = fmi2CallbackLoggerTYPE(logger)
+        cb = fmi2CallbackFunctions()
+        cb.logger = self._logger
+        cb.allocateMemory, cb.freeMemory = defaultCallbacks.allocateMemory, defaultCallbacks.freeMemory
+        self._callbacks = cb
+        self._call("instantiate", callbacks=cb, loggingOn=False)
+        self._instantiated = True
+
+    def _error(self, what: str, exc) -> ModelError:
+        tail = " | ".join(self.log[-5:])
+        return ModelError(f"{self.name} ({self.info.path.name}): {what} failed: {exc}"
+                          + (f"; FMU log: {tail}" if tail else ""))
+
+    def _call(self, method: str, *args, **kwargs):
+        try:
+            return getattr(self._fmu, method)(*args, **kwargs)
+        except Exception as exc:
+            raise self._error(method, exc) from None
+
+    def setup(self, start_time: float, stop_time: float | None = None) -> None:
+        self._call("setupExperiment", startTime=start_time, stopTime=stop_time)
+
+    def enter_initialization(self) -> None:
+        self._call("enterInitializationMode")
+
+    def exit_initialization(self) -> None:
+        self._call("exitInitializationMode")
+
+    def set_real(self, refs, values) -> None:
+        self._call("setReal", list(refs), list(values))
+
+    def get_real(self, refs) -> list:
+        return self._call("getReal", list(refs))
+
+    def set_integer(self, refs, values) -> None:
+        self._call("setInteger", list(refs), [int(v) for v in values])
+
+    def set_boolean(self, refs, values) -> None:
+        self._call("setBoolean", list(refs), [bool(v) for v in values])
+
+    def set_string(self, refs, values) -> None:
+        self._call("setString", list(refs), [str(v) for v in values])
+
+    def do_step(self, t: float, h: float) -> str:
+        """Advance from ``t`` by ``h``; return 'ok' or 'discard', raise on error/fatal."""
+        from fmpy.fmi1 import FMICallException
+        try:
+            self._fmu.doStep(t, h)
+            return "ok"
+        except FMICallException as exc:
+            if exc.status == 2:
+                return "discard"
+            raise self._error(f"doStep(t = {t:.6g} s, h = {h:.3g} s)", exc) from None
+
+    def get_state(self):
+        return self._call("getFMUState")
+
+    def set_state(self, state) -> None:
+        self._call("setFMUState", state)
+
+    def free_state(self, state) -> None:
+        self._call("freeFMUState", state)
+
+    def close(self) -> None:
+        """Terminate and free the instance (errors while closing are logged, not raised)."""
+        if getattr(self, "_instantiated", False):
+            self._instantiated = False
+            for method in ("terminate", "freeInstance"):
+                try:
+                    getattr(self._fmu, method)()
+                except Exception as exc:   # an instance that failed may refuse to terminate
+                    self.log.append(f"[close] {method}: {exc}")
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def start_value_setter(slave: Slave, var: Variable, value) -> None:
+    """Set a parameter or start value of the right FMI type."""
+    setter = {"Real": slave.set_real, "Integer": slave.set_integer,
+              "Enumeration": slave.set_integer, "Boolean": slave.set_boolean,
+              "String": slave.set_string}[var.type]
+    setter([var.value_reference], [value])
