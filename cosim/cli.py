@@ -104,6 +104,63 @@ def cmd_demo(args) -> int:
     return EXIT_OK
 
 
+def cmd_build(args) -> int:
+    from .build import build_all
+    paths = build_all(args.out, args.design or None,
+                      progress=lambda p: print(f"  built {p}", file=sys.stderr))
+    print(f"{len(paths)} FMUs in {args.out}")
+    return EXIT_OK
+
+
+def _parse_floats(text: str, unit: str, name: str) -> list[float]:
+    from .units import parse_quantity
+    return [parse_quantity(x, unit, name) for x in str(text).split(",") if x.strip()]
+
+
+def cmd_characteristic(args) -> int:
+    from .characteristic import plot, ramps, sweep, write_csv
+    from .jointdrive import JointDriver, parse_joint_map
+    from .units import parse_quantity
+    rates = _parse_floats(args.s, "rad/s", "--s")
+    theta_max = parse_quantity(args.theta_max_deg, "deg", "--theta-max-deg") * 3.141592653589793 / 180
+    speed = parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6
+    step = parse_quantity(args.step, "s", "--step")
+    with JointDriver(args.fmu, parse_joint_map(args.joint_map)) as drv:
+        for note in drv.notices:
+            print(f"note: {note}", file=sys.stderr)
+        if args.protocol == "ramp" and not drv.info.can_get_set_state:
+            raise ConfigError(f"{args.fmu}: --protocol ramp restarts from trim and needs FMU "
+                              "get/set state; use --protocol cycle")
+        rows = (ramps if args.protocol == "ramp" else sweep)(drv, rates, theta_max, step, speed)
+    if args.csv:
+        write_csv(rows, args.csv)
+    if args.plot:
+        how = (f"from trim to +-{args.theta_max_deg} deg" if args.protocol == "ramp" else
+               f"settled cycle of a +-{args.theta_max_deg} deg triangle")
+        plot(rows, args.plot, f"{args.fmu}: M(theta) at constant rate ({how}), "
+             f"v = {args.speed_kmh} km/h")
+    print(f"{len(rows)} points" + (f" -> {args.csv}" if args.csv else "")
+          + (f", plot {args.plot}" if args.plot else ""))
+    return EXIT_OK
+
+
+def cmd_inspect(args) -> int:
+    from .fmu import load_model_info
+    from .errors import FmuFileError
+    try:
+        info = load_model_info(args.fmu)
+    except FmuFileError as exc:
+        print(f"validation problems: {exc}")
+        return EXIT_CONFIG
+    print(f"{info.path}: model {info.model_name} ({info.generation_tool}), "
+          f"get/set state: {'yes' if info.can_get_set_state else 'no'}, sha256 {info.sha256[:16]}")
+    for v in info.variables.values():
+        start = "" if v.start is None else f" start={v.start}"
+        print(f"  {v.name:28s} {v.causality:12s} {v.variability:10s} {v.type:8s}{start}  {v.description}")
+    print("validation problems: none")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="buscosim", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"buscosim {__version__}")
@@ -112,6 +169,30 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="main job: FMUs, default co-simulation, CSV, plots, stability map")
     p.add_argument("--out", default="out", help="output folder (default out/)")
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("build", help="build the FMUs (joint designs, linear joint, vehicle)")
+    p.add_argument("--out", default="fmus", help="output folder (default fmus/)")
+    p.add_argument("--design", action="append", default=[],
+                   help="design name or TOML file (default: all shipped designs); repeatable")
+    p.set_defaults(func=cmd_build)
+
+    p = sub.add_parser("characteristic", help="M(theta) curves of any joint FMU at constant rates")
+    p.add_argument("--fmu", required=True, help="joint FMU")
+    p.add_argument("--joint-map", default="", help="rename variables, e.g. theta_rad=phi,torque_nm=Mz*-1")
+    p.add_argument("--s", default="0.05,0.1,0.3", help="rates [rad/s], comma-separated")
+    p.add_argument("--theta-max-deg", default="50", help="amplitude of the triangle [deg]")
+    p.add_argument("--speed-kmh", default="50", help="vehicle speed input [km/h]")
+    p.add_argument("--step", default="1e-3", help="communication step [s]")
+    p.add_argument("--protocol", choices=("cycle", "ramp"), default="cycle",
+                   help="cycle: settled +-theta_max triangle (history, relief); ramp: from trim "
+                        "up to +-theta_max (small-angle slope); default cycle")
+    p.add_argument("--csv", help="CSV s_radps,theta_rad,torque_nm")
+    p.add_argument("--plot", help="PNG")
+    p.set_defaults(func=cmd_characteristic)
+
+    p = sub.add_parser("inspect", help="variables, causality and validation problems of an FMU")
+    p.add_argument("fmu")
+    p.set_defaults(func=cmd_inspect)
 
     p = sub.add_parser("critical-speed", help="lowest speed where straight running loses stability")
     _add_case_options(p)

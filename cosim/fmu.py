@@ -51,6 +51,7 @@ class ModelInfo:
     variables: dict = field(repr=False)    # name -> Variable
     sha256: str = ""
     default_step_s: float | None = None
+    once_per_process: bool = False
 
 
 def _entry_problems(info: zipfile.ZipInfo) -> list[str]:
@@ -151,9 +152,26 @@ def _model_info(path: Path, md) -> ModelInfo:
                                      v.variability, v.start, v.description or "", unit or "")
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     step = md.defaultExperiment.stepSize if md.defaultExperiment else None
-    return ModelInfo(path, md.modelName, md.coSimulation.modelIdentifier, md.guid,
-                     md.generationTool or "", bool(md.coSimulation.canGetAndSetFMUstate),
-                     variables, digest, float(step) if step else None)
+    tool = md.generationTool or ""
+    # PythonFMU 0.7.0 binaries segfault on a second instantiation in the same process
+    once = bool(md.coSimulation.canBeInstantiatedOnlyOncePerProcess) or tool.startswith("PythonFMU")
+    return ModelInfo(path, md.modelName, md.coSimulation.modelIdentifier, md.guid, tool,
+                     bool(md.coSimulation.canGetAndSetFMUstate), variables, digest,
+                     float(step) if step else None, once)
+
+
+_UNZIPPED: dict = {}
+_INSTANTIATED: set = set()
+
+
+def _unzipped(info: ModelInfo) -> str:
+    """Folder with the extracted FMU, one per FMU content for the whole process."""
+    if info.sha256 not in _UNZIPPED:
+        tmp = tempfile.TemporaryDirectory(prefix="buscosim_fmu_")
+        with zipfile.ZipFile(info.path) as zf:
+            zf.extractall(tmp.name)
+        _UNZIPPED[info.sha256] = tmp
+    return _UNZIPPED[info.sha256].name
 
 
 class Slave:
@@ -169,12 +187,14 @@ class Slave:
             defaultCallbacks
         self.info, self.name = info, instance_name
         self.log: list[str] = []
-        self._tmp = None
-        if unzip_dir is None:
-            self._tmp = tempfile.TemporaryDirectory(prefix="buscosim_fmu_")
-            with zipfile.ZipFile(info.path) as zf:
-                zf.extractall(self._tmp.name)
-            unzip_dir = self._tmp.name
+        key = (info.model_identifier, info.sha256)
+        if info.once_per_process and key in _INSTANTIATED:
+            raise UnsupportedFmuError(
+                f"{info.path}: this FMU can be instantiated only once per process "
+                f"({info.generation_tool or 'canBeInstantiatedOnlyOncePerProcess'}; a second "
+                "instance crashes PythonFMU 0.7.0 binaries); run it in a new process")
+        _INSTANTIATED.add(key)
+        unzip_dir = unzip_dir or _unzipped(info)
         self._fmu = FMU2Slave(guid=info.guid, unzipDirectory=unzip_dir,
                               modelIdentifier=info.model_identifier, instanceName=instance_name)
 
@@ -225,11 +245,15 @@ class Slave:
     def set_string(self, refs, values) -> None:
         self._call("setString", list(refs), [str(v) for v in values])
 
-    def do_step(self, t: float, h: float) -> str:
-        """Advance from ``t`` by ``h``; return 'ok' or 'discard', raise on error/fatal."""
+    def do_step(self, t: float, h: float, rewind_possible: bool = False) -> str:
+        """Advance from ``t`` by ``h``; return 'ok' or 'discard', raise on error/fatal.
+
+        ``rewind_possible`` tells the FMU that a state before ``t`` may be restored
+        (noSetFMUStatePriorToCurrentPoint = false).
+        """
         from fmpy.fmi1 import FMICallException
         try:
-            self._fmu.doStep(t, h)
+            self._fmu.doStep(t, h, noSetFMUStatePriorToCurrentPoint=0 if rewind_possible else 1)
             return "ok"
         except FMICallException as exc:
             if exc.status == 2:
@@ -249,14 +273,15 @@ class Slave:
         """Terminate and free the instance (errors while closing are logged, not raised)."""
         if getattr(self, "_instantiated", False):
             self._instantiated = False
-            for method in ("terminate", "freeInstance"):
-                try:
-                    getattr(self._fmu, method)()
-                except Exception as exc:   # an instance that failed may refuse to terminate
-                    self.log.append(f"[close] {method}: {exc}")
-        if self._tmp is not None:
-            self._tmp.cleanup()
-            self._tmp = None
+            try:
+                self._fmu.terminate()
+            except Exception as exc:   # an instance that failed may refuse to terminate
+                self.log.append(f"[close] terminate: {exc}")
+            # Never unload the library. PythonFMU 0.7.0 binaries over-release a Python
+            # object in fmi2FreeInstance (the process later segfaults in the garbage
+            # collector), so their instances are terminated but not freed.
+            if not self.info.generation_tool.startswith("PythonFMU"):
+                self._fmu.fmi2FreeInstance(self._fmu.component)
 
     def __enter__(self):
         return self
