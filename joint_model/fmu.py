@@ -143,7 +143,9 @@ class LinearJointSlave(JointSlaveBase):
         self._parameter("k_nm_per_rad", 0.0, "stiffness k [N m/rad]")
         self._parameter("k_series_nm_per_rad", 0.0,
                         "stiffness in series with the damper [N m/rad]; 0 = none (pure KV)")
+        self._parameter("input_order", 2, "input path in a step: 1 first-order hold, "
+                        "2 rate extrapolated from the previous step", integer=True)
 
     def make_model(self):
         ks = self.k_series_nm_per_rad if self.k_series_nm_per_rad > 0 else None
-        return LinearJoint(self.c_nms_per_rad, self.k_nm_per_rad, ks)
+        return LinearJoint(self.c_nms_per_rad, self.k_nm_per_rad, ks, int(self.input_order))

@@ -128,24 +128,29 @@ class LinearJoint:
 
     With ``k_series_nm_per_rad`` the damper c sits in series with a spring k_s
     (Maxwell branch, state M_d), the whole in parallel with k:
-    M = k θ + M_d, dM_d/dt = k_s (s − M_d / c); integrated exactly for held s.
+    M = k θ + M_d, dM_d/dt = k_s (s − M_d / c), integrated exactly for the input
+    path of the step. The input path is that of :meth:`HydraulicJoint.step`:
+    with ``input_order`` = 2 the rate is extrapolated linearly from the previous
+    step, s(τ) = s_k + a τ, so the reported torque belongs to the step end.
     """
 
     def __init__(self, c_nms_per_rad: float, k_nm_per_rad: float,
-                 k_series_nm_per_rad: float | None = None):
+                 k_series_nm_per_rad: float | None = None, input_order: int = 2):
         for name, v in (("c_nms_per_rad", c_nms_per_rad), ("k_nm_per_rad", k_nm_per_rad)):
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} = {v!r} must be finite and >= 0")
         if k_series_nm_per_rad is not None and not k_series_nm_per_rad > 0:
             raise ValueError(f"k_series_nm_per_rad = {k_series_nm_per_rad!r} must be > 0")
+        if input_order not in (1, 2):
+            raise ValueError(f"input_order = {input_order!r} must be 1 or 2")
         self.c, self.k, self.k_s = c_nms_per_rad, k_nm_per_rad, k_series_nm_per_rad
-        self.m_damper = 0.0
-        self.energy_dissipated_j = 0.0
-        self.last = Outputs(0.0, 0.0, 0.0, 0.0)
+        self.input_order = input_order
+        self.reset()
 
     def reset(self, theta0: float = 0.0, speed_mps: float = 0.0) -> None:
         self.m_damper = 0.0
         self.energy_dissipated_j = 0.0
+        self.s_prev, self.dt_prev = None, 0.0
         self.last = self.outputs(theta0, 0.0)
 
     def outputs(self, theta: float, s: float, speed_mps: float = 0.0) -> Outputs:
@@ -156,29 +161,40 @@ class LinearJoint:
             power = m_d * m_d / self.c if self.c > 0 else 0.0
         return Outputs(self.k * theta + m_d, 0.0, 0.0, power)
 
+    def _damper_at(self, m0: float, s0: float, a: float, tau: float) -> float:
+        """Exact Maxwell damper torque after τ with s(τ) = s0 + a τ."""
+        tm = self.c / self.k_s
+        return self.c * (s0 + a * tau) - self.c * a * tm + \
+            (m0 - self.c * s0 + self.c * a * tm) * math.exp(-tau / tm)
+
     def step(self, theta: float, s: float, speed_mps: float, dt: float) -> Outputs:
         _check_inputs(theta, s, speed_mps, dt)
+        a = 0.0
+        if self.input_order == 2 and self.s_prev is not None:
+            a = (s - self.s_prev) / self.dt_prev
+        s_end = s + a * dt
+        theta_end = theta + s * dt + 0.5 * a * dt * dt
         if self.k_s is None:
-            self.energy_dissipated_j += self.c * s * s * dt
+            # ∫ c s(τ)² dτ for the linear rate
+            self.energy_dissipated_j += self.c * (s * s * dt + s * a * dt * dt + a * a * dt ** 3 / 3)
+        elif self.c > 0:
+            m0 = self.m_damper
+            mid = self._damper_at(m0, s, a, dt / 2)
+            self.m_damper = self._damper_at(m0, s, a, dt)
+            # Simpson's rule on M_d²/c (smooth over the step)
+            self.energy_dissipated_j += dt / 6 * (m0 ** 2 + 4 * mid ** 2 + self.m_damper ** 2) / self.c
         else:
-            m0, m_inf = self.m_damper, self.c * s
-            if self.c > 0:
-                tau = self.c / self.k_s
-                decay = math.exp(-dt / tau)
-                self.m_damper = m_inf + (m0 - m_inf) * decay
-                # exact ∫ M_d² / c dt of the exponential
-                a, b = m_inf, m0 - m_inf
-                integral = a * a * dt + 2 * a * b * tau * (1 - decay) + b * b * tau / 2 * (1 - decay ** 2)
-                self.energy_dissipated_j += integral / self.c
-            else:
-                self.m_damper = 0.0
-        self.last = self.outputs(theta + s * dt, s)
+            self.m_damper = 0.0
+        self.s_prev, self.dt_prev = s, dt
+        self.last = self.outputs(theta_end, s_end)
         return self.last
 
     def get_state(self) -> dict:
-        return {"m_damper": self.m_damper, "energy": self.energy_dissipated_j, "last": list(self.last)}
+        return {"m_damper": self.m_damper, "energy": self.energy_dissipated_j,
+                "s_prev": self.s_prev, "dt_prev": self.dt_prev, "last": list(self.last)}
 
     def set_state(self, state: dict) -> None:
         self.m_damper = float(state["m_damper"])
         self.energy_dissipated_j = float(state["energy"])
+        self.s_prev, self.dt_prev = state["s_prev"], float(state["dt_prev"])
         self.last = Outputs(*state["last"])
