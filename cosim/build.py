@@ -39,25 +39,30 @@ class vehicle(Fmi2Slave):
 '''
 
 
-def fix_model_description(fmu_path) -> None:
+def fix_model_description(fmu_path, state_outputs=()) -> None:
     """Add the InitialUnknowns (all outputs) FMI 2.0 requires and the once-per-process flag."""
     fmu_path = Path(fmu_path)
     with zipfile.ZipFile(fmu_path) as zf:
         entries = [(info, zf.read(info.filename)) for info in zf.infolist()]
     for i, (info, data) in enumerate(entries):
         if info.filename == "modelDescription.xml":
-            entries[i] = (info, _with_initial_unknowns(data))
+            entries[i] = (info, _with_initial_unknowns(data, set(state_outputs)))
     with atomic_path(fmu_path) as tmp:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
             for info, data in entries:
                 zf.writestr(info, data)
 
 
-def _with_initial_unknowns(xml_bytes: bytes) -> bytes:
+def _with_initial_unknowns(xml_bytes: bytes, state_outputs: set) -> bytes:
     root = ET.fromstring(xml_bytes)
     variables = root.find("ModelVariables")
     outputs = [str(i + 1) for i, v in enumerate(variables) if v.get("causality") == "output"]
     structure = root.find("ModelStructure")
+    # outputs that are states depend on no input (no direct feedthrough): dependencies=""
+    names = {str(i + 1): v.get("name") for i, v in enumerate(variables)}
+    for unknown in structure.find("Outputs") or []:
+        if names.get(unknown.get("index")) in state_outputs:
+            unknown.set("dependencies", "")
     # pythonfmu 0.7.0 binaries crash (segfault) when the same FMU is instantiated a second
     # time in one process; say so in the model description so that masters know
     root.find("CoSimulation").set("canBeInstantiatedOnlyOncePerProcess", "true")
@@ -71,7 +76,8 @@ def _with_initial_unknowns(xml_bytes: bytes) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 
 
-def _build(script_text: str, module: str, package: str, out_path: Path, extra=()) -> Path:
+def _build(script_text: str, module: str, package: str, out_path: Path, extra=(),
+           state_outputs=()) -> Path:
     from pythonfmu import FmuBuilder
     with tempfile.TemporaryDirectory(prefix="buscosim_build_") as tmp:
         tmp = Path(tmp)
@@ -82,7 +88,7 @@ def _build(script_text: str, module: str, package: str, out_path: Path, extra=()
         built = FmuBuilder.build_FMU(script, dest=tmp / "out", project_files=files,
                                      canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                                      needsExecutionTool=False)
-        fix_model_description(built)
+        fix_model_description(built, state_outputs)
         try:
             shutil.move(str(built), out_path)
         except OSError as exc:
@@ -115,7 +121,10 @@ def build_linear_joint(out_dir) -> Path:
 def build_vehicle(out_dir) -> Path:
     """Build ``vehicle.fmu`` (nonlinear single-track model)."""
     out = ensure_dir(out_dir) / "vehicle.fmu"
-    return _build(_VEHICLE_SCRIPT, "vehicle", "vehicle_model", out)
+    states = ("theta_rad", "theta_dot_radps", "speed_mps", "v_mps", "yaw_rate_radps",
+              "trailer_yaw_rate_radps", "psi_rad", "x_m", "y_m", "alpha1_rad", "alpha2_rad",
+              "alpha3_rad", "fy1_n", "fy2_n", "fy3_n")
+    return _build(_VEHICLE_SCRIPT, "vehicle", "vehicle_model", out, state_outputs=states)
 
 
 def build_all(out_dir, designs=None, progress=None) -> list[Path]:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from . import __version__
 from .errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
@@ -161,6 +162,52 @@ def cmd_inspect(args) -> int:
     return EXIT_OK
 
 
+def _progress(fraction: float, elapsed: float) -> None:
+    eta = elapsed / fraction - elapsed if fraction > 0 else float("nan")
+    bar = "#" * int(30 * fraction)
+    print(f"\r  [{bar:30s}] {100 * fraction:5.1f} %  {elapsed:6.1f} s, eta {eta:5.1f} s",
+          end="" if fraction < 1 else "\n", file=sys.stderr, flush=True)
+
+
+def cmd_run(args) -> int:
+    from .execution import Execution
+    from .observers import ProgressObserver
+    from .runner import RunOptions, TracePlot, default_system, spec_as_dict, write_results
+    from .system import System, load_system, n_steps
+    from .units import parse_quantity
+    if args.system:
+        spec, notices = load_system(args.system), []
+    else:
+        opts = RunOptions(
+            joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map,
+            load=args.load, speed_mps=parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6,
+            stop_s=parse_quantity(args.stop_time, "s", "--stop-time"),
+            step_s=parse_quantity(args.step, "s", "--step"),
+            gust_n=parse_quantity(args.gust_n, "N", "--gust-n"),
+            gust_at_s=parse_quantity(args.gust_at, "s", "--gust-at"),
+            params=tuple(args.param), algorithm=args.algorithm, extrapolate=args.extrapolate)
+        spec, notices = default_system(opts)
+    system = System(spec)
+    observers = []
+    if not args.quiet:
+        observers.append(ProgressObserver(_progress, n_steps(spec.experiment), 2.0))
+    result = Execution(system, observers=observers).run()
+    for note in notices + result.notices:
+        print(f"note: {note}", file=sys.stderr)
+    side = write_results(result, system, args.out, spec_as_dict(spec))
+    if args.plot:
+        TracePlot({"run": result.recorder.as_dict()}).save(
+            args.plot, f"{Path(args.out).name}: status {result.status}")
+    print(f"{result.status}: {result.steps_done} steps, traces {args.out}, sidecar {side}"
+          + (f", plot {args.plot}" if args.plot else ""))
+    if result.status == "interrupted":
+        return EXIT_INTERRUPTED
+    if result.status != "ok":
+        print(f"model error at t = {result.failed_at_s:.6g} s: {result.reason}", file=sys.stderr)
+        return EXIT_MODEL
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="buscosim", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"buscosim {__version__}")
@@ -189,6 +236,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", help="CSV s_radps,theta_rad,torque_nm")
     p.add_argument("--plot", help="PNG")
     p.set_defaults(func=cmd_characteristic)
+
+    p = sub.add_parser("run", help="co-simulate the bus (vehicle FMU + joint FMU) or a system file")
+    p.add_argument("--system", help="system TOML file (instead of the default bus system)")
+    p.add_argument("--joint", default="fmus/joint_A.fmu", help="joint FMU (any FMI 2.0 CS)")
+    p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")
+    p.add_argument("--joint-map", default="",
+                   help="rename joint variables: theta_rad=phi,theta_dot_radps=phidot,torque_nm=Mz*-1")
+    p.add_argument("--load", default="empty", help="load case of the vehicle")
+    p.add_argument("--speed-kmh", default="40", help="speed [km/h]")
+    p.add_argument("--stop-time", default="60", help="stop time [s]")
+    p.add_argument("--step", default="1e-3", help="communication step [s]")
+    p.add_argument("--gust-n", default="1000", help="lateral gust force on the trailer [N] (0: none)")
+    p.add_argument("--gust-at", default="5", help="gust start [s] (lasts 0.2 s)")
+    p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
+                   help="start value/parameter, e.g. joint.c_nms_per_rad=5e3; repeatable")
+    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.add_argument("--extrapolate", action="store_true", help="first-order input extrapolation")
+    p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name .json)")
+    p.add_argument("--plot", help="PNG of the main traces")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("inspect", help="variables, causality and validation problems of an FMU")
     p.add_argument("fmu")

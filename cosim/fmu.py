@@ -36,6 +36,7 @@ class Variable:
     start: object = None
     description: str = ""
     unit: str = ""
+    no_feedthrough: bool = False    # an output that declares it depends on no input
 
 
 @dataclass(frozen=True)
@@ -145,11 +146,14 @@ def load_model_info(path) -> ModelInfo:
 
 
 def _model_info(path: Path, md) -> ModelInfo:
+    state_like = {u.variable.name for u in md.outputs if u.dependencies is not None
+                  and not any(d.causality == "input" for d in u.dependencies)}
     variables = {}
     for v in md.modelVariables:
         unit = getattr(v, "unit", None) or (v.declaredType.unit if v.declaredType else None)
         variables[v.name] = Variable(v.name, v.valueReference, v.type, v.causality,
-                                     v.variability, v.start, v.description or "", unit or "")
+                                     v.variability, v.start, v.description or "", unit or "",
+                                     v.name in state_like)
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     step = md.defaultExperiment.stepSize if md.defaultExperiment else None
     tool = md.generationTool or ""

@@ -1,0 +1,126 @@
+"""Fixed-step co-simulation algorithms: Gauss–Seidel (default) and Jacobi.
+
+Timing (which value each FMU sees during the step [t_k, t_k+1]):
+
+- **Jacobi**: every input holds the source's output at t_k (one-step coupling
+  delay on every connection).
+- **Gauss–Seidel**: instances step in order; an input whose source was already
+  stepped holds the source's output at t_k+1 (no delay), the others hold t_k
+  (one-step delay). The default order steps consumers of state outputs first
+  (see :meth:`cosim.system.System.gauss_seidel_order`): the joint gets θ_k, s_k
+  (as it expects at the start of its step) and the vehicle then gets the joint
+  torque at t_k+1.
+- **extrapolate** (optional): instead of the last value, an input holds a
+  first-order estimate of its source at the step midpoint t_k + h/2:
+  y_k + (y_k − y_k−1)/2 for a delayed value, (y_k + y_k+1)/2 for a fresh one.
+
+Recorded sample k belongs to t_k = t0 + k·h: outputs after the step that ends
+at t_k, inputs as held during that step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .errors import ModelError
+
+
+@dataclass
+class Instance:
+    """Runtime data of one FMU instance: slots of the outputs read and inputs written."""
+
+    name: str
+    info: object
+    slave: object
+    out_names: list = field(default_factory=list)
+    in_names: list = field(default_factory=list)
+
+    def __post_init__(self):
+        self.out_vrs = [self.info.variables[n].value_reference for n in self.out_names]
+        self.in_vrs = [self.info.variables[n].value_reference for n in self.in_names]
+        self.out_values = [0.0] * len(self.out_names)
+        self.out_prev = [0.0] * len(self.out_names)
+        self.in_values = [0.0] * len(self.in_names)
+
+    def read_outputs(self, t: float) -> None:
+        values = self.slave.get_real(self.out_vrs) if self.out_vrs else []
+        for i, v in enumerate(values):
+            if not math.isfinite(v):
+                raise ModelError(f"{self.name}.{self.out_names[i]} = {v} at t = {t:.6g} s "
+                                 "(first non-finite output)")
+        self.out_prev, self.out_values = self.out_values, list(values)
+
+    def write_inputs(self) -> None:
+        if self.in_vrs:
+            self.slave.set_real(self.in_vrs, self.in_values)
+
+
+@dataclass(frozen=True)
+class Link:
+    """A resolved connection: target slot ← source slot × scale + offset."""
+
+    src: int
+    src_slot: int
+    dst: int
+    dst_slot: int
+    scale: float
+    offset: float
+
+
+class FixedStepAlgorithm:
+    """Gauss–Seidel or Jacobi stepping of the instances, with optional extrapolation."""
+
+    def __init__(self, kind: str = "gauss-seidel", extrapolate: bool = False):
+        if kind not in ("gauss-seidel", "jacobi"):
+            raise ValueError(f"algorithm {kind!r}: use 'gauss-seidel' or 'jacobi'")
+        self.kind, self.extrapolate = kind, extrapolate
+        self.instances: list[Instance] = []
+        self.links_into: dict = {}
+        self.order: list[int] = []
+        self.k = 0
+
+    def setup(self, instances: list[Instance], links: list[Link], order: list[int]) -> None:
+        self.instances, self.order = instances, order
+        self.links_into = {i: [ln for ln in links if ln.dst == i] for i in range(len(instances))}
+        self.position = {idx: pos for pos, idx in enumerate(order)}
+
+    def _value(self, ln: Link, fresh: bool) -> float:
+        src = self.instances[ln.src]
+        y = src.out_values[ln.src_slot]
+        if self.extrapolate and self.k > 0:
+            y_prev = src.out_prev[ln.src_slot]
+            y = 0.5 * (y + y_prev) if fresh else y + 0.5 * (y - y_prev)
+        return y * ln.scale + ln.offset
+
+    def _set_inputs(self, i: int, overrides: dict, stepped: set) -> None:
+        inst = self.instances[i]
+        for ln in self.links_into[i]:
+            inst.in_values[ln.dst_slot] = self._value(ln, ln.src in stepped)
+        for slot, value in overrides.get(i, {}).items():
+            inst.in_values[slot] = value
+        inst.write_inputs()
+
+    def _do_step(self, inst: Instance, t: float, h: float) -> None:
+        status = inst.slave.do_step(t, h)
+        if status != "ok":
+            log = " | ".join(inst.slave.log[-3:]) if getattr(inst.slave, "log", None) else ""
+            raise ModelError(f"{inst.name}: doStep(t = {t:.6g} s, h = {h:.3g} s) returned "
+                             f"{status}" + (f"; FMU log: {log}" if log else ""))
+
+    def step(self, k: int, t: float, h: float, overrides: dict) -> None:
+        """Advance every instance from t = t0 + k h to t + h."""
+        self.k = k
+        if self.kind == "jacobi":
+            for i in self.order:
+                self._set_inputs(i, overrides, set())
+            for i in self.order:
+                self._do_step(self.instances[i], t, h)
+            for i in self.order:
+                self.instances[i].read_outputs(t + h)
+            return
+        stepped: set = set()
+        for i in self.order:
+            self._set_inputs(i, overrides, stepped)
+            self._do_step(self.instances[i], t, h)
+            self.instances[i].read_outputs(t + h)
+            stepped.add(i)
