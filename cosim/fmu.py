@@ -58,8 +58,8 @@ class ModelInfo:
 def _entry_problems(info: zipfile.ZipInfo) -> list[str]:
     name = info.filename
     out = []
-    if "\x00" in name:
-        out.append(f"entry {name!r} contains a NUL character")
+    if "\x00" in info.orig_filename:      # zipfile truncates filename at NUL; orig keeps it
+        out.append(f"entry {info.orig_filename!r} contains a NUL character")
     if "\\" in name:
         out.append(f"entry {name!r} contains a backslash")
     if ":" in name:

@@ -176,6 +176,8 @@ class System:
     def __post_init__(self):
         problems = experiment_problems(self.spec.experiment)
         for name, (fmu, _) in self.spec.components.items():
+            if name in self.infos:          # given by the caller (tests, SSP import)
+                continue
             path = Path(fmu)
             if not path.is_absolute():
                 path = self.spec.base / path
