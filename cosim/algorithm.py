@@ -10,9 +10,13 @@ Timing (which value each FMU sees during the step [t_k, t_k+1]):
   (see :meth:`cosim.system.System.gauss_seidel_order`): the joint gets θ_k, s_k
   (as it expects at the start of its step) and the vehicle then gets the joint
   torque at t_k+1.
-- **extrapolate** (optional): instead of the last value, an input holds a
-  first-order estimate of its source at the step midpoint t_k + h/2:
-  y_k + (y_k − y_k−1)/2 for a delayed value, (y_k + y_k+1)/2 for a fresh one.
+- **extrapolate** (optional, per connection or for all): instead of the last
+  value, an input holds a first-order estimate of its source at the step
+  midpoint t_k + h/2: y_k + (y_k − y_k−1)/2 for a delayed value, (y_k + y_k+1)/2
+  for a fresh one. Right for inputs an FMU holds over the step (a force); wrong
+  for inputs an FMU reads as the value at the step start (the joint's θ_k, s_k,
+  from which it builds its own path), so the default bus system never
+  extrapolates those.
 
 Recorded sample k belongs to t_k = t0 + k·h: outputs after the step that ends
 at t_k, inputs as held during that step.
@@ -65,15 +69,16 @@ class Link:
     dst_slot: int
     scale: float
     offset: float
+    extrapolate: bool = False
 
 
 class FixedStepAlgorithm:
-    """Gauss–Seidel or Jacobi stepping of the instances, with optional extrapolation."""
+    """Gauss–Seidel or Jacobi stepping of the instances (extrapolation is per link)."""
 
-    def __init__(self, kind: str = "gauss-seidel", extrapolate: bool = False):
+    def __init__(self, kind: str = "gauss-seidel"):
         if kind not in ("gauss-seidel", "jacobi"):
             raise ValueError(f"algorithm {kind!r}: use 'gauss-seidel' or 'jacobi'")
-        self.kind, self.extrapolate = kind, extrapolate
+        self.kind = kind
         self.instances: list[Instance] = []
         self.links_into: dict = {}
         self.order: list[int] = []
@@ -87,7 +92,7 @@ class FixedStepAlgorithm:
     def _value(self, ln: Link, fresh: bool) -> float:
         src = self.instances[ln.src]
         y = src.out_values[ln.src_slot]
-        if self.extrapolate and self.k > 0:
+        if ln.extrapolate and self.k > 0:
             y_prev = src.out_prev[ln.src_slot]
             y = 0.5 * (y + y_prev) if fresh else y + 0.5 * (y - y_prev)
         return y * ln.scale + ln.offset

@@ -48,7 +48,7 @@ class Execution:
         exp = system.spec.experiment
         self.t0, self.h, self.n = exp.start_s, exp.step_s, n_steps(exp)
         self.manipulators = list(manipulators) + [from_event(e) for e in system.spec.events]
-        self.algorithm = FixedStepAlgorithm(exp.algorithm, exp.extrapolate)
+        self.algorithm = FixedStepAlgorithm(exp.algorithm)
         self.slave_factory = slave_factory
         self.extra_observers = list(observers)
         self._plan()
@@ -66,8 +66,9 @@ class Execution:
         for c in sysm.spec.connections:
             si, sv = split_name(c.source, "source")
             ti, tv = split_name(c.target, "target")
+            extrapolate = sysm.spec.experiment.extrapolate if c.extrapolate is None else c.extrapolate
             links.append(Link(names.index(si), slot(outs, si, sv), names.index(ti),
-                              slot(ins, ti, tv), c.scale, c.offset))
+                              slot(ins, ti, tv), c.scale, c.offset, extrapolate))
         self._man_slots = []
         for m in self.manipulators:
             inst, var = split_name(m.target, "event target")

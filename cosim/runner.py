@@ -54,7 +54,9 @@ def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
     """Vehicle + joint system; returns (spec, notices about skipped optional joint variables)."""
     joint_info = load_model_info(opts.joint_fmu)
     ports, notices = bind_joint(joint_info, parse_joint_map(opts.joint_map))
-    conns = [Connection(f"vehicle.{std}", f"joint.{ports[std].variable}", 1.0 / ports[std].scale)
+    # the joint builds its own path from θ_k, s_k: never extrapolate those (cosim.algorithm)
+    conns = [Connection(f"vehicle.{std}", f"joint.{ports[std].variable}", 1.0 / ports[std].scale,
+                        extrapolate=False)
              for std in ("theta_rad", "theta_dot_radps") + OPTIONAL_INPUTS if std in ports]
     torque = ports["torque_nm"]
     conns.append(Connection(f"joint.{torque.variable}", "vehicle.joint_torque_nm", torque.scale))

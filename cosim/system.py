@@ -28,6 +28,7 @@ class Connection:
     target: str          # "instance.variable" (an input)
     scale: float = 1.0
     offset: float = 0.0
+    extrapolate: bool | None = None   # None: the experiment's setting
 
 
 @dataclass(frozen=True)
@@ -77,14 +78,15 @@ def _parse_connection(item, i: int, problems: list):
             return None
         return Connection(src.strip().strip('"'), dst.strip().strip('"'))
     if isinstance(item, dict):
-        unknown = set(item) - {"from", "to", "scale", "offset"}
+        unknown = set(item) - {"from", "to", "scale", "offset", "extrapolate"}
         if unknown or "from" not in item or "to" not in item:
-            problems.append(f"connections[{i}]: needs 'from' and 'to' (optional scale, offset); "
-                            f"unknown keys {sorted(unknown)}")
+            problems.append(f"connections[{i}]: needs 'from' and 'to' (optional scale, offset, "
+                            f"extrapolate); unknown keys {sorted(unknown)}")
             return None
         try:
+            extra = item.get("extrapolate")
             return Connection(item["from"], item["to"], float(item.get("scale", 1.0)),
-                              float(item.get("offset", 0.0)))
+                              float(item.get("offset", 0.0)), None if extra is None else bool(extra))
         except (TypeError, ValueError):
             problems.append(f"connections[{i}]: scale and offset must be numbers")
             return None

@@ -1,0 +1,64 @@
+"""Verdicts from traces: oscillatory / divergent / stable, with growth rate and frequency.
+
+After the excitation, θ(t) of a linear(ised) bus is dominated by its least-stable
+mode: A e^{σt} cos(ωt + φ) (oscillatory) or A e^{σt} (real). The extrema of θ
+give ω (half a period between a maximum and the next minimum) and σ (slope of
+ln|θ| at the extrema); without alternating extrema, σ is the slope of ln|θ|.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Verdict(NamedTuple):
+    kind: str                 # 'oscillatory', 'divergent' or 'stable'
+    growth_rate_per_s: float  # σ (> 0 grows)
+    frequency_hz: float       # 0 for a non-oscillating motion
+    n_extrema: int
+
+
+def _extrema(t, y):
+    dy = np.diff(y)
+    idx = np.nonzero((dy[:-1] > 0) & (dy[1:] <= 0) | (dy[:-1] < 0) & (dy[1:] >= 0))[0] + 1
+    # refine each extremum with a parabola through its neighbours
+    out = []
+    for i in idx:
+        y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+        den = y0 - 2 * y1 + y2
+        off = 0.5 * (y0 - y2) / den if den else 0.0
+        h = t[i + 1] - t[i]
+        out.append((t[i] + off * h, y1 - 0.25 * (y0 - y2) * off))
+    return out
+
+
+def verdict(t, theta, t_from: float, growth_tol_per_s: float = 1e-3) -> Verdict:
+    """Classify θ(t) for t ≥ ``t_from`` (after the gust and the fast transients)."""
+    t, y = np.asarray(t, float), np.asarray(theta, float)
+    sel = t >= t_from
+    t, y = t[sel], y[sel]
+    if len(t) < 5 or not np.all(np.isfinite(y)) or np.max(np.abs(y)) == 0:
+        return Verdict("stable", 0.0, 0.0, 0)
+    ext = [(te, ye) for te, ye in _extrema(t, y) if ye != 0]
+    alternating = ext
+    if len(alternating) >= 3 and all(np.sign(a[1]) != np.sign(b[1])
+                                     for a, b in zip(alternating, alternating[1:])):
+        te = np.array([e[0] for e in alternating])
+        ye = np.abs([e[1] for e in alternating])
+        sigma = float(np.polyfit(te, np.log(ye), 1)[0])
+        freq = float(1.0 / (2 * np.mean(np.diff(te))))
+        kind = "oscillatory" if sigma > growth_tol_per_s else "stable"
+        return Verdict(kind, sigma, freq, len(te))
+    mag = np.abs(y)
+    keep = mag > 1e-12 * mag.max()
+    sigma = float(np.polyfit(t[keep], np.log(mag[keep]), 1)[0])
+    kind = "divergent" if sigma > growth_tol_per_s else "stable"
+    return Verdict(kind, sigma, 0.0, len(ext))
+
+
+def describe(v: Verdict) -> str:
+    if v.kind == "oscillatory" or (v.kind == "stable" and v.frequency_hz):
+        return (f"{v.kind}: growth rate {v.growth_rate_per_s:+.4f} 1/s, frequency "
+                f"{v.frequency_hz:.3f} Hz")
+    return f"{v.kind}: growth rate {v.growth_rate_per_s:+.4f} 1/s"
