@@ -86,23 +86,38 @@ def cmd_paper_claims(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    """Main job: stability map of the default bus and the paper claims."""
-    from pathlib import Path
-
-    from .cases import build_case
+    """Main job: build the FMUs, co-simulate the default bus, write traces, plots, a map."""
+    from .build import build_all
+    from .cases import build_case, family
     from .claims import evaluate_claims, format_claims
+    from .execution import Execution
     from .maps import Family, MapGrid, compute, plot, write_csv
+    from .observers import ProgressObserver
     from .output import atomic_write_text, ensure_dir
+    from .runner import RunOptions, TracePlot, default_system, spec_as_dict, write_results
+    from .system import System, n_steps
     out = ensure_dir(args.out)
+    paths = build_all(args.fmus, progress=lambda p: print(f"  built {p}", file=sys.stderr))
+    print(f"{len(paths)} FMUs in {args.fmus}")
+    opts = RunOptions(joint_fmu=f"{args.fmus}/joint_A.fmu", vehicle_fmu=f"{args.fmus}/vehicle.fmu",
+                      stop_s=30.0)
+    spec, _ = default_system(opts)
+    system = System(spec)
+    progress = ProgressObserver(_progress, n_steps(spec.experiment), 2.0)
+    result = Execution(system, observers=[progress]).run()
+    write_results(result, system, out / "traces.csv", spec_as_dict(spec))
+    TracePlot({"joint A": result.recorder.as_dict()}).save(
+        out / "traces.png", "empty bus, 40 km/h, joint design A, 1000 N gust at 5 s")
+    print(f"co-simulation {result.status}: {out / 'traces.csv'}, {out / 'traces.png'}")
     base = build_case("empty", "1e4", "0")
-    from .cases import family
     fam = Family(*family(base, "k=0,1e4,2e4,3e4,4e4"), highlight="0")
-    result = compute(fam, MapGrid.from_ranges(), base)
-    write_csv([result], out / "stability_thresholds.csv")
-    plot(result, out / "stability_map.png", "empty bus, c = 1e4 N m s/rad, k varied")
+    res = compute(fam, MapGrid.from_ranges(), base)
+    write_csv([res], out / "stability_thresholds.csv")
+    plot(res, out / "stability_map.png", "empty bus, c = 1e4 N m s/rad, k varied (Fig. 15a)")
     atomic_write_text(out / "paper_claims.txt", format_claims(evaluate_claims()) + "\n")
-    print(f"wrote {Path(out) / 'stability_map.png'}, stability_thresholds.csv, paper_claims.txt")
-    return EXIT_OK
+    print(f"stability map {out / 'stability_map.png'}, thresholds "
+          f"{out / 'stability_thresholds.csv'}, claims {out / 'paper_claims.txt'}")
+    return EXIT_OK if result.status == "ok" else EXIT_MODEL
 
 
 def cmd_build(args) -> int:
@@ -208,6 +223,14 @@ def cmd_run(args) -> int:
     return EXIT_OK
 
 
+def cmd_paper_manoeuvres(args) -> int:
+    from .manoeuvres import run_all
+    rows = run_all(args.fmus, args.out, args.jobs,
+                   progress=lambda d, n: print(f"  {d}/{n} cases done", file=sys.stderr))
+    print((Path(args.out) / "verdicts.txt").read_text(), end="")
+    return EXIT_OK if all(r["status"] == "ok" for r in rows) else EXIT_MODEL
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="buscosim", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"buscosim {__version__}")
@@ -215,6 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("demo", help="main job: FMUs, default co-simulation, CSV, plots, stability map")
     p.add_argument("--out", default="out", help="output folder (default out/)")
+    p.add_argument("--fmus", default="fmus", help="where to build the FMUs (default fmus/)")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("build", help="build the FMUs (joint designs, linear joint, vehicle)")
@@ -257,6 +281,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="PNG of the main traces")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("paper-manoeuvres", help="co-simulate the paper's Figs. 17-19 cases")
+    p.add_argument("--fmus", default="fmus", help="folder with vehicle.fmu and joint_linear.fmu")
+    p.add_argument("--out", default="out/paper-manoeuvres", help="output folder")
+    p.add_argument("--jobs", type=int, default=None, help="parallel processes (default: cores)")
+    p.set_defaults(func=cmd_paper_manoeuvres)
 
     p = sub.add_parser("inspect", help="variables, causality and validation problems of an FMU")
     p.add_argument("fmu")

@@ -58,7 +58,7 @@ class ProgressObserver:
         self.t_start = self.t_last = time.perf_counter()
 
     def sample(self, k: int, instances) -> None:
-        if k % 256:
+        if k % 256 and k != self.n_steps:
             return
         now = time.perf_counter()
         if now - self.t_last >= self.interval or k == self.n_steps:

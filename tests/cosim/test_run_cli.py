@@ -130,3 +130,14 @@ start_s = 0.2
     df = pd.read_csv(tmp_path / "x.csv")
     assert list(df.columns) == ["time_s", "vehicle.theta_rad", "joint.torque_nm"]
     assert df["vehicle.theta_rad"].abs().max() > 0
+
+
+@pytest.mark.slow
+def test_paper_manoeuvres_verdicts(fmu_dir, tmp_path):
+    r = cli("paper-manoeuvres", "--fmus", fmu_dir, "--out", tmp_path, "--jobs", 2)
+    assert r.returncode == 0, r.stderr
+    rows = json.loads((tmp_path / "verdicts.json").read_text())
+    assert [row["verdict"] for row in rows] == [row["linear_verdict"] for row in rows]
+    for row in rows:      # co-simulated growth rate vs the linear model's, small gust
+        assert row["growth_rate_per_s"] == pytest.approx(row["linear_eigenvalue"][0], rel=0.05)
+        assert (tmp_path / f"{row['name']}.png").exists()
