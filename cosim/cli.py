@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -342,5 +343,20 @@ def main(argv=None) -> int:
         return EXIT_CONFIG
 
 
+def entry() -> None:
+    """Console entry point: like ``main`` but ends a process that loaded PythonFMU FMUs hard.
+
+    PythonFMU 0.7.0 binaries can crash the interpreter's final garbage collection;
+    every output has been written (atomically) and flushed at this point.
+    """
+    rc = main()
+    from .fmu import pythonfmu_loaded
+    if pythonfmu_loaded():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(rc)
+    sys.exit(rc)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -9,6 +9,7 @@ This is the only module that speaks FMI's camelCase.
 """
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import stat
 import tempfile
@@ -168,6 +169,15 @@ _UNZIPPED: dict = {}
 _INSTANTIATED: set = set()
 
 
+def pythonfmu_loaded() -> bool:
+    """True once a PythonFMU-generated FMU was instantiated in this process.
+
+    Such a process should end with ``os._exit`` after flushing its output: the
+    PythonFMU 0.7.0 binary can crash the interpreter's final garbage collection.
+    """
+    return any(tool.startswith("PythonFMU") for _, _, tool in _INSTANTIATED)
+
+
 def _unzipped(info: ModelInfo) -> str:
     """Folder with the extracted FMU, one per FMU content for the whole process."""
     if info.sha256 not in _UNZIPPED:
@@ -191,7 +201,7 @@ class Slave:
             defaultCallbacks
         self.info, self.name = info, instance_name
         self.log: list[str] = []
-        key = (info.model_identifier, info.sha256)
+        key = (info.model_identifier, info.sha256, info.generation_tool)
         if info.once_per_process and key in _INSTANTIATED:
             raise UnsupportedFmuError(
                 f"{info.path}: this FMU can be instantiated only once per process "
@@ -213,6 +223,10 @@ class Slave:
         self._callbacks = cb
         self._call("instantiate", callbacks=cb, loggingOn=False)
         self._instantiated = True
+        # hot path: the raw ctypes functions (argtypes set by fmpy) and cached arrays
+        dll = self._fmu.dll
+        self._c_set, self._c_get, self._c_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+        self._arrays: dict = {}
 
     def _error(self, what: str, exc) -> ModelError:
         tail = " | ".join(self.log[-5:])
@@ -234,11 +248,27 @@ class Slave:
     def exit_initialization(self) -> None:
         self._call("exitInitializationMode")
 
+    def _refs(self, refs):
+        key = tuple(refs)
+        arrays = self._arrays.get(key)
+        if arrays is None:
+            n = len(key)
+            arrays = self._arrays[key] = ((ctypes.c_uint * n)(*key), n, ctypes.c_double * n,
+                                          (ctypes.c_double * n)())
+        return arrays
+
     def set_real(self, refs, values) -> None:
-        self._call("setReal", list(refs), list(values))
+        vrs, n, vtype, _ = self._refs(refs)
+        status = self._c_set(self._fmu.component, vrs, n, vtype(*values))
+        if status > 1:
+            raise self._error("fmi2SetReal", _STATUS.get(status, status))
 
     def get_real(self, refs) -> list:
-        return self._call("getReal", list(refs))
+        vrs, n, _, out = self._refs(refs)
+        status = self._c_get(self._fmu.component, vrs, n, out)
+        if status > 1:
+            raise self._error("fmi2GetReal", _STATUS.get(status, status))
+        return out[:]
 
     def set_integer(self, refs, values) -> None:
         self._call("setInteger", list(refs), [int(v) for v in values])
@@ -255,14 +285,12 @@ class Slave:
         ``rewind_possible`` tells the FMU that a state before ``t`` may be restored
         (noSetFMUStatePriorToCurrentPoint = false).
         """
-        from fmpy.fmi1 import FMICallException
-        try:
-            self._fmu.doStep(t, h, noSetFMUStatePriorToCurrentPoint=0 if rewind_possible else 1)
+        status = self._c_step(self._fmu.component, t, h, 0 if rewind_possible else 1)
+        if status <= 1:
             return "ok"
-        except FMICallException as exc:
-            if exc.status == 2:
-                return "discard"
-            raise self._error(f"doStep(t = {t:.6g} s, h = {h:.3g} s)", exc) from None
+        if status == 2:
+            return "discard"
+        raise self._error(f"doStep(t = {t:.6g} s, h = {h:.3g} s)", _STATUS.get(status, status))
 
     def get_state(self):
         return self._call("getFMUState")

@@ -30,3 +30,22 @@ def joint_driver(fmu_dir):
     yield get
     for drv in cache.values():
         drv.close()
+
+
+_EXIT = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT["status"] = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    """End the test process hard if it instantiated PythonFMU FMUs (their binary can crash
+    the interpreter's final garbage collection); the summary has been printed already."""
+    import os
+    import sys
+    from cosim.fmu import pythonfmu_loaded
+    if pythonfmu_loaded() and "status" in _EXIT:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_EXIT["status"])
