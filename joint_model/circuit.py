@@ -86,6 +86,11 @@ class Circuit:
         self.k_mech = (design.k_mech_nm_per_rad if settings.k_mech_nm_per_rad is None
                        else settings.k_mech_nm_per_rad)
         self.n_states = 2 + self.n_acc + (1 if self.prop else 0)
+        self._kin_theta, self._kin = None, None
+        self.flow_power_w = 0.0
+        air, n_air, beta_hose = self.air
+        self._beta_consts = (8.4e9 * math.exp(-0.0058 * self.temperature_k), air / (1.0 - air),
+                             1.0 / n_air, n_air, self.hose_fraction / beta_hose)
 
     def _compile_branches(self, design: Design, idx: dict) -> None:
         def partners(line):
@@ -166,12 +171,18 @@ class Circuit:
         return self.node_index[nodes[0]] - 2 if nodes else None
 
     # ------------------------------------------------------------------ right-hand side
+    def _kinematics(self, theta: float):
+        # Newton evaluates the rhs many times at the same θ (the sub-step end)
+        if theta != self._kin_theta:
+            self._kin_theta, self._kin = theta, kinematics(self.geometry, theta)
+        return self._kin
+
     def rhs(self, x, theta: float, s: float, speed_mps: float, want_outputs: bool = False):
         """dx/dt at state ``x`` and inputs θ [rad], s [rad/s], speed [m/s].
 
         With ``want_outputs`` also returns :class:`Outputs` (torque, pressures, power).
         """
-        kin = kinematics(self.geometry, theta)
+        kin = self._kinematics(theta)
         p = self.node_pressures(x)
         q = [0.0] * len(p)
         diss = 0.0
@@ -209,13 +220,17 @@ class Circuit:
             q[b] += flow
             diss += flow * dp
             dx[-1] = (self.valve_command(theta, speed_mps) - x[-1]) / self.prop[-1]
-        air, n_air, beta_hose = self.air
+        k0, eps0, inv_n, n_air, hose = self._beta_consts
         for line, vol, disp in ((0, kin.v_x, kin.d_x), (1, kin.v_y, kin.d_y)):
-            beta = comp.effective_bulk_modulus(p[line], self.temperature_k, self.hose_fraction,
-                                               air, n_air, beta_hose)
+            # effective bulk modulus, inlined from components.effective_bulk_modulus
+            pl = p[line] if p[line] > 2e3 else 2e3
+            beta_l = k0 + 11.9 * (pl - P_ATM)
+            eps = eps0 * (P_ATM / pl) ** inv_n
+            beta = 1.0 / ((1.0 + eps * beta_l / (n_air * pl)) / (beta_l * (1.0 + eps)) + hose)
             dx[line] = beta / vol * (q[line] - disp * s)
         for i in range(self.n_acc):
             dx[2 + i] = -q[2 + i]
+        self.flow_power_w = diss
         if not want_outputs:
             return dx
         return dx, self._outputs(kin, p, theta, s, diss)
@@ -227,6 +242,16 @@ class Circuit:
         m_s, m_s_elastic = comp.end_stop_torque(theta, s, *self.stop)
         torque = m_h + m_f + m_s + self.k_mech * theta
         return Outputs(torque, p[0], p[1], diss + m_f * s + (m_s - m_s_elastic) * s)
+
+    def outputs_after_solve(self, x, theta: float, s: float) -> Outputs:
+        """Outputs at a state the implicit solver just converged to.
+
+        The valve power is taken from the solver's last rhs evaluation (at the
+        previous Newton iterate, within the Newton tolerance of ``x``), so no
+        flows are computed again; the torque uses ``x`` itself.
+        """
+        return self._outputs(self._kinematics(theta), self.node_pressures(x), theta, s,
+                             self.flow_power_w)
 
     def outputs(self, x, theta: float, s: float, speed_mps: float) -> Outputs:
         """Torque [N m] (resisting), line pressures [Pa abs] and dissipated power [W]."""

@@ -113,20 +113,28 @@ class Bdf2:
         return None
 
     def _iterate(self, f, base, gh, x):
-        w, n, prev = self._w, self.n, math.inf
+        w, prev = self._w, math.inf
+        atol, rtol, rng = self.atol, self.rtol, range(self.n)
         for it in range(10):
             fx = f(x)
             self.stats["rhs"] += 1
-            r = [x[i] - base[i] - gh * fx[i] for i in range(n)]
+            r = [x[i] - base[i] - gh * fx[i] for i in rng]
             norm = 0.0
-            for i in range(n):
+            for i in rng:
                 row = w[i]
-                dx = -sum(row[j] * r[j] for j in range(n))
-                x[i] += dx
-                e = abs(dx) / (self.atol[i] + self.rtol * abs(x[i]))
-                norm = e if e > norm else norm
-            if not all(math.isfinite(v) for v in x) or any(x[i] <= 0 for i in self.positive):
+                dx = 0.0
+                for j in rng:
+                    dx -= row[j] * r[j]
+                xi = x[i] + dx
+                x[i] = xi
+                e = (dx if dx > 0 else -dx) / (atol[i] + rtol * (xi if xi > 0 else -xi))
+                if e > norm:
+                    norm = e
+            if norm != norm or norm == math.inf:
                 return None
+            for i in self.positive:
+                if not x[i] > 0:
+                    return None
             if norm <= 1.0:
                 return x
             if it > 0 and norm > 0.5 * prev:

@@ -98,10 +98,12 @@ class HydraulicJoint:
         def make_f(tau):
             th, rate = path(tau)
             return lambda x: c.rhs(x, th, rate, speed_mps)
-        p_start = c.outputs(self.solver.x, th_start, path(0.0)[1], speed_mps).power_dissipated_w
+        # the previous step ended where this one starts: its end power opens the trapezoid
+        p_start = self.last.power_dissipated_w if self.theta_int is not None else \
+            c.outputs(self.solver.x, th_start, path(0.0)[1], speed_mps).power_dissipated_w
         for i in range(n):
             self.solver.advance(make_f, i * h, h)
-            out = c.outputs(self.solver.x, *path((i + 1) * h), speed_mps)
+            out = c.outputs_after_solve(self.solver.x, *path((i + 1) * h))
             self.energy_dissipated_j += 0.5 * h * (p_start + out.power_dissipated_w)
             p_start = out.power_dissipated_w
         self.theta_int = path(dt)[0]

@@ -119,16 +119,13 @@ def evaluate(state, inputs: Inputs, p: VehicleParams, held_speed: bool = True) -
         Qth - mR * aR * cth * u * r + mR * aR * sth * v * r - mR * aR * d * r * r * sth,
     ]
     # traction F_x3 along the trailer axis: generalized force column (cos, -sin, d sin, 0)
-    col = (cth, -sth, d * sth, 0.0)
     if held_speed:
-        for i in range(4):
-            mat[i][0] = -col[i]          # unknown 0 becomes F_x3 (u' = 0)
-        sol = _solve4(mat, rhs)
-        traction, du = sol[0], 0.0
+        traction, sol = _solve_held(mat, rhs, cth, sth, d)
+        du = 0.0
     else:
         traction = inputs.traction_n
-        for i in range(4):
-            rhs[i] += col[i] * traction
+        for i, ci in enumerate((cth, -sth, d * sth, 0.0)):
+            rhs[i] += ci * traction
         sol = _solve4(mat, rhs)
         du = sol[0]
     cpsi, spsi = math.cos(psi), math.sin(psi)
@@ -181,26 +178,57 @@ def rk4_step(state, inputs: Inputs, p: VehicleParams, h: float, held_speed: bool
                  for x, a, b, c, e in zip(state, k1, k2, k3, k4))
 
 
+def _solve_held(mat, rhs, cth, sth, d):
+    """Held speed: u' = 0, unknowns (F_x3, v', r', s').
+
+    The longitudinal row gives F_x3 = −(rhs0 + q (r' − s'))/cos θ with
+    q = m_R a_R sin θ; substituted into the other rows it leaves a 3×3 system
+    in (v', r', s'), solved by Cramer's rule (|θ| < 90° keeps cos θ ≠ 0).
+    """
+    q = mat[0][3]                       # m_R a_R sin θ
+    r0 = rhs[0]
+    t1, t2 = sth / cth, d * sth / cth
+    a = ((mat[1][1], mat[1][2] - t1 * q, mat[1][3] + t1 * q),
+         (mat[2][1], mat[2][2] + t2 * q, mat[2][3] - t2 * q),
+         (mat[3][1], mat[3][2], mat[3][3]))
+    b = (rhs[1] + t1 * r0, rhs[2] - t2 * r0, rhs[3])
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    c0 = a11 * a22 - a12 * a21
+    c1 = a12 * a20 - a10 * a22
+    c2 = a10 * a21 - a11 * a20
+    det = a00 * c0 + a01 * c1 + a02 * c2
+    b0, b1, b2 = b
+    dv = (b0 * c0 + a01 * (a12 * b2 - b1 * a22) + a02 * (b1 * a21 - a11 * b2)) / det
+    dr = (a00 * (b1 * a22 - a12 * b2) + b0 * c1 + a02 * (a10 * b2 - b1 * a20)) / det
+    ds = (a00 * (a11 * b2 - b1 * a21) + a01 * (b1 * a20 - a10 * b2) + b0 * c2) / det
+    traction = -(r0 + q * (dr - ds)) / cth
+    return traction, (0.0, dv, dr, ds)
+
+
 def _solve4(a, b):
-    """Solve the 4x4 system a x = b by Gaussian elimination with partial pivoting."""
-    n = 4
-    a = [row[:] + [b[i]] for i, row in enumerate(a)]
-    for col in range(n):
-        piv = max(range(col, n), key=lambda i: abs(a[i][col]))
-        if a[piv][col] == 0.0:
+    """Solve the 4x4 system a x = b (Gaussian elimination, partial pivoting, unrolled loops)."""
+    m = [row[:] + [b[i]] for i, row in enumerate(a)]
+    for col in range(4):
+        piv = col
+        best = abs(m[col][col])
+        for i in range(col + 1, 4):
+            v = abs(m[i][col])
+            if v > best:
+                piv, best = i, v
+        if best == 0.0:
             raise ZeroDivisionError("singular mass matrix")
-        a[col], a[piv] = a[piv], a[col]
-        pc = a[col]
-        for i in range(col + 1, n):
-            f = a[i][col] / pc[col]
-            if f:
-                ai = a[i]
-                for j in range(col, n + 1):
+        if piv != col:
+            m[col], m[piv] = m[piv], m[col]
+        pc = m[col]
+        inv = 1.0 / pc[col]
+        for i in range(col + 1, 4):
+            ai = m[i]
+            f = ai[col] * inv
+            if f != 0.0:
+                for j in range(col + 1, 5):
                     ai[j] -= f * pc[j]
-    x = [0.0] * n
-    for i in range(n - 1, -1, -1):
-        acc = a[i][n]
-        for j in range(i + 1, n):
-            acc -= a[i][j] * x[j]
-        x[i] = acc / a[i][i]
-    return x
+    x3 = m[3][4] / m[3][3]
+    x2 = (m[2][4] - m[2][3] * x3) / m[2][2]
+    x1 = (m[1][4] - m[1][2] * x2 - m[1][3] * x3) / m[1][1]
+    x0 = (m[0][4] - m[0][1] * x1 - m[0][2] * x2 - m[0][3] * x3) / m[0][0]
+    return [x0, x1, x2, x3]

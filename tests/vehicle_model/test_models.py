@@ -70,3 +70,34 @@ def test_joint_torque_resists_articulation():
     d = derivative(straight_ahead_state(10.0), Inputs(joint_torque_nm=1000.0), p)
     # a positive (resisting) torque accelerates theta negatively
     assert d[7] < 0
+
+
+def test_held_speed_reduction_matches_full_4x4_solve():
+    """The 3x3 Cramer reduction of the held-speed system equals the pivoted 4x4 solve."""
+    import math
+    import random
+    from vehicle_model import physics as ph
+    p = load_case("full")
+    rng = random.Random(1)
+    for _ in range(200):
+        th = rng.uniform(-1.2, 1.2)
+        x = (0, 0, rng.uniform(-1, 1), th, rng.uniform(1, 30), rng.uniform(-2, 2),
+             rng.uniform(-1, 1), rng.uniform(-1, 1))
+        inp = Inputs(rng.uniform(-.2, .2), rng.uniform(-1e4, 1e4), rng.uniform(-1e3, 1e3))
+        fast = ph.evaluate(x, inp, p)
+
+        def generic(mat, rhs, c, s, d):
+            m = [row[:] for row in mat]
+            for i, ci in enumerate((c, -s, d * s, 0.0)):
+                m[i][0] = -ci
+            sol = ph._solve4(m, list(rhs))
+            return sol[0], (0.0, sol[1], sol[2], sol[3])
+        orig, ph._solve_held = ph._solve_held, generic
+        try:
+            ref = ph.evaluate(x, inp, p)
+        finally:
+            ph._solve_held = orig
+        # both are exact solutions of a well-conditioned system: agree to round-off
+        np.testing.assert_allclose(fast.derivative, ref.derivative, rtol=1e-9, atol=1e-12)
+        assert fast.traction_n == pytest.approx(ref.traction_n, rel=1e-9, abs=1e-6)
+
