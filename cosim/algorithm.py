@@ -45,18 +45,26 @@ class Instance:
         self.out_values = [0.0] * len(self.out_names)
         self.out_prev = [0.0] * len(self.out_names)
         self.in_values = [0.0] * len(self.in_names)
+        slave = self.slave
+        self.step = getattr(slave, "stepper", lambda: slave.do_step)()
+        if hasattr(slave, "real_reader"):      # prebound ctypes calls (cosim.fmu.Slave)
+            self._read = slave.real_reader(self.out_vrs) if self.out_vrs else list
+            self._write = slave.real_writer(self.in_vrs) if self.in_vrs else (lambda v: None)
+        else:
+            self._read = lambda: slave.get_real(self.out_vrs) if self.out_vrs else []
+            self._write = lambda v: slave.set_real(self.in_vrs, v) if self.in_vrs else None
 
     def read_outputs(self, t: float) -> None:
-        values = self.slave.get_real(self.out_vrs) if self.out_vrs else []
-        for i, v in enumerate(values):
-            if not math.isfinite(v):
-                raise ModelError(f"{self.name}.{self.out_names[i]} = {v} at t = {t:.6g} s "
-                                 "(first non-finite output)")
-        self.out_prev, self.out_values = self.out_values, list(values)
+        values = self._read()
+        if not math.isfinite(sum(values)):      # cheap test first; the sum may overflow
+            for i, v in enumerate(values):
+                if not math.isfinite(v):
+                    raise ModelError(f"{self.name}.{self.out_names[i]} = {v} at t = {t:.6g} s "
+                                     "(first non-finite output)")
+        self.out_prev, self.out_values = self.out_values, values
 
     def write_inputs(self) -> None:
-        if self.in_vrs:
-            self.slave.set_real(self.in_vrs, self.in_values)
+        self._write(self.in_values)
 
 
 @dataclass(frozen=True)
@@ -86,46 +94,55 @@ class FixedStepAlgorithm:
 
     def setup(self, instances: list[Instance], links: list[Link], order: list[int]) -> None:
         self.instances, self.order = instances, order
-        self.links_into = {i: [ln for ln in links if ln.dst == i] for i in range(len(instances))}
-        self.position = {idx: pos for pos, idx in enumerate(order)}
+        # per target instance: (source instance, source slot, target slot, scale, offset, extrapolate)
+        self.plan = {i: [(instances[ln.src], ln.src_slot, ln.dst_slot, ln.scale, ln.offset,
+                          ln.extrapolate, ln.src) for ln in links if ln.dst == i]
+                     for i in range(len(instances))}
 
-    def _value(self, ln: Link, fresh: bool) -> float:
-        src = self.instances[ln.src]
-        y = src.out_values[ln.src_slot]
-        if ln.extrapolate and self.k > 0:
-            y_prev = src.out_prev[ln.src_slot]
-            y = 0.5 * (y + y_prev) if fresh else y + 0.5 * (y - y_prev)
-        return y * ln.scale + ln.offset
-
-    def _set_inputs(self, i: int, overrides: dict, stepped: set) -> None:
+    def _set_inputs(self, i: int, overrides: dict, stepped) -> None:
         inst = self.instances[i]
-        for ln in self.links_into[i]:
-            inst.in_values[ln.dst_slot] = self._value(ln, ln.src in stepped)
-        for slot, value in overrides.get(i, {}).items():
-            inst.in_values[slot] = value
-        inst.write_inputs()
+        values = inst.in_values
+        for src, s_slot, d_slot, scale, offset, extrapolate, src_index in self.plan[i]:
+            y = src.out_values[s_slot]
+            if extrapolate and self.k > 0:
+                y_prev = src.out_prev[s_slot]
+                y = 0.5 * (y + y_prev) if src_index in stepped else y + 0.5 * (y - y_prev)
+            values[d_slot] = y * scale + offset
+        if overrides:
+            for slot, value in overrides.get(i, {}).items():
+                values[slot] = value
+        inst._write(values)
 
-    def _do_step(self, inst: Instance, t: float, h: float) -> None:
-        status = inst.slave.do_step(t, h)
+    @staticmethod
+    def _fail(inst: Instance, status: str, t: float, h: float):
+        log = " | ".join(inst.slave.log[-3:]) if getattr(inst.slave, "log", None) else ""
+        raise ModelError(f"{inst.name}: doStep(t = {t:.6g} s, h = {h:.3g} s) returned "
+                         f"{status}" + (f"; FMU log: {log}" if log else ""))
+
+    def _advance(self, i: int, t: float, h: float) -> None:
+        inst = self.instances[i]
+        status = inst.step(t, h)
         if status != "ok":
-            log = " | ".join(inst.slave.log[-3:]) if getattr(inst.slave, "log", None) else ""
-            raise ModelError(f"{inst.name}: doStep(t = {t:.6g} s, h = {h:.3g} s) returned "
-                             f"{status}" + (f"; FMU log: {log}" if log else ""))
+            self._fail(inst, status, t, h)
+        inst.read_outputs(t + h)
 
     def step(self, k: int, t: float, h: float, overrides: dict) -> None:
         """Advance every instance from t = t0 + k h to t + h."""
         self.k = k
+        instances = self.instances
         if self.kind == "jacobi":
             for i in self.order:
-                self._set_inputs(i, overrides, set())
+                self._set_inputs(i, overrides, ())
             for i in self.order:
-                self._do_step(self.instances[i], t, h)
+                inst = instances[i]
+                status = inst.step(t, h)
+                if status != "ok":
+                    self._fail(inst, status, t, h)
             for i in self.order:
-                self.instances[i].read_outputs(t + h)
+                instances[i].read_outputs(t + h)
             return
         stepped: set = set()
         for i in self.order:
             self._set_inputs(i, overrides, stepped)
-            self._do_step(self.instances[i], t, h)
-            self.instances[i].read_outputs(t + h)
+            self._advance(i, t, h)
             stepped.add(i)

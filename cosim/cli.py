@@ -191,7 +191,10 @@ def cmd_run(args) -> int:
     from .runner import RunOptions, TracePlot, default_system, spec_as_dict, write_results
     from .system import System, load_system, n_steps
     from .units import parse_quantity
-    if args.system:
+    if args.system and Path(args.system).suffix.lower() == ".ssp":
+        from .ssp import import_ssp
+        spec, notices = import_ssp(args.system, parse_quantity(args.step, "s", "--step")), []
+    elif args.system:
         spec, notices = load_system(args.system), []
     else:
         opts = RunOptions(
@@ -204,6 +207,15 @@ def cmd_run(args) -> int:
             params=tuple(args.param), algorithm=args.algorithm, extrapolate=args.extrapolate)
         spec, notices = default_system(opts)
     system = System(spec)
+    if args.export_ssp:
+        from .ssp import export_ssp
+        export_ssp(system, args.export_ssp)
+        print(f"system written to {args.export_ssp}")
+        if args.dry_run:
+            return EXIT_OK
+    elif args.dry_run:
+        print(f"system valid: {len(system.infos)} instances, {len(spec.connections)} connections")
+        return EXIT_OK
     observers = []
     if not args.quiet:
         observers.append(ProgressObserver(_progress, n_steps(spec.experiment), 2.0))
@@ -263,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_characteristic)
 
     p = sub.add_parser("run", help="co-simulate the bus (vehicle FMU + joint FMU) or a system file")
-    p.add_argument("--system", help="system TOML file (instead of the default bus system)")
+    p.add_argument("--system", help="system TOML or SSP file (instead of the default bus system)")
     p.add_argument("--joint", default="fmus/joint_A.fmu", help="joint FMU (any FMI 2.0 CS)")
     p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")
     p.add_argument("--joint-map", default="",
@@ -281,6 +293,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name .json)")
     p.add_argument("--plot", help="PNG of the main traces")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--export-ssp", metavar="FILE.ssp", help="also write the system as SSP 1.0")
+    p.add_argument("--dry-run", action="store_true", help="validate (and export) without running")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("paper-manoeuvres", help="co-simulate the paper's Figs. 17-19 cases")

@@ -144,6 +144,8 @@ class Execution:
 
     def _overrides(self, k: int) -> dict:
         out: dict = {}
+        if not self.manipulators:
+            return out
         for m, (inst, slot) in zip(self.manipulators, self._man_slots):
             value = m.value(k, self.t0, self.h)
             if value is not None:

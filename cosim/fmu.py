@@ -257,6 +257,39 @@ class Slave:
                                           (ctypes.c_double * n)())
         return arrays
 
+    def real_writer(self, refs):
+        """A fast ``write(values)`` for fixed value references (master hot path)."""
+        vrs, n, vtype, _ = self._refs(refs)
+        buf, func, fmu, err = vtype(), self._c_set, self._fmu, self._error
+
+        def write(values):
+            buf[:] = values
+            status = func(fmu.component, vrs, n, buf)
+            if status > 1:
+                raise err("fmi2SetReal", _STATUS.get(status, status))
+        return write
+
+    def stepper(self):
+        """A fast ``step(t, h) -> status name`` (master hot path); see :meth:`do_step`."""
+        func, fmu, do_step = self._c_step, self._fmu, self.do_step
+
+        def step(t, h):
+            status = func(fmu.component, t, h, 1)
+            return "ok" if status <= 1 else do_step(t, h)   # slow path reports errors
+        return step
+
+    def real_reader(self, refs):
+        """A fast ``read() -> list`` for fixed value references (master hot path)."""
+        vrs, n, _, out = self._refs(refs)
+        func, fmu, err = self._c_get, self._fmu, self._error
+
+        def read():
+            status = func(fmu.component, vrs, n, out)
+            if status > 1:
+                raise err("fmi2GetReal", _STATUS.get(status, status))
+            return out[:]
+        return read
+
     def set_real(self, refs, values) -> None:
         vrs, n, vtype, _ = self._refs(refs)
         status = self._c_set(self._fmu.component, vrs, n, vtype(*values))

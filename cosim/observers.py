@@ -29,10 +29,8 @@ class TimeSeriesRecorder:
     def sample(self, k: int, instances) -> None:
         if k % self.decimation and k != self.n_steps:
             return
-        row = self.values[self.n]
-        for j, (inst, kind, slot) in enumerate(self._cols):
-            src = instances[inst]
-            row[j] = src.out_values[slot] if kind == "out" else src.in_values[slot]
+        self.values[self.n] = [instances[i].out_values[slot] if kind == "out"
+                               else instances[i].in_values[slot] for i, kind, slot in self._cols]
         self.steps[self.n] = k
         self.n += 1
 

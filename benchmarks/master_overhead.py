@@ -1,0 +1,93 @@
+"""Master overhead: two tiny C FMUs (mass + spring-damper in a loop), 10 s at 1 ms.
+
+Run side by side in one process: our master (cosim.execution) and fmpy.ssp.simulate_ssp
+on the same system exported as SSP (and libcosimpy when installed). Prints µs/step of
+each; last line ``speedup_vs_simulate_ssp: <ratio>``. Needs a C compiler.
+"""
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+_MD = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{{{guid}}}" generationTool="buscosim benchmark">
+  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true"/>
+  <ModelVariables>
+{variables}
+  </ModelVariables>
+  <ModelStructure><Outputs>{outs}</Outputs><InitialUnknowns>{outs}</InitialUnknowns></ModelStructure>
+</fmiModelDescription>
+"""
+_VAR = ('    <ScalarVariable name="{n}" valueReference="{vr}" causality="{c}" variability="continuous"'
+        '{init}><Real{start}/></ScalarVariable>')
+MODELS = {"mass": ("MASS", [("F", "input"), ("x", "output"), ("v", "output")]),
+          "spring": ("SPRING", [("x", "input"), ("v", "input"), ("F", "output")])}
+
+
+def build(out: Path) -> dict:
+    import fmpy
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        sys.exit("master_overhead: needs a C compiler (gcc)")
+    paths = {}
+    for i, (name, (macro, vars_)) in enumerate(MODELS.items()):
+        root = out / name
+        (root / "binaries" / "linux64").mkdir(parents=True)
+        subprocess.run([cc, "-O2", "-shared", "-fPIC", f"-D{macro}",
+                        f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(HERE / "fmu_src" / "tiny.c"),
+                        "-o", str(root / "binaries" / "linux64" / f"{name}.so")], check=True)
+        lines = [_VAR.format(n=n, vr=vr, c=c, init=' initial="calculated"' if c == "output" else "",
+                             start="" if c == "output" else ' start="0"')
+                 for vr, (n, c) in enumerate(vars_)]
+        outs = "".join(f'<Unknown index="{j + 1}"/>' for j, (_, c) in enumerate(vars_) if c == "output")
+        guid = f"00000000-0000-0000-0000-00000000000{i}"
+        (root / "modelDescription.xml").write_text(_MD.format(name=name, guid=guid,
+                                                              variables="\n".join(lines), outs=outs))
+        fmu = out / f"{name}.fmu"
+        with zipfile.ZipFile(fmu, "w") as zf:
+            for p in root.rglob("*"):
+                if p.is_file():
+                    zf.write(p, p.relative_to(root).as_posix())
+        paths[name] = fmu
+    return paths
+
+
+def main():
+    from fmpy.ssp.simulation import simulate_ssp
+
+    from cosim.execution import Execution
+    from cosim.ssp import export_ssp
+    from cosim.system import Connection, Experiment, System, SystemSpec
+    with tempfile.TemporaryDirectory() as tmp:
+        fmus = build(Path(tmp))
+        spec = SystemSpec({"mass": (str(fmus["mass"]), {}), "spring": (str(fmus["spring"]), {})},
+                          (Connection("mass.x", "spring.x"), Connection("mass.v", "spring.v"),
+                           Connection("spring.F", "mass.F")),
+                          Experiment(0.0, 10.0, 1e-3, "jacobi"), record=("mass.x",))
+        system = System(spec)
+        ssp = export_ssp(system, Path(tmp) / "loop.ssp")
+        n = 10_000
+        ours = theirs = float("inf")
+        for _ in range(3):            # interleaved repeats, best of each (shared, noisy machine)
+            t = time.perf_counter()
+            res = Execution(system).run()
+            ours = min(ours, (time.perf_counter() - t) / n * 1e6)
+            t = time.perf_counter()
+            ref = simulate_ssp(str(ssp), stop_time=10.0, step_size=1e-3)
+            theirs = min(theirs, (time.perf_counter() - t) / len(ref) * 1e6)
+        print(f"our master:           {ours:7.2f} us/step ({res.steps_done} steps, status {res.status})")
+        print(f"fmpy simulate_ssp:    {theirs:7.2f} us/step ({len(ref)} steps: time accumulated)")
+        try:
+            import libcosimpy  # noqa: F401
+            print("libcosimpy: installed but not wired into this benchmark")
+        except ImportError:
+            print("libcosimpy: not installed (skipped)")
+        print(f"speedup_vs_simulate_ssp: {theirs / ours:.2f}")
+
+
+if __name__ == "__main__":
+    main()
