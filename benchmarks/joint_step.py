@@ -44,12 +44,15 @@ def fmu_us(path):
 
 
 def main(out_dir="fmus"):
+    from cosim.isolation import run_cases
     build_all(out_dir)
     worst = 0.0
+    names = shipped_designs() + ["linear"]
+    # each FMU in a fresh process, one at a time (PythonFMU binaries: once per process)
+    fmu_times = run_cases(fmu_us, [f"{out_dir}/joint_{n}.fmu" for n in names], jobs=1)
     print(f"{'design':8s} {'physics us/step':>16s} {'fmu us/step':>12s} {'fmu/physics':>12s}")
-    for name in shipped_designs() + ["linear"]:
+    for name, fmu in zip(names, fmu_times):
         phys = physics_us(name) if name != "linear" else float("nan")
-        fmu = fmu_us(f"{out_dir}/joint_{name}.fmu")
         worst = max(worst, fmu)
         print(f"{name:8s} {phys:16.1f} {fmu:12.1f} {fmu / phys:12.2f}")
     print(f"worst_us_per_step: {worst:.1f}")

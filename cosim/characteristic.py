@@ -50,27 +50,40 @@ def sweep(driver, rates_radps, theta_max_rad: float, step_s: float = 1e-3,
     return rows
 
 
-def ramps(driver, rates_radps, theta_max_rad: float, step_s: float = 1e-3,
+def _ramp_case(args) -> list[tuple]:
+    """One P1 ramp in a fresh process: from trim, θ = s t up to ±θ_max."""
+    from .jointdrive import JointDriver, parse_joint_map
+    fmu, joint_map, s, theta_max_rad, step_s, speed_mps, record_every = args
+    rows = []
+    with JointDriver(fmu, parse_joint_map(joint_map)) as drv:
+        drv.start(0.0, speed_mps)
+        theta, n = 0.0, int(round(theta_max_rad / abs(s) / step_s))
+        for k in range(n):
+            out = drv.step(theta, s, speed_mps, step_s)
+            theta += s * step_s
+            if k % record_every == 0 or k == n - 1:
+                rows.append((s, theta, out["torque_nm"]))
+    return rows
+
+
+def ramps(fmu, joint_map: str, rates_radps, theta_max_rad: float, step_s: float = 1e-3,
           speed_mps: float = 0.0, record_every: int = 10) -> list[tuple]:
-    """Protocol P1: from trim, θ = ±s t up to ±θ_max, for each rate (needs FMU get/set state).
+    """Protocol P1: from trim, θ = ±s t up to ±θ_max, each ramp in its own process.
 
     Shows the small-angle behaviour (slope k of mode 2, plateau of mode 1)
-    without the history of a large cycle.
+    without the history of a large cycle; every ramp starts from a fresh trim.
     """
+    from .isolation import run_cases
     rates = [float(r) for r in rates_radps]
     if not rates or min(rates) <= 0 or not 0 < theta_max_rad < math.pi / 2:
         raise ConfigError(f"need rates > 0 and 0 < theta_max < 90 deg, got s = {rates}")
+    cases = [(str(fmu), joint_map, sign * r, theta_max_rad, step_s, speed_mps, record_every)
+             for r in rates for sign in (1, -1)]
     rows = []
-    for rate in rates:
-        for s in (rate, -rate):
-            driver.start(0.0, speed_mps)
-            theta = 0.0
-            n = int(round(theta_max_rad / rate / step_s))
-            for k in range(n):
-                out = driver.step(theta, s, speed_mps, step_s)
-                theta += s * step_s
-                if k % record_every == 0 or k == n - 1:
-                    rows.append((s, theta, out["torque_nm"]))
+    for res in run_cases(_ramp_case, cases):
+        if isinstance(res, Exception):
+            raise res
+        rows.extend(res)
     return rows
 
 

@@ -47,11 +47,61 @@ def cmd_critical_speed(args) -> int:
     return EXIT_OK
 
 
+def _linearize_fmu(fmu, joint_map, load, speed_kmh, freqs, amps_deg, progress=None):
+    """Linearize a joint FMU at the load's critical-mode frequency; returns (Linearization, f_crit)."""
+    from .cases import build_case
+    from .jointdrive import JointDriver, parse_joint_map
+    from .linearize import critical_mode_frequency, linearize
+    f_crit = critical_mode_frequency(build_case(load, 0, 0), speed_kmh)
+    amps = [a * 3.141592653589793 / 180 for a in amps_deg] if amps_deg else None
+    with JointDriver(fmu, parse_joint_map(joint_map)) as drv:
+        for note in drv.notices:
+            print(f"note: {note}", file=sys.stderr)
+        lin = linearize(drv, speed_kmh / 3.6, freqs, amps, f_crit, progress)
+    return lin, f_crit
+
+
+def cmd_linearize(args) -> int:
+    from .linearize import DEFAULT_FREQS_HZ, plot
+    from .output import atomic_write_text
+    from .units import parse_quantity
+    speed = parse_quantity(args.speed_kmh, "km/h", "--speed-kmh")
+    freqs = _parse_floats(args.freq, "Hz", "--freq") if args.freq else DEFAULT_FREQS_HZ
+    amps = _parse_floats(args.amp_deg, "deg", "--amp-deg") if args.amp_deg else None
+    lin, f_crit = _linearize_fmu(args.fmu, args.joint_map, args.load, speed, freqs, amps,
+                                 lambda f, a: print(f"  {f:.3g} Hz, {a:.3g} rad", file=sys.stderr))
+    data = lin.as_json(str(args.fmu))
+    data.update(load=args.load, speed_kmh=speed, critical_mode_hz=f_crit)
+    atomic_write_text(args.json, json.dumps(data, indent=2) + "\n")
+    if args.plot:
+        plot(lin, args.plot, f"{args.fmu} ({args.load}, {speed:g} km/h)")
+    eq = lin.equivalent()
+    print(f"equivalent at {eq.frequency_hz:.3g} Hz: c = {eq.c_nms_per_rad:.5g} N m s/rad, "
+          f"k = {eq.k_nm_per_rad:.5g} N m/rad (trim settled: {lin.trim.settled}) -> {args.json}")
+    return EXIT_OK
+
+
 def cmd_map(args) -> int:
     from .cases import build_case, family
     from .maps import Family, MapGrid, compute, plot, write_csv
     from .units import parse_range
-    base = build_case(args.load, args.c, args.k, args.set)
+    c, k = args.c, args.k
+    if args.from_json or args.fmu:
+        if args.from_json:
+            try:
+                lin = json.loads(Path(args.from_json).read_text())
+                c, k = lin["c_nms_per_rad"], lin["k_nm_per_rad"]
+            except (OSError, ValueError, KeyError) as exc:
+                raise ConfigError(f"--from {args.from_json}: not a linearize JSON ({exc})") from None
+            args.source = f"c, k from {args.from_json} ({lin.get('source', '?')})"
+        else:
+            lin, _ = _linearize_fmu(args.fmu, args.joint_map, args.load, 40.0, (0.05, 0.5, 2.0),
+                                    [0.1])
+            eq = lin.equivalent()
+            c, k = eq.c_nms_per_rad, eq.k_nm_per_rad
+            args.source = f"c, k identified from {args.fmu} at {eq.frequency_hz:.3g} Hz, 40 km/h"
+        print(f"{args.source}: c = {float(c):.5g}, k = {float(k):.5g}", file=sys.stderr)
+    base = build_case(args.load, c, k, args.set)
     grid = MapGrid.from_ranges(parse_range(args.v0, "km/h", "--v0"),
                                parse_range(args.c3, "N/rad", "--c3"))
     families = [Family(*family(base, spec)) for spec in args.vary] or \
@@ -61,7 +111,7 @@ def cmd_map(args) -> int:
         write_csv(results, args.csv)
     if args.plot:
         title = f"load {args.load}, c = {base.c:g} N m s/rad, k = {base.k:g} N m/rad"
-        plot(results[0], args.plot, title + (f" ({args.source})" if args.source else ""))
+        plot(results[0], args.plot, title + (f"\n{args.source}" if args.source else ""))
     n = sum(len(th.v_kmh) for r in results for th in r.curves.values())
     print(f"{n} threshold points" + (f" -> {args.csv}" if args.csv else "")
           + (f", plot {args.plot}" if args.plot else ""))
@@ -142,13 +192,13 @@ def cmd_characteristic(args) -> int:
     theta_max = parse_quantity(args.theta_max_deg, "deg", "--theta-max-deg") * 3.141592653589793 / 180
     speed = parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6
     step = parse_quantity(args.step, "s", "--step")
-    with JointDriver(args.fmu, parse_joint_map(args.joint_map)) as drv:
-        for note in drv.notices:
-            print(f"note: {note}", file=sys.stderr)
-        if args.protocol == "ramp" and not drv.info.can_get_set_state:
-            raise ConfigError(f"{args.fmu}: --protocol ramp restarts from trim and needs FMU "
-                              "get/set state; use --protocol cycle")
-        rows = (ramps if args.protocol == "ramp" else sweep)(drv, rates, theta_max, step, speed)
+    if args.protocol == "ramp":
+        rows = ramps(args.fmu, args.joint_map, rates, theta_max, step, speed)
+    else:
+        with JointDriver(args.fmu, parse_joint_map(args.joint_map)) as drv:
+            for note in drv.notices:
+                print(f"note: {note}", file=sys.stderr)
+            rows = sweep(drv, rates, theta_max, step, speed)
     if args.csv:
         write_csv(rows, args.csv)
     if args.plot:
@@ -269,7 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--step", default="1e-3", help="communication step [s]")
     p.add_argument("--protocol", choices=("cycle", "ramp"), default="cycle",
                    help="cycle: settled +-theta_max triangle (history, relief); ramp: from trim "
-                        "up to +-theta_max (small-angle slope); default cycle")
+                        "up to +-theta_max, each ramp in a fresh process (small-angle slope); "
+                        "default cycle")
     p.add_argument("--csv", help="CSV s_radps,theta_rad,torque_nm")
     p.add_argument("--plot", help="PNG")
     p.set_defaults(func=cmd_characteristic)
@@ -323,7 +374,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="PNG of the (first) family")
     p.add_argument("--csv", help="thresholds CSV (family,value,c3_n_per_rad,v_crit_kmh,kind)")
     p.add_argument("--source", default="", help=argparse.SUPPRESS)
+    p.add_argument("--from", dest="from_json", help="take c, k from a `buscosim linearize` JSON")
+    p.add_argument("--fmu", help="linearize this joint FMU first and use its c, k")
+    p.add_argument("--joint-map", default="", help="variable map for --fmu")
     p.set_defaults(func=cmd_map)
+
+    p = sub.add_parser("linearize", help="equivalent c, k of a joint FMU (trim + identification)")
+    p.add_argument("--fmu", required=True, help="joint FMU")
+    p.add_argument("--joint-map", default="", help="rename variables (see run --joint-map)")
+    p.add_argument("--load", default="empty", help="load case (sets the critical-mode frequency)")
+    p.add_argument("--speed-kmh", default="40", help="speed [km/h]")
+    p.add_argument("--freq", default="", help="frequencies [Hz] (default 0.05..10 log-spaced)")
+    p.add_argument("--amp-deg", default="", help="amplitudes [deg] (default 0.1,0.5,1,2,5)")
+    p.add_argument("--json", required=True, help="output JSON (c, k, table, trim report)")
+    p.add_argument("--plot", help="Bode-like c(f), k(f) per amplitude (PNG)")
+    p.set_defaults(func=cmd_linearize)
 
     p = sub.add_parser("paper-figures", help="regenerate every panel of the paper's Figs. 5-15")
     p.add_argument("--out", default="out/paper-figures", help="output folder")

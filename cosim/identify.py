@@ -37,7 +37,11 @@ def default_step(frequency_hz: float, max_step_s: float = 1e-3) -> float:
 def identify(driver, frequency_hz: float, amplitude_rad: float | None = None,
              step_s: float | None = None, speed_mps: float = 0.0,
              settle_periods: float = 3, fit_periods: float = 2) -> Identification:
-    """Drive ``driver`` (a :class:`~cosim.jointdrive.JointDriver`) from trim and fit k, c."""
+    """Drive ``driver`` (a :class:`~cosim.jointdrive.JointDriver`) from trim and fit k, c.
+
+    A driver not started yet starts at trim; a started one continues from its current
+    state, which should be settled at θ = s = 0 (:func:`cosim.linearize.settle`).
+    """
     if not frequency_hz > 0:
         raise ConfigError(f"frequency {frequency_hz!r} Hz must be > 0")
     amp = default_amplitude(frequency_hz) if amplitude_rad is None else float(amplitude_rad)
@@ -47,10 +51,11 @@ def identify(driver, frequency_hz: float, amplitude_rad: float | None = None,
     w = 2 * math.pi * frequency_hz
     n_settle = int(round(settle_periods / frequency_hz / dt))
     n_total = n_settle + int(round(fit_periods / frequency_hz / dt))
-    driver.start(0.0, speed_mps)
+    if not driver.started:
+        driver.start(0.0, speed_mps)
     rows = []
     for k in range(n_total):
-        t = k * dt
+        t = k * dt       # phase time of the sinusoid, from the start of this experiment
         out = driver.step(amp * math.sin(w * t), amp * w * math.cos(w * t), speed_mps, dt)
         if k >= n_settle:
             te = (k + 1) * dt

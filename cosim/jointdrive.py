@@ -112,35 +112,33 @@ class JointDriver:
             raise SystemStructureError(f"{self.info.path.name}: unknown parameter(s) {unknown}; "
                                        f"variables: {', '.join(self.info.variables)}")
         self.slave = None
-        self._initial = None
         self.time = 0.0
         self._in = [self.ports[n] for n in REQUIRED_INPUTS + OPTIONAL_INPUTS if n in self.ports]
         self._out = [self.ports[n] for n in REQUIRED_OUTPUTS + OPTIONAL_OUTPUTS if n in self.ports]
 
     def start(self, theta_rad: float = 0.0, speed_mps: float = 0.0) -> dict:
-        """Initialize at ``theta_rad`` and ``speed_mps``; return the initial outputs.
+        """Instantiate and initialize at ``theta_rad`` and ``speed_mps``; return the outputs.
 
-        The first call instantiates the FMU; later calls with the same initial
-        inputs restore the state saved after the first initialization (FMU
-        get/set state), otherwise they instantiate anew.
+        A driver is started once: several experiments on one instance follow each other
+        (see :func:`cosim.linearize.settle`). FMU state save/restore is not used: it is
+        optional in FMI and unreliable in PythonFMU 0.7.0 binaries.
         """
-        key = (theta_rad, speed_mps)
-        if self.slave is not None and self._initial is not None and self._initial[0] == key:
-            self.slave.set_state(self._initial[1])
-        else:
-            self.close()
-            self.slave = Slave(self.info, "joint")
-            self.slave.setup(0.0)
-            for name, value in self.parameters.items():
-                start_value_setter(self.slave, self.info.variables[name], value)
-            self.slave.enter_initialization()
-            self._set(theta_rad, 0.0, speed_mps)
-            self.slave.exit_initialization()
-            if self.info.can_get_set_state:
-                self._initial = (key, self.slave.get_state())
+        self.close()
+        self.slave = Slave(self.info, "joint")
+        self.slave.setup(0.0)
+        for name, value in self.parameters.items():
+            start_value_setter(self.slave, self.info.variables[name], value)
+        self.slave.enter_initialization()
+        self._set(theta_rad, 0.0, speed_mps)
+        self.slave.exit_initialization()
         self.time = 0.0
         self._steps = 0
+        self._dt = None
         return self._get()
+
+    @property
+    def started(self) -> bool:
+        return self.slave is not None
 
     def _set(self, theta, s, speed):
         values = {"theta_rad": theta, "theta_dot_radps": s, "speed_mps": speed}
@@ -154,12 +152,14 @@ class JointDriver:
     def step(self, theta_rad: float, theta_dot_radps: float, speed_mps: float, dt: float) -> dict:
         """Set inputs at the current time, advance by ``dt``; return the outputs at its end."""
         self._set(theta_rad, theta_dot_radps, speed_mps)
-        status = self.slave.do_step(self.time, dt, rewind_possible=self._initial is not None)
+        status = self.slave.do_step(self.time, dt)
         if status != "ok":
             raise ModelError(f"{self.info.path.name}: doStep at t = {self.time:.6g} s returned "
                              f"{status}; FMU log: {' | '.join(self.slave.log[-3:])}")
+        if dt != self._dt:                 # time = t_base + k dt for each run of equal steps
+            self._t_base, self._steps, self._dt = self.time, 0, dt
         self._steps += 1
-        self.time = self._steps * dt
+        self.time = self._t_base + self._steps * dt
         out = self._get()
         if not all(math.isfinite(v) for v in out.values()):
             raise ModelError(f"{self.info.path.name}: non-finite output at t = {self.time:.6g} s: {out}")
@@ -167,9 +167,6 @@ class JointDriver:
 
     def close(self) -> None:
         if self.slave is not None:
-            if self._initial is not None:
-                self.slave.free_state(self._initial[1])
-                self._initial = None
             self.slave.close()
             self.slave = None
 

@@ -1,8 +1,8 @@
 """Shared fixtures: the FMUs are built once per test session into a temporary folder.
 
-PythonFMU 0.7.0 binaries can be instantiated only once per process (a second
-instance segfaults), so FMU drivers are cached per session and restarted from a
-saved state; co-simulations with several runs go through subprocesses.
+PythonFMU 0.7.0 binaries can be instantiated only once per process and corrupt the
+memory of the process that loads them, so every test that instantiates an FMU does
+it in a fresh process (the CLI in a subprocess, or cosim.isolation.run_cases).
 """
 import pytest
 
@@ -13,23 +13,6 @@ def fmu_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("fmus")
     build_all(out)
     return out
-
-
-@pytest.fixture(scope="session")
-def joint_driver(fmu_dir):
-    """Factory: ``joint_driver("A")`` → a session-wide JointDriver for joint_A.fmu."""
-    from cosim.jointdrive import JointDriver
-    cache = {}
-
-    def get(name, friction_off=True):
-        key = (name, friction_off)
-        if key not in cache:
-            params = {"friction_scale": 0.0} if friction_off and name != "linear" else {}
-            cache[key] = JointDriver(fmu_dir / f"joint_{name}.fmu", parameters=params)
-        return cache[key]
-    yield get
-    for drv in cache.values():
-        drv.close()
 
 
 _EXIT = {}

@@ -1,0 +1,34 @@
+"""Jobs that instantiate FMUs, run by the tests in fresh processes (cosim.isolation).
+
+PythonFMU 0.7.0 binaries corrupt the memory of the process that instantiates them
+(late segfaults in unrelated code), so the pytest process itself never does.
+"""
+import math
+
+
+def identify_design(args):
+    """(fmu, parameters, frequencies, speed) -> [(f, k, c, residual)]."""
+    from cosim.identify import identify
+    from cosim.jointdrive import JointDriver
+    from cosim.linearize import settle
+    fmu, params, freqs, speed = args
+    out = []
+    with JointDriver(fmu, parameters=params) as drv:
+        settle(drv, speed)
+        for f in freqs:
+            r = identify(drv, f, speed_mps=speed)
+            out.append((f, r.k_nm_per_rad, r.c_nms_per_rad, r.residual))
+            settle(drv, speed)
+    return out
+
+
+def nan_input(fmu):
+    """Feed NaN; return the error text (or 'no error')."""
+    from cosim.jointdrive import JointDriver
+    with JointDriver(fmu) as drv:
+        drv.start(0.0, 10.0)
+        try:
+            drv.step(math.nan, 0.0, 10.0, 1e-3)
+        except Exception as exc:      # the test checks type and text
+            return f"{type(exc).__name__}: {exc}"
+    return "no error"
