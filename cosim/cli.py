@@ -47,14 +47,16 @@ def cmd_critical_speed(args) -> int:
     return EXIT_OK
 
 
-def _linearize_fmu(fmu, joint_map, load, speed_kmh, freqs, amps_deg, progress=None):
+def _linearize_fmu(fmu, joint_map, load, speed_kmh, freqs, amps_deg, progress=None, params=()):
     """Linearize a joint FMU at the load's critical-mode frequency; returns (Linearization, f_crit)."""
-    from .cases import build_case
+    from .cases import build_case, parse_assignment
     from .jointdrive import JointDriver, parse_joint_map
     from .linearize import critical_mode_frequency, linearize
+    from .runner import parse_value
     f_crit = critical_mode_frequency(build_case(load, 0, 0), speed_kmh)
     amps = [a * 3.141592653589793 / 180 for a in amps_deg] if amps_deg else None
-    with JointDriver(fmu, parse_joint_map(joint_map)) as drv:
+    values = {n: parse_value(v) for n, v in (parse_assignment(p, "--param") for p in params)}
+    with JointDriver(fmu, parse_joint_map(joint_map), values) as drv:
         for note in drv.notices:
             print(f"note: {note}", file=sys.stderr)
         lin = linearize(drv, speed_kmh / 3.6, freqs, amps, f_crit, progress)
@@ -69,7 +71,8 @@ def cmd_linearize(args) -> int:
     freqs = _parse_floats(args.freq, "Hz", "--freq") if args.freq else DEFAULT_FREQS_HZ
     amps = _parse_floats(args.amp_deg, "deg", "--amp-deg") if args.amp_deg else None
     lin, f_crit = _linearize_fmu(args.fmu, args.joint_map, args.load, speed, freqs, amps,
-                                 lambda f, a: print(f"  {f:.3g} Hz, {a:.3g} rad", file=sys.stderr))
+                                 lambda f, a: print(f"  {f:.3g} Hz, {a:.3g} rad", file=sys.stderr),
+                                 args.param)
     data = lin.as_json(str(args.fmu))
     data.update(load=args.load, speed_kmh=speed, critical_mode_hz=f_crit)
     atomic_write_text(args.json, json.dumps(data, indent=2) + "\n")
@@ -294,6 +297,41 @@ def cmd_paper_manoeuvres(args) -> int:
     return EXIT_OK if all(r["status"] == "ok" for r in rows) else EXIT_MODEL
 
 
+def cmd_compare(args) -> int:
+    from .compare import Joint, run_compare
+    from .units import parse_quantity
+    maps = {}
+    for item in args.joint_map_for:
+        name, sep, mapping = item.partition("=")
+        if not sep:
+            raise ConfigError(f"--joint-map-for {item!r}: expected NAME=MAP (NAME = FMU file stem)")
+        maps[name.strip()] = mapping
+    joints = [Joint(Path(f).stem, str(f), maps.get(Path(f).stem, "")) for f in args.fmus]
+    unknown = set(maps) - {j.name for j in joints}
+    if unknown:
+        raise ConfigError(f"--joint-map-for names {sorted(unknown)} match no FMU; "
+                          f"names are {[j.name for j in joints]}")
+    for j in joints:
+        if not Path(j.fmu).is_file():
+            raise ConfigError(f"{j.fmu}: no such FMU")
+    loads = [x.strip() for x in args.loads.split(",") if x.strip()]
+    from vehicle_model.params import LOAD_CASES
+    bad = [x for x in loads if x not in LOAD_CASES]
+    if bad:
+        raise ConfigError(f"--loads: unknown {bad}; valid: {sorted(LOAD_CASES)}")
+    speeds = _parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")
+    stop = parse_quantity(args.stop_time, "s", "--stop-time")
+    n = len(joints) * (1 + len(loads) * len(speeds))
+    print(f"{n} cases on {args.jobs or os.cpu_count()} processes", file=sys.stderr)
+    rows = run_compare(joints, loads, speeds, args.vehicle, args.out, stop, args.jobs,
+                       progress=lambda d, t: print(f"\r  {d}/{t} cases", end="" if d < t else "\n",
+                                                   file=sys.stderr, flush=True))
+    failed = [r for r in rows if r.get("status") != "ok"]
+    print(f"summary {Path(args.out) / 'summary.csv'}, report {Path(args.out) / 'report.md'}"
+          + (f"; {len(failed)} failed case(s)" if failed else ""))
+    return EXIT_OK if not failed else EXIT_MODEL
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="buscosim", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"buscosim {__version__}")
@@ -354,6 +392,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=None, help="parallel processes (default: cores)")
     p.set_defaults(func=cmd_paper_manoeuvres)
 
+    p = sub.add_parser("compare", help="compare joint FMUs over loads and speeds (report)")
+    p.add_argument("fmus", nargs="+", help="joint FMUs")
+    p.add_argument("--joint-map-for", action="append", default=[], metavar="NAME=MAP",
+                   help="joint map for the FMU whose file stem is NAME; repeatable")
+    p.add_argument("--loads", default="empty,full,front_empty_trailer_full")
+    p.add_argument("--speeds-kmh", default="30,40,50,60,80")
+    p.add_argument("--vehicle", default="fmus/vehicle.fmu")
+    p.add_argument("--stop-time", default="30", help="co-simulated time per case [s]")
+    p.add_argument("--jobs", type=int, default=None, help="parallel processes (default: cores)")
+    p.add_argument("--out", default="out/compare")
+    p.set_defaults(func=cmd_compare)
+
     p = sub.add_parser("inspect", help="variables, causality and validation problems of an FMU")
     p.add_argument("fmu")
     p.set_defaults(func=cmd_inspect)
@@ -386,6 +436,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed-kmh", default="40", help="speed [km/h]")
     p.add_argument("--freq", default="", help="frequencies [Hz] (default 0.05..10 log-spaced)")
     p.add_argument("--amp-deg", default="", help="amplitudes [deg] (default 0.1,0.5,1,2,5)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="FMU parameter/start value, e.g. c=5e3; repeatable")
     p.add_argument("--json", required=True, help="output JSON (c, k, table, trim report)")
     p.add_argument("--plot", help="Bode-like c(f), k(f) per amplitude (PNG)")
     p.set_defaults(func=cmd_linearize)

@@ -1,0 +1,249 @@
+"""Comparison of joint FMUs (valve designs, suppliers) over loads and speeds.
+
+Per design × load: the equivalent (c, k) at the critical-mode frequency and the
+critical speed of the map with them. Per design × load × speed: a gust
+co-simulation with peak |θ|, verdict (growth rate or settling time), peak joint
+torque and dissipated energy. Every case runs in its own process, ``jobs`` at a
+time; a failing case is reported in the table and does not stop the others.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .isolation import run_cases
+from .output import atomic_write_text, ensure_dir
+
+GUST_AT_S = 5.0
+ID_SPEED_KMH = 40.0
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    fmu: str
+    joint_map: str = ""
+
+
+def _identify(args) -> dict:
+    """(joint, [(load, f_hz)]) -> {load: (c, k, f)} identified at 0.1° around trim."""
+    from .identify import identify
+    from .jointdrive import JointDriver, parse_joint_map
+    from .linearize import settle
+    joint, loads_f = args
+    out = {}
+    with JointDriver(joint.fmu, parse_joint_map(joint.joint_map)) as drv:
+        settle(drv, ID_SPEED_KMH / 3.6)
+        for load, f in loads_f:
+            r = identify(drv, f, math.radians(0.1), speed_mps=ID_SPEED_KMH / 3.6)
+            out[load] = (r.c_nms_per_rad, r.k_nm_per_rad, f)
+            settle(drv, ID_SPEED_KMH / 3.6)
+    return out
+
+
+def _gust(args) -> dict:
+    """Gust co-simulation of one joint × load × speed; returns metrics and writes the trace."""
+    from .execution import Execution
+    from .runner import RunOptions, default_system, spec_as_dict, write_results
+    from .system import System
+    from .verdict import verdict
+    joint, load, v_kmh, vehicle, stop_s, out_dir = args
+    opts = RunOptions(joint_fmu=joint.fmu, vehicle_fmu=vehicle, joint_map=joint.joint_map,
+                      load=load, speed_mps=v_kmh / 3.6, stop_s=stop_s, gust_at_s=GUST_AT_S)
+    spec, _ = default_system(opts)
+    system = System(spec)
+    res = Execution(system).run()
+    path = Path(out_dir) / f"{joint.name}_{load}_{v_kmh:g}.csv"
+    write_results(res, system, path, spec_as_dict(spec))
+    data = res.recorder.as_dict()
+    t, th = data["time_s"], data["vehicle.theta_rad"]
+    torque = next(v for k, v in data.items() if k.startswith("joint.") and k != "time_s")
+    energy = [v for k, v in data.items() if k.endswith("energy_dissipated_j")]
+    after = t >= GUST_AT_S
+    peak = float(np.max(np.abs(th[after]))) if after.any() else 0.0
+    v = verdict(t, th, GUST_AT_S + 3.0)
+    settle_s = None
+    if v.kind == "stable" and peak > 0:
+        above = np.nonzero(np.abs(th) > 0.05 * peak)[0]
+        if above.size and above[-1] < len(t) - 1:     # back within 5 % of the peak for good
+            settle_s = float(t[above[-1] + 1] - GUST_AT_S)
+    return {"status": res.status, "reason": res.reason, "peak_theta_deg": math.degrees(peak),
+            "verdict": v.kind, "growth_rate_per_s": v.growth_rate_per_s,
+            "frequency_hz": v.frequency_hz, "settling_time_s": settle_s,
+            "peak_torque_nm": float(np.max(np.abs(torque))),
+            "energy_j": float(energy[0][-1]) if energy else None, "csv": str(path),
+            "time_s": t[:: 10].tolist(), "theta_deg": np.degrees(th[:: 10]).tolist()}
+
+
+def run_compare(joints, loads, speeds_kmh, vehicle_fmu, out_dir, stop_s=30.0, jobs=None,
+                progress=None) -> list[dict]:
+    """Run everything; write summary.csv, overlays and report.md into ``out_dir``."""
+    from .cases import build_case
+    from .linearize import critical_mode_frequency
+    from .stability import critical_speed
+    out = ensure_dir(out_dir)
+    traces = ensure_dir(out / "traces")
+    f_crit = {load: critical_mode_frequency(build_case(load, 0, 0), ID_SPEED_KMH) for load in loads}
+    id_cases = [(j, [(load, f_crit[load]) for load in loads]) for j in joints]
+    gust_cases = [(j, load, float(v), vehicle_fmu, stop_s, str(traces))
+                  for j in joints for load in loads for v in speeds_kmh]
+    results = run_cases(_dispatch, [("id", c) for c in id_cases]
+                        + [("gust", c) for c in gust_cases], jobs, progress)
+    ids, gusts = results[:len(id_cases)], results[len(id_cases):]
+    rows = []
+    for j, ident in zip(joints, ids):
+        for load in loads:
+            row0 = {"design": j.name, "load": load}
+            if isinstance(ident, Exception):
+                row0.update(c_eq=None, k_eq=None, v_crit_kmh=None, kind="error", error=str(ident))
+            else:
+                c, k, f = ident[load]
+                cs = critical_speed(build_case(load, c, k))
+                row0.update(c_eq=c, k_eq=k, f_eq_hz=f, v_crit_kmh=cs.v_crit_kmh, kind=cs.kind)
+            for v in speeds_kmh:
+                g = gusts[gust_cases.index(next(gc for gc in gust_cases if gc[0] == j and
+                                                gc[1] == load and gc[2] == float(v)))]
+                row = dict(row0, speed_kmh=float(v))
+                if isinstance(g, Exception):
+                    row.update(status="error", error=str(g))
+                else:
+                    row.update({k2: g[k2] for k2 in ("status", "peak_theta_deg", "verdict",
+                                                     "growth_rate_per_s", "frequency_hz",
+                                                     "settling_time_s", "peak_torque_nm",
+                                                     "energy_j", "csv")})
+                    row["_trace"] = (g["time_s"], g["theta_deg"])
+                rows.append(row)
+    _write_summary(rows, out / "summary.csv")
+    figures = _overlays(rows, loads, speeds_kmh, out)
+    _report(rows, joints, loads, speeds_kmh, figures, out / "report.md")
+    return rows
+
+
+def _dispatch(item):
+    kind, case = item
+    return _identify(case) if kind == "id" else _gust(case)
+
+
+COLUMNS = ("design", "load", "speed_kmh", "c_eq", "k_eq", "f_eq_hz", "v_crit_kmh", "kind",
+           "status", "verdict", "peak_theta_deg", "growth_rate_per_s", "frequency_hz",
+           "settling_time_s", "peak_torque_nm", "energy_j", "error", "csv")
+
+
+def _write_summary(rows, path) -> None:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, COLUMNS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in COLUMNS})
+    atomic_write_text(path, buf.getvalue())
+
+
+def _overlays(rows, loads, speeds, out: Path) -> dict:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .output import atomic_path
+    figures = {}
+    for load in loads:
+        fig, axes = plt.subplots(len(speeds), 1, figsize=(9, 2.2 * len(speeds)), sharex=True,
+                                 dpi=90, squeeze=False)
+        for ax, v in zip(axes[:, 0], speeds):
+            for r in rows:
+                if r["load"] == load and r["speed_kmh"] == float(v) and "_trace" in r:
+                    ax.plot(*r["_trace"], lw=1, label=r["design"])
+            ax.set_ylabel(f"θ [deg]\n{v:g} km/h", fontsize=8)
+            ax.grid(alpha=0.3)
+        axes[0, 0].legend(fontsize=7, ncol=6)
+        axes[0, 0].set_title(f"gust response, load {load}", fontsize=10)
+        axes[-1, 0].set_xlabel("time [s]")
+        fig.tight_layout()
+        name = f"overlay_{load}.png"
+        with atomic_path(out / name) as tmp:
+            fig.savefig(tmp, format="png")
+        plt.close(fig)
+        figures[load] = name
+        lines = ["time_s," + ",".join(f"{r['design']}@{r['speed_kmh']:g}kmh.theta_deg"
+                                      for r in rows if r["load"] == load and "_trace" in r)]
+        series = [r["_trace"] for r in rows if r["load"] == load and "_trace" in r]
+        if series:
+            for i, t in enumerate(series[0][0]):
+                lines.append(f"{t:.6g}," + ",".join(f"{s[1][i]:.8g}" if i < len(s[1]) else ""
+                                                    for s in series))
+        atomic_write_text(out / f"overlay_{load}.csv", "\n".join(lines) + "\n")
+    return figures
+
+
+def _cell(rows, design, load, v) -> str:
+    r = next((r for r in rows if r["design"] == design and r["load"] == load
+              and r["speed_kmh"] == float(v)), None)
+    if r is None:
+        return "—"
+    if r.get("status") != "ok":
+        return f"failed ({r.get('error') or r.get('status')})"
+    if r["verdict"] == "stable":
+        return "stable, " + (f"settles (5 %) in {r['settling_time_s']:.1f} s"
+                             if r["settling_time_s"] is not None else
+                             f"decays, σ = {r['growth_rate_per_s']:+.3f} 1/s")
+    return f"**unstable** ({r['verdict']}, σ = {r['growth_rate_per_s']:+.3f} 1/s)"
+
+
+def _coupled_section(joints, loads, speeds) -> list[str]:
+    """Coupled vs (c, k)-reduced least-stable eigenvalue for designs that are ours."""
+    from joint_model import shipped_designs
+    from vehicle_model.params import load_case
+
+    from .coupled import compare
+    ours = [(j, j.name.removeprefix("joint_")) for j in joints
+            if j.name.removeprefix("joint_") in shipped_designs()]
+    if not ours:
+        return []
+    lines = ["## Coupled linearization vs the (c, k) reduction", "",
+             "Vehicle and the joint's internal states linearized together (our designs' Python "
+             "models, seal friction off) against the 4-state model with c, k from the closed-form "
+             "K(jω) at the critical-mode frequency. Least-stable eigenvalues [1/s]:", "",
+             "| design | load | speed | coupled | reduced | Δσ |", "|---|---|---|---|---|---|"]
+    for j, design in ours:
+        for load in loads:
+            for v in speeds:
+                r = compare(design, load_case(load), float(v))
+                lc, lr = r.lead_coupled, r.lead_reduced
+                lines.append(f"| {j.name} | {load} | {v:g} km/h | {lc.real:+.4f} {lc.imag:+.3f}j | "
+                             f"{lr.real:+.4f} {lr.imag:+.3f}j | {lc.real - lr.real:+.1e} |")
+    lines += ["", "A small Δσ means the reduction to c, k is adequate for stability; the coupled "
+              "model also has slow joint modes (gas leakage, bleeds) that the reduction lacks.", ""]
+    return lines
+
+
+def _report(rows, joints, loads, speeds, figures, path) -> None:
+    lines = ["# Joint comparison", "",
+             f"Gust 1000 N on the trailer for 0.2 s at {GUST_AT_S:g} s; verdicts from θ(t) after "
+             f"{GUST_AT_S + 3:g} s (growth rate σ of the dominant mode). Equivalent c, k identified "
+             f"through the FMU at {ID_SPEED_KMH:g} km/h, 0.1°, at the frequency of each load's "
+             "critical mode; V_crit from the linear model with them (speed-scheduled designs "
+             "change c with speed: there the co-simulations are the reference).", ""]
+    key_speeds = [v for v in (40, 60, 80) if float(v) in [float(s) for s in speeds]] or list(speeds)
+    for j in joints:
+        lines += [f"## {j.name}", "", "| load | c_eq [N m s/rad] | k_eq [N m/rad] | V_crit (map) | "
+                  + " | ".join(f"{v:g} km/h" for v in key_speeds) + " |",
+                  "|---|---|---|---|" + "---|" * len(key_speeds)]
+        for load in loads:
+            r = next(r for r in rows if r["design"] == j.name and r["load"] == load)
+            ceq = "—" if r.get("c_eq") is None else f"{r['c_eq']:.4g}"
+            keq = "—" if r.get("k_eq") is None else f"{r['k_eq']:.4g}"
+            vc = ("stable to 300 km/h" if r.get("kind") == "none" else
+                  "—" if r.get("v_crit_kmh") is None else f"{r['v_crit_kmh']:.1f} km/h ({r['kind']})")
+            lines.append(f"| {load} | {ceq} | {keq} | {vc} | "
+                         + " | ".join(_cell(rows, j.name, load, v) for v in key_speeds) + " |")
+        lines.append("")
+    lines += _coupled_section(joints, loads, key_speeds)
+    lines += ["## Gust responses", ""]
+    for load, fig in figures.items():
+        lines += [f"### {load}", "", f"![{load}]({fig})", ""]
+    lines += ["All numbers: `summary.csv`; traces: `traces/`; overlays: `overlay_<load>.csv`.", ""]
+    atomic_write_text(path, "\n".join(lines))

@@ -1,0 +1,76 @@
+"""Linearization of joint FMUs (CLI), maps from it, coupled linearization, comparison report."""
+import csv
+import json
+
+import pytest
+
+from cosim.coupled import compare
+from vehicle_model import load_case
+
+from .util import KV_MAP, build_c_fmu, cli
+
+
+@pytest.fixture(scope="module")
+def kv_fmu(tmp_path_factory):
+    return build_c_fmu(tmp_path_factory.mktemp("kv"))
+
+
+def test_third_party_fmu_linearizes_through_joint_map(kv_fmu, tmp_path):
+    out = tmp_path / "lin.json"
+    r = cli("linearize", "--fmu", kv_fmu, "--joint-map", KV_MAP, "--param", "c=5e3", "--param",
+            "k=2e4", "--freq", "0.2,0.5", "--amp-deg", "0.1", "--json", out)
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    # a plain zero-order-hold FMU: k is off by c ω² h (0.25 % at 0.5 Hz, 1 ms)
+    for row in data["table"]:
+        assert row["k"] == pytest.approx(2e4, rel=5e-3)
+        assert row["c"] == pytest.approx(5e3, rel=5e-3)
+    bad = cli("linearize", "--fmu", kv_fmu, "--joint-map", KV_MAP, "--param", "nope=1",
+              "--json", out)
+    assert bad.returncode == 2 and "unknown parameter" in bad.stderr
+
+
+def test_linearize_json_and_map_from_it(fmu_dir, tmp_path):
+    out = tmp_path / "lin.json"
+    r = cli("linearize", "--fmu", fmu_dir / "joint_B.fmu", "--freq", "0.2,2", "--amp-deg", "0.1,1",
+            "--json", out, "--plot", tmp_path / "lin.png")
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert {"c_nms_per_rad", "k_nm_per_rad", "frequency_hz", "amplitude_rad", "table", "trim"} <= set(data)
+    assert data["trim"]["settled"]
+    # B's static stiffness 3.1e4 N m/rad (spec §7); friction adds damping at 0.1°
+    assert data["k_nm_per_rad"] == pytest.approx(3.11e4, rel=0.02)
+    assert len(data["table"]) >= 3
+    m = cli("map", "--from", out, "--v0", "0:150:151", "--c3", "50e3:300e3:26", "--csv",
+            tmp_path / "m.csv", "--plot", tmp_path / "m.png")
+    assert m.returncode == 0, m.stderr
+    assert "from" in m.stderr and (tmp_path / "m.png").exists()
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    assert cli("map", "--from", bad).returncode == 2
+
+
+@pytest.mark.parametrize("design", ["A", "B", "D"])
+def test_coupled_linearization_close_to_reduction_for_the_critical_mode(design):
+    r = compare(design, load_case("empty"), 60.0)
+    # the (c, k) reduction at the critical-mode frequency keeps the growth rate of the
+    # critical mode (within 1e-3 1/s; D's oil-compliance Maxwell corner is farthest)
+    assert abs(r.lead_coupled.real - r.lead_reduced.real) < 1e-3
+    assert abs(r.lead_coupled.imag - r.lead_reduced.imag) < 1e-2
+
+
+@pytest.mark.slow
+def test_compare_report(fmu_dir, tmp_path):
+    r = cli("compare", fmu_dir / "joint_A.fmu", fmu_dir / "joint_linear.fmu", "--vehicle",
+            fmu_dir / "vehicle.fmu", "--loads", "empty,full", "--speeds-kmh", "40,80",
+            "--stop-time", "20", "--out", tmp_path, "--jobs", "2")
+    assert r.returncode == 0, r.stderr + r.stdout
+    rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
+    assert len(rows) == 2 * 2 * 2
+    assert {row["verdict"] for row in rows} <= {"stable", "oscillatory", "divergent"}
+    report = (tmp_path / "report.md").read_text()
+    assert "## joint_A" in report and "overlay_empty.png" in report
+    assert "Coupled linearization" in report
+    assert (tmp_path / "overlay_full.png").exists()
+    bad = cli("compare", fmu_dir / "joint_A.fmu", "--loads", "heavy", "--out", tmp_path / "x")
+    assert bad.returncode == 2 and "unknown" in bad.stderr
