@@ -306,10 +306,19 @@ def cmd_compare(args) -> int:
         if not sep:
             raise ConfigError(f"--joint-map-for {item!r}: expected NAME=MAP (NAME = FMU file stem)")
         maps[name.strip()] = mapping
-    joints = [Joint(Path(f).stem, str(f), maps.get(Path(f).stem, "")) for f in args.fmus]
-    unknown = set(maps) - {j.name for j in joints}
+    from .runner import parse_value
+    params: dict = {}
+    for item in args.param_for:
+        ref, sep, value = item.partition("=")
+        name, dot, var = ref.partition(".")
+        if not sep or not dot:
+            raise ConfigError(f"--param-for {item!r}: expected NAME.PARAMETER=VALUE")
+        params.setdefault(name.strip(), []).append((var.strip(), parse_value(value.strip())))
+    joints = [Joint(Path(f).stem, str(f), maps.get(Path(f).stem, ""),
+                    tuple(params.get(Path(f).stem, ()))) for f in args.fmus]
+    unknown = (set(maps) | set(params)) - {j.name for j in joints}
     if unknown:
-        raise ConfigError(f"--joint-map-for names {sorted(unknown)} match no FMU; "
+        raise ConfigError(f"--joint-map-for/--param-for names {sorted(unknown)} match no FMU; "
                           f"names are {[j.name for j in joints]}")
     for j in joints:
         if not Path(j.fmu).is_file():
@@ -396,6 +405,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("fmus", nargs="+", help="joint FMUs")
     p.add_argument("--joint-map-for", action="append", default=[], metavar="NAME=MAP",
                    help="joint map for the FMU whose file stem is NAME; repeatable")
+    p.add_argument("--param-for", action="append", default=[], metavar="NAME.PARAM=VALUE",
+                   help="FMU parameter for one of them, e.g. joint_linear.c_nms_per_rad=1e4")
     p.add_argument("--loads", default="empty,full,front_empty_trailer_full")
     p.add_argument("--speeds-kmh", default="30,40,50,60,80")
     p.add_argument("--vehicle", default="fmus/vehicle.fmu")

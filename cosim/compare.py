@@ -25,9 +25,12 @@ ID_SPEED_KMH = 40.0
 
 @dataclass(frozen=True)
 class Joint:
+    """A joint FMU to compare: name (file stem), path, joint map and parameters."""
+
     name: str
     fmu: str
     joint_map: str = ""
+    params: tuple = ()            # ((name, value), ...) FMU parameters/start values
 
 
 def _identify(args) -> dict:
@@ -37,7 +40,7 @@ def _identify(args) -> dict:
     from .linearize import settle
     joint, loads_f = args
     out = {}
-    with JointDriver(joint.fmu, parse_joint_map(joint.joint_map)) as drv:
+    with JointDriver(joint.fmu, parse_joint_map(joint.joint_map), dict(joint.params)) as drv:
         settle(drv, ID_SPEED_KMH / 3.6)
         for load, f in loads_f:
             r = identify(drv, f, math.radians(0.1), speed_mps=ID_SPEED_KMH / 3.6)
@@ -54,7 +57,8 @@ def _gust(args) -> dict:
     from .verdict import verdict
     joint, load, v_kmh, vehicle, stop_s, out_dir = args
     opts = RunOptions(joint_fmu=joint.fmu, vehicle_fmu=vehicle, joint_map=joint.joint_map,
-                      load=load, speed_mps=v_kmh / 3.6, stop_s=stop_s, gust_at_s=GUST_AT_S)
+                      load=load, speed_mps=v_kmh / 3.6, stop_s=stop_s, gust_at_s=GUST_AT_S,
+                      params=tuple(f"joint.{n}={v}" for n, v in joint.params))
     spec, _ = default_system(opts)
     system = System(spec)
     res = Execution(system).run()

@@ -135,3 +135,32 @@ def test_decimation_keeps_first_and_last():
     res, _ = _run(Experiment(0, 0.01, 1e-3, decimation=3), {"src": counter_model, "sink": sink_model},
                   [Connection("src.y", "sink.u")])
     np.testing.assert_allclose(res.recorder.time_s, [0, 0.003, 0.006, 0.009, 0.01], atol=1e-15)
+
+
+def test_steering_events_and_set_value():
+    from cosim.manipulators import SetValue, SteerSine, SteerStep, from_event, lane_change
+    from cosim.system import Event
+    h = 1e-2
+    step = SteerStep("v.steer_rad", start_s=0.5, amplitude_rad=0.02)
+    assert [step.value(k, 0.0, h) for k in (49, 50, 51)] == [0.0, 0.02, 0.02]
+    sine = SteerSine("v.steer_rad", start_s=1.0, amplitude_rad=0.01, frequency_hz=1.0, cycles=1)
+    # value at the step midpoint: quarter period after the start gives the amplitude
+    assert sine.value(int(1.245 / h), 0.0, h) == pytest.approx(0.01, rel=1e-3)
+    assert sine.value(int(2.5 / h), 0.0, h) == 0.0 and sine.value(50, 0.0, h) == 0.0
+    lc = lane_change(amplitude_rad=0.02, duration_s=4.0)
+    assert lc.frequency_hz == 0.25 and lc.cycles == 1.0
+    sv = SetValue("j.u", time_s=0.3, set_to=5.0)
+    assert sv.value(29, 0.0, h) is None and sv.value(30, 0.0, h) == 5.0
+    assert isinstance(from_event(Event("steer_step", {"amplitude_rad": 0.1})), SteerStep)
+    with pytest.raises(ConfigError, match="event type"):
+        from_event(Event("earthquake", {}))
+    with pytest.raises(ConfigError, match="steer_sine"):
+        from_event(Event("steer_sine", {"nonsense": 1}))
+
+
+def test_event_on_output_is_refused():
+    spec = SystemSpec({"src": ("s", {}), "sink": ("k", {})}, (), Experiment(0, 0.01, 1e-3))
+    system = System(spec, infos={"src": SRC, "sink": SINK})
+    from cosim.manipulators import SetValue
+    with pytest.raises(ConfigError, match="events can drive inputs"):
+        Execution(system, [SetValue("src.y", 0.0, 1.0)], slave_factory=lambda i, n: None)
