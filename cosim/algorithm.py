@@ -115,7 +115,8 @@ class FixedStepAlgorithm:
 
     @staticmethod
     def _fail(inst: Instance, status: str, t: float, h: float):
-        log = " | ".join(inst.slave.log[-3:]) if getattr(inst.slave, "log", None) else ""
+        tail = getattr(inst.slave, "log_tail", None)
+        log = tail() if tail else " | ".join(getattr(inst.slave, "log", [])[-3:])
         raise ModelError(f"{inst.name}: doStep(t = {t:.6g} s, h = {h:.3g} s) returned "
                          f"{status}" + (f"; FMU log: {log}" if log else ""))
 

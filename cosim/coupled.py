@@ -73,5 +73,8 @@ def compare(design: str, p: VehicleParams, v_kmh: float) -> CoupledResult:
         red = eigenvalues(MapCase(p, c, k), v_kmh)
         osc = [e for e in red if abs(e.imag) > 1e-9]
         f_hz = abs(max(osc, key=lambda e: e.real).imag) / (2 * math.pi) if osc else f_hz
-    match = complex(min(ev, key=lambda e: abs(e - red[0])))
+    # structural zeros (conserved oil volume of closed chambers, the bleeds' integrators)
+    # are not modes of the bus: never match them
+    modes = [e for e in ev if abs(e) > 1e-8] or list(ev)
+    match = complex(min(modes, key=lambda e: abs(e - red[0])))
     return CoupledResult(design, v_kmh, match, complex(red[0]), complex(ev[0]), c, k, f_hz)

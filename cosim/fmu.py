@@ -221,7 +221,9 @@ class Slave:
         cb.logger = self._logger
         cb.allocateMemory, cb.freeMemory = defaultCallbacks.allocateMemory, defaultCallbacks.freeMemory
         self._callbacks = cb
-        self._call("instantiate", callbacks=cb, loggingOn=False)
+        # logging on: PythonFMU binaries drop even error messages without it, and an
+        # error's reason is what the user needs
+        self._call("instantiate", callbacks=cb, loggingOn=True)
         self._instantiated = True
         # hot path: the raw ctypes functions (argtypes set by fmpy) and cached arrays
         dll = self._fmu.dll
@@ -229,9 +231,19 @@ class Slave:
         self._arrays: dict = {}
 
     def _error(self, what: str, exc) -> ModelError:
-        tail = " | ".join(self.log[-5:])
+        tail = self.log_tail(5)
         return ModelError(f"{self.name} ({self.info.path.name}): {what} failed: {exc}"
                           + (f"; FMU log: {tail}" if tail else ""))
+
+    def log_tail(self, n: int = 3) -> str:
+        """The last ``n`` distinct FMU log messages, oldest first, joined by `` | ``."""
+        tail: list[str] = []
+        for msg in reversed(self.log):
+            if msg not in tail:
+                tail.insert(0, msg)
+                if len(tail) == n:
+                    break
+        return " | ".join(tail)
 
     def _call(self, method: str, *args, **kwargs):
         try:
@@ -332,7 +344,9 @@ class Slave:
         self._call("setFMUState", state)
 
     def free_state(self, state) -> None:
-        self._call("freeFMUState", state)
+        # PythonFMU 0.7.0 over-releases the state object in fmi2FreeFMUstate (crash later)
+        if not self.info.generation_tool.startswith("PythonFMU"):
+            self._call("freeFMUState", state)
 
     def close(self) -> None:
         """Terminate and free the instance (errors while closing are logged, not raised)."""

@@ -120,8 +120,8 @@ class JointDriver:
         """Instantiate and initialize at ``theta_rad`` and ``speed_mps``; return the outputs.
 
         A driver is started once: several experiments on one instance follow each other
-        (see :func:`cosim.linearize.settle`). FMU state save/restore is not used: it is
-        optional in FMI and unreliable in PythonFMU 0.7.0 binaries.
+        (see :func:`cosim.linearize.settle`); where the FMU can get and set its state,
+        :meth:`save_trim` / :meth:`restore_trim` return it to trim exactly.
         """
         self.close()
         self.slave = Slave(self.info, "joint")
@@ -135,6 +135,32 @@ class JointDriver:
         self._steps = 0
         self._dt = None
         return self._get()
+
+    @property
+    def can_save_state(self) -> bool:
+        """True if the FMU declares ``canGetAndSetFMUstate``."""
+        return bool(self.info.can_get_set_state)
+
+    def save_trim(self) -> bool:
+        """Save the current FMU state as the trim (if supported); return whether it was saved.
+
+        The saved state is kept for the driver's life and not freed: PythonFMU 0.7.0
+        binaries over-release it in ``fmi2FreeFMUstate`` and crash the process.
+        """
+        self._trim = None
+        if self.can_save_state:
+            self._trim = (self.slave.get_state(), self.time)
+        return self._trim is not None
+
+    @property
+    def has_trim(self) -> bool:
+        return getattr(self, "_trim", None) is not None
+
+    def restore_trim(self) -> None:
+        """Set the FMU back to the state saved by :meth:`save_trim` (time included)."""
+        state, time_s = self._trim
+        self.slave.set_state(state)
+        self.time, self._dt = time_s, None
 
     @property
     def started(self) -> bool:
@@ -155,7 +181,7 @@ class JointDriver:
         status = self.slave.do_step(self.time, dt)
         if status != "ok":
             raise ModelError(f"{self.info.path.name}: doStep at t = {self.time:.6g} s returned "
-                             f"{status}; FMU log: {' | '.join(self.slave.log[-3:])}")
+                             f"{status}; FMU log: {self.slave.log_tail()}")
         if dt != self._dt:                 # time = t_base + k dt for each run of equal steps
             self._t_base, self._steps, self._dt = self.time, 0, dt
         self._steps += 1

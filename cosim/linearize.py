@@ -5,8 +5,9 @@
    joint's internal states (pressures, accumulators, valve state) settled at
    θ = s = 0 and the vehicle speed. The joint FMU is run there until every
    output changes by less than a tolerance per second. The experiments then run
-   one after the other on the same instance, each followed by a return to trim
-   (θ = s = 0 held until settled again), so no FMU state save/restore is needed.
+   one after the other on the same instance, each starting from trim: where the
+   FMU can get and set its state, the trim state is saved and restored exactly;
+   otherwise θ = s = 0 is held until the joint has settled again.
 2. **Identification** (:mod:`cosim.identify`): θ = θ_a sin 2πft from trim, fit of
    M = k θ + c s + M0 after ≥ 3 periods → k(f, θ_a), c(f, θ_a) and the residual.
 3. **Equivalent (c, k)**: the table entry at the frequency of the vehicle's
@@ -57,6 +58,14 @@ def settle(driver, speed_mps: float, step_s: float = 1e-3, tol_per_s: float = 1e
     return TrimReport(settled, t, rates, dict(out))
 
 
+def back_to_trim(driver, speed_mps: float, step_s: float = 1e-3) -> TrimReport | None:
+    """Return to trim: restore the saved trim state, or re-settle; the re-settle report."""
+    if driver.has_trim:
+        driver.restore_trim()
+        return None
+    return settle(driver, speed_mps, step_s)
+
+
 def critical_mode_frequency(case: MapCase, v_kmh: float) -> float:
     """Frequency [Hz] of the least-stable oscillatory mode of the linear model (c, k of ``case``)."""
     ev = [e for e in eigenvalues(case, v_kmh) if abs(e.imag) > 1e-9]
@@ -82,6 +91,7 @@ class Linearization:
         return {"source": source, "c_nms_per_rad": eq.c_nms_per_rad, "k_nm_per_rad": eq.k_nm_per_rad,
                 "frequency_hz": eq.frequency_hz, "amplitude_rad": eq.amplitude_rad,
                 "trim": {"settled": self.trim.settled, "time_s": self.trim.time_s,
+                         "restored_from_saved_state": self.static.get("from_saved_state", False),
                          "max_rate": self.trim.max_rate, "outputs": self.trim.outputs,
                          "longest_resettle_s": self.trim.resettle_s},
                 "static": self.static,
@@ -93,20 +103,22 @@ def static_derivatives(driver, speed_mps: float, step_s: float = 1e-3,
                        d_theta: float = 1e-5, d_rate: float = 1e-4) -> dict:
     """Central differences of the torque over one step from trim.
 
-    Each perturbed step starts from trim (re-settled in between). This is the
-    response within one communication step: for a hydraulic joint the
-    instantaneous (oil-spring) behaviour, not the low-frequency k and c.
+    Each perturbed step starts from trim (the saved trim state where the FMU
+    supports state get/set, else re-settled). This is the response within one
+    communication step: for a hydraulic joint the instantaneous (oil-spring)
+    behaviour, not the low-frequency k and c.
     """
     out = {}
     for name, (th, s), delta in (("dM_dtheta_nm_per_rad", (d_theta, 0.0), d_theta),
                                  ("dM_ds_nms_per_rad", (0.0, d_rate), d_rate)):
         m = []
         for sign in (1, -1):
-            settle(driver, speed_mps, step_s)
+            back_to_trim(driver, speed_mps, step_s)
             m.append(driver.step(sign * th, sign * s, speed_mps, step_s)["torque_nm"])
         out[name] = (m[0] - m[1]) / (2 * delta)
     out["step_s"] = step_s
-    settle(driver, speed_mps, step_s)
+    out["from_saved_state"] = driver.has_trim
+    back_to_trim(driver, speed_mps, step_s)
     return out
 
 
@@ -115,6 +127,7 @@ def linearize(driver, speed_mps: float, freqs_hz=DEFAULT_FREQS_HZ, amps_rad=None
     """Trim, identify over ``freqs_hz`` × ``amps_rad`` and pick the equivalent (c, k)."""
     amps = sorted(amps_rad or [math.radians(a) for a in DEFAULT_AMPS_DEG])
     trim = settle(driver, speed_mps)
+    driver.save_trim()
     lin = Linearization(trim)
     freqs = sorted(set(float(f) for f in freqs_hz) | ({f_equivalent_hz} if f_equivalent_hz else set()))
     for a in amps:
@@ -122,10 +135,11 @@ def linearize(driver, speed_mps: float, freqs_hz=DEFAULT_FREQS_HZ, amps_rad=None
             if a != amps[0] and f not in (freqs[0], f_equivalent_hz, freqs[-1]) and len(freqs) > 3:
                 continue      # amplitude sweep at a few frequencies only (cost)
             lin.table.append(identify(driver, f, a, speed_mps=speed_mps))
-            back = settle(driver, speed_mps, default_step(f))
-            lin.trim = TrimReport(lin.trim.settled and back.settled, lin.trim.time_s,
-                                  lin.trim.max_rate, lin.trim.outputs,
-                                  max(lin.trim.resettle_s, back.time_s))
+            back = back_to_trim(driver, speed_mps, default_step(f))
+            if back is not None:
+                lin.trim = TrimReport(lin.trim.settled and back.settled, lin.trim.time_s,
+                                      lin.trim.max_rate, lin.trim.outputs,
+                                      max(lin.trim.resettle_s, back.time_s))
             if progress:
                 progress(f, a)
     lin.frequency_hz = f_equivalent_hz or freqs[len(freqs) // 2]

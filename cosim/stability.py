@@ -207,3 +207,40 @@ def classify_by_eigenvalues(case: MapCase, v_kmh: float, c3_n_per_rad: float) ->
         return STABLE
     n_real_unstable = np.sum((np.abs(ev.imag) < 1e-9 * (1 + np.abs(ev))) & (ev.real > 0))
     return DIVERGENCE if n_real_unstable % 2 == 1 else HOPF
+
+
+def critical_speed_scheduled(params, speeds_kmh, c_values, k_values, v_max_kmh: float = 300.0,
+                             dv_kmh: float = 0.05) -> CriticalSpeed:
+    """Critical speed of a joint whose c, k depend on the speed (speed-scheduled valves).
+
+    Parameters
+    ----------
+    params : VehicleParams
+    speeds_kmh, c_values, k_values : sequences
+        c(V) [N m s/rad] and k(V) [N m/rad] identified at the speeds V [km/h]; between
+        them interpolated linearly, outside them held constant.
+
+    The stability at V is that of the linear model with c(V), k(V); the first
+    unstable speed of a ``dv_kmh`` scan is refined by bisection on the real part
+    of the least-stable eigenvalue.
+    """
+    order = np.argsort(np.asarray(speeds_kmh, dtype=float))
+    sv = np.asarray(speeds_kmh, dtype=float)[order]
+    cv, kv = np.asarray(c_values, float)[order], np.asarray(k_values, float)[order]
+
+    def lead(v):
+        case = MapCase(params, float(np.interp(v, sv, cv)), float(np.interp(v, sv, kv)))
+        return eigenvalues(case, v)
+
+    grid = np.arange(1.0, v_max_kmh + dv_kmh / 2, dv_kmh)
+    unstable = next((i for i, v in enumerate(grid) if lead(v)[0].real > 0), None)
+    if unstable is None:
+        return CriticalSpeed(None, "none", None, np.array([]))
+    lo, hi = (grid[unstable - 1], grid[unstable]) if unstable else (grid[0], grid[0])
+    while hi - lo > 1e-4:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if lead(mid)[0].real <= 0 else (lo, mid)
+    ev = lead(hi)
+    osc = abs(ev[0].imag) > 1e-9
+    return CriticalSpeed(float(hi), "hopf" if osc else "divergence",
+                         float(abs(ev[0].imag) / (2 * np.pi)) if osc else 0.0, ev)

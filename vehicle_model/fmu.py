@@ -81,6 +81,11 @@ class VehicleSlave(Fmi2Slave):
         self.max_substep_s = 1e-3
         self._param(Real("max_substep_s", causality=Fmi2Causality.parameter,
                          variability=Fmi2Variability.fixed, description="largest RK4 step [s]"))
+        self.theta_limit_deg = 60.0    # joints end-stop at 50–55 deg; past it: jackknifed
+        self._param(Real("theta_limit_deg", causality=Fmi2Causality.parameter,
+                         variability=Fmi2Variability.fixed,
+                         description="|articulation| beyond which the bus has jackknifed and "
+                                     "doStep fails (model validity) [deg]"))
         self.held_speed = 1
         self._param(Integer("held_speed", causality=Fmi2Causality.parameter,
                             variability=Fmi2Variability.fixed,
@@ -107,6 +112,8 @@ class VehicleSlave(Fmi2Slave):
             vp.validate_speed(self.speed0_mps, "speed0_mps")
             if not self.max_substep_s > 0:
                 raise ValueError(f"max_substep_s = {self.max_substep_s} must be > 0")
+            if not 0 < self.theta_limit_deg <= 180:
+                raise ValueError(f"theta_limit_deg = {self.theta_limit_deg} must be in (0, 180]")
         except ValueError as exc:
             self.log(f"invalid parameters: {exc}", Fmi2Status.error, "logStatusError")
             raise
@@ -144,6 +151,9 @@ class VehicleSlave(Fmi2Slave):
                 x = rk4_step(x, inputs, self.p, h, bool(self.held_speed))
             if not all(math.isfinite(v) for v in x):
                 raise ArithmeticError(f"state became non-finite: {x}")
+            if abs(x[3]) > math.radians(self.theta_limit_deg):
+                raise ArithmeticError(f"jackknifed: |theta| = {math.degrees(abs(x[3])):.1f} deg "
+                                      f"beyond theta_limit_deg = {self.theta_limit_deg:g}")
             if not x[4] > vp.MIN_SPEED_MPS:
                 raise ArithmeticError(f"speed {x[4]:.3g} m/s fell below {vp.MIN_SPEED_MPS} m/s")
             self.state = x

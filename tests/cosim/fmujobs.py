@@ -32,3 +32,25 @@ def nan_input(fmu):
         except Exception as exc:      # the test checks type and text
             return f"{type(exc).__name__}: {exc}"
     return "no error"
+
+
+def trim_restore(fmu):
+    """Identify at 0.5 Hz from a saved trim, twice, and once from a re-settled trim.
+
+    Returns (saved, (k, c) restored ×2, (k, c) re-settled).
+    """
+    from cosim.identify import identify
+    from cosim.jointdrive import JointDriver
+    from cosim.linearize import settle
+    with JointDriver(fmu) as drv:
+        settle(drv, 10.0)
+        saved = drv.save_trim()
+        runs = []
+        for _ in range(2):
+            r = identify(drv, 0.5, speed_mps=10.0)
+            runs.append((r.k_nm_per_rad, r.c_nms_per_rad))
+            drv.restore_trim()
+        drv._trim = None                  # the re-settling path of FMUs without state get/set
+        settle(drv, 10.0)
+        r = identify(drv, 0.5, speed_mps=10.0)
+        return saved, runs, (r.k_nm_per_rad, r.c_nms_per_rad)

@@ -11,7 +11,7 @@ from cosim.isolation import run_cases
 from joint_model import Circuit, Settings, load_design, shipped_designs
 from joint_model.smallsignal import dynamic_stiffness
 
-from .fmujobs import identify_design, nan_input
+from .fmujobs import identify_design, nan_input, trim_restore
 from .util import cli
 
 SPEED = 50 / 3.6
@@ -48,6 +48,17 @@ def test_linear_joint_identified_within_half_percent(fmu_dir):
     for f, k, c, _ in rows:
         assert k == pytest.approx(2.5e5, rel=5e-3), f
         assert c == pytest.approx(7e3, rel=5e-3), f
+
+
+def test_saved_trim_state_restores_exactly(fmu_dir):
+    (res,) = run_cases(trim_restore, [str(fmu_dir / "joint_B.fmu")])
+    assert not isinstance(res, Exception), res
+    saved, (first, second), resettled = res
+    assert saved                                  # our FMUs declare canGetAndSetFMUstate
+    # restoring the FMU state repeats the experiment bit for bit (rtol 1e-12: exact in practice)
+    assert second == pytest.approx(first, rel=1e-12)
+    # re-settling reaches the same trim within the settle tolerance (1e-3 per s): 0.1 %
+    assert resettled == pytest.approx(first, rel=1e-3)
 
 
 def test_nan_input_gives_fmi_error(fmu_dir):

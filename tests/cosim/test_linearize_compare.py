@@ -74,3 +74,34 @@ def test_compare_report(fmu_dir, tmp_path):
     assert (tmp_path / "overlay_full.png").exists()
     bad = cli("compare", fmu_dir / "joint_A.fmu", "--loads", "heavy", "--out", tmp_path / "x")
     assert bad.returncode == 2 and "unknown" in bad.stderr
+
+
+def test_report_cells_keep_the_verdict_of_runs_that_ended_the_model_validity():
+    from cosim.compare import _agreement, _cell
+    rows = [dict(design="X", load="empty", speed_kmh=80.0, v_crit_kmh=47.2, kind="hopf",
+                 status="failed", failed_at_s=25.4, verdict="oscillatory", growth_rate_per_s=0.32,
+                 error="vehicle: doStep returned discard; FMU log: [error] doStep at t = 25.4 s "
+                       "failed: jackknifed: |theta| = 60.1 deg"),
+            dict(design="X", load="empty", speed_kmh=40.0, v_crit_kmh=47.2, kind="hopf",
+                 status="ok", verdict="oscillatory", growth_rate_per_s=0.01),
+            dict(design="X", load="full", speed_kmh=40.0, v_crit_kmh=None, kind="error",
+                 status="error", error="boom")]
+    cell = _cell(rows, "X", "empty", 80)
+    assert cell.startswith("**unstable** (oscillatory") and "stopped at 25.4 s: jackknifed" in cell
+    assert _cell(rows, "X", "full", 40) == "failed (boom)"
+    text = _agreement(rows, "X", ())
+    assert "in 1 of 2 cases" in text and "empty 40 km/h (map: stable, co-simulation: unstable)" in text
+
+
+def test_reduction_verdict_flags_kind_and_growth_changes():
+    from cosim.compare import _reduction_verdict
+    assert _reduction_verdict(-0.1 + 1j, -0.1005 + 1j) == "adequate"
+    assert "kind" in _reduction_verdict(0.003 + 0.01j, 0.006 + 0j)
+    assert _reduction_verdict(-0.05 + 1j, -0.1 + 1j) == "**differs**"
+
+
+def test_coupled_match_is_never_a_structural_zero():
+    # Bhi, full, 80 km/h: the reduced divergence root meets the joint's slow bleed mode
+    r = compare("Bhi", load_case("full"), 80.0)
+    assert abs(r.lead_coupled) > 1e-6
+    assert abs(r.lead_coupled.imag) > 1e-4 and abs(r.lead_reduced.imag) < 1e-9

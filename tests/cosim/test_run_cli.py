@@ -69,6 +69,16 @@ def test_failing_fmu_ends_with_exit_3_and_keeps_traces(fmu_dir, tmp_path, kv_fmu
     assert len(pd.read_csv(out)) > 900           # what was computed is kept
 
 
+def test_jackknife_beyond_the_vehicle_validity_limit_is_a_model_error(fmu_dir, tmp_path):
+    out = tmp_path / "j.csv"
+    r = _run(fmu_dir, out, "--param", "vehicle.theta_limit_deg=0.01", "--gust-n", "5000")
+    assert r.returncode == 3
+    assert "jackknifed" in r.stderr and "theta_limit_deg = 0.01" in r.stderr
+    theta = pd.read_csv(out)["vehicle.theta_rad"].abs()
+    # every kept sample is within the limit: the failed step is not recorded
+    assert len(theta) > 500 and theta.max() <= np.radians(0.01)
+
+
 def test_unwritable_output_leaves_nothing_behind(fmu_dir, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
