@@ -105,3 +105,18 @@ def test_coupled_match_is_never_a_structural_zero():
     r = compare("Bhi", load_case("full"), 80.0)
     assert abs(r.lead_coupled) > 1e-6
     assert abs(r.lead_coupled.imag) > 1e-4 and abs(r.lead_reduced.imag) < 1e-9
+
+
+def test_speed_scheduled_joint_is_detected_and_identified_per_speed(fmu_dir):
+    from cosim.compare import Joint, _identify
+    from cosim.isolation import run_cases
+    per_speed = {("empty", 30.0): 0.18, ("empty", 80.0): 0.17}
+    cases = [(Joint(n, str(fmu_dir / f"{n}.fmu")), [("empty", 0.18)], per_speed)
+             for n in ("joint_C", "joint_A")]
+    c_res, a_res = run_cases(_identify, cases, jobs=2)
+    assert not isinstance(c_res, Exception) and not isinstance(a_res, Exception), (c_res, a_res)
+    assert a_res["scheduled"] is None                    # A ignores the speed
+    sched = c_res["scheduled"]
+    assert set(sched) == set(per_speed)
+    # C schedules more damping at higher speed (design C.toml): c(80) > 1.2 c(30)
+    assert sched[("empty", 80.0)][0] > 1.2 * sched[("empty", 30.0)][0]

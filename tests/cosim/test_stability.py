@@ -98,3 +98,20 @@ def test_damping_does_not_move_divergence():
 def test_none_when_stable_up_to_vmax():
     res = critical_speed(MapCase(load_case("empty"), 1e5), 300e3, v_max_kmh=150)
     assert res.kind == "none" and res.v_crit_kmh is None
+
+
+def test_scheduled_critical_speed():
+    from cosim.stability import critical_speed, critical_speed_scheduled
+    p = load_case("empty")
+    # constant c(V), k(V): the plain critical speed (its bisection tolerance ~1e-4 km/h)
+    flat = critical_speed_scheduled(p, [30, 80], [1e4, 1e4], [2e4, 2e4])
+    ref = critical_speed(MapCase(p, 1e4, 2e4))
+    assert flat.kind == ref.kind and flat.v_crit_kmh == pytest.approx(ref.v_crit_kmh, abs=1e-3)
+    # c rising with speed: V_crit between those of the lowest and the highest c
+    rising = critical_speed_scheduled(p, [30, 40, 60, 80], [5e3, 1e4, 2e4, 3e4], [0, 0, 0, 0])
+    lo, hi = critical_speed(MapCase(p, 5e3, 0)), critical_speed(MapCase(p, 3e4, 0))
+    assert lo.v_crit_kmh < rising.v_crit_kmh < hi.v_crit_kmh
+    # and there the linear model with the interpolated c is marginally stable
+    c_at = np.interp(rising.v_crit_kmh, [30, 40, 60, 80], [5e3, 1e4, 2e4, 3e4])
+    ev = eigenvalues(MapCase(p, c_at, 0.0), rising.v_crit_kmh)
+    assert abs(ev[0].real) < 1e-4
