@@ -335,10 +335,15 @@ def cmd_compare(args) -> int:
     rows = run_compare(joints, loads, speeds, args.vehicle, args.out, stop, args.jobs,
                        progress=lambda d, t: print(f"\r  {d}/{t} cases", end="" if d < t else "\n",
                                                    file=sys.stderr, flush=True))
-    failed = [r for r in rows if r.get("status") != "ok"]
+    # a run that grew until the model's validity limit (jackknife) is a result, not an error
+    ended = [r for r in rows if r.get("status") == "failed"
+             and r.get("verdict") in ("oscillatory", "divergent")]
+    errors = [r for r in rows if (r.get("status") != "ok" and r not in ended)
+              or r.get("kind") == "error"]
     print(f"summary {Path(args.out) / 'summary.csv'}, report {Path(args.out) / 'report.md'}"
-          + (f"; {len(failed)} failed case(s)" if failed else ""))
-    return EXIT_OK if not failed else EXIT_MODEL
+          + (f"; {len(ended)} unstable run(s) ended early at a model limit" if ended else "")
+          + (f"; {len(errors)} case(s) FAILED (see the error column)" if errors else ""))
+    return EXIT_OK if not errors else EXIT_MODEL
 
 
 def build_parser() -> argparse.ArgumentParser:

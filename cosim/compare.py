@@ -117,6 +117,11 @@ def _gust(args) -> dict:
 def run_compare(joints, loads, speeds_kmh, vehicle_fmu, out_dir, stop_s=30.0, jobs=None,
                 progress=None) -> list[dict]:
     """Run everything; write summary.csv, overlays and report.md into ``out_dir``."""
+    from .errors import ConfigError
+    if not stop_s > GUST_AT_S + 3.0:
+        raise ConfigError(f"--stop-time {stop_s:g} s: the verdict uses θ after {GUST_AT_S + 3:g} s "
+                          f"(gust at {GUST_AT_S:g} s + 3 s); use ≥ {GUST_AT_S + 13:g} s, 30 s "
+                          "resolves growth rates of ±0.01 1/s")
     from .cases import build_case
     from .linearize import critical_mode_frequency
     out = ensure_dir(out_dir)
@@ -160,7 +165,7 @@ def _map_rows(ident, load: str, speeds_kmh) -> dict:
     speeds = [float(v) for v in speeds_kmh]
     if isinstance(ident, Exception):
         return {v: dict(c_eq_nms_per_rad=None, k_eq_nm_per_rad=None, v_crit_kmh=None,
-                        kind="error", error=str(ident)) for v in speeds}
+                        kind="error", id_error=str(ident)) for v in speeds}
     c, k, f = ident["id"][load]
     sched = ident.get("scheduled")
     if not sched:
@@ -184,7 +189,7 @@ def _dispatch(item):
 COLUMNS = ("design", "load", "speed_kmh", "c_eq_nms_per_rad", "k_eq_nm_per_rad", "f_eq_hz",
            "scheduled", "v_crit_kmh", "kind", "status", "failed_at_s", "verdict",
            "peak_theta_deg", "growth_rate_per_s", "frequency_hz", "settling_time_s",
-           "peak_torque_nm", "energy_j", "error", "csv")
+           "peak_torque_nm", "energy_j", "error", "id_error", "csv")
 
 
 def _write_summary(rows, path) -> None:
@@ -237,9 +242,12 @@ def _cell(rows, design, load, v) -> str:
               and r["speed_kmh"] == float(v)), None)
     if r is None:
         return "—"
-    if r.get("status") != "ok" and (r.get("verdict") in (None, "stable")
+    if r.get("status") != "ok" and (r.get("verdict") in (None, "stable", "undetermined")
                                     or r.get("failed_at_s") is None):
         return f"failed ({r.get('error') or r.get('status')})"
+    if r.get("verdict") == "undetermined":
+        return (f"undetermined (θ after {GUST_AT_S + 3:g} s holds less than half a period: "
+                "use a longer --stop-time)")
     stopped = ""
     if r.get("status") != "ok":          # an unstable run that ended the model's validity
         why = r.get("error") or ""
@@ -296,7 +304,8 @@ def _agreement(rows, design: str, params) -> str:
     """One sentence: do the map (equivalent c, k) and the gust co-simulations agree?"""
     agree, differ = 0, []
     for r in rows:
-        if r["design"] != design or r.get("v_crit_kmh", 0) is None or r.get("verdict") is None:
+        if (r["design"] != design or r.get("v_crit_kmh", 0) is None
+                or r.get("verdict") in (None, "undetermined")):
             continue
         map_stable = r.get("kind") == "none" or r["speed_kmh"] < r["v_crit_kmh"]
         sim_stable = r.get("status") == "ok" and r["verdict"] == "stable"
@@ -309,8 +318,13 @@ def _agreement(rows, design: str, params) -> str:
                           f"{'stable' if sim_stable else 'unstable'}"
                           + (", within 3 km/h of V_crit" if near else "") + ")")
     given = ", ".join(f"{n} = {v:g}" for n, v in params) if params else "none (FMU start values)"
-    text = (f"Parameters set: {given}. Map (V_crit with the equivalent c, k) and gust "
-            f"co-simulations agree on stable/unstable in {agree} of {agree + len(differ)} cases")
+    id_error = next((r["id_error"] for r in rows if r["design"] == design and r.get("id_error")), "")
+    text = f"Parameters set: {given}. " + (f"Identification of c, k FAILED: {id_error}. "
+                                            if id_error else "")
+    if not agree + len(differ):
+        return text + "No case where both the map and a co-simulation verdict exist."
+    text += (f"Map (V_crit with the equivalent c, k) and gust co-simulations agree on "
+             f"stable/unstable in {agree} of {agree + len(differ)} cases")
     return text + (f"; they differ at {'; '.join(differ)}." if differ else ".")
 
 

@@ -129,8 +129,14 @@ class JointDriver:
         for name, value in self.parameters.items():
             start_value_setter(self.slave, self.info.variables[name], value)
         self.slave.enter_initialization()
-        self._set(theta_rad, 0.0, speed_mps)
+        self._set_slow(theta_rad, 0.0, speed_mps)
         self.slave.exit_initialization()
+        # prebound raw ctypes calls (the hot path of identification and characteristics)
+        self._write = self.slave.real_writer([p.value_reference for p in self._in])
+        self._read = self.slave.real_reader([p.value_reference for p in self._out])
+        self._do_step = self.slave.stepper()
+        self._in_scale = [(p.standard, 1.0 / p.scale) for p in self._in]
+        self._out_scale = [(p.standard, p.scale) for p in self._out]
         self.time = 0.0
         self._steps = 0
         self._dt = None
@@ -166,19 +172,20 @@ class JointDriver:
     def started(self) -> bool:
         return self.slave is not None
 
-    def _set(self, theta, s, speed):
+    def _set_slow(self, theta, s, speed):
         values = {"theta_rad": theta, "theta_dot_radps": s, "speed_mps": speed}
         self.slave.set_real([p.value_reference for p in self._in],
                             [values[p.standard] / p.scale for p in self._in])
 
     def _get(self) -> dict:
-        vals = self.slave.get_real([p.value_reference for p in self._out])
-        return {p.standard: v * p.scale for p, v in zip(self._out, vals)}
+        return {name: v * scale for (name, scale), v in zip(self._out_scale, self._read())}
 
     def step(self, theta_rad: float, theta_dot_radps: float, speed_mps: float, dt: float) -> dict:
         """Set inputs at the current time, advance by ``dt``; return the outputs at its end."""
-        self._set(theta_rad, theta_dot_radps, speed_mps)
-        status = self.slave.do_step(self.time, dt)
+        values = {"theta_rad": theta_rad, "theta_dot_radps": theta_dot_radps,
+                  "speed_mps": speed_mps}
+        self._write([values[name] * inv for name, inv in self._in_scale])
+        status = self._do_step(self.time, dt)
         if status != "ok":
             raise ModelError(f"{self.info.path.name}: doStep at t = {self.time:.6g} s returned "
                              f"{status}; FMU log: {self.slave.log_tail()}")

@@ -13,7 +13,7 @@ import numpy as np
 
 
 class Verdict(NamedTuple):
-    kind: str                 # 'oscillatory', 'divergent' or 'stable'
+    kind: str                 # 'oscillatory', 'divergent', 'stable' or 'undetermined'
     growth_rate_per_s: float  # σ (> 0 grows)
     frequency_hz: float       # 0 for a non-oscillating motion
     n_extrema: int
@@ -50,6 +50,15 @@ def verdict(t, theta, t_from: float, growth_tol_per_s: float = 1e-3) -> Verdict:
         freq = float(1.0 / (2 * np.mean(np.diff(te))))
         kind = "oscillatory" if sigma > growth_tol_per_s else "stable"
         return Verdict(kind, sigma, freq, len(te))
+    if len(ext) == 2 and np.sign(ext[0][1]) != np.sign(ext[1][1]):     # half a period
+        (t1, y1), (t2, y2) = ext
+        sigma = float(np.log(abs(y2) / abs(y1)) / (t2 - t1))
+        kind = "oscillatory" if sigma > growth_tol_per_s else "stable"
+        return Verdict(kind, sigma, float(1.0 / (2 * (t2 - t1))), 2)
+    nonzero = y[np.abs(y) > 1e-9 * np.max(np.abs(y))]
+    if np.any(np.sign(nonzero[1:]) != np.sign(nonzero[:-1])):
+        # it oscillates, but the window holds less than half a period between extrema
+        return Verdict("undetermined", float("nan"), 0.0, len(ext))
     mag = np.abs(y)
     keep = mag > 1e-12 * mag.max()
     sigma = float(np.polyfit(t[keep], np.log(mag[keep]), 1)[0])
@@ -58,6 +67,8 @@ def verdict(t, theta, t_from: float, growth_tol_per_s: float = 1e-3) -> Verdict:
 
 
 def describe(v: Verdict) -> str:
+    if v.kind == "undetermined":
+        return "undetermined: the window after the excitation is too short for the mode"
     if v.kind == "oscillatory" or (v.kind == "stable" and v.frequency_hz):
         return (f"{v.kind}: growth rate {v.growth_rate_per_s:+.4f} 1/s, frequency "
                 f"{v.frequency_hz:.3f} Hz")

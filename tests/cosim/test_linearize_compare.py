@@ -60,17 +60,29 @@ def test_coupled_linearization_close_to_reduction_for_the_critical_mode(design):
 
 
 @pytest.mark.slow
-def test_compare_report(fmu_dir, tmp_path):
-    r = cli("compare", fmu_dir / "joint_A.fmu", fmu_dir / "joint_linear.fmu", "--vehicle",
-            fmu_dir / "vehicle.fmu", "--loads", "empty,full", "--speeds-kmh", "40,80",
+def test_compare_report(fmu_dir, tmp_path, kv_fmu):
+    # a third-party joint (joint map, parameters) that fails at 12 s: its cases are reported
+    # as failed, the others complete, the exit code says a case failed (3)
+    r = cli("compare", fmu_dir / "joint_A.fmu", fmu_dir / "joint_linear.fmu", kv_fmu,
+            "--vehicle", fmu_dir / "vehicle.fmu", "--loads", "empty,full", "--speeds-kmh", "40,80",
+            "--joint-map-for", f"kv_joint={KV_MAP}", "--param-for", "kv_joint.fail_at_s=12",
+            "--param-for", "joint_linear.c_nms_per_rad=1e4",
             "--stop-time", "20", "--out", tmp_path, "--jobs", "2")
-    assert r.returncode == 0, r.stderr + r.stdout
+    assert r.returncode == 3, r.stderr + r.stdout
+    assert "FAILED" in r.stdout
     rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
-    assert len(rows) == 2 * 2 * 2
-    assert {row["verdict"] for row in rows} <= {"stable", "oscillatory", "divergent"}
+    assert len(rows) == 3 * 2 * 2
+    good = [row for row in rows if row["design"] != "kv_joint"]
+    assert {row["status"] for row in good} == {"ok"}
+    assert {row["verdict"] for row in good} <= {"stable", "oscillatory", "divergent"}
+    assert all(row["status"] == "failed" and "fail_at_s" in row["error"]
+               for row in rows if row["design"] == "kv_joint")
+    # the linear joint's parameter reached the FMU: its identified c is 1e4 (0.5 %)
+    lin = [row for row in rows if row["design"] == "joint_linear"]
+    assert all(float(row["c_eq_nms_per_rad"]) == pytest.approx(1e4, rel=5e-3) for row in lin)
     report = (tmp_path / "report.md").read_text()
     assert "## joint_A" in report and "overlay_empty.png" in report
-    assert "Coupled linearization" in report
+    assert "Coupled linearization" in report and "Identification of c, k FAILED" in report
     assert (tmp_path / "overlay_full.png").exists()
     bad = cli("compare", fmu_dir / "joint_A.fmu", "--loads", "heavy", "--out", tmp_path / "x")
     assert bad.returncode == 2 and "unknown" in bad.stderr
