@@ -98,11 +98,13 @@ class FixedStepAlgorithm:
         self.plan = {i: [(instances[ln.src], ln.src_slot, ln.dst_slot, ln.scale, ln.offset,
                           ln.extrapolate, ln.src) for ln in links if ln.dst == i]
                      for i in range(len(instances))}
+        self._seq = {i: (instances[i], self.plan[i]) for i in range(len(instances))}
+        self._ordered = [instances[i] for i in order]
 
     def _set_inputs(self, i: int, overrides: dict, stepped) -> None:
-        inst = self.instances[i]
+        inst, plan = self._seq[i]
         values = inst.in_values
-        for src, s_slot, d_slot, scale, offset, extrapolate, src_index in self.plan[i]:
+        for src, s_slot, d_slot, scale, offset, extrapolate, src_index in plan:
             y = src.out_values[s_slot]
             if extrapolate and self.k > 0:
                 y_prev = src.out_prev[s_slot]
@@ -134,13 +136,12 @@ class FixedStepAlgorithm:
         if self.kind == "jacobi":
             for i in self.order:
                 self._set_inputs(i, overrides, ())
-            for i in self.order:
-                inst = instances[i]
+            for inst in self._ordered:
                 status = inst.step(t, h)
                 if status != "ok":
                     self._fail(inst, status, t, h)
-            for i in self.order:
-                instances[i].read_outputs(t + h)
+            for inst in self._ordered:
+                inst.read_outputs(t + h)
             return
         stepped: set = set()
         for i in self.order:

@@ -125,12 +125,14 @@ class Execution:
             self.algorithm.setup(instances, self._links, self._order)
             for ob in observers:
                 ob.sample(0, instances)
+            step, t0, h = self.algorithm.step, self.t0, self.h
+            overrides = self._overrides if self.manipulators else (lambda k: None)
             for k in range(self.n):
-                overrides = self._overrides(k)
-                self.algorithm.step(k, self.t0 + k * self.h, self.h, overrides)
+                result.steps_done = k        # the steps completed before this one
+                step(k, t0 + k * h, h, overrides(k))
                 for ob in observers:
                     ob.sample(k + 1, instances)
-                result.steps_done = k + 1
+            result.steps_done = self.n
         except ModelError as exc:
             result.status, result.reason = "failed", str(exc)
             result.failed_at_s = self.t0 + result.steps_done * self.h

@@ -228,6 +228,13 @@ class Slave:
         # hot path: the raw ctypes functions (argtypes set by fmpy) and cached arrays
         dll = self._fmu.dll
         self._c_set, self._c_get, self._c_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+        # the same symbols without argtypes, called with ready ctypes arguments: half the
+        # cost of fmpy's argtypes conversion (POINTER checks) per call
+        self._raw_set = dll._FuncPtr(("fmi2SetReal", dll))
+        self._raw_get = dll._FuncPtr(("fmi2GetReal", dll))
+        self._raw_step = dll._FuncPtr(("fmi2DoStep", dll))
+        self._raw_step.argtypes = (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+        self._c_component = ctypes.c_void_p(self._fmu.component)
         self._arrays: dict = {}
 
     def _error(self, what: str, exc) -> ModelError:
@@ -272,31 +279,35 @@ class Slave:
     def real_writer(self, refs):
         """A fast ``write(values)`` for fixed value references (master hot path)."""
         vrs, n, vtype, _ = self._refs(refs)
-        buf, func, fmu, err = vtype(), self._c_set, self._fmu, self._error
+        buf, func, comp, err = vtype(), self._raw_set, self._c_component, self._error
+        n = ctypes.c_size_t(n)
 
         def write(values):
-            buf[:] = values
-            status = func(fmu.component, vrs, n, buf)
+            if values is not buf:        # callers may fill write.buffer in place instead
+                buf[:] = values
+            status = func(comp, vrs, n, buf)
             if status > 1:
                 raise err("fmi2SetReal", _STATUS.get(status, status))
+        write.buffer = buf
         return write
 
     def stepper(self):
         """A fast ``step(t, h) -> status name`` (master hot path); see :meth:`do_step`."""
-        func, fmu, do_step = self._c_step, self._fmu, self.do_step
+        func, comp, do_step = self._raw_step, self._c_component, self.do_step
 
         def step(t, h):
-            status = func(fmu.component, t, h, 1)
+            status = func(comp, t, h, 1)
             return "ok" if status <= 1 else do_step(t, h)   # slow path reports errors
         return step
 
     def real_reader(self, refs):
         """A fast ``read() -> list`` for fixed value references (master hot path)."""
         vrs, n, _, out = self._refs(refs)
-        func, fmu, err = self._c_get, self._fmu, self._error
+        func, comp, err = self._raw_get, self._c_component, self._error
+        n = ctypes.c_size_t(n)
 
         def read():
-            status = func(fmu.component, vrs, n, out)
+            status = func(comp, vrs, n, out)
             if status > 1:
                 raise err("fmi2GetReal", _STATUS.get(status, status))
             return out[:]

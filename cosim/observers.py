@@ -24,14 +24,20 @@ class TimeSeriesRecorder:
         rows = n_steps // decimation + 2
         self.steps = np.zeros(rows, dtype=np.int64)
         self.values = np.full((rows, len(columns)), np.nan)
+        # flat memoryviews of the buffers: element stores without numpy's per-call overhead
+        self._flat = memoryview(self.values.reshape(-1))
+        self._steps = memoryview(self.steps)
+        self._width = len(columns)
         self.n = 0
 
     def sample(self, k: int, instances) -> None:
         if k % self.decimation and k != self.n_steps:
             return
-        self.values[self.n] = [instances[i].out_values[slot] if kind == "out"
-                               else instances[i].in_values[slot] for i, kind, slot in self._cols]
-        self.steps[self.n] = k
+        base, flat = self.n * self._width, self._flat
+        for j, (i, kind, slot) in enumerate(self._cols):
+            inst = instances[i]
+            flat[base + j] = inst.out_values[slot] if kind == "out" else inst.in_values[slot]
+        self._steps[self.n] = k
         self.n += 1
 
     @property
