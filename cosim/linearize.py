@@ -129,7 +129,9 @@ def linearize(driver, speed_mps: float, freqs_hz=DEFAULT_FREQS_HZ, amps_rad=None
     trim = settle(driver, speed_mps)
     driver.save_trim()
     lin = Linearization(trim)
-    freqs = sorted(set(float(f) for f in freqs_hz) | ({f_equivalent_hz} if f_equivalent_hz else set()))
+    freqs = sorted(set(float(f) for f in freqs_hz))
+    if f_equivalent_hz:       # the critical-mode frequency replaces a requested one within 1 %
+        freqs = sorted({f for f in freqs if abs(f / f_equivalent_hz - 1) > 0.01} | {f_equivalent_hz})
     for a in amps:
         for f in freqs:
             if a != amps[0] and f not in (freqs[0], f_equivalent_hz, freqs[-1]) and len(freqs) > 3:

@@ -83,13 +83,14 @@ def test_compare_report(fmu_dir, tmp_path, kv_fmu):
     report = (tmp_path / "report.md").read_text()
     assert "## joint_A" in report and "overlay_empty.png" in report
     assert "Coupled linearization" in report and "Identification of c, k FAILED" in report
+    assert "## Amplitude dependence" in report and "| joint_A | " in report
     assert (tmp_path / "overlay_full.png").exists()
     bad = cli("compare", fmu_dir / "joint_A.fmu", "--loads", "heavy", "--out", tmp_path / "x")
     assert bad.returncode == 2 and "unknown" in bad.stderr
 
 
 def test_report_cells_keep_the_verdict_of_runs_that_ended_the_model_validity():
-    from cosim.compare import _agreement, _cell
+    from cosim.compare_report import _agreement, _cell
     rows = [dict(design="X", load="empty", speed_kmh=80.0, v_crit_kmh=47.2, kind="hopf",
                  status="failed", failed_at_s=25.4, verdict="oscillatory", growth_rate_per_s=0.32,
                  error="vehicle: doStep returned discard; FMU log: [error] doStep at t = 25.4 s "
@@ -106,7 +107,7 @@ def test_report_cells_keep_the_verdict_of_runs_that_ended_the_model_validity():
 
 
 def test_reduction_verdict_flags_kind_and_growth_changes():
-    from cosim.compare import _reduction_verdict
+    from cosim.compare_report import _reduction_verdict
     assert _reduction_verdict(-0.1 + 1j, -0.1005 + 1j) == "adequate"
     assert "kind" in _reduction_verdict(0.003 + 0.01j, 0.006 + 0j)
     assert _reduction_verdict(-0.05 + 1j, -0.1 + 1j) == "**differs**"
