@@ -488,6 +488,12 @@ def main(argv=None) -> int:
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_CONFIG
+    except Exception:                 # a bug of ours: say so, with the traceback to report
+        import traceback
+        traceback.print_exc()
+        print("internal error: this is a bug in buscosim; please report it with the traceback "
+              "above (files already written are complete)", file=sys.stderr)
+        return 1
 
 
 def entry() -> None:

@@ -147,9 +147,9 @@ def _amplitude_section(joints, idents, load: str) -> list[str]:
             continue
         (_, c0, k0), *rest = ident["amplitude"]
         cells = [f"{c0:.3g}, {k0:.3g}"]
-        for _, c, k in rest:
-            cells.append(f"{c:.3g} ({c / c0:.2f}×), {k:.3g}"
-                         + (f" ({k / k0:.2f}×)" if abs(k0) > 1e3 else ""))
+        for _, c, k in rest:        # ratios only where the 0.1° value is not ~0
+            cells.append(f"{c:.3g}" + (f" ({c / c0:.2f}×)" if abs(c0) > 1.0 else "")
+                         + f", {k:.3g}" + (f" ({k / k0:.2f}×)" if abs(k0) > 1e3 else ""))
         lines.append(f"| {j.name} | " + " | ".join(cells) + " |")
     lines += ["", "Reading it: seal friction (Coulomb) acts like a damping that falls as 1/rate "
               "amplitude, so c at 0.1° contains a friction share that vanishes at larger "

@@ -56,12 +56,22 @@ def verdict(t, theta, t_from: float, growth_tol_per_s: float = 1e-3) -> Verdict:
         kind = "oscillatory" if sigma > growth_tol_per_s else "stable"
         return Verdict(kind, sigma, float(1.0 / (2 * (t2 - t1))), 2)
     nonzero = y[np.abs(y) > 1e-9 * np.max(np.abs(y))]
-    if np.any(np.sign(nonzero[1:]) != np.sign(nonzero[:-1])):
-        # it oscillates, but the window holds less than half a period between extrema
+    if len(ext) <= 1 and np.any(np.sign(nonzero[1:]) != np.sign(nonzero[:-1])):
+        # it oscillates, but the window holds less than half a period between extrema:
+        # only a growth by orders of magnitude is decisive
+        n = max(1, len(y) // 10)
+        early, late = np.max(np.abs(y[:n])), np.max(np.abs(y[-n:]))
+        if late > 100 * early:
+            sigma = float(np.log(late / early) / (t[-1] - t[0]))
+            return Verdict("divergent", sigma, 0.0, len(ext))
         return Verdict("undetermined", float("nan"), 0.0, len(ext))
     mag = np.abs(y)
     keep = mag > 1e-12 * mag.max()
     sigma = float(np.polyfit(t[keep], np.log(mag[keep]), 1)[0])
+    crossings = int(np.count_nonzero(np.sign(nonzero[1:]) != np.sign(nonzero[:-1])))
+    if sigma > growth_tol_per_s and crossings >= 2:
+        # growing through zero again and again, extrema distorted (nonlinear near the limit)
+        return Verdict("oscillatory", sigma, crossings / (2 * (t[-1] - t[0])), len(ext))
     kind = "divergent" if sigma > growth_tol_per_s else "stable"
     return Verdict(kind, sigma, 0.0, len(ext))
 

@@ -133,3 +133,15 @@ def test_speed_scheduled_joint_is_detected_and_identified_per_speed(fmu_dir):
     assert set(sched) == set(per_speed)
     # C schedules more damping at higher speed (design C.toml): c(80) > 1.2 c(30)
     assert sched[("empty", 80.0)][0] > 1.2 * sched[("empty", 30.0)][0]
+
+
+def test_amplitude_section_handles_zero_small_signal_values():
+    from cosim.compare import Joint
+    from cosim.compare_report import _amplitude_section
+    idents = [{"amplitude": [(0.1, 0.0, 0.0), (1.0, 0.0, 0.0), (5.0, 0.0, 0.0)]},
+              {"amplitude": [(0.1, 1e4, 2e4), (1.0, 9e3, 2e4), (5.0, 5e3, 1e4)]},
+              ValueError("identification failed")]
+    lines = _amplitude_section([Joint("lin", "x"), Joint("B", "y"), Joint("bad", "z")],
+                               idents, "empty")
+    rows = [ln for ln in lines if ln.startswith("| lin |") or ln.startswith("| B |")]
+    assert len(rows) == 2 and "0.50×" in rows[1] and "×" not in rows[0]

@@ -38,3 +38,16 @@ def test_too_short_window_is_undetermined():
     y = np.sin(2 * np.pi * 0.2 * t)                        # one extremum, one zero crossing
     v = verdict(t, y, 0.5)
     assert v.kind == "undetermined" and np.isnan(v.growth_rate_per_s)
+
+
+def test_short_window_with_large_growth_is_decisive():
+    t = np.arange(0.0, 3.0, 1e-3)
+    y = 1e-4 * np.exp(3.0 * t) * np.sin(2 * np.pi * 0.2 * t + 0.2)   # ×8000 in the window
+    v = verdict(t, y, 0.0)
+    assert v.kind == "divergent" and v.growth_rate_per_s > 1.0
+
+
+def test_decayed_trace_with_noise_is_stable():
+    rng = np.random.default_rng(1)
+    y = 1e-3 * np.exp(-1.0 * T) * np.cos(2 * np.pi * 0.5 * T) + 1e-12 * rng.standard_normal(T.size)
+    assert verdict(T, y, 2.0).kind == "stable"
