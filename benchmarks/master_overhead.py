@@ -1,7 +1,8 @@
 """Master overhead: two tiny C FMUs (mass + spring-damper in a loop), 10 s at 1 ms.
 
 Run side by side in one process: our master (cosim.execution) and fmpy.ssp.simulate_ssp
-on the same system exported as SSP (and libcosimpy when installed). Prints µs/step of
+on the same system exported as SSP, and libcosim (libcosimpy, when installed) on that SSP
+file, which also checks that our export runs in another master with the same result. Prints µs/step of
 each; last line ``speedup_vs_simulate_ssp: <ratio>``. Needs a C compiler.
 """
 import shutil
@@ -81,12 +82,38 @@ def main():
             theirs = min(theirs, (time.perf_counter() - t) / len(ref) * 1e6)
         print(f"our master:           {ours:7.2f} us/step ({res.steps_done} steps, status {res.status})")
         print(f"fmpy simulate_ssp:    {theirs:7.2f} us/step ({len(ref)} steps: time accumulated)")
-        try:
-            import libcosimpy  # noqa: F401
-            print("libcosimpy: installed but not wired into this benchmark")
-        except ImportError:
-            print("libcosimpy: not installed (skipped)")
+        lc = libcosim_us_per_step(ssp, Path(tmp) / "ssp", n)
+        x_ours = res.recorder.column("mass.x")[-1]
+        if lc is None:
+            print("libcosimpy:           not installed (pip install libcosimpy; skipped)")
+        else:
+            print(f"libcosim (our SSP):   {lc[0]:7.2f} us/step, x(10 s) = {lc[1]:.15g} "
+                  f"(ours {x_ours:.15g}, rel. diff {abs(lc[1] / x_ours - 1):.1e})")
         print(f"speedup_vs_simulate_ssp: {theirs / ours:.2f}")
+
+
+def libcosim_us_per_step(ssp: Path, unpack: Path, n: int):
+    """Run our exported SSP in libcosim (times in integer ns); (µs/step, x at the end) or None."""
+    try:
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimObserver import CosimObserver
+    except ImportError:
+        return None
+    log_output_level(CosimLogLevel.ERROR)
+    with zipfile.ZipFile(ssp) as zf:
+        zf.extractall(unpack)
+    best = float("inf")
+    for _ in range(3):
+        t = time.perf_counter()
+        ex = CosimExecution.from_ssp_file(ssp_path=str(unpack), step_size=1_000_000)
+        obs = CosimObserver.create_last_value()
+        ex.add_observer(obs)
+        if not ex.simulate_until(target_time=10_000_000_000):
+            sys.exit(f"libcosim failed on {ssp}: {ex.status()}")
+        best = min(best, (time.perf_counter() - t) / n * 1e6)
+    x_end = obs.last_real_values(ex.slave_index_from_instance_name("mass"), [1])[0]
+    return best, x_end
 
 
 if __name__ == "__main__":
