@@ -182,6 +182,32 @@ def _value_range(rows, key: str) -> str:
     return f"{values[0]:.4g} … {values[-1]:.4g} ({min(speeds):g}–{max(speeds):g} km/h)"
 
 
+def _mark(rows, design: str, load: str, v) -> str:
+    r = next((r for r in rows if r["design"] == design and r["load"] == load
+              and r["speed_kmh"] == float(v)), None)
+    if r is None or r.get("verdict") in (None, "undetermined") or (
+            r.get("status") != "ok" and r.get("verdict") == "stable"):
+        return "?"
+    return "stable" if r["status"] == "ok" and r["verdict"] == "stable" else "**unstable**"
+
+
+def _summary(rows, joints, loads, key_speeds) -> list[str]:
+    """At a glance: V_crit per design × load and the co-simulation verdict at the key speeds."""
+    lines = ["## Summary", "", "V_crit from the map with the identified c, k; then the gust "
+             "co-simulation at " + ", ".join(f"{v:g}" for v in key_speeds) + " km/h "
+             "(? = no verdict, see the design's section).", "",
+             "| design | " + " | ".join(loads) + " |", "|---|" + "---|" * len(loads)]
+    for j in joints:
+        cells = []
+        for load in loads:
+            r = next((r for r in rows if r["design"] == j.name and r["load"] == load), {})
+            vc = ("none ≤ 300 km/h" if r.get("kind") == "none" else "—"
+                  if r.get("v_crit_kmh") is None else f"{r['v_crit_kmh']:.1f} km/h {r['kind']}")
+            cells.append(vc + ": " + " / ".join(_mark(rows, j.name, load, v) for v in key_speeds))
+        lines.append(f"| {j.name} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
 def report(rows, joints, loads, speeds, figures, path, idents=()) -> None:
     lines = ["# Joint comparison", "",
              f"Gust 1000 N on the trailer for 0.2 s at {GUST_AT_S:g} s; verdicts from θ(t) after "
@@ -192,6 +218,7 @@ def report(rows, joints, loads, speeds, figures, path, idents=()) -> None:
              "speed-scheduled: it is identified at every speed (the range is shown) and V_crit "
              "uses c(V), k(V) interpolated between the speeds.", ""]
     key_speeds = [v for v in (40, 60, 80) if float(v) in [float(s) for s in speeds]] or list(speeds)
+    lines += _summary(rows, joints, loads, key_speeds)
     for j in joints:
         lines += [f"## {j.name}", "", "| load | c_eq [N m s/rad] | k_eq [N m/rad] | V_crit (map) | "
                   + " | ".join(f"{v:g} km/h" for v in key_speeds) + " |",

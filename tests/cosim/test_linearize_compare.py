@@ -84,6 +84,7 @@ def test_compare_report(fmu_dir, tmp_path, kv_fmu):
     assert "## joint_A" in report and "overlay_empty.png" in report
     assert "Coupled linearization" in report and "Identification of c, k FAILED" in report
     assert "## Amplitude dependence" in report and "| joint_A | " in report
+    assert report.index("## Summary") < report.index("## joint_A")
     assert (tmp_path / "overlay_full.png").exists()
     bad = cli("compare", fmu_dir / "joint_A.fmu", "--loads", "heavy", "--out", tmp_path / "x")
     assert bad.returncode == 2 and "unknown" in bad.stderr
