@@ -144,25 +144,18 @@ def cmd_demo(args) -> int:
     from .build import build_all
     from .cases import build_case, family
     from .claims import evaluate_claims, format_claims
-    from .execution import Execution
+    from .isolation import run_cases
     from .maps import Family, MapGrid, compute, plot, write_csv
-    from .observers import ProgressObserver
     from .output import atomic_write_text, ensure_dir
-    from .runner import RunOptions, TracePlot, default_system, spec_as_dict, write_results
-    from .system import System, n_steps
     out = ensure_dir(args.out)
     paths = build_all(args.fmus, progress=lambda p: print(f"  built {p}", file=sys.stderr))
     print(f"{len(paths)} FMUs in {args.fmus}")
-    opts = RunOptions(joint_fmu=f"{args.fmus}/joint_A.fmu", vehicle_fmu=f"{args.fmus}/vehicle.fmu",
-                      stop_s=30.0)
-    spec, _ = default_system(opts)
-    system = System(spec)
-    progress = ProgressObserver(_progress, n_steps(spec.experiment), 2.0)
-    result = Execution(system, observers=[progress]).run()
-    write_results(result, system, out / "traces.csv", spec_as_dict(spec))
-    TracePlot({"joint A": result.recorder.as_dict()}).save(
-        out / "traces.png", "empty bus, 40 km/h, joint design A, 1000 N gust at 5 s")
-    print(f"co-simulation {result.status}: {out / 'traces.csv'}, {out / 'traces.png'}")
+    # the co-simulation runs in a fresh process (PythonFMU binaries corrupt their host)
+    (status,) = run_cases(_demo_cosimulation, [(args.fmus, str(out))], jobs=1)
+    if isinstance(status, Exception):
+        print(f"co-simulation failed: {status}", file=sys.stderr)
+        status = "failed"
+    print(f"co-simulation {status}: {out / 'traces.csv'}, {out / 'traces.png'}")
     base = build_case("empty", "1e4", "0")
     fam = Family(*family(base, "k=0,1e4,2e4,3e4,4e4"), highlight="0")
     res = compute(fam, MapGrid.from_ranges(), base)
@@ -171,7 +164,28 @@ def cmd_demo(args) -> int:
     atomic_write_text(out / "paper_claims.txt", format_claims(evaluate_claims()) + "\n")
     print(f"stability map {out / 'stability_map.png'}, thresholds "
           f"{out / 'stability_thresholds.csv'}, claims {out / 'paper_claims.txt'}")
-    return EXIT_OK if result.status == "ok" else EXIT_MODEL
+    return EXIT_OK if status == "ok" else EXIT_MODEL
+
+
+def _demo_cosimulation(job) -> str:
+    """The demo's default run (in a child process): traces, sidecar and plot; its status."""
+    from .execution import Execution
+    from .observers import ProgressObserver
+    from .runner import RunOptions, TracePlot, default_system, spec_as_dict, write_results
+    from .system import System, n_steps
+    fmus, out = job
+    opts = RunOptions(joint_fmu=f"{fmus}/joint_A.fmu", vehicle_fmu=f"{fmus}/vehicle.fmu",
+                      stop_s=30.0)
+    spec, _ = default_system(opts)
+    system = System(spec)
+    progress = ProgressObserver(_progress, n_steps(spec.experiment), 2.0)
+    result = Execution(system, observers=[progress]).run()
+    write_results(result, system, Path(out) / "traces.csv", spec_as_dict(spec))
+    TracePlot({"joint A": result.recorder.as_dict()}).save(
+        Path(out) / "traces.png", "empty bus, 40 km/h, joint design A, 1000 N gust at 5 s")
+    if result.status != "ok":
+        print(f"co-simulation: {result.reason}", file=sys.stderr)
+    return result.status
 
 
 def cmd_build(args) -> int:

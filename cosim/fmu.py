@@ -10,6 +10,7 @@ This is the only module that speaks FMI's camelCase.
 from __future__ import annotations
 
 import ctypes
+import gc
 import hashlib
 import stat
 import tempfile
@@ -208,6 +209,11 @@ class Slave:
                 f"({info.generation_tool or 'canBeInstantiatedOnlyOncePerProcess'}; a second "
                 "instance crashes PythonFMU 0.7.0 binaries); run it in a new process")
         _INSTANTIATED.add(key)
+        if info.generation_tool.startswith("PythonFMU"):
+            # PythonFMU 0.7.0 binaries over-release Python objects; the cyclic garbage
+            # collector later walks into them and crashes the process (seen in imports long
+            # after the run). Such processes end with os._exit, so cycles need not be freed.
+            gc.disable()
         unzip_dir = unzip_dir or _unzipped(info)
         self._fmu = FMU2Slave(guid=info.guid, unzipDirectory=unzip_dir,
                               modelIdentifier=info.model_identifier, instanceName=instance_name)

@@ -151,3 +151,15 @@ def test_paper_manoeuvres_verdicts(fmu_dir, tmp_path):
     for row in rows:      # co-simulated growth rate vs the linear model's, small gust
         assert row["growth_rate_per_s"] == pytest.approx(row["linear_eigenvalue"][0], rel=0.05)
         assert (tmp_path / f"{row['name']}.png").exists()
+
+
+def test_demo_main_job_writes_everything(tmp_path):
+    """README Quick start command 1 (the co-simulation runs in a child process)."""
+    out = tmp_path / "out"
+    r = cli("demo", "--out", out, "--fmus", tmp_path / "fmus")
+    assert r.returncode == 0, r.stderr
+    for name in ("traces.csv", "traces.json", "traces.png", "stability_map.png",
+                 "stability_thresholds.csv", "paper_claims.txt"):
+        assert (out / name).stat().st_size > 0, name
+    assert len(list((tmp_path / "fmus").glob("*.fmu"))) == 7
+    assert json.loads((out / "traces.json").read_text())["status"] == "ok"
