@@ -334,9 +334,12 @@ def cmd_compare(args) -> int:
     if unknown:
         raise ConfigError(f"--joint-map-for/--param-for names {sorted(unknown)} match no FMU; "
                           f"names are {[j.name for j in joints]}")
+    from .jointdrive import JointDriver, parse_joint_map
     for j in joints:
         if not Path(j.fmu).is_file():
             raise ConfigError(f"{j.fmu}: no such FMU")
+        # binds the joint map and checks the parameter names before any case starts
+        JointDriver(j.fmu, parse_joint_map(j.joint_map), dict(j.params))
     loads = [x.strip() for x in args.loads.split(",") if x.strip()]
     from vehicle_model.params import LOAD_CASES
     bad = [x for x in loads if x not in LOAD_CASES]

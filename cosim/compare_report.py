@@ -24,7 +24,8 @@ def overlays(rows, loads, speeds, out: Path) -> dict:
                     ax.plot(*r["_trace"], lw=1, label=r["design"])
             ax.set_ylabel(f"θ [deg]\n{v:g} km/h", fontsize=8)
             ax.grid(alpha=0.3)
-        axes[0, 0].legend(fontsize=7, ncol=6)
+        if axes[0, 0].lines:
+            axes[0, 0].legend(fontsize=7, ncol=6)
         axes[0, 0].set_title(f"gust response, load {load}", fontsize=10)
         axes[-1, 0].set_xlabel("time [s]")
         fig.tight_layout()

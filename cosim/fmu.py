@@ -18,7 +18,7 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
-from .errors import FmuFileError, ModelError, UnsupportedFmuError
+from .errors import ConfigError, FmuFileError, ModelError, UnsupportedFmuError
 
 MAX_ENTRIES = 20_000
 MAX_TOTAL_BYTES = 1 << 30
@@ -271,7 +271,12 @@ class Slave:
         self._call("enterInitializationMode")
 
     def exit_initialization(self) -> None:
-        self._call("exitInitializationMode")
+        """Leave initialization; an FMU that refuses here rejects its start values (ConfigError)."""
+        try:
+            self._call("exitInitializationMode")
+        except ModelError as exc:
+            raise ConfigError(f"{exc} -- check the start values and parameters given to "
+                              f"{self.name}") from None
 
     def _refs(self, refs):
         key = tuple(refs)
