@@ -312,7 +312,7 @@ def cmd_paper_manoeuvres(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .compare import Joint, run_compare
+    from .compare import Joint, outcome, run_compare
     from .units import parse_quantity
     maps = {}
     for item in args.joint_map_for:
@@ -320,14 +320,15 @@ def cmd_compare(args) -> int:
         if not sep:
             raise ConfigError(f"--joint-map-for {item!r}: expected NAME=MAP (NAME = FMU file stem)")
         maps[name.strip()] = mapping
+    from .cases import parse_assignment
     from .runner import parse_value
     params: dict = {}
     for item in args.param_for:
-        ref, sep, value = item.partition("=")
+        ref, value = parse_assignment(item, "--param-for")
         name, dot, var = ref.partition(".")
-        if not sep or not dot:
+        if not dot or not var:
             raise ConfigError(f"--param-for {item!r}: expected NAME.PARAMETER=VALUE")
-        params.setdefault(name.strip(), []).append((var.strip(), parse_value(value.strip())))
+        params.setdefault(name, []).append((var, parse_value(value)))
     joints = [Joint(Path(f).stem, str(f), maps.get(Path(f).stem, ""),
                     tuple(params.get(Path(f).stem, ()))) for f in args.fmus]
     unknown = (set(maps) | set(params)) - {j.name for j in joints}
@@ -352,11 +353,8 @@ def cmd_compare(args) -> int:
     rows = run_compare(joints, loads, speeds, args.vehicle, args.out, stop, args.jobs,
                        progress=lambda d, t: print(f"\r  {d}/{t} cases", end="" if d < t else "\n",
                                                    file=sys.stderr, flush=True))
-    # a run that grew until the model's validity limit (jackknife) is a result, not an error
-    ended = [r for r in rows if r.get("status") == "failed"
-             and r.get("verdict") in ("oscillatory", "divergent")]
-    errors = [r for r in rows if (r.get("status") != "ok" and r not in ended)
-              or r.get("kind") == "error"]
+    ended = [r for r in rows if r.get("status") == "failed" and outcome(r) == "unstable"]
+    errors = [r for r in rows if outcome(r) == "failed" or r.get("kind") == "error"]
     print(f"summary {Path(args.out) / 'summary.csv'}, report {Path(args.out) / 'report.md'}"
           + (f"; {len(ended)} unstable run(s) ended early at a model limit" if ended else "")
           + (f"; {len(errors)} case(s) FAILED (see the error column)" if errors else ""))

@@ -35,15 +35,15 @@ class Joint:
     params: tuple = ()            # ((name, value), ...) FMU parameters/start values
 
 
-def _identify_at(drv, speed_kmh: float, freqs: list, amp_deg: float = 0.1) -> list:
-    """Trim at ``speed_kmh`` and identify (c, k, f) at ``amp_deg`` at each frequency [Hz]."""
+def _identify_at(drv, speed_kmh: float, experiments: list) -> list:
+    """Trim once at ``speed_kmh``; identify (c, k, f) for each (f [Hz], amplitude [deg])."""
     from .identify import identify
     from .linearize import back_to_trim, settle
     u = speed_kmh / 3.6
     settle(drv, u)
     drv.save_trim()
     out = []
-    for f in freqs:
+    for f, amp_deg in experiments:
         r = identify(drv, f, math.radians(amp_deg), speed_mps=u)
         out.append((r.c_nms_per_rad, r.k_nm_per_rad, f))
         back_to_trim(drv, u)
@@ -60,24 +60,25 @@ def _identify(args) -> dict:
     from .jointdrive import JointDriver, parse_joint_map
     joint, loads_f, per_speed = args
     with JointDriver(joint.fmu, parse_joint_map(joint.joint_map), dict(joint.params)) as drv:
-        rows = _identify_at(drv, ID_SPEED_KMH, [f for _, f in loads_f])
+        f0 = loads_f[0][1]        # the amplitude sweep runs at the first load's frequency
+        rows = _identify_at(drv, ID_SPEED_KMH, [(f, 0.1) for _, f in loads_f]
+                            + [(f0, a) for a in SWEEP_AMPS_DEG])
+        rows, sweep = rows[:len(loads_f)], rows[len(loads_f):]
         out = {"id": {load: r for (load, _), r in zip(loads_f, rows)}, "scheduled": None,
-               "amplitude": [(0.1,) + rows[0][:2]]}
-        for a in SWEEP_AMPS_DEG:      # the large-signal trend at the first load's frequency
-            (c_a, k_a, _), = _identify_at(drv, ID_SPEED_KMH, [rows[0][2]], a)
-            out["amplitude"].append((a, c_a, k_a))
+               "amplitude": [(0.1,) + rows[0][:2]]
+               + [(a, c, k) for a, (c, k, _) in zip(SWEEP_AMPS_DEG, sweep)]}
         if "speed_mps" not in drv.ports or not per_speed:
             return out
         v_top = max(v for _, v in per_speed)
-        c0, k0, f0 = rows[0]
-        (c1, k1, _), = _identify_at(drv, v_top, [f0])
+        c0, k0, _ = rows[0]
+        (c1, k1, _), = _identify_at(drv, v_top, [(f0, 0.1)])
         scale = max(abs(c0) * 2 * math.pi * f0, abs(k0), 1e-9)   # |K(jω)|
         if max(abs(c1 - c0) * 2 * math.pi * f0, abs(k1 - k0)) <= SCHEDULE_RTOL * scale:
             return out
         sched = {}
         for v in sorted({v for _, v in per_speed}):
             keys = [key for key in per_speed if key[1] == v]
-            for key, r in zip(keys, _identify_at(drv, v, [per_speed[key] for key in keys])):
+            for key, r in zip(keys, _identify_at(drv, v, [(per_speed[key], 0.1) for key in keys])):
                 sched[key] = r
         out["scheduled"] = sched
     return out
@@ -162,6 +163,21 @@ def run_compare(joints, loads, speeds_kmh, vehicle_fmu, out_dir, stop_s=30.0, jo
 
 _GUST_KEYS = ("status", "error", "failed_at_s", "peak_theta_deg", "verdict", "growth_rate_per_s",
               "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv")
+
+
+def outcome(row: dict) -> str:
+    """What a gust case says: 'stable', 'unstable', 'undetermined' or 'failed'.
+
+    A run that grew until the model's validity limit (the vehicle's jackknife
+    limit) ended with status 'failed' but is an unstable result, not a failure.
+    """
+    status, kind = row.get("status"), row.get("verdict")
+    if status == "failed" and kind in ("oscillatory", "divergent") \
+            and row.get("failed_at_s") is not None:
+        return "unstable"
+    if status != "ok" or kind is None:
+        return "failed"
+    return {"stable": "stable", "undetermined": "undetermined"}.get(kind, "unstable")
 
 
 def _map_rows(ident, load: str, speeds_kmh) -> dict:

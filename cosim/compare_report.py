@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .compare import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG
+from .compare import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
 from .output import atomic_path, atomic_write_text
 
 def overlays(rows, loads, speeds, out: Path) -> dict:
@@ -50,10 +50,10 @@ def _cell(rows, design, load, v) -> str:
               and r["speed_kmh"] == float(v)), None)
     if r is None:
         return "—"
-    if r.get("status") != "ok" and (r.get("verdict") in (None, "stable", "undetermined")
-                                    or r.get("failed_at_s") is None):
+    result = outcome(r)
+    if result == "failed":
         return f"failed ({r.get('error') or r.get('status')})"
-    if r.get("verdict") == "undetermined":
+    if result == "undetermined":
         return (f"undetermined (θ after {GUST_AT_S + 3:g} s holds less than half a period: "
                 "use a longer --stop-time)")
     stopped = ""
@@ -113,10 +113,10 @@ def _agreement(rows, design: str, params) -> str:
     agree, differ = 0, []
     for r in rows:
         if (r["design"] != design or r.get("v_crit_kmh", 0) is None
-                or r.get("verdict") in (None, "undetermined")):
+                or outcome(r) in ("failed", "undetermined")):
             continue
         map_stable = r.get("kind") == "none" or r["speed_kmh"] < r["v_crit_kmh"]
-        sim_stable = r.get("status") == "ok" and r["verdict"] == "stable"
+        sim_stable = outcome(r) == "stable"
         if map_stable == sim_stable:
             agree += 1
         else:
@@ -186,10 +186,7 @@ def _value_range(rows, key: str) -> str:
 def _mark(rows, design: str, load: str, v) -> str:
     r = next((r for r in rows if r["design"] == design and r["load"] == load
               and r["speed_kmh"] == float(v)), None)
-    if r is None or r.get("verdict") in (None, "undetermined") or (
-            r.get("status") != "ok" and r.get("verdict") == "stable"):
-        return "?"
-    return "stable" if r["status"] == "ok" and r["verdict"] == "stable" else "**unstable**"
+    return {"stable": "stable", "unstable": "**unstable**"}.get(outcome(r) if r else "", "?")
 
 
 def _summary(rows, joints, loads, key_speeds) -> list[str]:

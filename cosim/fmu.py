@@ -231,15 +231,14 @@ class Slave:
         # error's reason is what the user needs
         self._call("instantiate", callbacks=cb, loggingOn=True)
         self._instantiated = True
-        # hot path: the raw ctypes functions (argtypes set by fmpy) and cached arrays
+        # fmi2Get/SetReal and fmi2DoStep as our own function objects: get/set without
+        # argtypes, called with ready ctypes arguments (half the cost of fmpy's argtypes
+        # conversion per call); the same objects serve the hot path and the slow path
         dll = self._fmu.dll
-        self._c_set, self._c_get, self._c_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
-        # the same symbols without argtypes, called with ready ctypes arguments: half the
-        # cost of fmpy's argtypes conversion (POINTER checks) per call
-        self._raw_set = dll._FuncPtr(("fmi2SetReal", dll))
-        self._raw_get = dll._FuncPtr(("fmi2GetReal", dll))
-        self._raw_step = dll._FuncPtr(("fmi2DoStep", dll))
-        self._raw_step.argtypes = (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+        self._c_set = dll._FuncPtr(("fmi2SetReal", dll))
+        self._c_get = dll._FuncPtr(("fmi2GetReal", dll))
+        self._c_step = dll._FuncPtr(("fmi2DoStep", dll))
+        self._c_step.argtypes = (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
         self._c_component = ctypes.c_void_p(self._fmu.component)
         self._arrays: dict = {}
 
@@ -279,32 +278,30 @@ class Slave:
                               f"{self.name}") from None
 
     def _refs(self, refs):
+        """Cached (value references, count, value array type, output array) for ``refs``."""
         key = tuple(refs)
         arrays = self._arrays.get(key)
         if arrays is None:
             n = len(key)
-            arrays = self._arrays[key] = ((ctypes.c_uint * n)(*key), n, ctypes.c_double * n,
-                                          (ctypes.c_double * n)())
+            arrays = self._arrays[key] = ((ctypes.c_uint * n)(*key), ctypes.c_size_t(n),
+                                          ctypes.c_double * n, (ctypes.c_double * n)())
         return arrays
 
     def real_writer(self, refs):
         """A fast ``write(values)`` for fixed value references (master hot path)."""
         vrs, n, vtype, _ = self._refs(refs)
-        buf, func, comp, err = vtype(), self._raw_set, self._c_component, self._error
-        n = ctypes.c_size_t(n)
+        buf, func, comp, err = vtype(), self._c_set, self._c_component, self._error
 
         def write(values):
-            if values is not buf:        # callers may fill write.buffer in place instead
-                buf[:] = values
+            buf[:] = values
             status = func(comp, vrs, n, buf)
             if status > 1:
                 raise err("fmi2SetReal", _STATUS.get(status, status))
-        write.buffer = buf
         return write
 
     def stepper(self):
         """A fast ``step(t, h) -> status name`` (master hot path); see :meth:`do_step`."""
-        func, comp, do_step = self._raw_step, self._c_component, self.do_step
+        func, comp, do_step = self._c_step, self._c_component, self.do_step
 
         def step(t, h):
             status = func(comp, t, h, 1)
@@ -314,8 +311,7 @@ class Slave:
     def real_reader(self, refs):
         """A fast ``read() -> list`` for fixed value references (master hot path)."""
         vrs, n, _, out = self._refs(refs)
-        func, comp, err = self._raw_get, self._c_component, self._error
-        n = ctypes.c_size_t(n)
+        func, comp, err = self._c_get, self._c_component, self._error
 
         def read():
             status = func(comp, vrs, n, out)
@@ -325,17 +321,10 @@ class Slave:
         return read
 
     def set_real(self, refs, values) -> None:
-        vrs, n, vtype, _ = self._refs(refs)
-        status = self._c_set(self._fmu.component, vrs, n, vtype(*values))
-        if status > 1:
-            raise self._error("fmi2SetReal", _STATUS.get(status, status))
+        self.real_writer(refs)(values)
 
     def get_real(self, refs) -> list:
-        vrs, n, _, out = self._refs(refs)
-        status = self._c_get(self._fmu.component, vrs, n, out)
-        if status > 1:
-            raise self._error("fmi2GetReal", _STATUS.get(status, status))
-        return out[:]
+        return self.real_reader(refs)()
 
     def set_integer(self, refs, values) -> None:
         self._call("setInteger", list(refs), [int(v) for v in values])
@@ -352,7 +341,7 @@ class Slave:
         ``rewind_possible`` tells the FMU that a state before ``t`` may be restored
         (noSetFMUStatePriorToCurrentPoint = false).
         """
-        status = self._c_step(self._fmu.component, t, h, 0 if rewind_possible else 1)
+        status = self._c_step(self._c_component, t, h, 0 if rewind_possible else 1)
         if status <= 1:
             return "ok"
         if status == 2:

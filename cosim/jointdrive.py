@@ -135,7 +135,8 @@ class JointDriver:
         self._write = self.slave.real_writer([p.value_reference for p in self._in])
         self._read = self.slave.real_reader([p.value_reference for p in self._out])
         self._do_step = self.slave.stepper()
-        self._in_scale = [(p.standard, 1.0 / p.scale) for p in self._in]
+        order = REQUIRED_INPUTS + OPTIONAL_INPUTS       # the argument order of step()
+        self._in_scale = [(order.index(p.standard), 1.0 / p.scale) for p in self._in]
         self._out_scale = [(p.standard, p.scale) for p in self._out]
         self.time = 0.0
         self._steps = 0
@@ -182,9 +183,8 @@ class JointDriver:
 
     def step(self, theta_rad: float, theta_dot_radps: float, speed_mps: float, dt: float) -> dict:
         """Set inputs at the current time, advance by ``dt``; return the outputs at its end."""
-        values = {"theta_rad": theta_rad, "theta_dot_radps": theta_dot_radps,
-                  "speed_mps": speed_mps}
-        self._write([values[name] * inv for name, inv in self._in_scale])
+        args = (theta_rad, theta_dot_radps, speed_mps)
+        self._write([args[i] * inv for i, inv in self._in_scale])
         status = self._do_step(self.time, dt)
         if status != "ok":
             raise ModelError(f"{self.info.path.name}: doStep at t = {self.time:.6g} s returned "
