@@ -14,10 +14,10 @@ STOP_S = 30.0
 
 
 def main():
-    from cosim.build import build_all
-    from cosim.execution import Execution
-    from cosim.runner import RunOptions, default_system
-    from cosim.system import System
+    from cosim.bus.build import build_all
+    from cosim.master.execution import Execution
+    from cosim.bus.system import RunOptions, default_system
+    from cosim.master.system import System
     with tempfile.TemporaryDirectory() as tmp:
         build_all(tmp)
         opts = RunOptions(joint_fmu=f"{tmp}/joint_A.fmu", vehicle_fmu=f"{tmp}/vehicle.fmu",

@@ -7,8 +7,8 @@ import math
 import sys
 import time
 
-from cosim.build import build_all
-from cosim.jointdrive import JointDriver
+from cosim.bus.build import build_all
+from cosim.bus.jointdrive import JointDriver
 from joint_model import HydraulicJoint, shipped_designs
 
 N_STEPS = 3000
@@ -44,7 +44,7 @@ def fmu_us(path):
 
 
 def main(out_dir="fmus"):
-    from cosim.isolation import run_cases
+    from cosim.master.isolation import run_cases
     build_all(out_dir)
     worst = 0.0
     names = shipped_designs() + ["linear"]

@@ -9,9 +9,9 @@ import time
 
 
 def _one(fmu):
-    from cosim.identify import identify
-    from cosim.jointdrive import JointDriver
-    from cosim.linearize import settle
+    from cosim.analysis.identify import identify
+    from cosim.bus.jointdrive import JointDriver
+    from cosim.analysis.linearize import settle
     f = float(sys.argv[2]) if len(sys.argv) > 2 else 0.185
     with JointDriver(fmu) as drv:
         settle(drv, 40 / 3.6)
@@ -21,8 +21,8 @@ def _one(fmu):
 
 
 def main(out_dir="fmus"):
-    from cosim.build import build_all
-    from cosim.isolation import run_cases
+    from cosim.bus.build import build_all
+    from cosim.master.isolation import run_cases
     from joint_model import shipped_designs
     build_all(out_dir)
     names = shipped_designs() + ["linear"]

@@ -1,6 +1,6 @@
 """Master overhead: two tiny C FMUs (mass + spring-damper in a loop), 10 s at 1 ms.
 
-Run side by side in one process: our master (cosim.execution) and fmpy.ssp.simulate_ssp
+Run side by side in one process: our master (cosim.master.execution) and fmpy.ssp.simulate_ssp
 on the same system exported as SSP, and libcosim (libcosimpy, when installed) on that SSP
 file, which also checks that our export runs in another master with the same result. Prints µs/step of
 each; last line ``speedup_vs_simulate_ssp: <ratio>``. Needs a C compiler.
@@ -60,9 +60,9 @@ def build(out: Path) -> dict:
 def main():
     from fmpy.ssp.simulation import simulate_ssp
 
-    from cosim.execution import Execution
-    from cosim.ssp import export_ssp
-    from cosim.system import Connection, Experiment, System, SystemSpec
+    from cosim.master.execution import Execution
+    from cosim.master.ssp import export_ssp
+    from cosim.master.system import Connection, Experiment, System, SystemSpec
     with tempfile.TemporaryDirectory() as tmp:
         fmus = build(Path(tmp))
         spec = SystemSpec({"mass": (str(fmus["mass"]), {}), "spring": (str(fmus["spring"]), {})},

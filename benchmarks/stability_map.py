@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from cosim.stability import MapCase, classify_by_eigenvalues, classify_grid
+from cosim.analysis.stability import MapCase, classify_by_eigenvalues, classify_grid
 from vehicle_model import load_case
 
 

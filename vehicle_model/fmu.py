@@ -15,23 +15,9 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, 
 from pythonfmu.enums import Fmi2Status
 
 from . import params as vp
+from .interface import INPUTS, OUTPUTS
 from .physics import Inputs, evaluate, rk4_step, trailer_lateral_acceleration
 
-_INPUTS = (("joint_torque_nm", "joint reaction torque [N m], resisting (enters theta eq. as -M)"),
-           ("steer_rad", "steering angle of axle 1 [rad]"),
-           ("gust_force_n", "lateral force on the trailer at its centre of mass [N], +y"))
-_OUTPUTS = (("theta_rad", "articulation angle [rad]"), ("theta_dot_radps", "articulation rate [rad/s]"),
-            ("speed_mps", "forward speed u [m/s]"), ("v_mps", "lateral velocity of G_F [m/s]"),
-            ("yaw_rate_radps", "yaw rate of the front section [rad/s]"),
-            ("trailer_yaw_rate_radps", "yaw rate of the trailer [rad/s]"),
-            ("psi_rad", "yaw angle of the front section [rad]"),
-            ("x_m", "X of G_F [m]"), ("y_m", "Y of G_F [m]"),
-            ("ay_front_mps2", "lateral acceleration of G_F [m/s2]"),
-            ("ay_trailer_mps2", "lateral acceleration of G_R along the trailer y axis [m/s2]"),
-            ("alpha1_rad", "slip angle axle 1 [rad]"), ("alpha2_rad", "slip angle axle 2 [rad]"),
-            ("alpha3_rad", "slip angle axle 3 [rad]"), ("fy1_n", "lateral force axle 1 [N]"),
-            ("fy2_n", "lateral force axle 2 [N]"), ("fy3_n", "lateral force axle 3 [N]"),
-            ("traction_n", "traction force F_x3 holding the speed [N]"))
 #: FMU parameter name -> (VehicleParams field, description)
 PARAMETERS = {
     "m_F_kg": ("m_F", "front mass [kg]; 0 = from load_case"),
@@ -57,10 +43,10 @@ class VehicleSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for name, desc in _INPUTS:
+        for name, desc in INPUTS:
             setattr(self, name, 0.0)
             self.register_variable(Real(name, causality=Fmi2Causality.input, description=desc))
-        for name, desc in _OUTPUTS:
+        for name, desc in OUTPUTS:
             setattr(self, name, 0.0)
             self.register_variable(Real(name, causality=Fmi2Causality.output, description=desc))
         default = vp.VehicleParams()

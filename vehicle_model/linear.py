@@ -14,10 +14,6 @@ import numpy as np
 
 from .params import VehicleParams, validate_speed
 
-STATE_NAMES = ("v", "r", "s", "theta")
-INPUT_NAMES = ("steer_rad", "joint_torque_nm", "gust_force_n")
-
-
 class LinearModel(NamedTuple):
     """Descriptor form ``M x' = A x + B w`` (SI units)."""
 

@@ -28,8 +28,6 @@ from typing import NamedTuple
 
 from .params import VehicleParams
 
-STATE_NAMES = ("X", "Y", "psi", "theta", "u", "v", "r", "s")
-
 
 class Inputs(NamedTuple):
     """External inputs of the vehicle model (SI)."""

@@ -1,4 +1,4 @@
-"""Jobs that instantiate FMUs, run by the tests in fresh processes (cosim.isolation).
+"""Jobs that instantiate FMUs, run by the tests in fresh processes (cosim.master.isolation).
 
 PythonFMU 0.7.0 binaries corrupt the memory of the process that instantiates them
 (late segfaults in unrelated code), so the pytest process itself never does.
@@ -8,9 +8,9 @@ import math
 
 def identify_design(args):
     """(fmu, parameters, frequencies, speed) -> [(f, k, c, residual)]."""
-    from cosim.identify import identify
-    from cosim.jointdrive import JointDriver
-    from cosim.linearize import settle
+    from cosim.analysis.identify import identify
+    from cosim.bus.jointdrive import JointDriver
+    from cosim.analysis.linearize import settle
     fmu, params, freqs, speed = args
     out = []
     with JointDriver(fmu, parameters=params) as drv:
@@ -24,7 +24,7 @@ def identify_design(args):
 
 def nan_input(fmu):
     """Feed NaN; return the error text (or 'no error')."""
-    from cosim.jointdrive import JointDriver
+    from cosim.bus.jointdrive import JointDriver
     with JointDriver(fmu) as drv:
         drv.start(0.0, 10.0)
         try:
@@ -39,9 +39,9 @@ def trim_restore(fmu):
 
     Returns (saved, (k, c) restored ×2, (k, c) re-settled).
     """
-    from cosim.identify import identify
-    from cosim.jointdrive import JointDriver
-    from cosim.linearize import settle
+    from cosim.analysis.identify import identify
+    from cosim.bus.jointdrive import JointDriver
+    from cosim.analysis.linearize import settle
     with JointDriver(fmu) as drv:
         settle(drv, 10.0)
         saved = drv.save_trim()

@@ -1,0 +1,2 @@
+"""Analyses: stability maps and critical speeds, identification, trim and linearization,
+coupled linearization, verdicts from traces, characteristic curves."""

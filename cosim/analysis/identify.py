@@ -1,0 +1,69 @@
+"""Small-signal identification of a black-box joint: θ = θ_a sin ωt, fit M = k θ + c s + M0.
+
+The regressors are the exact θ(t) and s(t) at the time each torque sample belongs
+to (the end of its communication step), so that the identified (k, c) compare
+directly with a continuous-time dynamic stiffness K(jω) = k + jωc.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..master.errors import ConfigError
+
+
+class Identification(NamedTuple):
+    frequency_hz: float
+    amplitude_rad: float
+    k_nm_per_rad: float
+    c_nms_per_rad: float
+    offset_nm: float
+    residual: float          # RMS residual / RMS of the torque's variation
+
+
+def default_amplitude(frequency_hz: float) -> float:
+    """θ_a = min(0.1°, 0.005 rad/s / ω) (joint spec §7 recipe)."""
+    return min(math.radians(0.1), 0.005 / (2 * math.pi * frequency_hz))
+
+
+def default_step(frequency_hz: float, max_step_s: float = 1e-3) -> float:
+    """Communication step: 1 ms, or finer so that a period has at least 100 steps."""
+    period = 1.0 / frequency_hz
+    return min(max_step_s, period / 100)
+
+
+def identify(driver, frequency_hz: float, amplitude_rad: float | None = None,
+             step_s: float | None = None, speed_mps: float = 0.0,
+             settle_periods: float = 3, fit_periods: float = 2) -> Identification:
+    """Drive ``driver`` (a :class:`~cosim.bus.jointdrive.JointDriver`) from trim and fit k, c.
+
+    A driver not started yet starts at trim; a started one continues from its current
+    state, which should be settled at θ = s = 0 (:func:`cosim.analysis.linearize.settle`).
+    """
+    if not frequency_hz > 0:
+        raise ConfigError(f"frequency {frequency_hz!r} Hz must be > 0")
+    amp = default_amplitude(frequency_hz) if amplitude_rad is None else float(amplitude_rad)
+    if not amp > 0:
+        raise ConfigError(f"amplitude {amp!r} rad must be > 0")
+    dt = step_s or default_step(frequency_hz)
+    w = 2 * math.pi * frequency_hz
+    n_settle = int(round(settle_periods / frequency_hz / dt))
+    n_total = n_settle + int(round(fit_periods / frequency_hz / dt))
+    if not driver.started:
+        driver.start(0.0, speed_mps)
+    rows = []
+    for k in range(n_total):
+        t = k * dt       # phase time of the sinusoid, from the start of this experiment
+        out = driver.step(amp * math.sin(w * t), amp * w * math.cos(w * t), speed_mps, dt)
+        if k >= n_settle:
+            te = (k + 1) * dt
+            rows.append((amp * math.sin(w * te), amp * w * math.cos(w * te), out["torque_nm"]))
+    data = np.array(rows)
+    design = np.column_stack([data[:, 0], data[:, 1], np.ones(len(data))])
+    coef, *_ = np.linalg.lstsq(design, data[:, 2], rcond=None)
+    resid = data[:, 2] - design @ coef
+    spread = np.std(data[:, 2]) or 1.0
+    return Identification(frequency_hz, amp, float(coef[0]), float(coef[1]), float(coef[2]),
+                          float(np.sqrt(np.mean(resid ** 2)) / spread))

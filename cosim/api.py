@@ -1,0 +1,115 @@
+"""The public Python API: the handful of functions a user scripts (``import cosim``).
+
+Every function validates its inputs like the matching CLI command and raises a
+:class:`cosim.master.errors.CosimError` subclass for a user mistake.
+"""
+from __future__ import annotations
+
+from .analysis.cases import build_case
+from .analysis.linearize import FmuLinearization, linearize_fmu
+from .analysis.mapjob import MapOutput, MapRequest, stability_map as _stability_map
+from .analysis.stability import CriticalSpeed, critical_speed as _critical_speed
+from .bus.jointdrive import JointSpec
+from .bus.run import RunOutcome, run_bus as _run_bus, run_system, system_from_file
+from .bus.system import RunOptions
+from .master.system import System
+from .studies.compare import run_compare
+from .studies.compare_cases import CompareStudy, make_joints
+
+
+def run_system_file(path, csv_path=None, plot_path=None) -> RunOutcome:
+    """Run a system file (TOML or SSP 1.0) with the bus events available.
+
+    Parameters
+    ----------
+    path : str or Path
+        The system file; FMU paths in it are relative to its folder.
+    csv_path, plot_path : str or Path, optional
+        Where to write the CSV traces (+ JSON sidecar) and a PNG of the main traces.
+
+    Returns
+    -------
+    RunOutcome
+        ``.status`` ('ok', 'failed', 'interrupted'), ``.data()`` the recorded columns.
+    """
+    return run_system(System(system_from_file(path)), csv_path, plot_path=plot_path)
+
+
+def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None, **changes) -> RunOutcome:
+    """Co-simulate the bus: vehicle FMU + joint FMU, a lateral gust on the trailer.
+
+    Parameters
+    ----------
+    options : RunOptions, optional
+        All options (SI units: ``speed_mps`` in m/s, ``stop_s`` in s, ``gust_n`` in N);
+        default :class:`cosim.bus.system.RunOptions`.
+    csv_path, plot_path : str or Path, optional
+        Outputs, as for :func:`run_system_file`.
+    **changes
+        Fields of :class:`RunOptions` to change, e.g. ``joint_fmu="fmus/joint_B.fmu"``.
+    """
+    import dataclasses
+    opts = dataclasses.replace(options or RunOptions(), **changes)
+    return _run_bus(opts, csv_path, plot_path=plot_path)
+
+
+def critical_speed(load: str = "empty", c=0.0, k=0.0, c3=None, sets=(),
+                   v_max_kmh: float = 300.0) -> CriticalSpeed:
+    """Lowest speed [km/h] at which straight running loses stability (Routh–Hurwitz).
+
+    Parameters
+    ----------
+    load : str
+        Load case: empty, full, front_empty_trailer_full, front_full_trailer_empty.
+    c, k : float or str
+        Joint damping [N m s/rad] and stiffness [N m/rad]; text may carry units
+        (``"15000 N*m/deg"``). The joint torque resists: M = c s + k θ.
+    c3 : float, optional
+        Trailer cornering stiffness [N/rad] (default Table 1, 152 kN/rad).
+    sets : sequence of str
+        ``NAME=VALUE`` overrides (Table 1 names or derived, e.g. ``"C1=-20%"``).
+    v_max_kmh : float
+        Upper end of the speed scan [km/h].
+
+    Returns
+    -------
+    CriticalSpeed
+        ``v_crit_kmh`` (None if stable up to ``v_max_kmh``), ``kind`` ('hopf' or
+        'divergence'), ``frequency_hz``, ``eigenvalues`` at v_crit [1/s].
+    """
+    return _critical_speed(build_case(load, c, k, sets), c3, v_max_kmh=v_max_kmh)
+
+
+def stability_map(request: MapRequest | None = None, csv_path=None, plot_path=None,
+                  **changes) -> MapOutput:
+    """Stability map V0 × C3 with threshold families (paper Figs. 5–15).
+
+    ``request`` (:class:`cosim.analysis.mapjob.MapRequest`) or its fields as
+    keywords, e.g. ``load="full", c=1e4, vary=("k=0,1e4,2e4",)``.
+    """
+    import dataclasses
+    return _stability_map(dataclasses.replace(request or MapRequest(), **changes), csv_path,
+                          plot_path)
+
+
+def linearize_joint(fmu, joint_map: str = "", load: str = "empty", speed_kmh: float = 40.0,
+                    params=(), amps_deg=None) -> FmuLinearization:
+    """Equivalent c [N m s/rad] and k [N m/rad] of a joint FMU at the critical-mode frequency.
+
+    ``.linearization.equivalent()`` has ``c_nms_per_rad`` and ``k_nm_per_rad``;
+    ``params`` are ``NAME=VALUE`` texts with optional units.
+    """
+    return linearize_fmu(JointSpec(str(fmu), joint_map, tuple(params)), load, speed_kmh,
+                         amps_deg=amps_deg)
+
+
+def compare_joints(fmus, out_dir, loads=("empty",), speeds_kmh=(40.0, 60.0),
+                   vehicle_fmu: str = "fmus/vehicle.fmu", stop_s: float = 30.0) -> list[dict]:
+    """Compare joint FMUs over loads × speeds; writes summary.csv and report.md to ``out_dir``.
+
+    Returns one dict per joint × load × speed (verdict, growth rate σ [1/s],
+    equivalent c, k, the map's critical speed [km/h], …).
+    """
+    study = CompareStudy(make_joints([str(f) for f in fmus]), tuple(loads),
+                         tuple(float(v) for v in speeds_kmh), str(vehicle_fmu), float(stop_s))
+    return run_compare(study, out_dir)

@@ -1,0 +1,166 @@
+"""Driving a joint FMU alone, as a black box, with standard-named inputs and outputs.
+
+The names and joint maps are those of :mod:`cosim.bus.interface`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..master.assign import name_problems, typed_values
+from ..master.errors import ModelError, SystemStructureError
+from ..master.fmu import ModelInfo, Slave, load_model_info, start_value_setter
+from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, REQUIRED_INPUTS, \
+    REQUIRED_OUTPUTS, bind_joint, parse_joint_map
+
+
+@dataclass
+class JointDriver:
+    """A joint FMU instance with standard-named inputs and outputs.
+
+    Parameters
+    ----------
+    path : str, Path or ModelInfo
+        The FMU (or its model info, already loaded).
+    joint_map : dict
+        From :func:`cosim.bus.interface.parse_joint_map`.
+    parameters : dict
+        FMU variable name → start value, set before initialization.
+    """
+
+    path: object
+    joint_map: dict = field(default_factory=dict)
+    parameters: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.info = self.path if isinstance(self.path, ModelInfo) else load_model_info(self.path)
+        self.ports, self.notices = bind_joint(self.info, self.joint_map)
+        problems = name_problems(self.info, self.parameters)
+        if problems:
+            raise SystemStructureError("; ".join(problems))
+        self.slave = None
+        self.time = 0.0
+        self._in = [self.ports[n] for n in REQUIRED_INPUTS + OPTIONAL_INPUTS if n in self.ports]
+        self._out = [self.ports[n] for n in REQUIRED_OUTPUTS + OPTIONAL_OUTPUTS if n in self.ports]
+
+    def start(self, theta_rad: float = 0.0, speed_mps: float = 0.0) -> dict:
+        """Instantiate and initialize at ``theta_rad`` and ``speed_mps``; return the outputs.
+
+        A driver is started once: several experiments on one instance follow each other
+        (see :func:`cosim.analysis.linearize.settle`); where the FMU can get and set its state,
+        :meth:`save_trim` / :meth:`restore_trim` return it to trim exactly.
+        """
+        self.close()
+        self.slave = Slave(self.info, JOINT)
+        self.slave.setup(0.0)
+        for name, value in self.parameters.items():
+            start_value_setter(self.slave, self.info.variables[name], value)
+        self.slave.enter_initialization()
+        self._set_slow(theta_rad, 0.0, speed_mps)
+        self.slave.exit_initialization()
+        # prebound raw ctypes calls (the hot path of identification and characteristics)
+        self._write = self.slave.real_writer([p.value_reference for p in self._in])
+        self._read = self.slave.real_reader([p.value_reference for p in self._out])
+        self._do_step = self.slave.stepper()
+        order = REQUIRED_INPUTS + OPTIONAL_INPUTS       # the argument order of step()
+        self._in_scale = [(order.index(p.standard), 1.0 / p.scale) for p in self._in]
+        self._out_scale = [(p.standard, p.scale) for p in self._out]
+        self.time = 0.0
+        self._steps = 0
+        self._dt = None
+        return self._get()
+
+    @property
+    def can_save_state(self) -> bool:
+        """True if the FMU declares ``canGetAndSetFMUstate``."""
+        return bool(self.info.can_get_set_state)
+
+    def save_trim(self) -> bool:
+        """Save the current FMU state as the trim (if supported); return whether it was saved.
+
+        The saved state is kept for the driver's life and not freed: PythonFMU 0.7.0
+        binaries over-release it in ``fmi2FreeFMUstate`` and crash the process.
+        """
+        self._trim = None
+        if self.can_save_state:
+            self._trim = (self.slave.get_state(), self.time)
+        return self._trim is not None
+
+    @property
+    def has_trim(self) -> bool:
+        return getattr(self, "_trim", None) is not None
+
+    def restore_trim(self) -> None:
+        """Set the FMU back to the state saved by :meth:`save_trim` (time included)."""
+        state, time_s = self._trim
+        self.slave.set_state(state)
+        self.time, self._dt = time_s, None
+
+    @property
+    def started(self) -> bool:
+        return self.slave is not None
+
+    def _set_slow(self, theta, s, speed):
+        values = {"theta_rad": theta, "theta_dot_radps": s, "speed_mps": speed}
+        self.slave.set_real([p.value_reference for p in self._in],
+                            [values[p.standard] / p.scale for p in self._in])
+
+    def _get(self) -> dict:
+        return {name: v * scale for (name, scale), v in zip(self._out_scale, self._read())}
+
+    def step(self, theta_rad: float, theta_dot_radps: float, speed_mps: float, dt: float) -> dict:
+        """Set inputs at the current time, advance by ``dt``; return the outputs at its end."""
+        args = (theta_rad, theta_dot_radps, speed_mps)
+        self._write([args[i] * inv for i, inv in self._in_scale])
+        status = self._do_step(self.time, dt)
+        if status != "ok":
+            raise ModelError(f"{self.info.path.name}: doStep at t = {self.time:.6g} s returned "
+                             f"{status}; FMU log: {self.slave.log_tail()}")
+        if dt != self._dt:                 # time = t_base + k dt for each run of equal steps
+            self._t_base, self._steps, self._dt = self.time, 0, dt
+        self._steps += 1
+        self.time = self._t_base + self._steps * dt
+        out = self._get()
+        if not all(math.isfinite(v) for v in out.values()):
+            raise ModelError(f"{self.info.path.name}: non-finite output at t = {self.time:.6g} s: {out}")
+        return out
+
+    def close(self) -> None:
+        if self.slave is not None:
+            self.slave.close()
+            self.slave = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """A joint FMU as a user names it: path, joint map and parameter assignments.
+
+    ``params`` are ``NAME=VALUE`` (or ``joint.NAME=VALUE``) texts, values with
+    optional units (:mod:`cosim.master.assign`); ``option`` names their source
+    in error messages.
+    """
+
+    fmu: str
+    joint_map: str = ""
+    params: tuple = ()
+    option: str = "--param"
+
+    def values(self, info: ModelInfo) -> dict:
+        """The parameter values typed for the FMU of ``info`` (ConfigError naming each problem)."""
+        return typed_values({JOINT: info}, self.params, self.option, default_instance=JOINT)[JOINT]
+
+    def run_params(self) -> tuple:
+        """The parameters as ``joint.NAME=VALUE`` texts for a bus run."""
+        return tuple(p if p.strip().startswith(f"{JOINT}.") else f"{JOINT}.{p.strip()}"
+                     for p in self.params)
+
+    def driver(self) -> JointDriver:
+        """A driver of this joint, everything checked before anything is instantiated."""
+        info = load_model_info(self.fmu)
+        return JointDriver(info, parse_joint_map(self.joint_map), self.values(info))

@@ -1,0 +1,51 @@
+"""Plots of bus runs: θ, yaw rate, trailer lateral acceleration and joint torque over time."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..master.output import atomic_path
+from .interface import JOINT, VEHICLE
+
+
+@dataclass
+class TracePlot:
+    """A figure of the main traces of one or more runs (label -> recorder dict)."""
+
+    runs: dict = field(default_factory=dict)
+
+    def save(self, path, title: str) -> None:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        panels = ((f"{VEHICLE}.theta_rad", "θ [deg]", np.degrees),
+                  (f"{VEHICLE}.yaw_rate_radps", "yaw rate [deg/s]", np.degrees),
+                  (f"{VEHICLE}.ay_trailer_mps2", "a_y trailer [m/s²]", None),
+                  ("joint_torque", "joint torque [kN m]", lambda x: x / 1e3))
+        fig, axes = plt.subplots(len(panels), 1, figsize=(9, 9), sharex=True, dpi=100)
+        for label, data in self.runs.items():
+            for ax, (key, ylabel, fn) in zip(axes, panels):
+                col = _find(data, key)
+                if col is None:
+                    continue
+                y = data[col] if fn is None else fn(data[col])
+                ax.plot(data["time_s"], y, label=label, lw=1)
+                ax.set_ylabel(ylabel)
+                ax.grid(alpha=0.3)
+        axes[0].set_title(title, fontsize=10)
+        axes[-1].set_xlabel("time [s]")
+        if len(self.runs) > 1:
+            axes[0].legend(fontsize=7)
+        fig.tight_layout()
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png")
+        plt.close(fig)
+
+
+def _find(data: dict, key: str):
+    if key in data:
+        return key
+    if key == "joint_torque":
+        return next((k for k in data if k.startswith(f"{JOINT}.")), None)
+    return None

@@ -1,0 +1,69 @@
+"""The bus scenario: the paper's wind gust (eq. 15), steering events and their constants.
+
+Every bus event is a generic manipulator of :mod:`cosim.master.manipulators`
+on a vehicle input; :data:`BUS_EVENTS` adds them to the generic event types of
+system files.
+"""
+from __future__ import annotations
+
+from ..master.errors import ConfigError
+from ..master.manipulators import GENERIC_EVENTS, Pulse, Sine, StepChange
+from .interface import VEHICLE_GUST_INPUT, VEHICLE_STEER_INPUT
+
+GUST_AT_S = 5.0             # gust start of the default run and of every study [s]
+GUST_DURATION_S = 0.2       # [s]
+GUST_FORCE_N = 1000.0       # lateral force on the trailer's centre of mass [N]
+VERDICT_DELAY_S = 3.0       # verdicts read θ(t) from GUST_AT_S + this on (forced part over)
+RHO_AIR_KGPM3 = 1.225
+
+
+def verdict_start_s(gust_at_s: float = GUST_AT_S) -> float:
+    """Time from which a gust run's verdict reads θ(t) [s]."""
+    return gust_at_s + VERDICT_DELAY_S
+
+
+def gust(start_s: float = GUST_AT_S, duration_s: float = GUST_DURATION_S,
+         force_n: float = GUST_FORCE_N, target: str = VEHICLE_GUST_INPUT) -> Pulse:
+    """Lateral gust on the trailer: ``force_n`` for ``duration_s`` from ``start_s``."""
+    return Pulse(target, start_s, duration_s, force_n)
+
+
+def gust_from_params(p: dict) -> Pulse:
+    """A gust from system-file keys: ``force_n``, or ``c_a`` + ``area_m2`` + ``wind_speed_mps``.
+
+    Paper eq. 15: F = ½ ρ C_A A v_w² (ρ = ``rho_kgpm3``, default 1.225 kg/m³).
+    """
+    p = dict(p)
+    aero = {k: p.pop(k) for k in ("rho_kgpm3", "c_a", "area_m2", "wind_speed_mps") if k in p}
+    if aero:
+        missing = {"c_a", "area_m2", "wind_speed_mps"} - set(aero)
+        if missing or "force_n" in p:
+            raise ConfigError(f"gust: give force_n or all of c_a, area_m2, wind_speed_mps "
+                              f"(missing {sorted(missing)})")
+        p["force_n"] = 0.5 * aero.get("rho_kgpm3", RHO_AIR_KGPM3) * aero["c_a"] * aero["area_m2"] \
+            * aero["wind_speed_mps"] ** 2
+    return gust(**p)
+
+
+def steer_step(start_s: float = 1.0, amplitude_rad: float = 0.01,
+               target: str = VEHICLE_STEER_INPUT) -> StepChange:
+    """Steering step of ``amplitude_rad`` from ``start_s`` on."""
+    return StepChange(target, start_s, amplitude_rad)
+
+
+def steer_sine(start_s: float = 1.0, amplitude_rad: float = 0.01, frequency_hz: float = 0.5,
+               cycles: float = 1.0, target: str = VEHICLE_STEER_INPUT) -> Sine:
+    """Sinusoidal steering for ``cycles`` periods from ``start_s``."""
+    return Sine(target, start_s, amplitude_rad, frequency_hz, cycles)
+
+
+def lane_change(start_s: float = 1.0, amplitude_rad: float = 0.02, duration_s: float = 4.0,
+                target: str = VEHICLE_STEER_INPUT) -> Sine:
+    """Single lane change approximated by one steering sine period of ``duration_s``."""
+    return Sine(target, start_s, amplitude_rad, 1.0 / duration_s, 1.0)
+
+
+#: event types of bus system files: the generic ones and the bus events
+BUS_EVENTS = {**GENERIC_EVENTS, "gust": gust_from_params,
+              "steer_step": lambda p: steer_step(**p), "steer_sine": lambda p: steer_sine(**p),
+              "lane_change": lambda p: lane_change(**p)}

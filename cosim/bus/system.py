@@ -1,0 +1,69 @@
+"""The default bus system: the vehicle FMU and a joint FMU connected through the joint map."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from vehicle_model import interface as vehicle
+
+from ..master.assign import typed_values
+from ..master.fmu import load_model_info
+from ..master.system import Connection, Event, Experiment, SystemSpec
+from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, VEHICLE, VEHICLE_RECORD, \
+    bind_joint, parse_joint_map
+from .scenario import GUST_AT_S, GUST_DURATION_S, GUST_FORCE_N
+
+DEFAULT_JOINT_FMU = "fmus/joint_A.fmu"
+DEFAULT_VEHICLE_FMU = "fmus/vehicle.fmu"
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Options of a bus run (``buscosim run`` without ``--system``), SI units.
+
+    ``params`` are ``INSTANCE.NAME=VALUE`` texts (instances ``vehicle``, ``joint``;
+    values with optional units, see :mod:`cosim.master.assign`).
+    """
+
+    joint_fmu: str = DEFAULT_JOINT_FMU
+    vehicle_fmu: str = DEFAULT_VEHICLE_FMU
+    joint_map: str = ""
+    load: str = "empty"
+    speed_mps: float = 40 / 3.6
+    stop_s: float = 60.0
+    step_s: float = 1e-3
+    gust_n: float = GUST_FORCE_N
+    gust_at_s: float = GUST_AT_S
+    gust_duration_s: float = GUST_DURATION_S
+    params: tuple = ()
+    algorithm: str = "gauss-seidel"
+    extrapolate: bool = False
+
+
+def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
+    """Vehicle + joint system; returns (spec, notices about skipped optional joint variables)."""
+    joint_info = load_model_info(opts.joint_fmu)
+    vehicle_info = load_model_info(opts.vehicle_fmu)
+    ports, notices = bind_joint(joint_info, parse_joint_map(opts.joint_map))
+    # the joint builds its own path from θ_k, s_k: never extrapolate those (cosim.master.algorithm)
+    conns = [Connection(f"{VEHICLE}.{std}", f"{JOINT}.{ports[std].variable}", 1.0 / ports[std].scale,
+                        extrapolate=False)
+             for std in ("theta_rad", "theta_dot_radps") + OPTIONAL_INPUTS if std in ports]
+    torque = ports["torque_nm"]
+    conns.append(Connection(f"{JOINT}.{torque.variable}", f"{VEHICLE}.{vehicle.TORQUE_INPUT}",
+                            torque.scale))
+    given = typed_values({VEHICLE: vehicle_info, JOINT: joint_info}, opts.params)
+    starts = {VEHICLE: {"load_case": opts.load, "speed0_mps": opts.speed_mps, **given[VEHICLE]},
+              JOINT: given[JOINT]}
+    record = [f"{VEHICLE}.{v}" for v in VEHICLE_RECORD]
+    record += [f"{JOINT}.{ports[s].variable}" for s in ("torque_nm",) + OPTIONAL_OUTPUTS
+               if s in ports]
+    spec = SystemSpec(
+        components={VEHICLE: (opts.vehicle_fmu, starts[VEHICLE]),
+                    JOINT: (opts.joint_fmu, starts[JOINT])},
+        connections=tuple(conns),
+        experiment=Experiment(0.0, opts.stop_s, opts.step_s, opts.algorithm, opts.extrapolate),
+        record=tuple(record),
+        events=(Event("gust", {"start_s": opts.gust_at_s, "duration_s": opts.gust_duration_s,
+                               "force_n": opts.gust_n}),) if opts.gust_n else (),
+    )
+    return spec, notices

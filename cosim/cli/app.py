@@ -1,0 +1,62 @@
+"""The ``buscosim`` command line: the parser, error → exit-code mapping and the console entry.
+
+Exit codes: 0 ok, 2 configuration/FMU error, 3 model error, 4 output error,
+130 interrupted. This package is the only place that prints or exits.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .. import __version__
+from ..master import pythonfmu
+from ..master.errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
+    UnsupportedFmuError
+from . import analysis_cmds, bus_cmds, study_cmds
+from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, info
+
+DESCRIPTION = ("Stability analysis and FMI 2.0 co-simulation of pusher articulated buses with "
+               "hydraulic articulation joints.")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="buscosim", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"buscosim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    bus_cmds.add_parsers(sub)
+    study_cmds.add_parsers(sub)
+    analysis_cmds.add_parsers(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run one command; return its exit code (errors are reported on stderr)."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        info("interrupted")
+        return EXIT_INTERRUPTED
+    except (ConfigError, FmuFileError, UnsupportedFmuError) as exc:
+        info(f"error: {exc}")
+        return EXIT_CONFIG
+    except ModelError as exc:
+        info(f"model error: {exc}")
+        return EXIT_MODEL
+    except OutputError as exc:
+        info(f"output error: {exc}")
+        return EXIT_OUTPUT
+    except CosimError as exc:
+        info(f"error: {exc}")
+        return EXIT_CONFIG
+    except Exception:                 # a bug of ours: say so, with the traceback to report
+        import traceback
+        traceback.print_exc()
+        info("internal error: this is a bug in buscosim; please report it with the traceback "
+             "above (files already written are complete)")
+        return 1
+
+
+def entry() -> None:
+    """Console entry point: :func:`main`, then the process ends through the PythonFMU rules."""
+    pythonfmu.exit_process(main())

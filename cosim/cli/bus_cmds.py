@@ -1,0 +1,173 @@
+"""Commands of the bus and the master: demo, build, run, inspect, characteristic."""
+from __future__ import annotations
+
+import math
+
+from ..analysis.characteristic import characteristic, plot as plot_characteristic, write_csv
+from ..bus.build import build_all
+from ..bus.jointdrive import JointSpec
+from ..bus.run import run_system, system_from_file
+from ..bus.system import DEFAULT_JOINT_FMU, DEFAULT_VEHICLE_FMU, RunOptions, default_system
+from ..master.errors import FmuFileError
+from ..master.fmu import load_model_info
+from ..master.observers import ProgressObserver
+from ..master.ssp import export_ssp
+from ..master.system import System, n_steps
+from ..master.units import parse_quantity
+from ..studies.demo import run_demo
+from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, info, note, \
+    parse_floats, progress_bar
+
+JOINT_MAP_HELP = "rename joint variables: theta_rad=phi,theta_dot_radps=phidot,torque_nm=Mz*-1"
+
+
+def cmd_demo(args) -> int:
+    """Main job: build the FMUs, co-simulate the default bus, write traces, plots, a map."""
+    res = run_demo(args.fmus, args.out, built=lambda p: info(f"  built {p}"),
+                   progress=progress_bar)
+    print(f"{len(res.fmus)} FMUs in {args.fmus}")
+    if res.status != "ok":
+        info(f"co-simulation: {res.reason}")
+    f = res.files
+    print(f"co-simulation {res.status}: {f['traces.csv']}, {f['traces.png']}")
+    print(f"stability map {f['stability_map.png']}, thresholds {f['stability_thresholds.csv']}, "
+          f"claims {f['paper_claims.txt']}")
+    return EXIT_OK if res.status == "ok" else EXIT_MODEL
+
+
+def cmd_build(args) -> int:
+    paths = build_all(args.out, args.design or None, progress=lambda p: info(f"  built {p}"))
+    print(f"{len(paths)} FMUs in {args.out}")
+    return EXIT_OK
+
+
+def _run_options(args) -> RunOptions:
+    return RunOptions(
+        joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=args.load,
+        speed_mps=parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6,
+        stop_s=parse_quantity(args.stop_time, "s", "--stop-time"),
+        step_s=parse_quantity(args.step, "s", "--step"),
+        gust_n=parse_quantity(args.gust_n, "N", "--gust-n"),
+        gust_at_s=parse_quantity(args.gust_at, "s", "--gust-at"),
+        params=tuple(args.param), algorithm=args.algorithm, extrapolate=args.extrapolate)
+
+
+def cmd_run(args) -> int:
+    notices = []
+    if args.system:
+        spec = system_from_file(args.system, parse_quantity(args.step, "s", "--step"))
+    else:
+        spec, notices = default_system(_run_options(args))
+    system = System(spec)
+    if args.export_ssp:
+        export_ssp(system, args.export_ssp)
+        print(f"system written to {args.export_ssp}")
+    if args.dry_run:
+        if not args.export_ssp:
+            print(f"system valid: {len(system.infos)} instances, {len(spec.connections)} connections")
+        return EXIT_OK
+    observers = [] if args.quiet else [ProgressObserver(progress_bar, n_steps(spec.experiment), 2.0)]
+    run = run_system(system, args.out, observers, args.plot, notices=notices)
+    for text in run.notices:
+        note(text)
+    result = run.result
+    print(f"{result.status}: {result.steps_done} steps, traces {args.out}, sidecar {run.sidecar_path}"
+          + (f", plot {args.plot}" if args.plot else ""))
+    if result.status == "interrupted":
+        return EXIT_INTERRUPTED
+    if result.status != "ok":
+        info(f"model error at t = {result.failed_at_s:.6g} s: {result.reason}")
+        return EXIT_MODEL
+    return EXIT_OK
+
+
+def cmd_inspect(args) -> int:
+    try:
+        fmu = load_model_info(args.fmu)
+    except FmuFileError as exc:
+        print(f"validation problems: {exc}")
+        return EXIT_CONFIG
+    print(f"{fmu.path}: model {fmu.model_name} ({fmu.generation_tool}), "
+          f"get/set state: {'yes' if fmu.can_get_set_state else 'no'}, sha256 {fmu.sha256[:16]}")
+    for v in fmu.variables.values():
+        start = "" if v.start is None else f" start={v.start}"
+        print(f"  {v.name:28s} {v.causality:12s} {v.variability:10s} {v.type:8s}{start}  "
+              f"{v.description}")
+    print("validation problems: none")
+    return EXIT_OK
+
+
+def cmd_characteristic(args) -> int:
+    rates = parse_floats(args.s, "rad/s", "--s")
+    theta_max = math.radians(parse_quantity(args.theta_max_deg, "deg", "--theta-max-deg"))
+    speed = parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6
+    step = parse_quantity(args.step, "s", "--step")
+    rows, notices = characteristic(JointSpec(args.fmu, args.joint_map), args.protocol, rates,
+                                   theta_max, step, speed)
+    for text in notices:
+        note(text)
+    if args.csv:
+        write_csv(rows, args.csv)
+    if args.plot:
+        how = (f"from trim to +-{args.theta_max_deg} deg" if args.protocol == "ramp" else
+               f"settled cycle of a +-{args.theta_max_deg} deg triangle")
+        plot_characteristic(rows, args.plot, f"{args.fmu}: M(theta) at constant rate ({how}), "
+                            f"v = {args.speed_kmh} km/h")
+    print(f"{len(rows)} points" + (f" -> {args.csv}" if args.csv else "")
+          + (f", plot {args.plot}" if args.plot else ""))
+    return EXIT_OK
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("demo", help="main job: FMUs, default co-simulation, CSV, plots, stability map")
+    p.add_argument("--out", default="out", help="output folder (default out/)")
+    p.add_argument("--fmus", default="fmus", help="where to build the FMUs (default fmus/)")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("build", help="build the FMUs (joint designs, linear joint, vehicle)")
+    p.add_argument("--out", default="fmus", help="output folder (default fmus/)")
+    p.add_argument("--design", action="append", default=[],
+                   help="design name or TOML file (default: all shipped designs); repeatable")
+    p.set_defaults(func=cmd_build)
+
+    p = sub.add_parser("characteristic", help="M(theta) curves of any joint FMU at constant rates")
+    p.add_argument("--fmu", required=True, help="joint FMU")
+    p.add_argument("--joint-map", default="", help=JOINT_MAP_HELP)
+    p.add_argument("--s", default="0.05,0.1,0.3", help="rates [rad/s], comma-separated")
+    p.add_argument("--theta-max-deg", default="50", help="amplitude of the triangle [deg]")
+    p.add_argument("--speed-kmh", default="50", help="vehicle speed input [km/h]")
+    p.add_argument("--step", default="1e-3", help="communication step [s]")
+    p.add_argument("--protocol", choices=("cycle", "ramp"), default="cycle",
+                   help="cycle: settled +-theta_max triangle (history, relief); ramp: from trim "
+                        "up to +-theta_max, each ramp in a fresh process (small-angle slope); "
+                        "default cycle")
+    p.add_argument("--csv", help="CSV s_radps,theta_rad,torque_nm")
+    p.add_argument("--plot", help="PNG")
+    p.set_defaults(func=cmd_characteristic)
+
+    p = sub.add_parser("run", help="co-simulate the bus (vehicle FMU + joint FMU) or a system file")
+    p.add_argument("--system", help="system TOML or SSP file (instead of the default bus system)")
+    p.add_argument("--joint", default=DEFAULT_JOINT_FMU, help="joint FMU (any FMI 2.0 CS)")
+    p.add_argument("--vehicle", default=DEFAULT_VEHICLE_FMU, help="vehicle FMU")
+    p.add_argument("--joint-map", default="", help=JOINT_MAP_HELP)
+    p.add_argument("--load", default="empty", help="load case of the vehicle")
+    p.add_argument("--speed-kmh", default="40", help="speed [km/h]")
+    p.add_argument("--stop-time", default="60", help="stop time [s]")
+    p.add_argument("--step", default="1e-3", help="communication step [s]")
+    p.add_argument("--gust-n", default="1000", help="lateral gust force on the trailer [N] (0: none)")
+    p.add_argument("--gust-at", default="5", help="gust start [s] (lasts 0.2 s)")
+    p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
+                   help="start value/parameter with optional unit, e.g. joint.c_nms_per_rad=5e3 "
+                        "or 'joint.temperature_c=80 degC'; repeatable")
+    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.add_argument("--extrapolate", action="store_true", help="first-order input extrapolation")
+    p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name .json)")
+    p.add_argument("--plot", help="PNG of the main traces")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--export-ssp", metavar="FILE.ssp", help="also write the system as SSP 1.0")
+    p.add_argument("--dry-run", action="store_true", help="validate (and export) without running")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("inspect", help="variables, causality and validation problems of an FMU")
+    p.add_argument("fmu")
+    p.set_defaults(func=cmd_inspect)

@@ -1,0 +1,85 @@
+"""Commands of the studies: paper-figures, paper-claims, paper-manoeuvres, compare."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..master.output import atomic_write_text
+from ..master.units import parse_quantity
+from ..studies.claims import evaluate_claims, format_claims
+from ..studies.compare import run_compare
+from ..studies.compare_cases import CompareStudy, make_joints, outcome
+from ..studies.manoeuvres import run_all
+from ..studies.paper import make_figures
+from .common import EXIT_MODEL, EXIT_OK, case_counter, info, parse_floats
+
+
+def cmd_paper_figures(args) -> int:
+    paths = make_figures(args.out, progress=lambda name: info(f"  {name}"))
+    print(f"{len(paths)} panels written to {args.out}")
+    return EXIT_OK
+
+
+def cmd_paper_claims(args) -> int:
+    text = format_claims(evaluate_claims())
+    print(text)
+    if args.out:
+        atomic_write_text(args.out, text + "\n")
+    return EXIT_OK
+
+
+def cmd_paper_manoeuvres(args) -> int:
+    rows = run_all(args.fmus, args.out, args.jobs,
+                   progress=lambda d, n: info(f"  {d}/{n} cases done"))
+    print((Path(args.out) / "verdicts.txt").read_text(), end="")
+    return EXIT_OK if all(r["status"] == "ok" for r in rows) else EXIT_MODEL
+
+
+def cmd_compare(args) -> int:
+    joints = make_joints(args.fmus, args.joint_map_for, args.param + args.param_for)
+    study = CompareStudy(joints, tuple(x.strip() for x in args.loads.split(",") if x.strip()),
+                         tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),
+                         args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
+                         args.jobs)
+    info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} processes")
+    rows = run_compare(study, args.out, progress=case_counter)
+    ended = [r for r in rows if r.get("status") == "failed" and outcome(r) == "unstable"]
+    errors = [r for r in rows if outcome(r) == "failed" or r.get("kind") == "error"]
+    print(f"summary {Path(args.out) / 'summary.csv'}, report {Path(args.out) / 'report.md'}"
+          + (f"; {len(ended)} unstable run(s) ended early at a model limit" if ended else "")
+          + (f"; {len(errors)} case(s) FAILED (see the error column)" if errors else ""))
+    return EXIT_OK if not errors else EXIT_MODEL
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("paper-manoeuvres", help="co-simulate the paper's Figs. 17-19 cases")
+    p.add_argument("--fmus", default="fmus", help="folder with vehicle.fmu and joint_linear.fmu")
+    p.add_argument("--out", default="out/paper-manoeuvres", help="output folder")
+    p.add_argument("--jobs", type=int, default=None, help="parallel processes (default: cores)")
+    p.set_defaults(func=cmd_paper_manoeuvres)
+
+    p = sub.add_parser("compare", help="compare joint FMUs over loads and speeds (report)")
+    p.add_argument("fmus", nargs="+", help="joint FMUs")
+    p.add_argument("--joint-map-for", action="append", default=[], metavar="NAME=MAP",
+                   help="joint map for the FMU whose file stem is NAME; repeatable")
+    p.add_argument("--param", action="append", default=[], metavar="NAME.PARAM=VALUE",
+                   help="FMU parameter for the FMU whose file stem is NAME, with optional unit, "
+                        "e.g. joint_linear.c_nms_per_rad=1e4; repeatable")
+    p.add_argument("--param-for", action="append", default=[], metavar="NAME.PARAM=VALUE",
+                   help="the same as --param (older name)")
+    p.add_argument("--loads", default="empty,full,front_empty_trailer_full",
+                   help="load cases, comma-separated")
+    p.add_argument("--speeds-kmh", default="30,40,50,60,80", help="speeds [km/h], comma-separated")
+    p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")
+    p.add_argument("--stop-time", default="30", help="co-simulated time per case [s]")
+    p.add_argument("--jobs", type=int, default=None, help="parallel processes (default: cores)")
+    p.add_argument("--out", default="out/compare", help="output folder")
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("paper-figures", help="regenerate every panel of the paper's Figs. 5-15")
+    p.add_argument("--out", default="out/paper-figures", help="output folder")
+    p.set_defaults(func=cmd_paper_figures)
+
+    p = sub.add_parser("paper-claims", help="check the claims of section 3.2 against this model")
+    p.add_argument("--out", help="also write the report to this file")
+    p.set_defaults(func=cmd_paper_claims)

@@ -1,0 +1,146 @@
+"""Fixed-step co-simulation algorithms: Gauss–Seidel (default) and Jacobi.
+
+Timing (which value each FMU sees during the step [t_k, t_k+1]):
+
+- **Jacobi**: every input holds the source's output at t_k (one-step coupling
+  delay on every connection).
+- **Gauss–Seidel**: instances step in order; an input whose source was already
+  stepped holds the source's output at t_k+1 (no delay), the others hold t_k
+  (one-step delay). The default order steps consumers of state outputs first
+  (see :meth:`cosim.master.system.System.gauss_seidel_order`): the joint gets θ_k, s_k
+  (as it expects at the start of its step) and the vehicle then gets the joint
+  torque at t_k+1.
+- **extrapolate** (optional, per connection or for all): instead of the last
+  value, an input holds a first-order estimate of its source at the step
+  midpoint t_k + h/2: y_k + (y_k − y_k−1)/2 for a delayed value, (y_k + y_k+1)/2
+  for a fresh one. Right for inputs an FMU holds over the step (a force); wrong
+  for inputs an FMU reads as the value at the step start (the joint's θ_k, s_k,
+  from which it builds its own path), so the default bus system never
+  extrapolates those.
+
+Recorded sample k belongs to t_k = t0 + k·h: outputs after the step that ends
+at t_k, inputs as held during that step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .errors import ModelError
+
+
+@dataclass
+class Instance:
+    """Runtime data of one FMU instance: slots of the outputs read and inputs written."""
+
+    name: str
+    info: object
+    slave: object
+    out_names: list = field(default_factory=list)
+    in_names: list = field(default_factory=list)
+
+    def __post_init__(self):
+        self.out_vrs = [self.info.variables[n].value_reference for n in self.out_names]
+        self.in_vrs = [self.info.variables[n].value_reference for n in self.in_names]
+        self.out_values = [0.0] * len(self.out_names)
+        self.out_prev = [0.0] * len(self.out_names)
+        self.in_values = [0.0] * len(self.in_names)
+        slave = self.slave
+        self.step = getattr(slave, "stepper", lambda: slave.do_step)()
+        if hasattr(slave, "real_reader"):      # prebound ctypes calls (cosim.master.fmu.Slave)
+            self._read = slave.real_reader(self.out_vrs) if self.out_vrs else list
+            self._write = slave.real_writer(self.in_vrs) if self.in_vrs else (lambda v: None)
+        else:
+            self._read = lambda: slave.get_real(self.out_vrs) if self.out_vrs else []
+            self._write = lambda v: slave.set_real(self.in_vrs, v) if self.in_vrs else None
+
+    def read_outputs(self, t: float) -> None:
+        values = self._read()
+        if not math.isfinite(sum(values)):      # cheap test first; the sum may overflow
+            for i, v in enumerate(values):
+                if not math.isfinite(v):
+                    raise ModelError(f"{self.name}.{self.out_names[i]} = {v} at t = {t:.6g} s "
+                                     "(first non-finite output)")
+        self.out_prev, self.out_values = self.out_values, values
+
+
+@dataclass(frozen=True)
+class Link:
+    """A resolved connection: target slot ← source slot × scale + offset."""
+
+    src: int
+    src_slot: int
+    dst: int
+    dst_slot: int
+    scale: float
+    offset: float
+    extrapolate: bool = False
+
+
+class FixedStepAlgorithm:
+    """Gauss–Seidel or Jacobi stepping of the instances (extrapolation is per link)."""
+
+    def __init__(self, kind: str = "gauss-seidel"):
+        if kind not in ("gauss-seidel", "jacobi"):
+            raise ValueError(f"algorithm {kind!r}: use 'gauss-seidel' or 'jacobi'")
+        self.kind = kind
+        self.instances: list[Instance] = []
+        self.links_into: dict = {}
+        self.order: list[int] = []
+        self.k = 0
+
+    def setup(self, instances: list[Instance], links: list[Link], order: list[int]) -> None:
+        self.instances, self.order = instances, order
+        # per target instance: (source instance, source slot, target slot, scale, offset, extrapolate)
+        self.plan = {i: [(instances[ln.src], ln.src_slot, ln.dst_slot, ln.scale, ln.offset,
+                          ln.extrapolate, ln.src) for ln in links if ln.dst == i]
+                     for i in range(len(instances))}
+        self._seq = {i: (instances[i], self.plan[i]) for i in range(len(instances))}
+        self._ordered = [instances[i] for i in order]
+
+    def _set_inputs(self, i: int, overrides: dict, stepped) -> None:
+        inst, plan = self._seq[i]
+        values = inst.in_values
+        for src, s_slot, d_slot, scale, offset, extrapolate, src_index in plan:
+            y = src.out_values[s_slot]
+            if extrapolate and self.k > 0:
+                y_prev = src.out_prev[s_slot]
+                y = 0.5 * (y + y_prev) if src_index in stepped else y + 0.5 * (y - y_prev)
+            values[d_slot] = y * scale + offset
+        if overrides:
+            for slot, value in overrides.get(i, {}).items():
+                values[slot] = value
+        inst._write(values)
+
+    @staticmethod
+    def _fail(inst: Instance, status: str, t: float, h: float):
+        tail = getattr(inst.slave, "log_tail", None)
+        log = tail() if tail else " | ".join(getattr(inst.slave, "log", [])[-3:])
+        raise ModelError(f"{inst.name}: doStep(t = {t:.6g} s, h = {h:.3g} s) returned "
+                         f"{status}" + (f"; FMU log: {log}" if log else ""))
+
+    def _advance(self, i: int, t: float, h: float) -> None:
+        inst = self.instances[i]
+        status = inst.step(t, h)
+        if status != "ok":
+            self._fail(inst, status, t, h)
+        inst.read_outputs(t + h)
+
+    def step(self, k: int, t: float, h: float, overrides: dict) -> None:
+        """Advance every instance from t = t0 + k h to t + h."""
+        self.k = k
+        if self.kind == "jacobi":
+            for i in self.order:
+                self._set_inputs(i, overrides, ())
+            for inst in self._ordered:
+                status = inst.step(t, h)
+                if status != "ok":
+                    self._fail(inst, status, t, h)
+            for inst in self._ordered:
+                inst.read_outputs(t + h)
+            return
+        stepped: set = set()
+        for i in self.order:
+            self._set_inputs(i, overrides, stepped)
+            self._advance(i, t, h)
+            stepped.add(i)

@@ -1,0 +1,160 @@
+"""Execution: owns the instances, one algorithm, observers and manipulators (libcosim's shape).
+
+Each step k (t = t0 + k h, from the integer step count): manipulators give the
+values they impose for [t, t + h]; the algorithm sets inputs, steps every
+instance, reads and checks outputs; observers sample at t + h.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .algorithm import FixedStepAlgorithm, Instance, Link
+from .errors import ConfigError, ModelError
+from .fmu import Slave, start_value_setter
+from .manipulators import from_event
+from .observers import TimeSeriesRecorder
+from .system import System, n_steps, split_name
+
+
+@dataclass
+class RunResult:
+    """Outcome of a run: status 'ok', 'failed' or 'interrupted' and what was recorded."""
+
+    status: str
+    recorder: TimeSeriesRecorder
+    failed_at_s: float | None = None
+    reason: str = ""
+    notices: list = field(default_factory=list)
+    steps_done: int = 0
+
+
+class Execution:
+    """Runs a validated :class:`System`.
+
+    Parameters
+    ----------
+    system : System
+    manipulators : list
+        Objects with ``target`` ("inst.var", an input) and ``value_at(k, t0, h)``;
+        the system's events are added to them.
+    event_kinds : dict
+        Event type -> factory for the system's events (default: the generic
+        kinds of :mod:`cosim.master.manipulators`).
+    observers : list
+        Extra observers (``sample(k, instances)``); a recorder is always present.
+    slave_factory : callable
+        ``(info, name) -> slave``; tests pass a MockSlave factory.
+    """
+
+    def __init__(self, system: System, manipulators=(), observers=(), slave_factory=Slave,
+                 event_kinds=None):
+        self.system = system
+        exp = system.spec.experiment
+        self.t0, self.h, self.n = exp.start_s, exp.step_s, n_steps(exp)
+        self.manipulators = list(manipulators) + [from_event(e, event_kinds)
+                                                     for e in system.spec.events]
+        self.algorithm = FixedStepAlgorithm(exp.algorithm)
+        self.slave_factory = slave_factory
+        self.extra_observers = list(observers)
+        self._plan()
+
+    def _plan(self) -> None:
+        sysm, names = self.system, list(self.system.infos)
+        outs = {n: [] for n in names}
+        ins = {n: [] for n in names}
+
+        def slot(table, inst, var):
+            if var not in table[inst]:
+                table[inst].append(var)
+            return table[inst].index(var)
+        links = []
+        for c in sysm.spec.connections:
+            si, sv = split_name(c.source, "source")
+            ti, tv = split_name(c.target, "target")
+            extrapolate = sysm.spec.experiment.extrapolate if c.extrapolate is None else c.extrapolate
+            links.append(Link(names.index(si), slot(outs, si, sv), names.index(ti),
+                              slot(ins, ti, tv), c.scale, c.offset, extrapolate))
+        self._man_slots = []
+        for m in self.manipulators:
+            inst, var = split_name(m.target, "event target")
+            if inst not in sysm.infos or var not in sysm.infos[inst].variables:
+                raise ConfigError(f"event target {m.target!r} is not a variable of the system")
+            v = sysm.infos[inst].variables[var]
+            if v.causality != "input" and v.variability != "tunable":
+                raise ConfigError(f"event target {m.target!r} is a {v.variability} {v.causality}; "
+                                  "events can drive inputs and tunable parameters only")
+            self._man_slots.append((names.index(inst), slot(ins, inst, var)))
+        cols = []
+        for ref in sysm.recorded():
+            inst, var = split_name(ref, "record")
+            causality = sysm.infos[inst].variables[var].causality
+            table, kind = (outs, "out") if causality != "input" else (ins, "in")
+            cols.append((ref, names.index(inst), kind, slot(table, inst, var)))
+        self._outs, self._ins, self._links, self._cols = outs, ins, links, cols
+        order = sysm.gauss_seidel_order()
+        self._order = [names.index(n) for n in order]
+
+    def _instantiate(self) -> list[Instance]:
+        instances = []
+        for name, info in self.system.infos.items():
+            slave = self.slave_factory(info, name)
+            instances.append(Instance(name, info, slave, self._outs[name], self._ins[name]))
+        return instances
+
+    def _initialize(self, instances) -> None:
+        exp = self.system.spec.experiment
+        for inst in instances:
+            inst.slave.setup(exp.start_s, exp.stop_s)
+            _, starts = self.system.spec.components[inst.name]
+            for var, value in starts.items():
+                start_value_setter(inst.slave, inst.info.variables[var], value)
+            inst.slave.enter_initialization()
+            inst.slave.exit_initialization()
+            inst.read_outputs(self.t0)
+            for j, var in enumerate(inst.in_names):   # inputs start at their start values
+                start = inst.info.variables[var].start
+                inst.in_values[j] = float(start) if start is not None else 0.0
+
+    def run(self) -> RunResult:
+        """Run to the stop time; a model failure ends the run with status 'failed'."""
+        rec = TimeSeriesRecorder(self._cols, self.n, self.system.spec.experiment.decimation,
+                                 self.t0, self.h)
+        observers = [rec] + self.extra_observers
+        driven = {m.target for m in self.manipulators}
+        notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
+        notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]
+        result = RunResult("ok", rec, notices=notices)
+        instances = self._instantiate()
+        try:
+            self._initialize(instances)
+            self.algorithm.setup(instances, self._links, self._order)
+            for ob in observers:
+                ob.sample(0, instances)
+            step, t0, h = self.algorithm.step, self.t0, self.h
+            overrides = self._overrides if self.manipulators else (lambda k: None)
+            for k in range(self.n):
+                result.steps_done = k        # the steps completed before this one
+                step(k, t0 + k * h, h, overrides(k))
+                for ob in observers:
+                    ob.sample(k + 1, instances)
+            result.steps_done = self.n
+        except ModelError as exc:
+            result.status, result.reason = "failed", str(exc)
+            result.failed_at_s = self.t0 + result.steps_done * self.h
+        except KeyboardInterrupt:
+            result.status, result.reason = "interrupted", "interrupted by the user"
+            result.failed_at_s = self.t0 + result.steps_done * self.h
+        finally:
+            for inst in instances:
+                inst.slave.close()
+        return result
+
+    def _overrides(self, k: int) -> dict:
+        out: dict = {}
+        if not self.manipulators:
+            return out
+        for m, (inst, slot) in zip(self.manipulators, self._man_slots):
+            value = m.value_at(k, self.t0, self.h)
+            if value is not None:
+                out.setdefault(inst, {})[slot] = value
+        return out

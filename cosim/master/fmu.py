@@ -1,0 +1,375 @@
+"""Safe loading of FMI 2.0 co-simulation FMUs and a thin slave wrapper over fmpy.
+
+Before fmpy reads anything, the archive is checked: entry names (absolute, ``..``,
+``\\``, ``:``, NUL), duplicates, symlinks, entry count, total size and
+compression ratio; the model description may not contain a DOCTYPE or ENTITY.
+Then every problem of the model description is reported at once (fmpy's
+validation plus ours: FMI 2.0, CoSimulation, a ``binaries/linux64`` library).
+This is the only module that speaks FMI's camelCase.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import stat
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+
+from . import pythonfmu
+from .errors import ConfigError, FmuFileError, ModelError, UnsupportedFmuError
+
+MAX_ENTRIES = 20_000
+MAX_TOTAL_BYTES = 1 << 30
+MAX_RATIO = 200.0
+_STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One scalar variable of a model description."""
+
+    name: str
+    value_reference: int
+    type: str            # Real, Integer, Boolean, String, Enumeration
+    causality: str       # input, output, parameter, calculatedParameter, local, independent
+    variability: str
+    start: object = None
+    description: str = ""
+    unit: str = ""
+    no_feedthrough: bool = False    # an output that declares it depends on no input
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What we need to know of an FMU, read once and checked."""
+
+    path: Path
+    model_name: str
+    model_identifier: str
+    guid: str
+    generation_tool: str
+    can_get_set_state: bool
+    variables: dict = field(repr=False)    # name -> Variable
+    sha256: str = ""
+    default_step_s: float | None = None
+    once_per_process_declared: bool = False   # canBeInstantiatedOnlyOncePerProcess
+    made_by_pythonfmu: bool = False           # see cosim.master.pythonfmu
+
+    @property
+    def once_per_process(self) -> bool:
+        """Only one instance per process (declared by the FMU, or a PythonFMU FMU)."""
+        return pythonfmu.once_per_process(self)
+
+
+def _entry_problems(info: zipfile.ZipInfo) -> list[str]:
+    name = info.filename
+    out = []
+    if "\x00" in info.orig_filename:      # zipfile truncates filename at NUL; orig keeps it
+        out.append(f"entry {info.orig_filename!r} contains a NUL character")
+    if "\\" in name:
+        out.append(f"entry {name!r} contains a backslash")
+    if ":" in name:
+        out.append(f"entry {name!r} contains ':' (drive letter or stream)")
+    if name.startswith("/") or PurePosixPath(name).is_absolute():
+        out.append(f"entry {name!r} is an absolute path")
+    if ".." in PurePosixPath(name).parts:
+        out.append(f"entry {name!r} contains '..'")
+    if stat.S_ISLNK(info.external_attr >> 16):
+        out.append(f"entry {name!r} is a symbolic link")
+    return out
+
+
+def check_archive(path) -> list[zipfile.ZipInfo]:
+    """Check the FMU archive; raise :class:`FmuFileError` listing every problem."""
+    path = Path(path)
+    if not path.is_file():
+        raise FmuFileError(f"{path}: no such FMU file")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            infos = zf.infolist()
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise FmuFileError(f"{path}: not a readable zip archive ({exc})") from None
+    problems = []
+    if len(infos) > MAX_ENTRIES:
+        problems.append(f"{len(infos)} entries exceed the limit of {MAX_ENTRIES}")
+    seen = set()
+    total = 0
+    for info in infos:
+        problems.extend(_entry_problems(info))
+        if info.filename in seen:
+            problems.append(f"duplicate entry {info.filename!r}")
+        seen.add(info.filename)
+        total += info.file_size
+        if info.compress_size and info.file_size / info.compress_size > MAX_RATIO \
+                and info.file_size > 1 << 20:
+            problems.append(f"entry {info.filename!r} has a compression ratio of "
+                            f"{info.file_size / info.compress_size:.0f} (limit {MAX_RATIO:.0f})")
+    if total > MAX_TOTAL_BYTES:
+        problems.append(f"uncompressed size {total} B exceeds the limit of {MAX_TOTAL_BYTES} B")
+    if "modelDescription.xml" not in seen:
+        problems.append("no modelDescription.xml at the archive root")
+    if problems:
+        raise FmuFileError(f"{path}: unsafe or broken FMU archive: " + "; ".join(problems))
+    return infos
+
+
+def _refuse_entities(path: Path, xml: bytes) -> None:
+    upper = xml.upper()
+    if b"<!DOCTYPE" in upper or b"<!ENTITY" in upper:
+        raise FmuFileError(f"{path}: modelDescription.xml contains a DOCTYPE/ENTITY "
+                           "declaration (refused: entity expansion)")
+
+
+def load_model_info(path) -> ModelInfo:
+    """Check ``path`` and read its model description; raise typed errors with all problems."""
+    import fmpy
+    from fmpy.validation import validate_fmu
+    path = Path(path)
+    infos = check_archive(path)
+    names = {i.filename for i in infos}
+    with zipfile.ZipFile(path) as zf:
+        xml = zf.read("modelDescription.xml")
+    _refuse_entities(path, xml)
+    try:
+        md = fmpy.read_model_description(str(path), validate=False)
+    except Exception as exc:
+        raise FmuFileError(f"{path}: cannot read modelDescription.xml ({exc})") from None
+    unsupported = []
+    if md.fmiVersion != "2.0":
+        unsupported.append(f"FMI version {md.fmiVersion} (need 2.0)")
+    if md.coSimulation is None:
+        unsupported.append("no CoSimulation interface (Model Exchange only)")
+    else:
+        lib = f"binaries/linux64/{md.coSimulation.modelIdentifier}.so"
+        if lib not in names:
+            unsupported.append(f"no {lib} (no binary for this platform)")
+    if unsupported:
+        raise UnsupportedFmuError(f"{path}: " + "; ".join(unsupported))
+    problems = validate_fmu(str(path))
+    if problems:
+        raise FmuFileError(f"{path}: invalid model description: " + "; ".join(problems))
+    return _model_info(path, md)
+
+
+def _model_info(path: Path, md) -> ModelInfo:
+    state_like = {u.variable.name for u in md.outputs if u.dependencies is not None
+                  and not any(d.causality == "input" for d in u.dependencies)}
+    variables = {}
+    for v in md.modelVariables:
+        unit = getattr(v, "unit", None) or (v.declaredType.unit if v.declaredType else None)
+        variables[v.name] = Variable(v.name, v.valueReference, v.type, v.causality,
+                                     v.variability, v.start, v.description or "", unit or "",
+                                     v.name in state_like)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    step = md.defaultExperiment.stepSize if md.defaultExperiment else None
+    tool = md.generationTool or ""
+    return ModelInfo(path, md.modelName, md.coSimulation.modelIdentifier, md.guid, tool,
+                     bool(md.coSimulation.canGetAndSetFMUstate), variables, digest,
+                     float(step) if step else None,
+                     bool(md.coSimulation.canBeInstantiatedOnlyOncePerProcess),
+                     pythonfmu.made_by_pythonfmu(tool))
+
+
+_UNZIPPED: dict = {}
+_INSTANTIATED: set = set()
+
+
+
+def _unzipped(info: ModelInfo) -> str:
+    """Folder with the extracted FMU, one per FMU content for the whole process."""
+    if info.sha256 not in _UNZIPPED:
+        tmp = tempfile.TemporaryDirectory(prefix="buscosim_fmu_")
+        with zipfile.ZipFile(info.path) as zf:
+            zf.extractall(tmp.name)
+        _UNZIPPED[info.sha256] = tmp
+    return _UNZIPPED[info.sha256].name
+
+
+class Slave:
+    """One FMU instance (FMI 2.0 CS) driven through fmpy, with its log collected.
+
+    Errors: a call returning error/fatal raises :class:`ModelError` carrying
+    the last log messages; ``do_step`` returns the status name instead of
+    raising on discard so that the caller decides (FMI 2.0.2 §4.2.2).
+    """
+
+    def __init__(self, info: ModelInfo, instance_name: str, unzip_dir: str | None = None):
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
+            defaultCallbacks
+        self.info, self.name = info, instance_name
+        self.log: list[str] = []
+        key = (info.model_identifier, info.sha256)
+        if info.once_per_process and key in _INSTANTIATED:
+            raise UnsupportedFmuError(
+                f"{info.path}: this FMU can be instantiated only once per process "
+                f"({'PythonFMU' if info.made_by_pythonfmu else 'canBeInstantiatedOnlyOncePerProcess'}"
+                "); run it in a new process")
+        _INSTANTIATED.add(key)
+        pythonfmu.before_instantiate(info)
+        unzip_dir = unzip_dir or _unzipped(info)
+        self._fmu = FMU2Slave(guid=info.guid, unzipDirectory=unzip_dir,
+                              modelIdentifier=info.model_identifier, instanceName=instance_name)
+
+        def logger(env, name, status, category, message):
+            text = message.decode("utf-8", "replace") if message else ""
+            self.log.append(f"[{_STATUS.get(status, status)}] {text}")
+            del self.log[:-200]
+        self._logger = fmi2CallbackLoggerTYPE(logger)
+        cb = fmi2CallbackFunctions()
+        cb.logger = self._logger
+        cb.allocateMemory, cb.freeMemory = defaultCallbacks.allocateMemory, defaultCallbacks.freeMemory
+        self._callbacks = cb
+        # logging on: PythonFMU binaries drop even error messages without it, and an
+        # error's reason is what the user needs
+        self._call("instantiate", callbacks=cb, loggingOn=True)
+        self._instantiated = True
+        # fmi2Get/SetReal and fmi2DoStep as our own function objects: get/set without
+        # argtypes, called with ready ctypes arguments (half the cost of fmpy's argtypes
+        # conversion per call); the same objects serve the hot path and the slow path
+        dll = self._fmu.dll
+        self._c_set = dll._FuncPtr(("fmi2SetReal", dll))
+        self._c_get = dll._FuncPtr(("fmi2GetReal", dll))
+        self._c_step = dll._FuncPtr(("fmi2DoStep", dll))
+        self._c_step.argtypes = (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+        self._c_component = ctypes.c_void_p(self._fmu.component)
+        self._arrays: dict = {}
+
+    def _error(self, what: str, exc) -> ModelError:
+        tail = self.log_tail(5)
+        return ModelError(f"{self.name} ({self.info.path.name}): {what} failed: {exc}"
+                          + (f"; FMU log: {tail}" if tail else ""))
+
+    def log_tail(self, n: int = 3) -> str:
+        """The last ``n`` distinct FMU log messages, oldest first, joined by `` | ``."""
+        tail: list[str] = []
+        for msg in reversed(self.log):
+            if msg not in tail:
+                tail.insert(0, msg)
+                if len(tail) == n:
+                    break
+        return " | ".join(tail)
+
+    def _call(self, method: str, *args, **kwargs):
+        try:
+            return getattr(self._fmu, method)(*args, **kwargs)
+        except Exception as exc:
+            raise self._error(method, exc) from None
+
+    def setup(self, start_time: float, stop_time: float | None = None) -> None:
+        self._call("setupExperiment", startTime=start_time, stopTime=stop_time)
+
+    def enter_initialization(self) -> None:
+        self._call("enterInitializationMode")
+
+    def exit_initialization(self) -> None:
+        """Leave initialization; an FMU that refuses here rejects its start values (ConfigError)."""
+        try:
+            self._call("exitInitializationMode")
+        except ModelError as exc:
+            raise ConfigError(f"{exc} -- check the start values and parameters given to "
+                              f"{self.name}") from None
+
+    def _refs(self, refs):
+        """Cached (value references, count, value array type, output array) for ``refs``."""
+        key = tuple(refs)
+        arrays = self._arrays.get(key)
+        if arrays is None:
+            n = len(key)
+            arrays = self._arrays[key] = ((ctypes.c_uint * n)(*key), ctypes.c_size_t(n),
+                                          ctypes.c_double * n, (ctypes.c_double * n)())
+        return arrays
+
+    def real_writer(self, refs):
+        """A fast ``write(values)`` for fixed value references (master hot path)."""
+        vrs, n, vtype, _ = self._refs(refs)
+        buf, func, comp, err = vtype(), self._c_set, self._c_component, self._error
+
+        def write(values):
+            buf[:] = values
+            status = func(comp, vrs, n, buf)
+            if status > 1:
+                raise err("fmi2SetReal", _STATUS.get(status, status))
+        return write
+
+    def stepper(self):
+        """A fast ``step(t, h) -> status name`` (master hot path); see :meth:`do_step`."""
+        func, comp, do_step = self._c_step, self._c_component, self.do_step
+
+        def step(t, h):
+            status = func(comp, t, h, 1)
+            return "ok" if status <= 1 else do_step(t, h)   # slow path reports errors
+        return step
+
+    def real_reader(self, refs):
+        """A fast ``read() -> list`` for fixed value references (master hot path)."""
+        vrs, n, _, out = self._refs(refs)
+        func, comp, err = self._c_get, self._c_component, self._error
+
+        def read():
+            status = func(comp, vrs, n, out)
+            if status > 1:
+                raise err("fmi2GetReal", _STATUS.get(status, status))
+            return out[:]
+        return read
+
+    def set_real(self, refs, values) -> None:
+        self.real_writer(refs)(values)
+
+    def get_real(self, refs) -> list:
+        return self.real_reader(refs)()
+
+    def set_integer(self, refs, values) -> None:
+        self._call("setInteger", list(refs), [int(v) for v in values])
+
+    def set_boolean(self, refs, values) -> None:
+        self._call("setBoolean", list(refs), [bool(v) for v in values])
+
+    def set_string(self, refs, values) -> None:
+        self._call("setString", list(refs), [str(v) for v in values])
+
+    def do_step(self, t: float, h: float, rewind_possible: bool = False) -> str:
+        """Advance from ``t`` by ``h``; return 'ok' or 'discard', raise on error/fatal.
+
+        ``rewind_possible`` tells the FMU that a state before ``t`` may be restored
+        (noSetFMUStatePriorToCurrentPoint = false).
+        """
+        status = self._c_step(self._c_component, t, h, 0 if rewind_possible else 1)
+        if status <= 1:
+            return "ok"
+        if status == 2:
+            return "discard"
+        raise self._error(f"doStep(t = {t:.6g} s, h = {h:.3g} s)", _STATUS.get(status, status))
+
+    def get_state(self):
+        return self._call("getFMUState")
+
+    def set_state(self, state) -> None:
+        self._call("setFMUState", state)
+
+    def close(self) -> None:
+        """Terminate and free the instance (errors while closing are logged, not raised)."""
+        if getattr(self, "_instantiated", False):
+            self._instantiated = False
+            try:
+                self._fmu.terminate()
+            except Exception as exc:   # an instance that failed may refuse to terminate
+                self.log.append(f"[close] terminate: {exc}")
+            # the library is never unloaded (fmpy keeps it); see cosim.master.pythonfmu
+            if pythonfmu.may_free_instance(self.info):
+                self._fmu.fmi2FreeInstance(self._fmu.component)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def start_value_setter(slave: Slave, var: Variable, value) -> None:
+    """Set a parameter or start value of the right FMI type."""
+    setter = {"Real": slave.set_real, "Integer": slave.set_integer,
+              "Enumeration": slave.set_integer, "Boolean": slave.set_boolean,
+              "String": slave.set_string}[var.type]
+    setter([var.value_reference], [value])

@@ -1,0 +1,108 @@
+"""Output files of the master: atomic writes, the CSV traces and their JSON sidecar.
+
+A file is written to a temporary file beside the target, then renamed: a failed
+or interrupted write leaves the previous file (or nothing) behind, never a
+truncated one.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import json
+import os
+import platform
+import tempfile
+from pathlib import Path
+
+from .errors import OutputError
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix: str = ""):
+    """Yield a temporary path in the target's folder; rename it to ``path`` on success."""
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputError(f"cannot write {target}: folder {folder} does not exist")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix or target.suffix,
+                                   dir=folder)
+    except OSError as exc:
+        raise OutputError(f"cannot write {target}: {exc.strerror or exc}") from None
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    except OSError as exc:
+        raise OutputError(f"cannot write {target}: {exc.strerror or exc}") from None
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+
+
+def atomic_write_text(path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (UTF-8, '\\n' newlines)."""
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+
+
+def ensure_dir(path) -> Path:
+    """Create folder ``path`` (and parents) or raise :class:`OutputError`."""
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create folder {p}: {exc.strerror or exc}") from None
+    return p
+
+
+def csv_text(result) -> str:
+    """``time_s`` then the recorded columns; %.12g keeps the file deterministic and compact."""
+    import numpy as np
+    data = result.recorder.as_dict()
+    labels = list(data)
+    table = np.column_stack([data[k] for k in labels])
+    buf = io.StringIO()
+    buf.write(",".join(labels) + "\n")
+    np.savetxt(buf, table, fmt="%.12g", delimiter=",")
+    return buf.getvalue()
+
+
+def spec_as_dict(spec) -> dict:
+    """A :class:`cosim.master.system.SystemSpec` as plain JSON-able data (the sidecar's config)."""
+    return {"components": {k: {"fmu": str(v[0]), "start": v[1]} for k, v in spec.components.items()},
+            "connections": [dataclasses.asdict(c) for c in spec.connections],
+            "experiment": dataclasses.asdict(spec.experiment),
+            "record": list(spec.record),
+            "events": [{"type": e.kind, **e.params} for e in spec.events]}
+
+
+def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
+    """Status, configuration, FMU checksums and versions of a run (``versions`` adds entries)."""
+    import fmpy
+    import numpy as np
+    return {
+        "status": result.status,
+        "failed_at_s": result.failed_at_s,
+        "reason": result.reason,
+        "steps_done": result.steps_done,
+        "notices": result.notices,
+        "configuration": config,
+        "fmus": {name: {"path": str(info.path), "sha256": info.sha256,
+                        "generation_tool": info.generation_tool}
+                 for name, info in system.infos.items()},
+        "versions": {**(versions or {}), "fmpy": fmpy.__version__,
+                     "numpy": np.__version__, "python": platform.python_version()},
+    }
+
+
+def write_results(result, system, csv_path, config: dict, versions: dict | None = None) -> Path:
+    """Write the CSV and its sidecar ``<stem>.json`` atomically; return the sidecar path."""
+    csv_path = Path(csv_path)
+    side = csv_path.with_suffix(".json")
+    atomic_write_text(csv_path, csv_text(result))
+    atomic_write_text(side, json.dumps(sidecar(result, system, config, versions), indent=2,
+                                       default=str) + "\n")
+    return side

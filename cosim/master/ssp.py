@@ -1,0 +1,159 @@
+"""SSP 1.0 import and export, so the same system runs in libcosim, OMSimulator or fmpy.
+
+Export writes ``SystemStructure.ssd`` (components, connectors, connections with
+linear transformations, start values as inline parameter sets, default
+experiment) and the FMUs under ``resources/``. Import reads an ``.ssp`` with
+fmpy's reader (schema-validated) into a :class:`~cosim.master.system.SystemSpec`.
+"""
+from __future__ import annotations
+
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+from .errors import ConfigError
+from .output import atomic_path
+from .system import Connection, Experiment, SystemSpec, split_name
+
+NS = {"ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+      "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+for _prefix, _uri in NS.items():
+    ET.register_namespace(_prefix, _uri)
+
+
+def _q(prefix: str, tag: str) -> str:
+    return f"{{{NS[prefix]}}}{tag}"
+
+
+def _value_element(value):
+    if isinstance(value, bool):
+        return "Boolean", {"value": str(value).lower()}
+    if isinstance(value, int):
+        return "Integer", {"value": str(value)}
+    if isinstance(value, float):
+        return "Real", {"value": repr(value)}
+    return "String", {"value": str(value)}
+
+
+def _component(parent, name: str, info, starts: dict, used: set) -> None:
+    comp = ET.SubElement(parent, _q("ssd", "Component"), name=name,
+                         source=f"resources/{name}.fmu", type="application/x-fmu-sharedlibrary")
+    conns = ET.SubElement(comp, _q("ssd", "Connectors"))
+    for v in info.variables.values():
+        if v.causality in ("input", "output") or (v.causality == "parameter" and v.name in starts):
+            if v.causality == "parameter" and v.name not in used and v.name not in starts:
+                continue
+            c = ET.SubElement(conns, _q("ssd", "Connector"), name=v.name, kind=v.causality)
+            ET.SubElement(c, _q("ssc", v.type if v.type != "Enumeration" else "Integer"))
+    if starts:
+        bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
+        binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))
+        values = ET.SubElement(binding, _q("ssd", "ParameterValues"))
+        pset = ET.SubElement(values, _q("ssv", "ParameterSet"), version="1.0", name=f"{name}_start")
+        params = ET.SubElement(pset, _q("ssv", "Parameters"))
+        for pname, value in starts.items():
+            p = ET.SubElement(params, _q("ssv", "Parameter"), name=pname)
+            kind, attrs = _value_element(value)
+            ET.SubElement(p, _q("ssv", kind), **attrs)
+
+
+def ssd_xml(system, name: str = "bus") -> bytes:
+    """SystemStructure.ssd of a validated :class:`~cosim.master.system.System`."""
+    spec = system.spec
+    root = ET.Element(_q("ssd", "SystemStructureDescription"), version="1.0", name=name)
+    sys_el = ET.SubElement(root, _q("ssd", "System"), name=name)
+    elements = ET.SubElement(sys_el, _q("ssd", "Elements"))
+    for inst, info in system.infos.items():
+        _component(elements, inst, info, dict(spec.components[inst][1]), set())
+    conns = ET.SubElement(sys_el, _q("ssd", "Connections"))
+    for c in spec.connections:
+        si, sv = split_name(c.source, "source")
+        ti, tv = split_name(c.target, "target")
+        el = ET.SubElement(conns, _q("ssd", "Connection"), startElement=si, startConnector=sv,
+                           endElement=ti, endConnector=tv)
+        if c.scale != 1.0 or c.offset != 0.0:
+            ET.SubElement(el, _q("ssc", "LinearTransformation"), factor=repr(c.scale),
+                          offset=repr(c.offset))
+    exp = spec.experiment
+    ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime=repr(exp.start_s),
+                  stopTime=repr(exp.stop_s))
+    ET.indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def export_ssp(system, path, name: str = "bus") -> Path:
+    """Write ``path`` (.ssp): the SSD plus every component's FMU under resources/."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+            zf.writestr("SystemStructure.ssd", ssd_xml(system, name))
+            for inst, info in system.infos.items():
+                zf.write(info.path, f"resources/{inst}.fmu")
+    return path
+
+
+def _convert(parameter):
+    value = parameter.value
+    if parameter.type == "Real":
+        return float(value)
+    if parameter.type in ("Integer", "Enumeration"):
+        return int(value)
+    if parameter.type == "Boolean":
+        return str(value).lower() in ("true", "1")
+    return value
+
+
+def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
+    """Read an ``.ssp`` (flat system of FMU components) into a SystemSpec."""
+    from fmpy.ssp.ssd import Component, read_ssd
+    path = Path(path)
+    try:
+        ssd = read_ssd(str(path))
+    except Exception as exc:
+        raise ConfigError(f"{path}: not a valid SSP ({exc})") from None
+    folder = Path(extract_to or tempfile.mkdtemp(prefix="buscosim_ssp_"))
+    with zipfile.ZipFile(path) as zf:
+        for member in zf.namelist():
+            if member.startswith("resources/") and member.endswith(".fmu"):
+                zf.extract(member, folder)
+    components, problems = {}, []
+    for el in ssd.system.elements:
+        if not isinstance(el, Component):
+            problems.append(f"element {el.name!r} is not an FMU component (nested systems "
+                            "are not supported)")
+            continue
+        starts = {}
+        for binding in el.parameterBindings:
+            for pset in binding.parameterValues:
+                for p in pset.parameters:
+                    starts[p.name.split(".")[-1] if p.name.startswith(el.name + ".")
+                           else p.name] = _convert(p)
+        components[el.name] = (str(folder / el.source), starts)
+    with zipfile.ZipFile(path) as zf:
+        raw = ET.fromstring(zf.read("SystemStructure.ssd"))
+    # fmpy looks for LinearTransformation in the ssd namespace; SSP 1.0 puts it in ssc
+    transforms = {}
+    for el in raw.iter(_q("ssd", "Connection")):
+        lt = el.find(_q("ssc", "LinearTransformation"))
+        if lt is not None:
+            key = (el.get("startElement"), el.get("startConnector"), el.get("endElement"),
+                   el.get("endConnector"))
+            transforms[key] = (float(lt.get("factor", 1.0)), float(lt.get("offset", 0.0)))
+    conns = []
+    for c in ssd.system.connections:
+        if c.startElement is None or c.endElement is None:
+            problems.append(f"connection to the system boundary {c.startConnector} -> "
+                            f"{c.endConnector} is not supported")
+            continue
+        scale, offset = transforms.get((c.startElement, c.startConnector, c.endElement,
+                                        c.endConnector), (1.0, 0.0))
+        conns.append(Connection(f"{c.startElement}.{c.startConnector}",
+                                f"{c.endElement}.{c.endConnector}", scale, offset))
+    if problems:
+        raise ConfigError(f"{path}: " + "; ".join(problems))
+    de = raw.find(_q("ssd", "DefaultExperiment"))
+    start = float(de.get("startTime", 0.0)) if de is not None else 0.0
+    stop = float(de.get("stopTime", 10.0)) if de is not None else 10.0
+    return SystemSpec(components, tuple(conns), Experiment(start, stop, step_s), base=folder)

@@ -1,0 +1,1 @@
+"""Studies: the paper's figures, claims and manoeuvres; the supplier comparison; the demo."""

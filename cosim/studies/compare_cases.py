@@ -1,0 +1,117 @@
+"""The cases of a joint comparison: the joints (checked), loads, speeds, constants, outcomes.
+
+Shared by :mod:`cosim.studies.compare` (runs) and :mod:`cosim.studies.compare_report`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from vehicle_model.params import LOAD_CASES
+
+from ..bus.jointdrive import JointSpec
+from ..bus.scenario import GUST_AT_S, verdict_start_s
+from ..bus.system import DEFAULT_VEHICLE_FMU
+from ..master.assign import parse_assignment
+from ..master.errors import ConfigError
+
+ID_SPEED_KMH = 40.0
+SCHEDULE_RTOL = 0.01        # |ΔK(jω)| / |K(jω)| that marks a speed-scheduled joint
+SWEEP_AMPS_DEG = (1.0, 5.0)  # amplitude sweep beyond the 0.1° of the equivalent c, k
+MIN_STOP_S = GUST_AT_S + 13.0
+
+__all__ = ["GUST_AT_S", "ID_SPEED_KMH", "SCHEDULE_RTOL", "SWEEP_AMPS_DEG", "Joint",
+           "CompareStudy", "make_joints", "outcome"]
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A joint FMU to compare: name (file stem), path, joint map, ``NAME=VALUE`` parameters."""
+
+    name: str
+    fmu: str
+    joint_map: str = ""
+    params: tuple = ()
+
+    @property
+    def spec(self) -> JointSpec:
+        return JointSpec(self.fmu, self.joint_map, self.params, f"--param {self.name}")
+
+
+@dataclass(frozen=True)
+class CompareStudy:
+    """Everything a comparison runs: joints × loads × speeds, each a gust co-simulation."""
+
+    joints: tuple
+    loads: tuple = ("empty", "full", "front_empty_trailer_full")
+    speeds_kmh: tuple = (30.0, 40.0, 50.0, 60.0, 80.0)
+    vehicle_fmu: str = DEFAULT_VEHICLE_FMU
+    stop_s: float = 30.0
+    jobs: int | None = None
+
+    def __post_init__(self):
+        problems = []
+        bad = [x for x in self.loads if x not in LOAD_CASES]
+        if bad or not self.loads:
+            problems.append(f"--loads: unknown {bad}; valid: {sorted(LOAD_CASES)}")
+        if not self.speeds_kmh or not all(v > 0 for v in self.speeds_kmh):
+            problems.append(f"--speeds-kmh {list(self.speeds_kmh)}: give speeds > 0 km/h")
+        if not self.stop_s > verdict_start_s():
+            problems.append(f"--stop-time {self.stop_s:g} s: the verdict uses θ after "
+                            f"{verdict_start_s():g} s (gust at {GUST_AT_S:g} s + 3 s); use ≥ "
+                            f"{MIN_STOP_S:g} s, 30 s resolves growth rates of ±0.01 1/s")
+        if problems:
+            raise ConfigError("; ".join(problems))
+
+    @property
+    def n_cases(self) -> int:
+        return len(self.joints) * (1 + len(self.loads) * len(self.speeds_kmh))
+
+
+def make_joints(fmus, joint_maps=(), params=()) -> tuple:
+    """Joints named by file stem from FMU paths, ``NAME=MAP`` and ``NAME.PARAM=VALUE`` texts.
+
+    Every FMU is loaded and bound and every parameter checked before anything
+    runs; all problems are reported at once.
+    """
+    names = [Path(f).stem for f in fmus]
+    maps, problems = {}, []
+    for item in joint_maps:
+        name, sep, mapping = item.partition("=")
+        if not sep:
+            problems.append(f"--joint-map-for {item!r}: expected NAME=MAP (NAME = FMU file stem)")
+        maps[name.strip()] = mapping
+    per_joint: dict = {}
+    for item in params:
+        try:
+            a = parse_assignment(item, "--param")
+        except ConfigError as exc:
+            problems.append(f"{exc} (NAME.PARAMETER=VALUE, NAME = FMU file stem)")
+            continue
+        per_joint.setdefault(a.instance, []).append(f"{a.name}={a.text}")
+    unknown = (set(maps) | set(per_joint)) - set(names)
+    if unknown:
+        problems.append(f"--joint-map-for/--param names {sorted(unknown)} match no FMU; "
+                        f"names are {names}")
+    if problems:
+        raise ConfigError("; ".join(problems))
+    joints = tuple(Joint(n, str(f), maps.get(n, ""), tuple(per_joint.get(n, ())))
+                   for n, f in zip(names, fmus))
+    for j in joints:
+        j.spec.driver()           # binds the joint map, types the parameters; nothing starts
+    return joints
+
+
+def outcome(row: dict) -> str:
+    """What a gust case says: 'stable', 'unstable', 'undetermined' or 'failed'.
+
+    A run that grew until the model's validity limit (the vehicle's jackknife
+    limit) ended with status 'failed' but is an unstable result, not a failure.
+    """
+    status, kind = row.get("status"), row.get("verdict")
+    if status == "failed" and kind in ("oscillatory", "divergent") \
+            and row.get("failed_at_s") is not None:
+        return "unstable"
+    if status != "ok" or kind is None:
+        return "failed"
+    return {"stable": "stable", "undetermined": "undetermined"}.get(kind, "unstable")

@@ -1,0 +1,244 @@
+"""The comparison report: overlays of θ(t), table cells, agreement and reduction verdicts.
+
+Rendering only: :mod:`cosim.studies.compare` runs the cases and passes the rows here.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..bus.scenario import verdict_start_s
+from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
+from ..master.output import atomic_path, atomic_write_text
+
+def overlays(rows, loads, speeds, out: Path) -> dict:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figures = {}
+    for load in loads:
+        fig, axes = plt.subplots(len(speeds), 1, figsize=(9, 2.2 * len(speeds)), sharex=True,
+                                 dpi=90, squeeze=False)
+        for ax, v in zip(axes[:, 0], speeds):
+            for r in rows:
+                if r["load"] == load and r["speed_kmh"] == float(v) and "_trace" in r:
+                    ax.plot(*r["_trace"], lw=1, label=r["design"])
+            ax.set_ylabel(f"θ [deg]\n{v:g} km/h", fontsize=8)
+            ax.grid(alpha=0.3)
+        if axes[0, 0].lines:
+            axes[0, 0].legend(fontsize=7, ncol=6)
+        axes[0, 0].set_title(f"gust response, load {load}", fontsize=10)
+        axes[-1, 0].set_xlabel("time [s]")
+        fig.tight_layout()
+        name = f"overlay_{load}.png"
+        with atomic_path(out / name) as tmp:
+            fig.savefig(tmp, format="png")
+        plt.close(fig)
+        figures[load] = name
+        lines = ["time_s," + ",".join(f"{r['design']}@{r['speed_kmh']:g}kmh.theta_deg"
+                                      for r in rows if r["load"] == load and "_trace" in r)]
+        series = [r["_trace"] for r in rows if r["load"] == load and "_trace" in r]
+        if series:
+            for i, t in enumerate(series[0][0]):
+                lines.append(f"{t:.6g}," + ",".join(f"{s[1][i]:.8g}" if i < len(s[1]) else ""
+                                                    for s in series))
+        atomic_write_text(out / f"overlay_{load}.csv", "\n".join(lines) + "\n")
+    return figures
+
+
+def _cell(rows, design, load, v) -> str:
+    r = next((r for r in rows if r["design"] == design and r["load"] == load
+              and r["speed_kmh"] == float(v)), None)
+    if r is None:
+        return "—"
+    result = outcome(r)
+    if result == "failed":
+        return f"failed ({r.get('error') or r.get('status')})"
+    if result == "undetermined":
+        return (f"undetermined (θ after {verdict_start_s(GUST_AT_S):g} s holds less than half a period: "
+                "use a longer --stop-time)")
+    stopped = ""
+    if r.get("status") != "ok":          # an unstable run that ended the model's validity
+        why = r.get("error") or ""
+        why = why.rsplit("failed: ", 1)[-1] if "failed: " in why else why
+        stopped = f"; run stopped at {r['failed_at_s']:.1f} s: {why[:100]}"
+    if r["verdict"] == "stable" and not stopped:
+        return "stable, " + (f"settles (5 %) in {r['settling_time_s']:.1f} s"
+                             if r["settling_time_s"] is not None else
+                             f"decays, σ = {r['growth_rate_per_s']:+.3f} 1/s")
+    return f"**unstable** ({r['verdict']}, σ = {r['growth_rate_per_s']:+.3f} 1/s{stopped})"
+
+
+def _coupled_section(joints, loads, speeds) -> list[str]:
+    """Coupled vs (c, k)-reduced least-stable eigenvalue for designs that are ours."""
+    from joint_model import shipped_designs
+    from vehicle_model.params import load_case
+
+    from ..analysis.coupled import compare
+    ours = [(j, j.name.removeprefix("joint_")) for j in joints
+            if j.name.removeprefix("joint_") in shipped_designs()]
+    if not ours:
+        return []
+    lines = ["## Coupled linearization vs the (c, k) reduction", "",
+             "Vehicle and the joint's internal states linearized together (our designs' Python "
+             "models, seal friction off) against the 4-state model with c, k from the closed-form "
+             "K(jω) at the critical-mode frequency. Least-stable eigenvalues [1/s]:", "",
+             "| design | load | speed | coupled | reduced | Δσ | reduction |",
+             "|---|---|---|---|---|---|---|"]
+    poor = []
+    for j, design in ours:
+        for load in loads:
+            for v in speeds:
+                r = compare(design, load_case(load), float(v))
+                lc, lr = r.lead_coupled, r.lead_reduced
+                verdict = _reduction_verdict(lc, lr)
+                if verdict != "adequate":
+                    poor.append(f"{j.name} {load} {v:g} km/h")
+                lines.append(f"| {j.name} | {load} | {v:g} km/h | {lc.real:+.4f} {lc.imag:+.3f}j | "
+                             f"{lr.real:+.4f} {lr.imag:+.3f}j | {lc.real - lr.real:+.1e} | "
+                             f"{verdict} |")
+    lines += ["", "The reduction is *adequate* when the coupled mode has the reduced one's kind "
+              "(oscillatory/real) and |Δσ| ≤ max(1e-3 1/s, 10 % of |σ|). "
+              + (f"It is not at: {'; '.join(poor)}. There the slow internal modes of the joint "
+                 "(accumulator gas, bleeds and leakage, time constants of minutes) couple with "
+                 "a slow vehicle root (the divergence near its threshold): the frequency-domain "
+                 "c, k of the critical oscillatory mode does not represent the joint at those "
+                 "near-zero frequencies, so trust the co-simulation (and its duration) there."
+                 if poor else "It is everywhere in this table: the joint's internal dynamics "
+                 "(oil compliance, accumulators) act far from the critical mode's frequency."), ""]
+    return lines
+
+
+def _agreement(rows, design: str, params) -> str:
+    """One sentence: do the map (equivalent c, k) and the gust co-simulations agree?"""
+    agree, differ = 0, []
+    for r in rows:
+        if (r["design"] != design or r.get("v_crit_kmh", 0) is None
+                or outcome(r) in ("failed", "undetermined")):
+            continue
+        map_stable = r.get("kind") == "none" or r["speed_kmh"] < r["v_crit_kmh"]
+        sim_stable = outcome(r) == "stable"
+        if map_stable == sim_stable:
+            agree += 1
+        else:
+            near = r.get("v_crit_kmh") is not None and abs(r["speed_kmh"] - r["v_crit_kmh"]) < 3
+            differ.append(f"{r['load']} {r['speed_kmh']:g} km/h (map: "
+                          f"{'stable' if map_stable else 'unstable'}, co-simulation: "
+                          f"{'stable' if sim_stable else 'unstable'}"
+                          + (", within 3 km/h of V_crit" if near else "") + ")")
+    given = ", ".join(p.replace("=", " = ", 1) for p in params) if params else \
+        "none (FMU start values)"
+    id_error = next((r["id_error"] for r in rows if r["design"] == design and r.get("id_error")), "")
+    text = f"Parameters set: {given}. " + (f"Identification of c, k FAILED: {id_error}. "
+                                            if id_error else "")
+    if not agree + len(differ):
+        return text + "No case where both the map and a co-simulation verdict exist."
+    text += (f"Map (V_crit with the equivalent c, k) and gust co-simulations agree on "
+             f"stable/unstable in {agree} of {agree + len(differ)} cases")
+    return text + (f"; they differ at {'; '.join(differ)}." if differ else ".")
+
+
+def _amplitude_section(joints, idents, load: str) -> list[str]:
+    """c, k against the amplitude at the critical-mode frequency, with what it means."""
+    lines = ["## Amplitude dependence", "",
+             f"c and k identified at {ID_SPEED_KMH:g} km/h and the critical-mode frequency of "
+             f"load {load}, at growing amplitude θa (ratios to the 0.1° values):", "",
+             "| design | " + " | ".join(f"θa = {a:g}°: c, k" for a in (0.1,) + SWEEP_AMPS_DEG)
+             + " |", "|---|" + "---|" * (1 + len(SWEEP_AMPS_DEG))]
+    for j, ident in zip(joints, idents):
+        if isinstance(ident, Exception) or not ident.get("amplitude"):
+            continue
+        (_, c0, k0), *rest = ident["amplitude"]
+        cells = [f"{c0:.3g}, {k0:.3g}"]
+        for _, c, k in rest:        # ratios only where the 0.1° value is not ~0
+            cells.append(f"{c:.3g}" + (f" ({c / c0:.2f}×)" if abs(c0) > 1.0 else "")
+                         + f", {k:.3g}" + (f" ({k / k0:.2f}×)" if abs(k0) > 1e3 else ""))
+        lines.append(f"| {j.name} | " + " | ".join(cells) + " |")
+    lines += ["", "Reading it: seal friction (Coulomb) acts like a damping that falls as 1/rate "
+              "amplitude, so c at 0.1° contains a friction share that vanishes at larger "
+              "motions (mode-1 designs: c falls with θa); the accumulator gas stiffens with the "
+              "stroke (k rises by a few per cent); once the relief valves cap the pressure "
+              "difference the torque saturates: k falls and the hysteresis loop shows up as a "
+              "large c at low frequency (stiff designs, Bhi from ≈1.5°); a shuttle that engages "
+              "halves the oil series spring. The stability maps use the 0.1° values: they "
+              "answer whether a small disturbance grows; how far it grows is the "
+              "co-simulations' business.", ""]
+    return lines
+
+
+def _reduction_verdict(coupled: complex, reduced: complex) -> str:
+    same_kind = (abs(coupled.imag) > 1e-6) == (abs(reduced.imag) > 1e-6)
+    close = abs(coupled.real - reduced.real) <= max(1e-3, 0.1 * abs(reduced.real))
+    if same_kind and close:
+        return "adequate"
+    return "**differs**" + ("" if same_kind else " (kind)")
+
+
+def _value_range(rows, key: str) -> str:
+    """'1.23e+04', or 'a … b (30–80 km/h)' for speed-scheduled rows."""
+    values = [r[key] for r in rows if r.get(key) is not None]
+    if not values:
+        return "—"
+    if not rows[0].get("scheduled"):
+        return f"{values[0]:.4g}"
+    speeds = [r["speed_kmh"] for r in rows]
+    return f"{values[0]:.4g} … {values[-1]:.4g} ({min(speeds):g}–{max(speeds):g} km/h)"
+
+
+def _mark(rows, design: str, load: str, v) -> str:
+    r = next((r for r in rows if r["design"] == design and r["load"] == load
+              and r["speed_kmh"] == float(v)), None)
+    return {"stable": "stable", "unstable": "**unstable**"}.get(outcome(r) if r else "", "?")
+
+
+def _summary(rows, joints, loads, key_speeds) -> list[str]:
+    """At a glance: V_crit per design × load and the co-simulation verdict at the key speeds."""
+    lines = ["## Summary", "", "V_crit from the map with the identified c, k; then the gust "
+             "co-simulation at " + ", ".join(f"{v:g}" for v in key_speeds) + " km/h "
+             "(? = no verdict, see the design's section).", "",
+             "| design | " + " | ".join(loads) + " |", "|---|" + "---|" * len(loads)]
+    for j in joints:
+        cells = []
+        for load in loads:
+            r = next((r for r in rows if r["design"] == j.name and r["load"] == load), {})
+            vc = ("none ≤ 300 km/h" if r.get("kind") == "none" else "—"
+                  if r.get("v_crit_kmh") is None else f"{r['v_crit_kmh']:.1f} km/h {r['kind']}")
+            cells.append(vc + ": " + " / ".join(_mark(rows, j.name, load, v) for v in key_speeds))
+        lines.append(f"| {j.name} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
+def report(rows, joints, loads, speeds, figures, path, idents=()) -> None:
+    lines = ["# Joint comparison", "",
+             f"Gust 1000 N on the trailer for 0.2 s at {GUST_AT_S:g} s; verdicts from θ(t) after "
+             f"{verdict_start_s(GUST_AT_S):g} s (growth rate σ of the dominant mode). Equivalent c, k identified "
+             f"through the FMU at {ID_SPEED_KMH:g} km/h, 0.1°, at the frequency of each load's "
+             "critical mode; V_crit from the linear model with them. A joint whose c or k "
+             f"changes by more than {SCHEDULE_RTOL:.0%} of |K(jω)| up to the highest speed is "
+             "speed-scheduled: it is identified at every speed (the range is shown) and V_crit "
+             "uses c(V), k(V) interpolated between the speeds.", ""]
+    key_speeds = [v for v in (40, 60, 80) if float(v) in [float(s) for s in speeds]] or list(speeds)
+    lines += _summary(rows, joints, loads, key_speeds)
+    for j in joints:
+        lines += [f"## {j.name}", "", "| load | c_eq [N m s/rad] | k_eq [N m/rad] | V_crit (map) | "
+                  + " | ".join(f"{v:g} km/h" for v in key_speeds) + " |",
+                  "|---|---|---|---|" + "---|" * len(key_speeds)]
+        for load in loads:
+            mine = [r for r in rows if r["design"] == j.name and r["load"] == load]
+            r = mine[0]
+            ceq, keq = (_value_range(mine, key) for key in ("c_eq_nms_per_rad", "k_eq_nm_per_rad"))
+            vc = ("stable to 300 km/h" if r.get("kind") == "none" else
+                  "—" if r.get("v_crit_kmh") is None else f"{r['v_crit_kmh']:.1f} km/h ({r['kind']})")
+            if r.get("scheduled"):
+                vc += ", with c(V), k(V)"
+            lines.append(f"| {load} | {ceq} | {keq} | {vc} | "
+                         + " | ".join(_cell(rows, j.name, load, v) for v in key_speeds) + " |")
+        lines += ["", _agreement(rows, j.name, j.params), ""]
+    if idents:
+        lines += _amplitude_section(joints, idents, loads[0])
+    lines += _coupled_section(joints, loads, key_speeds)
+    lines += ["## Gust responses", ""]
+    for load, fig in figures.items():
+        lines += [f"### {load}", "", f"![{load}]({fig})", ""]
+    lines += ["All numbers: `summary.csv`; traces: `traces/`; overlays: `overlay_<load>.csv`.", ""]
+    atomic_write_text(path, "\n".join(lines))

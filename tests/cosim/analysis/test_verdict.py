@@ -1,0 +1,53 @@
+"""Verdicts from synthetic traces with known growth rate and frequency (analytic references)."""
+import numpy as np
+import pytest
+
+from cosim.analysis.verdict import verdict
+
+T = np.arange(0.0, 30.0, 1e-3)
+
+
+@pytest.mark.parametrize("sigma", [-0.2, -0.05, 0.02, 0.3])
+def test_damped_or_growing_oscillation(sigma):
+    f = 0.18
+    y = 1e-3 * np.exp(sigma * T) * np.cos(2 * np.pi * f * T + 0.3)
+    v = verdict(T, y, 2.0)
+    assert v.kind == ("oscillatory" if sigma > 0 else "stable")
+    # extrema of e^{σt}cos(ωt) sit off the cosine's by atan(σ/ω)/ω, the same each period:
+    # σ exact to the parabola refinement (1e-3 1/s), f within 0.5 %
+    assert v.growth_rate_per_s == pytest.approx(sigma, abs=1e-3)
+    assert v.frequency_hz == pytest.approx(f, rel=5e-3)
+
+
+def test_real_divergence_and_decay():
+    assert verdict(T, 1e-4 * np.exp(0.1 * T), 2.0).kind == "divergent"
+    v = verdict(T, 1e-2 * np.exp(-0.5 * T), 2.0)
+    assert v.kind == "stable" and v.growth_rate_per_s == pytest.approx(-0.5, rel=1e-6)
+
+
+def test_half_a_period_uses_two_extrema():
+    t = np.arange(0.0, 6.0, 1e-3)
+    y = np.exp(0.1 * t) * np.cos(2 * np.pi * 0.2 * t)     # extrema at 0, 2.5, 5 s
+    v = verdict(t, y, 1.0)                                 # the window holds two of them
+    assert v.n_extrema == 2 and v.kind == "oscillatory"
+    assert v.frequency_hz == pytest.approx(0.2, rel=0.02)
+
+
+def test_too_short_window_is_undetermined():
+    t = np.arange(0.0, 3.0, 1e-3)
+    y = np.sin(2 * np.pi * 0.2 * t)                        # one extremum, one zero crossing
+    v = verdict(t, y, 0.5)
+    assert v.kind == "undetermined" and np.isnan(v.growth_rate_per_s)
+
+
+def test_short_window_with_large_growth_is_decisive():
+    t = np.arange(0.0, 3.0, 1e-3)
+    y = 1e-4 * np.exp(3.0 * t) * np.sin(2 * np.pi * 0.2 * t + 0.2)   # ×8000 in the window
+    v = verdict(t, y, 0.0)
+    assert v.kind == "divergent" and v.growth_rate_per_s > 1.0
+
+
+def test_decayed_trace_with_noise_is_stable():
+    rng = np.random.default_rng(1)
+    y = 1e-3 * np.exp(-1.0 * T) * np.cos(2 * np.pi * 0.5 * T) + 1e-12 * rng.standard_normal(T.size)
+    assert verdict(T, y, 2.0).kind == "stable"

@@ -1,0 +1,160 @@
+"""`buscosim run` end to end in fresh processes: traces, sidecar, determinism, swaps, errors."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ..util import KV_MAP, cli
+
+
+def _run(fmu_dir, out, *extra, joint="joint_A.fmu"):
+    joint_path = joint if "/" in str(joint) else fmu_dir / joint
+    return cli("run", "--quiet", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", joint_path,
+               "--stop-time", "3", "--gust-at", "0.5", "--out", out, *extra)
+
+
+def test_default_run_writes_traces_and_sidecar(fmu_dir, tmp_path):
+    out = tmp_path / "t.csv"
+    r = _run(fmu_dir, out, "--plot", tmp_path / "t.png")
+    assert r.returncode == 0, r.stderr
+    df = pd.read_csv(out)
+    assert df.columns[0] == "time_s" and len(df) == 3001
+    assert "vehicle.theta_rad" in df and "joint.torque_nm" in df
+    assert df["vehicle.gust_force_n"].max() == 1000.0
+    side = json.loads(out.with_suffix(".json").read_text())
+    assert side["status"] == "ok" and len(side["fmus"]["joint"]["sha256"]) == 64
+    assert (tmp_path / "t.png").stat().st_size > 10_000
+
+
+def test_same_inputs_give_byte_identical_csv(fmu_dir, tmp_path):
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert _run(fmu_dir, a, "--joint", fmu_dir / "joint_B.fmu").returncode == 0
+    assert _run(fmu_dir, b, "--joint", fmu_dir / "joint_B.fmu").returncode == 0
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_third_party_joint_with_joint_map_matches_linear_joint(fmu_dir, tmp_path, kv_fmu):
+    kv, lin = tmp_path / "kv.csv", tmp_path / "lin.csv"
+    r = _run(fmu_dir, kv, "--joint-map", KV_MAP, "--param", "joint.c=5e3",
+             "--param", "joint.k=2e4", joint=kv_fmu)
+    assert r.returncode == 0, r.stderr
+    assert "no speed_mps; skipped" in r.stderr
+    r = _run(fmu_dir, lin, "--param", "joint.c_nms_per_rad=5e3", "--param",
+             "joint.k_nm_per_rad=2e4", "--param", "joint.input_order=1", joint="joint_linear.fmu")
+    assert r.returncode == 0, r.stderr
+    a, b = pd.read_csv(kv), pd.read_csv(lin)
+    theta_scale = np.abs(b["vehicle.theta_rad"]).max()
+    # same arithmetic in C and Python: agreement to round-off
+    np.testing.assert_allclose(a["vehicle.theta_rad"], b["vehicle.theta_rad"], rtol=0,
+                               atol=1e-9 * theta_scale)
+    np.testing.assert_allclose(-a["joint.Mz"], b["joint.torque_nm"], rtol=0,
+                               atol=1e-9 * np.abs(b["joint.torque_nm"]).max())
+
+
+@pytest.mark.parametrize("hook, words", [("nan_at_s", "joint.Mz = nan"),
+                                         ("fail_at_s", "failure requested")])
+def test_failing_fmu_ends_with_exit_3_and_keeps_traces(fmu_dir, tmp_path, kv_fmu, hook, words):
+    out = tmp_path / "f.csv"
+    r = _run(fmu_dir, out, "--joint-map", KV_MAP, "--param", f"joint.{hook}=1.0", joint=kv_fmu)
+    assert r.returncode == 3
+    assert words in r.stderr
+    side = json.loads(out.with_suffix(".json").read_text())
+    assert side["status"] == "failed" and side["failed_at_s"] == pytest.approx(1.0, abs=2e-3)
+    assert len(pd.read_csv(out)) > 900           # what was computed is kept
+
+
+def test_jackknife_beyond_the_vehicle_validity_limit_is_a_model_error(fmu_dir, tmp_path):
+    out = tmp_path / "j.csv"
+    r = _run(fmu_dir, out, "--param", "vehicle.theta_limit_deg=0.01", "--gust-n", "5000")
+    assert r.returncode == 3
+    assert "jackknifed" in r.stderr and "theta_limit_deg = 0.01" in r.stderr
+    theta = pd.read_csv(out)["vehicle.theta_rad"].abs()
+    # every kept sample is within the limit: the failed step is not recorded
+    assert len(theta) > 500 and theta.max() <= np.radians(0.01)
+
+
+def test_unwritable_output_leaves_nothing_behind(fmu_dir, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    r = _run(fmu_dir, blocker / "t.csv")
+    assert r.returncode == 4 and "does not exist" in r.stderr
+    target = tmp_path / "adir.csv"
+    target.mkdir()                               # rename onto a folder fails
+    r = _run(fmu_dir, target)
+    assert r.returncode == 4
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir.csv", "file"]
+
+
+def test_bad_system_file_errors(fmu_dir, tmp_path):
+    sys_file = tmp_path / "s.toml"
+    sys_file.write_text(f'''
+[experiment]
+stop_s = 1.0
+step_s = 0.0
+[components.vehicle]
+fmu = "{fmu_dir / 'vehicle.fmu'}"
+[components.joint]
+fmu = "{fmu_dir / 'joint_A.fmu'}"
+[[connections]]
+from = "vehicle.theta_radd"
+to = "joint.theta_rad"
+[[connections]]
+from = "vehicle.theta_dot_radps"
+to = "joint.torque_nm"
+''')
+    r = cli("run", "--system", sys_file, "--out", tmp_path / "x.csv")
+    assert r.returncode == 2
+    for words in ("did you mean theta_rad", "target is a output", "step_s = 0.0"):
+        assert words in r.stderr
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_system_file_runs_like_default(fmu_dir, tmp_path):
+    sys_file = tmp_path / "s.toml"
+    sys_file.write_text(f'''
+record = ["vehicle.theta_rad", "joint.torque_nm"]
+connections = ["vehicle.theta_rad -> joint.theta_rad",
+               "vehicle.theta_dot_radps -> joint.theta_dot_radps",
+               "joint.torque_nm -> vehicle.joint_torque_nm"]
+[experiment]
+stop_s = 1.0
+step_s = 1e-3
+[components.vehicle]
+fmu = "{fmu_dir / 'vehicle.fmu'}"
+start = {{ speed0_mps = 11.1, load_case = "full" }}
+[components.joint]
+fmu = "{fmu_dir / 'joint_linear.fmu'}"
+start = {{ c_nms_per_rad = 1e4 }}
+[[events]]
+type = "gust"
+start_s = 0.2
+''')
+    r = cli("run", "--system", sys_file, "--out", tmp_path / "x.csv", "--quiet")
+    assert r.returncode == 0, r.stderr
+    df = pd.read_csv(tmp_path / "x.csv")
+    assert list(df.columns) == ["time_s", "vehicle.theta_rad", "joint.torque_nm"]
+    assert df["vehicle.theta_rad"].abs().max() > 0
+
+
+@pytest.mark.slow
+def test_paper_manoeuvres_verdicts(fmu_dir, tmp_path):
+    r = cli("paper-manoeuvres", "--fmus", fmu_dir, "--out", tmp_path, "--jobs", 2)
+    assert r.returncode == 0, r.stderr
+    rows = json.loads((tmp_path / "verdicts.json").read_text())
+    assert [row["verdict"] for row in rows] == [row["linear_verdict"] for row in rows]
+    for row in rows:      # co-simulated growth rate vs the linear model's, small gust
+        assert row["growth_rate_per_s"] == pytest.approx(row["linear_eigenvalue"][0], rel=0.05)
+        assert (tmp_path / f"{row['name']}.png").exists()
+
+
+def test_demo_main_job_writes_everything(tmp_path):
+    """README Quick start command 1 (the co-simulation runs in a child process)."""
+    out = tmp_path / "out"
+    r = cli("demo", "--out", out, "--fmus", tmp_path / "fmus")
+    assert r.returncode == 0, r.stderr
+    for name in ("traces.csv", "traces.json", "traces.png", "stability_map.png",
+                 "stability_thresholds.csv", "paper_claims.txt"):
+        assert (out / name).stat().st_size > 0, name
+    assert len(list((tmp_path / "fmus").glob("*.fmu"))) == 7
+    assert json.loads((out / "traces.json").read_text())["status"] == "ok"

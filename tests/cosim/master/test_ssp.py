@@ -1,0 +1,89 @@
+"""SSP 1.0 export/import: round trip through our master, fmpy's reader, libcosim and the CLI."""
+import dataclasses
+import importlib.util
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cosim.master.execution import Execution
+from cosim.master.ssp import export_ssp, import_ssp
+from cosim.master.system import Connection, Experiment, System, SystemSpec
+
+from ..util import cli
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+@pytest.fixture(scope="module")
+def loop(tmp_path_factory):
+    """Two tiny C FMUs (mass, spring-damper) in a loop, built by the benchmark's builder."""
+    if not (shutil.which("gcc") or shutil.which("cc")):
+        pytest.skip("no C compiler")
+    spec_ = importlib.util.spec_from_file_location("master_overhead",
+                                                   ROOT / "benchmarks" / "master_overhead.py")
+    bench = importlib.util.module_from_spec(spec_)
+    spec_.loader.exec_module(bench)
+    fmus = bench.build(tmp_path_factory.mktemp("tiny"))
+    # a scaled connection exercises ssc:LinearTransformation
+    return SystemSpec({"mass": (str(fmus["mass"]), {}), "spring": (str(fmus["spring"]), {})},
+                      (Connection("mass.x", "spring.x"), Connection("mass.v", "spring.v"),
+                       Connection("spring.F", "mass.F", scale=0.5)),
+                      Experiment(0.0, 2.0, 1e-3, "jacobi"), record=("mass.x", "mass.v"))
+
+
+def test_export_import_round_trip_runs_identically(loop, tmp_path):
+    system = System(loop)
+    ssp = export_ssp(system, tmp_path / "loop.ssp")
+    back = import_ssp(ssp, step_s=1e-3, extract_to=tmp_path / "x")
+    assert set(back.components) == {"mass", "spring"}
+    assert {(c.source, c.target, c.scale) for c in back.connections} == \
+        {(c.source, c.target, c.scale) for c in loop.connections}
+    assert back.experiment.stop_s == pytest.approx(2.0)
+    # SSP carries no master algorithm: the importer defaults to Gauss–Seidel
+    assert back.experiment.algorithm == "gauss-seidel"
+    back = dataclasses.replace(back, experiment=dataclasses.replace(back.experiment,
+                                                                   algorithm="jacobi"))
+    a = Execution(system).run().recorder.column("mass.x")
+    b = Execution(System(back)).run().recorder.column("mass.x")
+    assert np.abs(a).max() > 0 and np.array_equal(a, b)    # same FMUs, same steps: bit for bit
+
+
+def test_exported_ssp_runs_in_libcosim_with_the_same_result(loop, tmp_path):
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    log_output_level(CosimLogLevel.ERROR)
+    system = System(loop)
+    ssp = export_ssp(system, tmp_path / "loop.ssp")
+    with zipfile.ZipFile(ssp) as zf:
+        zf.extractall(tmp_path / "u")
+    ex = CosimExecution.from_ssp_file(ssp_path=str(tmp_path / "u"), step_size=1_000_000)
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    assert ex.simulate_until(target_time=2_000_000_000)       # libcosim: integer ns
+    mass = ex.slave_index_from_instance_name("mass")
+    x_lc = obs.last_real_values(mass, [1])[0]
+    x_ours = Execution(system).run().recorder.column("mass.x")[-1]
+    # both are fixed-step Jacobi at 1 ms: equal to round-off (rtol 1e-12)
+    assert x_lc == pytest.approx(x_ours, rel=1e-12)
+
+
+def test_cli_export_then_run_the_ssp(fmu_dir, tmp_path):
+    common = ("--stop-time", "2", "--gust-n", "0", "--quiet")
+    a = cli("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_B.fmu",
+            "--param", "vehicle.theta0_rad=0.01", *common, "--out", tmp_path / "a.csv",
+            "--export-ssp", tmp_path / "bus.ssp")
+    assert a.returncode == 0, a.stderr
+    b = cli("run", "--system", tmp_path / "bus.ssp", "--quiet", "--out", tmp_path / "b.csv")
+    assert b.returncode == 0, b.stderr
+    da, db = pd.read_csv(tmp_path / "a.csv"), pd.read_csv(tmp_path / "b.csv")
+    theta_a, theta_b = da["vehicle.theta_rad"].to_numpy(), db["vehicle.theta_rad"].to_numpy()
+    assert len(theta_a) == len(theta_b) == 2001 and abs(theta_a[0]) == pytest.approx(0.01)
+    # the same FMUs, start values, connections and steps: identical (events are not in SSP,
+    # and there are none here)
+    assert np.array_equal(theta_a, theta_b)
