@@ -15,8 +15,9 @@ STOP_S = 30.0
 
 def main():
     from cosim.bus.build import build_all
-    from cosim.master.execution import Execution
+    from cosim.bus.scenario import BUS_EVENTS
     from cosim.bus.system import RunOptions, default_system
+    from cosim.master.execution import Execution
     from cosim.master.system import System
     with tempfile.TemporaryDirectory() as tmp:
         build_all(tmp)
@@ -25,7 +26,7 @@ def main():
         spec, _ = default_system(opts)
         system = System(spec)
         t = time.perf_counter()
-        result = Execution(system).run()
+        result = Execution(system, event_kinds=BUS_EVENTS).run()
         run_s = time.perf_counter() - t
         t = time.perf_counter()
         subprocess.run([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--joint",

@@ -7,7 +7,7 @@ The public functions are loaded on first use, so ``import cosim.master`` stays l
     import cosim
     run = cosim.run_bus(joint_fmu="fmus/joint_B.fmu", stop_s=20.0, csv_path="b.csv")
 """
-__version__ = "0.1.0"
+from ._version import __version__
 
 _API = ("run_system_file", "run_bus", "critical_speed", "stability_map", "linearize_joint",
         "compare_joints", "RunOptions", "MapRequest")

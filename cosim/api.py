@@ -93,14 +93,18 @@ def stability_map(request: MapRequest | None = None, csv_path=None, plot_path=No
 
 
 def linearize_joint(fmu, joint_map: str = "", load: str = "empty", speed_kmh: float = 40.0,
-                    params=(), amps_deg=None) -> FmuLinearization:
+                    params=(), amps_deg=(0.1,)) -> FmuLinearization:
     """Equivalent c [N m s/rad] and k [N m/rad] of a joint FMU at the critical-mode frequency.
 
+    The joint is trimmed at θ = s = 0 and ``speed_kmh``, then identified at
+    the critical-mode frequency of ``load`` and at 0.05 and 2 Hz, for each
+    amplitude in ``amps_deg`` [deg]; the equivalent is the smallest amplitude's.
     ``.linearization.equivalent()`` has ``c_nms_per_rad`` and ``k_nm_per_rad``;
-    ``params`` are ``NAME=VALUE`` texts with optional units.
+    ``params`` are ``NAME=VALUE`` texts with optional units. (``buscosim
+    linearize`` scans more frequencies and amplitudes by default.)
     """
     return linearize_fmu(JointSpec(str(fmu), joint_map, tuple(params)), load, speed_kmh,
-                         amps_deg=amps_deg)
+                         (0.05, 2.0), list(amps_deg))
 
 
 def compare_joints(fmus, out_dir, loads=("empty",), speeds_kmh=(40.0, 60.0),

@@ -1,4 +1,4 @@
-"""The hydraulic circuit of a design, compiled for fast scalar evaluation (joint spec §5–6).
+"""The hydraulic circuit of a design, compiled for fast scalar evaluation (../shared/specs/joint.md §5–6).
 
 State vector x (list of floats)::
 
@@ -107,7 +107,7 @@ class Circuit:
         self.laminar = []
         for lam in design.laminar:
             if "damping_nms_per_rad" in lam:
-                # G0 = D0²/c − G_b/2 so that the small-signal damping is c (spec §5, DER)
+                # G0 = D0²/c − G_b/2 so that the small-signal damping is c (../shared/specs/joint.md §5, DER)
                 g0 = self.d0 ** 2 / lam["damping_nms_per_rad"] - bleed / 2
             else:
                 g0 = lam["conductance_m3_per_s_pa"]
@@ -152,7 +152,7 @@ class Circuit:
         return p
 
     def trim_state(self, speed_mps: float = 0.0, theta0: float = 0.0) -> list:
-        """Equilibrium at θ = s = 0, or the quasi-static preload at ``theta0`` (spec §6)."""
+        """Equilibrium at θ = s = 0, or the quasi-static preload at ``theta0`` (../shared/specs/joint.md §6)."""
         x = [self.p_charge, self.p_charge] + [comp.charged_gas_volume(*a[:3]) for a in self.acc]
         if self.prop:
             x.append(self.valve_command(0.0, speed_mps))

@@ -1,4 +1,4 @@
-"""Component laws of the hydraulic joint (joint spec §3–4), each a small scalar function.
+"""Component laws of the hydraulic joint (../shared/specs/joint.md §3–4), each a small scalar function.
 
 Conventions: flows Q [m^3/s] go from port a to port b, Δp = p_a − p_b [Pa];
 pressures are absolute unless a name says ``_gauge``. Pure Python (``math``)
@@ -54,11 +54,6 @@ def effective_bulk_modulus(p_pa: float, temperature_k: float, hose_fraction: flo
 
 
 # ---------------------------------------------------------------- restrictions and valves
-def laminar_flow(dp: float, conductance: float) -> float:
-    """Laminar restriction Q = G Δp."""
-    return conductance * dp
-
-
 def orifice_flow(dp: float, area_m2: float, rho: float, cd: float = 0.7,
                  p_transition_pa: float = 0.5e5) -> float:
     """Orifice Q = C_d A √(2/ρ) Δp / (Δp² + p_t²)^¼ (MSL regRoot): odd, C¹, laminar near 0."""

@@ -1,4 +1,4 @@
-"""Cylinder geometry of the two-cylinder articulation joint (joint spec §2).
+"""Cylinder geometry of the two-cylinder articulation joint (../shared/specs/joint.md §2).
 
 Barrel pins A_i = (x_A, σ_i y_A) on the front section, rod-eye pins
 B_i(θ) = R(θ) (x_B, σ_i y_B) on the trailer ring, σ_L = +1, σ_R = −1. The lines

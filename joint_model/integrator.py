@@ -1,4 +1,4 @@
-"""Variable-step BDF2 with simplified Newton for the stiff hydraulic states (joint spec §6).
+"""Variable-step BDF2 with simplified Newton for the stiff hydraulic states (../shared/specs/joint.md §6).
 
 BDF2 is L-stable, so the ≈80 µs pressure time constants of open valves are
 damped rather than resolved, and unlike backward Euler it adds no numerical

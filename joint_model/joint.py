@@ -1,6 +1,6 @@
 """Joint models with a co-simulation step interface: hydraulic designs and the linear reference.
 
-Both classes follow the FMU's contract (joint spec §1): inputs θ_k, s_k (and the
+Both classes follow the FMU's contract (../shared/specs/joint.md §1): inputs θ_k, s_k (and the
 vehicle speed) are held over a communication step as θ(t_k + τ) = θ_k + s_k τ;
 the reported torque belongs to t_k + Δt with θ_k + s_k Δt and s_k.
 """

@@ -1,4 +1,4 @@
-"""Closed-form small-signal dynamic stiffness K(jω) at trim (joint spec §7).
+"""Closed-form small-signal dynamic stiffness K(jω) at trim (../shared/specs/joint.md §7).
 
 K(jω) = 2D0² jω / (jωC + 2G_XY + G_b + Y_a(jω)) + jω c_f + k_geo + k_mech, with
 C the oil + hose compliance of one line, G_XY the X–Y conductance at trim, G_b
@@ -48,9 +48,3 @@ def dynamic_stiffness(circuit: Circuit, frequency_hz: float, speed_mps: float = 
     denom = 1j * w * line_compliance(circuit) + 2 * g_xy + circuit.bleed_per_line \
         + _private_admittance(circuit, w)
     return 2 * circuit.d0 ** 2 * 1j * w / denom + 1j * w * c_f + k_geo + circuit.k_mech
-
-
-def k_and_c(circuit: Circuit, frequency_hz: float, speed_mps: float = 0.0) -> tuple[float, float]:
-    """(k [N m/rad], c [N m s/rad]) at ``frequency_hz``."""
-    K = dynamic_stiffness(circuit, frequency_hz, speed_mps)
-    return K.real, K.imag / (2 * math.pi * frequency_hz)

@@ -1,6 +1,6 @@
 """Characteristic curves M(θ) at constant articulation rate (paper Figs. 3 and 4).
 
-Protocol (joint spec §8, P2): from trim, a periodic triangle θ between ±θ_max at
+Protocol (../shared/specs/joint.md §8, P2): from trim, a periodic triangle θ between ±θ_max at
 rate |s|; the second cycle's ascending branch gives M(θ) at +|s| and its
 descending branch M(θ) at −|s|. Any joint FMU works (through a joint map).
 """

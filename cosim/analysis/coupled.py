@@ -3,7 +3,7 @@
 For our own designs the Python models are linearized together by central finite
 differences at straight-ahead trim: z = (v, r, s, θ, joint states). The
 least-stable eigenvalue is compared with that of the paper's 4-state model with
-the joint reduced to c, k (the closed-form K(jω) of the joint spec at the
+the joint reduced to c, k (the closed-form K(jω) of ../shared/specs/joint.md §7 at the
 frequency of the critical mode). Seal friction is switched off: Coulomb friction
 has no linearization at rest (its tanh slope would be a model artefact).
 """

@@ -24,7 +24,7 @@ class Identification(NamedTuple):
 
 
 def default_amplitude(frequency_hz: float) -> float:
-    """θ_a = min(0.1°, 0.005 rad/s / ω) (joint spec §7 recipe)."""
+    """θ_a = min(0.1°, 0.005 rad/s / ω) (../shared/specs/joint.md §7 recipe)."""
     return min(math.radians(0.1), 0.005 / (2 * math.pi * frequency_hz))
 
 

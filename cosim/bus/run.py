@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import __version__
+from .._version import __version__
 from ..master.execution import Execution, RunResult
 from ..master.output import spec_as_dict, write_results
 from ..master.ssp import import_ssp

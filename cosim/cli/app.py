@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .. import __version__
+from .._version import __version__
 from ..master import pythonfmu
 from ..master.errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
     UnsupportedFmuError

@@ -122,11 +122,32 @@ def _refuse_entities(path: Path, xml: bytes) -> None:
                            "declaration (refused: entity expansion)")
 
 
+_INFO_CACHE: dict = {}
+
+
 def load_model_info(path) -> ModelInfo:
-    """Check ``path`` and read its model description; raise typed errors with all problems."""
+    """Check ``path`` and read its model description; raise typed errors with all problems.
+
+    A file is checked and read once per process while it is unchanged (same
+    path, modification time and size).
+    """
+    path = Path(path)
+    try:
+        st = path.stat()
+        key = (str(path), str(path.resolve()), st.st_mtime_ns, st.st_size)
+    except OSError:
+        key = None
+    if key is not None and key in _INFO_CACHE:
+        return _INFO_CACHE[key]
+    info = _read_model_info(path)
+    if key is not None:
+        _INFO_CACHE[key] = info
+    return info
+
+
+def _read_model_info(path: Path) -> ModelInfo:
     import fmpy
     from fmpy.validation import validate_fmu
-    path = Path(path)
     infos = check_archive(path)
     names = {i.filename for i in infos}
     with zipfile.ZipFile(path) as zf:

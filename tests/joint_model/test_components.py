@@ -75,7 +75,7 @@ def test_fluid_properties_match_spec_reference():
     t = 313.15
     assert comp.oil_density(t) == pytest.approx(844, rel=1e-3)
     assert comp.oil_kinematic_viscosity(t) * 1e6 == pytest.approx(41.3, rel=2e-3)
-    # REF beta_e [Pa] at 1, 5, 20, 30, 60 bar g (spec §3, 3 significant digits)
+    # REF beta_e [Pa] at 1, 5, 20, 30, 60 bar g (../shared/specs/joint.md §3, 3 significant digits)
     ref = {1: 1.64e8, 5: 6.03e8, 20: 8.82e8, 30: 9.07e8, 60: 9.36e8}
     frac = 0.4e-3 / 2.1745e-3
     for bar, beta in ref.items():

@@ -6,7 +6,7 @@ from joint_model import DesignError, load_design, shipped_designs
 from joint_model.design import design_from_dict
 from joint_model.geometry import Geometry, kinematics
 
-# spec §2 table: θ [deg] -> l_L, l_R, h_L, h_R, D_X, D_Y (4 significant digits)
+# ../shared/specs/joint.md §2 table: θ [deg] -> l_L, l_R, h_L, h_R, D_X, D_Y (4 significant digits)
 TABLE = {0: (0.9500, 0.9500, 0.3000, -0.3000, 1.932e-3, -1.932e-3),
          20: (1.0528, 0.8476, 0.2836, -0.2797, 1.816e-3, -1.811e-3),
          40: (1.1450, 0.7604, 0.2412, -0.2110, 1.475e-3, -1.437e-3),

@@ -121,7 +121,7 @@ def test_nan_input_is_rejected():
 
 
 def test_symmetry_of_torque():
-    """M(−θ, −s) = −M(θ, s) for the symmetric default geometry (spec §1)."""
+    """M(−θ, −s) = −M(θ, s) for the symmetric default geometry (../shared/specs/joint.md §1)."""
     for name in ("A", "B"):
         j = HydraulicJoint(name, Settings(friction_scale=1.0))
         up = [j.step(1e-4 * k, 0.1, 0, 1e-3).torque_nm for k in range(2000)]

@@ -33,7 +33,7 @@ def test_linearize_json_and_map_from_it(fmu_dir, tmp_path):
     data = json.loads(out.read_text())
     assert {"c_nms_per_rad", "k_nm_per_rad", "frequency_hz", "amplitude_rad", "table", "trim"} <= set(data)
     assert data["trim"]["settled"]
-    # B's static stiffness 3.1e4 N m/rad (spec §7); friction adds damping at 0.1°
+    # B's static stiffness 3.1e4 N m/rad (../shared/specs/joint.md §7); friction adds damping at 0.1°
     assert data["k_nm_per_rad"] == pytest.approx(3.11e4, rel=0.02)
     assert len(data["table"]) >= 3
     m = cli("map", "--from", out, "--v0", "0:150:151", "--c3", "50e3:300e3:26", "--csv",

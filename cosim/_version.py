@@ -1,0 +1,2 @@
+"""The version of buscosim (the one place; pyproject.toml reads it)."""
+__version__ = "0.1.0"

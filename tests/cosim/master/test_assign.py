@@ -1,0 +1,64 @@
+"""One assignment syntax INSTANCE.NAME=VALUE, values typed and converted for the variable."""
+import math
+
+import pytest
+
+from cosim.master.assign import convert, name_problems, parse_assignment, typed_values, \
+    variable_unit
+from cosim.master.errors import ConfigError
+from cosim.master.fmu import Variable
+
+from ..mock import make_info
+
+
+def _var(name, type_="Real", unit=""):
+    return Variable(name, 1, type_, "parameter", "fixed", None, "", unit)
+
+
+def test_instance_is_required_unless_a_default_is_given():
+    a = parse_assignment("joint.c_nms_per_rad = 5e3")
+    assert (a.instance, a.name, a.text) == ("joint", "c_nms_per_rad", "5e3")
+    assert parse_assignment("c=1", default_instance="joint").ref == "joint.c"
+    for text in ("c=1", "joint.c=", "=3", "joint.c"):
+        with pytest.raises(ConfigError, match="INSTANCE.NAME=VALUE"):
+            parse_assignment(text)
+    with pytest.raises(ConfigError, match="no instance 'jiont'"):
+        parse_assignment("jiont.c=1", instances=["vehicle", "joint"])
+
+
+def test_values_convert_to_the_unit_of_the_variable():
+    # exact unit factors: 15000 N m/deg = 15000 * 180/pi N m/rad (rel 1e-15, float rounding)
+    k = convert(parse_assignment("j.k_nm_per_rad=15000 N*m/deg"), _var("k_nm_per_rad"))
+    assert k == pytest.approx(15000 * 180 / math.pi, rel=1e-15)
+    assert convert(parse_assignment("v.speed0_mps=36 km/h"), _var("speed0_mps")) == \
+        pytest.approx(10.0, rel=1e-15)
+    assert convert(parse_assignment("j.p=2 bar"), _var("p", unit="Pa")) == 2e5
+    assert convert(parse_assignment("j.temperature_c=80 degC"), _var("temperature_c")) == 80.0
+    assert convert(parse_assignment("j.temperature_c=353.15 K"), _var("temperature_c")) == \
+        pytest.approx(80.0, abs=1e-12)
+    assert convert(parse_assignment("v.load_case=full"), _var("load_case", "String")) == "full"
+    assert convert(parse_assignment("v.held_speed=0"), _var("held_speed", "Integer")) == 0
+    assert convert(parse_assignment("v.on=true"), _var("on", "Boolean")) is True
+    assert variable_unit(_var("c_nms_per_rad")) == "N*m*s/rad"
+
+
+@pytest.mark.parametrize("text, var, words", [
+    ("j.temperature_c=abc", _var("temperature_c"), "j.temperature_c: cannot read 'abc'"),
+    ("j.k_nm_per_rad=3 N", _var("k_nm_per_rad"), "does not convert"),
+    ("v.held_speed=0.5", _var("held_speed", "Integer"), "not a whole number"),
+    ("v.on=maybe", _var("on", "Boolean"), "not a Boolean"),
+])
+def test_bad_values_name_the_parameter(text, var, words):
+    with pytest.raises(ConfigError, match=words.replace(".", r"\.")):
+        convert(parse_assignment(text), var)
+
+
+def test_typed_values_report_every_problem_at_once():
+    info = make_info("j", inputs=("u",), outputs=("y",))
+    with pytest.raises(ConfigError) as exc:
+        typed_values({"j": info}, ["j.uu=1", "j.y=2", "k.u=3"])
+    text = str(exc.value)
+    assert "unknown parameter 'uu' (did you mean u?)" in text
+    assert "y is a" in text and "cannot be set" in text and "no instance 'k'" in text
+    assert typed_values({"j": info}, ["j.u=2.5"]) == {"j": {"u": 2.5}}
+    assert name_problems(info, ["u"]) == []

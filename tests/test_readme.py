@@ -1,0 +1,39 @@
+"""The README's Python example runs as written (in a fresh process, in a folder with fmus/)."""
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _python_example() -> str:
+    section = README.read_text(encoding="utf-8").split("## Python API", 1)[1]
+    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
+
+
+def test_python_example_runs_as_written(fmu_dir, tmp_path):
+    (tmp_path / "fmus").symlink_to(fmu_dir, target_is_directory=True)
+    script = tmp_path / "example.py"
+    script.write_text(_python_example(), encoding="utf-8")
+    r = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) == 3, r.stdout
+    # the printed critical speed is the library's (printed with 2 decimals: atol 0.005 km/h)
+    import cosim
+    v_crit = float(re.search(r"critical speed ([\d.]+) km/h \(hopf", lines[0]).group(1))
+    assert abs(v_crit - cosim.critical_speed("empty", 1e4, 0).v_crit_kmh) <= 0.005
+    assert lines[1].startswith("joint B at 50 km/h: ok, peak theta ")
+    assert (tmp_path / "B.csv").is_file() and (tmp_path / "B.json").is_file()
+    c = float(re.search(r"c = ([\d.e+]+) N m s/rad", lines[2]).group(1))
+    assert c > 0
+
+
+def test_readme_lists_every_command():
+    from cosim.cli import build_parser
+    text = README.read_text(encoding="utf-8")
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    missing = [name for name in sub.choices if f"buscosim {name}" not in text]
+    assert not missing, f"commands not in the README: {missing}"
