@@ -18,6 +18,7 @@ import difflib
 
 from vehicle_model import params as vp
 
+from ..master.assign import split_assignment
 from ..master.errors import ConfigError
 from .stability import MapCase
 from ..master.units import parse_change, parse_quantity
@@ -93,14 +94,6 @@ def apply_value(case: MapCase, name: str, text) -> MapCase:
     return dataclasses.replace(case, params=p)
 
 
-def parse_assignment(text: str, what: str = "--set") -> tuple[str, str]:
-    """``"NAME=VALUE"`` → (NAME, VALUE)."""
-    name, sep, value = str(text).partition("=")
-    if not sep or not name.strip() or not value.strip():
-        raise ConfigError(f"{what}: expected NAME=VALUE, got {text!r}")
-    return name.strip(), value.strip()
-
-
 def build_case(load: str, c, k, sets=()) -> MapCase:
     """Map case from a load-case name, joint c and k (text with units allowed) and ``--set`` items."""
     try:
@@ -110,13 +103,13 @@ def build_case(load: str, c, k, sets=()) -> MapCase:
     case = MapCase(params, parse_quantity(c, "N*m*s/rad", "c"), parse_quantity(k, "N*m/rad", "k"))
     case = apply_value(case, "c", case.c)
     for item in sets:
-        case = apply_value(case, *parse_assignment(item))
+        case = apply_value(case, *split_assignment(item))
     return case
 
 
 def family(case: MapCase, spec: str) -> tuple[str, list[tuple[str, MapCase]]]:
     """``"C1=-20%,0%,20%"`` → (``"C1"``, [(``"-20%"``, case), …])."""
-    name, values = parse_assignment(spec, "--vary")
+    name, values = split_assignment(spec, "--vary")
     items = [v.strip() for v in values.split(",") if v.strip()]
     if not items:
         raise ConfigError(f"--vary {spec!r}: no values")

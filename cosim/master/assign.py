@@ -40,16 +40,24 @@ class Assignment:
         return f"{self.instance}.{self.name}"
 
 
+def split_assignment(text, option: str = "--set") -> tuple[str, str]:
+    """``"NAME=VALUE"`` → (NAME, VALUE), both stripped and non-empty."""
+    name, sep, value = str(text).partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise ConfigError(f"{option}: expected NAME=VALUE, got {text!r}")
+    return name.strip(), value.strip()
+
+
 def parse_assignment(text, option: str = "--param", default_instance: str | None = None,
                      instances=None) -> Assignment:
     """Read ``INSTANCE.NAME=VALUE`` (or ``NAME=VALUE`` when ``default_instance`` is given).
 
     ``instances``, if given, are the valid instance names.
     """
-    ref, sep, value = str(text).partition("=")
-    ref, value = ref.strip(), value.strip()
-    if not sep or not ref or not value:
-        raise ConfigError(f"{option} {text!r}: expected INSTANCE.NAME=VALUE")
+    try:
+        ref, value = split_assignment(text, option)
+    except ConfigError:
+        raise ConfigError(f"{option} {text!r}: expected INSTANCE.NAME=VALUE") from None
     inst, dot, name = ref.partition(".")
     if not dot:
         if default_instance is None:

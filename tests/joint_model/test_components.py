@@ -90,3 +90,44 @@ def test_end_stop_pushes_only_and_limits_damping():
     assert elastic == pytest.approx(2e4) and m >= 0     # never pulls
     m_neg, _ = comp.end_stop_torque(-(stop + 0.01), 0.0, stop, 2e6, 2e4)
     assert m_neg == pytest.approx(-2e4)
+
+
+# Magnitudes against values computed by hand from ../shared/specs/joint.md §4 (rho = RHO,
+# C_d = 0.7, p_t = 0.5 bar). Round-off only: rel 1e-12.
+def _orifice_by_hand(dp, area):
+    return 0.7 * area * (2.0 / RHO) ** 0.5 * dp / (dp ** 2 + (0.5e5) ** 2) ** 0.25
+
+
+def test_check_valve_flow_magnitudes():
+    # fully open beyond p_full: the plain orifice with the full area
+    assert comp.check_flow(2e5, 1e5, 1.5e5, 50e-6, RHO) == \
+        pytest.approx(_orifice_by_hand(2e5, 50e-6), rel=1e-12)
+    # half way between crack and full: smoothstep(0.5) = 0.5 of the area
+    assert comp.check_flow(1.25e5, 1e5, 1.5e5, 50e-6, RHO) == \
+        pytest.approx(_orifice_by_hand(1.25e5, 25e-6), rel=1e-12)
+    # a quarter of the way: S(0.25) = 3/16 - 2/64 = 0.15625
+    assert comp.check_flow(1.125e5, 1e5, 1.5e5, 50e-6, RHO) == \
+        pytest.approx(_orifice_by_hand(1.125e5, 0.15625 * 50e-6), rel=1e-12)
+
+
+def test_relief_valve_flow_magnitudes():
+    crack, full, area = 120e5, 130e5, 40e-6
+    assert comp.relief_flow(125e5, crack, full, area, RHO) == \
+        pytest.approx(_orifice_by_hand(125e5, 0.5 * area), rel=1e-12)
+    assert comp.relief_flow(140e5, crack, full, area, RHO) == \
+        pytest.approx(_orifice_by_hand(140e5, area), rel=1e-12)
+    # the laminar region: at |dp| << p_t the orifice is linear, Q = C_d A sqrt(2/rho) dp / sqrt(p_t)
+    q = comp.orifice_flow(10.0, area, RHO)
+    assert q == pytest.approx(0.7 * area * (2 / RHO) ** 0.5 * 10.0 / (0.5e5) ** 0.5, rel=1e-6)
+
+
+def test_shuttle_flow_magnitudes():
+    # p_y - p_x = 20 bar >> p_full: X fully connected, G (p_z - p_x); Y closed
+    qx, qy = comp.shuttle_flows(p_z=20e5, p_x=10e5, p_y=30e5, conductance=1e-8)
+    assert qx == pytest.approx(1e-8 * 10e5, rel=1e-12) and qy == 0.0
+    # p_y - p_x = 2.5 bar: half way between p_ov = 2 and p_full = 3 bar -> w = 0.5
+    qx, qy = comp.shuttle_flows(p_z=20e5, p_x=10e5, p_y=12.5e5, conductance=1e-8)
+    assert qx == pytest.approx(0.5 * 1e-8 * 10e5, rel=1e-12) and qy == 0.0
+    # mirrored: X high, Y low, Z below Y: flow out of Y into Z is negative
+    qx, qy = comp.shuttle_flows(p_z=5e5, p_x=30e5, p_y=10e5, conductance=1e-8)
+    assert qx == 0.0 and qy == pytest.approx(1e-8 * (5e5 - 10e5), rel=1e-12)

@@ -53,8 +53,28 @@ def test_routh_hurwitz_agrees_with_eigenvalues(load, c, k):
 
 def test_classes_present_and_consistent():
     case = MapCase(load_case("empty"), 1e4, 4e4)
-    kinds = classify_grid(case, np.linspace(1, 150, 100), np.linspace(50e3, 300e3, 60))
+    v, c3 = np.linspace(1, 150, 100), np.linspace(50e3, 300e3, 60)
+    kinds = classify_grid(case, v, c3)
     assert {STABLE, HOPF, DIVERGENCE} <= set(np.unique(kinds).tolist())
+    # each class means what it says: divergence = a real eigenvalue > 0 (a0 < 0), Hopf = a
+    # complex pair in the right half plane and no real one, stable = none in it
+    checked = {STABLE: 0, HOPF: 0, DIVERGENCE: 0}
+    for i in range(0, len(v), 3):
+        for j in range(0, len(c3), 3):
+            ev = eigenvalues(case, v[i], c3[j])
+            right = ev[ev.real > 1e-9]
+            if len(right) and abs(right.real).min() < 1e-4:
+                continue                             # on a threshold: either class is right
+            real_right = right[abs(right.imag) < 1e-9]
+            kind = kinds[i, j]
+            checked[kind] += 1
+            if kind == STABLE:
+                assert len(right) == 0
+            elif kind == DIVERGENCE:
+                assert len(real_right) % 2 == 1, (v[i], c3[j], ev)
+            else:
+                assert len(right) >= 2 and len(real_right) % 2 == 0, (v[i], c3[j], ev)
+    assert min(checked.values()) >= 5, checked
 
 
 @pytest.mark.parametrize("load, c, k", [("empty", 1e4, 0), ("empty", 1e4, 4e4),

@@ -1,4 +1,5 @@
 import math
+import re
 
 import pytest
 
@@ -14,10 +15,12 @@ def test_stiffness_units():
     assert parse_quantity("36 km/h", "m/s") == pytest.approx(10.0)
 
 
-@pytest.mark.parametrize("text", ["3 N*m", "12 furlongs", "abc"])
-def test_bad_quantities(text):
-    with pytest.raises(ConfigError, match="k"):
-        parse_quantity(text, "N*m/rad", "k")
+@pytest.mark.parametrize("text, words", [("3 N*m", "does not convert to 'N*m/rad'"),
+                                         ("12 furlongs", "unknown unit 'furlongs'"),
+                                         ("abc", "cannot read 'abc' as a number")])
+def test_bad_quantities(text, words):
+    with pytest.raises(ConfigError, match="^stiffness_k: .*" + re.escape(words)):
+        parse_quantity(text, "N*m/rad", "stiffness_k")
 
 
 def test_relative_and_absolute_variations():

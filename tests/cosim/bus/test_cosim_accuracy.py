@@ -37,9 +37,13 @@ def test_error_falls_with_step_size(fmu_dir, tmp_path, capsys):
             theta = np.interp(t, df["time_s"], df["vehicle.theta_rad"])
             errs.append(np.abs(theta - ref).max() / scale)
         table["extrapolate" if extra else "hold"] = errs
-        # halving h must reduce the error (first order: about x2)
-        assert all(b < 0.8 * a for a, b in zip(errs, errs[1:])), errs
-        assert errs[-1] < 5e-3
+    # measured (2-core dev machine), h = 4/2/1/0.5 ms:
+    #   hold         5.91e-04 2.94e-04 1.47e-04 7.33e-05   (order 1.00)
+    #   extrapolate  9.12e-06 2.29e-06 1.45e-07 3.63e-08   (order 2.0, 4.0, 2.0)
+    orders = {name: np.log2(np.array(e[:-1]) / np.array(e[1:])) for name, e in table.items()}
+    assert np.all(np.abs(orders["hold"] - 1.0) <= 0.2), orders     # a one-step hold: first order
+    assert np.all(orders["extrapolate"] >= 1.8), orders             # midpoint estimate: second
+    assert table["extrapolate"][2] * 100 < table["hold"][2], table  # at 1 ms: >= 100x better
     with capsys.disabled():
         print("\nrelative max error of theta vs monolithic, h = 4/2/1/0.5 ms:")
         for name, errs in table.items():

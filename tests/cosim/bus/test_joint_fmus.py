@@ -85,7 +85,13 @@ def test_characteristic_cli_shapes(fmu_dir, tmp_path):
     assert all(m < 0 for m in neg)                                         # odd in (θ, s)
     pos_b = [(th, m) for s, th, m in rows["B"] if s > 0 and th > math.radians(2)]
     slope = (pos_b[-1][1] - pos_b[0][1]) / (pos_b[-1][0] - pos_b[0][0])
-    assert 2.5e4 < slope < 4.5e4                                           # k ≈ 3.1e4 N m/rad
+    # the static stiffness of the closed form (../shared/specs/joint.md §7), independent of the
+    # FMU: the ramp's slope from 2° to 10° was 3.153e4 vs 3.053e4 (+3.3 %: the lever arms and
+    # the charge pressure change with θ); 6 % allowed
+    from joint_model import Circuit, Settings, load_design
+    from joint_model.smallsignal import dynamic_stiffness
+    k_static = dynamic_stiffness(Circuit(load_design("B"), Settings()), 1e-4).real
+    assert slope == pytest.approx(k_static, rel=0.06)
 
 
 def test_characteristic_cli_errors(fmu_dir, tmp_path):

@@ -7,8 +7,11 @@ from cosim.cli import main
 def test_critical_speed_json(capsys):
     assert main(["critical-speed", "--load", "empty", "--c", "0", "--k", "0", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["kind"] == "hopf" and 20 < data["v_crit_kmh"] < 80
-    assert len(data["eigenvalues"]) == 4
+    # the E case of tests/cosim/analysis/test_paper_numbers.py (39.049 km/h, 0.1854 Hz)
+    assert data["kind"] == "hopf" and abs(data["v_crit_kmh"] - 39.049) < 0.05
+    assert abs(data["frequency_hz"] - 0.1854) < 0.002
+    lead = complex(*data["eigenvalues"][0])
+    assert len(data["eigenvalues"]) == 4 and abs(lead.real) < 1e-6
 
 
 def test_critical_speed_none(capsys):
@@ -27,6 +30,13 @@ def test_map_csv_and_plot(tmp_path, capsys):
     rows = list(csv.DictReader(out.open()))
     assert set(rows[0]) == {"family", "value", "c3_n_per_rad", "v_crit_kmh", "kind"}
     assert {r["value"] for r in rows} == {"-20%", "0%", "20%"}
+    # the base member's threshold at C3 = 150 kN/rad is the critical speed there (the CSV has
+    # 4 decimals; the threshold refinement is far below 0.01 km/h)
+    import cosim
+    row = next(r for r in rows if r["value"] == "0%" and float(r["c3_n_per_rad"]) == 150e3)
+    ref = cosim.critical_speed("empty", 1e4, 0, c3=150e3)
+    assert row["kind"] == ref.kind == "hopf"
+    assert abs(float(row["v_crit_kmh"]) - ref.v_crit_kmh) < 0.01
     assert png.stat().st_size > 10_000
 
 

@@ -28,10 +28,10 @@ def loop(tmp_path_factory):
     bench = importlib.util.module_from_spec(spec_)
     spec_.loader.exec_module(bench)
     fmus = bench.build(tmp_path_factory.mktemp("tiny"))
-    # a scaled connection exercises ssc:LinearTransformation
+    # a scaled connection with an offset exercises ssc:LinearTransformation (factor, offset)
     return SystemSpec({"mass": (str(fmus["mass"]), {}), "spring": (str(fmus["spring"]), {})},
                       (Connection("mass.x", "spring.x"), Connection("mass.v", "spring.v"),
-                       Connection("spring.F", "mass.F", scale=0.5)),
+                       Connection("spring.F", "mass.F", scale=0.5, offset=0.25)),
                       Experiment(0.0, 2.0, 1e-3, "jacobi"), record=("mass.x", "mass.v"))
 
 
@@ -40,8 +40,8 @@ def test_export_import_round_trip_runs_identically(loop, tmp_path):
     ssp = export_ssp(system, tmp_path / "loop.ssp")
     back = import_ssp(ssp, step_s=1e-3, extract_to=tmp_path / "x")
     assert set(back.components) == {"mass", "spring"}
-    assert {(c.source, c.target, c.scale) for c in back.connections} == \
-        {(c.source, c.target, c.scale) for c in loop.connections}
+    assert {(c.source, c.target, c.scale, c.offset) for c in back.connections} == \
+        {(c.source, c.target, c.scale, c.offset) for c in loop.connections}
     assert back.experiment.stop_s == pytest.approx(2.0)
     # SSP carries no master algorithm: the importer defaults to Gauss–Seidel
     assert back.experiment.algorithm == "gauss-seidel"
