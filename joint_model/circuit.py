@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from . import components as comp
-from .design import BAR, Design
+from .design import BAR, Design, value
 from .geometry import kinematics
 
 P_ATM = comp.P_ATM_PA
@@ -66,23 +66,23 @@ class Circuit:
         self.d0 = k0.d_x
         self.v_line0 = k0.v_x
         fl = design.fluid
-        self.air = (fl.get("air_fraction", 0.002), fl.get("air_polytropic_index", 1.0),
-                    fl.get("hose_bulk_modulus_pa", 0.5e9))
+        self.air = (value("fluid", fl, "air_fraction"), value("fluid", fl, "air_polytropic_index"),
+                    value("fluid", fl, "hose_bulk_modulus_pa"))
         self.hose_fraction = g.hose_volume_m3 / k0.v_x
         idx = {n: i for i, n in enumerate(design.nodes)}
         self.node_index = idx
         self.acc = [(a["precharge_volume_l"] * 1e-3, P_ATM + a["precharge_pressure_bar"] * BAR,
                      P_ATM + a.get("charge_pressure_bar", design.charge_pressure_bar) * BAR,
-                     a.get("polytropic_index", 1.4)) for a in design.accumulators]
+                     value("accumulator", a, "polytropic_index")) for a in design.accumulators]
         self.n_acc = len(self.acc)
         self._compile_branches(design, idx)
         f = design.friction
         sc = settings.friction_scale
-        self.friction = (sc * f.get("preload_n", 150.0), sc * f.get("pressure_coeff_n_per_pa", 5e-6),
-                         sc * f.get("viscous_ns_per_m", 1000.0), f.get("coulomb_velocity_mps", 5e-3))
+        self.friction = (sc * value("friction", f, "preload_n"), sc * value("friction", f, "pressure_coeff_n_per_pa"),
+                         sc * value("friction", f, "viscous_ns_per_m"), value("friction", f, "coulomb_velocity_mps"))
         es = design.end_stop
-        self.stop = (g.theta_stop_rad, es.get("stiffness_nm_per_rad", 2e6),
-                     es.get("damping_nms_per_rad", 2e4))
+        self.stop = (g.theta_stop_rad, value("end_stop", es, "stiffness_nm_per_rad"),
+                     value("end_stop", es, "damping_nms_per_rad"))
         self.k_mech = (design.k_mech_nm_per_rad if settings.k_mech_nm_per_rad is None
                        else settings.k_mech_nm_per_rad)
         self.n_states = 2 + self.n_acc + (1 if self.prop else 0)
@@ -111,23 +111,23 @@ class Circuit:
                 g0 = self.d0 ** 2 / lam["damping_nms_per_rad"] - bleed / 2
             else:
                 g0 = lam["conductance_m3_per_s_pa"]
-            sched = (lam.get("angle_gain_max", 1.0), math.radians(lam.get("angle_gain_from_deg", 0.0)),
-                     math.radians(lam.get("angle_gain_to_deg", 90.0)))
+            sched = (value("laminar", lam, "angle_gain_max"), math.radians(value("laminar", lam, "angle_gain_from_deg")),
+                     math.radians(value("laminar", lam, "angle_gain_to_deg")))
             self.laminar.append((idx[lam["a"]], idx[lam["b"]], g0 * self.visc_scale, sched))
         self.relief = [(idx[r["a"]], idx[r["b"]], r["crack_bar"] * BAR, r["full_bar"] * BAR,
-                        r["area_mm2"] * 1e-6, bool(r.get("two_way", True))) for r in design.relief]
+                        r["area_mm2"] * 1e-6, bool(value("relief", r, "two_way"))) for r in design.relief]
         self.check = [(idx[c["a"]], idx[c["b"]], c["crack_bar"] * BAR, c["full_bar"] * BAR,
                        c["area_mm2"] * 1e-6) for c in design.check]
         sh = design.shuttle
         self.shuttle = None if sh is None else (
-            idx[sh["supply"]], sh["conductance_m3_per_s_pa"], sh.get("override_bar", 2.0) * BAR,
-            sh.get("full_bar", 3.0) * BAR)
+            idx[sh["supply"]], sh["conductance_m3_per_s_pa"], value("shuttle", sh, "override_bar") * BAR,
+            value("shuttle", sh, "full_bar") * BAR)
         pv = design.proportional_valve
         self.prop = None if pv is None else (
             idx[pv["a"]], idx[pv["b"]], pv["c_low_nms_per_rad"], pv["c_high_nms_per_rad"],
-            pv["v_low_kmh"], pv["v_high_kmh"], pv.get("angle_gain_max", 1.0),
-            math.radians(pv.get("angle_gain_from_deg", 0.0)),
-            math.radians(pv.get("angle_gain_to_deg", 90.0)), pv["time_constant_s"])
+            pv["v_low_kmh"], pv["v_high_kmh"], value("proportional_valve", pv, "angle_gain_max"),
+            math.radians(value("proportional_valve", pv, "angle_gain_from_deg")),
+            math.radians(value("proportional_valve", pv, "angle_gain_to_deg")), pv["time_constant_s"])
 
     # ------------------------------------------------------------------ helpers
     @staticmethod

@@ -58,6 +58,26 @@ _PROP = {"a": (True, None, None), "b": (True, None, None),
          "angle_gain_to_deg": (False, 0.0, 90.0), "time_constant_s": (True, 1e-4, 10.0)}
 
 
+#: values of the optional keys when a design file leaves them out (the one place of them)
+DEFAULTS = {
+    "fluid": {"air_fraction": 0.002, "air_polytropic_index": 1.0, "hose_bulk_modulus_pa": 0.5e9},
+    "accumulator": {"polytropic_index": 1.4},
+    "friction": {"preload_n": 150.0, "pressure_coeff_n_per_pa": 5e-6, "viscous_ns_per_m": 1000.0,
+                 "coulomb_velocity_mps": 5e-3},
+    "end_stop": {"stiffness_nm_per_rad": 2e6, "damping_nms_per_rad": 2e4},
+    "laminar": {"angle_gain_max": 1.0, "angle_gain_from_deg": 0.0, "angle_gain_to_deg": 90.0},
+    "relief": {"two_way": True},
+    "shuttle": {"override_bar": 2.0, "full_bar": 3.0},
+    "proportional_valve": {"angle_gain_max": 1.0, "angle_gain_from_deg": 0.0,
+                           "angle_gain_to_deg": 90.0},
+}
+
+
+def value(kind: str, table: dict, key: str):
+    """``table[key]``, or the default of an optional key of a ``kind`` table."""
+    return table[key] if key in table else DEFAULTS[kind][key]
+
+
 @dataclass(frozen=True)
 class Design:
     """A validated valve design; tables are plain dicts with SI-unit keys as in the file."""

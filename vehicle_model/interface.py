@@ -36,3 +36,18 @@ GUST_INPUT = "gust_force_n"
 THETA_OUTPUT = "theta_rad"
 THETA_DOT_OUTPUT = "theta_dot_radps"
 SPEED_OUTPUT = "speed_mps"
+
+#: FMU parameter name -> (VehicleParams field, description)
+PARAMETERS = {
+    "m_F_kg": ("m_F", "front mass [kg]; 0 = from load_case"),
+    "m_R_kg": ("m_R", "trailer mass [kg]; 0 = from load_case"),
+    "J_F_kgm2": ("J_F", "front yaw inertia [kg m2]; 0 = from load_case"),
+    "J_R_kgm2": ("J_R", "trailer yaw inertia [kg m2]; 0 = from load_case"),
+    "a_F_m": ("a_F", "G_F to axle 1 [m]"), "b_F_m": ("b_F", "G_F to axle 2 [m]"),
+    "d_m": ("d", "G_F to pivot [m]"), "l_R_m": ("l_R", "pivot to trailer axle [m]"),
+    "a_R_m": ("a_R", "pivot to G_R [m]"), "C1_n_per_rad": ("C1", "cornering stiffness axle 1 [N/rad]"),
+    "C2_n_per_rad": ("C2", "cornering stiffness axle 2 [N/rad]"),
+    "C3_n_per_rad": ("C3", "cornering stiffness axle 3 [N/rad]"),
+    "S_m2": ("S", "frontal area [m2]"), "Cx": ("Cx", "drag coefficient [-]"),
+    "rho_air_kgpm3": ("rho_air", "air density [kg/m3]"),
+}

@@ -119,3 +119,15 @@ def parse_temperature(text, name: str = "temperature") -> float:
                           "(e.g. '80', '80 degC' or '353.15 K')")
     value = float(m.group(1))
     return value - 273.15 if m.group(2) == "K" else value
+
+
+def unit_definition(unit: str) -> tuple[float, float, dict]:
+    """(factor, offset, SI base exponents) of ``unit`` for an FMI 2.0 ``BaseUnit``.
+
+    ``value_SI = factor * value + offset``; exponents of kg, m, s, rad (and K for
+    ``degC``).
+    """
+    if unit in ("degC", "°C"):
+        return 1.0, 273.15, {"K": 1}
+    factor, dims = _parse_unit(unit)
+    return factor, 0.0, dict(zip(("kg", "m", "s", "rad"), dims))
