@@ -73,14 +73,14 @@ def ramps(fmu, joint_map: str, rates_radps, theta_max_rad: float, step_s: float 
     Shows the small-angle behaviour (slope k of mode 2, plateau of mode 1)
     without the history of a large cycle; every ramp starts from a fresh trim.
     """
-    from ..master.isolation import run_cases
+    from ..master.isolation import needs_fresh_process, run_cases
     rates = [float(r) for r in rates_radps]
     if not rates or min(rates) <= 0 or not 0 < theta_max_rad < math.pi / 2:
         raise ConfigError(f"need rates > 0 and 0 < theta_max < 90 deg, got s = {rates}")
     cases = [(str(fmu), joint_map, sign * r, theta_max_rad, step_s, speed_mps, record_every)
              for r in rates for sign in (1, -1)]
     rows = []
-    for res in run_cases(_ramp_case, cases):
+    for res in run_cases(_ramp_case, cases, fresh=needs_fresh_process([fmu])):
         if isinstance(res, Exception):
             raise res
         rows.extend(res)

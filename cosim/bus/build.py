@@ -1,8 +1,8 @@
-"""Building the FMUs with pythonfmu, and fixing what pythonfmu 0.7.0 leaves out.
+"""Building our FMUs: native (C, the default, :mod:`cosim.bus.native`) or with PythonFMU.
 
-Each FMU embeds its physics package (``joint_model`` or ``vehicle_model``) and,
-for a design, the design file as ``resources/design.toml``. pythonfmu writes no
-``ModelStructure/InitialUnknowns``; FMI 2.0 requires every output (initial =
+A PythonFMU FMU embeds its physics package (``joint_model`` or ``vehicle_model``)
+and, for a design, the design file as ``resources/design.toml``. pythonfmu writes
+no ``ModelStructure/InitialUnknowns``; FMI 2.0 requires every output (initial =
 calculated) there, so the model description is rewritten after the build.
 """
 from __future__ import annotations
@@ -20,6 +20,7 @@ from vehicle_model import interface as vehicle
 
 from ..master.errors import ConfigError, OutputError
 from ..master.output import atomic_path, ensure_dir
+from . import native, native_models
 
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "designs")
 
@@ -104,8 +105,10 @@ def _build(script_text: str, module: str, package: str, out_path: Path, extra=()
     return out_path
 
 
-def build_joint(design, out_dir) -> Path:
-    """Build ``joint_<name>.fmu`` for a shipped design name or a design TOML path."""
+BACKENDS = ("native", "pythonfmu")
+
+
+def _design(design):
     try:
         d = load_design(design)
     except DesignError as exc:          # a user's design file: a configuration error
@@ -113,7 +116,15 @@ def build_joint(design, out_dir) -> Path:
     ident = re.sub(r"\W", "_", d.name)
     if not ident or ident[0].isdigit():
         raise ConfigError(f"{d.source}: design name {d.name!r} cannot become an FMU identifier")
+    return d, ident
+
+
+def build_joint(design, out_dir, backend: str = "native") -> Path:
+    """Build ``joint_<name>.fmu`` for a shipped design name or a design TOML path."""
+    d, ident = _design(design)
     out = ensure_dir(out_dir) / f"joint_{ident}.fmu"
+    if backend == "native":
+        return native.build(native_models.hydraulic_joint(d), out)
     with tempfile.TemporaryDirectory(prefix="buscosim_design_") as tmp:
         design_file = Path(tmp) / "design.toml"
         shutil.copy(d.source, design_file)
@@ -121,30 +132,41 @@ def build_joint(design, out_dir) -> Path:
         return _build(script, f"joint_{ident}", "joint_model", out, [design_file])
 
 
-def build_linear_joint(out_dir) -> Path:
+def build_linear_joint(out_dir, backend: str = "native") -> Path:
     """Build ``joint_linear.fmu`` (Kelvin–Voigt reference joint)."""
     out = ensure_dir(out_dir) / "joint_linear.fmu"
+    if backend == "native":
+        return native.build(native_models.linear_joint(), out)
     return _build(_JOINT_SCRIPT.format(base="LinearJointSlave", cls="joint_linear"),
                   "joint_linear", "joint_model", out)
 
 
-def build_vehicle(out_dir) -> Path:
+def build_vehicle(out_dir, backend: str = "native") -> Path:
     """Build ``vehicle.fmu`` (nonlinear single-track model)."""
     out = ensure_dir(out_dir) / "vehicle.fmu"
+    if backend == "native":
+        return native.build(native_models.vehicle_model(), out)
     return _build(_VEHICLE_SCRIPT, "vehicle", "vehicle_model", out,
                   state_outputs=vehicle.STATE_OUTPUTS)
 
 
-def build_all(out_dir, designs=None, progress=None) -> list[Path]:
-    """Build every shipped design (or ``designs``), the linear joint and the vehicle."""
+def build_all(out_dir, designs=None, progress=None, backend: str = "native") -> list[Path]:
+    """Build every shipped design (or ``designs``), the linear joint and the vehicle.
+
+    ``backend`` is ``"native"`` (C, needs a C compiler: ``$CC`` or ``cc``) or
+    ``"pythonfmu"``. Every design is checked before anything is built.
+    """
+    if backend not in BACKENDS:
+        raise ConfigError(f"--backend {backend!r}; use one of {', '.join(BACKENDS)}")
+    if backend == "native":
+        native.compiler()                  # no compiler: say so before building anything
+    names = list(designs or shipped_designs())
+    for d in names:
+        _design(d)
     paths = []
-    for d in designs or shipped_designs():
-        paths.append(build_joint(d, out_dir))
+    for make in [lambda d=d: build_joint(d, out_dir, backend) for d in names] + \
+            [lambda: build_linear_joint(out_dir, backend), lambda: build_vehicle(out_dir, backend)]:
+        paths.append(make())
         if progress:
             progress(paths[-1])
-    paths.append(build_linear_joint(out_dir))
-    paths.append(build_vehicle(out_dir))
-    if progress:
-        for p in paths[len(designs or shipped_designs()):]:
-            progress(p)
     return paths

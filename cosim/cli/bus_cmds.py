@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from ..analysis.characteristic import characteristic, plot as plot_characteristic, write_csv
-from ..bus.build import build_all
+from ..bus.build import BACKENDS, build_all
 from ..bus.jointdrive import JointSpec
 from ..bus.run import run_system, system_from_file
 from ..bus.system import DEFAULT_JOINT_FMU, DEFAULT_VEHICLE_FMU, RunOptions, default_system
@@ -36,7 +36,8 @@ def cmd_demo(args) -> int:
 
 
 def cmd_build(args) -> int:
-    paths = build_all(args.out, args.design or None, progress=lambda p: info(f"  built {p}"))
+    paths = build_all(args.out, args.design or None, progress=lambda p: info(f"  built {p}"),
+                      backend=args.backend)
     print(f"{len(paths)} FMUs in {args.out}")
     return EXIT_OK
 
@@ -128,6 +129,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--out", default="fmus", help="output folder (default fmus/)")
     p.add_argument("--design", action="append", default=[],
                    help="design name or TOML file (default: all shipped designs); repeatable")
+    p.add_argument("--backend", choices=BACKENDS, default="native",
+                   help="native: C FMUs compiled with $CC or cc (default); pythonfmu: Python "
+                        "FMUs (one instance per process, needs Python where they run)")
     p.set_defaults(func=cmd_build)
 
     p = sub.add_parser("characteristic", help="M(theta) curves of any joint FMU at constant rates")

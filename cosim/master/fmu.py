@@ -1,8 +1,6 @@
 """Safe loading of FMI 2.0 co-simulation FMUs and a thin slave wrapper over fmpy.
 
-Before fmpy reads anything, the archive is checked: entry names (absolute, ``..``,
-``\\``, ``:``, NUL), duplicates, symlinks, entry count, total size and
-compression ratio; the model description may not contain a DOCTYPE or ENTITY.
+Before fmpy reads anything, the archive is checked (:mod:`cosim.master.archive`).
 Then every problem of the model description is reported at once (fmpy's
 validation plus ours: FMI 2.0, CoSimulation, a ``binaries/linux64`` library).
 This is the only module that speaks FMI's camelCase.
@@ -11,18 +9,15 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import stat
 import tempfile
 import zipfile
 from dataclasses import dataclass, field
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 
 from . import pythonfmu
+from .archive import check_archive, refuse_entities
 from .errors import ConfigError, FmuFileError, ModelError, UnsupportedFmuError
 
-MAX_ENTRIES = 20_000
-MAX_TOTAL_BYTES = 1 << 30
-MAX_RATIO = 200.0
 _STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 
 
@@ -63,65 +58,6 @@ class ModelInfo:
         return pythonfmu.once_per_process(self)
 
 
-def _entry_problems(info: zipfile.ZipInfo) -> list[str]:
-    name = info.filename
-    out = []
-    if "\x00" in info.orig_filename:      # zipfile truncates filename at NUL; orig keeps it
-        out.append(f"entry {info.orig_filename!r} contains a NUL character")
-    if "\\" in name:
-        out.append(f"entry {name!r} contains a backslash")
-    if ":" in name:
-        out.append(f"entry {name!r} contains ':' (drive letter or stream)")
-    if name.startswith("/") or PurePosixPath(name).is_absolute():
-        out.append(f"entry {name!r} is an absolute path")
-    if ".." in PurePosixPath(name).parts:
-        out.append(f"entry {name!r} contains '..'")
-    if stat.S_ISLNK(info.external_attr >> 16):
-        out.append(f"entry {name!r} is a symbolic link")
-    return out
-
-
-def check_archive(path) -> list[zipfile.ZipInfo]:
-    """Check the FMU archive; raise :class:`FmuFileError` listing every problem."""
-    path = Path(path)
-    if not path.is_file():
-        raise FmuFileError(f"{path}: no such FMU file")
-    try:
-        with zipfile.ZipFile(path) as zf:
-            infos = zf.infolist()
-    except (zipfile.BadZipFile, OSError) as exc:
-        raise FmuFileError(f"{path}: not a readable zip archive ({exc})") from None
-    problems = []
-    if len(infos) > MAX_ENTRIES:
-        problems.append(f"{len(infos)} entries exceed the limit of {MAX_ENTRIES}")
-    seen = set()
-    total = 0
-    for info in infos:
-        problems.extend(_entry_problems(info))
-        if info.filename in seen:
-            problems.append(f"duplicate entry {info.filename!r}")
-        seen.add(info.filename)
-        total += info.file_size
-        if info.compress_size and info.file_size / info.compress_size > MAX_RATIO \
-                and info.file_size > 1 << 20:
-            problems.append(f"entry {info.filename!r} has a compression ratio of "
-                            f"{info.file_size / info.compress_size:.0f} (limit {MAX_RATIO:.0f})")
-    if total > MAX_TOTAL_BYTES:
-        problems.append(f"uncompressed size {total} B exceeds the limit of {MAX_TOTAL_BYTES} B")
-    if "modelDescription.xml" not in seen:
-        problems.append("no modelDescription.xml at the archive root")
-    if problems:
-        raise FmuFileError(f"{path}: unsafe or broken FMU archive: " + "; ".join(problems))
-    return infos
-
-
-def _refuse_entities(path: Path, xml: bytes) -> None:
-    upper = xml.upper()
-    if b"<!DOCTYPE" in upper or b"<!ENTITY" in upper:
-        raise FmuFileError(f"{path}: modelDescription.xml contains a DOCTYPE/ENTITY "
-                           "declaration (refused: entity expansion)")
-
-
 _INFO_CACHE: dict = {}
 
 
@@ -152,7 +88,7 @@ def _read_model_info(path: Path) -> ModelInfo:
     names = {i.filename for i in infos}
     with zipfile.ZipFile(path) as zf:
         xml = zf.read("modelDescription.xml")
-    _refuse_entities(path, xml)
+    refuse_entities(path, xml)
     try:
         md = fmpy.read_model_description(str(path), validate=False)
     except Exception as exc:
@@ -205,6 +141,7 @@ def _unzipped(info: ModelInfo) -> str:
         with zipfile.ZipFile(info.path) as zf:
             zf.extractall(tmp.name)
         _UNZIPPED[info.sha256] = tmp
+        pythonfmu.on_hard_exit(tmp.cleanup)     # normal exits clean up by the finalizer
     return _UNZIPPED[info.sha256].name
 
 
@@ -315,13 +252,21 @@ class Slave:
         return write
 
     def stepper(self):
-        """A fast ``step(t, h) -> status name`` (master hot path); see :meth:`do_step`."""
-        func, comp, do_step = self._c_step, self._c_component, self.do_step
+        """A fast ``step(t, h) -> status name`` (master hot path); see :meth:`do_step`.
+
+        A failed step is reported, never called again (FMI 2.0.2 §4.2.2: no retry).
+        """
+        func, comp, status_of = self._c_step, self._c_component, self._step_status
 
         def step(t, h):
             status = func(comp, t, h, 1)
-            return "ok" if status <= 1 else do_step(t, h)   # slow path reports errors
+            return "ok" if status <= 1 else status_of(status, t, h)
         return step
+
+    def _step_status(self, status: int, t: float, h: float) -> str:
+        if status == 2:
+            return "discard"
+        raise self._error(f"doStep(t = {t:.6g} s, h = {h:.3g} s)", _STATUS.get(status, status))
 
     def real_reader(self, refs):
         """A fast ``read() -> list`` for fixed value references (master hot path)."""
@@ -357,11 +302,7 @@ class Slave:
         (noSetFMUStatePriorToCurrentPoint = false).
         """
         status = self._c_step(self._c_component, t, h, 0 if rewind_possible else 1)
-        if status <= 1:
-            return "ok"
-        if status == 2:
-            return "discard"
-        raise self._error(f"doStep(t = {t:.6g} s, h = {h:.3g} s)", _STATUS.get(status, status))
+        return "ok" if status <= 1 else self._step_status(status, t, h)
 
     def get_state(self):
         return self._call("getFMUState")

@@ -15,6 +15,12 @@ import sys
 
 _TOOL_PREFIX = "PythonFMU"
 _loaded = False
+_cleanups: list = []
+
+
+def on_hard_exit(func) -> None:
+    """Call ``func()`` before :func:`exit_process` ends the process hard (temporary folders)."""
+    _cleanups.append(func)
 
 
 def made_by_pythonfmu(generation_tool: str) -> bool:
@@ -58,5 +64,10 @@ def exit_process(code: int) -> None:
     if _loaded:
         sys.stdout.flush()
         sys.stderr.flush()
+        for func in _cleanups:
+            try:
+                func()
+            except OSError:
+                pass            # a folder that cannot be removed must not change the exit code
         os._exit(code)
     sys.exit(code)

@@ -23,7 +23,7 @@ from ..analysis.verdict import verdict
 from ..bus.interface import JOINT, VEHICLE_THETA
 from ..bus.run import run_bus
 from ..bus.system import RunOptions
-from ..master.isolation import run_cases
+from ..master.isolation import needs_fresh_process, run_cases
 from ..master.output import atomic_write_text, ensure_dir
 from ..bus.scenario import verdict_start_s
 from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, CompareStudy
@@ -118,8 +118,9 @@ def run_compare(study: CompareStudy, out_dir, progress=None) -> list[dict]:
     id_cases = [(j, [(load, f_crit[load]) for load in loads], f_speed) for j in joints]
     gust_cases = [(j, load, float(v), study.vehicle_fmu, study.stop_s, str(traces))
                   for j in joints for load in loads for v in speeds_kmh]
+    fresh = needs_fresh_process([j.fmu for j in joints] + [study.vehicle_fmu])
     results = run_cases(_dispatch, [("id", c) for c in id_cases]
-                        + [("gust", c) for c in gust_cases], study.jobs, progress)
+                        + [("gust", c) for c in gust_cases], study.jobs, progress, fresh=fresh)
     ids, gusts = results[:len(id_cases)], iter(results[len(id_cases):])
     rows = []
     for j, ident in zip(joints, ids):

@@ -10,7 +10,7 @@ from ..bus.build import build_all
 from ..bus.run import run_bus
 from ..bus.scenario import GUST_AT_S, GUST_FORCE_N
 from ..bus.system import RunOptions
-from ..master.isolation import run_cases
+from ..master.isolation import needs_fresh_process, run_cases
 from ..master.observers import ProgressObserver
 from ..master.output import atomic_write_text, ensure_dir
 from .claims import evaluate_claims, format_claims
@@ -29,7 +29,7 @@ class DemoResult:
 
 
 def _cosimulation(job) -> tuple[str, str]:
-    """The default run (in a child process: PythonFMU FMUs, see cosim.master.pythonfmu)."""
+    """The default run (in a child process for PythonFMU FMUs, see cosim.master.pythonfmu)."""
     fmus, out, progress = job
     opts = RunOptions(joint_fmu=f"{fmus}/joint_A.fmu", vehicle_fmu=f"{fmus}/vehicle.fmu",
                       stop_s=DEMO_STOP_S)
@@ -49,7 +49,8 @@ def run_demo(fmus_dir, out_dir, built=None, progress=None) -> DemoResult:
     """
     out = ensure_dir(out_dir)
     paths = build_all(fmus_dir, progress=built)
-    (res,) = run_cases(_cosimulation, [(str(fmus_dir), str(out), progress)], jobs=1)
+    fresh = needs_fresh_process([Path(fmus_dir) / "joint_A.fmu", Path(fmus_dir) / "vehicle.fmu"])
+    (res,) = run_cases(_cosimulation, [(str(fmus_dir), str(out), progress)], jobs=1, fresh=fresh)
     status, reason = ("failed", str(res)) if isinstance(res, Exception) else res
     base = build_case("empty", "1e4", "0")
     fam = Family(*family(base, "k=0,1e4,2e4,3e4,4e4"), highlight="0")

@@ -16,7 +16,7 @@ from ..bus.plots import TracePlot
 from ..bus.run import run_bus
 from ..bus.scenario import GUST_AT_S, GUST_DURATION_S, GUST_FORCE_N, verdict_start_s
 from ..bus.system import RunOptions
-from ..master.isolation import run_cases
+from ..master.isolation import needs_fresh_process, run_cases
 from ..master.output import atomic_write_text, ensure_dir
 from ..master.units import parse_quantity
 from .claims import MANOEUVRES, manoeuvre_verdict
@@ -58,7 +58,8 @@ def run_all(fmu_dir, out_dir, jobs: int | None = None, progress=None) -> list[di
     cases = [ManoeuvreCase(f"fig{17 + i}", text, load, v, parse_quantity(c, "N*m*s/rad", "c"),
                            parse_quantity(k, "N*m/rad", "k"), str(fmu_dir), str(out))
              for i, (text, load, v, c, k) in enumerate(MANOEUVRES)]
-    results = run_cases(run_one, cases, jobs, progress)
+    fresh = needs_fresh_process([Path(fmu_dir) / "joint_linear.fmu", Path(fmu_dir) / "vehicle.fmu"])
+    results = run_cases(run_one, cases, jobs, progress, fresh=fresh)
     rows, lines = [], ["Paper manoeuvres (Figs. 17-19), co-simulation with the linear joint FMU",
                        f"gust {GUST_FORCE_N:g} N for {GUST_DURATION_S:g} s at {GUST_AT_S} s; verdict "
                        f"from theta(t) after {verdict_start_s(GUST_AT_S)} s; the linear model's least-stable eigenvalue beside it", ""]

@@ -346,9 +346,11 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     if (!allowed(c, "fmi2DoStep", M(ST_STEP))) return fmi2Error;
     if (!(h > 0) || !isfinite(t)) return fail(c, "fmi2DoStep", "step size must be > 0");
     if (model_step(&c->v, t, h, msg)) {
-        char full[MSG_LEN + 64];
-        snprintf(full, sizeof full, "doStep at t = %.6g s failed: %s", t, msg);
-        return fail(c, "fmi2DoStep", full);
+        /* discard (FMI 2.0.2 4.2.2): the step was not completed; the reason is logged and
+         * fmi2LastSuccessfulTime stays at t. The instance may be reset, restored or freed. */
+        logf_(c, fmi2Discard, "logStatusDiscard", "fmi2DoStep: doStep at t = %.6g s failed: %s",
+              t, msg);
+        return fmi2Discard;
     }
     c->time = t + h;
     return fmi2OK;

@@ -4,7 +4,7 @@ import zipfile
 
 import pytest
 
-from cosim.master import fmu as fmu_mod
+from cosim.master import archive as fmu_mod
 from cosim.master.errors import FmuFileError, UnsupportedFmuError
 from cosim.master.fmu import load_model_info
 

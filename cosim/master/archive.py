@@ -1,0 +1,76 @@
+"""Safe FMU archives: checks done before fmpy reads anything.
+
+Entry names (absolute, ``..``, ``\\``, ``:``, NUL), duplicates, symlinks, entry
+count, total size and compression ratio; a model description may not contain a
+DOCTYPE or ENTITY declaration.
+"""
+from __future__ import annotations
+
+import stat
+import zipfile
+from pathlib import Path, PurePosixPath
+
+from .errors import FmuFileError
+
+MAX_ENTRIES = 20_000
+MAX_TOTAL_BYTES = 1 << 30
+MAX_RATIO = 200.0
+
+
+def _entry_problems(info: zipfile.ZipInfo) -> list[str]:
+    name = info.filename
+    out = []
+    if "\x00" in info.orig_filename:      # zipfile truncates filename at NUL; orig keeps it
+        out.append(f"entry {info.orig_filename!r} contains a NUL character")
+    if "\\" in name:
+        out.append(f"entry {name!r} contains a backslash")
+    if ":" in name:
+        out.append(f"entry {name!r} contains ':' (drive letter or stream)")
+    if name.startswith("/") or PurePosixPath(name).is_absolute():
+        out.append(f"entry {name!r} is an absolute path")
+    if ".." in PurePosixPath(name).parts:
+        out.append(f"entry {name!r} contains '..'")
+    if stat.S_ISLNK(info.external_attr >> 16):
+        out.append(f"entry {name!r} is a symbolic link")
+    return out
+
+
+def check_archive(path) -> list[zipfile.ZipInfo]:
+    """Check the FMU archive; raise :class:`FmuFileError` listing every problem."""
+    path = Path(path)
+    if not path.is_file():
+        raise FmuFileError(f"{path}: no such FMU file")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            infos = zf.infolist()
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise FmuFileError(f"{path}: not a readable zip archive ({exc})") from None
+    problems = []
+    if len(infos) > MAX_ENTRIES:
+        problems.append(f"{len(infos)} entries exceed the limit of {MAX_ENTRIES}")
+    seen = set()
+    total = 0
+    for info in infos:
+        problems.extend(_entry_problems(info))
+        if info.filename in seen:
+            problems.append(f"duplicate entry {info.filename!r}")
+        seen.add(info.filename)
+        total += info.file_size
+        if info.compress_size and info.file_size / info.compress_size > MAX_RATIO \
+                and info.file_size > 1 << 20:
+            problems.append(f"entry {info.filename!r} has a compression ratio of "
+                            f"{info.file_size / info.compress_size:.0f} (limit {MAX_RATIO:.0f})")
+    if total > MAX_TOTAL_BYTES:
+        problems.append(f"uncompressed size {total} B exceeds the limit of {MAX_TOTAL_BYTES} B")
+    if "modelDescription.xml" not in seen:
+        problems.append("no modelDescription.xml at the archive root")
+    if problems:
+        raise FmuFileError(f"{path}: unsafe or broken FMU archive: " + "; ".join(problems))
+    return infos
+
+
+def refuse_entities(path: Path, xml: bytes) -> None:
+    upper = xml.upper()
+    if b"<!DOCTYPE" in upper or b"<!ENTITY" in upper:
+        raise FmuFileError(f"{path}: modelDescription.xml contains a DOCTYPE/ENTITY "
+                           "declaration (refused: entity expansion)")
