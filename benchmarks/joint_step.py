@@ -1,24 +1,32 @@
-"""µs per 1 ms communication step of each joint design: physics alone and FMU through fmpy.
+"""µs per 1 ms communication step of each joint design: native FMU, PythonFMU FMU, physics.
 
-Both are measured side by side in one run on the same sinusoid (1 Hz, 2°).
-Last line: ``worst_us_per_step: <n>`` (worst FMU figure). Goal <= 20 µs.
+Side by side in one run on the same sinusoid (1 Hz, 2°). An FMU step is timed through the
+master's hot path (the prebound ctypes calls an Instance makes per step: fmi2SetReal of the
+inputs, fmi2DoStep, fmi2GetReal of the outputs). PythonFMU FMUs run in a fresh process each
+(one instance per process). Last lines: ``worst_native_us_per_step: <n>`` (goal <= 5) and
+``speedup_vs_pythonfmu: <n>`` (worst hydraulic design of each backend, goal >= 20; the smallest
+per-design ratio beside it).
 """
 import math
 import sys
+import tempfile
 import time
 
 from cosim.bus.build import build_all
-from cosim.bus.jointdrive import JointDriver
+from cosim.master.fmu import Slave, load_model_info
+from cosim.master.isolation import run_cases
 from joint_model import HydraulicJoint, shipped_designs
 
 N_STEPS = 3000
 DT = 1e-3
 AMP, W = math.radians(2.0), 2 * math.pi
+INPUTS = ("theta_rad", "theta_dot_radps", "speed_mps")
+OUTPUTS = ("torque_nm", "p_x_pa", "p_y_pa", "power_dissipated_w", "energy_dissipated_j")
 
 
 def _inputs(k):
     t = k * DT
-    return AMP * math.sin(W * t), AMP * W * math.cos(W * t)
+    return AMP * math.sin(W * t), AMP * W * math.cos(W * t), 12.0
 
 
 def physics_us(name):
@@ -26,36 +34,54 @@ def physics_us(name):
     j.reset(0.0, 12.0)
     t0 = time.perf_counter()
     for k in range(N_STEPS):
-        th, s = _inputs(k)
-        j.step(th, s, 12.0, DT)
+        th, s, v = _inputs(k)
+        j.step(th, s, v, DT)
     return (time.perf_counter() - t0) / N_STEPS * 1e6
 
 
 def fmu_us(path):
-    d = JointDriver(path)
-    d.start(0.0, 12.0)
-    t0 = time.perf_counter()
-    for k in range(N_STEPS):
-        th, s = _inputs(k)
-        d.step(th, s, 12.0, DT)
-    el = (time.perf_counter() - t0) / N_STEPS * 1e6
-    d.close()
-    return el
+    """µs per step through the master's hot path (set inputs, doStep, get outputs)."""
+    info = load_model_info(path)
+    slave = Slave(info, "joint")
+    slave.setup(0.0)
+    slave.enter_initialization()
+    slave.exit_initialization()
+    write = slave.real_writer([info.variables[n].value_reference for n in INPUTS])
+    read = slave.real_reader([info.variables[n].value_reference for n in OUTPUTS])
+    step = slave.stepper()
+    inputs = [_inputs(k) for k in range(N_STEPS)]
+    blocks = []                  # the best of three blocks: the machine is shared and noisy
+    for b in range(3):
+        t0 = time.perf_counter()
+        for k in range(b * N_STEPS // 3, (b + 1) * N_STEPS // 3):
+            write(inputs[k])
+            step(k * DT, DT)
+            read()
+        blocks.append((time.perf_counter() - t0) / (N_STEPS // 3) * 1e6)
+    slave.close()
+    return min(blocks)
 
 
-def main(out_dir="fmus"):
-    from cosim.master.isolation import run_cases
-    build_all(out_dir)
-    worst = 0.0
+def main():
     names = shipped_designs() + ["linear"]
-    # each FMU in a fresh process, one at a time (PythonFMU binaries: once per process)
-    fmu_times = run_cases(fmu_us, [f"{out_dir}/joint_{n}.fmu" for n in names], jobs=1)
-    print(f"{'design':8s} {'physics us/step':>16s} {'fmu us/step':>12s} {'fmu/physics':>12s}")
-    for name, fmu in zip(names, fmu_times):
+    with tempfile.TemporaryDirectory() as nat, tempfile.TemporaryDirectory() as py:
+        build_all(nat)
+        build_all(py, backend="pythonfmu")
+        native = [fmu_us(f"{nat}/joint_{n}.fmu") for n in names]
+        python = run_cases(fmu_us, [f"{py}/joint_{n}.fmu" for n in names], jobs=1)
+    print(f"{'design':8s} {'physics':>9s} {'pythonfmu':>10s} {'native':>8s} {'speedup':>8s}"
+          "   (us per 1 ms step)")
+    ratios = []
+    for name, n_us, p_us in zip(names, native, python):
         phys = physics_us(name) if name != "linear" else float("nan")
-        worst = max(worst, fmu)
-        print(f"{name:8s} {phys:16.1f} {fmu:12.1f} {fmu / phys:12.2f}")
-    print(f"worst_us_per_step: {worst:.1f}")
+        ratios.append(p_us / n_us)
+        print(f"{name:8s} {phys:9.1f} {p_us:10.1f} {n_us:8.2f} {ratios[-1]:8.1f}")
+    hydraulic = slice(0, len(names) - 1)
+    print(f"linear joint: {ratios[-1]:.1f}x (its physics is a few multiplications; the native "
+          "step is the ctypes cost of three calls)")
+    print(f"worst_native_us_per_step: {max(native):.2f}")
+    print(f"speedup_vs_pythonfmu: {max(python[hydraulic]) / max(native[hydraulic]):.1f} "
+          f"(worst hydraulic design vs worst; per design min {min(ratios[hydraulic]):.1f})")
 
 
 if __name__ == "__main__":

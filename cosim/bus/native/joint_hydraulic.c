@@ -107,6 +107,15 @@ static Kinematics kinematics(const double *r, double theta) {
     return k;
 }
 
+static Kinematics kinematics_cached(ModelData *m, const double *r, double theta) {
+    if (!m->has_kin || theta != m->kin_theta) {
+        m->kin = kinematics(r, theta);
+        m->kin_theta = theta;
+        m->has_kin = 1;
+    }
+    return m->kin;
+}
+
 /* ------------------------------------------------------------------ circuit */
 static double gain(const double *sched, double theta) {
     if (sched[0] == 1.0) return 1.0;
@@ -211,9 +220,9 @@ static void trim_state(ModelData *m, const double *r, double speed, double theta
 
 typedef struct { double torque, px, py, power; } Out;
 
-static Out outputs_at(const ModelData *m, const double *r, const double *p, double theta,
+static Out outputs_at(ModelData *m, const double *r, const double *p, double theta,
                       double s, double diss) {
-    Kinematics k = kinematics(r, theta);
+    Kinematics k = kinematics_cached(m, r, theta);
     Out o;
     double elastic;
     double m_h = -(p[0] - P_ATM) * k.d_x - (p[1] - P_ATM) * k.d_y;
@@ -229,7 +238,7 @@ static Out outputs_at(const ModelData *m, const double *r, const double *p, doub
 /* dx/dt (Circuit.rhs); sets flow_power_w like the Python model does */
 static void rhs(ModelData *m, const double *r, const double *x, double theta, double s,
                 double speed, double *dx) {
-    Kinematics kin = kinematics(r, theta);
+    Kinematics kin = kinematics_cached(m, r, theta);
     double p[NN], q[NN], diss = 0.0;
     node_pressures(m, x, p);
     for (int i = 0; i < NN; i++) q[i] = 0.0;

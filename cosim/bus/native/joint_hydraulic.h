@@ -17,6 +17,9 @@ typedef struct {
     double shuttle[3];                             /* conductance, override, full [Pa] */
     double prop[8];                                /* c_lo, c_hi, v1, v2, g_max, th1, th2, tau */
     double beta[5], friction[4], stop[3], k_mech, flow_power_w;
+    double kin_theta;                              /* kinematics cache: Newton evaluates */
+    Kinematics kin;                                /* the rhs many times at one θ */
+    int has_kin;
     /* BDF2 solver (joint_model.integrator.Bdf2) */
     double x[NS], x_prev[NS], h_prev, jac[NS][NS], w[NS][NS], gh;
     int has_prev, has_jac, has_w;

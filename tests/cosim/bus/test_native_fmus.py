@@ -300,3 +300,24 @@ def test_a_wrong_guid_is_refused_at_instantiation(fmu_dir):
 def test_building_a_design_twice_gives_the_same_fmu_identity(fmu_dir, tmp_path):
     again = build_joint("B", tmp_path)
     assert load_model_info(again).guid == load_model_info(fmu_dir / "joint_B.fmu").guid
+
+
+@pytest.mark.slow
+def test_identified_c_and_k_equal_those_of_the_pythonfmu_fmus(fmu_dir, tmp_path):
+    """Issue 9: c, k of every design through the native FMU equal the PythonFMU FMU's (0.1 %)."""
+    from cosim.bus.build import build_all
+    from cosim.master.isolation import run_cases
+
+    from ..fmujobs import identify_design
+    py_dir = tmp_path / "py"
+    build_all(py_dir, backend="pythonfmu")
+    names = shipped_designs()
+    cases = [(str(d / f"joint_{n}.fmu"), {}, (0.18, 2.0), 40 / 3.6)
+             for d in (fmu_dir, py_dir) for n in names]
+    rows = run_cases(identify_design, cases, jobs=2)
+    assert not any(isinstance(r, Exception) for r in rows), rows
+    for name, native, python in zip(names, rows[:len(names)], rows[len(names):]):
+        for (f, k_n, c_n, _), (_, k_p, c_p, _) in zip(native, python):
+            scale = max(abs(k_p), 2 * math.pi * f * abs(c_p))    # |K(jω)|
+            assert abs(k_n - k_p) <= 1e-3 * scale and \
+                abs(c_n - c_p) * 2 * math.pi * f <= 1e-3 * scale, (name, f, k_n, k_p, c_n, c_p)

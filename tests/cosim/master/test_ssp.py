@@ -87,3 +87,30 @@ def test_cli_export_then_run_the_ssp(fmu_dir, tmp_path):
     # the same FMUs, start values, connections and steps: identical (events are not in SSP,
     # and there are none here)
     assert np.array_equal(theta_a, theta_b)
+
+
+def test_exported_default_bus_with_native_fmus_runs_in_libcosim_like_buscosim(fmu_dir, tmp_path):
+    """Issue 9: the exported SSP of the default bus (native FMUs) in libcosim (optional)."""
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    log_output_level(CosimLogLevel.ERROR)
+    common = ("--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_B.fmu",
+              "--param", "vehicle.theta0_rad=0.02", "--stop-time", "2", "--gust-n", "0",
+              "--algorithm", "jacobi", "--quiet")
+    r = cli("run", *common, "--out", tmp_path / "a.csv", "--export-ssp", tmp_path / "bus.ssp")
+    assert r.returncode == 0, r.stderr
+    with zipfile.ZipFile(tmp_path / "bus.ssp") as zf:
+        zf.extractall(tmp_path / "u")
+    ex = CosimExecution.from_ssp_file(ssp_path=str(tmp_path / "u"), step_size=1_000_000)
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    assert ex.simulate_until(target_time=2_000_000_000)
+    vehicle = ex.slave_index_from_instance_name("vehicle")
+    vr = next(v.reference for v in ex.slave_variables(vehicle) if v.name == b"theta_rad")
+    theta_lc = obs.last_real_values(vehicle, [vr])[0]
+    theta_ours = pd.read_csv(tmp_path / "a.csv")["vehicle.theta_rad"].to_numpy()[-1]
+    assert abs(theta_ours) > 1e-4
+    # the same fixed-step Jacobi coupling at 1 ms: equal to the CSV's %.12g (rel 1e-10)
+    assert theta_lc == pytest.approx(theta_ours, rel=1e-10)
