@@ -49,6 +49,11 @@ def system_from_file(path, step_s: float = 1e-3) -> SystemSpec:
     return load_system(path)
 
 
+def validate(system: System) -> None:
+    """Every check a run makes before instantiating anything (events included), for --dry-run."""
+    Execution(system, event_kinds=BUS_EVENTS)
+
+
 def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot_title=None,
                notices=()) -> RunOutcome:
     """Run a validated system with the bus events; write the CSV + sidecar and the plot if asked.

@@ -1,12 +1,14 @@
 """Commands of the bus and the master: demo, build, run, inspect, characteristic."""
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 
 from ..analysis.characteristic import characteristic, plot as plot_characteristic, write_csv
 from ..bus.build import BACKENDS, build_all
 from ..bus.jointdrive import JointSpec
-from ..bus.run import run_system, system_from_file
+from ..bus.run import run_system, system_from_file, validate
 from ..bus.system import DEFAULT_JOINT_FMU, DEFAULT_VEHICLE_FMU, RunOptions, default_system
 from ..master.errors import FmuFileError
 from ..master.fmu import load_model_info
@@ -59,7 +61,11 @@ def cmd_run(args) -> int:
         spec = system_from_file(args.system, parse_quantity(args.step, "s", "--step"))
     else:
         spec, notices = default_system(_run_options(args))
+    if args.tolerance is not None:
+        spec = dataclasses.replace(spec, experiment=dataclasses.replace(
+            spec.experiment, tolerance=parse_quantity(args.tolerance, "", "--tolerance")))
     system = System(spec)
+    validate(system)
     if args.export_ssp:
         export_ssp(system, args.export_ssp)
         print(f"system written to {args.export_ssp}")
@@ -76,24 +82,44 @@ def cmd_run(args) -> int:
           + (f", plot {args.plot}" if args.plot else ""))
     if result.status == "interrupted":
         return EXIT_INTERRUPTED
+    if result.status == "terminated":
+        info(f"terminated by the FMU at t = {result.failed_at_s:.6g} s: {result.reason}")
+        return EXIT_OK
     if result.status != "ok":
         info(f"model error at t = {result.failed_at_s:.6g} s: {result.reason}")
         return EXIT_MODEL
     return EXIT_OK
 
 
+def _inspect_data(fmu) -> dict:
+    return {"path": str(fmu.path), "model_name": fmu.model_name, "guid": fmu.guid,
+            "generation_tool": fmu.generation_tool, "sha256": fmu.sha256,
+            "capabilities": fmu.capabilities, "default_step_s": fmu.default_step_s,
+            "default_tolerance": fmu.default_tolerance,
+            "variables": [{"name": v.name, "type": v.type, "causality": v.causality,
+                           "variability": v.variability, "value_reference": v.value_reference,
+                           "start": v.start, "unit": v.unit, "description": v.description}
+                          for v in fmu.variables.values()]}
+
+
 def cmd_inspect(args) -> int:
     try:
         fmu = load_model_info(args.fmu)
     except FmuFileError as exc:
-        print(f"validation problems: {exc}")
+        print(json.dumps({"problems": str(exc)}) if args.json else f"validation problems: {exc}")
         return EXIT_CONFIG
-    print(f"{fmu.path}: model {fmu.model_name} ({fmu.generation_tool}), "
-          f"get/set state: {'yes' if fmu.can_get_set_state else 'no'}, sha256 {fmu.sha256[:16]}")
+    if args.json:
+        print(json.dumps(_inspect_data(fmu), indent=2, default=str))
+        return EXIT_OK
+    print(f"{fmu.path}: model {fmu.model_name} ({fmu.generation_tool}), sha256 {fmu.sha256[:16]}")
+    flags = ", ".join(f"{k}={v}" for k, v in fmu.capabilities.items() if v)
+    print(f"  capabilities: {flags or 'none'}; default experiment: step "
+          f"{fmu.default_step_s} s, tolerance {fmu.default_tolerance}")
     for v in fmu.variables.values():
         start = "" if v.start is None else f" start={v.start}"
-        print(f"  {v.name:28s} {v.causality:12s} {v.variability:10s} {v.type:8s}{start}  "
-              f"{v.description}")
+        unit = f" [{v.unit}]" if v.unit else ""
+        print(f"  {v.name:28s} {v.causality:12s} {v.variability:10s} {v.type:8s} "
+              f"vr={v.value_reference}{start}{unit}  {v.description}")
     print("validation problems: none")
     return EXIT_OK
 
@@ -170,8 +196,12 @@ def add_parsers(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--export-ssp", metavar="FILE.ssp", help="also write the system as SSP 1.0")
     p.add_argument("--dry-run", action="store_true", help="validate (and export) without running")
+    p.add_argument("--tolerance", default=None,
+                   help="relative tolerance given to every FMU (fmi2SetupExperiment); default: "
+                        "the system file's [experiment] tolerance, else each FMU's default")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("inspect", help="variables, causality and validation problems of an FMU")
     p.add_argument("fmu")
+    p.add_argument("--json", action="store_true", help="print JSON (for scripts)")
     p.set_defaults(func=cmd_inspect)

@@ -23,45 +23,10 @@ at t_k, inputs as held during that step.
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-from .errors import ModelError
-
-
-@dataclass
-class Instance:
-    """Runtime data of one FMU instance: slots of the outputs read and inputs written."""
-
-    name: str
-    info: object
-    slave: object
-    out_names: list = field(default_factory=list)
-    in_names: list = field(default_factory=list)
-
-    def __post_init__(self):
-        self.out_vrs = [self.info.variables[n].value_reference for n in self.out_names]
-        self.in_vrs = [self.info.variables[n].value_reference for n in self.in_names]
-        self.out_values = [0.0] * len(self.out_names)
-        self.out_prev = [0.0] * len(self.out_names)
-        self.in_values = [0.0] * len(self.in_names)
-        slave = self.slave
-        self.step = getattr(slave, "stepper", lambda: slave.do_step)()
-        if hasattr(slave, "real_reader"):      # prebound ctypes calls (cosim.master.fmu.Slave)
-            self._read = slave.real_reader(self.out_vrs) if self.out_vrs else list
-            self._write = slave.real_writer(self.in_vrs) if self.in_vrs else (lambda v: None)
-        else:
-            self._read = lambda: slave.get_real(self.out_vrs) if self.out_vrs else []
-            self._write = lambda v: slave.set_real(self.in_vrs, v) if self.in_vrs else None
-
-    def read_outputs(self, t: float) -> None:
-        values = self._read()
-        if not math.isfinite(sum(values)):      # cheap test first; the sum may overflow
-            for i, v in enumerate(values):
-                if not math.isfinite(v):
-                    raise ModelError(f"{self.name}.{self.out_names[i]} = {v} at t = {t:.6g} s "
-                                     "(first non-finite output)")
-        self.out_prev, self.out_values = self.out_values, values
+from .errors import ModelError, TerminationRequested
+from .instance import Instance
 
 
 @dataclass(frozen=True)
@@ -103,6 +68,9 @@ class FixedStepAlgorithm:
         values = inst.in_values
         for src, s_slot, d_slot, scale, offset, extrapolate, src_index in plan:
             y = src.out_values[s_slot]
+            if scale is None:                 # Boolean and String: copied as they are
+                values[d_slot] = y
+                continue
             if extrapolate and self.k > 0:
                 y_prev = src.out_prev[s_slot]
                 y = 0.5 * (y + y_prev) if src_index in stepped else y + 0.5 * (y - y_prev)
@@ -112,12 +80,24 @@ class FixedStepAlgorithm:
                 values[slot] = value
         inst._write(values)
 
+    def set_initial_inputs(self, i: int) -> None:
+        """Inputs of instance ``i`` from its sources' current outputs (initialization mode)."""
+        k, self.k = self.k, 0             # no extrapolation: no history yet
+        self._set_inputs(i, {}, ())
+        self.k = k
+
     @staticmethod
     def _fail(inst: Instance, status: str, t: float, h: float):
+        """A discard: a termination request ends the run cleanly, anything else fails it."""
         tail = getattr(inst.slave, "log_tail", None)
         log = tail() if tail else " | ".join(getattr(inst.slave, "log", [])[-3:])
-        raise ModelError(f"{inst.name}: doStep(t = {t:.6g} s, h = {h:.3g} s) returned "
-                         f"{status}" + (f"; FMU log: {log}" if log else ""))
+        terminated = getattr(inst.slave, "terminated", None)
+        if terminated is not None and terminated():
+            last = inst.slave.last_successful_time()
+            raise TerminationRequested(inst.name, t if last is None else last, log)
+        raise ModelError(f"{inst.name}: fmi2DoStep(t = {t:.6g} s, h = {h:.3g} s) returned "
+                         f"{status} (reported by the FMU; not retried, FMI 2.0.2 §4.2.2)"
+                         + (f"; FMU log: {log}" if log else ""))
 
     def _advance(self, i: int, t: float, h: float) -> None:
         inst = self.instances[i]

@@ -32,3 +32,15 @@ class ModelError(CosimError, RuntimeError):
 
 class OutputError(CosimError, OSError):
     """A result file cannot be written."""
+
+
+class TerminationRequested(CosimError):
+    """An FMU asked to end the simulation (fmi2Terminated after discard, FMI 2.0.2 §4.2.3).
+
+    Not a failure: the run ends cleanly at ``time_s`` with the FMU's ``message``.
+    """
+
+    def __init__(self, instance: str, time_s: float, message: str):
+        super().__init__(f"{instance} requested termination at t = {time_s:.6g} s"
+                         + (f": {message}" if message else ""))
+        self.instance, self.time_s, self.message = instance, time_s, message

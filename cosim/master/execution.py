@@ -8,17 +8,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .algorithm import FixedStepAlgorithm, Instance, Link
-from .errors import ConfigError, ModelError
+from .algorithm import FixedStepAlgorithm, Link
+from .errors import ConfigError, ModelError, TerminationRequested
+from .instance import FAMILY, Instance, typed_start
 from .fmu import Slave, start_value_setter
-from .manipulators import from_event
+from .manipulators import SetValue, from_event
 from .observers import TimeSeriesRecorder
 from .system import System, n_steps, split_name
 
 
 @dataclass
 class RunResult:
-    """Outcome of a run: status 'ok', 'failed' or 'interrupted' and what was recorded."""
+    """Outcome of a run: status 'ok', 'terminated' (an FMU asked to end), 'failed' or
+    'interrupted', and what was recorded."""
 
     status: str
     recorder: TimeSeriesRecorder
@@ -72,8 +74,11 @@ class Execution:
             si, sv = split_name(c.source, "source")
             ti, tv = split_name(c.target, "target")
             extrapolate = sysm.spec.experiment.extrapolate if c.extrapolate is None else c.extrapolate
+            family = FAMILY[sysm.infos[ti].variables[tv].type]
+            numeric = family in ("Real", "Integer")
             links.append(Link(names.index(si), slot(outs, si, sv), names.index(ti),
-                              slot(ins, ti, tv), c.scale, c.offset, extrapolate))
+                              slot(ins, ti, tv), c.scale if numeric else None, c.offset,
+                              extrapolate and family == "Real"))
         self._man_slots = []
         for m in self.manipulators:
             inst, var = split_name(m.target, "event target")
@@ -83,13 +88,20 @@ class Execution:
             if v.causality != "input" and v.variability != "tunable":
                 raise ConfigError(f"event target {m.target!r} is a {v.variability} {v.causality}; "
                                   "events can drive inputs and tunable parameters only")
+            if FAMILY[v.type] == "Integer" and isinstance(m, SetValue) \
+                    and not float(m.set_to).is_integer():
+                raise ConfigError(f"event target {m.target!r} is an Integer; value {m.set_to} "
+                                  "is not a whole number")
+            if FAMILY[v.type] not in ("Real", "Integer"):
+                raise ConfigError(f"event target {m.target!r} is a {v.type}; events set "
+                                  "numbers (Real or Integer inputs)")
             self._man_slots.append((names.index(inst), slot(ins, inst, var)))
         cols = []
         for ref in sysm.recorded():
             inst, var = split_name(ref, "record")
-            causality = sysm.infos[inst].variables[var].causality
-            table, kind = (outs, "out") if causality != "input" else (ins, "in")
-            cols.append((ref, names.index(inst), kind, slot(table, inst, var)))
+            v = sysm.infos[inst].variables[var]
+            table, kind = (outs, "out") if v.causality != "input" else (ins, "in")
+            cols.append((ref, names.index(inst), kind, slot(table, inst, var), v.type == "String"))
         self._outs, self._ins, self._links, self._cols = outs, ins, links, cols
         order = sysm.gauss_seidel_order()
         self._order = [names.index(n) for n in order]
@@ -101,19 +113,41 @@ class Execution:
             instances.append(Instance(name, info, slave, self._outs[name], self._ins[name]))
         return instances
 
-    def _initialize(self, instances) -> None:
+    def _initialize(self, instances) -> list:
+        """FMI 2.0.2 §3.2.3/§4.2.4: start values, initialization mode with the connected
+        inputs set from their sources in dependency order (passes until nothing changes),
+        then exit; returns notices (an algebraic loop that does not settle)."""
         exp = self.system.spec.experiment
         for inst in instances:
-            inst.slave.setup(exp.start_s, exp.stop_s)
+            info = inst.info
+            inst.slave.setup(exp.start_s, exp.stop_s, exp.tolerance if exp.tolerance is not None
+                             else info.default_tolerance)
             _, starts = self.system.spec.components[inst.name]
             for var, value in starts.items():
-                start_value_setter(inst.slave, inst.info.variables[var], value)
+                start_value_setter(inst.slave, info.variables[var], value)
+            for j, var in enumerate(inst.in_names):   # unconnected inputs keep their start
+                inst.in_values[j] = starts.get(var, typed_start(info.variables[var]))
             inst.slave.enter_initialization()
-            inst.slave.exit_initialization()
+        notices = self._propagate(instances)
+        for i in self._order:
+            instances[i].slave.exit_initialization()
+        for inst in instances:
             inst.read_outputs(self.t0)
-            for j, var in enumerate(inst.in_names):   # inputs start at their start values
-                start = inst.info.variables[var].start
-                inst.in_values[j] = float(start) if start is not None else 0.0
+        return notices
+
+    def _propagate(self, instances, max_passes: int = 10) -> list:
+        for i in self._order:
+            instances[i].read_outputs(self.t0)
+        for _ in range(max_passes):
+            before = [list(inst.in_values) for inst in instances]
+            for i in self._order:
+                self.algorithm.set_initial_inputs(i)
+                instances[i].read_outputs(self.t0)
+            if before == [inst.in_values for inst in instances]:
+                return []
+        return [f"initialization: connected inputs still change after {max_passes} passes "
+                "(an algebraic loop through outputs that depend on inputs); the last values "
+                "are used"]
 
     def run(self) -> RunResult:
         """Run to the stop time; a model failure ends the run with status 'failed'."""
@@ -126,8 +160,8 @@ class Execution:
         result = RunResult("ok", rec, notices=notices)
         instances = self._instantiate()
         try:
-            self._initialize(instances)
             self.algorithm.setup(instances, self._links, self._order)
+            result.notices += self._initialize(instances)
             for ob in observers:
                 ob.sample(0, instances)
             step, t0, h = self.algorithm.step, self.t0, self.h
@@ -138,6 +172,9 @@ class Execution:
                 for ob in observers:
                     ob.sample(k + 1, instances)
             result.steps_done = self.n
+        except TerminationRequested as exc:
+            result.status, result.reason = "terminated", str(exc)
+            result.failed_at_s = exc.time_s
         except ModelError as exc:
             result.status, result.reason = "failed", str(exc)
             result.failed_at_s = self.t0 + result.steps_done * self.h

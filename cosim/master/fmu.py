@@ -51,6 +51,8 @@ class ModelInfo:
     default_step_s: float | None = None
     once_per_process_declared: bool = False   # canBeInstantiatedOnlyOncePerProcess
     made_by_pythonfmu: bool = False           # see cosim.master.pythonfmu
+    default_tolerance: float | None = None
+    capabilities: dict = field(default_factory=dict, repr=False)   # CoSimulation flags
 
     @property
     def once_per_process(self) -> bool:
@@ -58,6 +60,10 @@ class ModelInfo:
         return pythonfmu.once_per_process(self)
 
 
+CAPABILITIES = ("canHandleVariableCommunicationStepSize", "canInterpolateInputs",
+                "maxOutputDerivativeOrder", "canRunAsynchronuously", "canBeInstantiatedOnlyOncePerProcess",
+                "canNotUseMemoryManagementFunctions", "canGetAndSetFMUstate", "canSerializeFMUstate",
+                "providesDirectionalDerivative", "needsExecutionTool")
 _INFO_CACHE: dict = {}
 
 
@@ -120,13 +126,16 @@ def _model_info(path: Path, md) -> ModelInfo:
                                      v.variability, v.start, v.description or "", unit or "",
                                      v.name in state_like)
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    step = md.defaultExperiment.stepSize if md.defaultExperiment else None
+    de = md.defaultExperiment
+    step = de.stepSize if de else None
+    tol = de.tolerance if de else None
     tool = md.generationTool or ""
-    return ModelInfo(path, md.modelName, md.coSimulation.modelIdentifier, md.guid, tool,
-                     bool(md.coSimulation.canGetAndSetFMUstate), variables, digest,
-                     float(step) if step else None,
-                     bool(md.coSimulation.canBeInstantiatedOnlyOncePerProcess),
-                     pythonfmu.made_by_pythonfmu(tool))
+    cs = md.coSimulation
+    caps = {name: getattr(cs, name) for name in CAPABILITIES if hasattr(cs, name)}
+    return ModelInfo(path, md.modelName, cs.modelIdentifier, md.guid, tool,
+                     bool(cs.canGetAndSetFMUstate), variables, digest,
+                     float(step) if step else None, bool(cs.canBeInstantiatedOnlyOncePerProcess),
+                     pythonfmu.made_by_pythonfmu(tool), float(tol) if tol else None, caps)
 
 
 _UNZIPPED: dict = {}
@@ -158,6 +167,7 @@ class Slave:
             defaultCallbacks
         self.info, self.name = info, instance_name
         self.log: list[str] = []
+        self.health = "ok"           # worst status seen: ok, discard, error, fatal
         key = (info.model_identifier, info.sha256)
         if info.once_per_process and key in _INSTANTIATED:
             raise UnsupportedFmuError(
@@ -213,10 +223,44 @@ class Slave:
         try:
             return getattr(self._fmu, method)(*args, **kwargs)
         except Exception as exc:
+            self._note_status(getattr(exc, "status", 3))
             raise self._error(method, exc) from None
 
-    def setup(self, start_time: float, stop_time: float | None = None) -> None:
-        self._call("setupExperiment", startTime=start_time, stopTime=stop_time)
+    def _note_status(self, status: int) -> None:
+        """Remember the worst status: after error only freeing, after fatal nothing is allowed."""
+        rank = {2: "discard", 3: "error", 4: "fatal"}
+        order = ("ok", "discard", "error", "fatal")
+        if status in rank and order.index(rank[status]) > order.index(self.health):
+            self.health = rank[status]
+
+    def setup(self, start_time: float, stop_time: float | None = None,
+              tolerance: float | None = None) -> None:
+        self._call("setupExperiment", tolerance=tolerance, startTime=start_time,
+                   stopTime=stop_time)
+
+    def get_integer(self, refs) -> list:
+        return self._call("getInteger", list(refs))
+
+    def get_boolean(self, refs) -> list:
+        return self._call("getBoolean", list(refs))
+
+    def get_string(self, refs) -> list:
+        return [s.decode("utf-8", "replace") if isinstance(s, bytes) else s
+                for s in self._call("getString", list(refs))]
+
+    def terminated(self) -> bool:
+        """fmi2GetBooleanStatus(fmi2Terminated) after a discard; False if the FMU cannot say."""
+        try:
+            return bool(self._fmu.getBooleanStatus(3))
+        except Exception:
+            return False
+
+    def last_successful_time(self):
+        """fmi2GetRealStatus(fmi2LastSuccessfulTime), or None."""
+        try:
+            return float(self._fmu.getRealStatus(2))
+        except Exception:
+            return None
 
     def enter_initialization(self) -> None:
         self._call("enterInitializationMode")
@@ -243,11 +287,13 @@ class Slave:
         """A fast ``write(values)`` for fixed value references (master hot path)."""
         vrs, n, vtype, _ = self._refs(refs)
         buf, func, comp, err = vtype(), self._c_set, self._c_component, self._error
+        note = self._note_status
 
         def write(values):
             buf[:] = values
             status = func(comp, vrs, n, buf)
             if status > 1:
+                note(status)
                 raise err("fmi2SetReal", _STATUS.get(status, status))
         return write
 
@@ -264,18 +310,23 @@ class Slave:
         return step
 
     def _step_status(self, status: int, t: float, h: float) -> str:
+        self._note_status(status)
         if status == 2:
             return "discard"
-        raise self._error(f"doStep(t = {t:.6g} s, h = {h:.3g} s)", _STATUS.get(status, status))
+        raise self._error(f"fmi2DoStep(t = {t:.6g} s, h = {h:.3g} s) returned "
+                          f"{_STATUS.get(status, status)} (reported by the FMU; not retried)",
+                          _STATUS.get(status, status))
 
     def real_reader(self, refs):
         """A fast ``read() -> list`` for fixed value references (master hot path)."""
         vrs, n, _, out = self._refs(refs)
         func, comp, err = self._c_get, self._c_component, self._error
+        note = self._note_status
 
         def read():
             status = func(comp, vrs, n, out)
             if status > 1:
+                note(status)
                 raise err("fmi2GetReal", _STATUS.get(status, status))
             return out[:]
         return read
@@ -311,11 +362,18 @@ class Slave:
         self._call("setFMUState", state)
 
     def close(self) -> None:
-        """Terminate and free the instance (errors while closing are logged, not raised)."""
+        """Terminate and free the instance as its state allows (FMI 2.0.2 §4.2.4).
+
+        After fatal nothing more is called; after error the instance is freed without
+        fmi2Terminate; otherwise terminated, then freed. Errors are logged, not raised.
+        """
         if getattr(self, "_instantiated", False):
             self._instantiated = False
+            if self.health == "fatal":
+                return
             try:
-                self._fmu.terminate()
+                if self.health != "error":
+                    self._fmu.terminate()
             except Exception as exc:   # an instance that failed may refuse to terminate
                 self.log.append(f"[close] terminate: {exc}")
             # the library is never unloaded (fmpy keeps it); see cosim.master.pythonfmu

@@ -11,15 +11,17 @@ class TimeSeriesRecorder:
 
     Parameters
     ----------
-    columns : list of (label, instance index, "out" or "in", slot)
-        What to record; labels are ``instance.variable``.
+    columns : list of (label, instance index, "out" or "in", slot[, is_string])
+        What to record; labels are ``instance.variable``. Numbers (Integer and
+        Boolean as such) go to one float buffer, Strings to lists of their own.
     n_steps, decimation : int
         Buffers hold n_steps // decimation + 2 rows, allocated once.
     """
 
     def __init__(self, columns, n_steps: int, decimation: int, t0: float, h: float):
         self.labels = [c[0] for c in columns]
-        self._cols = [c[1:] for c in columns]
+        self._cols = [c[1:4] for c in columns]
+        self._strings = {j: [] for j, c in enumerate(columns) if len(c) > 4 and c[4]}
         self.decimation, self.n_steps, self.t0, self.h = decimation, n_steps, t0, h
         rows = n_steps // decimation + 2
         self.steps = np.zeros(rows, dtype=np.int64)
@@ -33,10 +35,14 @@ class TimeSeriesRecorder:
     def sample(self, k: int, instances) -> None:
         if k % self.decimation and k != self.n_steps:
             return
-        base, flat = self.n * self._width, self._flat
+        base, flat, strings = self.n * self._width, self._flat, self._strings
         for j, (i, kind, slot) in enumerate(self._cols):
             inst = instances[i]
-            flat[base + j] = inst.out_values[slot] if kind == "out" else inst.in_values[slot]
+            value = inst.out_values[slot] if kind == "out" else inst.in_values[slot]
+            if strings and j in strings:
+                strings[j].append(value)
+            else:
+                flat[base + j] = value
         self._steps[self.n] = k
         self.n += 1
 
@@ -50,7 +56,8 @@ class TimeSeriesRecorder:
 
     def as_dict(self) -> dict:
         out = {"time_s": self.time_s}
-        out.update({lab: self.values[: self.n, j] for j, lab in enumerate(self.labels)})
+        out.update({lab: (np.array(self._strings[j], dtype=object) if j in self._strings
+                          else self.values[: self.n, j]) for j, lab in enumerate(self.labels)})
         return out
 
 

@@ -63,10 +63,14 @@ def csv_text(result) -> str:
     import numpy as np
     data = result.recorder.as_dict()
     labels = list(data)
-    table = np.column_stack([data[k] for k in labels])
     buf = io.StringIO()
     buf.write(",".join(labels) + "\n")
-    np.savetxt(buf, table, fmt="%.12g", delimiter=",")
+    if all(data[k].dtype != object for k in labels):
+        np.savetxt(buf, np.column_stack([data[k] for k in labels]), fmt="%.12g", delimiter=",")
+        return buf.getvalue()
+    for row in zip(*(data[k] for k in labels)):     # String columns: quoted CSV fields
+        buf.write(",".join('"' + v.replace('"', '""') + '"' if isinstance(v, str)
+                           else f"{v:.12g}" for v in row) + "\n")
     return buf.getvalue()
 
 

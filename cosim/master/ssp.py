@@ -27,25 +27,27 @@ def _q(prefix: str, tag: str) -> str:
     return f"{{{NS[prefix]}}}{tag}"
 
 
-def _value_element(value):
-    if isinstance(value, bool):
-        return "Boolean", {"value": str(value).lower()}
-    if isinstance(value, int):
-        return "Integer", {"value": str(value)}
-    if isinstance(value, float):
-        return "Real", {"value": repr(value)}
-    return "String", {"value": str(value)}
+def _value_element(value, var):
+    """An ``ssv`` value typed from the model description (not from the TOML literal)."""
+    kind = "Integer" if var.type == "Enumeration" else var.type
+    if kind == "Boolean":
+        return kind, {"value": str(bool(value)).lower()}
+    if kind == "Integer":
+        return kind, {"value": str(int(value))}
+    if kind == "Real":
+        return kind, {"value": repr(float(value))}
+    return kind, {"value": str(value)}
 
 
 def _component(parent, name: str, info, starts: dict, used: set) -> None:
+    """A component with connectors for its connected variables and those given start values."""
     comp = ET.SubElement(parent, _q("ssd", "Component"), name=name,
                          source=f"resources/{name}.fmu", type="application/x-fmu-sharedlibrary")
     conns = ET.SubElement(comp, _q("ssd", "Connectors"))
     for v in info.variables.values():
-        if v.causality in ("input", "output") or (v.causality == "parameter" and v.name in starts):
-            if v.causality == "parameter" and v.name not in used and v.name not in starts:
-                continue
-            c = ET.SubElement(conns, _q("ssd", "Connector"), name=v.name, kind=v.causality)
+        if v.name in used or v.name in starts:
+            kind = v.causality if v.causality in ("input", "output") else "parameter"
+            c = ET.SubElement(conns, _q("ssd", "Connector"), name=v.name, kind=kind)
             ET.SubElement(c, _q("ssc", v.type if v.type != "Enumeration" else "Integer"))
     if starts:
         bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
@@ -55,7 +57,7 @@ def _component(parent, name: str, info, starts: dict, used: set) -> None:
         params = ET.SubElement(pset, _q("ssv", "Parameters"))
         for pname, value in starts.items():
             p = ET.SubElement(params, _q("ssv", "Parameter"), name=pname)
-            kind, attrs = _value_element(value)
+            kind, attrs = _value_element(value, info.variables[pname])
             ET.SubElement(p, _q("ssv", kind), **attrs)
 
 
@@ -65,8 +67,13 @@ def ssd_xml(system, name: str = "bus") -> bytes:
     root = ET.Element(_q("ssd", "SystemStructureDescription"), version="1.0", name=name)
     sys_el = ET.SubElement(root, _q("ssd", "System"), name=name)
     elements = ET.SubElement(sys_el, _q("ssd", "Elements"))
+    used: dict = {inst: set() for inst in system.infos}
+    for c in spec.connections:
+        for ref in (c.source, c.target):
+            inst, var = split_name(ref, "variable")
+            used[inst].add(var)
     for inst, info in system.infos.items():
-        _component(elements, inst, info, dict(spec.components[inst][1]), set())
+        _component(elements, inst, info, dict(spec.components[inst][1]), used[inst])
     conns = ET.SubElement(sys_el, _q("ssd", "Connections"))
     for c in spec.connections:
         si, sv = split_name(c.source, "source")

@@ -14,21 +14,35 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .connections import connection_problems
 from .errors import ConfigError, SystemStructureError
 from .fmu import ModelInfo, load_model_info
+from .units import unit_conversion
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 
 
 @dataclass(frozen=True)
 class Connection:
-    """``target = source × scale + offset`` (unit conversion and sign are explicit)."""
+    """``target = source × scale + offset`` (unit conversion and sign are explicit).
+
+    ``unit = "deg->rad"`` sets scale and offset from the unit parser; ``convert``
+    allows Real ↔ Integer (rounded to the nearest integer); ``explicit`` says that
+    scale/offset were given on purpose (a unit mismatch is then accepted).
+    """
 
     source: str          # "instance.variable" (an output)
     target: str          # "instance.variable" (an input)
     scale: float = 1.0
     offset: float = 0.0
     extrapolate: bool | None = None   # None: the experiment's setting
+    unit: str | None = None
+    convert: bool = False
+    explicit: bool = False
+
+    def __post_init__(self):
+        if self.scale != 1.0 or self.offset != 0.0:
+            object.__setattr__(self, "explicit", True)
 
 
 @dataclass(frozen=True)
@@ -48,6 +62,7 @@ class Experiment:
     extrapolate: bool = False
     decimation: int = 1
     order: tuple = ()            # Gauss–Seidel order override (instance names)
+    tolerance: float | None = None   # fmi2SetupExperiment; None: each FMU's default experiment
 
 
 @dataclass(frozen=True)
@@ -78,15 +93,24 @@ def _parse_connection(item, i: int, problems: list):
             return None
         return Connection(src.strip().strip('"'), dst.strip().strip('"'))
     if isinstance(item, dict):
-        unknown = set(item) - {"from", "to", "scale", "offset", "extrapolate"}
+        keys = {"from", "to", "scale", "offset", "extrapolate", "unit", "convert"}
+        unknown = set(item) - keys
         if unknown or "from" not in item or "to" not in item:
             problems.append(f"connections[{i}]: needs 'from' and 'to' (optional scale, offset, "
-                            f"extrapolate); unknown keys {sorted(unknown)}")
+                            f"unit, convert, extrapolate); unknown keys {sorted(unknown)}")
             return None
         try:
             extra = item.get("extrapolate")
-            return Connection(item["from"], item["to"], float(item.get("scale", 1.0)),
-                              float(item.get("offset", 0.0)), None if extra is None else bool(extra))
+            scale, offset = float(item.get("scale", 1.0)), float(item.get("offset", 0.0))
+            if "unit" in item:
+                scale, offset = unit_conversion(str(item["unit"]))
+            return Connection(item["from"], item["to"], scale, offset,
+                              None if extra is None else bool(extra), item.get("unit"),
+                              bool(item.get("convert", False)),
+                              bool({"scale", "offset", "unit"} & set(item)))
+        except ConfigError as exc:
+            problems.append(f"connections[{i}]: {exc}")
+            return None
         except (TypeError, ValueError):
             problems.append(f"connections[{i}]: scale and offset must be numbers")
             return None
@@ -130,7 +154,8 @@ def load_system(path) -> SystemSpec:
 
 
 def _experiment(table: dict, problems: list) -> Experiment:
-    allowed = {"start_s", "stop_s", "step_s", "algorithm", "extrapolate", "decimation", "order"}
+    allowed = {"start_s", "stop_s", "step_s", "algorithm", "extrapolate", "decimation", "order",
+               "tolerance"}
     unknown = set(table) - allowed
     if unknown:
         problems.append(f"experiment: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -138,7 +163,8 @@ def _experiment(table: dict, problems: list) -> Experiment:
         return Experiment(float(table.get("start_s", 0.0)), float(table.get("stop_s", 10.0)),
                           float(table.get("step_s", 1e-3)), str(table.get("algorithm", "gauss-seidel")),
                           bool(table.get("extrapolate", False)), int(table.get("decimation", 1)),
-                          tuple(table.get("order", ())))
+                          tuple(table.get("order", ())),
+                          None if table.get("tolerance") is None else float(table["tolerance"]))
     except (TypeError, ValueError) as exc:
         problems.append(f"experiment: {exc}")
         return Experiment()
@@ -160,6 +186,8 @@ def experiment_problems(exp: Experiment) -> list[str]:
                        f"step_s = {exp.step_s!r} s ({n:.6g} steps)")
     if exp.decimation < 1:
         out.append(f"experiment.decimation = {exp.decimation} must be >= 1")
+    if exp.tolerance is not None and not (math.isfinite(exp.tolerance) and exp.tolerance > 0):
+        out.append(f"experiment.tolerance = {exp.tolerance!r} must be > 0")
     return out
 
 
@@ -185,16 +213,18 @@ class System:
                 path = self.spec.base / path
             self.infos[name] = load_model_info(path)
         problems += self._start_value_problems()
-        problems += self._connection_problems()
+        problems += connection_problems(self)
         problems += self._name_problems(self.spec.record, "record", None)
         if problems:
             raise SystemStructureError("invalid system: " + "; ".join(problems))
         connected = {c.target for c in self.spec.connections}
         for inst, info in self.infos.items():
+            starts = self.spec.components[inst][1]
             for v in info.variables.values():
                 if v.causality == "input" and f"{inst}.{v.name}" not in connected:
+                    given = starts.get(v.name, v.start)
                     self.notices.append(f"{inst}.{v.name} is not connected: start value "
-                                        f"{v.start} is used")
+                                        f"{given} is used")
 
     def _lookup(self, ref: str, what: str) -> tuple[str | None, object]:
         try:
@@ -234,36 +264,12 @@ class System:
                                f"{v.causality} cannot be set")
         return out
 
-    def _connection_problems(self):
-        out, fan_in = [], {}
-        for c in self.spec.connections:
-            e1, src = self._lookup(c.source, "connection source")
-            e2, dst = self._lookup(c.target, "connection target")
-            out += [e for e in (e1, e2) if e]
-            if src is None or dst is None:
-                continue
-            if src.causality != "output":
-                out.append(f"connection {c.source} -> {c.target}: source is a {src.causality}, "
-                           "must be an output")
-            if dst.causality != "input":
-                out.append(f"connection {c.source} -> {c.target}: target is a {dst.causality}, "
-                           "must be an input")
-            if src.type != "Real" or dst.type != "Real":
-                out.append(f"connection {c.source} -> {c.target}: only Real variables can be "
-                           f"connected ({src.type} -> {dst.type})")
-            if not (math.isfinite(c.scale) and math.isfinite(c.offset)):
-                out.append(f"connection {c.source} -> {c.target}: scale/offset must be finite")
-            fan_in.setdefault(c.target, []).append(c.source)
-        out += [f"input {t} has {len(s)} sources ({', '.join(s)}); an input takes one"
-                for t, s in fan_in.items() if len(s) > 1]
-        return out
-
     def recorded(self) -> list[str]:
-        """Recorded variables: the spec's list or every output of every instance."""
+        """Recorded variables: the spec's list, or every output that is not a String."""
         if self.spec.record:
             return list(self.spec.record)
         return [f"{inst}.{v.name}" for inst, info in self.infos.items()
-                for v in info.variables.values() if v.causality == "output"]
+                for v in info.variables.values() if v.causality == "output" and v.type != "String"]
 
     def gauss_seidel_order(self) -> list[str]:
         """Instance order: the spec's, else a topological sort of the connection graph.

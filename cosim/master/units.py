@@ -131,3 +131,29 @@ def unit_definition(unit: str) -> tuple[float, float, dict]:
         return 1.0, 273.15, {"K": 1}
     factor, dims = _parse_unit(unit)
     return factor, 0.0, dict(zip(("kg", "m", "s", "rad"), dims))
+
+
+def unit_conversion(text: str) -> tuple[float, float]:
+    """``"deg->rad"`` → (scale, offset) with ``target = source × scale + offset``."""
+    src, sep, dst = str(text).partition("->")
+    if not sep:
+        raise ConfigError(f"unit = {text!r}: expected 'FROM->TO', e.g. 'deg->rad'")
+    try:
+        f_src, off_src, d_src = unit_definition(src.strip())
+        f_dst, off_dst, d_dst = unit_definition(dst.strip())
+    except KeyError as exc:
+        raise ConfigError(f"unit = {text!r}: unknown unit {exc.args[0]!r}; known: "
+                          f"{', '.join(sorted(_UNITS))}, degC") from None
+    if d_src != d_dst:
+        raise ConfigError(f"unit = {text!r}: {src.strip()} does not convert to {dst.strip()}")
+    return f_src / f_dst, (off_src - off_dst) / f_dst
+
+
+def same_quantity_scale(src_unit: str, dst_unit: str):
+    """Scale from ``src_unit`` to ``dst_unit`` if both parse and have one dimension, else None."""
+    try:
+        f_src, off_src, d_src = unit_definition(src_unit)
+        f_dst, off_dst, d_dst = unit_definition(dst_unit)
+    except KeyError:
+        return None
+    return f_src / f_dst if d_src == d_dst and off_src == off_dst else None

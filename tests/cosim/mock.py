@@ -27,8 +27,8 @@ class MockSlave:
         self.calls, self.log, self.closed = [], [], False
         self.status_at = status_at or {}
 
-    def setup(self, t0, stop=None):
-        self.t0 = t0
+    def setup(self, t0, stop=None, tolerance=None):
+        self.t0, self.tolerance = t0, tolerance
 
     def enter_initialization(self):
         pass

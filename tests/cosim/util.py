@@ -13,21 +13,21 @@ def cli(*args, timeout=900):
                           capture_output=True, text=True, timeout=timeout)
 
 
-def build_c_fmu(out_dir: Path) -> Path:
-    """Compile tests/data/kv_joint.c into kv_joint.fmu (needs gcc)."""
+def build_c_fmu(out_dir: Path, name: str = "kv_joint") -> Path:
+    """Compile tests/data/<name>.c with its <name>.xml into <name>.fmu (needs a C compiler)."""
     import fmpy
-    cc = shutil.which("gcc") or shutil.which("cc")
+    cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None:
         import pytest
-        pytest.skip("no C compiler for the third-party test FMU")
-    build = out_dir / "kv_build"
+        pytest.skip("no C compiler for the test FMU")
+    build = out_dir / f"{name}_build"
     (build / "binaries" / "linux64").mkdir(parents=True, exist_ok=True)
     include = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run([cc, "-shared", "-fPIC", "-O2", f"-I{include}", "-o",
-                    str(build / "binaries" / "linux64" / "kv_joint.so"), str(DATA / "kv_joint.c"),
+    subprocess.run([cc, "-shared", "-fPIC", "-O2", f"-I{include}", f"-I{DATA}", "-o",
+                    str(build / "binaries" / "linux64" / f"{name}.so"), str(DATA / f"{name}.c"),
                     "-lm"], check=True)
-    shutil.copy(DATA / "kv_joint.xml", build / "modelDescription.xml")
-    fmu = out_dir / "kv_joint.fmu"
+    shutil.copy(DATA / f"{name}.xml", build / "modelDescription.xml")
+    fmu = out_dir / f"{name}.fmu"
     with zipfile.ZipFile(fmu, "w") as zf:
         for p in build.rglob("*"):
             if p.is_file():

@@ -23,6 +23,7 @@ typedef struct {
     fmi2CallbackFunctions cb;
     char name[128];
     int logging;
+    int dirty;               /* inputs or parameters set since the outputs were computed */
     double time;
 } Instance;
 
@@ -100,6 +101,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     set_start(&c->v);
     c->start = c->v;
     c->phase = ST_INSTANTIATED;
+    c->dirty = 1;
     return c;
 }
 
@@ -142,11 +144,24 @@ fmi2Status fmi2Reset(fmi2Component comp) {
     if (!allowed(c, "fmi2Reset", ANY)) return fmi2Error;
     c->v = c->start;
     c->phase = ST_INSTANTIATED;
+    c->dirty = 1;
     return fmi2OK;
 }
 
 /* ------------------------------------------------------------------ get / set */
 #define GETTERS (M(ST_INIT) | M(ST_STEP) | M(ST_TERMINATED) | M(ST_ERROR))
+
+/* in initialization mode the outputs follow the inputs and parameters set so far
+ * (FMI 2.0.2 §3.2.3: a master propagates connected inputs before exiting) */
+static int refresh(Instance *c, const char *fn) {
+    char msg[MSG_LEN] = "";
+    (void)fn;
+    if (c->phase != ST_INIT || !c->dirty) return 1;
+    /* invalid parameters are reported by fmi2ExitInitializationMode; until then the
+     * outputs keep their previous values */
+    if (model_initialize(&c->v, msg) == 0) c->dirty = 0;
+    return 1;
+}
 
 static int check_vr(Instance *c, const char *fn, fmi2ValueReference vr, int n) {
     if ((int)vr < n) return 1;
@@ -167,6 +182,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
                        fmi2Real value[]) {
     Instance *c = comp;
     if (!allowed(c, "fmi2GetReal", GETTERS)) return fmi2Error;
+    if (!refresh(c, "fmi2GetReal")) return fmi2Error;
     for (size_t k = 0; k < n; k++) {
         if (!check_vr(c, "fmi2GetReal", vr[k], N_REAL)) return fmi2Error;
         value[k] = c->v.r[vr[k]];
@@ -178,6 +194,7 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
                           fmi2Integer value[]) {
     Instance *c = comp;
     if (!allowed(c, "fmi2GetInteger", GETTERS)) return fmi2Error;
+    if (!refresh(c, "fmi2GetInteger")) return fmi2Error;
     for (size_t k = 0; k < n; k++) {
         if (!check_vr(c, "fmi2GetInteger", vr[k], N_INT_VARS)) return fmi2Error;
         value[k] = c->v.i[vr[k]];
@@ -198,6 +215,7 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
                          fmi2String value[]) {
     Instance *c = comp;
     if (!allowed(c, "fmi2GetString", GETTERS)) return fmi2Error;
+    if (!refresh(c, "fmi2GetString")) return fmi2Error;
     for (size_t k = 0; k < n; k++) {
         if (!check_vr(c, "fmi2GetString", vr[k], N_STRING_VARS)) return fmi2Error;
         value[k] = c->v.s[vr[k]];
@@ -211,6 +229,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
                        const fmi2Real value[]) {
     Instance *c = comp;
     if (!allowed(c, "fmi2SetReal", SETTERS)) return fmi2Error;
+    c->dirty = 1;
     for (size_t k = 0; k < n; k++) {
         if (!check_vr(c, "fmi2SetReal", vr[k], N_REAL)) return fmi2Error;
         if (!settable(c, "fmi2SetReal", REAL_CAUSALITY[vr[k]], vr[k])) return fmi2Error;
@@ -223,6 +242,7 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
                           const fmi2Integer value[]) {
     Instance *c = comp;
     if (!allowed(c, "fmi2SetInteger", SETTERS)) return fmi2Error;
+    c->dirty = 1;
     for (size_t k = 0; k < n; k++) {
         if (!check_vr(c, "fmi2SetInteger", vr[k], N_INT_VARS)) return fmi2Error;
         if (!settable(c, "fmi2SetInteger", INT_CAUSALITY[vr[k]], vr[k])) return fmi2Error;
@@ -244,6 +264,7 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
                          const fmi2String value[]) {
     Instance *c = comp;
     if (!allowed(c, "fmi2SetString", SETTERS)) return fmi2Error;
+    c->dirty = 1;
     for (size_t k = 0; k < n; k++) {
         if (!check_vr(c, "fmi2SetString", vr[k], N_STRING_VARS)) return fmi2Error;
         if (!settable(c, "fmi2SetString", STRING_CAUSALITY[vr[k]], vr[k])) return fmi2Error;

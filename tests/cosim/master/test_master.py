@@ -87,7 +87,7 @@ def test_non_finite_output_names_instance_variable_and_time():
 def test_dostep_discard_or_error_stops_with_the_fmu_log():
     res, _ = _run(Experiment(0, 0.01, 1e-3), {"src": counter_model, "sink": sink_model},
                   [Connection("src.y", "sink.u")], status_at={"sink": {0.003: "discard"}})
-    assert res.status == "failed" and "sink: doStep(t = 0.003" in res.reason
+    assert res.status == "failed" and "sink: fmi2DoStep(t = 0.003" in res.reason
     assert "mock failure" in res.reason
 
 
