@@ -121,6 +121,9 @@ def static_derivatives(driver, speed_mps: float, step_s: float = 1e-3,
         out[name] = (m[0] - m[1]) / (2 * delta)
     out["step_s"] = step_s
     out["from_saved_state"] = driver.has_trim
+    out["note"] = ("torque change within one communication step from trim: for a hydraulic "
+                   "joint the instantaneous oil-spring stiffness and damping, not the "
+                   "low-frequency equivalent c, k (c_nms_per_rad, k_nm_per_rad) of the maps")
     back_to_trim(driver, speed_mps, step_s)
     return out
 

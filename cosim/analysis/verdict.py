@@ -33,11 +33,20 @@ def _extrema(t, y):
     return out
 
 
-def verdict(t, theta, t_from: float, growth_tol_per_s: float = 1e-3) -> Verdict:
-    """Classify θ(t) for t ≥ ``t_from`` (after the gust and the fast transients)."""
+def verdict(t, theta, t_from: float, growth_tol_per_s: float = 1e-3,
+            amplitude_limit: float | None = None) -> Verdict:
+    """Classify θ(t) for t ≥ ``t_from`` (after the gust and the fast transients).
+
+    With ``amplitude_limit`` [rad] the window ends where |θ| first exceeds it (the
+    linear regime of a growing motion), if at least three extrema lie before.
+    """
     t, y = np.asarray(t, float), np.asarray(theta, float)
     sel = t >= t_from
     t, y = t[sel], y[sel]
+    if amplitude_limit is not None and len(y):
+        over = np.nonzero(np.abs(y) > amplitude_limit)[0]
+        if over.size and len(_extrema(t[: over[0]], y[: over[0]])) >= 3:
+            t, y = t[: over[0]], y[: over[0]]
     if len(t) < 5 or not np.all(np.isfinite(y)) or np.max(np.abs(y)) == 0:
         return Verdict("stable", 0.0, 0.0, 0)
     ext = [(te, ye) for te, ye in _extrema(t, y) if ye != 0]
@@ -74,6 +83,25 @@ def verdict(t, theta, t_from: float, growth_tol_per_s: float = 1e-3) -> Verdict:
         return Verdict("oscillatory", sigma, crossings / (2 * (t[-1] - t[0])), len(ext))
     kind = "divergent" if sigma > growth_tol_per_s else "stable"
     return Verdict(kind, sigma, 0.0, len(ext))
+
+
+def run_words(status: str, reason: str, v: Verdict | None, at_s: float | None) -> tuple[str, str]:
+    """(word, sentence) of a bus run, the same in every output of every command.
+
+    word: 'stable', 'unstable', 'jackknifed', 'undetermined' or 'failed'.
+    """
+    if status == "terminated" and "jackknif" in reason:
+        return "jackknifed", f"jackknifed at t = {at_s:.2f} s (|theta| beyond the vehicle's limit)"
+    if status not in ("ok", "terminated"):
+        return "failed", f"failed at t = {at_s:.6g} s: {reason}"
+    if v is None or v.kind == "undetermined":
+        return "undetermined", ("undetermined: the window after the excitation is too short "
+                                "for the mode (or there was no excitation)")
+    if v.kind == "stable":
+        return "stable", f"stable: decay rate {v.growth_rate_per_s:+.4f} 1/s" + (
+            f", frequency {v.frequency_hz:.3f} Hz" if v.frequency_hz else "")
+    return "unstable", (f"unstable ({v.kind}): growth rate {v.growth_rate_per_s:+.4f} 1/s"
+                        + (f", frequency {v.frequency_hz:.3f} Hz" if v.frequency_hz else ""))
 
 
 def describe(v: Verdict) -> str:

@@ -94,3 +94,24 @@ def bind_joint(info: ModelInfo, joint_map: dict | None = None) -> tuple[dict, li
     if problems:
         raise SystemStructureError("; ".join(problems))
     return ports, notices
+
+
+#: the standard columns of every bus CSV, in our units and sign, and their units
+STANDARD_COLUMNS = {"theta_rad": "rad", "theta_dot_radps": "rad/s", "torque_nm": "N*m"}
+
+
+def standard_columns(data: dict, ports: dict) -> tuple[dict, dict]:
+    """The recorded ``data`` with ``joint.theta_rad``, ``joint.theta_dot_radps`` and
+    ``joint.torque_nm`` (after the joint map: resisting positive) added where the FMU's
+    own names differ; returns (columns, sources)."""
+    out, sources = dict(data), {}
+    for std in STANDARD_COLUMNS:
+        port = ports[std]
+        raw = f"{JOINT}.{port.variable}"
+        label = f"{JOINT}.{std}"
+        if raw not in data:
+            continue
+        if raw != label or port.scale != 1.0:
+            out[label] = data[raw] * port.scale
+        sources[label] = raw + (f" x {port.scale:g} (joint map)" if port.scale != 1.0 else "")
+    return out, sources

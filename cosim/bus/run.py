@@ -11,30 +11,44 @@ from pathlib import Path
 
 from .._version import __version__
 from ..master.execution import Execution, RunResult
-from ..master.output import spec_as_dict, write_results
+from ..master.assign import variable_unit
+from ..master.output import TraceTable, spec_as_dict, write_results
 from ..master.ssp import import_ssp
 from ..master.system import System, SystemSpec, load_system
 from .plots import TracePlot
 from .scenario import BUS_EVENTS
-from .system import RunOptions, default_system
+from .interface import JOINT, STANDARD_COLUMNS, standard_columns
+from .system import RunOptions, default_system, joint_ports
 
 
 @dataclass
 class RunOutcome:
-    """A finished run: the master's result, the system, where the outputs went, notices."""
+    """A finished run: the master's result, the system, the trace table, where it went."""
 
     result: RunResult
     system: System
     sidecar_path: Path | None = None
     notices: list = field(default_factory=list)
+    table: TraceTable | None = None
 
     @property
     def status(self) -> str:
         return self.result.status
 
     def data(self) -> dict:
-        """Recorded columns (``time_s`` first) as numpy arrays."""
+        """The CSV's columns (``time_s`` first) as numpy arrays."""
+        if self.table is not None and self.table.columns is not None:
+            return dict(self.table.columns)
         return self.result.recorder.as_dict()
+
+    def write(self, csv_path, plot_path=None, plot_title=None) -> Path:
+        """Write the CSV + sidecar (and the plot); return the sidecar's path."""
+        self.sidecar_path = write_results(self.result, self.system, csv_path,
+                                          spec_as_dict(self.system.spec), versions(), self.table)
+        if plot_path is not None:
+            title = plot_title or f"{Path(csv_path).name}: status {self.status}"
+            TracePlot({"run": self.data()}).save(plot_path, title)
+        return self.sidecar_path
 
 
 def versions() -> dict:
@@ -54,26 +68,46 @@ def validate(system: System) -> None:
     Execution(system, event_kinds=BUS_EVENTS)
 
 
+def execute(system: System, observers=(), notices=()) -> RunOutcome:
+    """Run a validated system with the bus events; nothing is written yet."""
+    result = Execution(system, observers=observers, event_kinds=BUS_EVENTS).run()
+    return RunOutcome(result, system, notices=list(notices) + result.notices)
+
+
 def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot_title=None,
                notices=()) -> RunOutcome:
-    """Run a validated system with the bus events; write the CSV + sidecar and the plot if asked.
+    """Run a validated system; write the CSV + sidecar and the plot if asked.
 
     ``plot_title`` defaults to the CSV name and the run's status. ``notices``
     (e.g. of the joint binding) are kept with the run's own.
     """
-    result = Execution(system, observers=observers, event_kinds=BUS_EVENTS).run()
-    outcome = RunOutcome(result, system, notices=list(notices) + result.notices)
+    outcome = execute(system, observers, notices)
     if csv_path is not None:
-        outcome.sidecar_path = write_results(result, system, csv_path,
-                                             spec_as_dict(system.spec), versions())
-    if plot_path is not None:
-        title = plot_title or f"{Path(csv_path or 'run').name}: status {result.status}"
-        TracePlot({"run": result.recorder.as_dict()}).save(plot_path, title)
+        outcome.write(csv_path, plot_path, plot_title)
     return outcome
 
 
-def run_bus(opts: RunOptions, csv_path=None, observers=(), plot_path=None,
-            plot_title=None) -> RunOutcome:
-    """Co-simulate the default bus system of ``opts``; see :func:`run_system`."""
+def bus_table(outcome: RunOutcome, opts: RunOptions, units_row: bool = False) -> TraceTable:
+    """The bus CSV's columns: the recorded ones plus the standard joint columns, with units."""
+    data = outcome.result.recorder.as_dict()
+    columns, sources = standard_columns(data, joint_ports(opts))
+    units = {"time_s": "s"}
+    for label in columns:
+        inst, _, var = label.partition(".")
+        info = outcome.system.infos.get(inst)
+        if info is not None and var in info.variables:
+            units[label] = variable_unit(info.variables[var])
+            sources.setdefault(label, f"FMU variable {label}")
+    units.update({f"{JOINT}.{k}": u for k, u in STANDARD_COLUMNS.items()})
+    return TraceTable(columns, units, sources, units_row)
+
+
+def run_bus(opts: RunOptions, csv_path=None, observers=(), plot_path=None, plot_title=None,
+            units_row: bool = False) -> RunOutcome:
+    """Co-simulate the default bus system of ``opts``; the CSV carries the standard columns."""
     spec, notices = default_system(opts)
-    return run_system(System(spec), csv_path, observers, plot_path, plot_title, notices)
+    outcome = execute(System(spec), observers, notices)
+    outcome.table = bus_table(outcome, opts, units_row)
+    if csv_path is not None:
+        outcome.write(csv_path, plot_path, plot_title)
+    return outcome

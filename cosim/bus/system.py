@@ -39,6 +39,11 @@ class RunOptions:
     extrapolate: bool = False
 
 
+def joint_ports(opts: RunOptions) -> dict:
+    """The joint FMU's variables bound to the standard interface (see cosim.bus.interface)."""
+    return bind_joint(load_model_info(opts.joint_fmu), parse_joint_map(opts.joint_map))[0]
+
+
 def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
     """Vehicle + joint system; returns (spec, notices about skipped optional joint variables)."""
     joint_info = load_model_info(opts.joint_fmu)
@@ -57,6 +62,8 @@ def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
     record = [f"{VEHICLE}.{v}" for v in VEHICLE_RECORD]
     record += [f"{JOINT}.{ports[s].variable}" for s in ("torque_nm",) + OPTIONAL_OUTPUTS
                if s in ports]
+    # the joint's own θ, s inputs: the standard columns are computed from them
+    record += [f"{JOINT}.{ports[s].variable}" for s in ("theta_rad", "theta_dot_radps")]
     spec = SystemSpec(
         components={VEHICLE: (opts.vehicle_fmu, starts[VEHICLE]),
                     JOINT: (opts.joint_fmu, starts[JOINT])},
@@ -66,4 +73,7 @@ def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
         events=(Event("gust", {"start_s": opts.gust_at_s, "duration_s": opts.gust_duration_s,
                                "force_n": opts.gust_n}),) if opts.gust_n else (),
     )
+    if opts.gust_n and not opts.gust_at_s < opts.stop_s:
+        notices = notices + [f"the gust at {opts.gust_at_s:g} s lies after the stop time "
+                             f"{opts.stop_s:g} s: the run has no excitation"]
     return spec, notices

@@ -4,15 +4,18 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 from ..analysis.characteristic import characteristic, plot as plot_characteristic, write_csv
 from ..bus.build import BACKENDS, build_all
 from ..bus.jointdrive import JointSpec
+from ..analysis.busrun import run_with_verdict
 from ..bus.run import run_system, system_from_file, validate
 from ..bus.system import DEFAULT_JOINT_FMU, DEFAULT_VEHICLE_FMU, RunOptions, default_system
 from ..master.errors import FmuFileError
 from ..master.fmu import load_model_info
 from ..master.observers import ProgressObserver
+from ..master.output import check_writable
 from ..master.ssp import export_ssp
 from ..master.system import System, n_steps
 from ..master.units import parse_quantity
@@ -44,6 +47,11 @@ def cmd_build(args) -> int:
     return EXIT_OK
 
 
+def _plot_title(args, opts: RunOptions) -> str:
+    return (f"{Path(opts.joint_fmu).name}, load {opts.load}, {opts.speed_mps * 3.6:g} km/h, "
+            f"gust {opts.gust_n:g} N at {opts.gust_at_s:g} s")
+
+
 def _run_options(args) -> RunOptions:
     return RunOptions(
         joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=args.load,
@@ -73,13 +81,25 @@ def cmd_run(args) -> int:
         if not args.export_ssp:
             print(f"system valid: {len(system.infos)} instances, {len(spec.connections)} connections")
         return EXIT_OK
+    for path, what in ((args.out, "--out"), (args.plot, "--plot")):
+        if path:
+            check_writable(path, what)
     observers = [] if args.quiet else [ProgressObserver(progress_bar, n_steps(spec.experiment), 2.0)]
-    run = run_system(system, args.out, observers, args.plot, notices=notices)
+    words = None
+    if args.system:
+        run = run_system(system, args.out, observers, args.plot, notices=notices)
+    else:
+        opts = _run_options(args)
+        bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
+                               args.units_row)
+        run, words = bus.outcome, bus.sentence
     for text in run.notices:
         note(text)
     result = run.result
     print(f"{result.status}: {result.steps_done} steps, traces {args.out}, sidecar {run.sidecar_path}"
           + (f", plot {args.plot}" if args.plot else ""))
+    if words:
+        print(f"verdict: {words}")
     if result.status == "interrupted":
         return EXIT_INTERRUPTED
     if result.status == "terminated":
@@ -194,6 +214,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name .json)")
     p.add_argument("--plot", help="PNG of the main traces")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--units-row", action="store_true",
+                   help="write the units as the CSV's second row (for spreadsheets)")
     p.add_argument("--export-ssp", metavar="FILE.ssp", help="also write the system as SSP 1.0")
     p.add_argument("--dry-run", action="store_true", help="validate (and export) without running")
     p.add_argument("--tolerance", default=None,

@@ -43,7 +43,7 @@ def cmd_compare(args) -> int:
                          args.jobs)
     info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} processes")
     rows = run_compare(study, args.out, progress=case_counter)
-    ended = [r for r in rows if r.get("status") == "failed" and outcome(r) == "unstable"]
+    ended = [r for r in rows if r.get("status") in ("failed", "terminated") and outcome(r) == "unstable"]
     errors = [r for r in rows if outcome(r) == "failed" or r.get("kind") == "error"]
     print(f"summary {Path(args.out) / 'summary.csv'}, report {Path(args.out) / 'report.md'}"
           + (f"; {len(ended)} unstable run(s) ended early at a model limit" if ended else "")

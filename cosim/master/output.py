@@ -13,6 +13,7 @@ import json
 import os
 import platform
 import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import OutputError
@@ -58,13 +59,32 @@ def ensure_dir(path) -> Path:
     return p
 
 
-def csv_text(result) -> str:
+@dataclass(frozen=True)
+class TraceTable:
+    """What a CSV holds besides the recorder's columns.
+
+    ``columns`` (label → array) replace the recorder's when given (an application adds
+    derived columns); ``units`` and ``sources`` (label → text) go to the sidecar's
+    ``columns`` entry; ``units_row`` writes the units as the CSV's second row;
+    ``extra`` adds entries to the sidecar (e.g. a verdict).
+    """
+
+    columns: dict | None = None
+    units: dict = field(default_factory=dict)
+    sources: dict = field(default_factory=dict)
+    units_row: bool = False
+    extra: dict = field(default_factory=dict)
+
+
+def csv_text(result, table: TraceTable | None = None) -> str:
     """``time_s`` then the recorded columns; %.12g keeps the file deterministic and compact."""
     import numpy as np
-    data = result.recorder.as_dict()
+    data = table.columns if table and table.columns is not None else result.recorder.as_dict()
     labels = list(data)
     buf = io.StringIO()
     buf.write(",".join(labels) + "\n")
+    if table and table.units_row:
+        buf.write(",".join(table.units.get(k, "") for k in labels) + "\n")
     if all(data[k].dtype != object for k in labels):
         np.savetxt(buf, np.column_stack([data[k] for k in labels]), fmt="%.12g", delimiter=",")
         return buf.getvalue()
@@ -102,11 +122,33 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
     }
 
 
-def write_results(result, system, csv_path, config: dict, versions: dict | None = None) -> Path:
+def write_results(result, system, csv_path, config: dict, versions: dict | None = None,
+                  table: TraceTable | None = None) -> Path:
     """Write the CSV and its sidecar ``<stem>.json`` atomically; return the sidecar path."""
     csv_path = Path(csv_path)
     side = csv_path.with_suffix(".json")
-    atomic_write_text(csv_path, csv_text(result))
-    atomic_write_text(side, json.dumps(sidecar(result, system, config, versions), indent=2,
-                                       default=str) + "\n")
+    meta = sidecar(result, system, config, versions)
+    if table is not None:
+        labels = list(table.columns) if table.columns is not None else \
+            list(result.recorder.as_dict())
+        meta["columns"] = {k: {"unit": table.units.get(k, ""), "source": table.sources.get(k, "")}
+                           for k in labels}
+        meta.update(table.extra)
+    atomic_write_text(csv_path, csv_text(result, table))
+    atomic_write_text(side, json.dumps(meta, indent=2, default=str) + "\n")
     return side
+
+
+def check_writable(path, what: str = "--out") -> Path:
+    """Refuse, before any simulation, an output path whose folder is missing or read-only,
+    or that names a folder (ConfigError naming the option)."""
+    from .errors import ConfigError
+    p = Path(path)
+    folder = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        raise ConfigError(f"{what} {p}: is a folder; give a file name")
+    if not folder.is_dir():
+        raise ConfigError(f"{what} {p}: folder {folder} does not exist (create it first)")
+    if not os.access(folder, os.W_OK):
+        raise ConfigError(f"{what} {p}: folder {folder} is not writable")
+    return p

@@ -26,8 +26,11 @@ from ..bus.system import RunOptions
 from ..master.isolation import needs_fresh_process, run_cases
 from ..master.output import atomic_write_text, ensure_dir
 from ..bus.scenario import verdict_start_s
-from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, CompareStudy
-from .compare_report import overlays, report
+from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, CompareStudy, \
+    file_label
+from .compare_cases import outcome
+from .compare_report import growth_plot, overlays, report
+from .report_html import html_report
 
 def _identify_at(drv, speed_kmh: float, experiments: list) -> list:
     """Trim once at ``speed_kmh``; identify (c, k, f) for each (f [Hz], amplitude [deg])."""
@@ -81,7 +84,7 @@ def _gust(args) -> dict:
     opts = RunOptions(joint_fmu=joint.fmu, vehicle_fmu=vehicle, joint_map=joint.joint_map,
                       load=load, speed_mps=v_kmh / 3.6, stop_s=stop_s, gust_at_s=GUST_AT_S,
                       params=joint.spec.run_params())
-    path = Path(out_dir) / f"{joint.name}_{load}_{v_kmh:g}.csv"
+    path = Path(out_dir) / f"{file_label(joint.name)}_{load}_{v_kmh:g}.csv"
     res = run_bus(opts, path).result
     data = res.recorder.as_dict()
     t, th = data["time_s"], data[VEHICLE_THETA]
@@ -137,7 +140,9 @@ def run_compare(study: CompareStudy, out_dir, progress=None) -> list[dict]:
                 rows.append(row)
     _write_summary(rows, out / "summary.csv")
     figures = overlays(rows, loads, speeds_kmh, out)
+    figures["_growth"] = growth_plot(rows, joints, loads, out)
     report(rows, joints, loads, speeds_kmh, figures, out / "report.md", ids)
+    html_report(out / "report.md", out / "report.html")
     return rows
 
 
@@ -172,7 +177,7 @@ def _dispatch(item):
 
 
 COLUMNS = ("design", "load", "speed_kmh", "c_eq_nms_per_rad", "k_eq_nm_per_rad", "f_eq_hz",
-           "scheduled", "v_crit_kmh", "kind", "status", "failed_at_s", "verdict",
+           "scheduled", "v_crit_kmh", "kind", "outcome", "status", "failed_at_s", "verdict",
            "peak_theta_deg", "growth_rate_per_s", "frequency_hz", "settling_time_s",
            "peak_torque_nm", "energy_j", "error", "id_error", "csv")
 
@@ -182,6 +187,7 @@ def _write_summary(rows, path) -> None:
     w = csv.DictWriter(buf, COLUMNS, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
     for r in rows:
+        r = dict(r, outcome=outcome(r))         # the word of report.md and buscosim run
         w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in COLUMNS})
     atomic_write_text(path, buf.getvalue())
 

@@ -68,31 +68,66 @@ class CompareStudy:
         return len(self.joints) * (1 + len(self.loads) * len(self.speeds_kmh))
 
 
-def make_joints(fmus, joint_maps=(), params=()) -> tuple:
-    """Joints named by file stem from FMU paths, ``NAME=MAP`` and ``NAME.PARAM=VALUE`` texts.
+def file_label(label: str) -> str:
+    """A label as part of a file name (``s1/joint`` → ``s1_joint``)."""
+    return label.replace("/", "_").replace("\\", "_")
+
+
+def unique_labels(paths) -> list[str]:
+    """The shortest path suffix (without ``.fmu``) that tells each FMU apart: ``s1/joint``."""
+    parts = [Path(p).with_suffix("").parts for p in paths]
+    labels = []
+    for i, p in enumerate(parts):
+        for n in range(1, len(p) + 1):
+            mine = p[-n:]
+            if all(q[-n:] != mine for j, q in enumerate(parts) if j != i) or n == len(p):
+                labels.append("/".join(mine))
+                break
+    return labels
+
+
+def make_joints(fmus, joint_maps=(), params=(), labels=()) -> tuple:
+    """Joints labelled by their shortest unique path suffix (or ``LABEL=PATH`` of ``labels``)
+    from FMU paths, ``LABEL=MAP`` and ``LABEL.PARAM=VALUE`` texts.
 
     Every FMU is loaded and bound and every parameter checked before anything
     runs; all problems are reported at once.
     """
-    names = [Path(f).stem for f in fmus]
-    maps, problems = {}, []
+    problems = []
+    given = {}
+    for item in labels:
+        name, sep, path = item.partition("=")
+        if not sep or not name.strip() or not path.strip():
+            problems.append(f"--label {item!r}: expected LABEL=PATH")
+        else:
+            given[str(Path(path.strip()))] = name.strip()
+    fmus = list(fmus) + [p for p in given if p not in {str(Path(f)) for f in fmus}]
+    auto = unique_labels(fmus)
+    names = [given.get(str(Path(f)), a) for f, a in zip(fmus, auto)]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        problems.append(f"labels {dupes} name more than one FMU; give --label LABEL=PATH")
+    maps = {}
     for item in joint_maps:
         name, sep, mapping = item.partition("=")
         if not sep:
-            problems.append(f"--joint-map-for {item!r}: expected NAME=MAP (NAME = FMU file stem)")
+            problems.append(f"--joint-map-for {item!r}: expected LABEL=MAP")
         maps[name.strip()] = mapping
     per_joint: dict = {}
     for item in params:
+        # a label may contain dots (a folder name): the longest label that prefixes the item
+        label = max((n for n in names if str(item).startswith(n + ".")), key=len, default=None)
         try:
-            a = parse_assignment(item, "--param")
+            a = parse_assignment(item[len(label) + 1:] if label else item, "--param",
+                                 default_instance=label)
         except ConfigError as exc:
-            problems.append(f"{exc} (NAME.PARAMETER=VALUE, NAME = FMU file stem)")
+            problems.append(f"{exc} (LABEL.PARAMETER=VALUE with the FMU's label)")
             continue
         per_joint.setdefault(a.instance, []).append(f"{a.name}={a.text}")
     unknown = (set(maps) | set(per_joint)) - set(names)
     if unknown:
         problems.append(f"--joint-map-for/--param names {sorted(unknown)} match no FMU; "
-                        f"names are {names}")
+                        f"labels are {names}")
     if problems:
         raise ConfigError("; ".join(problems))
     joints = tuple(Joint(n, str(f), maps.get(n, ""), tuple(per_joint.get(n, ())))
@@ -103,12 +138,16 @@ def make_joints(fmus, joint_maps=(), params=()) -> tuple:
 
 
 def outcome(row: dict) -> str:
-    """What a gust case says: 'stable', 'unstable', 'undetermined' or 'failed'.
+    """What a gust case says: 'stable', 'unstable', 'jackknifed', 'undetermined' or 'failed'.
+
+    The same words as ``buscosim run`` (:func:`cosim.analysis.verdict.run_words`).
 
     A run that grew until the model's validity limit (the vehicle's jackknife
     limit) ended with status 'failed' but is an unstable result, not a failure.
     """
     status, kind = row.get("status"), row.get("verdict")
+    if status == "terminated":             # the vehicle ended the run: it jackknifed
+        return "jackknifed"
     if status == "failed" and kind in ("oscillatory", "divergent") \
             and row.get("failed_at_s") is not None:
         return "unstable"

@@ -11,24 +11,31 @@ from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DE
 from ..master.output import atomic_path, atomic_write_text
 
 def overlays(rows, loads, speeds, out: Path) -> dict:
+    """θ(t) per load: one panel per speed (rows) and design (columns), each with its own
+    y-scale, so that a slow growth is not flattened by a large response next to it."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     figures = {}
+    designs = list(dict.fromkeys(r["design"] for r in rows))
     for load in loads:
-        fig, axes = plt.subplots(len(speeds), 1, figsize=(9, 2.2 * len(speeds)), sharex=True,
-                                 dpi=90, squeeze=False)
-        for ax, v in zip(axes[:, 0], speeds):
-            for r in rows:
-                if r["load"] == load and r["speed_kmh"] == float(v) and "_trace" in r:
-                    ax.plot(*r["_trace"], lw=1, label=r["design"])
-            ax.set_ylabel(f"θ [deg]\n{v:g} km/h", fontsize=8)
+        fig, axes = plt.subplots(len(speeds), len(designs), figsize=(2.6 * len(designs) + 1,
+                                 1.9 * len(speeds) + 0.8), sharex=True, dpi=90, squeeze=False)
+        for (i, v), (j, d) in ((a, b) for a in enumerate(speeds) for b in enumerate(designs)):
+            ax = axes[i, j]
+            r = next((r for r in rows if r["load"] == load and r["speed_kmh"] == float(v)
+                      and r["design"] == d and "_trace" in r), None)
+            if r is not None:
+                ax.plot(*r["_trace"], lw=0.9, color=f"C{j}")
+            ax.set_title(f"{d}, {v:g} km/h" + (f": {outcome(r)}" if r else ""), fontsize=7)
+            ax.tick_params(labelsize=6)
             ax.grid(alpha=0.3)
-        if axes[0, 0].lines:
-            axes[0, 0].legend(fontsize=7, ncol=6)
-        axes[0, 0].set_title(f"gust response, load {load}", fontsize=10)
-        axes[-1, 0].set_xlabel("time [s]")
+            if j == 0:
+                ax.set_ylabel("θ [deg]", fontsize=7)
+        for ax in axes[-1]:
+            ax.set_xlabel("time [s]", fontsize=7)
+        fig.suptitle(f"gust response θ(t), load {load} (each panel its own θ scale)", fontsize=10)
         fig.tight_layout()
         name = f"overlay_{load}.png"
         with atomic_path(out / name) as tmp:
@@ -44,6 +51,38 @@ def overlays(rows, loads, speeds, out: Path) -> dict:
                                                     for s in series))
         atomic_write_text(out / f"overlay_{load}.csv", "\n".join(lines) + "\n")
     return figures
+
+
+def growth_plot(rows, joints, loads, out: Path) -> str:
+    """σ over speed per design (one panel per load), V_crit of the map marked."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(loads), figsize=(4.2 * len(loads), 3.6), dpi=90,
+                             squeeze=False, sharey=True)
+    for ax, load in zip(axes[0], loads):
+        for j, joint in enumerate(joints):
+            mine = sorted((r for r in rows if r["design"] == joint.name and r["load"] == load
+                           and r.get("growth_rate_per_s") is not None),
+                          key=lambda r: r["speed_kmh"])
+            if mine:
+                ax.plot([r["speed_kmh"] for r in mine], [r["growth_rate_per_s"] for r in mine],
+                        "o-", color=f"C{j}", lw=1, ms=3, label=joint.name)
+            vc = next((r.get("v_crit_kmh") for r in rows if r["design"] == joint.name
+                       and r["load"] == load and r.get("v_crit_kmh") is not None), None)
+            if vc is not None:
+                ax.axvline(vc, color=f"C{j}", ls=":", lw=1)
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_title(f"load {load}", fontsize=9)
+        ax.set_xlabel("speed [km/h]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("growth rate σ [1/s]")
+    axes[0, 0].legend(fontsize=7, title="design (dotted: V_crit of the map)", title_fontsize=7)
+    fig.tight_layout()
+    with atomic_path(out / "growth_rate.png") as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+    return "growth_rate.png"
 
 
 def _cell(rows, design, load, v) -> str:
@@ -188,7 +227,8 @@ def _value_range(rows, key: str) -> str:
 def _mark(rows, design: str, load: str, v) -> str:
     r = next((r for r in rows if r["design"] == design and r["load"] == load
               and r["speed_kmh"] == float(v)), None)
-    return {"stable": "stable", "unstable": "**unstable**"}.get(outcome(r) if r else "", "?")
+    return {"stable": "stable", "unstable": "**unstable**", "jackknifed": "**jackknifed**"}.get(
+        outcome(r) if r else "", "?")
 
 
 def _summary(rows, joints, loads, key_speeds) -> list[str]:
@@ -217,7 +257,7 @@ def report(rows, joints, loads, speeds, figures, path, idents=()) -> None:
              f"changes by more than {SCHEDULE_RTOL:.0%} of |K(jω)| up to the highest speed is "
              "speed-scheduled: it is identified at every speed (the range is shown) and V_crit "
              "uses c(V), k(V) interpolated between the speeds.", ""]
-    key_speeds = [v for v in (40, 60, 80) if float(v) in [float(s) for s in speeds]] or list(speeds)
+    key_speeds = list(speeds)                   # every requested speed
     lines += _summary(rows, joints, loads, key_speeds)
     for j in joints:
         lines += [f"## {j.name}", "", "| load | c_eq [N m s/rad] | k_eq [N m/rad] | V_crit (map) | "
@@ -237,6 +277,11 @@ def report(rows, joints, loads, speeds, figures, path, idents=()) -> None:
     if idents:
         lines += _amplitude_section(joints, idents, loads[0])
     lines += _coupled_section(joints, loads, key_speeds)
+    growth = figures.pop("_growth", None)
+    if growth:
+        lines += ["## Growth rate over speed", "", "σ of θ(t) after the gust per design and load "
+                  "(σ > 0: the motion grows); the vertical lines mark V_crit of the map.", "",
+                  f"![growth rate]({growth})", ""]
     lines += ["## Gust responses", ""]
     for load, fig in figures.items():
         lines += [f"### {load}", "", f"![{load}]({fig})", ""]

@@ -24,6 +24,7 @@ typedef struct {
     char name[128];
     int logging;
     int dirty;               /* inputs or parameters set since the outputs were computed */
+    int terminated;          /* the model asked to end the simulation (fmi2Terminated) */
     double time;
 } Instance;
 
@@ -145,6 +146,7 @@ fmi2Status fmi2Reset(fmi2Component comp) {
     c->v = c->start;
     c->phase = ST_INSTANTIATED;
     c->dirty = 1;
+    c->terminated = 0;
     return fmi2OK;
 }
 
@@ -366,11 +368,13 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     (void)no_prior;
     if (!allowed(c, "fmi2DoStep", M(ST_STEP))) return fmi2Error;
     if (!(h > 0) || !isfinite(t)) return fail(c, "fmi2DoStep", "step size must be > 0");
-    if (model_step(&c->v, t, h, msg)) {
+    int rc = model_step(&c->v, t, h, msg);
+    if (rc) {
         /* discard (FMI 2.0.2 4.2.2): the step was not completed; the reason is logged and
-         * fmi2LastSuccessfulTime stays at t. The instance may be reset, restored or freed. */
-        logf_(c, fmi2Discard, "logStatusDiscard", "fmi2DoStep: doStep at t = %.6g s failed: %s",
-              t, msg);
+         * fmi2LastSuccessfulTime stays at t. rc 2: the model asks to end the simulation. */
+        c->terminated = rc == 2;
+        logf_(c, fmi2Discard, "logStatusDiscard", "fmi2DoStep: %s at t = %.6g s: %s",
+              rc == 2 ? "end of the simulation requested" : "doStep failed", t, msg);
         return fmi2Discard;
     }
     c->time = t + h;
@@ -399,7 +403,7 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *v) {
     Instance *c = comp;
-    if (s == fmi2Terminated) { *v = fmi2False; return fmi2OK; }
+    if (s == fmi2Terminated) { *v = c->terminated ? fmi2True : fmi2False; return fmi2OK; }
     return fail(c, "fmi2GetBooleanStatus", "only fmi2Terminated");
 }
 

@@ -25,7 +25,9 @@ typedef struct {
  * outputs at the start time. Return 0, or 1 with a reason in msg (fmi2Error). */
 int model_initialize(Values *v, char *msg);
 
-/* Advance from t by h (inputs as set in v). Return 0, or 1 with a reason in msg. */
+/* Advance from t by h (inputs as set in v). Return 0; 1 with a reason in msg (the step
+ * failed: fmi2Discard); or 2 with a reason: the model reached the end of its validity and
+ * asks the master to end the simulation (fmi2Discard with fmi2Terminated = true). */
 int model_step(Values *v, double t, double h, char *msg);
 
 #endif

@@ -252,7 +252,7 @@ int model_step(Values *v, double t, double h_comm, char *msg) {
     if (fabs(x[3]) > v->r[VR_theta_limit_deg] * (BUSCOSIM_PI / 180.0)) {
         snprintf(msg, MSG_LEN, "jackknifed: |theta| = %.1f deg beyond theta_limit_deg = %g",
                  fabs(x[3]) * (180.0 / BUSCOSIM_PI), v->r[VR_theta_limit_deg]);
-        return 1;
+        return 2;                 /* a result, not a failure: the master ends the run */
     }
     if (!(x[4] > MIN_SPEED_MPS)) {
         snprintf(msg, MSG_LEN, "speed %.3g m/s fell below %g m/s", x[4], MIN_SPEED_MPS);
