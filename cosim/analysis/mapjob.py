@@ -49,12 +49,12 @@ def ck_from_json(path) -> tuple[float, float, str]:
     return c, k, f"c, k from {path} ({lin.get('source', '?')})"
 
 
-def ck_from_fmu(joint, load: str) -> tuple[float, float, str]:
+def ck_from_fmu(joint, load: str, speed_kmh: float = MAP_ID_SPEED_KMH) -> tuple[float, float, str]:
     """c, k identified from a joint FMU (:class:`cosim.bus.jointdrive.JointSpec`) at 0.1°."""
-    lin = linearize_fmu(joint, load, MAP_ID_SPEED_KMH, (0.05, 0.5, 2.0), [0.1]).linearization
+    lin = linearize_fmu(joint, load, speed_kmh, (0.05, 0.5, 2.0), [0.1]).linearization
     eq = lin.equivalent()
     return eq.c_nms_per_rad, eq.k_nm_per_rad, (
-        f"c, k identified from {joint.fmu} at {eq.frequency_hz:.3g} Hz, {MAP_ID_SPEED_KMH:g} km/h")
+        f"c, k identified from {joint.fmu} at {eq.frequency_hz:.3g} Hz, {speed_kmh:g} km/h")
 
 
 def stability_map(req: MapRequest, csv_path=None, plot_path=None, source: str = "") -> MapOutput:

@@ -2,10 +2,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from vehicle_model import interface as vehicle
 
 from ..master.assign import typed_values
+from ..master.errors import FmuFileError
 from ..master.fmu import load_model_info
 from ..master.system import Connection, Event, Experiment, SystemSpec
 from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, VEHICLE, VEHICLE_RECORD, \
@@ -39,15 +41,26 @@ class RunOptions:
     extrapolate: bool = False
 
 
+def _info(path, option: str):
+    """The model info of a bus FMU; a missing default FMU says how to build it."""
+    try:
+        return load_model_info(path)
+    except FmuFileError as exc:
+        if "no such FMU file" in str(exc):
+            raise FmuFileError(f"{exc} ({option}; build our FMUs with `buscosim build --out "
+                               f"{Path(path).parent}` or give another {option})") from None
+        raise
+
+
 def joint_ports(opts: RunOptions) -> dict:
     """The joint FMU's variables bound to the standard interface (see cosim.bus.interface)."""
-    return bind_joint(load_model_info(opts.joint_fmu), parse_joint_map(opts.joint_map))[0]
+    return bind_joint(_info(opts.joint_fmu, "--joint"), parse_joint_map(opts.joint_map))[0]
 
 
 def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
     """Vehicle + joint system; returns (spec, notices about skipped optional joint variables)."""
-    joint_info = load_model_info(opts.joint_fmu)
-    vehicle_info = load_model_info(opts.vehicle_fmu)
+    joint_info = _info(opts.joint_fmu, "--joint")
+    vehicle_info = _info(opts.vehicle_fmu, "--vehicle")
     ports, notices = bind_joint(joint_info, parse_joint_map(opts.joint_map))
     # the joint builds its own path from θ_k, s_k: never extrapolate those (cosim.master.algorithm)
     conns = [Connection(f"{VEHICLE}.{std}", f"{JOINT}.{ports[std].variable}", 1.0 / ports[std].scale,

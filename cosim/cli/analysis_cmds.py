@@ -5,13 +5,14 @@ import argparse
 import json
 
 from ..analysis.cases import build_case
-from ..analysis.linearize import DEFAULT_FREQS_HZ, linearize_fmu, plot as plot_linearization
+from ..analysis.linearize import DEFAULT_AMPS_DEG, DEFAULT_FREQS_HZ, linearize_fmu, \
+    plot as plot_linearization
 from ..analysis.mapjob import MapRequest, ck_from_fmu, ck_from_json, stability_map
 from ..analysis.stability import critical_speed
 from ..bus.jointdrive import JointSpec
 from ..master.output import atomic_write_text
 from ..master.units import parse_quantity
-from .common import EXIT_OK, info, note, parse_floats
+from .common import EXIT_OK, Progress, info, note, parse_floats
 
 
 def cmd_critical_speed(args) -> int:
@@ -35,8 +36,10 @@ def cmd_linearize(args) -> int:
     freqs = parse_floats(args.freq, "Hz", "--freq") if args.freq else DEFAULT_FREQS_HZ
     amps = parse_floats(args.amp_deg, "deg", "--amp-deg") if args.amp_deg else None
     joint = JointSpec(args.fmu, args.joint_map, tuple(args.param))
+    bar = Progress("linearize", len(freqs) * len(amps or DEFAULT_AMPS_DEG), "experiment")
     res = linearize_fmu(joint, args.load, speed, freqs, amps,
-                        progress=lambda f, a: info(f"  {f:.3g} Hz, {a:.3g} deg"))
+                        progress=lambda f, a: bar(bar.bar.n + 1))
+    bar.close()
     for text in res.notices:
         note(text)
     lin = res.linearization
@@ -56,7 +59,10 @@ def cmd_map(args) -> int:
     if args.from_json:
         c, k, source = ck_from_json(args.from_json)
     elif args.fmu:
-        c, k, source = ck_from_fmu(JointSpec(args.fmu, args.joint_map), args.load)
+        bar = Progress("linearize --fmu", 1, "joint")
+        c, k, source = ck_from_fmu(JointSpec(args.fmu, args.joint_map), args.load,
+                                   parse_quantity(args.speed_kmh, "km/h", "--speed-kmh"))
+        bar(1, 1)
     if source:
         info(f"{source}: c = {float(c):.5g}, k = {float(k):.5g}")
     req = MapRequest(args.load, c, k, tuple(args.set), tuple(args.vary), args.v0, args.c3)
@@ -95,6 +101,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--from", dest="from_json", help="take c, k from a `buscosim linearize` JSON")
     p.add_argument("--fmu", help="linearize this joint FMU first and use its c, k")
     p.add_argument("--joint-map", default="", help="variable map for --fmu")
+    p.add_argument("--speed-kmh", default="40", help="identification speed for --fmu [km/h]")
     p.set_defaults(func=cmd_map)
 
     p = sub.add_parser("linearize", help="equivalent c, k of a joint FMU (trim + identification)")

@@ -13,7 +13,9 @@ from ..master import pythonfmu
 from ..master.errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
     UnsupportedFmuError
 from . import analysis_cmds, bus_cmds, study_cmds
-from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, info
+from ..master import fmu
+from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, PROGRESS, info, \
+    print_fmu_log
 
 DESCRIPTION = ("Stability analysis and FMI 2.0 co-simulation of pusher articulated buses with "
                "hydraulic articulation joints.")
@@ -26,12 +28,19 @@ def build_parser() -> argparse.ArgumentParser:
     bus_cmds.add_parsers(sub)
     study_cmds.add_parsers(sub)
     analysis_cmds.add_parsers(sub)
+    for p in sub.choices.values():      # every command: defaults in --help, --quiet, --verbose
+        p.formatter_class = argparse.ArgumentDefaultsHelpFormatter
+        p.add_argument("--quiet", action="store_true", help="no progress bar")
+        p.add_argument("--verbose", action="store_true", help="print every FMU log message")
     return parser
 
 
 def main(argv=None) -> int:
     """Run one command; return its exit code (errors are reported on stderr)."""
     args = build_parser().parse_args(argv)
+    PROGRESS["on"] = not args.quiet
+    if args.verbose:
+        fmu.LOG_SINK[:] = [print_fmu_log]
     try:
         return args.func(args)
     except KeyboardInterrupt:

@@ -21,7 +21,7 @@ from ..master.system import System, n_steps
 from ..master.units import parse_quantity
 from ..studies.demo import run_demo
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, info, note, \
-    parse_floats, progress_bar
+    Progress, parse_floats, progress_bar
 
 JOINT_MAP_HELP = "rename joint variables: theta_rad=phi,theta_dot_radps=phidot,torque_nm=Mz*-1"
 
@@ -84,7 +84,8 @@ def cmd_run(args) -> int:
     for path, what in ((args.out, "--out"), (args.plot, "--plot")):
         if path:
             check_writable(path, what)
-    observers = [] if args.quiet else [ProgressObserver(progress_bar, n_steps(spec.experiment), 2.0)]
+    bar = Progress("co-simulation", 100.0, "%")
+    observers = [ProgressObserver(bar.fraction, n_steps(spec.experiment), 0.5)]
     words = None
     if args.system:
         run = run_system(system, args.out, observers, args.plot, notices=notices)
@@ -93,6 +94,7 @@ def cmd_run(args) -> int:
         bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
                                args.units_row)
         run, words = bus.outcome, bus.sentence
+    bar.close()
     for text in run.notices:
         note(text)
     result = run.result
@@ -149,8 +151,10 @@ def cmd_characteristic(args) -> int:
     theta_max = math.radians(parse_quantity(args.theta_max_deg, "deg", "--theta-max-deg"))
     speed = parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6
     step = parse_quantity(args.step, "s", "--step")
+    bar = Progress("characteristic", 1, "run")
     rows, notices = characteristic(JointSpec(args.fmu, args.joint_map), args.protocol, rates,
                                    theta_max, step, speed)
+    bar(1, 1)
     for text in notices:
         note(text)
     if args.csv:
@@ -209,11 +213,11 @@ def add_parsers(sub) -> None:
     p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                    help="start value/parameter with optional unit, e.g. joint.c_nms_per_rad=5e3 "
                         "or 'joint.temperature_c=80 degC'; repeatable")
-    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
+                   help="master algorithm (README: Time, samples and coupling delay)")
     p.add_argument("--extrapolate", action="store_true", help="first-order input extrapolation")
     p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name .json)")
     p.add_argument("--plot", help="PNG of the main traces")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--units-row", action="store_true",
                    help="write the units as the CSV's second row (for spreadsheets)")
     p.add_argument("--export-ssp", metavar="FILE.ssp", help="also write the system as SSP 1.0")

@@ -5,6 +5,8 @@ import sys
 
 from ..master.units import parse_quantity
 
+PROGRESS = {"on": True}       # set by the command line: --quiet, or not a terminal
+
 EXIT_OK, EXIT_CONFIG, EXIT_MODEL, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
 
 
@@ -16,17 +18,40 @@ def info(text: str) -> None:
     print(text, file=sys.stderr)
 
 
+class Progress:
+    """A tqdm bar on stderr for ``total`` items; silent with --quiet or off a terminal.
+
+    Calling it with ``(done, total)`` moves the bar to ``done``; :meth:`fraction` takes
+    ``(fraction, elapsed_s)`` (the master's ProgressObserver).
+    """
+
+    def __init__(self, desc: str, total: float, unit: str = "it"):
+        from tqdm import tqdm
+        self.bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False,
+                        disable=not (PROGRESS["on"] and sys.stderr.isatty()), dynamic_ncols=True)
+
+    def __call__(self, done, total=None) -> None:
+        self.bar.update(done - self.bar.n)
+        if total is not None and done >= total:
+            self.close()
+
+    def fraction(self, fraction: float, elapsed_s: float = 0.0) -> None:
+        self(round(fraction * self.bar.total, 3))
+
+    def close(self) -> None:
+        self.bar.close()
+
+
 def progress_bar(fraction: float, elapsed: float) -> None:
-    """A one-line bar with the elapsed time and an estimate of the rest (module level: picklable)."""
-    eta = elapsed / fraction - elapsed if fraction > 0 else float("nan")
-    bar = "#" * int(30 * fraction)
-    print(f"\r  [{bar:30s}] {100 * fraction:5.1f} %  {elapsed:6.1f} s, eta {eta:5.1f} s",
-          end="" if fraction < 1 else "\n", file=sys.stderr, flush=True)
+    """A progress report from another process (picklable): a line per call on a terminal."""
+    if PROGRESS["on"] and sys.stderr.isatty():
+        print(f"\r  {100 * fraction:5.1f} %  {elapsed:6.1f} s", end="" if fraction < 1 else "\n",
+              file=sys.stderr, flush=True)
 
 
-def case_counter(done: int, total: int) -> None:
-    print(f"\r  {done}/{total} cases", end="" if done < total else "\n", file=sys.stderr,
-          flush=True)
+def print_fmu_log(instance: str, status: str, message: str) -> None:
+    """--verbose: every FMU log message on stderr."""
+    print(f"  [{instance}] {status}: {message}", file=sys.stderr)
 
 
 def parse_floats(text: str, unit: str, name: str) -> list[float]:

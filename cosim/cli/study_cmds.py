@@ -11,11 +11,13 @@ from ..studies.compare import run_compare
 from ..studies.compare_cases import CompareStudy, make_joints, outcome
 from ..studies.manoeuvres import run_all
 from ..studies.paper import make_figures
-from .common import EXIT_MODEL, EXIT_OK, case_counter, info, parse_floats
+from .common import EXIT_MODEL, EXIT_OK, Progress, info, parse_floats
 
 
 def cmd_paper_figures(args) -> int:
-    paths = make_figures(args.out, progress=lambda name: info(f"  {name}"))
+    bar = Progress("paper figures", 22, "panel")
+    paths = make_figures(args.out, progress=lambda name: bar(bar.bar.n + 1))
+    bar.close()
     print(f"{len(paths)} panels written to {args.out}")
     return EXIT_OK
 
@@ -29,20 +31,19 @@ def cmd_paper_claims(args) -> int:
 
 
 def cmd_paper_manoeuvres(args) -> int:
-    rows = run_all(args.fmus, args.out, args.jobs,
-                   progress=lambda d, n: info(f"  {d}/{n} cases done"))
+    rows = run_all(args.fmus, args.out, args.jobs, progress=Progress("manoeuvres", 3, "case"))
     print((Path(args.out) / "verdicts.txt").read_text(), end="")
     return EXIT_OK if all(r["status"] == "ok" for r in rows) else EXIT_MODEL
 
 
 def cmd_compare(args) -> int:
-    joints = make_joints(args.fmus, args.joint_map_for, args.param + args.param_for)
+    joints = make_joints(args.fmus, args.joint_map_for, args.param + args.param_for, args.label)
     study = CompareStudy(joints, tuple(x.strip() for x in args.loads.split(",") if x.strip()),
                          tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
                          args.jobs)
     info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} processes")
-    rows = run_compare(study, args.out, progress=case_counter)
+    rows = run_compare(study, args.out, progress=Progress("compare", study.n_cases, "case"))
     ended = [r for r in rows if r.get("status") in ("failed", "terminated") and outcome(r) == "unstable"]
     errors = [r for r in rows if outcome(r) == "failed" or r.get("kind") == "error"]
     print(f"summary {Path(args.out) / 'summary.csv'}, report {Path(args.out) / 'report.md'}"
@@ -67,6 +68,9 @@ def add_parsers(sub) -> None:
                         "e.g. joint_linear.c_nms_per_rad=1e4; repeatable")
     p.add_argument("--param-for", action="append", default=[], metavar="NAME.PARAM=VALUE",
                    help="the same as --param (older name)")
+    p.add_argument("--label", action="append", default=[], metavar="LABEL=PATH",
+                   help="name an FMU in tables, plots and file names (default: the shortest "
+                        "unique path suffix, e.g. s1/joint); repeatable")
     p.add_argument("--loads", default="empty,full,front_empty_trailer_full",
                    help="load cases, comma-separated")
     p.add_argument("--speeds-kmh", default="30,40,50,60,80", help="speeds [km/h], comma-separated")

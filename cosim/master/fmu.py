@@ -65,6 +65,8 @@ CAPABILITIES = ("canHandleVariableCommunicationStepSize", "canInterpolateInputs"
                 "canNotUseMemoryManagementFunctions", "canGetAndSetFMUstate", "canSerializeFMUstate",
                 "providesDirectionalDerivative", "needsExecutionTool")
 _INFO_CACHE: dict = {}
+#: [callable(instance, status, message)] that also receives every FMU log message (--verbose)
+LOG_SINK: list = []
 
 
 def load_model_info(path) -> ModelInfo:
@@ -184,6 +186,8 @@ class Slave:
             text = message.decode("utf-8", "replace") if message else ""
             self.log.append(f"[{_STATUS.get(status, status)}] {text}")
             del self.log[:-200]
+            if LOG_SINK:
+                LOG_SINK[0](self.name, _STATUS.get(status, status), text)
         self._logger = fmi2CallbackLoggerTYPE(logger)
         cb = fmi2CallbackFunctions()
         cb.logger = self._logger

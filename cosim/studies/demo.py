@@ -15,7 +15,7 @@ from ..master.observers import ProgressObserver
 from ..master.output import atomic_write_text, ensure_dir
 from .claims import evaluate_claims, format_claims
 
-DEMO_STOP_S = 30.0
+DEMO_STOP_S = RunOptions().stop_s          # the same run as `buscosim run`
 
 
 @dataclass(frozen=True)
@@ -34,7 +34,7 @@ def _cosimulation(job) -> tuple[str, str]:
     opts = RunOptions(joint_fmu=f"{fmus}/joint_A.fmu", vehicle_fmu=f"{fmus}/vehicle.fmu",
                       stop_s=DEMO_STOP_S)
     observers = [ProgressObserver(progress, int(round(DEMO_STOP_S / opts.step_s)), 2.0)] \
-        if progress else []
+        if progress else []     # (the progress callback is picklable for a child process)
     outcome = run_bus(opts, Path(out) / "traces.csv", observers, Path(out) / "traces.png",
                       f"empty bus, 40 km/h, joint design A, {GUST_FORCE_N:g} N gust at "
                       f"{GUST_AT_S:g} s")

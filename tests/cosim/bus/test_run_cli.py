@@ -64,25 +64,28 @@ def test_failing_fmu_ends_with_exit_3_and_keeps_traces(fmu_dir, tmp_path, kv_fmu
     assert len(pd.read_csv(out)) > 900           # what was computed is kept
 
 
-def test_jackknife_beyond_the_vehicle_validity_limit_is_a_model_error(fmu_dir, tmp_path):
+def test_jackknife_beyond_the_vehicle_validity_limit_ends_the_run_terminated(fmu_dir, tmp_path):
+    """The native vehicle asks to end the run (fmi2Terminated): a result, exit 0 (issue 12)."""
     out = tmp_path / "j.csv"
     r = _run(fmu_dir, out, "--param", "vehicle.theta_limit_deg=0.01", "--gust-n", "5000")
-    assert r.returncode == 3
+    assert r.returncode == 0, r.stderr
     assert "jackknifed" in r.stderr and "theta_limit_deg = 0.01" in r.stderr
+    assert json.loads(out.with_suffix(".json").read_text())["status"] == "terminated"
     theta = pd.read_csv(out)["vehicle.theta_rad"].abs()
     # every kept sample is within the limit: the failed step is not recorded
     assert len(theta) > 500 and theta.max() <= np.radians(0.01)
 
 
-def test_unwritable_output_leaves_nothing_behind(fmu_dir, tmp_path):
+def test_unwritable_output_is_refused_before_simulating(fmu_dir, tmp_path):
+    """A path that cannot be written is a configuration error (exit 2) before any step."""
     blocker = tmp_path / "file"
     blocker.write_text("x")
     r = _run(fmu_dir, blocker / "t.csv")
-    assert r.returncode == 4 and "does not exist" in r.stderr
+    assert r.returncode == 2 and "does not exist" in r.stderr and "steps" not in r.stdout
     target = tmp_path / "adir.csv"
-    target.mkdir()                               # rename onto a folder fails
+    target.mkdir()
     r = _run(fmu_dir, target)
-    assert r.returncode == 4
+    assert r.returncode == 2 and "is a folder" in r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["adir.csv", "file"]
 
 
