@@ -168,8 +168,10 @@ def plot(lin: Linearization, path, title: str) -> None:
     for a in amps:
         rows = sorted((r for r in lin.table if r.amplitude_rad == a), key=lambda r: r.frequency_hz)
         f = np.array([r.frequency_hz for r in rows])
-        ax_k.semilogx(f, [r.k_nm_per_rad for r in rows], "o-", label=f"θ_a = {math.degrees(a):.2g}°")
-        ax_c.semilogx(f, [r.c_nms_per_rad for r in rows], "o-")
+        # a line only through a full frequency sweep; a few points stay markers
+        style = "o-" if len(rows) > 3 else "o"
+        ax_k.semilogx(f, [r.k_nm_per_rad for r in rows], style, label=f"θ_a = {math.degrees(a):.2g}°")
+        ax_c.semilogx(f, [r.c_nms_per_rad for r in rows], style)
     eq = lin.equivalent()
     for ax, y in ((ax_k, eq.k_nm_per_rad), (ax_c, eq.c_nms_per_rad)):
         ax.axvline(eq.frequency_hz, color="grey", ls="--", lw=1)

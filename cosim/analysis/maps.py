@@ -64,6 +64,21 @@ def write_csv(results, path) -> None:
     atomic_write_text(path, csv_text(results))
 
 
+def _legend(result: MapResult, value: str) -> str:
+    """``k = 1e4 N*m/rad``; for a map without a family, the case's c and k."""
+    name = result.family.name
+    if name == "base":
+        return f"c = {result.base.c:g} N m s/rad, k = {result.base.k:g} N m/rad"
+    from .cases import unit_of
+    try:
+        unit = unit_of(name)
+    except ValueError:
+        unit = ""
+    text = str(value).strip()
+    relative = text.endswith("%") or any(ch.isalpha() for ch in text.replace("e", ""))
+    return f"{name} = {text}" + (f" {unit}" if unit and not relative else "")
+
+
 def plot(result: MapResult, path, title: str, note: str = "") -> None:
     """Draw the map: unstable region of the base case shaded by kind, family thresholds on top."""
     import matplotlib
@@ -85,7 +100,7 @@ def plot(result: MapResult, path, title: str, note: str = "") -> None:
             if sel.any():
                 ax.scatter(th.v_kmh[sel], th.c3_n_per_rad[sel] / 1e3, s=size * (2 if bold else 1),
                            marker=marker, color=color, linewidths=1.0,
-                           label=f"{result.family.name} = {val} ({KIND_NAMES[kind]})")
+                           label=f"{_legend(result, val)} ({KIND_NAMES[kind]})")
     ax.axhline(C3_TABLE1 / 1e3, color="black", ls="--", lw=2, label="C3 = 152 kN/rad (Table 1)")
     ax.set_xlim(0, g.v_kmh.max())
     ax.set_ylim(g.c3_n_per_rad.min() / 1e3, g.c3_n_per_rad.max() / 1e3)
