@@ -52,7 +52,36 @@ def cmd_compare(args) -> int:
     return EXIT_OK if not errors else EXIT_MODEL
 
 
+def cmd_sweep(args) -> int:
+    from ..studies.sweep import Engine, run_sweep
+    from ..studies.sweep_file import load_sweep
+    spec = load_sweep(args.sweep_file)
+    timeout = None if args.point_timeout is None else \
+        parse_quantity(args.point_timeout, "s", "--point-timeout")
+    engine = Engine(args.workers, args.scheduler, timeout, args.fresh)
+    info(f"{len(spec.points)} points ({spec.analysis}) on "
+         + (args.scheduler or f"{args.workers or os.cpu_count()} local workers"))
+    bar = Progress("sweep", len(spec.points), "point")
+    counts = run_sweep(spec, args.out, engine, progress=bar)
+    bar.close()
+    print(f"{counts['points']} points: {counts['computed']} computed, {counts['skipped']} "
+          f"already done, {counts['failed']} failed -> {Path(args.out) / 'results.csv'}")
+    return EXIT_OK if not counts["failed"] else EXIT_MODEL
+
+
 def add_parsers(sub) -> None:
+    p = sub.add_parser("sweep", help="run a sweep file on Dask (local workers or a cluster)")
+    p.add_argument("sweep_file", help="sweep TOML (README: Sweeps)")
+    p.add_argument("--out", required=True, help="output folder (points/, results.csv/json/png)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes "
+                   "(default: the cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://host:8786 (instead of local)")
+    p.add_argument("--point-timeout", default=None, metavar="SECONDS",
+                   help="each point in a child process, failed after this many seconds")
+    p.add_argument("--fresh", action="store_true", help="recompute every point")
+    p.set_defaults(func=cmd_sweep)
+
     p = sub.add_parser("paper-manoeuvres", help="co-simulate the paper's Figs. 17-19 cases")
     p.add_argument("--fmus", default="fmus", help="folder with vehicle.fmu and joint_linear.fmu")
     p.add_argument("--out", default="out/paper-manoeuvres", help="output folder")

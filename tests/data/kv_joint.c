@@ -3,14 +3,16 @@
  * (= minus the resisting torque); parameters c [N m s/rad], k [N m/rad].
  * Convention of buscosim's linear joint with input_order = 1: inputs held, the torque
  * reported at the step end belongs to theta_k + s_k h and s_k.
- * Test hooks: fail_at_s (doStep returns fmi2Error from then on), nan_at_s (Mz = NaN). */
+ * Test hooks: fail_at_s (doStep returns fmi2Error from then on), nan_at_s (Mz = NaN),
+ * crash_at_s (doStep dereferences NULL: the process dies with SIGSEGV), hang_at_s (doStep
+ * never returns). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
 
 #define DEG (3.14159265358979323846 / 180.0)
-enum { VR_PHI, VR_PHIDOT, VR_MZ, VR_C, VR_K, VR_FAIL, VR_NAN, NVR };
+enum { VR_PHI, VR_PHIDOT, VR_MZ, VR_C, VR_K, VR_FAIL, VR_NAN, VR_CRASH, VR_HANG, NVR };
 
 typedef struct {
     double v[NVR];
@@ -36,6 +38,8 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     strncpy(c->name, name ? name : "", 63);
     c->v[VR_FAIL] = 1e300;
     c->v[VR_NAN] = 1e300;
+    c->v[VR_CRASH] = 1e300;
+    c->v[VR_HANG] = 1e300;
     return c;
 }
 void fmi2FreeInstance(fmi2Component c) { free(c); }
@@ -74,6 +78,8 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], fmi2Real v[]) { return fmi2Error; }
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no) {
     Comp *p = c;
+    if (t >= p->v[VR_CRASH]) *(volatile int *)0 = 1;
+    if (t >= p->v[VR_HANG]) for (volatile int spin = 1; spin;) {}
     if (t >= p->v[VR_FAIL]) {
         p->cb.logger(p->cb.componentEnvironment, p->name, fmi2Error, "logStatusError",
                      "kv_joint: failure requested by fail_at_s");

@@ -1,0 +1,84 @@
+"""One sweep point: its analysis on local FMU files (run on a Dask worker, or in a child process).
+
+``python -m cosim.studies.sweep_point`` reads ``{"payload": …}`` JSON on stdin and writes the
+result JSON on stdout: the isolated form used with ``--point-timeout`` (a crash or a hang of an
+FMU then costs that point only).
+"""
+from __future__ import annotations
+
+import json
+import os
+import socket
+import sys
+import time
+
+
+def evaluate(payload: dict) -> dict:
+    """The analysis of one point; ``payload`` has the point, options and local FMU paths."""
+    t0 = time.perf_counter()
+    analysis, opts, p = payload["analysis"], payload["options"], payload["point"]
+    out = {"status": "ok", "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    try:
+        if analysis == "gust":
+            out.update(_gust(payload, opts, p))
+        elif analysis in ("linearize", "critical-speed"):
+            out.update(_linearize(payload, opts, p, analysis == "critical-speed"))
+    except Exception as exc:                       # recorded as the point's failure
+        out.update(status="failed", error=f"{type(exc).__name__}: {exc}")
+    out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+def _params(p: dict) -> tuple:
+    return tuple(f"{k}={v}" for k, v in p["params"].items())
+
+
+def _gust(payload, opts, p) -> dict:
+    from ..analysis.busrun import run_with_verdict
+    from ..bus.system import RunOptions
+    ro = RunOptions(joint_fmu=payload["joint_fmu"], vehicle_fmu=payload["vehicle_fmu"],
+                    joint_map=payload["joint_map"], load=p["load"],
+                    speed_mps=p["speed_kmh"] / 3.6, stop_s=opts["stop_s"], step_s=opts["step_s"],
+                    gust_n=opts["gust_n"], gust_at_s=opts["gust_at_s"],
+                    params=tuple(f"joint.{a}" for a in _params(p)))
+    run = run_with_verdict(ro)
+    v = run.verdict
+    res = {"word": run.word, "sentence": run.sentence, "run_status": run.outcome.status,
+           "sigma_per_s": v.growth_rate_per_s if v else None,
+           "frequency_hz": v.frequency_hz if v else None}
+    if run.word == "failed":
+        res.update(status="failed", error=run.sentence)
+    return res
+
+
+def _linearize(payload, opts, p, with_vcrit: bool) -> dict:
+    from ..analysis.cases import build_case
+    from ..analysis.linearize import linearize_fmu
+    from ..analysis.stability import critical_speed
+    from ..bus.jointdrive import JointSpec
+    joint = JointSpec(payload["joint_fmu"], payload["joint_map"], _params(p))
+    lin = linearize_fmu(joint, p["load"], p["speed_kmh"], (0.05, 2.0), [opts["amp_deg"]])
+    eq = lin.linearization.equivalent()
+    res = {"c_nms_per_rad": eq.c_nms_per_rad, "k_nm_per_rad": eq.k_nm_per_rad,
+           "f_eq_hz": eq.frequency_hz}
+    if with_vcrit:
+        cs = critical_speed(build_case(p["load"], eq.c_nms_per_rad, eq.k_nm_per_rad),
+                            v_max_kmh=opts["v_max_kmh"])
+        res.update(v_crit_kmh=cs.v_crit_kmh, kind=cs.kind,
+                   word="stable" if cs.v_crit_kmh is None or p["speed_kmh"] < cs.v_crit_kmh
+                   else "unstable")
+    return res
+
+
+def main() -> None:
+    payload = json.loads(sys.stdin.read())
+    result = evaluate(payload)
+    sys.stdout.write(json.dumps(result, default=lambda x: None if x != x else x))
+    sys.stdout.flush()
+    from ..master import pythonfmu
+    pythonfmu.exit_process(0)
+
+
+if __name__ == "__main__":
+    main()
+

@@ -1,0 +1,87 @@
+"""The results of a sweep, rebuilt from its point files: results.csv, results.json, a plot."""
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+from ..master.output import atomic_path, atomic_write_text
+
+RESULT_COLUMNS = ("status", "word", "sigma_per_s", "frequency_hz", "c_nms_per_rad",
+                  "k_nm_per_rad", "v_crit_kmh", "kind", "wall_s", "worker", "error", "key")
+
+
+def collect(spec, out: Path) -> list[dict]:
+    """One row per point of ``spec`` that has a point file, in the sweep's order."""
+    from .sweep_file import point_key, sha256_of
+    shas = {p: sha256_of(p) for p in {pt["joint"] for pt in spec.points}}
+    if spec.analysis == "gust":
+        shas[spec.vehicle_fmu] = sha256_of(spec.vehicle_fmu)
+    from .compare_cases import unique_labels
+    joints = sorted({pt["joint"] for pt in spec.points})
+    labels = dict(zip(joints, unique_labels(joints)))
+    rows = []
+    for point in spec.points:
+        path = out / "points" / f"{point_key(spec, point, shas)}.json"
+        try:
+            rec = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        row = {"joint": labels[point["joint"]], "load": point["load"],
+               "speed_kmh": point["speed_kmh"]}
+        row.update({f"joint.{k}": v for k, v in point["params"].items()})
+        row.update({k: rec.get(k) for k in RESULT_COLUMNS})
+        rows.append(row)
+    return rows
+
+
+def write_results(spec, out: Path) -> list[dict]:
+    rows = collect(spec, out)
+    params = sorted({k for r in rows for k in r if k.startswith("joint.")})
+    cols = ["joint", "load", "speed_kmh", *params, *RESULT_COLUMNS]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, cols, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: "" if r.get(k) is None else r.get(k) for k in cols})
+    atomic_write_text(out / "results.csv", buf.getvalue())
+    atomic_write_text(out / "results.json", json.dumps(rows, indent=1, default=str) + "\n")
+    if rows and spec.analysis != "noop":
+        _plot(spec, rows, params, out / "results.png")
+    return rows
+
+
+def _plot(spec, rows, params, path) -> None:
+    """σ (gust), c (linearize) or V_crit (critical-speed) over speed, one line per series."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    key, label = {"gust": ("sigma_per_s", "growth rate σ [1/s]"),
+                  "linearize": ("c_nms_per_rad", "c_eq [N m s/rad]"),
+                  "critical-speed": ("v_crit_kmh", "V_crit [km/h]")}[spec.analysis]
+    series: dict = {}
+    for r in rows:
+        if r.get(key) is None:
+            continue
+        name = ", ".join([r["joint"], r["load"]] + [f"{p.split('.', 1)[1]}={r[p]}" for p in params
+                                                     if p in r])
+        series.setdefault(name, []).append((r["speed_kmh"], float(r[key])))
+    fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
+    for name, pts in series.items():
+        pts.sort()
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, lw=1, label=name)
+    if spec.analysis == "gust":
+        ax.axhspan(ax.get_ylim()[0], 0, color="#e8f5e9", zorder=0)
+        ax.axhline(0, color="k", lw=0.8)
+        ax.text(0.01, 0.02, "shaded: stable (σ < 0)", transform=ax.transAxes, fontsize=7)
+    ax.set_xlabel("speed [km/h]")
+    ax.set_ylabel(label)
+    ax.set_title(f"sweep {Path(spec.source).name}: {spec.analysis}", fontsize=10)
+    ax.grid(alpha=0.3)
+    if series:
+        ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)

@@ -1,0 +1,128 @@
+"""`buscosim sweep` on a real Dask LocalCluster of 2 worker processes (issue 13)."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from ..util import KV_MAP, cli
+
+pytest.importorskip("distributed")
+
+
+def _sweep_file(tmp_path, fmu_dir, body, name="s.toml"):
+    path = tmp_path / name
+    path.write_text(f'[sweep]\nvehicle_fmu = "{fmu_dir / "vehicle.fmu"}"\n' + body)
+    return path
+
+
+def test_sweep_results_equal_the_single_runs_and_a_rerun_skips_every_point(fmu_dir, tmp_path):
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_s = 20.0
+[axes]
+joint = ["{fmu_dir / 'joint_A.fmu'}", "{fmu_dir / 'joint_D.fmu'}"]
+speed_kmh = [40, 60]
+"joint.temperature_c" = [20, "60 degC"]
+''')
+    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    res = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert len(res) == 8 and set(res["status"]) == {"ok"} and res["worker"].nunique() == 2
+    # one point against `buscosim run` of the same case: the same verdict numbers
+    one = cli("run", "--quiet", "--joint", fmu_dir / "joint_A.fmu", "--vehicle",
+              fmu_dir / "vehicle.fmu", "--speed-kmh", "60", "--stop-time", "20",
+              "--param", "joint.temperature_c=60", "--out", tmp_path / "one.csv")
+    assert one.returncode == 0, one.stderr
+    verdict = json.loads((tmp_path / "one.json").read_text())["verdict"]
+    row = res[(res.joint == "joint_A") & (res.speed_kmh == 60) & (res["joint.temperature_c"] == "60 degC")]
+    assert row["word"].item() == verdict["word"]
+    assert row["sigma_per_s"].item() == pytest.approx(verdict["growth_rate_per_s"], rel=1e-9)
+    before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "points").iterdir()}
+    again = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2")
+    assert again.returncode == 0 and "0 computed, 8 already done" in again.stdout
+    after = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "points").iterdir()}
+    assert before == after                         # no finished point computed twice
+
+
+def test_a_killed_driver_resumes_without_recomputing(fmu_dir, tmp_path):
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_s = 40.0
+[axes]
+joint = ["{fmu_dir / 'joint_B.fmu'}"]
+speed_kmh = [20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75]
+''')
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(sw), "--out",
+                             str(out), "--workers", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)            # the driver and its cluster, at once
+    proc.wait()
+    first = {p.name: p.read_text() for p in (out / "points").glob("*.json")}
+    assert 3 <= len(first) < 12
+    r = cli("sweep", sw, "--out", out, "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    assert f"{12 - len(first)} computed, {len(first)} already done" in r.stdout
+    for name, text in first.items():               # untouched
+        assert (out / "points" / name).read_text() == text
+    assert len(pd.read_csv(out / "results.csv")) == 12
+
+
+def test_a_crashing_fmu_fails_its_point_and_the_others_complete(fmu_dir, kv_fmu, tmp_path):
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_s = 12.0
+joint_map = "{KV_MAP}"
+[axes]
+joint = ["{kv_fmu}"]
+speed_kmh = [30, 40]
+"joint.crash_at_s" = [1e300, 6.0]
+''')
+    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2")
+    assert r.returncode == 3, r.stderr                  # failed points: exit 3
+    res = pd.read_csv(tmp_path / "out" / "results.csv")
+    crashed = res[res["joint.crash_at_s"] == 6.0]
+    assert len(res) == 4 and set(crashed["status"]) == {"failed"}
+    assert crashed["error"].str.contains("worker process died").all()
+    assert set(res[res["joint.crash_at_s"] != 6.0]["status"]) == {"ok"}
+
+
+def test_point_timeout_and_crash_in_an_isolated_point(fmu_dir, kv_fmu, tmp_path):
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_s = 12.0
+joint_map = "{KV_MAP}"
+[axes]
+joint = ["{kv_fmu}"]
+"joint.hang_at_s" = [1e300, 2.0]
+"joint.crash_at_s" = [1e300, 3.0]
+''')
+    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2", "--point-timeout", "8")
+    assert r.returncode == 3, r.stderr
+    res = pd.read_csv(tmp_path / "out" / "results.csv")
+    by = {(h, c): row for (h, c), row in zip(zip(res["joint.hang_at_s"], res["joint.crash_at_s"]),
+                                             res.to_dict("records"))}
+    assert by[(1e300, 1e300)]["status"] == "ok"
+    assert "timed out after 8 s" in by[(2.0, 1e300)]["error"]
+    assert "crashed (signal 11)" in by[(1e300, 3.0)]["error"]
+
+
+def test_invalid_sweep_files_report_everything_before_running(fmu_dir, tmp_path):
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_time = 3
+[axes]
+joint = ["{fmu_dir / 'joint_A.fmu'}", "{tmp_path / 'missing.fmu'}"]
+load = []
+speed_kmh = [40]
+"joint.nope" = [1]
+''')
+    r = cli("sweep", sw, "--out", tmp_path / "out")
+    assert r.returncode == 2
+    for words in ("sweep.stop_time: unknown option", "axes.load: give a non-empty list",
+                  "missing.fmu: no such FMU file"):
+        assert words in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
