@@ -68,9 +68,11 @@ def _plot(spec, rows, params, path) -> None:
                                                      if p in r])
         series.setdefault(name, []).append((r["speed_kmh"], float(r[key])))
     fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
-    for name, pts in series.items():
+    colors = plt.cm.tab20(range(20))
+    for i, (name, pts) in enumerate(series.items()):
         pts.sort()
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, lw=1, label=name)
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-" if i < 20 else "s--", ms=3,
+                lw=1, label=name, color=colors[i % 20])
     if spec.analysis == "gust":
         ax.axhspan(ax.get_ylim()[0], 0, color="#e8f5e9", zorder=0)
         ax.axhline(0, color="k", lw=0.8)
