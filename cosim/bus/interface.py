@@ -100,18 +100,18 @@ def bind_joint(info: ModelInfo, joint_map: dict | None = None) -> tuple[dict, li
 STANDARD_COLUMNS = {"theta_rad": "rad", "theta_dot_radps": "rad/s", "torque_nm": "N*m"}
 
 
-def standard_columns(data: dict, ports: dict) -> tuple[dict, dict]:
-    """The recorded ``data`` with ``joint.theta_rad``, ``joint.theta_dot_radps`` and
-    ``joint.torque_nm`` (after the joint map: resisting positive) added where the FMU's
-    own names differ; returns (columns, sources)."""
-    out, sources = dict(data), {}
+def standard_columns(labels, ports: dict) -> tuple[dict, dict]:
+    """``joint.theta_rad``, ``joint.theta_dot_radps`` and ``joint.torque_nm`` (after the joint
+    map: resisting positive) where the FMU's own names or signs differ from the recorded
+    ``labels``; returns ({label: (recorded label, scale)}, {label: source text})."""
+    derived, sources = {}, {}
     for std in STANDARD_COLUMNS:
         port = ports[std]
         raw = f"{JOINT}.{port.variable}"
         label = f"{JOINT}.{std}"
-        if raw not in data:
+        if raw not in labels:
             continue
         if raw != label or port.scale != 1.0:
-            out[label] = data[raw] * port.scale
+            derived[label] = (raw, port.scale)
         sources[label] = raw + (f" x {port.scale:g} (joint map)" if port.scale != 1.0 else "")
-    return out, sources
+    return derived, sources

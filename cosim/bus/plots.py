@@ -9,6 +9,9 @@ from ..master.output import atomic_path
 from .interface import JOINT, VEHICLE
 
 
+MAX_POINTS = 20000
+
+
 @dataclass
 class TracePlot:
     """A figure of the main traces of one or more runs (label -> recorder dict)."""
@@ -29,8 +32,10 @@ class TracePlot:
                 col = _find(data, key)
                 if col is None:
                     continue
-                y = data[col] if fn is None else fn(data[col])
-                ax.plot(data["time_s"], y, label=label, lw=1)
+                t, y = data["time_s"], data[col]
+                stride = max(1, len(t) // MAX_POINTS)   # a screen shows no more; memory stays small
+                t, y = t[::stride], y[::stride]
+                ax.plot(t, y if fn is None else fn(y), label=label, lw=1)
                 ax.set_ylabel(ylabel)
                 ax.grid(alpha=0.3)
         axes[0].set_title(title, fontsize=10)

@@ -38,7 +38,7 @@ class RunOutcome:
     def data(self) -> dict:
         """The CSV's columns (``time_s`` first) as numpy arrays."""
         if self.table is not None and self.table.columns is not None:
-            return dict(self.table.columns)
+            return self.table.columns            # read column by column, on demand
         return self.result.recorder.as_dict()
 
     def write(self, csv_path, plot_path=None, plot_title=None) -> Path:
@@ -90,7 +90,8 @@ def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot
 def bus_table(outcome: RunOutcome, opts: RunOptions, units_row: bool = False) -> TraceTable:
     """The bus CSV's columns: the recorded ones plus the standard joint columns, with units."""
     data = outcome.result.recorder.as_dict()
-    columns, sources = standard_columns(data, joint_ports(opts))
+    derived, sources = standard_columns(list(data), joint_ports(opts))
+    columns = data.with_derived(derived)
     units = {"time_s": "s"}
     for label in columns:
         inst, _, var = label.partition(".")

@@ -2,63 +2,161 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 
 import numpy as np
+
+
+class Columns(Mapping):
+    """The recorded columns, read from the spool file on demand (label -> numpy array).
+
+    ``derived`` adds columns computed from recorded ones: label -> (source label, scale).
+    """
+
+    def __init__(self, rec, derived=None):
+        self._rec, self._derived = rec, dict(derived or {})
+        self._labels = ["time_s"] + list(rec.labels) + [k for k in self._derived
+                                                        if k not in rec.labels]
+
+    def __iter__(self):
+        return iter(self._labels)
+
+    def __len__(self):
+        return len(self._labels)
+
+    def __contains__(self, label) -> bool:
+        return label in self._labels
+
+    def __getitem__(self, label):
+        if label not in self._labels:
+            raise KeyError(label)
+        if label in self._derived:
+            src, scale = self._derived[label]
+            return self[src] * scale
+        return self._rec.column(label)
+
+    def with_derived(self, derived: dict) -> "Columns":
+        return Columns(self._rec, {**self._derived, **derived})
+
+    def blocks(self):
+        """(labels, list of arrays) per chunk of rows, for writing without holding it all."""
+        rec, labels = self._rec, self._labels
+        for block, strings in rec.blocks():
+            cols = {"time_s": rec.t0 + block[:, 0] * rec.h}
+            for j, lab in enumerate(rec.labels):
+                cols[lab] = strings[j] if j in strings else block[:, j + 1]
+            for lab, (src, scale) in self._derived.items():
+                cols[lab] = cols[src] * scale
+            yield [cols[k] for k in labels]
 
 
 class TimeSeriesRecorder:
     """Records variables at every ``decimation``-th step and at the last step.
 
+    Rows are collected in a chunk buffer and spooled, one column after the other per
+    chunk, to an anonymous temporary file (deleted by the system when closed, also after a
+    crash): memory does not grow with the run's length, and a column is read back
+    without touching the others.
+
     Parameters
     ----------
     columns : list of (label, instance index, "out" or "in", slot[, is_string])
         What to record; labels are ``instance.variable``. Numbers (Integer and
-        Boolean as such) go to one float buffer, Strings to lists of their own.
+        Boolean as such) go to the float rows, Strings to lists of their own.
     n_steps, decimation : int
-        Buffers hold n_steps // decimation + 2 rows, allocated once.
     """
 
-    def __init__(self, columns, n_steps: int, decimation: int, t0: float, h: float):
+    CHUNK_ROWS = 4096
+
+    def __init__(self, columns, n_steps: int, decimation: int, t0: float, h: float,
+                 spool_dir=None):
+        import tempfile
         self.labels = [c[0] for c in columns]
         self._cols = [c[1:4] for c in columns]
         self._strings = {j: [] for j, c in enumerate(columns) if len(c) > 4 and c[4]}
         self.decimation, self.n_steps, self.t0, self.h = decimation, n_steps, t0, h
-        rows = n_steps // decimation + 2
-        self.steps = np.zeros(rows, dtype=np.int64)
-        self.values = np.full((rows, len(columns)), np.nan)
-        # flat memoryviews of the buffers: element stores without numpy's per-call overhead
-        self._flat = memoryview(self.values.reshape(-1))
-        self._steps = memoryview(self.steps)
-        self._width = len(columns)
+        self._width = len(columns) + 1              # column 0: the step count k
+        self._chunk = np.full((self.CHUNK_ROWS, self._width), np.nan)
+        self._flat = memoryview(self._chunk.reshape(-1))
+        self._file = tempfile.TemporaryFile(prefix="buscosim_trace_", dir=spool_dir)
+        self._in_chunk = 0
+        self._spilled = 0                            # rows in the file
         self.n = 0
 
     def sample(self, k: int, instances) -> None:
         if k % self.decimation and k != self.n_steps:
             return
-        base, flat, strings = self.n * self._width, self._flat, self._strings
-        for j, (i, kind, slot) in enumerate(self._cols):
+        flat, strings = self._flat, self._strings
+        base = self._in_chunk * self._width
+        flat[base] = k
+        for j, (i, kind, slot) in enumerate(self._cols, 1):
             inst = instances[i]
             value = inst.out_values[slot] if kind == "out" else inst.in_values[slot]
-            if strings and j in strings:
-                strings[j].append(value)
+            if strings and j - 1 in strings:
+                strings[j - 1].append(value)
             else:
                 flat[base + j] = value
-        self._steps[self.n] = k
         self.n += 1
+        self._in_chunk += 1
+        if self._in_chunk == self.CHUNK_ROWS:
+            self._spill()
+
+    def _spill(self) -> None:
+        if self._in_chunk:
+            self._file.seek(0, 2)
+            self._file.write(np.ascontiguousarray(self._chunk[: self._in_chunk].T).tobytes())
+            self._spilled += self._in_chunk
+            self._in_chunk = 0
+
+    def _chunk_sizes(self):
+        self._spill()
+        full, rest = divmod(self._spilled, self.CHUNK_ROWS)
+        return [self.CHUNK_ROWS] * full + ([rest] if rest else [])
+
+    def column_index(self, j: int) -> np.ndarray:
+        """Column ``j`` of the rows (0 = the step count) over the whole run."""
+        out, offset = [], 0
+        for rows in self._chunk_sizes():
+            self._file.seek(offset + j * rows * 8)
+            out.append(np.frombuffer(self._file.read(rows * 8), dtype=np.float64))
+            offset += rows * self._width * 8
+        return np.concatenate(out) if out else np.zeros(0)
+
+    def blocks(self):
+        """(rows × width array, {string column: list}) per chunk."""
+        offset, start = 0, 0
+        for rows in self._chunk_sizes():
+            self._file.seek(offset)
+            block = np.frombuffer(self._file.read(rows * self._width * 8),
+                                  dtype=np.float64).reshape(self._width, rows).T
+            yield block, {j: v[start:start + rows] for j, v in self._strings.items()}
+            offset += rows * self._width * 8
+            start += rows
+
+    @property
+    def steps(self) -> np.ndarray:
+        return self.column_index(0).astype(np.int64)
 
     @property
     def time_s(self) -> np.ndarray:
         """t_k = t0 + k h of each recorded row (never accumulated)."""
-        return self.t0 + self.steps[: self.n] * self.h
+        return self.t0 + self.steps * self.h
 
     def column(self, label: str) -> np.ndarray:
-        return self.values[: self.n, self.labels.index(label)]
+        if label == "time_s":
+            return self.time_s
+        j = self.labels.index(label)
+        if j in self._strings:
+            return np.array(self._strings[j], dtype=object)
+        return self.column_index(j + 1)
 
-    def as_dict(self) -> dict:
-        out = {"time_s": self.time_s}
-        out.update({lab: (np.array(self._strings[j], dtype=object) if j in self._strings
-                          else self.values[: self.n, j]) for j, lab in enumerate(self.labels)})
-        return out
+    def as_dict(self) -> Columns:
+        """The columns (``time_s`` first), each read when it is asked for."""
+        return Columns(self)
+
+    def close(self) -> None:
+        """Delete the spool file."""
+        self._file.close()
 
 
 class ProgressObserver:

@@ -76,23 +76,35 @@ class TraceTable:
     extra: dict = field(default_factory=dict)
 
 
-def csv_text(result, table: TraceTable | None = None) -> str:
-    """``time_s`` then the recorded columns; %.12g keeps the file deterministic and compact."""
+def write_csv(fh, result, table: TraceTable | None = None, chunk_rows: int = 20000) -> None:
+    """Write the CSV to the text file ``fh`` in chunks of rows (memory stays bounded)."""
     import numpy as np
     data = table.columns if table and table.columns is not None else result.recorder.as_dict()
     labels = list(data)
-    buf = io.StringIO()
-    buf.write(",".join(labels) + "\n")
+    fh.write(",".join(labels) + "\n")
     if table and table.units_row:
-        buf.write(",".join(table.units.get(k, "") for k in labels) + "\n")
-    if all(data[k].dtype != object for k in labels):
-        np.savetxt(buf, np.column_stack([data[k] for k in labels]), fmt="%.12g", delimiter=",")
-        return buf.getvalue()
-    for row in zip(*(data[k] for k in labels)):     # String columns: quoted CSV fields
-        buf.write(",".join('"' + v.replace('"', '""') + '"' if isinstance(v, str)
-                           else f"{v:.12g}" for v in row) + "\n")
-    return buf.getvalue()
+        fh.write(",".join(table.units.get(k, "") for k in labels) + "\n")
+    if hasattr(data, "blocks"):                # the recorder's spool, chunk by chunk
+        chunks = data.blocks()
+    else:
+        n = len(data["time_s"])
+        chunks = ([np.asarray(data[k][s:s + chunk_rows]) for k in labels]
+                  for s in range(0, n, chunk_rows))
+    for cols in chunks:
+        numeric = all(np.asarray(c).dtype.kind not in "OUS" for c in cols)
+        if numeric:
+            np.savetxt(fh, np.column_stack(cols), fmt="%.12g", delimiter=",")
+            continue
+        for row in zip(*cols):                     # String columns: quoted CSV fields
+            fh.write(",".join('"' + v.replace('"', '""') + '"' if isinstance(v, str)
+                              else f"{v:.12g}" for v in row) + "\n")
 
+
+def csv_text(result, table: TraceTable | None = None) -> str:
+    """The CSV as text: ``time_s`` then the recorded columns, %.12g (deterministic, compact)."""
+    buf = io.StringIO()
+    write_csv(buf, result, table)
+    return buf.getvalue()
 
 def spec_as_dict(spec) -> dict:
     """A :class:`cosim.master.system.SystemSpec` as plain JSON-able data (the sidecar's config)."""
@@ -134,7 +146,9 @@ def write_results(result, system, csv_path, config: dict, versions: dict | None 
         meta["columns"] = {k: {"unit": table.units.get(k, ""), "source": table.sources.get(k, "")}
                            for k in labels}
         meta.update(table.extra)
-    atomic_write_text(csv_path, csv_text(result, table))
+    with atomic_path(csv_path) as tmp:
+        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            write_csv(fh, result, table)
     atomic_write_text(side, json.dumps(meta, indent=2, default=str) + "\n")
     return side
 
