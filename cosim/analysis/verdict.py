@@ -92,6 +92,8 @@ def run_words(status: str, reason: str, v: Verdict | None, at_s: float | None) -
     """
     if status == "terminated" and "jackknif" in reason:
         return "jackknifed", f"jackknifed at t = {at_s:.2f} s (|theta| beyond the vehicle's limit)"
+    if status == "interrupted":
+        return "interrupted", f"interrupted at t = {at_s:.6g} s (the trace so far is written)"
     if status not in ("ok", "terminated"):
         return "failed", f"failed at t = {at_s:.6g} s: {reason}"
     if v is None or v.kind == "undetermined":

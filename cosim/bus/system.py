@@ -39,6 +39,10 @@ class RunOptions:
     params: tuple = ()
     algorithm: str = "gauss-seidel"
     extrapolate: bool = False
+    decimation: int = 1
+    isolate: str = "auto"
+    step_timeout_s: float | None = None
+    tolerance: float | None = None
 
 
 def _info(path, option: str):
@@ -81,7 +85,9 @@ def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
         components={VEHICLE: (opts.vehicle_fmu, starts[VEHICLE]),
                     JOINT: (opts.joint_fmu, starts[JOINT])},
         connections=tuple(conns),
-        experiment=Experiment(0.0, opts.stop_s, opts.step_s, opts.algorithm, opts.extrapolate),
+        experiment=Experiment(0.0, opts.stop_s, opts.step_s, opts.algorithm, opts.extrapolate,
+                              opts.decimation, tolerance=opts.tolerance, isolate=opts.isolate,
+                              step_timeout_s=opts.step_timeout_s),
         record=tuple(record),
         events=(Event("gust", {"start_s": opts.gust_at_s, "duration_s": opts.gust_duration_s,
                                "force_n": opts.gust_n}),) if opts.gust_n else (),

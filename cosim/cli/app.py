@@ -6,6 +6,7 @@ Exit codes: 0 ok, 2 configuration/FMU error, 3 model error, 4 output error,
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 from .._version import __version__
@@ -35,10 +36,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
     """Run one command; return its exit code (errors are reported on stderr)."""
     args = build_parser().parse_args(argv)
     PROGRESS["on"] = not args.quiet
+    signal.signal(signal.SIGTERM, _interrupt)      # SIGTERM ends a command like Ctrl-C
+    signal.signal(signal.SIGINT, signal.default_int_handler)   # also when started ignoring it
     if args.verbose:
         fmu.LOG_SINK[:] = [print_fmu_log]
     try:

@@ -15,7 +15,7 @@ from ..bus.system import DEFAULT_JOINT_FMU, DEFAULT_VEHICLE_FMU, RunOptions, def
 from ..master.errors import FmuFileError
 from ..master.fmu import load_model_info
 from ..master.observers import ProgressObserver
-from ..master.output import check_writable
+from ..master.output import check_outputs
 from ..master.ssp import export_ssp
 from ..master.system import System, n_steps
 from ..master.units import parse_quantity
@@ -47,6 +47,20 @@ def cmd_build(args) -> int:
     return EXIT_OK
 
 
+def _experiment_overrides(exp, args):
+    """The experiment with what the command line says instead of the system file."""
+    changes = {}
+    if args.tolerance is not None:
+        changes["tolerance"] = parse_quantity(args.tolerance, "", "--tolerance")
+    if args.decimation is not None:
+        changes["decimation"] = args.decimation
+    if args.isolate is not None:
+        changes["isolate"] = args.isolate
+    if args.step_timeout is not None:
+        changes["step_timeout_s"] = parse_quantity(args.step_timeout, "s", "--step-timeout")
+    return dataclasses.replace(exp, **changes)
+
+
 def _plot_title(args, opts: RunOptions) -> str:
     return (f"{Path(opts.joint_fmu).name}, load {opts.load}, {opts.speed_mps * 3.6:g} km/h, "
             f"gust {opts.gust_n:g} N at {opts.gust_at_s:g} s")
@@ -69,9 +83,7 @@ def cmd_run(args) -> int:
         spec = system_from_file(args.system, parse_quantity(args.step, "s", "--step"))
     else:
         spec, notices = default_system(_run_options(args))
-    if args.tolerance is not None:
-        spec = dataclasses.replace(spec, experiment=dataclasses.replace(
-            spec.experiment, tolerance=parse_quantity(args.tolerance, "", "--tolerance")))
+    spec = dataclasses.replace(spec, experiment=_experiment_overrides(spec.experiment, args))
     system = System(spec)
     validate(system)
     if args.export_ssp:
@@ -81,9 +93,7 @@ def cmd_run(args) -> int:
         if not args.export_ssp:
             print(f"system valid: {len(system.infos)} instances, {len(spec.connections)} connections")
         return EXIT_OK
-    for path, what in ((args.out, "--out"), (args.plot, "--plot")):
-        if path:
-            check_writable(path, what)
+    check_outputs(system, args.out, args.plot, [args.system] if args.system else [])
     bar = Progress("co-simulation", 100.0, "%")
     observers = [ProgressObserver(bar.fraction, n_steps(spec.experiment), 0.5)]
     words = None
@@ -91,6 +101,9 @@ def cmd_run(args) -> int:
         run = run_system(system, args.out, observers, args.plot, notices=notices)
     else:
         opts = _run_options(args)
+        exp = spec.experiment
+        opts = dataclasses.replace(opts, decimation=exp.decimation, isolate=exp.isolate,
+                                   step_timeout_s=exp.step_timeout_s, tolerance=exp.tolerance)
         bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
                                args.units_row)
         run, words = bus.outcome, bus.sentence
@@ -218,6 +231,13 @@ def add_parsers(sub) -> None:
     p.add_argument("--extrapolate", action="store_true", help="first-order input extrapolation")
     p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name .json)")
     p.add_argument("--plot", help="PNG of the main traces")
+    p.add_argument("--isolate", choices=("auto", "always", "never"), default=None,
+                   help="run FMUs in worker processes of their own: auto = the FMUs we did not "
+                        "build (default, or the system file's)")
+    p.add_argument("--step-timeout", default=None, metavar="SECONDS",
+                   help="deadline of every call of an isolated FMU (default 60 s)")
+    p.add_argument("--decimation", type=int, default=None,
+                   help="record every N-th step (and the last); default: every step")
     p.add_argument("--units-row", action="store_true",
                    help="write the units as the CSV's second row (for spreadsheets)")
     p.add_argument("--export-ssp", metavar="FILE.ssp", help="also write the system as SSP 1.0")

@@ -11,8 +11,9 @@ from dataclasses import dataclass, field
 from .algorithm import FixedStepAlgorithm, Link
 from .errors import ConfigError, ModelError, TerminationRequested
 from .instance import FAMILY, Instance, typed_start
-from .fmu import Slave, start_value_setter
+from .fmu import start_value_setter
 from .manipulators import SetValue, from_event
+from .remote import slave_factory as remote_factory
 from .observers import TimeSeriesRecorder
 from .system import System, n_steps, split_name
 
@@ -45,10 +46,12 @@ class Execution:
     observers : list
         Extra observers (``sample(k, instances)``); a recorder is always present.
     slave_factory : callable
-        ``(info, name) -> slave``; tests pass a MockSlave factory.
+        ``(info, name) -> slave``; default: in-process or out-of-process per the
+        experiment's ``isolate`` (:func:`cosim.master.remote.slave_factory`); tests pass
+        a MockSlave factory.
     """
 
-    def __init__(self, system: System, manipulators=(), observers=(), slave_factory=Slave,
+    def __init__(self, system: System, manipulators=(), observers=(), slave_factory=None,
                  event_kinds=None):
         self.system = system
         exp = system.spec.experiment
@@ -56,7 +59,7 @@ class Execution:
         self.manipulators = list(manipulators) + [from_event(e, event_kinds)
                                                      for e in system.spec.events]
         self.algorithm = FixedStepAlgorithm(exp.algorithm)
-        self.slave_factory = slave_factory
+        self.slave_factory = slave_factory or remote_factory(exp.isolate, exp.step_timeout_s)
         self.extra_observers = list(observers)
         self._plan()
 
@@ -106,12 +109,11 @@ class Execution:
         order = sysm.gauss_seidel_order()
         self._order = [names.index(n) for n in order]
 
-    def _instantiate(self) -> list[Instance]:
-        instances = []
+    def _instantiate(self, instances: list) -> None:
+        """Fill ``instances`` (the caller closes what was made if one fails)."""
         for name, info in self.system.infos.items():
             slave = self.slave_factory(info, name)
             instances.append(Instance(name, info, slave, self._outs[name], self._ins[name]))
-        return instances
 
     def _initialize(self, instances) -> list:
         """FMI 2.0.2 §3.2.3/§4.2.4: start values, initialization mode with the connected
@@ -158,8 +160,9 @@ class Execution:
         notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
         notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]
         result = RunResult("ok", rec, notices=notices)
-        instances = self._instantiate()
+        instances: list = []
         try:
+            self._instantiate(instances)
             self.algorithm.setup(instances, self._links, self._order)
             result.notices += self._initialize(instances)
             for ob in observers:

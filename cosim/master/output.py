@@ -20,8 +20,11 @@ from .errors import OutputError
 
 
 @contextlib.contextmanager
-def atomic_path(path, suffix: str = ""):
-    """Yield a temporary path in the target's folder; rename it to ``path`` on success."""
+def atomic_path(path, suffix: str = "", defer: bool = False):
+    """Yield a temporary path in the target's folder; rename it to ``path`` on success.
+
+    With ``defer`` the caller renames it (e.g. as a pair); it is removed if still there.
+    """
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
@@ -34,12 +37,20 @@ def atomic_path(path, suffix: str = ""):
     os.close(fd)
     try:
         yield tmp
-        os.replace(tmp, target)
+        if not defer:
+            os.chmod(tmp, 0o666 & ~_umask())      # mkstemp makes 0600; outputs follow the umask
+            os.replace(tmp, target)
     except OSError as exc:
         raise OutputError(f"cannot write {target}: {exc.strerror or exc}") from None
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def atomic_write_text(path, text: str) -> None:
@@ -146,11 +157,44 @@ def write_results(result, system, csv_path, config: dict, versions: dict | None 
         meta["columns"] = {k: {"unit": table.units.get(k, ""), "source": table.sources.get(k, "")}
                            for k in labels}
         meta.update(table.extra)
-    with atomic_path(csv_path) as tmp:
-        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
-            write_csv(fh, result, table)
-    atomic_write_text(side, json.dumps(meta, indent=2, default=str) + "\n")
+    with atomic_path(csv_path, defer=True) as tmp_csv, atomic_path(side, defer=True) as tmp_side:
+        with open(tmp_csv, "w", encoding="utf-8", newline="\n") as fh:
+            write_csv(_Hashing(fh), result, table)
+            meta["csv_sha256"] = fh.sha256
+        with open(tmp_side, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(json.dumps(meta, indent=2, default=str) + "\n")
+        _replace_pair(tmp_csv, csv_path, tmp_side, side)
     return side
+
+
+class _Hashing:
+    """A text file that also hashes what is written (the sidecar names its CSV's sha256)."""
+
+    def __init__(self, fh):
+        import hashlib
+        self._fh, self._h = fh, hashlib.sha256()
+        fh.sha256 = None
+
+    def write(self, text: str) -> int:
+        self._h.update(text.encode("utf-8"))
+        self._fh.sha256 = self._h.hexdigest()
+        return self._fh.write(text)
+
+
+def _replace_pair(tmp_csv, csv_path, tmp_side, side) -> None:
+    """Put the CSV and its sidecar in place together: under a lock of their folder, so that
+    concurrent runs to the same name end with one consistent pair."""
+    import fcntl
+    folder = os.open(Path(csv_path).parent if str(Path(csv_path).parent) else ".", os.O_RDONLY)
+    try:
+        fcntl.flock(folder, fcntl.LOCK_EX)
+        for tmp, target in ((tmp_csv, csv_path), (tmp_side, side)):
+            os.chmod(tmp, 0o666 & ~_umask())
+            os.replace(tmp, target)
+    except OSError as exc:
+        raise OutputError(f"cannot write {csv_path}: {exc.strerror or exc}") from None
+    finally:
+        os.close(folder)
 
 
 def check_writable(path, what: str = "--out") -> Path:
@@ -161,8 +205,53 @@ def check_writable(path, what: str = "--out") -> Path:
     folder = p.parent if str(p.parent) else Path(".")
     if p.is_dir():
         raise ConfigError(f"{what} {p}: is a folder; give a file name")
+    if p.exists() and not p.is_file():
+        raise ConfigError(f"{what} {p}: is not a regular file (a device?); give a file name")
     if not folder.is_dir():
         raise ConfigError(f"{what} {p}: folder {folder} does not exist (create it first)")
     if not os.access(folder, os.W_OK):
         raise ConfigError(f"{what} {p}: folder {folder} is not writable")
     return p
+
+
+def estimated_csv_bytes(n_rows: int, n_columns: int) -> int:
+    """A generous size of a CSV of ``n_rows`` × ``n_columns`` (%.12g: ≤ 19 characters a field)."""
+    return int(n_rows) * (int(n_columns) + 1) * 19
+
+
+def check_fits(path, n_rows: int, n_columns: int, what: str = "--out") -> None:
+    """Refuse before running an output that would not fit on its disk (ConfigError)."""
+    import shutil
+    from .errors import ConfigError
+    folder = Path(path).parent if str(Path(path).parent) else Path(".")
+    need = estimated_csv_bytes(n_rows, n_columns)
+    free = shutil.disk_usage(folder).free
+    if need > free:
+        raise ConfigError(f"{what} {path}: the run would write about {need / 1e9:.3g} GB "
+                          f"({n_rows:.3g} rows x {n_columns} columns) but {folder} has "
+                          f"{free / 1e9:.3g} GB free; record fewer rows (--decimation N, a "
+                          "larger --step, a shorter --stop-time) or fewer columns (a record list)")
+
+
+def check_not_input(path, inputs, what: str = "--out") -> None:
+    """Refuse an output that would overwrite one of the run's input files (ConfigError)."""
+    from .errors import ConfigError
+    target = Path(path).resolve()
+    for p in inputs:
+        if Path(p).resolve() == target or Path(p).resolve() == target.with_suffix(".json"):
+            raise ConfigError(f"{what} {path} would overwrite the input file {p} (or its "
+                              "sidecar would); choose another output name")
+
+
+def check_outputs(system, csv_path, plot_path=None, extra_inputs=()) -> None:
+    """Every check of a run's output paths before it starts: writable folders, no device or
+    folder, none of the run's inputs (FMUs, system file), and room for the CSV on its disk."""
+    from .system import n_steps
+    inputs = [info.path for info in system.infos.values()] + [Path(p) for p in extra_inputs]
+    for path, what in ((csv_path, "--out"), (plot_path, "--plot")):
+        if path:
+            check_writable(path, what)
+            check_not_input(path, inputs, what)
+    if csv_path:
+        exp = system.spec.experiment
+        check_fits(csv_path, n_steps(exp) // exp.decimation + 2, len(system.recorded()) + 4)

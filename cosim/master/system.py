@@ -20,6 +20,7 @@ from .fmu import ModelInfo, load_model_info
 from .units import unit_conversion
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
+MAX_STEPS = 2 ** 53                # t_k = t0 + k h needs k exact in a float
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,8 @@ class Experiment:
     decimation: int = 1
     order: tuple = ()            # Gauss–Seidel order override (instance names)
     tolerance: float | None = None   # fmi2SetupExperiment; None: each FMU's default experiment
+    isolate: str = "auto"            # always, never, auto (FMUs we did not build): remote.py
+    step_timeout_s: float | None = None   # deadline of an isolated FMU's calls (default 60 s)
 
 
 @dataclass(frozen=True)
@@ -155,7 +158,7 @@ def load_system(path) -> SystemSpec:
 
 def _experiment(table: dict, problems: list) -> Experiment:
     allowed = {"start_s", "stop_s", "step_s", "algorithm", "extrapolate", "decimation", "order",
-               "tolerance"}
+               "tolerance", "isolate", "step_timeout_s"}
     unknown = set(table) - allowed
     if unknown:
         problems.append(f"experiment: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -164,7 +167,10 @@ def _experiment(table: dict, problems: list) -> Experiment:
                           float(table.get("step_s", 1e-3)), str(table.get("algorithm", "gauss-seidel")),
                           bool(table.get("extrapolate", False)), int(table.get("decimation", 1)),
                           tuple(table.get("order", ())),
-                          None if table.get("tolerance") is None else float(table["tolerance"]))
+                          None if table.get("tolerance") is None else float(table["tolerance"]),
+                          str(table.get("isolate", "auto")),
+                          None if table.get("step_timeout_s") is None
+                          else float(table["step_timeout_s"]))
     except (TypeError, ValueError) as exc:
         problems.append(f"experiment: {exc}")
         return Experiment()
@@ -177,6 +183,13 @@ def experiment_problems(exp: Experiment) -> list[str]:
         out.append(f"experiment.algorithm = {exp.algorithm!r}; allowed: {', '.join(ALGORITHMS)}")
     if not (math.isfinite(exp.step_s) and exp.step_s > 0):
         out.append(f"experiment.step_s = {exp.step_s!r} must be > 0")
+    if not (math.isfinite(exp.start_s) and math.isfinite(exp.stop_s)):
+        out.append(f"experiment start_s = {exp.start_s!r}, stop_s = {exp.stop_s!r} must be finite")
+        return out
+    if exp.step_s > 0 and (exp.stop_s - exp.start_s) / exp.step_s > MAX_STEPS:
+        out.append(f"(stop_s - start_s) / step_s = {(exp.stop_s - exp.start_s) / exp.step_s:.3g} "
+                   f"steps: more than 2^53 steps cannot be counted exactly")
+        return out
     if not exp.stop_s > exp.start_s:
         out.append(f"experiment.stop_s = {exp.stop_s!r} must be > start_s = {exp.start_s!r}")
     elif exp.step_s > 0:
@@ -186,6 +199,11 @@ def experiment_problems(exp: Experiment) -> list[str]:
                        f"step_s = {exp.step_s!r} s ({n:.6g} steps)")
     if exp.decimation < 1:
         out.append(f"experiment.decimation = {exp.decimation} must be >= 1")
+    if exp.isolate not in ("auto", "always", "never"):
+        out.append(f"experiment.isolate = {exp.isolate!r}; use auto, always or never")
+    if exp.step_timeout_s is not None and not (math.isfinite(exp.step_timeout_s)
+                                               and exp.step_timeout_s > 0):
+        out.append(f"experiment.step_timeout_s = {exp.step_timeout_s!r} must be > 0")
     if exp.tolerance is not None and not (math.isfinite(exp.tolerance) and exp.tolerance > 0):
         out.append(f"experiment.tolerance = {exp.tolerance!r} must be > 0")
     return out

@@ -88,7 +88,8 @@ speed_kmh = [30, 40]
     res = pd.read_csv(tmp_path / "out" / "results.csv")
     crashed = res[res["joint.crash_at_s"] == 6.0]
     assert len(res) == 4 and set(crashed["status"]) == {"failed"}
-    assert crashed["error"].str.contains("worker process died").all()
+    # the third-party FMU runs isolated (--isolate auto): its crash costs the point only
+    assert crashed["error"].str.contains("crashed with signal 11").all()
     assert set(res[res["joint.crash_at_s"] != 6.0]["status"]) == {"ok"}
 
 
@@ -108,7 +109,7 @@ joint = ["{kv_fmu}"]
                                              res.to_dict("records"))}
     assert by[(1e300, 1e300)]["status"] == "ok"
     assert "timed out after 8 s" in by[(2.0, 1e300)]["error"]
-    assert "crashed (signal 11)" in by[(1e300, 3.0)]["error"]
+    assert "signal 11" in by[(1e300, 3.0)]["error"]
 
 
 def test_invalid_sweep_files_report_everything_before_running(fmu_dir, tmp_path):

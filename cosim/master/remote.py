@@ -1,0 +1,236 @@
+"""Out-of-process slaves: an FMU in a worker process of its own, behind the Slave interface.
+
+A crash of the FMU (a signal, an exit) or a call that does not return within the deadline
+costs the worker, not the master: the call raises :class:`ModelError` naming the instance,
+the FMI function and the time ("crashed with signal 11 in fmi2DoStep at t = 2.001 s"), the
+worker is killed, and nothing more is called on it. One step is one round trip: the inputs
+written since the last call travel with the doStep request, the outputs of the registered
+reader come back with its answer (libcosim's proxy-fmu has the same idea).
+"""
+from __future__ import annotations
+
+import os
+import pickle
+import select
+import signal
+import struct
+import subprocess
+import sys
+import time
+
+from .errors import ConfigError, ModelError
+
+_HEADER = struct.Struct("<I")
+
+
+def send(fh, obj) -> None:
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    fh.write(_HEADER.pack(len(data)) + data)
+    fh.flush()
+
+
+def _read_exact(fd: int, n: int, deadline: float | None) -> bytes:
+    chunks, got = [], 0
+    while got < n:
+        wait = None if deadline is None else max(0.0, deadline - time.monotonic())
+        ready, _, _ = select.select([fd], [], [], wait)
+        if not ready:
+            raise TimeoutError
+        chunk = os.read(fd, n - got)
+        if not chunk:
+            raise EOFError
+        chunks.append(chunk)
+        got += len(chunk)
+    return b"".join(chunks)
+
+
+def receive(fd: int, deadline: float | None = None):
+    (n,) = _HEADER.unpack(_read_exact(fd, _HEADER.size, deadline))
+    return pickle.loads(_read_exact(fd, n, deadline))
+
+
+class RemoteSlave:
+    """The :class:`cosim.master.fmu.Slave` interface, the FMU running in a worker process.
+
+    Parameters
+    ----------
+    info : ModelInfo
+    instance_name : str
+    timeout_s : float or None
+        Deadline of every call (None: wait for ever).
+    """
+
+    def __init__(self, info, instance_name: str, timeout_s: float | None = 60.0):
+        self.info, self.name, self.timeout_s = info, instance_name, timeout_s
+        self.log: list[str] = []
+        self.health = "ok"
+        self.time = None
+        self._pending: dict = {}           # vr -> value written since the last call
+        self._reader_vrs: tuple = ()
+        self._outputs = None               # outputs that came back with the last step
+        self._proc = subprocess.Popen([sys.executable, "-m", "cosim.master.slave_worker"],
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        self._request("instantiate", info, instance_name, what="fmi2Instantiate")
+
+    # ------------------------------------------------------------------ transport
+    def _kill(self) -> None:
+        if self._proc.poll() is None:
+            self._proc.kill()
+        self._proc.wait()
+        self.health = "fatal"
+
+    def _request(self, op: str, *args, what: str):
+        if self.health == "fatal":
+            raise ModelError(f"{self.name} ({self.info.path.name}): {what}: the worker is gone")
+        pending, self._pending = self._pending, {}
+        try:
+            send(self._proc.stdin, (op, args, pending))
+            deadline = None if self.timeout_s is None else time.monotonic() + self.timeout_s
+            reply = receive(self._proc.stdout.fileno(), deadline)
+        except TimeoutError:
+            self._kill()
+            raise ModelError(f"{self.name} ({self.info.path.name}): {what}"
+                             f"{self._at(what)} did not return within {self.timeout_s:g} s (the "
+                             "FMU hangs; --step-timeout); its worker process was killed") from None
+        except (EOFError, BrokenPipeError, OSError):
+            code = self._proc.wait()
+            self.health = "fatal"
+            how = (f"signal {-code} ({signal.Signals(-code).name})" if code < 0
+                   else f"exit code {code}")
+            raise ModelError(f"{self.name} ({self.info.path.name}): the FMU crashed with {how} in "
+                             f"{what}{self._at(what)}; its worker process is gone") from None
+        kind, value, log, health = reply
+        self.log = log
+        self.health = health
+        if kind == "ok":
+            return value
+        if kind == "config":
+            raise ConfigError(value)
+        raise ModelError(value)
+
+    def _at(self, what: str = "") -> str:
+        return "" if self.time is None or "t =" in what else f" at t = {self.time:.6g} s"
+
+    # ------------------------------------------------------------------ Slave interface
+    def log_tail(self, n: int = 3) -> str:
+        tail: list[str] = []
+        for msg in reversed(self.log):
+            if msg not in tail:
+                tail.insert(0, msg)
+                if len(tail) == n:
+                    break
+        return " | ".join(tail)
+
+    def setup(self, start_time, stop_time=None, tolerance=None) -> None:
+        self._request("setup", start_time, stop_time, tolerance, what="fmi2SetupExperiment")
+
+    def enter_initialization(self) -> None:
+        self._request("enter_initialization", what="fmi2EnterInitializationMode")
+
+    def exit_initialization(self) -> None:
+        self._request("exit_initialization", what="fmi2ExitInitializationMode")
+
+    def real_writer(self, refs):
+        refs = tuple(refs)
+
+        def write(values):
+            self._pending.update(zip(refs, values))
+        return write
+
+    def real_reader(self, refs):
+        refs = tuple(refs)
+        self._reader_vrs = refs
+
+        def read():
+            if self._outputs is not None and refs == self._reader_vrs:
+                out, self._outputs = self._outputs, None
+                return out
+            return self.get_real(refs)
+        return read
+
+    def stepper(self):
+        def step(t, h):
+            self.time = t
+            status, outputs = self._request("step", t, h, self._reader_vrs,
+                                            what=f"fmi2DoStep(t = {t:.6g} s, h = {h:.3g} s)")
+            self._outputs = outputs
+            return status
+        return step
+
+    def do_step(self, t, h, rewind_possible=False) -> str:
+        return self.stepper()(t, h)
+
+    def get_real(self, refs):
+        return self._request("get_real", tuple(refs), what="fmi2GetReal")
+
+    def set_real(self, refs, values) -> None:
+        self._pending.update(zip(refs, values))
+
+    def get_integer(self, refs):
+        return self._request("get_integer", tuple(refs), what="fmi2GetInteger")
+
+    def get_boolean(self, refs):
+        return self._request("get_boolean", tuple(refs), what="fmi2GetBoolean")
+
+    def get_string(self, refs):
+        return self._request("get_string", tuple(refs), what="fmi2GetString")
+
+    def set_integer(self, refs, values) -> None:
+        self._request("set_integer", tuple(refs), list(values), what="fmi2SetInteger")
+
+    def set_boolean(self, refs, values) -> None:
+        self._request("set_boolean", tuple(refs), list(values), what="fmi2SetBoolean")
+
+    def set_string(self, refs, values) -> None:
+        self._request("set_string", tuple(refs), list(values), what="fmi2SetString")
+
+    def terminated(self) -> bool:
+        try:
+            return bool(self._request("terminated", what="fmi2GetBooleanStatus"))
+        except ModelError:
+            return False
+
+    def last_successful_time(self):
+        try:
+            return self._request("last_successful_time", what="fmi2GetRealStatus")
+        except ModelError:
+            return None
+
+    def close(self) -> None:
+        """Free the instance as its state allows, end the worker; never raises."""
+        if self._proc.poll() is None and self.health != "fatal":
+            try:
+                self._request("close", what="fmi2Terminate/fmi2FreeInstance")
+                send(self._proc.stdin, ("exit", (), {}))
+                self._proc.wait(timeout=5)
+            except Exception:
+                pass
+        if self._proc.poll() is None:
+            self._kill()
+        for fh in (self._proc.stdin, self._proc.stdout):
+            try:
+                fh.close()
+            except OSError:
+                pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def slave_factory(isolate: str = "never", timeout_s: float | None = None):
+    """``(info, name) -> slave``: in-process, or out-of-process per ``isolate``.
+
+    ``always`` / ``never``; ``auto`` isolates FMUs we did not build (neither our native nor
+    PythonFMU FMUs): a supplier's crash must not cost the run.
+    """
+    from .fmu import Slave
+
+    def make(info, name):
+        ours = info.generation_tool.startswith("buscosim") or info.made_by_pythonfmu
+        if isolate == "always" or (isolate == "auto" and not ours):
+            return RemoteSlave(info, name, timeout_s if timeout_s is not None else 60.0)
+        return Slave(info, name)
+    return make

@@ -1,0 +1,115 @@
+"""Fault containment and safe outputs (issue 11): isolated FMUs that hang or crash, signals,
+output paths, size estimates, the CSV + sidecar pair."""
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from ..util import KV_MAP, cli
+
+KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
+
+
+def _run(fmu_dir, joint, out, *extra):
+    return cli("run", "--quiet", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", joint,
+               "--stop-time", "10", "--out", out, *extra)
+
+
+def _workers_left() -> int:
+    r = subprocess.run(["pgrep", "-f", "cosim.master.slave_worker"], capture_output=True)
+    return len(r.stdout.split())
+
+
+@pytest.mark.parametrize("hook, words", [
+    ("hang_at_s", "did not return within 3 s (the FMU hangs"),
+    ("crash_at_s", "the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(t = 2 s")])
+def test_a_hanging_or_crashing_third_party_fmu_fails_the_run_not_the_master(
+        fmu_dir, kv_fmu, tmp_path, hook, words):
+    t0 = time.monotonic()
+    r = _run(fmu_dir, kv_fmu, tmp_path / "f.csv", *KV, "--param", f"joint.{hook}=2",
+             "--step-timeout", "3")
+    assert time.monotonic() - t0 < 30
+    assert r.returncode == 3 and words in r.stderr, r.stderr
+    side = json.loads((tmp_path / "f.json").read_text())
+    assert side["status"] == "failed" and side["failed_at_s"] == pytest.approx(2.0)
+    assert pd.read_csv(tmp_path / "f.csv")["time_s"].iloc[-1] == pytest.approx(2.0)
+    assert _workers_left() == 0
+
+
+def test_isolated_and_in_process_runs_are_identical(fmu_dir, tmp_path):
+    for mode in ("never", "always"):
+        r = _run(fmu_dir, fmu_dir / "joint_B.fmu", tmp_path / f"{mode}.csv", "--stop-time", "3",
+                 "--isolate", mode)
+        assert r.returncode == 0, r.stderr
+    assert (tmp_path / "never.csv").read_bytes() == (tmp_path / "always.csv").read_bytes()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tmp_path, sig):
+    out = tmp_path / "s.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--vehicle",
+                             str(fmu_dir / "vehicle.fmu"), "--joint", str(fmu_dir / "joint_A.fmu"),
+                             "--stop-time", "600", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(2.0)
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    proc.wait(timeout=30)
+    # exit within 2 s plus the writing of what was computed (measured ≈ 0.3 s per 10 s run)
+    assert time.monotonic() - t0 < 5
+    assert proc.returncode == 130
+    side = json.loads(out.with_suffix(".json").read_text())
+    assert side["status"] == "interrupted" and 0 < side["failed_at_s"] < 600
+    rows = pd.read_csv(out)
+    assert rows["time_s"].iloc[-1] == pytest.approx(side["failed_at_s"], abs=1e-9)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.json"]   # no temp files
+
+
+def test_output_paths_are_refused_before_simulating(fmu_dir, tmp_path):
+    vehicle = fmu_dir / "vehicle.fmu"
+    before = vehicle.read_bytes()
+    r = _run(fmu_dir, fmu_dir / "joint_A.fmu", vehicle)
+    assert r.returncode == 2 and "would overwrite the input file" in r.stderr
+    assert vehicle.read_bytes() == before
+    r = _run(fmu_dir, fmu_dir / "joint_A.fmu", "/dev/null")
+    assert r.returncode == 2 and "not a regular file" in r.stderr
+
+
+def test_a_run_too_large_for_the_disk_is_refused_at_once(fmu_dir, tmp_path):
+    t0 = time.monotonic()
+    r = _run(fmu_dir, fmu_dir / "joint_A.fmu", tmp_path / "x.csv", "--stop-time", "1e9")
+    assert time.monotonic() - t0 < 5 and r.returncode == 2
+    assert "the run would write about" in r.stderr and "--decimation" in r.stderr
+    for bad in ("inf", "1e-300"):
+        option = "--stop-time" if bad == "inf" else "--step"
+        r = _run(fmu_dir, fmu_dir / "joint_A.fmu", tmp_path / "x.csv", option, bad)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+
+
+def test_the_csv_and_its_sidecar_are_a_pair_with_the_umask(fmu_dir, tmp_path):
+    r = _run(fmu_dir, fmu_dir / "joint_A.fmu", tmp_path / "p.csv", "--stop-time", "2")
+    assert r.returncode == 0, r.stderr
+    side = json.loads((tmp_path / "p.json").read_text())
+    assert side["csv_sha256"] == hashlib.sha256((tmp_path / "p.csv").read_bytes()).hexdigest()
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (tmp_path / "p.csv").stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_two_concurrent_runs_to_one_name_leave_one_consistent_pair(fmu_dir, tmp_path):
+    out = tmp_path / "c.csv"
+    procs = [subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--vehicle",
+                               str(fmu_dir / "vehicle.fmu"), "--joint",
+                               str(fmu_dir / f"joint_{d}.fmu"), "--stop-time", "3", "--out",
+                               str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+             for d in ("A", "D")]
+    assert [p.wait(timeout=120) for p in procs] == [0, 0]
+    side = json.loads(out.with_suffix(".json").read_text())
+    assert side["csv_sha256"] == hashlib.sha256(out.read_bytes()).hexdigest()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.csv", "c.json"]
