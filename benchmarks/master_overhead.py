@@ -5,6 +5,7 @@ on the same system exported as SSP, and libcosim (libcosimpy, when installed) on
 file, which also checks that our export runs in another master with the same result. Prints µs/step of
 each; last line ``speedup_vs_simulate_ssp: <ratio>``. Needs a C compiler.
 """
+import dataclasses
 import shutil
 import subprocess
 import sys
@@ -68,8 +69,11 @@ def main():
         spec = SystemSpec({"mass": (str(fmus["mass"]), {}), "spring": (str(fmus["spring"]), {})},
                           (Connection("mass.x", "spring.x"), Connection("mass.v", "spring.v"),
                            Connection("spring.F", "mass.F")),
-                          Experiment(0.0, 10.0, 1e-3, "jacobi"), record=("mass.x",))
+                          Experiment(0.0, 10.0, 1e-3, "jacobi", isolate="never"),
+                          record=("mass.x",))
         system = System(spec)
+        isolated = System(dataclasses.replace(spec, experiment=dataclasses.replace(
+            spec.experiment, isolate="always", stop_s=1.0)))
         ssp = export_ssp(system, Path(tmp) / "loop.ssp")
         n = 10_000
         ours = theirs = float("inf")
@@ -82,6 +86,11 @@ def main():
             theirs = min(theirs, (time.perf_counter() - t) / len(ref) * 1e6)
         print(f"our master:           {ours:7.2f} us/step ({res.steps_done} steps, status {res.status})")
         print(f"fmpy simulate_ssp:    {theirs:7.2f} us/step ({len(ref)} steps: time accumulated)")
+        t = time.perf_counter()
+        iso = Execution(isolated).run()
+        iso_us = (time.perf_counter() - t) / iso.steps_done * 1e6
+        print(f"our master, both FMUs isolated (--isolate always): {iso_us:7.2f} us/step "
+              f"({iso_us / ours:.1f}x in-process: one pipe round trip per FMU and step)")
         lc = libcosim_us_per_step(ssp, Path(tmp) / "ssp", n)
         x_ours = res.recorder.column("mass.x")[-1]
         if lc is None:

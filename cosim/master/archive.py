@@ -7,9 +7,11 @@ DOCTYPE or ENTITY declaration.
 from __future__ import annotations
 
 import stat
+import tempfile
 import zipfile
 from pathlib import Path, PurePosixPath
 
+from . import pythonfmu
 from .errors import FmuFileError
 
 MAX_ENTRIES = 20_000
@@ -74,3 +76,34 @@ def refuse_entities(path: Path, xml: bytes) -> None:
     if b"<!DOCTYPE" in upper or b"<!ENTITY" in upper:
         raise FmuFileError(f"{path}: modelDescription.xml contains a DOCTYPE/ENTITY "
                            "declaration (refused: entity expansion)")
+
+
+_UNZIPPED: dict = {}
+
+
+def _remove_stale_extractions() -> None:
+    """Remove extracted FMUs of processes that ended without cleaning up (killed)."""
+    import os
+    import shutil
+    for folder in Path(tempfile.gettempdir()).glob("buscosim_fmu_*_*"):
+        pid = folder.name.split("_")[2]
+        if pid.isdigit() and int(pid) != os.getpid() and not Path(f"/proc/{pid}").exists():
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+def extracted(info) -> str:
+    """Folder with the extracted FMU, one per FMU content for the whole process.
+
+    Named after the process (``buscosim_fmu_<pid>_…``) so that a later process removes
+    the folders of killed ones; normal exits remove their own.
+    """
+    import os
+    if not _UNZIPPED:
+        _remove_stale_extractions()
+    if info.sha256 not in _UNZIPPED:
+        tmp = tempfile.TemporaryDirectory(prefix=f"buscosim_fmu_{os.getpid()}_")
+        with zipfile.ZipFile(info.path) as zf:
+            zf.extractall(tmp.name)
+        _UNZIPPED[info.sha256] = tmp
+        pythonfmu.on_hard_exit(tmp.cleanup)     # normal exits clean up by the finalizer
+    return _UNZIPPED[info.sha256].name

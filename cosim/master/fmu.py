@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import pythonfmu
-from .archive import check_archive, refuse_entities
+from .archive import check_archive, extracted, refuse_entities
 from .errors import ConfigError, FmuFileError, ModelError, UnsupportedFmuError
 
 _STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
@@ -140,20 +139,10 @@ def _model_info(path: Path, md) -> ModelInfo:
                      pythonfmu.made_by_pythonfmu(tool), float(tol) if tol else None, caps)
 
 
-_UNZIPPED: dict = {}
 _INSTANTIATED: set = set()
 
 
 
-def _unzipped(info: ModelInfo) -> str:
-    """Folder with the extracted FMU, one per FMU content for the whole process."""
-    if info.sha256 not in _UNZIPPED:
-        tmp = tempfile.TemporaryDirectory(prefix="buscosim_fmu_")
-        with zipfile.ZipFile(info.path) as zf:
-            zf.extractall(tmp.name)
-        _UNZIPPED[info.sha256] = tmp
-        pythonfmu.on_hard_exit(tmp.cleanup)     # normal exits clean up by the finalizer
-    return _UNZIPPED[info.sha256].name
 
 
 class Slave:
@@ -178,7 +167,7 @@ class Slave:
                 "); run it in a new process")
         _INSTANTIATED.add(key)
         pythonfmu.before_instantiate(info)
-        unzip_dir = unzip_dir or _unzipped(info)
+        unzip_dir = unzip_dir or extracted(info)
         self._fmu = FMU2Slave(guid=info.guid, unzipDirectory=unzip_dir,
                               modelIdentifier=info.model_identifier, instanceName=instance_name)
 

@@ -68,7 +68,8 @@ class RemoteSlave:
         self._pending: dict = {}           # vr -> value written since the last call
         self._reader_vrs: tuple = ()
         self._outputs = None               # outputs that came back with the last step
-        self._proc = subprocess.Popen([sys.executable, "-m", "cosim.master.slave_worker"],
+        self._proc = subprocess.Popen([sys.executable, "-m", "cosim.master.slave_worker",
+                                       str(os.getpid())],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         self._request("instantiate", info, instance_name, what="fmi2Instantiate")
 
@@ -99,8 +100,9 @@ class RemoteSlave:
                    else f"exit code {code}")
             raise ModelError(f"{self.name} ({self.info.path.name}): the FMU crashed with {how} in "
                              f"{what}{self._at(what)}; its worker process is gone") from None
-        kind, value, log, health = reply
-        self.log = log
+        kind, value, new_log, health = reply
+        if new_log:
+            self.log = (self.log + new_log)[-200:]
         self.health = health
         if kind == "ok":
             return value
@@ -198,7 +200,7 @@ class RemoteSlave:
 
     def close(self) -> None:
         """Free the instance as its state allows, end the worker; never raises."""
-        if self._proc.poll() is None and self.health != "fatal":
+        if self._proc.poll() is None and self.health not in ("fatal", "closed"):
             try:
                 self._request("close", what="fmi2Terminate/fmi2FreeInstance")
                 send(self._proc.stdin, ("exit", (), {}))

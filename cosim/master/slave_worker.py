@@ -5,6 +5,7 @@ master, which ends the worker itself.
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
@@ -14,14 +15,23 @@ from .fmu import Slave
 from .remote import receive, send
 
 
+_HOT: dict = {}
+
+
 def _handle(slave, op, args, pending):
     if pending:
-        vrs = list(pending)
-        slave.set_real(vrs, [pending[v] for v in vrs])
+        vrs = tuple(pending)
+        if vrs not in _HOT:
+            _HOT[vrs] = slave.real_writer(vrs)
+        _HOT[vrs]([pending[v] for v in vrs])
     if op == "step":
         t, h, reader = args
-        status = slave.stepper()(t, h)
-        return status, (slave.get_real(reader) if reader and status == "ok" else None)
+        if "step" not in _HOT:
+            _HOT["step"] = slave.stepper()
+        if reader not in _HOT:
+            _HOT[reader] = slave.real_reader(reader)
+        status = _HOT["step"](t, h)
+        return status, (_HOT[reader]() if reader and status == "ok" else None)
     if op == "terminated":
         return slave.terminated()
     if op == "last_successful_time":
@@ -29,10 +39,25 @@ def _handle(slave, op, args, pending):
     return getattr(slave, op)(*args)
 
 
+def _die_with_parent(parent: int) -> None:
+    """Linux: the kernel kills this worker when the master's process ends (no orphan, even
+    when the master is killed with SIGKILL)."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL))          # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:                      # the master is already gone
+        sys.exit(1)
+
+
 def main() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if len(sys.argv) > 1:
+        _die_with_parent(int(sys.argv[1]))
     inp, out = sys.stdin.buffer, sys.stdout.buffer
-    slave = None
+    slave, sent = None, 0
     while True:
         try:
             op, args, pending = receive(inp.fileno())
@@ -51,8 +76,10 @@ def main() -> None:
             reply = ("config", str(exc))
         except Exception as exc:                # reported to the master, which decides
             reply = ("error", str(exc))
-        log = list(slave.log) if slave is not None else []
-        send(out, (*reply, log[-50:], slave.health if slave is not None else "ok"))
+        log = slave.log if slave is not None else []
+        new = log[sent:] if len(log) >= sent else log[-50:]     # only the new messages
+        sent = len(log)
+        send(out, (*reply, new[-50:], slave.health if slave is not None else "ok"))
     pythonfmu.exit_process(0)
 
 

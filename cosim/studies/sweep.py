@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -58,13 +59,17 @@ def run_point(payload: dict, joint_blob: bytes, vehicle_blob: bytes | None,
     if timeout_s is None:
         return evaluate(payload)
     t0 = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.studies.sweep_point"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
     try:
-        r = subprocess.run([sys.executable, "-m", "cosim.studies.sweep_point"],
-                           input=json.dumps(payload), capture_output=True, text=True,
-                           timeout=timeout_s)
+        stdout, stderr = proc.communicate(json.dumps(payload), timeout=timeout_s)
     except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)          # the point and its FMU workers
+        proc.communicate()
         return {"status": "failed", "error": f"timed out after {timeout_s:g} s (--point-timeout)",
                 "wall_s": time.perf_counter() - t0}
+    r = subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
     if r.returncode != 0 or not r.stdout.strip():
         how = f"signal {-r.returncode}" if r.returncode < 0 else f"exit code {r.returncode}"
         return {"status": "failed", "error": f"the point's process crashed ({how}): "

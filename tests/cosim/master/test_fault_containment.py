@@ -113,3 +113,42 @@ def test_two_concurrent_runs_to_one_name_leave_one_consistent_pair(fmu_dir, tmp_
     side = json.loads(out.with_suffix(".json").read_text())
     assert side["csv_sha256"] == hashlib.sha256(out.read_bytes()).hexdigest()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.csv", "c.json"]
+
+
+def test_a_full_disk_keeps_the_previous_pair_and_leaves_no_temporary_file(tmp_path, monkeypatch):
+    """ENOSPC while writing is an OutputError (exit 4); the previous CSV + sidecar stay."""
+    import errno
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from cosim.master import output
+    from cosim.master.errors import OutputError
+    csv_path = tmp_path / "t.csv"
+    csv_path.write_text("old csv\n")
+    csv_path.with_suffix(".json").write_text("old sidecar\n")
+
+    def full(fh, result, table=None):
+        fh.write("time_s\n")
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(output, "write_csv", full)
+    result = SimpleNamespace(status="ok", failed_at_s=None, reason="", steps_done=1, notices=[],
+                             recorder=SimpleNamespace(as_dict=lambda: {"time_s": np.zeros(1)}))
+    system = SimpleNamespace(infos={})
+    with pytest.raises(OutputError, match="No space left"):
+        output.write_results(result, system, csv_path, {})
+    assert csv_path.read_text() == "old csv\n"
+    assert csv_path.with_suffix(".json").read_text() == "old sidecar\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv", "t.json"]
+
+
+def test_a_killed_master_leaves_no_worker(fmu_dir, kv_fmu, tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--vehicle",
+                             str(fmu_dir / "vehicle.fmu"), "--joint", str(kv_fmu), *KV,
+                             "--param", "joint.hang_at_s=0.5", "--out", str(tmp_path / "k.csv")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(3)
+    proc.kill()
+    proc.wait()
+    time.sleep(0.5)
+    assert _workers_left() == 0
