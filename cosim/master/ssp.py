@@ -12,6 +12,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
+from . import pythonfmu
 from .errors import ConfigError
 from .output import atomic_path
 from .system import Connection, Experiment, SystemSpec, split_name
@@ -112,6 +113,9 @@ def _convert(parameter):
     return value
 
 
+_EXTRACTED: list = []
+
+
 def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
     """Read an ``.ssp`` (flat system of FMU components) into a SystemSpec."""
     from fmpy.ssp.ssd import Component, read_ssd
@@ -120,7 +124,12 @@ def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
         ssd = read_ssd(str(path))
     except Exception as exc:
         raise ConfigError(f"{path}: not a valid SSP ({exc})") from None
-    folder = Path(extract_to or tempfile.mkdtemp(prefix="buscosim_ssp_"))
+    if extract_to is None:            # removed at the end of the process (the run uses it)
+        tmp = tempfile.TemporaryDirectory(prefix="buscosim_ssp_")
+        _EXTRACTED.append(tmp)
+        pythonfmu.on_hard_exit(tmp.cleanup)
+        extract_to = tmp.name
+    folder = Path(extract_to)
     with zipfile.ZipFile(path) as zf:
         for member in zf.namelist():
             if member.startswith("resources/") and member.endswith(".fmu"):
