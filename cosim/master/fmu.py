@@ -145,6 +145,17 @@ _INSTANTIATED: set = set()
 
 
 
+def log_tail(log, n: int = 3) -> str:
+    """The last ``n`` distinct messages of ``log``, oldest first, joined by `` | ``."""
+    tail: list[str] = []
+    for msg in reversed(log):
+        if msg not in tail:
+            tail.insert(0, msg)
+            if len(tail) == n:
+                break
+    return " | ".join(tail)
+
+
 class Slave:
     """One FMU instance (FMI 2.0 CS) driven through fmpy, with its log collected.
 
@@ -204,13 +215,7 @@ class Slave:
 
     def log_tail(self, n: int = 3) -> str:
         """The last ``n`` distinct FMU log messages, oldest first, joined by `` | ``."""
-        tail: list[str] = []
-        for msg in reversed(self.log):
-            if msg not in tail:
-                tail.insert(0, msg)
-                if len(tail) == n:
-                    break
-        return " | ".join(tail)
+        return log_tail(self.log, n)
 
     def _call(self, method: str, *args, **kwargs):
         try:

@@ -115,13 +115,8 @@ class RemoteSlave:
 
     # ------------------------------------------------------------------ Slave interface
     def log_tail(self, n: int = 3) -> str:
-        tail: list[str] = []
-        for msg in reversed(self.log):
-            if msg not in tail:
-                tail.insert(0, msg)
-                if len(tail) == n:
-                    break
-        return " | ".join(tail)
+        from .fmu import log_tail
+        return log_tail(self.log, n)
 
     def setup(self, start_time, stop_time=None, tolerance=None) -> None:
         self._request("setup", start_time, stop_time, tolerance, what="fmi2SetupExperiment")

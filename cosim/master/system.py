@@ -121,15 +121,21 @@ def _parse_connection(item, i: int, problems: list):
     return None
 
 
-def load_system(path) -> SystemSpec:
-    """Read a system TOML file (syntax checks; :class:`System` does the semantic ones)."""
+def read_toml(path) -> dict:
+    """A TOML file as a dict; ConfigError naming the file if it cannot be read or parsed."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+
+
+def load_system(path) -> SystemSpec:
+    """Read a system TOML file (syntax checks; :class:`System` does the semantic ones)."""
+    path = Path(path)
+    data = read_toml(path)
     problems = []
     unknown = set(data) - {"experiment", "components", "connections", "events", "record"}
     if unknown:

@@ -23,7 +23,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from ..bus.jointdrive import JointSpec
 from ..bus.system import DEFAULT_VEHICLE_FMU
 from ..master.errors import ConfigError
 from ..master.fmu import load_model_info
+from ..master.system import read_toml
 
 ANALYSES = {"gust": {"stop_s": 30.0, "gust_n": 1000.0, "gust_at_s": 5.0, "step_s": 1e-3},
             "linearize": {"amp_deg": 0.1},
@@ -106,12 +106,7 @@ def _check_fmus(points, joint_map: str, problems: list) -> None:
 def load_sweep(path) -> SweepSpec:
     """Read and validate a sweep file."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    data = read_toml(path)
     problems = [f"unknown top-level key {k!r}; use sweep, axes, points"
                 for k in data if k not in ("sweep", "axes", "points")]
     sweep = dict(data.get("sweep", {}))
