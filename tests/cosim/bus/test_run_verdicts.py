@@ -74,3 +74,17 @@ def test_a_mapped_third_party_joint_has_the_standard_columns_in_our_sign(fmu_dir
     assert "joint.Mz" in kv.columns                      # the raw variable stays beside it
     side = json.loads((tmp_path / "kv.json").read_text())["columns"]
     assert side["joint.torque_nm"]["source"] == "joint.Mz x -1 (joint map)"
+
+
+def test_parameters_with_units_on_the_command_line(fmu_dir, tmp_path):
+    """One syntax, values through the unit parser; a bad value names the parameter (exit 2)."""
+    r = _run(fmu_dir, tmp_path / "t.csv", "--stop-time", "1", "--param",
+             "joint.temperature_c=80 degC", "--param", "vehicle.speed0_mps=36 km/h")
+    assert r.returncode == 0, r.stderr
+    side = json.loads((tmp_path / "t.json").read_text())
+    starts = side["configuration"]["components"]
+    assert starts["joint"]["start"]["temperature_c"] == 80.0
+    assert starts["vehicle"]["start"]["speed0_mps"] == pytest.approx(10.0, rel=1e-15)
+    bad = _run(fmu_dir, tmp_path / "b.csv", "--param", "joint.temperature_c=abc")
+    assert bad.returncode == 2 and "--param joint.temperature_c: cannot read 'abc'" in bad.stderr
+    assert "Traceback" not in bad.stderr and not (tmp_path / "b.csv").exists()
