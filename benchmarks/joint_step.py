@@ -50,14 +50,14 @@ def fmu_us(path):
     read = slave.real_reader([info.variables[n].value_reference for n in OUTPUTS])
     step = slave.stepper()
     inputs = [_inputs(k) for k in range(N_STEPS)]
-    blocks = []                  # the best of three blocks: the machine is shared and noisy
-    for b in range(3):
+    blocks = []                  # the best of six blocks: the machine is shared and noisy
+    for b in range(6):
         t0 = time.perf_counter()
-        for k in range(b * N_STEPS // 3, (b + 1) * N_STEPS // 3):
+        for k in range(b * N_STEPS // 6, (b + 1) * N_STEPS // 6):
             write(inputs[k])
             step(k * DT, DT)
             read()
-        blocks.append((time.perf_counter() - t0) / (N_STEPS // 3) * 1e6)
+        blocks.append((time.perf_counter() - t0) / (N_STEPS // 6) * 1e6)
     slave.close()
     return min(blocks)
 
@@ -67,8 +67,11 @@ def main():
     with tempfile.TemporaryDirectory() as nat, tempfile.TemporaryDirectory() as py:
         build_all(nat)
         build_all(py, backend="pythonfmu")
-        native = [fmu_us(f"{nat}/joint_{n}.fmu") for n in names]
-        python = run_cases(fmu_us, [f"{py}/joint_{n}.fmu" for n in names], jobs=1)
+        native, python = [float("inf")] * len(names), [float("inf")] * len(names)
+        for _ in range(2):        # interleaved repeats, best of each (as master_overhead)
+            native = [min(a, fmu_us(f"{nat}/joint_{n}.fmu")) for a, n in zip(native, names)]
+            python = [min(a, b) for a, b in zip(python, run_cases(
+                fmu_us, [f"{py}/joint_{n}.fmu" for n in names], jobs=1))]
     print(f"{'design':8s} {'physics':>9s} {'pythonfmu':>10s} {'native':>8s} {'speedup':>8s}"
           "   (us per 1 ms step)")
     ratios = []

@@ -276,7 +276,8 @@ static void rhs(ModelData *m, const double *r, const double *x, double theta, do
     for (int line = 0; line < 2; line++) {
         double pl = p[line] > 2e3 ? p[line] : 2e3;
         double beta_l = bc[0] + 11.9 * (pl - P_ATM);
-        double eps = bc[1] * pow(P_ATM / pl, bc[2]);
+        /* pow(x, 1.0) is x exactly: the isothermal air of every shipped design skips pow */
+        double eps = bc[1] * (bc[2] == 1.0 ? P_ATM / pl : pow(P_ATM / pl, bc[2]));
         double beta = 1.0 / ((1.0 + eps * beta_l / (bc[3] * pl)) / (beta_l * (1.0 + eps)) + bc[4]);
         dx[line] = beta / vol[line] * (q[line] - disp[line] * s);
     }
