@@ -182,6 +182,8 @@ class Execution:
             result.status, result.reason = "failed", str(exc)
             result.failed_at_s = self.t0 + result.steps_done * self.h
         except KeyboardInterrupt:
+            # the interrupt may fall anywhere in a step: the last complete row decides
+            result.steps_done = rec.last_k
             result.status, result.reason = "interrupted", "interrupted by the user"
             result.failed_at_s = self.t0 + result.steps_done * self.h
         finally:

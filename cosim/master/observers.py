@@ -82,21 +82,34 @@ class TimeSeriesRecorder:
         self._in_chunk = 0
         self._spilled = 0                            # rows in the file
         self.n = 0
+        self.last_k = 0
+        self._plan()
+
+    def _plan(self) -> None:
+        """Per instance and direction: (row position, slot) of the numbers; the strings."""
+        groups: dict = {}
+        for j, (i, kind, slot) in enumerate(self._cols):
+            if j not in self._strings:
+                groups.setdefault((i, kind == "out"), []).append((j + 1, slot))
+        self._groups = [(i, out, tuple(pairs)) for (i, out), pairs in groups.items()]
+        self._string_cols = [(j, self._cols[j]) for j in self._strings]
 
     def sample(self, k: int, instances) -> None:
         if k % self.decimation and k != self.n_steps:
             return
-        flat, strings = self._flat, self._strings
+        flat = self._flat
         base = self._in_chunk * self._width
         flat[base] = k
-        for j, (i, kind, slot) in enumerate(self._cols, 1):
+        for i, out, pairs in self._groups:
+            values = instances[i].out_values if out else instances[i].in_values
+            for pos, slot in pairs:
+                flat[base + pos] = values[slot]
+        for j, (i, kind, slot) in self._string_cols:
             inst = instances[i]
-            value = inst.out_values[slot] if kind == "out" else inst.in_values[slot]
-            if strings and j - 1 in strings:
-                strings[j - 1].append(value)
-            else:
-                flat[base + j] = value
+            self._strings[j].append(inst.out_values[slot] if kind == "out" else
+                                    inst.in_values[slot])
         self.n += 1
+        self.last_k = k                 # last: a row interrupted half-way does not count
         self._in_chunk += 1
         if self._in_chunk == self.CHUNK_ROWS:
             self._spill()
