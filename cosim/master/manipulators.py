@@ -8,6 +8,7 @@ application (e.g. :mod:`cosim.bus.scenario`) adds named events built on them.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -18,6 +19,13 @@ from .system import Event
 def step_index(time_s: float, t0: float, h: float) -> int:
     """Index k of the step that starts at ``time_s`` (nearest whole step)."""
     return int(round((time_s - t0) / h))
+
+
+@functools.lru_cache(maxsize=256)
+def _window(start_s: float, duration_s: float, t0: float, h: float) -> tuple[int, int]:
+    """[k0, k1): the steps of a window of ``duration_s`` from ``start_s`` (at least one)."""
+    k0 = step_index(start_s, t0, h)
+    return k0, k0 + max(1, int(round(duration_s / h)))
 
 
 @dataclass(frozen=True)
@@ -31,8 +39,7 @@ class Pulse:
     base: float = 0.0
 
     def value_at(self, k: int, t0: float, h: float):
-        k0 = step_index(self.start_s, t0, h)
-        k1 = k0 + max(1, int(round(self.duration_s / h)))
+        k0, k1 = _window(self.start_s, self.duration_s, t0, h)
         return self.value if k0 <= k < k1 else self.base
 
 

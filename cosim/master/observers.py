@@ -87,23 +87,35 @@ class TimeSeriesRecorder:
 
     def _plan(self) -> None:
         """Per instance and direction: (row position, slot) of the numbers; the strings."""
+        import operator
         groups: dict = {}
         for j, (i, kind, slot) in enumerate(self._cols):
             if j not in self._strings:
                 groups.setdefault((i, kind == "out"), []).append((j + 1, slot))
-        self._groups = [(i, out, tuple(pairs)) for (i, out), pairs in groups.items()]
+        # a group whose row positions are consecutive is stored as one slice
+        self._groups = []
+        for (i, out), pairs in groups.items():
+            pos = [p for p, _ in pairs]
+            if len(pairs) > 1 and pos == list(range(pos[0], pos[0] + len(pos))):
+                self._groups.append((i, out, (pos[0], pos[-1] + 1),
+                                     operator.itemgetter(*[s for _, s in pairs])))
+            else:
+                self._groups.append((i, out, tuple(pairs), None))
         self._string_cols = [(j, self._cols[j]) for j in self._strings]
 
     def sample(self, k: int, instances) -> None:
         if k % self.decimation and k != self.n_steps:
             return
-        flat = self._flat
+        flat, row = self._flat, self._chunk[self._in_chunk]
         base = self._in_chunk * self._width
         flat[base] = k
-        for i, out, pairs in self._groups:
+        for i, out, where, getter in self._groups:
             values = instances[i].out_values if out else instances[i].in_values
-            for pos, slot in pairs:
-                flat[base + pos] = values[slot]
+            if getter is not None:
+                row[where[0]:where[1]] = getter(values)
+            else:
+                for pos, slot in where:
+                    flat[base + pos] = values[slot]
         for j, (i, kind, slot) in self._string_cols:
             inst = instances[i]
             self._strings[j].append(inst.out_values[slot] if kind == "out" else
