@@ -127,3 +127,24 @@ speed_kmh = [40]
                   "missing.fmu: no such FMU file"):
         assert words in r.stderr, r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_a_linearize_sweep_equals_buscosim_linearize(fmu_dir, tmp_path):
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "critical-speed"
+[axes]
+joint = ["{fmu_dir / 'joint_B.fmu'}"]
+speed_kmh = [40]
+''')
+    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    row = pd.read_csv(tmp_path / "out" / "results.csv").iloc[0]
+    lin = cli("linearize", "--fmu", fmu_dir / "joint_B.fmu", "--freq", "0.05,2", "--amp-deg",
+              "0.1", "--json", tmp_path / "lin.json", "--quiet")
+    assert lin.returncode == 0, lin.stderr
+    ref = json.loads((tmp_path / "lin.json").read_text())
+    # the same experiments on the same FMU: the same numbers (rel 1e-12, CSV round trip)
+    assert row["c_nms_per_rad"] == pytest.approx(ref["c_nms_per_rad"], rel=1e-12)
+    assert row["k_nm_per_rad"] == pytest.approx(ref["k_nm_per_rad"], rel=1e-12)
+    cs = cli("critical-speed", "--c", repr(ref["c_nms_per_rad"]), "--k",
+             repr(ref["k_nm_per_rad"]), "--json")
+    assert row["v_crit_kmh"] == pytest.approx(json.loads(cs.stdout)["v_crit_kmh"], rel=1e-12)
