@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from ..bus.interface import VEHICLE_THETA
-from ..bus.run import RunOutcome, run_bus
+from ..bus.run import RunOutcome, execute_bus
 from ..bus.scenario import VERDICT_DELAY_S, verdict_start_s
 from ..bus.system import RunOptions
 from .verdict import Verdict, run_words, verdict
@@ -44,7 +44,7 @@ def judge(outcome: RunOutcome, opts: RunOptions) -> tuple[Verdict | None, str, s
 def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=None,
                      plot_title=None, units_row: bool = False) -> BusRun:
     """Co-simulate the default bus, judge θ(t), write CSV + sidecar (with the verdict) and plot."""
-    outcome = run_bus(opts, None, observers, units_row=units_row)
+    outcome = execute_bus(opts, csv_path, observers, units_row)
     v, word, sentence = judge(outcome, opts)
     outcome.table = dataclasses.replace(outcome.table, extra={"verdict": {
         "word": word, "sentence": sentence, "kind": v.kind if v else None,

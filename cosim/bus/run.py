@@ -6,13 +6,14 @@ through :func:`run_system` (a system file or the default bus system of
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._version import __version__
 from ..master.execution import Execution, RunResult
 from ..master.assign import variable_unit
-from ..master.output import TraceTable, spec_as_dict, write_results
+from ..master.output import CsvStream, TraceTable, spec_as_dict, write_results
 from ..master.ssp import import_ssp
 from ..master.system import System, SystemSpec, load_system
 from .plots import TracePlot
@@ -30,6 +31,7 @@ class RunOutcome:
     sidecar_path: Path | None = None
     notices: list = field(default_factory=list)
     table: TraceTable | None = None
+    stream: CsvStream | None = None
 
     @property
     def status(self) -> str:
@@ -42,9 +44,16 @@ class RunOutcome:
         return self.result.recorder.as_dict()
 
     def write(self, csv_path, plot_path=None, plot_title=None) -> Path:
-        """Write the CSV + sidecar (and the plot); return the sidecar's path."""
+        """Write the CSV + sidecar (and the plot); return the sidecar's path.
+
+        A CSV streamed during the run to the same path is completed, not written again.
+        """
+        stream = self.stream if self.stream is not None and \
+            Path(self.stream.path) == Path(csv_path) else None
+        self.stream = None
         self.sidecar_path = write_results(self.result, self.system, csv_path,
-                                          spec_as_dict(self.system.spec), versions(), self.table)
+                                          spec_as_dict(self.system.spec), versions(), self.table,
+                                          stream)
         if plot_path is not None:
             title = plot_title or f"{Path(csv_path).name}: status {self.status}"
             TracePlot({"run": self.data()}).save(plot_path, title)
@@ -87,28 +96,45 @@ def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot
     return outcome
 
 
-def bus_table(outcome: RunOutcome, opts: RunOptions, units_row: bool = False) -> TraceTable:
-    """The bus CSV's columns: the recorded ones plus the standard joint columns, with units."""
-    data = outcome.result.recorder.as_dict()
-    derived, sources = standard_columns(list(data), joint_ports(opts))
-    columns = data.with_derived(derived)
+def bus_table(system: System, opts: RunOptions, units_row: bool = False) -> tuple:
+    """The bus CSV's derived standard joint columns and every column's unit and source
+    (known before the run): (TraceTable without columns, {label: (recorded, scale)})."""
+    labels = ["time_s"] + system.recorded()
+    derived, sources = standard_columns(labels, joint_ports(opts))
     units = {"time_s": "s"}
-    for label in columns:
+    for label in labels + list(derived):
         inst, _, var = label.partition(".")
-        info = outcome.system.infos.get(inst)
+        info = system.infos.get(inst)
         if info is not None and var in info.variables:
             units[label] = variable_unit(info.variables[var])
             sources.setdefault(label, f"FMU variable {label}")
     units.update({f"{JOINT}.{k}": u for k, u in STANDARD_COLUMNS.items()})
-    return TraceTable(columns, units, sources, units_row)
+    return TraceTable(None, units, sources, units_row), derived
+
+
+def execute_bus(opts: RunOptions, csv_path=None, observers=(), units_row: bool = False):
+    """Run the default bus system of ``opts``; the CSV (if a path is given) is written while it
+    runs and completed by :meth:`RunOutcome.write`."""
+    spec, notices = default_system(opts)
+    system = System(spec)
+    table, derived = bus_table(system, opts, units_row)
+    stream = CsvStream(csv_path, table.units, units_row, derived) if csv_path else None
+    try:
+        outcome = execute(system, list(observers) + ([stream] if stream else []), notices)
+    except BaseException:
+        if stream is not None:
+            stream.discard()
+        raise
+    outcome.table = dataclasses.replace(
+        table, columns=outcome.result.recorder.as_dict().with_derived(derived))
+    outcome.stream = stream
+    return outcome
 
 
 def run_bus(opts: RunOptions, csv_path=None, observers=(), plot_path=None, plot_title=None,
             units_row: bool = False) -> RunOutcome:
     """Co-simulate the default bus system of ``opts``; the CSV carries the standard columns."""
-    spec, notices = default_system(opts)
-    outcome = execute(System(spec), observers, notices)
-    outcome.table = bus_table(outcome, opts, units_row)
+    outcome = execute_bus(opts, csv_path, observers, units_row)
     if csv_path is not None:
         outcome.write(csv_path, plot_path, plot_title)
     return outcome

@@ -156,6 +156,9 @@ class Execution:
         rec = TimeSeriesRecorder(self._cols, self.n, self.system.spec.experiment.decimation,
                                  self.t0, self.h)
         observers = [rec] + self.extra_observers
+        for ob in self.extra_observers:      # e.g. a CSV stream that formats what is spooled
+            if hasattr(ob, "attach_recorder"):
+                ob.attach_recorder(rec)
         driven = {m.target for m in self.manipulators}
         notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
         notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]

@@ -39,15 +39,19 @@ class Columns(Mapping):
         return Columns(self._rec, {**self._derived, **derived})
 
     def blocks(self):
-        """(labels, list of arrays) per chunk of rows, for writing without holding it all."""
-        rec, labels = self._rec, self._labels
-        for block, strings in rec.blocks():
-            cols = {"time_s": rec.t0 + block[:, 0] * rec.h}
-            for j, lab in enumerate(rec.labels):
-                cols[lab] = strings[j] if j in strings else block[:, j + 1]
-            for lab, (src, scale) in self._derived.items():
-                cols[lab] = cols[src] * scale
-            yield [cols[k] for k in labels]
+        """The columns (in order) per chunk of rows, for writing without holding it all."""
+        for block, strings in self._rec.blocks():
+            yield self.block_columns(block, strings)
+
+    def block_columns(self, block, strings) -> list:
+        """The columns, in order, of one chunk of rows (k, values...) of the recorder."""
+        rec = self._rec
+        cols = {"time_s": rec.t0 + block[:, 0] * rec.h}
+        for j, lab in enumerate(rec.labels):
+            cols[lab] = strings[j] if j in strings else block[:, j + 1]
+        for lab, (src, scale) in self._derived.items():
+            cols[lab] = cols[src] * scale
+        return [cols[k] for k in self._labels]
 
 
 class TimeSeriesRecorder:
@@ -83,6 +87,7 @@ class TimeSeriesRecorder:
         self._spilled = 0                            # rows in the file
         self.n = 0
         self.last_k = 0
+        self.sinks: list = []                        # callables(rows, strings) per chunk
         self._plan()
 
     def _plan(self) -> None:
@@ -128,6 +133,10 @@ class TimeSeriesRecorder:
 
     def _spill(self) -> None:
         if self._in_chunk:
+            strings = {j: v[self._spilled:self._spilled + self._in_chunk]
+                       for j, v in self._strings.items()}
+            for sink in self.sinks:          # e.g. the CSV being written during the run
+                sink(self._chunk[: self._in_chunk], strings)
             self._file.seek(0, 2)
             self._file.write(np.ascontiguousarray(self._chunk[: self._in_chunk].T).tobytes())
             self._spilled += self._in_chunk
@@ -178,6 +187,10 @@ class TimeSeriesRecorder:
     def as_dict(self) -> Columns:
         """The columns (``time_s`` first), each read when it is asked for."""
         return Columns(self)
+
+    def flush(self) -> None:
+        """Spool (and pass to the sinks) the rows still in the buffer."""
+        self._spill()
 
     def close(self) -> None:
         """Delete the spool file."""

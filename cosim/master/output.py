@@ -102,13 +102,18 @@ def write_csv(fh, result, table: TraceTable | None = None, chunk_rows: int = 200
         chunks = ([np.asarray(data[k][s:s + chunk_rows]) for k in labels]
                   for s in range(0, n, chunk_rows))
     for cols in chunks:
-        numeric = all(np.asarray(c).dtype.kind not in "OUS" for c in cols)
-        if numeric:
-            np.savetxt(fh, np.column_stack(cols), fmt="%.12g", delimiter=",")
-            continue
-        for row in zip(*cols):                     # String columns: quoted CSV fields
-            fh.write(",".join('"' + v.replace('"', '""') + '"' if isinstance(v, str)
-                              else f"{v:.12g}" for v in row) + "\n")
+        _write_block(fh, cols)
+
+
+def _write_block(fh, cols) -> None:
+    """Rows of the columns ``cols`` (same length), %.12g; String fields quoted."""
+    import numpy as np
+    if all(np.asarray(c).dtype.kind not in "OUS" for c in cols):
+        np.savetxt(fh, np.column_stack(cols), fmt="%.12g", delimiter=",")
+        return
+    for row in zip(*cols):
+        fh.write(",".join('"' + v.replace('"', '""') + '"' if isinstance(v, str)
+                          else f"{v:.12g}" for v in row) + "\n")
 
 
 def csv_text(result, table: TraceTable | None = None) -> str:
@@ -145,8 +150,54 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
     }
 
 
+class CsvStream:
+    """An observer that writes the CSV while the run records: every chunk of rows the recorder
+    spools is formatted at once, so at the end (or after Ctrl-C) only the last one is left.
+
+    ``derived``: label -> (recorded label, scale), as :meth:`Columns.with_derived`.
+    """
+
+    def __init__(self, path, units: dict | None = None, units_row: bool = False,
+                 derived: dict | None = None):
+        self.path = Path(path)
+        folder = self.path.parent if str(self.path.parent) else Path(".")
+        fd, self.tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".csv", dir=folder)
+        self._fh = os.fdopen(fd, "w", encoding="utf-8", newline="\n")
+        self._out = _Hashing(self._fh)
+        self._units, self._units_row, self._derived = units or {}, units_row, derived or {}
+        self._columns = None
+
+    def attach_recorder(self, rec) -> None:
+        from .observers import Columns
+        self._columns = Columns(rec, self._derived)
+        labels = list(self._columns)
+        self._out.write(",".join(labels) + "\n")
+        if self._units_row:
+            self._out.write(",".join(self._units.get(k, "") for k in labels) + "\n")
+        rec.sinks.append(self._block)
+        self._rec = rec
+
+    def sample(self, k, instances) -> None:
+        pass
+
+    def _block(self, rows, strings) -> None:
+        _write_block(self._out, self._columns.block_columns(rows, strings))
+
+    def finish(self) -> str:
+        """Write the last rows, close; return the CSV's sha256 (the file is ``self.tmp``)."""
+        self._rec.flush()
+        self._fh.close()
+        return self._out.hexdigest()
+
+    def discard(self) -> None:
+        with contextlib.suppress(OSError):
+            self._fh.close()
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(self.tmp)
+
+
 def write_results(result, system, csv_path, config: dict, versions: dict | None = None,
-                  table: TraceTable | None = None) -> Path:
+                  table: TraceTable | None = None, stream: CsvStream | None = None) -> Path:
     """Write the CSV and its sidecar ``<stem>.json`` atomically; return the sidecar path."""
     csv_path = Path(csv_path)
     side = csv_path.with_suffix(".json")
@@ -157,10 +208,21 @@ def write_results(result, system, csv_path, config: dict, versions: dict | None 
         meta["columns"] = {k: {"unit": table.units.get(k, ""), "source": table.sources.get(k, "")}
                            for k in labels}
         meta.update(table.extra)
+    if stream is not None:                     # the CSV was written during the run
+        try:
+            meta["csv_sha256"] = stream.finish()
+            with atomic_path(side, defer=True) as tmp_side:
+                with open(tmp_side, "w", encoding="utf-8", newline="\n") as fh:
+                    fh.write(json.dumps(meta, indent=2, default=str) + "\n")
+                _replace_pair(stream.tmp, csv_path, tmp_side, side)
+        finally:
+            stream.discard()
+        return side
     with atomic_path(csv_path, defer=True) as tmp_csv, atomic_path(side, defer=True) as tmp_side:
         with open(tmp_csv, "w", encoding="utf-8", newline="\n") as fh:
-            write_csv(_Hashing(fh), result, table)
-            meta["csv_sha256"] = fh.sha256
+            hashing = _Hashing(fh)
+            write_csv(hashing, result, table)
+            meta["csv_sha256"] = hashing.hexdigest()
         with open(tmp_side, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(json.dumps(meta, indent=2, default=str) + "\n")
         _replace_pair(tmp_csv, csv_path, tmp_side, side)
@@ -173,12 +235,13 @@ class _Hashing:
     def __init__(self, fh):
         import hashlib
         self._fh, self._h = fh, hashlib.sha256()
-        fh.sha256 = None
 
     def write(self, text: str) -> int:
         self._h.update(text.encode("utf-8"))
-        self._fh.sha256 = self._h.hexdigest()
         return self._fh.write(text)
+
+    def hexdigest(self) -> str:
+        return self._h.hexdigest()
 
 
 def _replace_pair(tmp_csv, csv_path, tmp_side, side) -> None:

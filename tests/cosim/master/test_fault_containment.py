@@ -57,12 +57,12 @@ def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tm
                              str(fmu_dir / "vehicle.fmu"), "--joint", str(fmu_dir / "joint_A.fmu"),
                              "--stop-time", "600", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    time.sleep(2.0)
+    time.sleep(4.0)
     t0 = time.monotonic()
     proc.send_signal(sig)
     proc.wait(timeout=30)
-    # exit within 2 s plus the writing of what was computed (measured ≈ 0.3 s per 10 s run)
-    assert time.monotonic() - t0 < 5
+    # the CSV is written while the run records: only the last chunk is left (measured 0.1 s)
+    assert time.monotonic() - t0 < 2
     assert proc.returncode == 130
     side = json.loads(out.with_suffix(".json").read_text())
     assert side["status"] == "interrupted" and 0 < side["failed_at_s"] < 600
