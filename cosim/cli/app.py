@@ -14,7 +14,7 @@ from ..master import pythonfmu
 from ..master.errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
     UnsupportedFmuError
 from . import analysis_cmds, bus_cmds, study_cmds
-from ..master import fmu
+from ..master import execution, fmu
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, PROGRESS, info, \
     print_fmu_log
 
@@ -37,6 +37,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _interrupt(signum, frame):
+    """Ctrl-C / SIGTERM: a running co-simulation stops after its current step; anything else
+    is interrupted at once."""
+    if execution.INTERRUPT["running"]:
+        execution.INTERRUPT["requested"] = True
+        return
     raise KeyboardInterrupt
 
 
@@ -45,11 +50,15 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     PROGRESS["on"] = not args.quiet
     signal.signal(signal.SIGTERM, _interrupt)      # SIGTERM ends a command like Ctrl-C
-    signal.signal(signal.SIGINT, signal.default_int_handler)   # also when started ignoring it
+    signal.signal(signal.SIGINT, _interrupt)       # also when started ignoring it
     if args.verbose:
         fmu.LOG_SINK[:] = [print_fmu_log]
     try:
-        return args.func(args)
+        rc = args.func(args)
+        if execution.INTERRUPT["requested"]:       # a run stopped early: the command too
+            info("interrupted")
+            return EXIT_INTERRUPTED
+        return rc
     except KeyboardInterrupt:
         info("interrupted")
         return EXIT_INTERRUPTED

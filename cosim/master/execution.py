@@ -18,6 +18,12 @@ from .observers import TimeSeriesRecorder
 from .system import System, n_steps, split_name
 
 
+#: a signal handler (cosim.cli) that arrives during a run sets "requested": the run then ends
+#: at the next step boundary, never inside an FMU call (a PythonFMU FMU would turn the
+#: KeyboardInterrupt raised inside its doStep into fmi2Fatal)
+INTERRUPT = {"requested": False, "running": 0}
+
+
 @dataclass
 class RunResult:
     """Outcome of a run: status 'ok', 'terminated' (an FMU asked to end), 'failed' or
@@ -172,11 +178,14 @@ class Execution:
                 ob.sample(0, instances)
             step, t0, h = self.algorithm.step, self.t0, self.h
             overrides = self._overrides if self.manipulators else (lambda k: None)
+            INTERRUPT["running"] += 1
             for k in range(self.n):
                 result.steps_done = k        # the steps completed before this one
                 step(k, t0 + k * h, h, overrides(k))
                 for ob in observers:
                     ob.sample(k + 1, instances)
+                if INTERRUPT["requested"]:   # a signal asked to stop: here, between steps
+                    raise KeyboardInterrupt
             result.steps_done = self.n
         except TerminationRequested as exc:
             result.status, result.reason = "terminated", str(exc)
@@ -190,6 +199,7 @@ class Execution:
             result.status, result.reason = "interrupted", "interrupted by the user"
             result.failed_at_s = self.t0 + result.steps_done * self.h
         finally:
+            INTERRUPT["running"] = max(0, INTERRUPT["running"] - 1)
             for inst in instances:
                 inst.slave.close()
         return result

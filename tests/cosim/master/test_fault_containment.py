@@ -152,3 +152,22 @@ def test_a_killed_master_leaves_no_worker(fmu_dir, kv_fmu, tmp_path):
     proc.wait()
     time.sleep(0.5)
     assert _workers_left() == 0
+
+
+@pytest.mark.slow
+def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
+    """A signal during a run is honoured between steps, never inside an FMU call (a PythonFMU
+    FMU would turn a KeyboardInterrupt in its doStep into fmi2Fatal)."""
+    from cosim.bus.build import build_all
+    build_all(tmp_path / "py", backend="pythonfmu")
+    out = tmp_path / "p.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--vehicle",
+                             str(tmp_path / "py" / "vehicle.fmu"), "--joint",
+                             str(tmp_path / "py" / "joint_A.fmu"), "--stop-time", "600",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(6.0)
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=30)
+    assert time.monotonic() - t0 < 2 and proc.returncode == 130
+    assert json.loads(out.with_suffix(".json").read_text())["status"] == "interrupted"
