@@ -9,6 +9,7 @@ from __future__ import annotations
 import stat
 import tempfile
 import zipfile
+import zlib
 from pathlib import Path, PurePosixPath
 
 from . import pythonfmu
@@ -102,8 +103,12 @@ def extracted(info) -> str:
         _remove_stale_extractions()
     if info.sha256 not in _UNZIPPED:
         tmp = tempfile.TemporaryDirectory(prefix=f"buscosim_fmu_{os.getpid()}_")
-        with zipfile.ZipFile(info.path) as zf:
-            zf.extractall(tmp.name)
+        try:
+            with zipfile.ZipFile(info.path) as zf:
+                zf.extractall(tmp.name)
+        except (zipfile.BadZipFile, OSError, zlib.error) as exc:   # e.g. a bad CRC
+            tmp.cleanup()
+            raise FmuFileError(f"{info.path}: cannot extract the archive ({exc})") from None
         _UNZIPPED[info.sha256] = tmp
         pythonfmu.on_hard_exit(tmp.cleanup)     # normal exits clean up by the finalizer
     return _UNZIPPED[info.sha256].name

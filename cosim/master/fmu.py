@@ -179,8 +179,12 @@ class Slave:
         _INSTANTIATED.add(key)
         pythonfmu.before_instantiate(info)
         unzip_dir = unzip_dir or extracted(info)
-        self._fmu = FMU2Slave(guid=info.guid, unzipDirectory=unzip_dir,
-                              modelIdentifier=info.model_identifier, instanceName=instance_name)
+        try:
+            self._fmu = FMU2Slave(guid=info.guid, unzipDirectory=unzip_dir,
+                                  modelIdentifier=info.model_identifier, instanceName=instance_name)
+        except Exception as exc:                # not a loadable library for this platform
+            raise FmuFileError(f"{info.path}: cannot load binaries/linux64/"
+                               f"{info.model_identifier}.so ({exc})") from None
 
         def logger(env, name, status, category, message):
             text = message.decode("utf-8", "replace") if message else ""
@@ -195,7 +199,10 @@ class Slave:
         self._callbacks = cb
         # logging on: PythonFMU binaries drop even error messages without it, and an
         # error's reason is what the user needs
-        self._call("instantiate", callbacks=cb, loggingOn=True)
+        try:
+            self._call("instantiate", callbacks=cb, loggingOn=True)
+        except ModelError as exc:               # the FMU refuses: GUID, resources, licence…
+            raise FmuFileError(f"{exc} -- the FMU refused to instantiate") from None
         self._instantiated = True
         # fmi2Get/SetReal and fmi2DoStep as our own function objects: get/set without
         # argtypes, called with ready ctypes arguments (half the cost of fmpy's argtypes

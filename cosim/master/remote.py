@@ -18,7 +18,7 @@ import subprocess
 import sys
 import time
 
-from .errors import ConfigError, ModelError
+from .errors import ConfigError, FmuFileError, ModelError
 
 _HEADER = struct.Struct("<I")
 
@@ -108,6 +108,9 @@ class RemoteSlave:
             return value
         if kind == "config":
             raise ConfigError(value)
+        if kind == "fmu":
+            self._kill()
+            raise FmuFileError(value)
         raise ModelError(value)
 
     def _at(self, what: str = "") -> str:

@@ -10,7 +10,7 @@ import signal
 import sys
 
 from . import pythonfmu
-from .errors import ConfigError
+from .errors import ConfigError, FmuFileError, UnsupportedFmuError
 from .fmu import Slave
 from .remote import receive, send
 
@@ -72,6 +72,8 @@ def main() -> None:
             else:
                 value = _handle(slave, op, args, pending)
             reply = ("ok", value)
+        except (FmuFileError, UnsupportedFmuError) as exc:
+            reply = ("fmu", str(exc))
         except ConfigError as exc:
             reply = ("config", str(exc))
         except Exception as exc:                # reported to the master, which decides

@@ -290,10 +290,10 @@ def test_native_fmus_validate_and_declare_units_and_sources(fmu_dir):
 def test_a_wrong_guid_is_refused_at_instantiation(fmu_dir):
     """FMI 2.0.2 §2.1.5: the GUID of the model description must match the binary's."""
     import dataclasses
-    from cosim.master.errors import ModelError
+    from cosim.master.errors import FmuFileError
     info = load_model_info(fmu_dir / "joint_A.fmu")
     bad = dataclasses.replace(info, guid="{00000000-0000-0000-0000-000000000000}")
-    with pytest.raises(ModelError, match="instantiate"):
+    with pytest.raises(FmuFileError, match="GUID does not match"):
         Slave(bad, "joint").close()
 
 

@@ -171,3 +171,37 @@ def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
     proc.wait(timeout=30)
     assert time.monotonic() - t0 < 2 and proc.returncode == 130
     assert json.loads(out.with_suffix(".json").read_text())["status"] == "interrupted"
+
+
+def _rewrite(src, dst, change):
+    import zipfile
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            zout.writestr(info.filename, change(info.filename, zin.read(info.filename)))
+    return dst
+
+
+def test_broken_fmus_are_fmu_errors_exit_2(fmu_dir, kv_fmu, tmp_path):
+    """A bad CRC, a binary that does not load (in and out of process), a GUID mismatch and a
+    start value of the wrong type: exit 2 naming the file, no traceback."""
+    import re
+    import zipfile
+    so = "binaries/linux64/joint_B.so"
+    data = bytearray((fmu_dir / "joint_B.fmu").read_bytes())
+    info = zipfile.ZipFile(fmu_dir / "joint_B.fmu").getinfo(so)
+    data[info.header_offset + 30 + len(info.filename) + len(info.extra) + 100] ^= 0xFF
+    (tmp_path / "crc.fmu").write_bytes(bytes(data))
+    nonelf = _rewrite(kv_fmu, tmp_path / "nonelf.fmu",
+                      lambda n, d: b"not a library" if n.endswith(".so") else d)
+    guid = _rewrite(fmu_dir / "joint_B.fmu", tmp_path / "guid.fmu", lambda n, d: re.sub(
+        rb'guid="\{[^}]*\}"', b'guid="{00000000-0000-0000-0000-000000000000}"', d)
+        if n == "modelDescription.xml" else d)
+    cases = [((tmp_path / "crc.fmu",), "cannot extract the archive"),
+             ((nonelf, *KV, "--isolate", "never"), "cannot load binaries/linux64/kv_joint.so"),
+             ((nonelf, *KV, "--isolate", "always"), "cannot load binaries/linux64/kv_joint.so"),
+             ((guid,), "GUID does not match"),
+             ((fmu_dir / "joint_A.fmu", "--param", "vehicle.held_speed=abc"), "held_speed")]
+    for (joint, *extra), words in cases:
+        r = _run(fmu_dir, joint, tmp_path / "x.csv", "--stop-time", "1", *extra)
+        assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert _workers_left() == 0
