@@ -178,6 +178,8 @@ class Execution:
                 ob.sample(0, instances)
             step, t0, h = self.algorithm.step, self.t0, self.h
             overrides = self._overrides if self.manipulators else (lambda k: None)
+            self._man_last = [None] * len(self.manipulators)
+            self._linked = {(ln.dst, ln.dst_slot) for ln in self._links}
             INTERRUPT["running"] += 1
             for k in range(self.n):
                 result.steps_done = k        # the steps completed before this one
@@ -204,12 +206,17 @@ class Execution:
                 inst.slave.close()
         return result
 
-    def _overrides(self, k: int) -> dict:
-        out: dict = {}
-        if not self.manipulators:
-            return out
-        for m, (inst, slot) in zip(self.manipulators, self._man_slots):
-            value = m.value_at(k, self.t0, self.h)
-            if value is not None:
-                out.setdefault(inst, {})[slot] = value
+    def _overrides(self, k: int) -> dict | None:
+        """The values the manipulators impose on [t_k, t_k+1], or None. An input that no
+        connection writes keeps its value between steps: only a change is passed on."""
+        out = None
+        last, linked, t0, h = self._man_last, self._linked, self.t0, self.h
+        for j, (m, target) in enumerate(zip(self.manipulators, self._man_slots)):
+            value = m.value_at(k, t0, h)
+            if value is None or (value == last[j] and target not in linked):
+                continue
+            last[j] = value
+            if out is None:
+                out = {}
+            out.setdefault(target[0], {})[target[1]] = value
         return out

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import time
+from array import array as _array
 from collections.abc import Mapping
 
 import numpy as np
@@ -111,13 +112,13 @@ class TimeSeriesRecorder:
     def sample(self, k: int, instances) -> None:
         if k % self.decimation and k != self.n_steps:
             return
-        flat, row = self._flat, self._chunk[self._in_chunk]
+        flat = self._flat
         base = self._in_chunk * self._width
         flat[base] = k
         for i, out, where, getter in self._groups:
             values = instances[i].out_values if out else instances[i].in_values
             if getter is not None:
-                row[where[0]:where[1]] = getter(values)
+                flat[base + where[0]:base + where[1]] = _array("d", getter(values))
             else:
                 for pos, slot in where:
                     flat[base + pos] = values[slot]
