@@ -21,7 +21,8 @@ def info(text: str) -> None:
 class Progress:
     """A tqdm bar on stderr for ``total`` items; silent with --quiet or off a terminal.
 
-    Calling it with ``(done, total)`` moves the bar to ``done``; :meth:`fraction` takes
+    Calling it with ``(done, total[, failed])`` moves the bar to ``done`` (with the count of
+    failures); :meth:`fraction` takes
     ``(fraction, elapsed_s)`` (the master's ProgressObserver).
     """
 
@@ -30,7 +31,11 @@ class Progress:
         self.bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False,
                         disable=not (PROGRESS["on"] and sys.stderr.isatty()), dynamic_ncols=True)
 
-    def __call__(self, done, total=None) -> None:
+    def __call__(self, done, total=None, failed=None) -> None:
+        if total is not None and total != self.bar.total:   # e.g. a resumed sweep: what is left
+            self.bar.total = total
+        if failed:
+            self.bar.set_postfix(failed=failed, refresh=False)
         self.bar.update(done - self.bar.n)
         if total is not None and done >= total:
             self.close()

@@ -42,8 +42,14 @@ def cmd_compare(args) -> int:
                          tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
                          args.jobs)
-    info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} processes")
-    rows = run_compare(study, args.out, progress=Progress("compare", study.n_cases, "case"))
+    info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} local Dask workers")
+    counts: dict = {}
+    bar = Progress("compare", study.n_cases, "case")
+    rows = run_compare(study, args.out, progress=bar, fresh=args.fresh, counts=counts)
+    bar.close()
+    if counts.get("skipped"):
+        info(f"{counts['skipped']} of {counts['points']} cases done before (kept in "
+             f"{Path(args.out) / 'points'}; --fresh recomputes them)")
     ended = [r for r in rows if r.get("status") in ("failed", "terminated") and outcome(r) == "unstable"]
     errors = [r for r in rows if outcome(r) == "failed" or r.get("kind") == "error"]
     print(f"summary {Path(args.out) / 'summary.csv'}, report {Path(args.out) / 'report.md'}"
@@ -105,7 +111,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--speeds-kmh", default="30,40,50,60,80", help="speeds [km/h], comma-separated")
     p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")
     p.add_argument("--stop-time", default="30", help="co-simulated time per case [s]")
-    p.add_argument("--jobs", type=int, default=None, help="parallel processes (default: cores)")
+    p.add_argument("--jobs", type=int, default=None, help="local Dask worker processes "
+                   "(default: the cores)")
+    p.add_argument("--fresh", action="store_true", help="recompute every case (default: a "
+                   "rerun into the same --out computes only the cases not done before)")
     p.add_argument("--out", default="out/compare", help="output folder")
     p.set_defaults(func=cmd_compare)
 

@@ -3,159 +3,116 @@
 Per design × load: the equivalent (c, k) at the critical-mode frequency and the
 critical speed of the map with them. Per design × load × speed: a gust
 co-simulation with peak |θ|, verdict (growth rate or settling time), peak joint
-torque and dissipated energy. Every case runs in its own process, ``jobs`` at a
-time; a failing case is reported in the table and does not stop the others.
+torque and dissipated energy. The cases are tasks of the sweep engine
+(:mod:`.compare_tasks`, :mod:`.engine`): ``jobs`` local Dask workers, each finished
+case kept in ``points/`` (a rerun resumes); a failing case is reported in the table and
+does not stop the others.
 """
 from __future__ import annotations
 
 import csv
 import io
-import math
 from pathlib import Path
 
-import numpy as np
-
 from ..analysis.cases import build_case
-from ..analysis.identify import identify
-from ..analysis.linearize import back_to_trim, critical_mode_frequency, settle
+from ..analysis.linearize import critical_mode_frequency
 from ..analysis.stability import critical_speed, critical_speed_scheduled
-from ..analysis.verdict import verdict
-from ..bus.interface import JOINT, VEHICLE_THETA
-from ..bus.run import run_bus
-from ..bus.system import RunOptions
-from ..master.isolation import needs_fresh_process, run_cases
+from ..master.fmu import load_model_info
+from ..master.isolation import needs_fresh_process
 from ..master.output import atomic_write_text, ensure_dir
-from ..bus.scenario import verdict_start_s
-from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, CompareStudy, \
-    file_label
-from .compare_cases import outcome
+from .compare_cases import ID_SPEED_KMH, CompareStudy, file_label, outcome
 from .compare_report import growth_plot, overlays, report
+from .compare_tasks import joint_payload
+from .engine import Engine, Task, read_record, run_tasks, task_key
 from .report_html import html_report
 
-def _identify_at(drv, speed_kmh: float, experiments: list) -> list:
-    """Trim once at ``speed_kmh``; identify (c, k, f) for each (f [Hz], amplitude [deg])."""
-    u = speed_kmh / 3.6
-    settle(drv, u)
-    drv.save_trim()
-    out = []
-    for f, amp_deg in experiments:
-        r = identify(drv, f, math.radians(amp_deg), speed_mps=u)
-        out.append((r.c_nms_per_rad, r.k_nm_per_rad, f))
-        back_to_trim(drv, u)
-    return out
+
+def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
+    """The identification tasks (one per joint) and gust tasks (joint × load × speed)."""
+    f_crit = {load: critical_mode_frequency(build_case(load, 0, 0), ID_SPEED_KMH)
+              for load in study.loads}
+    per_speed = [[load, float(v), critical_mode_frequency(build_case(load, 0, 0), float(v))]
+                 for load in study.loads for v in study.speeds_kmh]
+    shas = {p: load_model_info(p).sha256 for p in {j.fmu for j in study.joints}
+            | {study.vehicle_fmu}}
+    ids, gusts = [], []
+    for j in study.joints:
+        joint = joint_payload(j)
+        ident = {"joint": shas[j.fmu], "joint_map": j.joint_map, "params": list(j.params)}
+        payload = {"analysis": "compare-identify", "joint": joint,
+                   "loads_f": [[load, f_crit[load]] for load in study.loads],
+                   "per_speed": per_speed}
+        ids.append(Task(task_key(dict(ident, analysis=payload["analysis"],
+                                      loads_f=payload["loads_f"], per_speed=per_speed)), payload))
+        for load in study.loads:
+            for v in study.speeds_kmh:
+                trace = traces / f"{file_label(j.name)}_{load}_{float(v):g}.csv"
+                payload = {"analysis": "compare-gust", "joint": joint, "load": load,
+                           "speed_kmh": float(v), "vehicle_fmu": study.vehicle_fmu,
+                           "stop_s": study.stop_s, "trace": str(trace)}
+                key = task_key(dict(ident, analysis=payload["analysis"], load=load,
+                                    speed_kmh=float(v), vehicle=shas[study.vehicle_fmu],
+                                    stop_s=study.stop_s, trace=trace.name))
+                gusts.append(Task(key, payload))
+    return ids, gusts
 
 
-def _identify(args) -> dict:
-    """(joint, [(load, f_hz)], {(load, v): f_hz}) -> identified (c, k, f).
+def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False,
+                counts: dict | None = None) -> list[dict]:
+    """Run every case of ``study`` not done before; write summary.csv, plots and the report.
 
-    ``{"id": {load: (c, k, f)}, "scheduled": None | {(load, v): (c, k, f)}}``: at
-    ID_SPEED_KMH; if the joint's c or k changes by more than SCHEDULE_RTOL between
-    ID_SPEED_KMH and the highest speed (a speed-scheduled valve), at every speed.
+    The cases are tasks of the sweep engine (:mod:`.engine`) on ``study.jobs`` local
+    workers; each finished case is a file in ``out_dir/points``, so running the same
+    comparison again computes only what is missing (``fresh``: everything).
+    ``progress(done, total, failed)`` is called after each computed case; ``counts`` (a dict), if
+    given, receives the engine's counts (points, skipped, computed, failed).
     """
-    joint, loads_f, per_speed = args
-    with joint.spec.driver() as drv:
-        f0 = loads_f[0][1]        # the amplitude sweep runs at the first load's frequency
-        rows = _identify_at(drv, ID_SPEED_KMH, [(f, 0.1) for _, f in loads_f]
-                            + [(f0, a) for a in SWEEP_AMPS_DEG])
-        rows, sweep = rows[:len(loads_f)], rows[len(loads_f):]
-        out = {"id": {load: r for (load, _), r in zip(loads_f, rows)}, "scheduled": None,
-               "amplitude": [(0.1,) + rows[0][:2]]
-               + [(a, c, k) for a, (c, k, _) in zip(SWEEP_AMPS_DEG, sweep)]}
-        if "speed_mps" not in drv.ports or not per_speed:
-            return out
-        v_top = max(v for _, v in per_speed)
-        c0, k0, _ = rows[0]
-        (c1, k1, _), = _identify_at(drv, v_top, [(f0, 0.1)])
-        scale = max(abs(c0) * 2 * math.pi * f0, abs(k0), 1e-9)   # |K(jω)|
-        if max(abs(c1 - c0) * 2 * math.pi * f0, abs(k1 - k0)) <= SCHEDULE_RTOL * scale:
-            return out
-        sched = {}
-        for v in sorted({v for _, v in per_speed}):
-            keys = [key for key in per_speed if key[1] == v]
-            for key, r in zip(keys, _identify_at(drv, v, [(per_speed[key], 0.1) for key in keys])):
-                sched[key] = r
-        out["scheduled"] = sched
-    return out
-
-
-def _gust(args) -> dict:
-    """Gust co-simulation of one joint × load × speed; returns metrics and writes the trace."""
-    joint, load, v_kmh, vehicle, stop_s, out_dir = args
-    opts = RunOptions(joint_fmu=joint.fmu, vehicle_fmu=vehicle, joint_map=joint.joint_map,
-                      load=load, speed_mps=v_kmh / 3.6, stop_s=stop_s, gust_at_s=GUST_AT_S,
-                      params=joint.spec.run_params())
-    path = Path(out_dir) / f"{file_label(joint.name)}_{load}_{v_kmh:g}.csv"
-    res = run_bus(opts, path).result
-    data = res.recorder.as_dict()
-    t, th = data["time_s"], data[VEHICLE_THETA]
-    torque = next(v for k, v in data.items() if k.startswith(f"{JOINT}."))
-    energy = [v for k, v in data.items() if k.endswith("energy_dissipated_j")]
-    after = t >= GUST_AT_S
-    peak = float(np.max(np.abs(th[after]))) if after.any() else 0.0
-    v = verdict(t, th, verdict_start_s(GUST_AT_S))
-    settle_s = None
-    if v.kind == "stable" and peak > 0:
-        above = np.nonzero(np.abs(th) > 0.05 * peak)[0]
-        if above.size and above[-1] < len(t) - 1:     # back within 5 % of the peak for good
-            settle_s = float(t[above[-1] + 1] - GUST_AT_S)
-    return {"status": res.status, "error": res.reason, "failed_at_s": res.failed_at_s,
-            "peak_theta_deg": math.degrees(peak),
-            "verdict": v.kind, "growth_rate_per_s": v.growth_rate_per_s,
-            "frequency_hz": v.frequency_hz, "settling_time_s": settle_s,
-            "peak_torque_nm": float(np.max(np.abs(torque))),
-            "energy_j": float(energy[0][-1]) if energy else None, "csv": str(path),
-            "time_s": t[:: 10].tolist(), "theta_deg": np.degrees(th[:: 10]).tolist()}
-
-
-def run_compare(study: CompareStudy, out_dir, progress=None) -> list[dict]:
-    """Run every case of ``study``; write summary.csv, overlays and report.md into ``out_dir``.
-
-    ``progress(done, total)`` is called after each finished case.
-    """
-    joints, loads, speeds_kmh = study.joints, study.loads, study.speeds_kmh
     out = ensure_dir(out_dir)
     traces = ensure_dir(out / "traces")
-    f_crit = {load: critical_mode_frequency(build_case(load, 0, 0), ID_SPEED_KMH) for load in loads}
-    f_speed = {(load, float(v)): critical_mode_frequency(build_case(load, 0, 0), float(v))
-               for load in loads for v in speeds_kmh}
-    id_cases = [(j, [(load, f_crit[load]) for load in loads], f_speed) for j in joints]
-    gust_cases = [(j, load, float(v), study.vehicle_fmu, study.stop_s, str(traces))
-                  for j in joints for load in loads for v in speeds_kmh]
-    fresh = needs_fresh_process([j.fmu for j in joints] + [study.vehicle_fmu])
-    results = run_cases(_dispatch, [("id", c) for c in id_cases]
-                        + [("gust", c) for c in gust_cases], study.jobs, progress, fresh=fresh)
-    ids, gusts = results[:len(id_cases)], iter(results[len(id_cases):])
+    id_tasks, gust_tasks = compare_tasks(study, traces.resolve())
+    isolate = needs_fresh_process([j.fmu for j in study.joints] + [study.vehicle_fmu])
+    engine = Engine(workers=study.jobs, isolate=isolate, fresh=fresh)
+    done = run_tasks(id_tasks + gust_tasks, out / "points", engine, progress)
+    if counts is not None:
+        counts.update(done)
+    ids = [_record(out, t) for t in id_tasks]
+    gusts = iter(_record(out, t) for t in gust_tasks)
     rows = []
-    for j, ident in zip(joints, ids):
-        for load in loads:
-            map_rows = _map_rows(ident, load, speeds_kmh)
-            for v in speeds_kmh:
-                g = next(gusts)                 # gust_cases are in joint, load, speed order
+    for j, ident in zip(study.joints, ids):
+        for load in study.loads:
+            map_rows = _map_rows(ident, load, study.speeds_kmh)
+            for v in study.speeds_kmh:
+                g = next(gusts)                 # gust tasks are in joint, load, speed order
                 row = dict(map_rows[float(v)], design=j.name, load=load, speed_kmh=float(v))
-                if isinstance(g, Exception):
-                    row.update(status="error", error=str(g))
+                if g.get("status") != "ok":
+                    row.update(status="error", error=g.get("error"))
                 else:
-                    row.update({k2: g[k2] for k2 in _GUST_KEYS})
+                    row.update({k2: g.get(k2) for k2 in _GUST_KEYS}, status=g["run_status"])
                     row["_trace"] = (g["time_s"], g["theta_deg"])
                 rows.append(row)
     _write_summary(rows, out / "summary.csv")
-    figures = overlays(rows, loads, speeds_kmh, out)
-    figures["_growth"] = growth_plot(rows, joints, loads, out)
-    report(rows, joints, loads, speeds_kmh, figures, out / "report.md", ids)
+    figures = overlays(rows, study.loads, study.speeds_kmh, out)
+    figures["_growth"] = growth_plot(rows, study.joints, study.loads, out)
+    report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md", ids)
     html_report(out / "report.md", out / "report.html")
     return rows
 
 
-_GUST_KEYS = ("status", "error", "failed_at_s", "peak_theta_deg", "verdict", "growth_rate_per_s",
+def _record(out: Path, task: Task) -> dict:
+    return read_record(out / "points", task.key) or {"status": "failed",
+                                                      "error": "no result (interrupted?)"}
+
+
+_GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "growth_rate_per_s",
               "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv")
 
 
 def _map_rows(ident, load: str, speeds_kmh) -> dict:
     """speed -> equivalent c, k and the map's critical speed for one joint and load."""
     speeds = [float(v) for v in speeds_kmh]
-    if isinstance(ident, Exception):
+    if ident.get("status") != "ok":
         return {v: dict(c_eq_nms_per_rad=None, k_eq_nm_per_rad=None, v_crit_kmh=None,
-                        kind="error", id_error=str(ident)) for v in speeds}
+                        kind="error", id_error=ident.get("error")) for v in speeds}
     c, k, f = ident["id"][load]
     sched = ident.get("scheduled")
     if not sched:
@@ -163,17 +120,12 @@ def _map_rows(ident, load: str, speeds_kmh) -> dict:
         row = dict(c_eq_nms_per_rad=c, k_eq_nm_per_rad=k, f_eq_hz=f, v_crit_kmh=cs.v_crit_kmh,
                    kind=cs.kind, scheduled=False)
         return {v: dict(row) for v in speeds}
-    per_v = {v: sched[(load, v)] for v in speeds}
+    per_v = {v: (c, k, f) for ld, v, c, k, f in sched if ld == load}
     cs = critical_speed_scheduled(build_case(load, 0, 0).params, speeds,
                                   [per_v[v][0] for v in speeds], [per_v[v][1] for v in speeds])
     return {v: dict(c_eq_nms_per_rad=per_v[v][0], k_eq_nm_per_rad=per_v[v][1],
                     f_eq_hz=per_v[v][2], v_crit_kmh=cs.v_crit_kmh, kind=cs.kind, scheduled=True)
             for v in speeds}
-
-
-def _dispatch(item):
-    kind, case = item
-    return _identify(case) if kind == "id" else _gust(case)
 
 
 COLUMNS = ("design", "load", "speed_kmh", "c_eq_nms_per_rad", "k_eq_nm_per_rad", "f_eq_hz",

@@ -185,7 +185,7 @@ def _amplitude_section(joints, idents, load: str) -> list[str]:
              "| design | " + " | ".join(f"θa = {a:g}°: c, k" for a in (0.1,) + SWEEP_AMPS_DEG)
              + " |", "|---|" + "---|" * (1 + len(SWEEP_AMPS_DEG))]
     for j, ident in zip(joints, idents):
-        if isinstance(ident, Exception) or not ident.get("amplitude"):
+        if ident.get("status", "ok") != "ok" or not ident.get("amplitude"):
             continue
         (_, c0, k0), *rest = ident["amplitude"]
         cells = [f"{c0:.3g}, {k0:.3g}"]

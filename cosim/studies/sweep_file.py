@@ -20,20 +20,18 @@ Every problem of a file is reported at once (ConfigError), before anything runs.
 """
 from __future__ import annotations
 
-import hashlib
 import itertools
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from vehicle_model.params import LOAD_CASES
 
-from .._version import __version__
 from ..bus.jointdrive import JointSpec
 from ..bus.system import DEFAULT_VEHICLE_FMU
 from ..master.errors import ConfigError
 from ..master.fmu import load_model_info
 from ..master.system import read_toml
+from .engine import task_key
 
 ANALYSES = {"gust": {"stop_s": 30.0, "gust_n": 1000.0, "gust_at_s": 5.0, "step_s": 1e-3},
             "linearize": {"amp_deg": 0.1},
@@ -153,8 +151,7 @@ def sha256_of(path) -> str:
 
 def point_key(spec: SweepSpec, point: dict, shas: dict) -> str:
     """The identity of a point's result: point, FMU contents, analysis and buscosim version."""
-    ident = {"analysis": spec.analysis, "options": spec.options, "joint_map": spec.joint_map,
-             "joint": shas[point["joint"]], "vehicle": shas.get(spec.vehicle_fmu),
-             "load": point["load"], "speed_kmh": point["speed_kmh"], "params": point["params"],
-             "version": __version__}
-    return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:24]
+    return task_key({"analysis": spec.analysis, "options": spec.options,
+                     "joint_map": spec.joint_map, "joint": shas[point["joint"]],
+                     "vehicle": shas.get(spec.vehicle_fmu), "load": point["load"],
+                     "speed_kmh": point["speed_kmh"], "params": point["params"]})

@@ -16,13 +16,20 @@ import time
 def evaluate(payload: dict) -> dict:
     """The analysis of one point; ``payload`` has the point, options and local FMU paths."""
     t0 = time.perf_counter()
-    analysis, opts, p = payload["analysis"], payload["options"], payload["point"]
+    paths = payload.get("fmu_paths") or {}
+    payload = dict(payload, joint_fmu=paths.get(payload.get("joint_sha"), payload.get("joint_fmu")),
+                   vehicle_fmu=paths.get(payload.get("vehicle_sha"), payload.get("vehicle_fmu")))
+    analysis = payload["analysis"]
     out = {"status": "ok", "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
         if analysis == "gust":
-            out.update(_gust(payload, opts, p))
+            out.update(_gust(payload, payload["options"], payload["point"]))
         elif analysis in ("linearize", "critical-speed"):
-            out.update(_linearize(payload, opts, p, analysis == "critical-speed"))
+            out.update(_linearize(payload, payload["options"], payload["point"],
+                                  analysis == "critical-speed"))
+        elif analysis.startswith("compare-"):
+            from .compare_tasks import TASKS
+            out.update(TASKS[analysis](payload))
     except Exception as exc:                       # recorded as the point's failure
         out.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     out["wall_s"] = time.perf_counter() - t0

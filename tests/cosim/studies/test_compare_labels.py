@@ -45,3 +45,13 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
     assert "temperature_c = 60 degC" in report
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 2 and "<table>" in html
+    # the same comparison again resumes: every case is a kept point, nothing recomputed
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "points").iterdir()}
+    summary = (out / "summary.csv").read_text()
+    again = cli("compare", tmp_path / "s1" / "joint.fmu", tmp_path / "s2" / "joint.fmu",
+                "--vehicle", fmu_dir / "vehicle.fmu", "--loads", "empty", "--speeds-kmh",
+                "30,60", "--stop-time", "20", "--param", "s2/joint.temperature_c=60 degC",
+                "--out", out)
+    assert again.returncode == 0 and "6 of 6 cases done before" in again.stderr, again.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in (out / "points").iterdir()} == before
+    assert (out / "summary.csv").read_text() == summary

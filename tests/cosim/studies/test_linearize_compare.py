@@ -117,17 +117,16 @@ def test_coupled_match_is_never_a_structural_zero():
 
 
 def test_speed_scheduled_joint_is_detected_and_identified_per_speed(fmu_dir):
-    from cosim.studies.compare import _identify
+    from cosim.studies.compare_tasks import identify_task
     from cosim.studies.compare_cases import Joint
-    from cosim.master.isolation import run_cases
-    per_speed = {("empty", 30.0): 0.18, ("empty", 80.0): 0.17}
-    cases = [(Joint(n, str(fmu_dir / f"{n}.fmu")), [("empty", 0.18)], per_speed)
-             for n in ("joint_C", "joint_A")]
-    c_res, a_res = run_cases(_identify, cases, jobs=2)
-    assert not isinstance(c_res, Exception) and not isinstance(a_res, Exception), (c_res, a_res)
+    from cosim.studies.compare_tasks import joint_payload
+    per_speed = [["empty", 30.0, 0.18], ["empty", 80.0, 0.17]]
+    c_res, a_res = (identify_task({"joint": joint_payload(Joint(n, str(fmu_dir / f"{n}.fmu"))),
+                                   "loads_f": [["empty", 0.18]], "per_speed": per_speed})
+                    for n in ("joint_C", "joint_A"))
     assert a_res["scheduled"] is None                    # A ignores the speed
-    sched = c_res["scheduled"]
-    assert set(sched) == set(per_speed)
+    sched = {(load, v): (c, k, f) for load, v, c, k, f in c_res["scheduled"]}
+    assert set(sched) == {("empty", 30.0), ("empty", 80.0)}
     # C schedules more damping at higher speed (design C.toml): c(80) > 1.2 c(30)
     assert sched[("empty", 80.0)][0] > 1.2 * sched[("empty", 30.0)][0]
 
@@ -137,7 +136,7 @@ def test_amplitude_section_handles_zero_small_signal_values():
     from cosim.studies.compare_report import _amplitude_section
     idents = [{"amplitude": [(0.1, 0.0, 0.0), (1.0, 0.0, 0.0), (5.0, 0.0, 0.0)]},
               {"amplitude": [(0.1, 1e4, 2e4), (1.0, 9e3, 2e4), (5.0, 5e3, 1e4)]},
-              ValueError("identification failed")]
+              {"status": "failed", "error": "identification failed"}]
     lines = _amplitude_section([Joint("lin", "x"), Joint("B", "y"), Joint("bad", "z")],
                                idents, "empty")
     rows = [ln for ln in lines if ln.startswith("| lin |") or ln.startswith("| B |")]

@@ -74,6 +74,57 @@ speed_kmh = [20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75]
     assert len(pd.read_csv(out / "results.csv")) == 12
 
 
+def _descendants(pid: int) -> set:
+    """Processes whose parent chain reaches ``pid`` (read from /proc)."""
+    parents = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    parents[int(d)] = int(f.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                pass
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {p for p, pp in parents.items() if pp in frontier} - found
+        found |= frontier
+    return found
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_finished_points_writes_results_and_leaves_no_process(fmu_dir, tmp_path):
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_s = 40.0
+[axes]
+joint = ["{fmu_dir / 'joint_B.fmu'}"]
+speed_kmh = [20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75]
+''')
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(sw), "--out",
+                             str(out), "--workers", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
+        time.sleep(0.05)
+    family = _descendants(proc.pid)
+    assert family                                   # the cluster's processes
+    os.killpg(proc.pid, signal.SIGINT)              # Ctrl-C on a terminal: the whole group
+    t0 = time.time()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert time.time() - t0 < 30
+    done = list((out / "points").glob("*.json"))
+    assert 3 <= len(done) < 12
+    res = pd.read_csv(out / "results.csv")          # rewritten after the interrupt
+    assert len(res) == len(done) and set(res["status"]) == {"ok"}
+    time.sleep(1.0)
+    alive = [p for p in family if os.path.exists(f"/proc/{p}")
+             and open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
+    assert not alive, f"processes left after Ctrl-C: {alive}"
+    r = cli("sweep", sw, "--out", out, "--workers", "2")
+    assert r.returncode == 0 and f"{len(done)} already done" in r.stdout, r.stderr
+
+
 def test_a_crashing_fmu_fails_its_point_and_the_others_complete(fmu_dir, kv_fmu, tmp_path):
     sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
 stop_s = 12.0

@@ -1,0 +1,121 @@
+"""The tasks of a joint comparison, run by the sweep engine (:mod:`.engine`).
+
+Two kinds, each a JSON payload in and a JSON result out (a task's result is one point
+file, so a rerun of ``buscosim compare`` skips every finished case):
+
+- ``compare-identify``: per joint, the equivalent (c, k, f) at the critical-mode frequency
+  of each load, an amplitude sweep and, for a speed-scheduled valve, (c, k) per speed;
+- ``compare-gust``: per joint × load × speed, a gust co-simulation with its metrics and
+  its trace CSV.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.identify import identify
+from ..analysis.linearize import back_to_trim, settle
+from ..analysis.verdict import verdict
+from ..bus.interface import JOINT, VEHICLE_THETA
+from ..bus.jointdrive import JointSpec
+from ..bus.run import run_bus
+from ..bus.scenario import verdict_start_s
+from ..bus.system import RunOptions
+from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG
+
+
+def joint_payload(joint) -> dict:
+    """A :class:`.compare_cases.Joint` as JSON."""
+    return {"name": joint.name, "fmu": joint.fmu, "joint_map": joint.joint_map,
+            "params": list(joint.params)}
+
+
+def _spec(j: dict) -> JointSpec:
+    return JointSpec(j["fmu"], j["joint_map"], tuple(j["params"]), f"--param {j['name']}")
+
+
+def _identify_at(drv, speed_kmh: float, experiments: list) -> list:
+    """Trim once at ``speed_kmh``; identify (c, k, f) for each (f [Hz], amplitude [deg])."""
+    u = speed_kmh / 3.6
+    settle(drv, u)
+    drv.save_trim()
+    out = []
+    for f, amp_deg in experiments:
+        r = identify(drv, f, math.radians(amp_deg), speed_mps=u)
+        out.append([r.c_nms_per_rad, r.k_nm_per_rad, f])
+        back_to_trim(drv, u)
+    return out
+
+
+def identify_task(payload: dict) -> dict:
+    """Equivalent (c, k, f) of one joint; see :func:`identify_joint`."""
+    return identify_joint(_spec(payload["joint"]), payload["loads_f"], payload["per_speed"])
+
+
+def identify_joint(spec: JointSpec, loads_f: list, per_speed: list) -> dict:
+    """``{"id": {load: [c, k, f]}, "amplitude": [[amp_deg, c, k]], "scheduled": …}``.
+
+    ``loads_f``: ``[[load, f_hz]]``, identified at ID_SPEED_KMH; ``per_speed``:
+    ``[[load, v_kmh, f_hz]]``. If the joint's c or k changes by more than SCHEDULE_RTOL
+    between ID_SPEED_KMH and the highest speed (a speed-scheduled valve), ``scheduled`` is
+    ``[[load, v_kmh, c, k, f]]`` at every speed, else None.
+    """
+    with spec.driver() as drv:
+        f0 = loads_f[0][1]        # the amplitude sweep runs at the first load's frequency
+        rows = _identify_at(drv, ID_SPEED_KMH, [(f, 0.1) for _, f in loads_f]
+                            + [(f0, a) for a in SWEEP_AMPS_DEG])
+        rows, sweep = rows[:len(loads_f)], rows[len(loads_f):]
+        out = {"id": {load: r for (load, _), r in zip(loads_f, rows)}, "scheduled": None,
+               "amplitude": [[0.1] + rows[0][:2]]
+               + [[a, c, k] for a, (c, k, _) in zip(SWEEP_AMPS_DEG, sweep)]}
+        if "speed_mps" not in drv.ports or not per_speed:
+            return out
+        v_top = max(v for _, v, _ in per_speed)
+        c0, k0, _ = rows[0]
+        (c1, k1, _), = _identify_at(drv, v_top, [(f0, 0.1)])
+        scale = max(abs(c0) * 2 * math.pi * f0, abs(k0), 1e-9)   # |K(jω)|
+        if max(abs(c1 - c0) * 2 * math.pi * f0, abs(k1 - k0)) <= SCHEDULE_RTOL * scale:
+            return out
+        sched = []
+        for v in sorted({v for _, v, _ in per_speed}):
+            keys = [(load, f) for load, vv, f in per_speed if vv == v]
+            for (load, _), r in zip(keys, _identify_at(drv, v, [(f, 0.1) for _, f in keys])):
+                sched.append([load, v, *r])
+        out["scheduled"] = sched
+    return out
+
+
+def gust_task(payload: dict) -> dict:
+    """Gust co-simulation of one joint × load × speed: metrics, a decimated θ(t), its trace."""
+    j, load, v_kmh = payload["joint"], payload["load"], payload["speed_kmh"]
+    spec = _spec(j)
+    opts = RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
+                      joint_map=j["joint_map"], load=load, speed_mps=v_kmh / 3.6,
+                      stop_s=payload["stop_s"], gust_at_s=GUST_AT_S, params=spec.run_params())
+    path = Path(payload["trace"])
+    res = run_bus(opts, path).result
+    data = res.recorder.as_dict()
+    t, th = data["time_s"], data[VEHICLE_THETA]
+    torque = next(v for k, v in data.items() if k.startswith(f"{JOINT}."))
+    energy = [v for k, v in data.items() if k.endswith("energy_dissipated_j")]
+    after = t >= GUST_AT_S
+    peak = float(np.max(np.abs(th[after]))) if after.any() else 0.0
+    v = verdict(t, th, verdict_start_s(GUST_AT_S))
+    settle_s = None
+    if v.kind == "stable" and peak > 0:
+        above = np.nonzero(np.abs(th) > 0.05 * peak)[0]
+        if above.size and above[-1] < len(t) - 1:     # back within 5 % of the peak for good
+            settle_s = float(t[above[-1] + 1] - GUST_AT_S)
+    return {"run_status": res.status, "error": res.reason, "failed_at_s": res.failed_at_s,
+            "peak_theta_deg": math.degrees(peak),
+            "verdict": v.kind, "growth_rate_per_s": v.growth_rate_per_s,
+            "frequency_hz": v.frequency_hz, "settling_time_s": settle_s,
+            "peak_torque_nm": float(np.max(np.abs(torque))),
+            "energy_j": float(energy[0][-1]) if energy else None, "csv": str(path),
+            "files": [str(path)],
+            "time_s": t[:: 10].tolist(), "theta_deg": np.degrees(th[:: 10]).tolist()}
+
+
+TASKS = {"compare-identify": identify_task, "compare-gust": gust_task}

@@ -1,0 +1,182 @@
+"""The task engine of sweeps and comparisons: keyed tasks on Dask, one atomic result file each.
+
+A task is a JSON payload (``payload["analysis"]`` names what :func:`.sweep_point.evaluate`
+runs) with a key that hashes everything its result depends on. Its result is the atomic
+file ``points/<key>.json``; a rerun skips every task with a valid file (and the files its
+record lists under ``"files"``) and computes the rest. Tasks run on a
+``dask.distributed.LocalCluster`` or on a cluster by address. FMUs travel to remote workers
+by content (scattered once, written to a sha256-named file in the worker's temp folder);
+local runs may keep the paths. A task that fails, whose worker dies (a crashing FMU) or that
+runs past ``point_timeout_s`` (then each task runs in a child process on its worker) is
+recorded ``failed`` with the reason; the others go on.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .._version import __version__
+from ..master.output import atomic_write_text, ensure_dir
+from .sweep_point import evaluate
+
+
+@dataclass(frozen=True)
+class Engine:
+    """Where tasks run: ``workers`` local processes, or the cluster at ``scheduler``.
+
+    ``isolate``: every task in its own child process (FMUs that allow one instance per
+    process); implied by ``point_timeout_s``. ``fresh``: recompute every task.
+    """
+
+    workers: int | None = None
+    scheduler: str | None = None
+    point_timeout_s: float | None = None
+    fresh: bool = False
+    isolate: bool = False
+
+
+@dataclass(frozen=True)
+class Task:
+    """One unit of work: its key, its payload and the FMUs (path -> sha256) to ship.
+
+    Shipped FMUs reach :func:`.sweep_point.evaluate` as ``payload["fmu_paths"]`` (sha256 ->
+    local path); tasks without ``fmus`` use the paths in their payload (a shared filesystem).
+    """
+
+    key: str
+    payload: dict
+    fmus: dict = field(default_factory=dict)
+
+
+def task_key(identity: dict) -> str:
+    """A result's identity: ``identity`` (FMUs by sha256) and the buscosim version, hashed."""
+    text = json.dumps(dict(identity, version=__version__), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def read_record(points_dir: Path, key: str) -> dict | None:
+    """The stored result of task ``key``, or None if missing, corrupt or incomplete."""
+    try:
+        rec = json.loads((Path(points_dir) / f"{key}.json").read_text())
+        if rec["key"] != key:
+            return None
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not all(Path(f).is_file() for f in rec.get("files", ())):
+        return None
+    return rec
+
+
+def _materialize(sha: str, blob: bytes) -> str:
+    """The FMU ``blob`` as a file on this worker (written once per content)."""
+    folder = Path(tempfile.gettempdir()) / "buscosim_sweep_fmus"
+    folder.mkdir(exist_ok=True)
+    path = folder / f"{sha}.fmu"
+    if not path.is_file() or path.stat().st_size != len(blob):
+        tmp = folder / f".{sha}.{os.getpid()}.tmp"
+        tmp.write_bytes(blob)
+        os.replace(tmp, path)
+    return str(path)
+
+
+def run_point(payload: dict, blobs: dict, timeout_s: float | None, isolate: bool) -> dict:
+    """A Dask task: materialize shipped FMUs, run the payload (isolated if asked or timed)."""
+    if blobs:
+        paths = {sha: _materialize(sha, blob) for sha, blob in blobs.items()}
+        payload = dict(payload, fmu_paths=paths)
+    if timeout_s is None and not isolate:
+        return evaluate(payload)
+    return _run_isolated(payload, timeout_s)
+
+
+def _run_isolated(payload: dict, timeout_s: float | None) -> dict:
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.studies.sweep_point"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    try:
+        stdout, stderr = proc.communicate(json.dumps(payload), timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)          # the point and its FMU workers
+        proc.communicate()
+        return {"status": "failed", "error": f"timed out after {timeout_s:g} s (--point-timeout)",
+                "wall_s": time.perf_counter() - t0}
+    if proc.returncode != 0 or not stdout.strip():
+        rc = proc.returncode
+        how = f"signal {-rc}" if rc < 0 else f"exit code {rc}"
+        return {"status": "failed", "error": f"the point's process crashed ({how}): "
+                f"{stderr.strip()[-300:]}", "wall_s": time.perf_counter() - t0}
+    return json.loads(stdout)
+
+
+def _client(engine: Engine):
+    import dask
+    from distributed import Client, LocalCluster
+    dask.config.set({"distributed.scheduler.allowed-failures": 1,    # a crash: fail the point
+                     "distributed.worker.daemon": False})
+    if engine.scheduler:
+        return Client(engine.scheduler, timeout=30), None
+    cluster = LocalCluster(n_workers=engine.workers or os.cpu_count() or 1, threads_per_worker=1,
+                           processes=True, dashboard_address=None, silence_logs=50)
+    return Client(cluster), cluster
+
+
+def run_tasks(tasks: list, points_dir, engine: Engine = Engine(), progress=None) -> dict:
+    """Run every task without a valid result in ``points_dir``; return the counts.
+
+    ``progress(done, total, failed)`` after each computed task. Counts: ``points`` (all tasks),
+    ``skipped`` (valid results found), ``computed``, ``failed``.
+    """
+    points = ensure_dir(points_dir)
+    todo = []
+    for task in tasks:
+        if engine.fresh:
+            (points / f"{task.key}.json").unlink(missing_ok=True)
+        if read_record(points, task.key) is None:
+            todo.append(task)
+    counts = {"points": len(tasks), "skipped": len(tasks) - len(todo), "computed": 0, "failed": 0}
+    if todo:
+        _run(todo, points, engine, counts, progress)
+    return counts
+
+
+def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
+    from distributed import as_completed
+    client, cluster = _client(engine)
+    try:
+        shipped = {}
+        fmus = {sha: p for t in todo for p, sha in t.fmus.items()}
+        if fmus:                     # workers need not share our filesystem: FMUs by content
+            shipped = client.scatter({sha: Path(p).read_bytes() for sha, p in fmus.items()},
+                                     broadcast=True)
+        futures = {}
+        for task in todo:
+            blobs = {sha: shipped[sha] for sha in task.fmus.values() if sha in shipped}
+            fut = client.submit(run_point, task.payload, blobs, engine.point_timeout_s,
+                                engine.isolate, key=f"point-{task.key}", pure=False)
+            futures[fut] = task
+        for done, fut in enumerate(as_completed(futures), 1):
+            task = futures[fut]
+            try:
+                res = fut.result()
+            except Exception as exc:            # KilledWorker: the FMU took its process down
+                res = {"status": "failed", "error": f"the worker process died ({type(exc).__name__}"
+                       "): an FMU crashed it"}
+            counts["computed"] += 1
+            counts["failed"] += res.get("status") != "ok"
+            record = {"key": task.key, **res}
+            atomic_write_text(points / f"{task.key}.json", json.dumps(record, default=str) + "\n")
+            if progress:
+                progress(done, len(futures), counts["failed"])
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
