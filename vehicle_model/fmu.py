@@ -15,7 +15,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, 
 from pythonfmu.enums import Fmi2Status
 
 from . import params as vp
-from .interface import INPUTS, OUTPUTS, PARAMETERS
+from .interface import INPUTS, OUTPUTS, PARAMETERS, TYRE_DESCRIPTION, TYRE_PARAMETER
 from .physics import Inputs, evaluate, rk4_step, trailer_lateral_acceleration
 
 _FROM_LOAD = ("m_F", "m_R", "J_F", "J_R")
@@ -44,6 +44,9 @@ class VehicleSlave(Fmi2Slave):
         self._param(String("load_case", causality=Fmi2Causality.parameter,
                            variability=Fmi2Variability.fixed,
                            description="empty, full, front_empty_trailer_full, front_full_trailer_empty"))
+        self.tyre = "linear"
+        self._param(String(TYRE_PARAMETER, causality=Fmi2Causality.parameter,
+                           variability=Fmi2Variability.fixed, description=TYRE_DESCRIPTION))
         self.speed0_mps = 40 / 3.6
         self._param(Real("speed0_mps", causality=Fmi2Causality.parameter,
                          variability=Fmi2Variability.fixed, description="initial (held) speed [m/s]"))
@@ -76,7 +79,7 @@ class VehicleSlave(Fmi2Slave):
             if field_name in _FROM_LOAD and value == 0.0:
                 continue
             changes[field_name] = value
-        return base.replace(**changes)
+        return base.replace(tyre=str(self.tyre), **changes)
 
     def exit_initialization_mode(self):
         try:

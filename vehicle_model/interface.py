@@ -50,4 +50,12 @@ PARAMETERS = {
     "C3_n_per_rad": ("C3", "cornering stiffness axle 3 [N/rad]"),
     "S_m2": ("S", "frontal area [m2]"), "Cx": ("Cx", "drag coefficient [-]"),
     "rho_air_kgpm3": ("rho_air", "air density [kg/m3]"),
+    "mu": ("mu", "friction coefficient of the magic tyre [-] (peak force mu*F_z per axle)"),
+    "tyre_C": ("tyre_C", "Magic Formula shape factor C of the magic tyre [-]"),
+    "tyre_E": ("tyre_E", "Magic Formula curvature factor E of the magic tyre [-]"),
 }
+
+#: the tyre model parameter (String): its values and description
+TYRE_PARAMETER = "tyre"
+TYRE_DESCRIPTION = ("linear: F_y = C*alpha (default); magic: Magic Formula with slope C at zero "
+                    "slip, peak mu*F_z (static axle load)")

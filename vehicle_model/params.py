@@ -31,6 +31,8 @@ LOAD_CASES = {
     "front_full_trailer_empty": (N_PASSENGERS_FRONT_MAX, 0),
 }
 
+GRAVITY_MPS2 = 9.80665
+
 #: Lowest speed at which the single-track model is evaluated [m/s]; the slip
 #: angles divide by the forward speed, so speeds at or below this are rejected.
 MIN_SPEED_MPS = 0.1
@@ -56,6 +58,14 @@ class VehicleParams:
         Frontal area [m^2] and drag coefficient [-] of the drag F_A = ½ρSCx u².
     rho_air : float
         Air density [kg/m^3].
+    tyre : str
+        ``"linear"`` (eq. 14, F_yi = C_i α_i; default) or ``"magic"``: a Magic-Formula curve
+        F_yi = D sin(C atan(B α − E (B α − atan(B α)))) per axle with D = μ F_zi (the static
+        vertical load of the axle, :meth:`axle_loads_n`) and B = C_i / (C D), so that its
+        slope at zero slip is C_i: the linear model and the maps stay exact at small slip.
+    mu, tyre_C, tyre_E : float
+        Friction coefficient [-], shape factor C [-] (> 1: the force peaks at μ F_z and
+        falls to D sin(C π/2) at large slip) and curvature factor E [-] of the magic tyre.
     """
 
     m_F: float = M_F_EMPTY_KG
@@ -73,6 +83,10 @@ class VehicleParams:
     S: float = 8.0
     Cx: float = 1.15
     rho_air: float = 1.225
+    tyre: str = "linear"
+    mu: float = 0.8
+    tyre_C: float = 1.3
+    tyre_E: float = 0.0
     load_case: str = field(default="empty", compare=False)
 
     def __post_init__(self):
@@ -92,10 +106,22 @@ class VehicleParams:
 
     def replace(self, **changes) -> "VehicleParams":
         """Copy with fields changed; unknown names raise ``ValueError`` listing valid ones."""
-        unknown = sorted(set(changes) - set(field_names()))
+        unknown = sorted(set(changes) - set(field_names()) - set(TEXT_FIELDS))
         if unknown:
             raise ValueError(f"unknown vehicle parameter(s) {unknown}; valid: {field_names()}")
         return dataclasses.replace(self, **changes)
+
+    def axle_loads_n(self) -> tuple[float, float, float]:
+        """Static vertical loads F_z1, F_z2, F_z3 of the axles [N] (straight running).
+
+        The trailer rests on its axle and on the pivot (P = m_R g b_R / l_R); the front
+        section carries P at the pivot, d behind G_F (moments about axle 2).
+        """
+        pivot = self.m_R * GRAVITY_MPS2 * self.b_R / self.l_R
+        fz3 = self.m_R * GRAVITY_MPS2 * self.a_R / self.l_R
+        fz1 = (self.m_F * GRAVITY_MPS2 * self.b_F + pivot * (self.b_F - self.d)) \
+            / (self.a_F + self.b_F)
+        return fz1, self.m_F * GRAVITY_MPS2 + pivot - fz1, fz3
 
     def drag_force_n(self, speed_mps: float) -> float:
         """Aerodynamic drag F_A = ½ ρ S C_x u² [N]."""
@@ -104,7 +130,12 @@ class VehicleParams:
 
 def field_names() -> list[str]:
     """Names of the numeric parameters that ``--set`` accepts."""
-    return [f.name for f in dataclasses.fields(VehicleParams) if f.name != "load_case"]
+    return [f.name for f in dataclasses.fields(VehicleParams) if f.name not in TEXT_FIELDS]
+
+
+#: the parameters that are words, not numbers
+TEXT_FIELDS = ("load_case", "tyre")
+TYRES = ("linear", "magic")
 
 
 def _problems(p: VehicleParams) -> list[str]:
@@ -118,6 +149,15 @@ def _problems(p: VehicleParams) -> list[str]:
         value = getattr(p, name)
         if not value >= 0:
             out.append(f"{name} = {value!r} must be >= 0")
+    if p.tyre not in TYRES:
+        out.append(f"tyre = {p.tyre!r}: use one of {list(TYRES)}")
+    if p.tyre == "magic":
+        if not p.mu > 0 or not p.tyre_C > 0 or not p.tyre_E <= 1:
+            out.append(f"magic tyre: need mu > 0, tyre_C > 0, tyre_E <= 1 (mu = {p.mu!r}, "
+                       f"tyre_C = {p.tyre_C!r}, tyre_E = {p.tyre_E!r})")
+        elif min(p.axle_loads_n()) <= 0:
+            out.append(f"magic tyre: an axle carries no load ({p.axle_loads_n()} N); check "
+                       "a_F, b_F, d, a_R, l_R")
     if p.a_R > p.l_R * (1 + 1e-12):
         out.append(f"a_R = {p.a_R} must be <= l_R = {p.l_R} (G_R cannot lie behind the trailer axle)")
     return out

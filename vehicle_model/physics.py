@@ -17,7 +17,8 @@ trailer's y axis, applied at G_R) and, only when the speed is free,
 
 With ``held_speed=True`` (default) u' = 0 and the traction force F_x3 is the
 unknown that holds it, as in the paper's linearization. Slip angles are exact
-(arctangents of the axle velocities, eq. 3 with t_R = 0); tyres are linear (eq. 14).
+(arctangents of the axle velocities, eq. 3 with t_R = 0); tyres are linear (eq. 14) or,
+with ``tyre = "magic"``, saturating Magic-Formula curves with the same slope at zero slip.
 This module imports nothing but the standard library so that the FMU's hot path
 stays scalar and fast.
 """
@@ -59,7 +60,7 @@ class Evaluation(NamedTuple):
 
 
 def axle_forces(state, steer_rad: float, p: VehicleParams) -> AxleForces:
-    """Exact slip angles and linear lateral tyre forces of the three axles."""
+    """Exact slip angles and lateral tyre forces (linear or magic, ``p.tyre``) of the axles."""
     _, _, _, th, u, v, r, s = state
     sth, cth = math.sin(th), math.cos(th)
     alpha1 = steer_rad - math.atan2(v + p.a_F * r, u)
@@ -68,7 +69,23 @@ def axle_forces(state, steer_rad: float, p: VehicleParams) -> AxleForces:
     u3 = u * cth - v * sth + p.d * r * sth
     v3 = u * sth + v * cth - p.d * r * cth - p.l_R * (r - s)
     alpha3 = -math.atan2(v3, u3)
+    if p.tyre == "magic":
+        fz1, fz2, fz3 = p.axle_loads_n()
+        return AxleForces(alpha1, alpha2, alpha3, magic_force_n(alpha1, p.C1, fz1, p),
+                          magic_force_n(alpha2, p.C2, fz2, p), magic_force_n(alpha3, p.C3, fz3, p))
     return AxleForces(alpha1, alpha2, alpha3, p.C1 * alpha1, p.C2 * alpha2, p.C3 * alpha3)
+
+
+def magic_force_n(alpha_rad: float, stiffness_n_per_rad: float, load_n: float,
+                  p: VehicleParams) -> float:
+    """Lateral force of one axle, Magic Formula with slope ``stiffness_n_per_rad`` at α = 0.
+
+    F = D sin(C atan(B α − E (B α − atan(B α)))), D = μ F_z, B = C_α / (C D) [N].
+    """
+    peak = p.mu * load_n
+    b = stiffness_n_per_rad / (p.tyre_C * peak)
+    x = b * alpha_rad
+    return peak * math.sin(p.tyre_C * math.atan(x - p.tyre_E * (x - math.atan(x))))
 
 
 def evaluate(state, inputs: Inputs, p: VehicleParams, held_speed: bool = True) -> Evaluation:

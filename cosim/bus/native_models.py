@@ -51,6 +51,8 @@ def vehicle_model() -> NativeModel:
     vs += [NativeVar(name, start=0.0 if field in from_load else getattr(default, field),
                      description=desc) for name, (field, desc) in vehicle.PARAMETERS.items()]
     vs += [NativeVar("load_case", "String", start="empty", description=", ".join(vp.LOAD_CASES)),
+           NativeVar(vehicle.TYRE_PARAMETER, "String", start="linear",
+                     description=vehicle.TYRE_DESCRIPTION),
            NativeVar("speed0_mps", start=40 / 3.6, description="initial (held) speed [m/s]"),
            NativeVar("theta0_rad", description="initial articulation [rad]"),
            NativeVar("max_substep_s", start=1e-3, description="largest RK4 step [s]"),
@@ -64,6 +66,7 @@ def vehicle_model() -> NativeModel:
     config = "\n".join([
         f"#define N_LOAD_CASES {len(cases)}",
         f"#define MIN_SPEED_MPS {vp.MIN_SPEED_MPS!r}",
+        f"#define GRAVITY_MPS2 {vp.GRAVITY_MPS2!r}",
         "static const char *const LOAD_CASE_NAMES[] = {" + ", ".join(f'"{c}"' for c in cases) + "};",
         f'#define LOAD_CASE_LIST "{", ".join(cases)}"',
         "static const double LOAD_CASE_MASSES[][4] = {"

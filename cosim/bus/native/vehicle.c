@@ -11,6 +11,25 @@
 typedef struct { double alpha1, alpha2, alpha3, Fy1, Fy2, Fy3; } Axles;
 typedef struct { double steer, torque, gust; } Inputs;
 
+/* physics.magic_force_n: Magic Formula with slope `stiffness` at zero slip, peak mu*Fz */
+static double magic_force(double alpha, double stiffness, double load, const VehicleParams *p) {
+    double peak = p->mu * load;
+    double b = stiffness / (p->tyre_C * peak);
+    double x = b * alpha;
+    return peak * sin(p->tyre_C * atan(x - p->tyre_E * (x - atan(x))));
+}
+
+/* physics.VehicleParams.axle_loads_n: static vertical loads of the axles [N] */
+static void axle_loads(VehicleParams *p) {
+    double b_R = p->l_R - p->a_R;
+    double pivot = p->m_R * GRAVITY_MPS2 * b_R / p->l_R;
+    double fz3 = p->m_R * GRAVITY_MPS2 * p->a_R / p->l_R;
+    double fz1 = (p->m_F * GRAVITY_MPS2 * p->b_F + pivot * (p->b_F - p->d)) / (p->a_F + p->b_F);
+    p->Fz[0] = fz1;
+    p->Fz[1] = p->m_F * GRAVITY_MPS2 + pivot - fz1;
+    p->Fz[2] = fz3;
+}
+
 static Axles axle_forces(const double *x, double steer, const VehicleParams *p) {
     Axles a;
     double th = x[3], u = x[4], v = x[5], r = x[6], s = x[7];
@@ -20,6 +39,12 @@ static Axles axle_forces(const double *x, double steer, const VehicleParams *p) 
     double u3 = u * cth - v * sth + p->d * r * sth;
     double v3 = u * sth + v * cth - p->d * r * cth - p->l_R * (r - s);
     a.alpha3 = -atan2(v3, u3);
+    if (p->magic) {
+        a.Fy1 = magic_force(a.alpha1, p->C1, p->Fz[0], p);
+        a.Fy2 = magic_force(a.alpha2, p->C2, p->Fz[1], p);
+        a.Fy3 = magic_force(a.alpha3, p->C3, p->Fz[2], p);
+        return a;
+    }
     a.Fy1 = p->C1 * a.alpha1;
     a.Fy2 = p->C2 * a.alpha2;
     a.Fy3 = p->C3 * a.alpha3;
@@ -174,6 +199,31 @@ static void publish(Values *v) {
     v->r[VR_traction_n] = traction;
 }
 
+static int tyre_params(Values *v, char *msg) {
+    VehicleParams *p = &v->m.p;
+    const char *tyre = v->s[VR_tyre];
+    if (strcmp(tyre, "linear") != 0 && strcmp(tyre, "magic") != 0) {
+        snprintf(msg, MSG_LEN, "invalid parameters: tyre = '%s': use one of ['linear', 'magic']",
+                 tyre);
+        return 1;
+    }
+    p->magic = strcmp(tyre, "magic") == 0;
+    p->mu = v->r[VR_mu]; p->tyre_C = v->r[VR_tyre_C]; p->tyre_E = v->r[VR_tyre_E];
+    axle_loads(p);
+    if (!p->magic) return 0;
+    if (!(p->mu > 0) || !(p->tyre_C > 0) || !(p->tyre_E <= 1)) {
+        snprintf(msg, MSG_LEN, "invalid parameters: magic tyre: need mu > 0, tyre_C > 0, "
+                 "tyre_E <= 1 (mu = %g, tyre_C = %g, tyre_E = %g)", p->mu, p->tyre_C, p->tyre_E);
+        return 1;
+    }
+    if (!(p->Fz[0] > 0 && p->Fz[1] > 0 && p->Fz[2] > 0)) {
+        snprintf(msg, MSG_LEN, "invalid parameters: magic tyre: an axle carries no load "
+                 "(%g, %g, %g N); check a_F, b_F, d, a_R, l_R", p->Fz[0], p->Fz[1], p->Fz[2]);
+        return 1;
+    }
+    return 0;
+}
+
 static int build_params(Values *v, char *msg) {
     VehicleParams *p = &v->m.p;
     int lc = -1;
@@ -206,7 +256,7 @@ static int build_params(Values *v, char *msg) {
                  "(a_R = %g, l_R = %g, Cx = %g)", p->a_R, p->l_R, p->Cx);
         return 1;
     }
-    return 0;
+    return tyre_params(v, msg);
 }
 
 int model_initialize(Values *v, char *msg) {

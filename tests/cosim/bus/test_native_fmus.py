@@ -147,14 +147,17 @@ def test_c_linear_joint_reproduces_the_python_joint(fmu_dir, k_series):
                    LinearJoint(5e3, 2e4, k_series or None), thetas, rates, params=params)
 
 
-def test_c_vehicle_reproduces_the_python_vehicle_over_a_gust_and_a_lane_change(fmu_dir):
-    """Closed loop with a linear joint law computed from each model's own outputs."""
-    p = load_case("full")
+@pytest.mark.parametrize("tyre", ["linear", "magic"])
+def test_c_vehicle_reproduces_the_python_vehicle_over_a_gust_and_a_lane_change(fmu_dir, tyre):
+    """Closed loop with a linear joint law computed from each model's own outputs; the magic
+    tyres (low friction, a strong gust) are driven well into their nonlinear range."""
+    mu, gust_n = (0.15, 80000.0) if tyre == "magic" else (0.8, 2000.0)
+    p = load_case("full").replace(tyre=tyre, mu=mu)
     info = load_model_info(fmu_dir / "vehicle.fmu")
     vr = {n: v.value_reference for n, v in info.variables.items()}
     slave = Slave(info, "vehicle")
     slave.setup(0.0)
-    start_value = {"load_case": "full", "speed0_mps": 50 / 3.6}
+    start_value = {"load_case": "full", "speed0_mps": 50 / 3.6, "tyre": tyre, "mu": mu}
     for name, value in start_value.items():
         from cosim.master.fmu import start_value_setter
         start_value_setter(slave, info.variables[name], value)
@@ -165,10 +168,11 @@ def test_c_vehicle_reproduces_the_python_vehicle_over_a_gust_and_a_lane_change(f
     x = (0.0, 0.0, 0.0, 0.0, 50 / 3.6, 0.0, 0.0, 0.0)
     worst = {n: 0.0 for n in outs}
     scale = {n: 0.0 for n in outs}
+    nonlinear = 0.0                 # largest |F_yi − C_i α_i| / (μ F_zi) along the run
     try:
         for k in range(8000):
             t = k * DT
-            gust = 2000.0 if 1.0 <= t < 1.2 else 0.0
+            gust = gust_n if 1.0 <= t < 1.2 else 0.0
             steer = 0.02 * math.sin(2 * math.pi * 0.25 * (t - 3.0)) if 3.0 <= t < 7.0 else 0.0
             torque = 4e3 * x[7] + 1e4 * x[3]
             fmu_th, fmu_s = slave.get_real([vr["theta_rad"], vr["theta_dot_radps"]])
@@ -183,6 +187,9 @@ def test_c_vehicle_reproduces_the_python_vehicle_over_a_gust_and_a_lane_change(f
                    "yaw_rate_radps": x[6], "y_m": x[1],
                    "ay_trailer_mps2": trailer_lateral_acceleration(x, ev.derivative, p),
                    "fy3_n": ev.axles.Fy3, "traction_n": ev.traction_n}
+            for a, f, c, fz in zip(ev.axles[:3], ev.axles[3:], (p.C1, p.C2, p.C3),
+                                   p.axle_loads_n()):
+                nonlinear = max(nonlinear, abs(f - c * a) / (p.mu * fz))
             got = dict(zip(outs, slave.get_real([vr[n] for n in outs])))
             for n in outs:
                 worst[n] = max(worst[n], abs(got[n] - ref[n]))
@@ -191,6 +198,7 @@ def test_c_vehicle_reproduces_the_python_vehicle_over_a_gust_and_a_lane_change(f
         slave.close()
     for n in outs:
         assert scale[n] > 0 and worst[n] <= RTOL * scale[n], (n, worst[n], scale[n])
+    assert (nonlinear > 0.05) == (tyre == "magic"), nonlinear
 
 
 def test_fmu_state_get_set_and_serialize_restore_exactly(fmu_dir):
