@@ -93,6 +93,11 @@ class RemoteSlave:
             raise ModelError(f"{self.name} ({self.info.path.name}): {what}"
                              f"{self._at(what)} did not return within {self.timeout_s:g} s (the "
                              "FMU hangs; --step-timeout); its worker process was killed") from None
+        except KeyboardInterrupt:
+            # Ctrl-C in the middle of a request: its reply may be half read, so this worker
+            # can no longer be talked to; end it (close() then has nothing to free)
+            self._kill()
+            raise
         except (EOFError, BrokenPipeError, OSError):
             code = self._proc.wait()
             self.health = "fatal"

@@ -165,7 +165,13 @@ def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
                              str(tmp_path / "py" / "vehicle.fmu"), "--joint",
                              str(tmp_path / "py" / "joint_A.fmu"), "--stop-time", "600",
                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    time.sleep(6.0)
+    deadline = time.monotonic() + 60      # until it steps (the CSV is written as it runs)
+
+    def streamed() -> int:
+        return sum(p.stat().st_size for p in tmp_path.glob(".p.csv.*.csv"))
+    while time.monotonic() < deadline and streamed() < 20000:
+        time.sleep(0.1)
+    assert streamed() >= 20000, "the run did not start within 60 s"
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=30)
