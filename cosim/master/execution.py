@@ -157,6 +157,21 @@ class Execution:
                 "(an algebraic loop through outputs that depend on inputs); the last values "
                 "are used"]
 
+    def start(self, instances: list) -> list:
+        """Instantiate and initialize into ``instances`` (the caller closes them); return the
+        notices of initialization. :meth:`run` and :class:`cosim.master.session.Session`."""
+        self._instantiate(instances)
+        self.algorithm.setup(instances, self._links, self._order)
+        notices = self._initialize(instances)
+        self._man_last = [None] * len(self.manipulators)
+        self._linked = {(ln.dst, ln.dst_slot) for ln in self._links}
+        return notices
+
+    def advance(self, k: int) -> None:
+        """Step k: manipulators, then the algorithm from t0 + k h to t0 + (k + 1) h."""
+        self.algorithm.step(k, self.t0 + k * self.h, self.h,
+                            self._overrides(k) if self.manipulators else None)
+
     def run(self) -> RunResult:
         """Run to the stop time; a model failure ends the run with status 'failed'."""
         rec = TimeSeriesRecorder(self._cols, self.n, self.system.spec.experiment.decimation,
@@ -171,15 +186,11 @@ class Execution:
         result = RunResult("ok", rec, notices=notices)
         instances: list = []
         try:
-            self._instantiate(instances)
-            self.algorithm.setup(instances, self._links, self._order)
-            result.notices += self._initialize(instances)
+            result.notices += self.start(instances)
             for ob in observers:
                 ob.sample(0, instances)
             step, t0, h = self.algorithm.step, self.t0, self.h
             overrides = self._overrides if self.manipulators else (lambda k: None)
-            self._man_last = [None] * len(self.manipulators)
-            self._linked = {(ln.dst, ln.dst_slot) for ln in self._links}
             INTERRUPT["running"] += 1
             for k in range(self.n):
                 result.steps_done = k        # the steps completed before this one

@@ -287,7 +287,7 @@ def test_native_fmus_validate_and_declare_units_and_sources(fmu_dir):
         info = load_model_info(path)
         assert not info.once_per_process and info.can_get_set_state, path.name
         # every Real declares its unit, but the dimensionless ones
-        dimensionless = ("scale", "index", "fraction", "gain_max", "Cx")
+        dimensionless = ("scale", "index", "fraction", "gain_max", "Cx", "mu", "tyre_C", "tyre_E")
         missing = [v.name for v in info.variables.values() if v.type == "Real" and not v.unit
                    and not v.name.endswith(dimensionless)]
         assert not missing, (path.name, missing)

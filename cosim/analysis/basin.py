@@ -1,0 +1,55 @@
+"""The safe-gust basin: the largest gust from which the bus returns to straight running.
+
+A gust (the paper's pulse at the trailer, :mod:`cosim.bus.scenario`) of force g is safe
+if the motion it starts dies out: after ``cycles`` returns to the section θ = 0 the rate
+θ' has fallen below its value at the first return (or the motion stopped crossing). It is
+unsafe if the motion escapes (|θ| > :data:`~cosim.analysis.periodic.ESCAPE_RAD`, the
+vehicle jackknifes) or grows. The largest safe gust is found by bisection in log g between
+the last safe and the first unsafe gust of a grid. Below a subcritical Hopf point it is
+the kick that lands on the unstable cycle; at and above V_crit it is 0.
+"""
+from __future__ import annotations
+
+import math
+
+from .periodic import Kick, Shooter
+
+
+def is_safe(kick: Kick) -> bool:
+    """True if the motion after the gust of ``kick`` died out (see the module docstring)."""
+    if kick.end == "escaped":
+        return False
+    rates = kick.rates_radps
+    if len(rates) < 3:
+        return True                          # stopped crossing: decayed (or overdamped)
+    return rates[-1] < rates[1]
+
+
+def safe_gust(shooter: Shooter, kicks, cycles: int = 8, rtol: float = 0.01):
+    """The largest safe gust [N], bisected to ``rtol``; 0.0 if the smallest gust of the grid
+    is unsafe; None if every gust up to the grid's largest is safe.
+
+    ``kicks``: the grid of :func:`~cosim.analysis.periodic.find_orbits`; the first gust whose
+    short return-map sample grows starts the search, each bracket end is then confirmed by
+    following ``cycles`` returns.
+    """
+    def safe(g: float) -> bool:
+        return is_safe(shooter.kick(g, crossings=cycles + 1, max_periods=cycles + 3))
+    grid = sorted(kicks, key=lambda k: k.gust_n)
+    gusts = [k.gust_n for k in grid]
+    first = next((i for i, k in enumerate(grid) if k.growth() >= 0), len(grid))
+    i_hi = min(first, len(grid) - 1)
+    while i_hi < len(grid) and safe(gusts[i_hi]):
+        i_hi += 1
+    if i_hi == len(grid):
+        return None
+    i_lo = i_hi - 1
+    while i_lo >= 0 and not safe(gusts[i_lo]):
+        i_lo -= 1
+    if i_lo < 0:
+        return 0.0
+    lo, hi = gusts[i_lo], gusts[i_lo + 1]
+    while hi / lo > 1 + rtol:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if safe(mid) else (lo, mid)
+    return lo

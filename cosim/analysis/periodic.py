@@ -1,0 +1,206 @@
+"""Periodic orbits (limit cycles) of the co-simulated bus by shooting on a Poincaré section.
+
+The section is θ = 0 crossed upwards (θ' > 0); its coordinate is the articulation rate
+θ'_n at the n-th crossing. Near straight running the motion that outlives the first
+period lies on the two-dimensional (centre-like) manifold of the least-damped mode, so
+the return map is one-dimensional: θ'_{n+1} = P(θ'_n). The manifold is reached by a kick:
+from straight running (saved once with the FMUs' state get/set) the paper's gust pulse of
+force g, then the crossings that follow. Skipping the first crossing (transient of the
+well-damped modes), a kick g gives the map sample (θ'_2, θ'_3): a periodic orbit is a
+root g* of F(g) = ln(θ'_3 / θ'_2) (bracketed on a log grid of g, refined by Brent's
+method), its critical Floquet multiplier the slope dθ'_3/dθ'_2 at g* (central
+difference), the other multipliers those of well-damped modes (≪ 1, not computed).
+
+Every evaluation is the co-simulation itself (:class:`cosim.master.session.Session`: the
+same connections, coupling and step as ``buscosim run``), so what it finds is the limit
+cycle of the co-simulated bus. Assumptions: straight running, held speed, a one-dimensional
+return map (the least-damped mode dominates after a period).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..bus.interface import JOINT, VEHICLE, VEHICLE_GUST_INPUT, VEHICLE_THETA
+from ..bus.scenario import GUST_DURATION_S
+from ..bus.system import RunOptions, default_system
+from ..master.errors import ModelError, TerminationRequested
+from ..master.session import Session
+from ..master.system import System
+
+#: |θ| beyond which a motion has escaped (below the vehicle FMU's 60° jackknife limit) [rad]
+ESCAPE_RAD = math.radians(40.0)
+SETTLE_S = 1.0              # straight running before the kicks (joint pressures settle) [s]
+MIN_RATE_RADPS = 1e-7       # a crossing slower than this: the motion has died out
+_CLIP = 5.0                 # |F| beyond this is clipped (escape = +, died out = −)
+
+
+@dataclass(frozen=True)
+class Kick:
+    """The motion after a gust ``gust_n``: crossings (t [s], θ' [rad/s]), the peak |θ| [rad]
+    between consecutive crossings, and how it ended: 'crossings', 'escaped', 'died out'."""
+
+    gust_n: float
+    times_s: tuple
+    rates_radps: tuple
+    peaks_rad: tuple
+    end: str
+
+    def growth(self, n: int = 2) -> float:
+        """ln(θ'_{n+1} / θ'_n) (crossings counted from 1), clipped: the return map's F."""
+        if len(self.rates_radps) > n:
+            return float(np.clip(math.log(self.rates_radps[n] / self.rates_radps[n - 1]),
+                                 -_CLIP, _CLIP))
+        return _CLIP if self.end == "escaped" else -_CLIP
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """A periodic orbit at ``speed_kmh``: the kick that lands on it, its amplitude max|θ|,
+    period, critical Floquet multiplier and section rate."""
+
+    speed_kmh: float
+    gust_n: float
+    amplitude_deg: float
+    period_s: float
+    floquet: float
+    rate_radps: float
+
+    @property
+    def stable(self) -> bool:
+        return abs(self.floquet) < 1.0
+
+
+class Shooter:
+    """The bus of ``opts`` (its gust ignored) as a return map: kick, follow, restore.
+
+    Use as a context manager; every :meth:`kick` starts from the same saved straight running.
+    """
+
+    def __init__(self, opts: RunOptions):
+        opts = dataclasses.replace(opts, gust_n=0.0, stop_s=3600.0, isolate="never")
+        spec, self.notices = default_system(opts)
+        self.opts = opts
+        self.session = Session(System(spec), driven=(VEHICLE_GUST_INPUT,))
+        self._trim = None
+
+    def __enter__(self):
+        self._to_trim()
+        return self
+
+    def __exit__(self, *exc):
+        self.session.close()
+
+    @property
+    def restores_state(self) -> bool:
+        """True if kicks restore the saved straight running; False: each kick starts a new
+        instance of every FMU (an FMU without state get/set; slower, same results)."""
+        return self.session.can_save
+
+    def _to_trim(self) -> None:
+        s = self.session
+        if self._trim is not None:
+            s.restore(self._trim)
+            return
+        s.close()
+        s.k = 0
+        s.__enter__()
+        self._theta = s.reader(VEHICLE_THETA)
+        self._rate = s.reader(f"{VEHICLE}.theta_dot_radps")
+        s.advance(int(round(SETTLE_S / s.step_s)))
+        self._k_trim = s.k
+        if s.can_save:
+            self._trim = s.save()
+
+    @property
+    def speed_kmh(self) -> float:
+        return self.opts.speed_mps * 3.6
+
+    def kick(self, gust_n: float, crossings: int = 3, max_periods: float = 12.0,
+             period_guess_s: float = 6.0) -> Kick:
+        """Restore straight running, apply the gust pulse, follow ``crossings`` crossings."""
+        s = self.session
+        self._to_trim()
+        h = s.step_s
+        pulse = int(round(GUST_DURATION_S / h))
+        s.set(VEHICLE_GUST_INPUT, float(gust_n))
+        times, rates, peaks = [], [], []
+        peak, th_prev, t_end = 0.0, self._theta(), s.time_s + max_periods * period_guess_s
+        end = "died out"
+        try:
+            for _ in range(int(max_periods * period_guess_s / h)):
+                if s.k - self._k_trim == pulse:
+                    s.set(VEHICLE_GUST_INPUT, 0.0)
+                s.advance(1)
+                th = self._theta()
+                peak = max(peak, abs(th))
+                if abs(th) > ESCAPE_RAD:
+                    end = "escaped"
+                    break
+                if th_prev < 0.0 <= th:                     # upward through the section
+                    frac = -th_prev / (th - th_prev)
+                    times.append(s.time_s - h + frac * h)
+                    rates.append(self._rate())
+                    if len(times) > 1:
+                        peaks.append(peak)
+                    peak = 0.0
+                    if len(times) >= crossings:
+                        end = "crossings"
+                        break
+                    if rates[-1] < MIN_RATE_RADPS:
+                        break
+                th_prev = th
+                if s.time_s > t_end:
+                    break
+        except (ModelError, TerminationRequested):        # the vehicle jackknifed
+            end = "escaped"
+        finally:
+            s.set(VEHICLE_GUST_INPUT, 0.0)
+        return Kick(float(gust_n), tuple(times), tuple(rates), tuple(peaks), end)
+
+
+def _orbit_at(shooter: Shooter, g_star: float) -> Orbit:
+    """The orbit through the kick ``g_star`` with its multiplier (central difference)."""
+    k = shooter.kick(g_star)
+    lo, hi = shooter.kick(g_star * (1 - 2e-3)), shooter.kick(g_star * (1 + 2e-3))
+    floquet = float("nan")
+    if len(lo.rates_radps) > 2 and len(hi.rates_radps) > 2:
+        d2 = hi.rates_radps[1] - lo.rates_radps[1]
+        if d2 != 0:
+            floquet = (hi.rates_radps[2] - lo.rates_radps[2]) / d2
+    if len(k.rates_radps) < 3:
+        raise ModelError(f"the orbit at gust {g_star:.4g} N did not return to the section "
+                         f"({k.end})")
+    return Orbit(shooter.speed_kmh, g_star, math.degrees(k.peaks_rad[1]),
+                 k.times_s[2] - k.times_s[1], floquet, k.rates_radps[1])
+
+
+def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
+    """Every orbit whose kick lies between two grid gusts of opposite F sign.
+
+    A sign change at the edge of escape (F jumps to +clip) without a root is no orbit: a
+    candidate counts only where its own kick returns with |F| < 1e-4.
+    """
+    kicks = [shooter.kick(g) for g in sorted(gusts_n)]
+    orbits = []
+    for a, b in zip(kicks, kicks[1:]):
+        if a.growth() * b.growth() >= 0:
+            continue
+        lg = brentq(lambda x: shooter.kick(math.exp(x)).growth(), math.log(a.gust_n),
+                    math.log(b.gust_n), xtol=1e-7)
+        k = shooter.kick(math.exp(lg))
+        if len(k.rates_radps) >= 3 and abs(k.growth()) < 1e-4:
+            orbits.append(_orbit_at(shooter, k.gust_n))
+    return orbits, kicks
+
+
+def gust_grid(n: int = 16, low_n: float = 30.0, high_n: float = 3e5) -> np.ndarray:
+    """Log-spaced kicks from ``low_n`` to ``high_n`` [N]."""
+    return np.geomspace(low_n, high_n, n)
+
+
+__all__ = ["Kick", "Orbit", "Shooter", "find_orbits", "gust_grid", "ESCAPE_RAD", "JOINT"]
