@@ -13,7 +13,7 @@ from .._version import __version__
 from ..master import pythonfmu
 from ..master.errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
     UnsupportedFmuError
-from . import analysis_cmds, bus_cmds, study_cmds
+from . import analysis_cmds, bus_cmds, postcritical_cmd, study_cmds
 from ..master import execution, fmu
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, PROGRESS, info, \
     print_fmu_log
@@ -29,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     bus_cmds.add_parsers(sub)
     study_cmds.add_parsers(sub)
     analysis_cmds.add_parsers(sub)
+    postcritical_cmd.add_parsers(sub)
     for p in sub.choices.values():      # every command: defaults in --help, --quiet, --verbose
         p.formatter_class = argparse.ArgumentDefaultsHelpFormatter
         p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -117,5 +117,3 @@ def gust_task(payload: dict) -> dict:
             "files": [str(path)],
             "time_s": t[:: 10].tolist(), "theta_deg": np.degrees(th[:: 10]).tolist()}
 
-
-TASKS = {"compare-identify": identify_task, "compare-gust": gust_task}

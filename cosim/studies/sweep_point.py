@@ -13,6 +13,12 @@ import sys
 import time
 
 
+#: the tasks of the studies that run on the engine: analysis -> "module:function"
+TASKS = {"compare-identify": ".compare_tasks:identify_task",
+         "compare-gust": ".compare_tasks:gust_task",
+         "postcritical-speed": ".postcritical:speed_task"}
+
+
 def evaluate(payload: dict) -> dict:
     """The analysis of one point; ``payload`` has the point, options and local FMU paths."""
     t0 = time.perf_counter()
@@ -27,9 +33,10 @@ def evaluate(payload: dict) -> dict:
         elif analysis in ("linearize", "critical-speed"):
             out.update(_linearize(payload, payload["options"], payload["point"],
                                   analysis == "critical-speed"))
-        elif analysis.startswith("compare-"):
-            from .compare_tasks import TASKS
-            out.update(TASKS[analysis](payload))
+        elif analysis in TASKS:
+            import importlib
+            module, func = TASKS[analysis].split(":")
+            out.update(getattr(importlib.import_module(module, __package__), func)(payload))
     except Exception as exc:                       # recorded as the point's failure
         out.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     out["wall_s"] = time.perf_counter() - t0

@@ -1,0 +1,70 @@
+"""``buscosim postcritical``: limit cycles, Hopf criticality and the safe gust of one joint."""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..master.errors import ConfigError
+from ..master.units import parse_quantity, parse_range
+from ..studies.compare_cases import Joint
+from ..studies.engine import Engine
+from ..studies.postcritical import PostcriticalStudy, run_postcritical
+from .common import EXIT_MODEL, EXIT_OK, Progress, info, parse_floats
+
+
+def _speeds(text: str) -> tuple:
+    """``start:stop:count`` or ``v1,v2,...`` [km/h]."""
+    if ":" in text:
+        start, stop, count = parse_range(text, "km/h", "--speeds-kmh")
+        return tuple(float(v) for v in np.linspace(start, stop, count))
+    return tuple(parse_floats(text, "km/h", "--speeds-kmh"))
+
+
+def cmd_postcritical(args) -> int:
+    params = tuple(p[len("joint."):] if p.startswith("joint.") else p for p in args.param)
+    joint = Joint(args.label or Path(args.joint).stem, args.joint, args.joint_map, params)
+    joint.spec.driver()            # binds the joint map, types the parameters; nothing starts
+    if not Path(args.vehicle).is_file():
+        raise ConfigError(f"--vehicle {args.vehicle}: no such FMU file (build ours with "
+                          "`buscosim build`)")
+    study = PostcriticalStudy(joint, args.load, _speeds(args.speeds_kmh), args.tyre,
+                              parse_quantity(args.mu, "1", "--mu"), args.vehicle)
+    info(f"{joint.name}, {study.load}, {study.tyre} tyres: Hopf point, then "
+         f"{len(study.speeds_kmh)}+ speeds on {args.workers or os.cpu_count()} local workers")
+    bar = Progress("postcritical", len(study.speeds_kmh), "speed")
+    s = run_postcritical(study, args.out, Engine(args.workers, fresh=args.fresh), progress=bar)
+    bar.close()
+    out = Path(args.out)
+    print(json.dumps({k: s.get(k) for k in ("v_crit_kmh", "frequency_hz", "lyapunov_1", "kind",
+                                            "branch_side", "amplitude_exponent")}))
+    print(f"branches {out / 'branches.csv'}, safe gusts {out / 'safe_gust.csv'}, "
+          f"diagram {out / 'bifurcation.png'}, report {out / 'report.md'}")
+    if s["failed_speeds"]:
+        info(f"{len(s['failed_speeds'])} speed(s) FAILED (see report.md)")
+        return EXIT_MODEL
+    return EXIT_OK
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("postcritical", help="limit cycles (shooting), Hopf kind (Lyapunov) and "
+                       "the safe-gust basin of one joint FMU")
+    p.add_argument("--joint", required=True, help="joint FMU (needs state get/set to be fast)")
+    p.add_argument("--joint-map", default="", help="joint map of a third-party FMU")
+    p.add_argument("--label", default="", help="design name in tables and plots (default: the "
+                   "file stem)")
+    p.add_argument("--load", default="empty", help="load case")
+    p.add_argument("--tyre", default="linear", choices=("linear", "magic"), help="tyre model")
+    p.add_argument("--mu", default="0.8", help="friction coefficient of the magic tyre")
+    p.add_argument("--speeds-kmh", default="20:100:41", help="start:stop:count or v1,v2,... "
+                   "(V_crit ± 0.1, 0.3, 1 km/h are added)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="joint FMU parameter with optional unit; repeatable")
+    p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")
+    p.add_argument("--workers", type=int, default=None, help="local Dask worker processes "
+                   "(default: the cores)")
+    p.add_argument("--fresh", action="store_true", help="recompute every speed")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=cmd_postcritical)

@@ -1,0 +1,133 @@
+"""Beyond the linear threshold: limit cycles, Hopf criticality and the safe gust of one joint.
+
+Per design × load: the Hopf point of the (c, k)-reduced model (V_crit from Routh–Hurwitz
+with the joint's equivalent c, k identified at the critical speed, the first Lyapunov
+coefficient of the nonlinear vehicle with the chosen tyre); per speed, a task of the
+sweep engine (:mod:`.engine`, resumable): the periodic orbits of the co-simulated bus
+(:mod:`cosim.analysis.periodic`) and the largest safe gust (:mod:`cosim.analysis.basin`).
+Speeds just below and above V_crit are added to resolve the branch where it starts.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+from vehicle_model.params import LOAD_CASES, TYRES
+
+from ..analysis.basin import safe_gust
+from ..analysis.cases import build_case
+from ..analysis.linearize import linearize_fmu
+from ..analysis.lyapunov import hopf_point
+from ..analysis.periodic import Shooter, find_orbits, gust_grid
+from ..bus.system import DEFAULT_VEHICLE_FMU, RunOptions
+from ..master.errors import ConfigError
+from ..master.fmu import load_model_info
+from ..master.output import ensure_dir
+from .compare_cases import Joint
+from .compare_tasks import joint_payload
+from .engine import Engine, Task, read_record, run_tasks, task_key
+
+#: offsets from V_crit [km/h] added to the speeds: the branch near its start
+NEAR_HOPF_KMH = (0.1, 0.3, 1.0)
+GRID = (12, 1e3, 1.5e6)         # kicks: count, smallest and largest gust [N]
+
+
+@dataclass(frozen=True)
+class PostcriticalStudy:
+    """One joint design and load: the speeds, the tyre and the vehicle FMU."""
+
+    joint: Joint
+    load: str = "empty"
+    speeds_kmh: tuple = tuple(20.0 + 2.0 * i for i in range(41))
+    tyre: str = "linear"
+    mu: float = 0.8
+    vehicle_fmu: str = DEFAULT_VEHICLE_FMU
+
+    def __post_init__(self):
+        problems = []
+        if self.load not in LOAD_CASES:
+            problems.append(f"--load {self.load!r}: valid: {sorted(LOAD_CASES)}")
+        if self.tyre not in TYRES:
+            problems.append(f"--tyre {self.tyre!r}: valid: {list(TYRES)}")
+        if not self.mu > 0:
+            problems.append(f"--mu {self.mu!r}: the friction coefficient must be > 0")
+        if not self.speeds_kmh or not all(v > 1.0 for v in self.speeds_kmh):
+            problems.append(f"--speeds-kmh: give speeds > 1 km/h (got {list(self.speeds_kmh)})")
+        if problems:
+            raise ConfigError("; ".join(problems))
+
+    def vehicle_params(self) -> tuple:
+        return (f"vehicle.tyre={self.tyre}", f"vehicle.mu={self.mu!r}")
+
+
+def hopf_of(study: PostcriticalStudy) -> dict:
+    """V_crit, frequency, equivalent c, k and l1 (the joint identified twice: at 40 km/h,
+    then at the critical speed found with those values)."""
+    case, v_id, out = None, 40.0, {}
+    for _ in range(2):
+        lin = linearize_fmu(study.joint.spec, study.load, v_id, (0.05, 2.0), [0.1])
+        eq = lin.linearization.equivalent()
+        case = build_case(study.load, eq.c_nms_per_rad, eq.k_nm_per_rad)
+        case = dataclasses.replace(case, params=case.params.replace(tyre=study.tyre, mu=study.mu))
+        hp = hopf_point(case)
+        out = {"c_nms_per_rad": eq.c_nms_per_rad, "k_nm_per_rad": eq.k_nm_per_rad,
+               "identified_at_kmh": v_id}
+        if hp is None:
+            break
+        v_id = hp.v_crit_kmh
+    if hp is None:
+        return dict(out, v_crit_kmh=None, frequency_hz=None, lyapunov_1=None, kind="none")
+    return dict(out, v_crit_kmh=hp.v_crit_kmh, frequency_hz=hp.frequency_hz,
+                lyapunov_1=hp.lyapunov_1, kind=hp.kind)
+
+
+def speed_task(payload: dict) -> dict:
+    """The orbits and the safe gust at one speed (a task of the engine)."""
+    j = payload["joint"]
+    joint = Joint(j["name"], j["fmu"], j["joint_map"], tuple(j["params"]))
+    opts = RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
+                      joint_map=j["joint_map"], load=payload["load"],
+                      speed_mps=payload["speed_kmh"] / 3.6,
+                      params=joint.spec.run_params() + tuple(payload["vehicle_params"]))
+    with Shooter(opts) as sh:
+        orbits, kicks = find_orbits(sh, gust_grid(*payload["grid"]))
+        safe = safe_gust(sh, kicks)
+        restores = sh.restores_state
+    return {"orbits": [dataclasses.asdict(o) | {"stable": o.stable} for o in orbits],
+            "max_safe_gust_n": safe, "restores_state": restores,
+            "kicks": [[k.gust_n, k.growth(), k.end] for k in kicks]}
+
+
+def study_speeds(study: PostcriticalStudy, hopf: dict) -> list[float]:
+    """The requested speeds and, around a Hopf point, V_crit ± :data:`NEAR_HOPF_KMH`."""
+    speeds = {round(float(v), 6) for v in study.speeds_kmh}
+    if hopf["kind"] in ("subcritical", "supercritical"):
+        speeds |= {round(hopf["v_crit_kmh"] + s * d, 6) for d in NEAR_HOPF_KMH for s in (-1, 1)}
+    return sorted(v for v in speeds if v > 1.0)
+
+
+def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(),
+                     progress=None) -> dict:
+    """Hopf point, then every speed on the engine; write the result files into ``out_dir``."""
+    from .postcritical_report import write_outputs
+    out = ensure_dir(out_dir)
+    hopf = hopf_of(study)
+    shas = {p: load_model_info(p).sha256 for p in (study.joint.fmu, study.vehicle_fmu)}
+    tasks = []
+    for v in study_speeds(study, hopf):
+        payload = {"analysis": "postcritical-speed", "joint": joint_payload(study.joint),
+                   "vehicle_fmu": study.vehicle_fmu, "load": study.load, "speed_kmh": v,
+                   "vehicle_params": list(study.vehicle_params()), "grid": list(GRID)}
+        ident = {"analysis": payload["analysis"], "joint": shas[study.joint.fmu],
+                 "vehicle": shas[study.vehicle_fmu], "joint_map": study.joint.joint_map,
+                 "params": list(study.joint.params), "load": study.load, "speed_kmh": v,
+                 "vehicle_params": payload["vehicle_params"], "grid": payload["grid"]}
+        tasks.append(Task(task_key(ident), payload))
+    counts = run_tasks(tasks, out / "points", engine, progress)
+    results = [(t.payload["speed_kmh"], read_record(out / "points", t.key)) for t in tasks]
+    summary = write_outputs(study, hopf, results, Path(out))
+    return dict(summary, counts=counts)
+
+
+__all__ = ["PostcriticalStudy", "run_postcritical", "hopf_of", "speed_task"]

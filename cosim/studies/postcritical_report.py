@@ -1,0 +1,163 @@
+"""The result files of ``buscosim postcritical``: branches, safe gusts, Hopf point, diagram, report.
+
+``branches.csv`` (design, load, speed_kmh, amplitude_deg, period_s, floquet_max, stable,
+kick_gust_n), ``safe_gust.csv`` (design, load, speed_kmh, max_safe_gust_n; empty: no gust
+up to the largest tried destabilizes), ``hopf.json``, ``bifurcation.png``, ``report.md`` and
+a self-contained ``report.html``.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.periodic import ESCAPE_RAD
+from ..bus.scenario import GUST_FORCE_N as PAPER_GUST_N
+from ..master.output import atomic_path, atomic_write_text
+from .report_html import html_report
+
+BRANCH_COLUMNS = ("design", "load", "speed_kmh", "amplitude_deg", "period_s", "floquet_max",
+                  "stable", "kick_gust_n")
+SAFE_COLUMNS = ("design", "load", "speed_kmh", "max_safe_gust_n")
+
+
+def _csv(path: Path, columns, rows) -> None:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, columns, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: "" if r.get(k) is None else r[k] for k in columns})
+    atomic_write_text(path, buf.getvalue())
+
+
+def branch_fit(hopf: dict, branches: list[dict]) -> dict:
+    """Near V_crit: the side of the small cycles, the exponent of amplitude ∝ |V − V_crit|^β
+    (log–log fit of the smallest cycle per speed within 3 km/h) and the speed where the fitted
+    amplitude² reaches zero (the co-simulated bus's own Hopf point)."""
+    vc = hopf.get("v_crit_kmh")
+    if vc is None:
+        return {}
+    near = {}
+    for b in branches:
+        if 0 < abs(b["speed_kmh"] - vc) <= 3.0:
+            v = b["speed_kmh"]
+            near[v] = min(near.get(v, math.inf), b["amplitude_deg"])
+    if len(near) < 2:
+        return {"branch_side": "none" if not near else ("below" if min(near) < vc else "above")}
+    v = np.array(sorted(near))
+    a = np.array([near[x] for x in v])
+    side = "below" if np.mean(v < vc) > 0.5 else "above"
+    beta = float(np.polyfit(np.log(np.abs(v - vc)), np.log(a), 1)[0])
+    slope, icpt = np.polyfit(v, a ** 2, 1)
+    return {"branch_side": side, "amplitude_exponent": beta,
+            "v_hopf_cosim_kmh": float(-icpt / slope) if slope else None}
+
+
+def write_outputs(study, hopf: dict, results: list, out: Path) -> dict:
+    """Write every result file; return the summary (hopf.json's content)."""
+    design, load = study.joint.name, study.load
+    branches, safe, failed = [], [], []
+    for v, rec in results:
+        if rec is None or rec.get("status") != "ok":
+            failed.append((v, (rec or {}).get("error", "not computed (interrupted?)")))
+            continue
+        for o in sorted(rec["orbits"], key=lambda o: o["amplitude_deg"]):
+            branches.append({"design": design, "load": load, "speed_kmh": v,
+                             "amplitude_deg": o["amplitude_deg"], "period_s": o["period_s"],
+                             "floquet_max": o["floquet"], "stable": o["stable"],
+                             "kick_gust_n": o["gust_n"]})
+        safe.append({"design": design, "load": load, "speed_kmh": v,
+                     "max_safe_gust_n": rec["max_safe_gust_n"],
+                     "restores_state": rec["restores_state"]})
+    _csv(out / "branches.csv", BRANCH_COLUMNS, branches)
+    _csv(out / "safe_gust.csv", SAFE_COLUMNS, safe)
+    fit = branch_fit(hopf, branches)
+    summary = dict(hopf, design=design, load=load, tyre=study.tyre, mu=study.mu, **fit,
+                   agrees_with_lyapunov=_agrees(hopf, fit), failed_speeds=failed,
+                   escape_deg=math.degrees(ESCAPE_RAD))
+    atomic_write_text(out / "hopf.json", json.dumps(summary, indent=1, default=str) + "\n")
+    _plot(study, hopf, branches, safe, out / "bifurcation.png")
+    atomic_write_text(out / "report.md", _report(study, summary, branches, safe))
+    html_report(out / "report.md", out / "report.html")
+    return summary
+
+
+def _agrees(hopf: dict, fit: dict):
+    """Subcritical ⇔ the small cycles lie where straight running is stable (below V_crit:
+    the bus loses stability as the speed rises)."""
+    side = fit.get("branch_side")
+    if hopf.get("kind") not in ("subcritical", "supercritical") or side in (None, "none"):
+        return None
+    return (hopf["kind"] == "subcritical") == (side == "below")
+
+
+def _plot(study, hopf, branches, safe, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.8), sharex=True)
+    ranks: dict = {}
+    for b in branches:                    # the i-th smallest cycle per speed: branch i
+        ranks.setdefault(b["speed_kmh"], []).append(b)
+    lines: dict = {}
+    for v in sorted(ranks):
+        for i, b in enumerate(ranks[v]):
+            lines.setdefault(i, []).append(b)
+    vc = hopf.get("v_crit_kmh")
+    if vc is not None and lines.get(0):   # the smallest cycles are born at the Hopf point
+        first = min(lines[0], key=lambda b: abs(b["speed_kmh"] - vc))
+        if abs(first["speed_kmh"] - vc) <= 1.5:
+            ax.plot([first["speed_kmh"], vc], [first["amplitude_deg"], 0.0],
+                    "-" if first["stable"] else "--", color="C0")
+    for i, pts in lines.items():
+        for a, b in zip(pts, pts[1:]):
+            style = "-" if a["stable"] and b["stable"] else "--"
+            ax.plot([a["speed_kmh"], b["speed_kmh"]], [a["amplitude_deg"], b["amplitude_deg"]],
+                    style, color="C0")
+        for b in pts:
+            ax.plot(b["speed_kmh"], b["amplitude_deg"], "o", color="C0",
+                    mfc="C0" if b["stable"] else "white")
+    speeds = [x["speed_kmh"] for x in safe] or list(study.speeds_kmh)
+    v_lo, v_hi = min(speeds), max(speeds)
+    if vc is not None:                    # straight running (θ = 0): stable, then not
+        ax.plot([v_lo, vc], [0, 0], "-", color="k", lw=2, label="straight running, stable")
+        ax.plot([vc, v_hi], [0, 0], "--", color="k", lw=2, label="straight running, unstable")
+    for a_ in (ax, bx):
+        if vc is not None:
+            a_.axvline(vc, color="C3", lw=1, label=f"V_crit = {vc:.2f} km/h ({hopf['kind']})")
+            a_.axvspan(vc, v_hi, color="C3", alpha=0.06)
+        a_.grid(alpha=0.3)
+        a_.set_xlabel("speed V0 [km/h]")
+    ax.set_ylim(bottom=-0.5)
+    ax.plot([], [], "-o", color="C0", label="stable cycle")
+    ax.plot([], [], "--o", color="C0", mfc="white", label="unstable cycle")
+    ax.set_ylabel("cycle amplitude max|θ| [deg]")
+    ax.set_title(f"{study.joint.name}, {study.load}, {study.tyre} tyres: limit cycles")
+    ax.legend(fontsize=8)
+    pts = [(s["speed_kmh"], s["max_safe_gust_n"]) for s in safe if s["max_safe_gust_n"]]
+    bx.set_yscale("log")
+    if pts:
+        bx.plot(*zip(*pts), "o-", color="C2", label="largest safe gust")
+    bottom = min([PAPER_GUST_N / 2] + [g / 2 for _, g in pts])
+    bx.set_ylim(bottom=bottom)
+    zero = [s["speed_kmh"] for s in safe if s["max_safe_gust_n"] == 0.0]
+    if zero:                              # a log axis has no 0: marked along the bottom
+        bx.plot(zero, [bottom] * len(zero), "x", color="C3", clip_on=False,
+                label="0: straight running unstable")
+    bx.axhline(PAPER_GUST_N, color="grey", ls=":", label="the paper's gust, 1 kN")
+    bx.set_ylabel("largest safe gust at the trailer (0.2 s) [N]")
+    bx.set_title("safe-gust basin of straight running")
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+
+
+def _report(study, s: dict, branches, safe) -> str:
+    from .postcritical_words import report_lines
+    return "\n".join(report_lines(study, s, branches, safe)) + "\n"
