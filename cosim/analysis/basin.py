@@ -25,16 +25,23 @@ def is_safe(kick: Kick) -> bool:
     return rates[-1] < rates[1]
 
 
-def safe_gust(shooter: Shooter, kicks, cycles: int = 8, rtol: float = 0.01):
+def safe_gust(shooter: Shooter, kicks, cycles: int = 8, rtol: float = 0.01,
+              hint_n: float | None = None):
     """The largest safe gust [N], bisected to ``rtol``; 0.0 if the smallest gust of the grid
     is unsafe; None if every gust up to the grid's largest is safe.
 
     ``kicks``: the grid of :func:`~cosim.analysis.periodic.find_orbits`; the first gust whose
     short return-map sample grows starts the search, each bracket end is then confirmed by
-    following ``cycles`` returns.
+    following ``cycles`` returns. ``hint_n``: a kick on the unstable cycle (the boundary of
+    the basin along the kicks), tried first as a bracket of width ``rtol``.
     """
     def safe(g: float) -> bool:
         return is_safe(shooter.kick(g, crossings=cycles + 1, max_periods=cycles + 3))
+    if hint_n:
+        lo, hi = hint_n / (1 + rtol) ** 0.5, hint_n * (1 + rtol) ** 0.5
+        if safe(lo) and not safe(hi) and not any(not safe(k.gust_n) for k in kicks
+                                                  if k.gust_n < lo and k.growth() >= 0):
+            return lo
     grid = sorted(kicks, key=lambda k: k.gust_n)
     gusts = [k.gust_n for k in grid]
     first = next((i for i, k in enumerate(grid) if k.growth() >= 0), len(grid))

@@ -183,7 +183,8 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
     """Every orbit whose kick lies between two grid gusts of opposite F sign.
 
     A sign change at the edge of escape (F jumps to +clip) without a root is no orbit: a
-    candidate counts only where its own kick returns with |F| < 1e-4.
+    candidate counts only where its own kick returns with |F| < 1e-4 and the map's slope
+    there is positive.
     """
     kicks = [shooter.kick(g) for g in sorted(gusts_n)]
     orbits = []
@@ -194,7 +195,11 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
                     math.log(b.gust_n), xtol=1e-7)
         k = shooter.kick(math.exp(lg))
         if len(k.rates_radps) >= 3 and abs(k.growth()) < 1e-4:
-            orbits.append(_orbit_at(shooter, k.gust_n))
+            orbit = _orbit_at(shooter, k.gust_n)
+            # the return map of a flow on a two-dimensional manifold increases: a slope ≤ 0
+            # means the motion left the manifold (it turns on its way out, near the escape)
+            if orbit.floquet > 0:
+                orbits.append(orbit)
     return orbits, kicks
 
 

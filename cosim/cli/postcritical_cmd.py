@@ -30,13 +30,18 @@ def cmd_postcritical(args) -> int:
     if not Path(args.vehicle).is_file():
         raise ConfigError(f"--vehicle {args.vehicle}: no such FMU file (build ours with "
                           "`buscosim build`)")
+    low, high, count = parse_range(args.gusts_n, "N", "--gusts-n")
     study = PostcriticalStudy(joint, args.load, _speeds(args.speeds_kmh), args.tyre,
-                              parse_quantity(args.mu, "1", "--mu"), args.vehicle)
+                              parse_quantity(args.mu, "1", "--mu"), args.vehicle,
+                              (count, low, high))
     info(f"{joint.name}, {study.load}, {study.tyre} tyres: Hopf point, then "
          f"{len(study.speeds_kmh)}+ speeds on {args.workers or os.cpu_count()} local workers")
     bar = Progress("postcritical", len(study.speeds_kmh), "speed")
     s = run_postcritical(study, args.out, Engine(args.workers, fresh=args.fresh), progress=bar)
     bar.close()
+    if s["counts"]["skipped"]:
+        info(f"{s['counts']['skipped']} of {s['counts']['points']} speeds done before (kept in "
+             f"{Path(args.out) / 'points'}; --fresh recomputes them)")
     out = Path(args.out)
     print(json.dumps({k: s.get(k) for k in ("v_crit_kmh", "frequency_hz", "lyapunov_1", "kind",
                                             "branch_side", "amplitude_exponent")}))
@@ -60,6 +65,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--mu", default="0.8", help="friction coefficient of the magic tyre")
     p.add_argument("--speeds-kmh", default="20:100:41", help="start:stop:count or v1,v2,... "
                    "(V_crit ± 0.1, 0.3, 1 km/h are added)")
+    p.add_argument("--gusts-n", default="1e3:1.5e6:12", help="kicks of the return map and "
+                   "the safe-gust search, low:high:count [N], log-spaced")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="joint FMU parameter with optional unit; repeatable")
     p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")

@@ -30,7 +30,7 @@ from .engine import Engine, Task, read_record, run_tasks, task_key
 
 #: offsets from V_crit [km/h] added to the speeds: the branch near its start
 NEAR_HOPF_KMH = (0.1, 0.3, 1.0)
-GRID = (12, 1e3, 1.5e6)         # kicks: count, smallest and largest gust [N]
+GRID = (12, 1e3, 1.5e6)         # default kicks: count, smallest and largest gust [N]
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,7 @@ class PostcriticalStudy:
     tyre: str = "linear"
     mu: float = 0.8
     vehicle_fmu: str = DEFAULT_VEHICLE_FMU
+    gusts: tuple = GRID          # kicks: count, smallest and largest gust [N]
 
     def __post_init__(self):
         problems = []
@@ -52,6 +53,10 @@ class PostcriticalStudy:
             problems.append(f"--tyre {self.tyre!r}: valid: {list(TYRES)}")
         if not self.mu > 0:
             problems.append(f"--mu {self.mu!r}: the friction coefficient must be > 0")
+        count, low, high = self.gusts
+        if not (count >= 2 and 0 < low < high):
+            problems.append(f"--gusts-n {low:g}:{high:g}:{count}: need 0 < low < high, "
+                            "count >= 2")
         if not self.speeds_kmh or not all(v > 1.0 for v in self.speeds_kmh):
             problems.append(f"--speeds-kmh: give speeds > 1 km/h (got {list(self.speeds_kmh)})")
         if problems:
@@ -92,7 +97,8 @@ def speed_task(payload: dict) -> dict:
                       params=joint.spec.run_params() + tuple(payload["vehicle_params"]))
     with Shooter(opts) as sh:
         orbits, kicks = find_orbits(sh, gust_grid(*payload["grid"]))
-        safe = safe_gust(sh, kicks)
+        unstable = [o.gust_n for o in orbits if not o.stable]
+        safe = safe_gust(sh, kicks, hint_n=min(unstable) if unstable else None)
         restores = sh.restores_state
     return {"orbits": [dataclasses.asdict(o) | {"stable": o.stable} for o in orbits],
             "max_safe_gust_n": safe, "restores_state": restores,
@@ -118,7 +124,7 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
     for v in study_speeds(study, hopf):
         payload = {"analysis": "postcritical-speed", "joint": joint_payload(study.joint),
                    "vehicle_fmu": study.vehicle_fmu, "load": study.load, "speed_kmh": v,
-                   "vehicle_params": list(study.vehicle_params()), "grid": list(GRID)}
+                   "vehicle_params": list(study.vehicle_params()), "grid": list(study.gusts)}
         ident = {"analysis": payload["analysis"], "joint": shas[study.joint.fmu],
                  "vehicle": shas[study.vehicle_fmu], "joint_map": study.joint.joint_map,
                  "params": list(study.joint.params), "load": study.load, "speed_kmh": v,

@@ -1,0 +1,221 @@
+"""Beyond the linear threshold (issue 14): limit cycles by shooting, Hopf criticality, safe gust.
+
+The reference values are not pinned: the Hopf point comes from the eigenvalues (Routh–Hurwitz)
+of the linear model, the cycles' amplitude law from Hopf theory (√|V − V_crit|), the branch
+side from the sign of the first Lyapunov coefficient, and each orbit is checked against a
+direct co-simulation through `run_bus` (the recorded run of `buscosim run`).
+"""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from cosim.analysis.basin import safe_gust
+from cosim.analysis.cases import build_case
+from cosim.analysis.lyapunov import first_lyapunov, hopf_point
+from cosim.analysis.periodic import Shooter, find_orbits, gust_grid
+from cosim.analysis.stability import critical_speed
+from cosim.bus.interface import VEHICLE_THETA
+from cosim.bus.run import run_bus
+from cosim.bus.system import RunOptions
+
+from ..util import build_c_fmu
+
+C, K = 5000.0, 20000.0          # the linear joint of the issue, N m s/rad and N m/rad
+LIN = ("joint.c_nms_per_rad=5000", "joint.k_nm_per_rad=20000")
+NEAR = (1.0, 0.3, 0.1)          # km/h below V_crit
+GRID = gust_grid(8, 2e4, 6e5)   # kicks that reach 1°…40° near V_crit [N]
+
+
+@pytest.fixture(scope="module")
+def v_crit():
+    return critical_speed(build_case("empty", C, K)).v_crit_kmh
+
+
+def _opts(fmu_dir, joint, v_kmh, params, **changes):
+    return RunOptions(joint_fmu=str(joint), vehicle_fmu=str(fmu_dir / "vehicle.fmu"),
+                      speed_mps=v_kmh / 3.6, params=tuple(params), **changes)
+
+
+def _orbits(fmu_dir, joint, speeds, params, grid=GRID):
+    out = {}
+    for v in speeds:
+        with Shooter(_opts(fmu_dir, joint, v, params)) as sh:
+            out[v] = find_orbits(sh, grid)[0]
+    return out
+
+
+@pytest.fixture(scope="module")
+def magic_branch(fmu_dir, v_crit):
+    """Linear joint, magic tyres: the orbits just below and above V_crit."""
+    speeds = [v_crit - d for d in NEAR] + [v_crit + 0.3]
+    return _orbits(fmu_dir, fmu_dir / "joint_linear.fmu", speeds,
+                   LIN + ("vehicle.tyre=magic", "vehicle.mu=0.8"))
+
+
+def _fit(orbits: dict, v_crit: float):
+    """(exponent of amplitude ∝ |V − V_crit|^β, speed where the fitted amplitude² is 0)."""
+    v = np.array(sorted(orbits))
+    a = np.array([orbits[x][0].amplitude_deg for x in v])
+    beta = np.polyfit(np.log(np.abs(v - v_crit)), np.log(a), 1)[0]
+    slope, icpt = np.polyfit(v, a ** 2, 1)
+    return beta, -icpt / slope
+
+
+@pytest.mark.parametrize("a", [0.3, -0.2])
+def test_first_lyapunov_coefficient_of_the_hopf_normal_form(a):
+    # x' = −ω y + a r² x, y' = ω x + a r² y (+ quadratic terms that cancel in l1 here: none);
+    # Kuznetsov's formula with |q| = 1 gives l1 = 2a/ω: sign and size
+    w = 2.0
+
+    def f(z):
+        r2 = z[0] ** 2 + z[1] ** 2
+        return np.array([-w * z[1] + a * r2 * z[0], w * z[0] + a * r2 * z[1]])
+    l1, omega = first_lyapunov(f, np.zeros(2))
+    assert omega == pytest.approx(w, rel=1e-9)
+    # differences of a cubic polynomial: exact up to rounding (~1e-10 at h3 = 1e-2)
+    assert l1 == pytest.approx(2 * a / w, rel=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("tyre", ["linear", "magic"])
+def test_linear_joint_branch_starts_at_vcrit_like_sqrt_and_matches_lyapunov(fmu_dir, v_crit,
+                                                                           tyre, magic_branch):
+    if tyre == "magic":
+        orbits = magic_branch
+    else:
+        speeds = [v_crit - d for d in NEAR] + [v_crit + 0.3]
+        orbits = _orbits(fmu_dir, fmu_dir / "joint_linear.fmu", speeds, LIN)
+    below = {v: o for v, o in orbits.items() if v < v_crit}
+    assert all(len(o) == 1 and not o[0].stable and o[0].floquet > 1 for o in below.values())
+    assert orbits[v_crit + 0.3] == []            # no bounded cycle (< 40°) above V_crit
+    beta, v0 = _fit(below, v_crit)
+    assert beta == pytest.approx(0.5, abs=0.1)
+    assert v0 == pytest.approx(v_crit, abs=0.2)  # the co-simulated Hopf point
+    # the cycles' period: that of the critical eigenvalue pair, 2π/ω (0.5 %)
+    case = build_case("empty", C, K)
+    case = dataclasses.replace(case, params=case.params.replace(tyre=tyre))
+    hp = hopf_point(case)
+    assert hp.kind == "subcritical" and hp.lyapunov_1 > 0       # unstable cycles below V_crit
+    nearest = below[max(below)][0]
+    assert nearest.period_s == pytest.approx(1 / hp.frequency_hz, rel=5e-3)
+
+
+@pytest.mark.slow
+def test_hydraulic_design_branch_direction_agrees_with_lyapunov(fmu_dir):
+    from cosim.studies.compare_cases import Joint
+    from cosim.studies.postcritical import PostcriticalStudy, hopf_of
+    joint = Joint("joint_A", str(fmu_dir / "joint_A.fmu"))
+    hopf = hopf_of(PostcriticalStudy(joint, vehicle_fmu=str(fmu_dir / "vehicle.fmu")))
+    vc = hopf["v_crit_kmh"]
+    orbits = _orbits(fmu_dir, fmu_dir / "joint_A.fmu", [vc - d for d in NEAR] + [vc + 0.3], (),
+                     grid=gust_grid(8, 1e3, 6e5))
+    below = {v: o for v, o in orbits.items() if v < vc}
+    assert hopf["kind"] == "subcritical" and all(o and not o[0].stable for o in below.values())
+    assert orbits[vc + 0.3] == []
+    beta, v0 = _fit(below, vc)
+    assert beta == pytest.approx(0.5, abs=0.1) and v0 == pytest.approx(vc, abs=0.2)
+
+
+def _cycles(theta):
+    """(peak |θ| between consecutive upward zero crossings, their periods) of a trace."""
+    th = np.asarray(theta)
+    up = np.nonzero((th[:-1] < 0) & (th[1:] >= 0))[0]
+    peaks = [np.max(np.abs(th[a:b])) for a, b in zip(up, up[1:])]
+    return np.degrees(peaks), np.diff(up) * 1e-3
+
+
+@pytest.mark.slow
+def test_an_unstable_orbit_is_held_by_a_direct_run_and_its_neighbours_leave(fmu_dir, v_crit,
+                                                                          magic_branch):
+    v = v_crit - 0.3
+    orbit = magic_branch[v][0]
+    params = LIN + ("vehicle.tyre=magic", "vehicle.mu=0.8")
+
+    def run(gust_n):
+        opts = _opts(fmu_dir, fmu_dir / "joint_linear.fmu", v, params, gust_n=gust_n,
+                     stop_s=round(5.0 + 5 * orbit.period_s, 3))
+        return _cycles(run_bus(opts).result.recorder.as_dict()[VEHICLE_THETA])
+    peaks, periods = run(orbit.gust_n)
+    # cycles 2 and 3 after the gust (the first still carries the damped modes): the orbit's
+    # amplitude within 1 %, its period within 0.5 %
+    assert peaks[1:3] == pytest.approx([orbit.amplitude_deg] * 2, rel=1e-2)
+    assert periods[1:3] == pytest.approx([orbit.period_s] * 2, rel=5e-3)
+    low, _ = run(0.97 * orbit.gust_n)
+    high, _ = run(1.03 * orbit.gust_n)
+    assert low[-1] < low[1] and high[-1] > high[1]             # it repels on both sides
+
+
+@pytest.mark.slow
+def test_a_stable_orbit_is_confirmed_by_a_long_direct_cosimulation(fmu_dir, v_crit, tmp_path):
+    """Cubic damping c3 s³ (a test FMU without state get/set: every kick restarts it)."""
+    fmu = build_c_fmu(tmp_path, "cubic_joint")
+    v, params = v_crit + 1.0, ("joint.c3_nms3_per_rad3=1e5",)
+    with Shooter(_opts(fmu_dir, fmu, v, params)) as sh:
+        assert not sh.restores_state
+        (orbit,), _ = find_orbits(sh, gust_grid(7, 1e4, 4e5))
+    assert orbit.stable and 0 < orbit.floquet < 1
+
+    def run(gust_n, periods):
+        opts = _opts(fmu_dir, fmu, v, params, gust_n=gust_n,
+                     stop_s=round(5.0 + periods * orbit.period_s, 3))
+        return _cycles(run_bus(opts).result.recorder.as_dict()[VEHICLE_THETA])
+    peaks, periods = run(orbit.gust_n, 20)
+    assert peaks[-5:] == pytest.approx([orbit.amplitude_deg] * 5, rel=1e-2)
+    assert periods[-5:] == pytest.approx([orbit.period_s] * 5, rel=5e-3)
+    a = orbit.amplitude_deg                   # from inside and outside the motion moves to it
+    inside, _ = run(0.4 * orbit.gust_n, 12)
+    outside, _ = run(2.0 * orbit.gust_n, 12)
+    assert inside[1] < inside[-1] < a < outside[-1] < outside[1]
+
+
+@pytest.mark.slow
+def test_the_safe_gust_falls_to_zero_towards_vcrit_and_bounds_at_the_unstable_cycle(
+        fmu_dir, v_crit, magic_branch):
+    params = LIN + ("vehicle.tyre=magic", "vehicle.mu=0.8")
+    safe = {}
+    for d in (3.0, 1.0, 0.1, -0.3):
+        with Shooter(_opts(fmu_dir, fmu_dir / "joint_linear.fmu", v_crit - d, params)) as sh:
+            safe[d] = safe_gust(sh, find_orbits(sh, GRID)[1])
+    assert safe[3.0] > safe[1.0] > safe[0.1] > 0 and safe[0.1] < 0.35 * safe[3.0]
+    assert safe[-0.3] == 0.0                     # above V_crit straight running is unstable
+    # just below V_crit the basin ends at the unstable cycle's kick (bisection: 1 %)
+    assert safe[0.1] == pytest.approx(magic_branch[v_crit - 0.1][0].gust_n, rel=2e-2)
+    assert math.isfinite(safe[3.0])
+
+
+@pytest.mark.slow
+def test_postcritical_command_writes_every_result_and_resumes(fmu_dir, tmp_path):
+    import csv
+    import json
+
+    from ..util import cli
+    out = tmp_path / "pc"
+    args = ("postcritical", "--joint", fmu_dir / "joint_linear.fmu", "--vehicle",
+            fmu_dir / "vehicle.fmu", "--param", "c_nms_per_rad=5000", "--param",
+            "k_nm_per_rad=20000 N*m/rad", "--tyre", "magic", "--mu", "0.8", "--speeds-kmh",
+            "45,55", "--gusts-n", "2e4:6e5:6", "--workers", "2", "--out", out)
+    r = cli(*args)
+    assert r.returncode == 0, r.stderr
+    hopf = json.loads((out / "hopf.json").read_text())
+    vc = critical_speed(build_case("empty", C, K)).v_crit_kmh
+    assert hopf["v_crit_kmh"] == pytest.approx(vc, abs=0.02)   # identified c, k: 0.1 %
+    assert hopf["kind"] == "subcritical" and hopf["lyapunov_1"] > 0
+    assert hopf["branch_side"] == "below" and hopf["agrees_with_lyapunov"] is True
+    rows = list(csv.DictReader((out / "branches.csv").open()))
+    assert rows and list(rows[0]) == ["design", "load", "speed_kmh", "amplitude_deg",
+                                      "period_s", "floquet_max", "stable", "kick_gust_n"]
+    assert {r["stable"] for r in rows} == {"False"}
+    assert all(float(r["speed_kmh"]) < vc for r in rows)
+    safe = list(csv.DictReader((out / "safe_gust.csv").open()))
+    assert len(safe) == 8                       # 2 speeds + V_crit ± (0.1, 0.3, 1) km/h
+    assert all(float(s["max_safe_gust_n"]) == 0.0 for s in safe if float(s["speed_kmh"]) > vc)
+    report = (out / "report.md").read_text()
+    assert "subcritical" in report and "starts a jackknife oscillation" in report
+    assert (out / "bifurcation.png").stat().st_size > 10000 and (out / "report.html").exists()
+    again = cli(*args)
+    assert again.returncode == 0 and "8 of 8 speeds done before" in again.stderr, again.stderr
+    bad = cli("postcritical", "--joint", fmu_dir / "joint_linear.fmu", "--load", "heavy",
+              "--speeds-kmh", "0", "--vehicle", fmu_dir / "vehicle.fmu", "--out", tmp_path / "b")
+    assert bad.returncode == 2 and "--load 'heavy'" in bad.stderr and "--speeds-kmh" in bad.stderr
