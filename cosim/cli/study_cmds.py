@@ -41,7 +41,7 @@ def cmd_compare(args) -> int:
     study = CompareStudy(joints, tuple(x.strip() for x in args.loads.split(",") if x.strip()),
                          tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
-                         args.jobs)
+                         args.jobs, args.postcritical)
     info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} local Dask workers")
     counts: dict = {}
     bar = Progress("compare", study.n_cases, "case")
@@ -113,6 +113,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--stop-time", default="30", help="co-simulated time per case [s]")
     p.add_argument("--jobs", type=int, default=None, help="local Dask worker processes "
                    "(default: the cores)")
+    p.add_argument("--postcritical", action="store_true", help="add the post-critical "
+                   "section: Hopf kind, limit cycles and the safe gust per design, load and "
+                   "speed (about 10 s per speed and core)")
     p.add_argument("--fresh", action="store_true", help="recompute every case (default: a "
                    "rerun into the same --out computes only the cases not done before)")
     p.add_argument("--out", default="out/compare", help="output folder")

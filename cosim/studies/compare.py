@@ -94,6 +94,11 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     figures = overlays(rows, study.loads, study.speeds_kmh, out)
     figures["_growth"] = growth_plot(rows, study.joints, study.loads, out)
     report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md", ids)
+    if study.postcritical:
+        from .compare_post import run_section
+        extra = run_section(study, rows, out, engine, progress)
+        atomic_write_text(out / "report.md", (out / "report.md").read_text() + "\n"
+                          + "\n".join(extra) + "\n")
     html_report(out / "report.md", out / "report.html")
     return rows
 

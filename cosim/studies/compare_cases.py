@@ -48,6 +48,7 @@ class CompareStudy:
     vehicle_fmu: str = DEFAULT_VEHICLE_FMU
     stop_s: float = 30.0
     jobs: int | None = None
+    postcritical: bool = False     # add limit cycles and safe gusts (cosim.studies.compare_post)
 
     def __post_init__(self):
         problems = []

@@ -118,8 +118,12 @@ def _run_isolated(payload: dict, timeout_s: float | None) -> dict:
 
 
 def _client(engine: Engine):
+    import warnings
+
     import dask
     from distributed import Client, LocalCluster
+    # another cluster on this machine holds the default HTTP port: ours takes any, say nothing
+    warnings.filterwarnings("ignore", message="Port .* is already in use")
     dask.config.set({"distributed.scheduler.allowed-failures": 1,    # a crash: fail the point
                      "distributed.worker.daemon": False})
     if engine.scheduler:

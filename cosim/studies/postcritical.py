@@ -105,6 +105,19 @@ def speed_task(payload: dict) -> dict:
             "kicks": [[k.gust_n, k.growth(), k.end] for k in kicks]}
 
 
+def speed_task_for(joint: Joint, vehicle_fmu: str, load: str, v_kmh: float,
+                   vehicle_params, grid, shas: dict) -> Task:
+    """The engine task of :func:`speed_task` (``shas``: FMU path -> sha256)."""
+    payload = {"analysis": "postcritical-speed", "joint": joint_payload(joint),
+               "vehicle_fmu": vehicle_fmu, "load": load, "speed_kmh": float(v_kmh),
+               "vehicle_params": list(vehicle_params), "grid": list(grid)}
+    ident = {"analysis": payload["analysis"], "joint": shas[joint.fmu],
+             "vehicle": shas[vehicle_fmu], "joint_map": joint.joint_map,
+             "params": list(joint.params), "load": load, "speed_kmh": float(v_kmh),
+             "vehicle_params": payload["vehicle_params"], "grid": payload["grid"]}
+    return Task(task_key(ident), payload)
+
+
 def study_speeds(study: PostcriticalStudy, hopf: dict) -> list[float]:
     """The requested speeds and, around a Hopf point, V_crit ± :data:`NEAR_HOPF_KMH`."""
     speeds = {round(float(v), 6) for v in study.speeds_kmh}
@@ -120,16 +133,9 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
     out = ensure_dir(out_dir)
     hopf = hopf_of(study)
     shas = {p: load_model_info(p).sha256 for p in (study.joint.fmu, study.vehicle_fmu)}
-    tasks = []
-    for v in study_speeds(study, hopf):
-        payload = {"analysis": "postcritical-speed", "joint": joint_payload(study.joint),
-                   "vehicle_fmu": study.vehicle_fmu, "load": study.load, "speed_kmh": v,
-                   "vehicle_params": list(study.vehicle_params()), "grid": list(study.gusts)}
-        ident = {"analysis": payload["analysis"], "joint": shas[study.joint.fmu],
-                 "vehicle": shas[study.vehicle_fmu], "joint_map": study.joint.joint_map,
-                 "params": list(study.joint.params), "load": study.load, "speed_kmh": v,
-                 "vehicle_params": payload["vehicle_params"], "grid": payload["grid"]}
-        tasks.append(Task(task_key(ident), payload))
+    tasks = [speed_task_for(study.joint, study.vehicle_fmu, study.load, v,
+                            study.vehicle_params(), study.gusts, shas)
+             for v in study_speeds(study, hopf)]
     counts = run_tasks(tasks, out / "points", engine, progress)
     results = [(t.payload["speed_kmh"], read_record(out / "points", t.key)) for t in tasks]
     summary = write_outputs(study, hopf, results, Path(out))

@@ -219,3 +219,22 @@ def test_postcritical_command_writes_every_result_and_resumes(fmu_dir, tmp_path)
     bad = cli("postcritical", "--joint", fmu_dir / "joint_linear.fmu", "--load", "heavy",
               "--speeds-kmh", "0", "--vehicle", fmu_dir / "vehicle.fmu", "--out", tmp_path / "b")
     assert bad.returncode == 2 and "--load 'heavy'" in bad.stderr and "--speeds-kmh" in bad.stderr
+
+
+@pytest.mark.slow
+def test_compare_gains_a_postcritical_section(fmu_dir, tmp_path):
+    import csv
+
+    from ..util import cli
+    out = tmp_path / "cmp"
+    r = cli("compare", fmu_dir / "joint_linear.fmu", "--vehicle", fmu_dir / "vehicle.fmu",
+            "--param", "joint_linear.c_nms_per_rad=5000", "--param",
+            "joint_linear.k_nm_per_rad=20000", "--loads", "empty", "--speeds-kmh", "45,55",
+            "--stop-time", "20", "--postcritical", "--out", out)
+    assert r.returncode == 0, r.stderr
+    rows = {float(x["speed_kmh"]): x for x in csv.DictReader((out / "postcritical.csv").open())}
+    vc = critical_speed(build_case("empty", C, K)).v_crit_kmh
+    assert float(rows[45.0]["v_crit_kmh"]) == pytest.approx(vc, abs=0.05)
+    assert rows[45.0]["kind"] == "subcritical" and float(rows[45.0]["max_safe_gust_n"]) > 0
+    assert float(rows[55.0]["max_safe_gust_n"]) == 0.0         # above V_crit
+    assert "## Post-critical" in (out / "report.md").read_text()
