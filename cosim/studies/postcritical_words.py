@@ -42,6 +42,12 @@ def _meaning(study, s: dict, branches, safe) -> list[str]:
                      f"{worst['speed_kmh']:.4g} km/h a gust above {_kn(worst['max_safe_gust_n'])} "
                      "at the trailer (0.2 s pulse) starts a jackknife oscillation; the margin "
                      "shrinks to zero as the speed approaches V_crit.")
+        step = max(1, len(below) // 6)
+        picks = below[::step] + ([worst] if below[::step][-1] is not worst else [])
+        lines.append("Largest safe gust: " + ", ".join(
+            ("none up to the largest tried" if x["max_safe_gust_n"] is None
+             else _kn(x["max_safe_gust_n"])) + f" at {x['speed_kmh']:.4g} km/h"
+            for x in picks) + ".")
     if unsafe_small:
         v_lo = min(x["speed_kmh"] for x in unsafe_small)
         lines.append(f"From {v_lo:.4g} km/h on (below V_crit), even the paper's 1 kN gust is "
