@@ -76,7 +76,11 @@ def write_outputs(study, hopf: dict, results: list, out: Path) -> dict:
     _csv(out / "branches.csv", BRANCH_COLUMNS, branches)
     _csv(out / "safe_gust.csv", SAFE_COLUMNS, safe)
     fit = branch_fit(hopf, branches)
+    counts = [(v, sum(b["speed_kmh"] == v for b in branches)) for v, _ in results]
+    folds = [[a, b] for (a, na), (b, nb) in zip(counts, counts[1:]) if abs(na - nb) == 2]
     summary = dict(hopf, design=design, load=load, tyre=study.tyre, mu=study.mu, **fit,
+                   folds_between_kmh=folds,
+                   restores_state=all(x["restores_state"] for x in safe),
                    agrees_with_lyapunov=_agrees(hopf, fit), failed_speeds=failed,
                    escape_deg=math.degrees(ESCAPE_RAD))
     atomic_write_text(out / "hopf.json", json.dumps(summary, indent=1, default=str) + "\n")

@@ -58,6 +58,12 @@ def _meaning(study, s: dict, branches, safe) -> list[str]:
         lines.append(f"Stable limit cycles exist: at {b['speed_kmh']:.4g} km/h the bus settles "
                      f"into a bounded oscillation of ±{b['amplitude_deg']:.3g}° "
                      f"(period {b['period_s']:.3g} s) instead of straight running.")
+    for a, b in s.get("folds_between_kmh") or []:
+        lines.append(f"A stable and an unstable cycle meet and vanish (a fold) between {a:.4g} "
+                     f"and {b:.4g} km/h.")
+    if not s.get("restores_state", True):
+        lines.append("The joint FMU cannot get and set its state: every kick restarted the "
+                     "co-simulation from straight running (slower, the same orbits).")
     if vc is not None and not any(b["speed_kmh"] > vc for b in branches):
         lines.append(f"Above V_crit no bounded periodic motion with |θ| below "
                      f"{s['escape_deg']:.0f}° exists: any disturbance grows until the "
@@ -69,7 +75,8 @@ def report_lines(study, s: dict, branches, safe) -> list[str]:
     lines = [f"# Post-critical analysis: {study.joint.name}, load {study.load}, "
              f"{study.tyre} tyres" + (f" (μ = {study.mu:g})" if study.tyre == "magic" else ""),
              "", *_hopf_lines(s), "", "## What it means", "",
-             *_meaning(study, s, branches, safe), "", "![bifurcation diagram](bifurcation.png)",
+             *(f"- {x}" for x in _meaning(study, s, branches, safe)), "",
+             "![bifurcation diagram](bifurcation.png)",
              "", "## Safe gust and cycles per speed", "",
              "| speed [km/h] | largest safe gust | cycles: amplitude [°], period [s], "
              "multiplier, stable |", "|---|---|---|"]
