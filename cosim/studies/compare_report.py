@@ -36,7 +36,9 @@ def overlays(rows, loads, speeds, out: Path) -> dict:
         for ax in axes[-1]:
             ax.set_xlabel("time [s]", fontsize=7)
         fig.suptitle(f"gust response θ(t), load {load} (each panel its own θ scale)", fontsize=10)
-        fig.tight_layout()
+        # fixed margins: tight_layout measures every one of the panels' texts (seconds)
+        fig.subplots_adjust(left=0.6 / fig.get_figwidth() + 0.02, right=0.99, bottom=0.08,
+                            top=1 - 0.6 / fig.get_figheight(), wspace=0.35, hspace=0.45)
         name = f"overlay_{load}.png"
         with atomic_path(out / name) as tmp:
             fig.savefig(tmp, format="png")

@@ -125,7 +125,12 @@ def _client(engine: Engine):
     # another cluster on this machine holds the default HTTP port: ours takes any, say nothing
     warnings.filterwarnings("ignore", message="Port .* is already in use")
     dask.config.set({"distributed.scheduler.allowed-failures": 1,    # a crash: fail the point
-                     "distributed.worker.daemon": False})
+                     "distributed.worker.daemon": False,
+                     # the statistical profiler (every 10 ms) and the GIL monitor interrupt a
+                     # pure-Python co-simulation loop: 15-30 % longer points measured
+                     # (benchmarks/sweep_scaling.py); local workers run without them
+                     "distributed.worker.profile.enabled": False,
+                     "distributed.admin.system-monitor.gil.enabled": False})
     if engine.scheduler:
         return Client(engine.scheduler, timeout=30), None
     cluster = LocalCluster(n_workers=engine.workers or os.cpu_count() or 1, threads_per_worker=1,
