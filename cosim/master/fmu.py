@@ -202,7 +202,10 @@ class Slave:
         try:
             self._call("instantiate", callbacks=cb, loggingOn=True)
         except ModelError as exc:               # the FMU refuses: GUID, resources, licence…
-            raise FmuFileError(f"{exc} -- the FMU refused to instantiate") from None
+            tool = (f"; it declares needsExecutionTool: is {info.generation_tool or 'its tool'}"
+                    " installed and licensed here?"
+                    if info.capabilities.get("needsExecutionTool") else "")
+            raise FmuFileError(f"{exc} -- the FMU refused to instantiate{tool}") from None
         self._instantiated = True
         # fmi2Get/SetReal and fmi2DoStep as our own function objects: get/set without
         # argtypes, called with ready ctypes arguments (half the cost of fmpy's argtypes

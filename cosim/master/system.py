@@ -243,6 +243,11 @@ class System:
             raise SystemStructureError("invalid system: " + "; ".join(problems))
         connected = {c.target for c in self.spec.connections}
         for inst, info in self.infos.items():
+            if info.capabilities.get("needsExecutionTool"):
+                self.notices.append(f"{inst} ({info.path.name}) declares needsExecutionTool: "
+                                    f"{info.generation_tool or 'the tool that exported it'} "
+                                    "must be installed (and licensed) on this machine and on "
+                                    "every sweep worker")
             starts = self.spec.components[inst][1]
             for v in info.variables.values():
                 if v.causality == "input" and f"{inst}.{v.name}" not in connected:

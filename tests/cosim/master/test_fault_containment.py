@@ -211,3 +211,27 @@ def test_broken_fmus_are_fmu_errors_exit_2(fmu_dir, kv_fmu, tmp_path):
         r = _run(fmu_dir, joint, tmp_path / "x.csv", "--stop-time", "1", *extra)
         assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
     assert _workers_left() == 0
+
+
+def test_an_fmu_that_needs_its_tool_is_noted_and_a_refusal_names_the_tool(fmu_dir, tmp_path):
+    """needsExecutionTool (FMI 2.0.2 §4.3.1): a notice before the run; when such an FMU
+    refuses to instantiate (here: its GUID), the error asks whether the tool is installed."""
+    import re
+    from cosim.bus.system import RunOptions, default_system
+    from cosim.master.system import System
+
+    def needs_tool(name, data, guid=False):
+        if name != "modelDescription.xml":
+            return data
+        data = data.replace(b"<CoSimulation ", b'<CoSimulation needsExecutionTool="true" ')
+        return re.sub(rb'guid="\{[^}]*\}"', b'guid="{00000000-0000-0000-0000-000000000000}"',
+                      data) if guid else data
+    ok = _rewrite(fmu_dir / "joint_B.fmu", tmp_path / "tool.fmu", needs_tool)
+    spec, _ = default_system(RunOptions(joint_fmu=str(ok), vehicle_fmu=str(fmu_dir / "vehicle.fmu")))
+    notes = System(spec).notices
+    assert any("joint (tool.fmu) declares needsExecutionTool" in n for n in notes), notes
+    bad = _rewrite(fmu_dir / "joint_B.fmu", tmp_path / "tool_guid.fmu",
+                   lambda n, d: needs_tool(n, d, guid=True))
+    r = cli("run", "--joint", bad, "--vehicle", fmu_dir / "vehicle.fmu", "--stop-time", "1",
+            "--out", tmp_path / "x.csv")
+    assert r.returncode == 2 and "needsExecutionTool: is buscosim" in r.stderr, r.stderr
