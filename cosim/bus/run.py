@@ -90,8 +90,15 @@ def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot
     ``plot_title`` defaults to the CSV name and the run's status. ``notices``
     (e.g. of the joint binding) are kept with the run's own.
     """
-    outcome = execute(system, observers, notices)
+    stream = CsvStream(csv_path) if csv_path is not None else None
+    try:                          # the CSV is written while the run records (fast Ctrl-C)
+        outcome = execute(system, list(observers) + ([stream] if stream else []), notices)
+    except BaseException:
+        if stream is not None:
+            stream.discard()
+        raise
     if csv_path is not None:
+        outcome.stream = stream
         outcome.write(csv_path, plot_path, plot_title)
     return outcome
 

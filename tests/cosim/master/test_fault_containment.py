@@ -50,13 +50,40 @@ def test_isolated_and_in_process_runs_are_identical(fmu_dir, tmp_path):
     assert (tmp_path / "never.csv").read_bytes() == (tmp_path / "always.csv").read_bytes()
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tmp_path, sig):
+_SYSTEM = """connections = ["vehicle.theta_rad -> joint.theta_rad",
+               "vehicle.theta_dot_radps -> joint.theta_dot_radps",
+               "joint.torque_nm -> vehicle.joint_torque_nm"]
+[experiment]
+stop_s = 600.0
+step_s = 1e-3
+[components.vehicle]
+fmu = "{vehicle}"
+[components.joint]
+fmu = "{joint}"
+[[events]]
+type = "gust"
+start_s = 0.5
+duration_s = 0.2
+force_n = 1000.0
+"""
+
+
+@pytest.mark.parametrize("sig, how", [(signal.SIGINT, "default"), (signal.SIGTERM, "default"),
+                                      (signal.SIGINT, "system")])
+def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tmp_path, sig,
+                                                                     how):
     out = tmp_path / "s.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--vehicle",
-                             str(fmu_dir / "vehicle.fmu"), "--joint", str(fmu_dir / "joint_A.fmu"),
-                             "--stop-time", "600", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    if how == "system":
+        (tmp_path / "sys").mkdir()
+        system = tmp_path / "sys" / "bus.toml"
+        system.write_text(_SYSTEM.format(vehicle=fmu_dir / "vehicle.fmu",
+                                         joint=fmu_dir / "joint_A.fmu"))
+        what = ["--system", str(system)]
+    else:
+        what = ["--vehicle", str(fmu_dir / "vehicle.fmu"), "--joint", str(fmu_dir / "joint_A.fmu"),
+                "--stop-time", "600"]
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", *what,
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     time.sleep(4.0)
     t0 = time.monotonic()
     proc.send_signal(sig)
@@ -68,7 +95,8 @@ def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tm
     assert side["status"] == "interrupted" and 0 < side["failed_at_s"] < 600
     rows = pd.read_csv(out)
     assert rows["time_s"].iloc[-1] == pytest.approx(side["failed_at_s"], abs=1e-9)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.json"]   # no temp files
+    left = sorted(p.name for p in tmp_path.iterdir() if p.name != "sys")
+    assert left == ["s.csv", "s.json"]                                         # no temp files
 
 
 def test_output_paths_are_refused_before_simulating(fmu_dir, tmp_path):
