@@ -182,15 +182,20 @@ def _orbit_at(shooter: Shooter, g_star: float) -> Orbit:
 def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
     """Every orbit whose kick lies between two grid gusts of opposite F sign.
 
-    A sign change at the edge of escape (F jumps to +clip) without a root is no orbit: a
-    candidate counts only where its own kick returns with |F| < 1e-4 and the map's slope
-    there is positive.
+    F jumps to +clip where the motion escapes: a bracket whose upper end escaped is first
+    narrowed to the largest kick that still returns (bisection to 2 %), and refined only if
+    F has changed sign before the jump. A candidate counts only where its own kick returns
+    with |F| < 1e-4 and the map's slope there is positive.
     """
     kicks = [shooter.kick(g) for g in sorted(gusts_n)]
     orbits = []
     for a, b in zip(kicks, kicks[1:]):
-        if a.growth() * b.growth() >= 0:
+        if a.growth() * b.growth() >= 0 or a.end == "escaped":
             continue
+        if b.end == "escaped":
+            b = _last_return(shooter, a, b)
+            if b is None or a.growth() * b.growth() >= 0:
+                continue
         lg = brentq(lambda x: shooter.kick(math.exp(x)).growth(), math.log(a.gust_n),
                     math.log(b.gust_n), xtol=1e-7)
         k = shooter.kick(math.exp(lg))
@@ -201,6 +206,18 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
             if orbit.floquet > 0:
                 orbits.append(orbit)
     return orbits, kicks
+
+
+def _last_return(shooter: Shooter, lo: Kick, hi: Kick, rtol: float = 0.02):
+    """The largest kick in (lo, hi) whose motion still returns (hi escaped), or None."""
+    found = None
+    while hi.gust_n / lo.gust_n > 1 + rtol:
+        mid = shooter.kick(math.sqrt(lo.gust_n * hi.gust_n))
+        if mid.end == "escaped":
+            hi = mid
+        else:
+            lo = found = mid
+    return found
 
 
 def gust_grid(n: int = 16, low_n: float = 30.0, high_n: float = 3e5) -> np.ndarray:

@@ -142,9 +142,6 @@ def _model_info(path: Path, md) -> ModelInfo:
 _INSTANTIATED: set = set()
 
 
-
-
-
 def log_tail(log, n: int = 3) -> str:
     """The last ``n`` distinct messages of ``log``, oldest first, joined by `` | ``."""
     tail: list[str] = []

@@ -138,6 +138,17 @@ def _client(engine: Engine):
     return Client(cluster), cluster
 
 
+def _remove_stale_temp_files(points: Path, age_s: float = 60.0) -> None:
+    """Temp files of point writes cut short (a driver killed while it wrote one)."""
+    now = time.time()
+    for p in points.glob(".*.json.*"):
+        try:
+            if now - p.stat().st_mtime > age_s:
+                p.unlink()
+        except OSError:
+            pass
+
+
 def run_tasks(tasks: list, points_dir, engine: Engine = Engine(), progress=None) -> dict:
     """Run every task without a valid result in ``points_dir``; return the counts.
 
@@ -145,6 +156,7 @@ def run_tasks(tasks: list, points_dir, engine: Engine = Engine(), progress=None)
     ``skipped`` (valid results found), ``computed``, ``failed``.
     """
     points = ensure_dir(points_dir)
+    _remove_stale_temp_files(points)
     todo = []
     for task in tasks:
         if engine.fresh:

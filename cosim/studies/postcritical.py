@@ -87,15 +87,18 @@ def hopf_of(study: PostcriticalStudy) -> dict:
                 lyapunov_1=hp.lyapunov_1, kind=hp.kind)
 
 
-def speed_task(payload: dict) -> dict:
-    """The orbits and the safe gust at one speed (a task of the engine)."""
+def _shooter(payload: dict, v_kmh: float) -> Shooter:
     j = payload["joint"]
     joint = Joint(j["name"], j["fmu"], j["joint_map"], tuple(j["params"]))
-    opts = RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
-                      joint_map=j["joint_map"], load=payload["load"],
-                      speed_mps=payload["speed_kmh"] / 3.6,
-                      params=joint.spec.run_params() + tuple(payload["vehicle_params"]))
-    with Shooter(opts) as sh:
+    return Shooter(RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
+                              joint_map=j["joint_map"], load=payload["load"],
+                              speed_mps=v_kmh / 3.6, params=joint.spec.run_params()
+                              + tuple(payload["vehicle_params"])))
+
+
+def speed_task(payload: dict) -> dict:
+    """The orbits and the safe gust at one speed (a task of the engine)."""
+    with _shooter(payload, payload["speed_kmh"]) as sh:
         orbits, kicks = find_orbits(sh, gust_grid(*payload["grid"]))
         unstable = [o.gust_n for o in orbits if not o.stable]
         safe = safe_gust(sh, kicks, hint_n=min(unstable) if unstable else None)
@@ -103,6 +106,24 @@ def speed_task(payload: dict) -> dict:
     return {"orbits": [dataclasses.asdict(o) | {"stable": o.stable} for o in orbits],
             "max_safe_gust_n": safe, "restores_state": restores,
             "kicks": [[k.gust_n, k.growth(), k.end] for k in kicks]}
+
+
+def fold_task(payload: dict) -> dict:
+    """A fold of the branches between two speeds whose orbit counts differ by two: bisection
+    in speed (natural-parameter steps) to ``tol_kmh``; the orbits at the side that has them."""
+    (lo, n_lo), (hi, n_hi) = payload["bracket"]
+    last = []
+    while hi - lo > payload["tol_kmh"]:
+        mid = 0.5 * (lo + hi)
+        with _shooter(payload, mid) as sh:
+            orbits = find_orbits(sh, gust_grid(*payload["grid"]))[0]
+        if len(orbits) == n_lo:
+            lo = mid
+        else:
+            hi = mid
+        if len(orbits) == max(n_lo, n_hi):
+            last = [dataclasses.asdict(o) | {"stable": o.stable} for o in orbits]
+    return {"v_fold_kmh": 0.5 * (lo + hi), "bracket_kmh": [lo, hi], "orbits": last}
 
 
 def speed_task_for(joint: Joint, vehicle_fmu: str, load: str, v_kmh: float,
@@ -138,8 +159,35 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
              for v in study_speeds(study, hopf)]
     counts = run_tasks(tasks, out / "points", engine, progress)
     results = [(t.payload["speed_kmh"], read_record(out / "points", t.key)) for t in tasks]
-    summary = write_outputs(study, hopf, results, Path(out))
+    folds = _folds(results, tasks[0].payload, out, engine)
+    summary = write_outputs(study, hopf, results, Path(out), folds)
     return dict(summary, counts=counts)
+
+
+FOLD_TOL_KMH = 0.05
+
+
+def _folds(results, payload: dict, out: Path, engine: Engine) -> list[dict]:
+    """Refine every fold bracketed by neighbouring speeds (tasks, resumable)."""
+    n = [(v, len(r["orbits"])) for v, r in results if r and r.get("status") == "ok"]
+    tasks = []
+    for (a, na), (b, nb) in zip(n, n[1:]):
+        if abs(na - nb) == 2:
+            p = dict(payload, analysis="postcritical-fold", bracket=[[a, na], [b, nb]],
+                     tol_kmh=FOLD_TOL_KMH)
+            p.pop("speed_kmh", None)
+            ident = {k: v for k, v in p.items() if k != "joint"} | {
+                "joint": load_model_info(p["joint"]["fmu"]).sha256,
+                "vehicle": load_model_info(p["vehicle_fmu"]).sha256,
+                "joint_params": p["joint"]["params"], "joint_map": p["joint"]["joint_map"]}
+            ident.pop("vehicle_fmu")
+            tasks.append(Task(task_key(ident), p))
+    if tasks:
+        run_tasks(tasks, out / "points", engine)
+    return [read_record(out / "points", t.key) or {"status": "failed",
+                                                     "bracket_kmh": [t.payload["bracket"][0][0],
+                                                                     t.payload["bracket"][1][0]]}
+            for t in tasks]
 
 
 __all__ = ["PostcriticalStudy", "run_postcritical", "hopf_of", "speed_task"]

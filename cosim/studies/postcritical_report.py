@@ -57,7 +57,7 @@ def branch_fit(hopf: dict, branches: list[dict]) -> dict:
             "v_hopf_cosim_kmh": float(-icpt / slope) if slope else None}
 
 
-def write_outputs(study, hopf: dict, results: list, out: Path) -> dict:
+def write_outputs(study, hopf: dict, results: list, out: Path, folds=()) -> dict:
     """Write every result file; return the summary (hopf.json's content)."""
     design, load = study.joint.name, study.load
     branches, safe, failed = [], [], []
@@ -76,15 +76,16 @@ def write_outputs(study, hopf: dict, results: list, out: Path) -> dict:
     _csv(out / "branches.csv", BRANCH_COLUMNS, branches)
     _csv(out / "safe_gust.csv", SAFE_COLUMNS, safe)
     fit = branch_fit(hopf, branches)
-    counts = [(v, sum(b["speed_kmh"] == v for b in branches)) for v, _ in results]
-    folds = [[a, b] for (a, na), (b, nb) in zip(counts, counts[1:]) if abs(na - nb) == 2]
+    fit["kind_cosim"] = {"below": "subcritical", "above": "supercritical"}.get(
+        fit.get("branch_side"))
     summary = dict(hopf, design=design, load=load, tyre=study.tyre, mu=study.mu, **fit,
-                   folds_between_kmh=folds,
+                   folds=[{"v_fold_kmh": f.get("v_fold_kmh"), "bracket_kmh": f["bracket_kmh"]}
+                          for f in folds],
                    restores_state=all(x["restores_state"] for x in safe),
                    agrees_with_lyapunov=_agrees(hopf, fit), failed_speeds=failed,
                    escape_deg=math.degrees(ESCAPE_RAD))
     atomic_write_text(out / "hopf.json", json.dumps(summary, indent=1, default=str) + "\n")
-    _plot(study, hopf, branches, safe, out / "bifurcation.png")
+    _plot(study, hopf, branches, safe, out / "bifurcation.png", folds)
     atomic_write_text(out / "report.md", _report(study, summary, branches, safe))
     html_report(out / "report.md", out / "report.html")
     return summary
@@ -99,7 +100,7 @@ def _agrees(hopf: dict, fit: dict):
     return (hopf["kind"] == "subcritical") == (side == "below")
 
 
-def _plot(study, hopf, branches, safe, path: Path) -> None:
+def _plot(study, hopf, branches, safe, path: Path, folds=()) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -132,11 +133,21 @@ def _plot(study, hopf, branches, safe, path: Path) -> None:
         ax.plot([vc, v_hi], [0, 0], "--", color="k", lw=2, label="straight running, unstable")
     for a_ in (ax, bx):
         if vc is not None:
-            a_.axvline(vc, color="C3", lw=1, label=f"V_crit = {vc:.2f} km/h ({hopf['kind']})")
+            a_.axvline(vc, color="C3", lw=1, label=f"V_crit = {vc:.2f} km/h")
             a_.axvspan(vc, v_hi, color="C3", alpha=0.06)
         a_.grid(alpha=0.3)
         a_.set_xlabel("speed V0 [km/h]")
     ax.set_ylim(bottom=-0.5)
+    for f in folds:                        # the pair of cycles that meets there
+        amps = [o["amplitude_deg"] for o in f.get("orbits") or []]
+        if f.get("v_fold_kmh") is None or not amps:
+            continue
+        vf, af = f["v_fold_kmh"], sum(amps) / len(amps)
+        near = min(ranks, key=lambda v: abs(v - vf) if len(ranks[v]) >= 2 else math.inf)
+        for b in ranks[near][:2]:          # both branches run into the fold
+            ax.plot([b["speed_kmh"], vf], [b["amplitude_deg"], af],
+                    "-" if b["stable"] else "--", color="C0")
+        ax.plot(vf, af, "D", color="C1", ms=7, label=f"fold at {vf:.2f} km/h")
     ax.plot([], [], "-o", color="C0", label="stable cycle")
     ax.plot([], [], "--o", color="C0", mfc="white", label="unstable cycle")
     ax.set_ylabel("cycle amplitude max|θ| [deg]")
@@ -147,7 +158,7 @@ def _plot(study, hopf, branches, safe, path: Path) -> None:
     if pts:
         bx.plot(*zip(*pts), "o-", color="C2", label="largest safe gust")
     bottom = min([PAPER_GUST_N / 2] + [g / 2 for _, g in pts])
-    bx.set_ylim(bottom=bottom)
+    bx.set_ylim(bottom, max([PAPER_GUST_N * 10] + [g * 2 for _, g in pts]))
     zero = [s["speed_kmh"] for s in safe if s["max_safe_gust_n"] == 0.0]
     if zero:                              # a log axis has no 0: marked along the bottom
         bx.plot(zero, [bottom] * len(zero), "x", color="C3", clip_on=False,

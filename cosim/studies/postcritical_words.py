@@ -21,7 +21,8 @@ def _hopf_lines(s: dict) -> list[str]:
            f"**{s['kind']}**."]
     fit = s.get("amplitude_exponent")
     if fit is not None:
-        out.append(f"The co-simulated cycles near V_crit lie {s['branch_side']} it; amplitude ∝ "
+        out.append(f"The co-simulated cycles near V_crit lie {s['branch_side']} it (the "
+                   f"co-simulated bus's Hopf point is **{s['kind_cosim']}**); amplitude ∝ "
                    f"|V − V_crit|^{fit:.2f} (theory 0.5), amplitude² reaches zero at "
                    f"{s['v_hopf_cosim_kmh']:.2f} km/h. "
                    + ("This agrees with the sign of l1." if s.get("agrees_with_lyapunov")
@@ -38,10 +39,14 @@ def _meaning(study, s: dict, branches, safe) -> list[str]:
                     and x["max_safe_gust_n"] < PAPER_GUST_N]
     if below:
         worst = max(below, key=lambda x: x["speed_kmh"])
+        shrinks = ("the margin shrinks to zero as the speed approaches V_crit (the unstable "
+                   "cycle that bounds the basin shrinks onto straight running)"
+                   if s.get("kind_cosim") == "subcritical" else
+                   "no small unstable cycle bounds the basin, so the margin stays large up to "
+                   "V_crit")
         lines.append(f"Below V_crit straight running is stable, but only inside a basin: at "
                      f"{worst['speed_kmh']:.4g} km/h a gust above {_kn(worst['max_safe_gust_n'])} "
-                     "at the trailer (0.2 s pulse) starts a jackknife oscillation; the margin "
-                     "shrinks to zero as the speed approaches V_crit.")
+                     f"at the trailer (0.2 s pulse) starts a jackknife oscillation; {shrinks}.")
         step = max(1, len(below) // 6)
         picks = below[::step] + ([worst] if below[::step][-1] is not worst else [])
         lines.append("Largest safe gust: " + ", ".join(
@@ -58,9 +63,12 @@ def _meaning(study, s: dict, branches, safe) -> list[str]:
         lines.append(f"Stable limit cycles exist: at {b['speed_kmh']:.4g} km/h the bus settles "
                      f"into a bounded oscillation of ±{b['amplitude_deg']:.3g}° "
                      f"(period {b['period_s']:.3g} s) instead of straight running.")
-    for a, b in s.get("folds_between_kmh") or []:
-        lines.append(f"A stable and an unstable cycle meet and vanish (a fold) between {a:.4g} "
-                     f"and {b:.4g} km/h.")
+    for f in s.get("folds") or []:
+        a, b = f["bracket_kmh"]
+        where = (f"at {f['v_fold_kmh']:.2f} km/h (± {(b - a) / 2:.2g} km/h)"
+                 if f.get("v_fold_kmh") is not None else f"between {a:.4g} and {b:.4g} km/h")
+        lines.append(f"Two cycles meet and vanish (a fold) {where}: beyond it the bounded "
+                     "oscillation is lost and the bus jackknifes.")
     if not s.get("restores_state", True):
         lines.append("The joint FMU cannot get and set its state: every kick restarted the "
                      "co-simulation from straight running (slower, the same orbits).")

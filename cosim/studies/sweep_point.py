@@ -16,7 +16,8 @@ import time
 #: the tasks of the studies that run on the engine: analysis -> "module:function"
 TASKS = {"compare-identify": ".compare_tasks:identify_task",
          "compare-gust": ".compare_tasks:gust_task",
-         "postcritical-speed": ".postcritical:speed_task"}
+         "postcritical-speed": ".postcritical:speed_task",
+         "postcritical-fold": ".postcritical:fold_task"}
 
 
 def evaluate(payload: dict) -> dict:

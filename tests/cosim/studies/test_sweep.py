@@ -48,7 +48,8 @@ speed_kmh = [40, 60]
     assert before == after                         # no finished point computed twice
 
 
-def test_a_killed_driver_resumes_without_recomputing(fmu_dir, tmp_path):
+def _long_sweep_with_three_points(fmu_dir, tmp_path):
+    """A 12-point sweep started in its own process group, once 3 points are done."""
     sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
 stop_s = 40.0
 [axes]
@@ -60,11 +61,17 @@ speed_kmh = [20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75]
                              str(out), "--workers", "2"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.time() + 60
-    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
+    while time.time() < deadline and len(list((out / "points").glob("[!.]*.json"))) < 3:
         time.sleep(0.05)
+    return sw, out, proc
+
+
+def test_a_killed_driver_resumes_without_recomputing(fmu_dir, tmp_path):
+    sw, out, proc = _long_sweep_with_three_points(fmu_dir, tmp_path)
     os.killpg(proc.pid, signal.SIGKILL)            # the driver and its cluster, at once
     proc.wait()
-    first = {p.name: p.read_text() for p in (out / "points").glob("*.json")}
+    # (a write cut short by the kill leaves a hidden temp file: not a point)
+    first = {p.name: p.read_text() for p in (out / "points").glob("[!.]*.json")}
     assert 3 <= len(first) < 12
     r = cli("sweep", sw, "--out", out, "--workers", "2")
     assert r.returncode == 0, r.stderr
@@ -93,19 +100,7 @@ def _descendants(pid: int) -> set:
 
 @pytest.mark.slow
 def test_ctrl_c_keeps_finished_points_writes_results_and_leaves_no_process(fmu_dir, tmp_path):
-    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
-stop_s = 40.0
-[axes]
-joint = ["{fmu_dir / 'joint_B.fmu'}"]
-speed_kmh = [20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75]
-''')
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(sw), "--out",
-                             str(out), "--workers", "2"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, start_new_session=True)
-    deadline = time.time() + 60
-    while time.time() < deadline and len(list((out / "points").glob("*.json"))) < 3:
-        time.sleep(0.05)
+    sw, out, proc = _long_sweep_with_three_points(fmu_dir, tmp_path)
     family = _descendants(proc.pid)
     assert family                                   # the cluster's processes
     os.killpg(proc.pid, signal.SIGINT)              # Ctrl-C on a terminal: the whole group
@@ -113,7 +108,7 @@ speed_kmh = [20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75]
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert time.time() - t0 < 30
-    done = list((out / "points").glob("*.json"))
+    done = list((out / "points").glob("[!.]*.json"))
     assert 3 <= len(done) < 12
     res = pd.read_csv(out / "results.csv")          # rewritten after the interrupt
     assert len(res) == len(done) and set(res["status"]) == {"ok"}
