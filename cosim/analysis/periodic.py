@@ -163,9 +163,9 @@ class Shooter:
         return Kick(float(gust_n), tuple(times), tuple(rates), tuple(peaks), end)
 
 
-def _orbit_at(shooter: Shooter, g_star: float) -> Orbit:
-    """The orbit through the kick ``g_star`` with its multiplier (central difference)."""
-    k = shooter.kick(g_star)
+def _orbit_at(shooter: Shooter, k: Kick) -> Orbit:
+    """The orbit through the kick ``k`` with its multiplier (central difference)."""
+    g_star = k.gust_n
     lo, hi = shooter.kick(g_star * (1 - 2e-3)), shooter.kick(g_star * (1 + 2e-3))
     floquet = float("nan")
     if len(lo.rates_radps) > 2 and len(hi.rates_radps) > 2:
@@ -182,25 +182,36 @@ def _orbit_at(shooter: Shooter, g_star: float) -> Orbit:
 def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
     """Every orbit whose kick lies between two grid gusts of opposite F sign.
 
-    F jumps to +clip where the motion escapes: a bracket whose upper end escaped is first
-    narrowed to the largest kick that still returns (bisection to 2 %), and refined only if
-    F has changed sign before the jump. A candidate counts only where its own kick returns
+    F jumps to +clip where the motion escapes (and may dip just before): a bracket whose
+    upper end escaped is narrowed to the largest kick that still returns (bisection to 5 %)
+    and sampled at three more kicks below it; each sign change of F among them is refined. A candidate counts only where its own kick returns
     with |F| < 1e-4 and the map's slope there is positive.
     """
     kicks = [shooter.kick(g) for g in sorted(gusts_n)]
-    orbits = []
+    brackets = []
     for a, b in zip(kicks, kicks[1:]):
-        if a.growth() * b.growth() >= 0 or a.end == "escaped":
+        if a.end == "escaped":
             continue
-        if b.end == "escaped":
-            b = _last_return(shooter, a, b)
-            if b is None or a.growth() * b.growth() >= 0:
+        if b.end == "escaped":                 # finer kicks up to the last that returns
+            edge = _last_return(shooter, a, b)
+            if edge is None:
                 continue
-        lg = brentq(lambda x: shooter.kick(math.exp(x)).growth(), math.log(a.gust_n),
-                    math.log(b.gust_n), xtol=1e-7)
-        k = shooter.kick(math.exp(lg))
+            sub = [a] + [shooter.kick(g) for g in np.geomspace(a.gust_n, edge.gust_n, 5)[1:-1]]
+            brackets += [(x, y) for x, y in zip(sub, sub[1:] + [edge])
+                         if x.growth() * y.growth() < 0]
+        elif a.growth() * b.growth() < 0:
+            brackets.append((a, b))
+    orbits = []
+    for a, b in brackets:
+        seen: dict = {}
+
+        def growth(lg: float) -> float:
+            seen[lg] = shooter.kick(math.exp(lg))
+            return seen[lg].growth()
+        lg = brentq(growth, math.log(a.gust_n), math.log(b.gust_n), xtol=1e-6)
+        k = seen.get(lg) or shooter.kick(math.exp(lg))
         if len(k.rates_radps) >= 3 and abs(k.growth()) < 1e-4:
-            orbit = _orbit_at(shooter, k.gust_n)
+            orbit = _orbit_at(shooter, k)
             # the return map of a flow on a two-dimensional manifold increases: a slope ≤ 0
             # means the motion left the manifold (it turns on its way out, near the escape)
             if orbit.floquet > 0:
@@ -208,7 +219,7 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
     return orbits, kicks
 
 
-def _last_return(shooter: Shooter, lo: Kick, hi: Kick, rtol: float = 0.02):
+def _last_return(shooter: Shooter, lo: Kick, hi: Kick, rtol: float = 0.05):
     """The largest kick in (lo, hi) whose motion still returns (hi escaped), or None."""
     found = None
     while hi.gust_n / lo.gust_n > 1 + rtol:

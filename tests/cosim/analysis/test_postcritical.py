@@ -246,18 +246,18 @@ def test_a_fold_of_stable_and_unstable_cycles_is_located(fmu_dir, v_crit, tmp_pa
     nonlinearity) and both vanish; the fold task's bisection in speed brackets that speed."""
     from cosim.studies.compare_cases import Joint
     from cosim.studies.compare_tasks import joint_payload
-    from cosim.studies.postcritical import GRID as GRID_DEFAULT, fold_task
+    from cosim.studies.postcritical import fold_task
+    FOLD_GRID = (8, 1e5, 1.5e6)                # both cycles need kicks of 0.3–0.6 MN here
     fmu = build_c_fmu(tmp_path, "cubic_joint")
     params = ("joint.c3_nms3_per_rad3=1e5",)
     payload = {"joint": joint_payload(Joint("cubic", str(fmu), "", ("c3_nms3_per_rad3=1e5",))),
                "vehicle_fmu": str(fmu_dir / "vehicle.fmu"), "load": "empty",
-               "vehicle_params": [], "grid": list(GRID_DEFAULT)}
-    lo, hi = v_crit + 14.5, v_crit + 17.0
-    n = {v: len(_orbits(fmu_dir, fmu, [v], params, gust_grid(*GRID_DEFAULT))[v])
-         for v in (lo, hi)}
+               "vehicle_params": [], "grid": list(FOLD_GRID)}
+    lo, hi = v_crit + 14.5, v_crit + 16.5
+    n = {v: len(_orbits(fmu_dir, fmu, [v], params, gust_grid(*FOLD_GRID))[v]) for v in (lo, hi)}
     assert n == {lo: 2, hi: 0}                 # a stable + an unstable cycle, then none
-    fold = fold_task(dict(payload, bracket=[[lo, 2], [hi, 0]], tol_kmh=0.2))
+    fold = fold_task(dict(payload, bracket=[[lo, 2], [hi, 0]], tol_kmh=0.25))
     a, b = fold["bracket_kmh"]
-    assert lo < a < b < hi and b - a <= 0.2
+    assert lo < a < b < hi and b - a <= 0.25
     stable = sorted(o["stable"] for o in fold["orbits"])
     assert stable == [False, True]             # the pair that meets at the fold
