@@ -32,8 +32,9 @@ from ..master.errors import ModelError, TerminationRequested
 from ..master.session import Session
 from ..master.system import System
 
-#: |θ| beyond which a motion has escaped (below the vehicle FMU's 60° jackknife limit) [rad]
-ESCAPE_RAD = math.radians(40.0)
+#: |θ| beyond which a motion has escaped, 5° below the vehicle FMU's jackknife limit (60°),
+#: so that cycles of up to ≈ 45° are still resolved [rad]
+ESCAPE_RAD = math.radians(55.0)
 SETTLE_S = 1.0              # straight running before the kicks (joint pressures settle) [s]
 MIN_RATE_RADPS = 1e-7       # a crossing slower than this: the motion has died out
 _CLIP = 5.0                 # |F| beyond this is clipped (escape = +, died out = −)
@@ -183,7 +184,7 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
     """Every orbit whose kick lies between two grid gusts of opposite F sign.
 
     F jumps to +clip where the motion escapes (and may dip just before): a bracket whose
-    upper end escaped is narrowed to the largest kick that still returns (bisection to 5 %)
+    upper end escaped is narrowed to the largest kick that still returns (bisection to 2 %)
     and sampled at three more kicks below it; each sign change of F among them is refined. A candidate counts only where its own kick returns
     with |F| < 1e-4 and the map's slope there is positive.
     """
@@ -219,7 +220,7 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
     return orbits, kicks
 
 
-def _last_return(shooter: Shooter, lo: Kick, hi: Kick, rtol: float = 0.05):
+def _last_return(shooter: Shooter, lo: Kick, hi: Kick, rtol: float = 0.02):
     """The largest kick in (lo, hi) whose motion still returns (hi escaped), or None."""
     found = None
     while hi.gust_n / lo.gust_n > 1 + rtol:
