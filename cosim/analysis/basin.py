@@ -1,8 +1,9 @@
 """The safe-gust basin: the largest gust from which the bus returns to straight running.
 
 A gust (the paper's pulse at the trailer, :mod:`cosim.bus.scenario`) of force g is safe
-if the motion it starts dies out: after ``cycles`` returns to the section θ = 0 the rate
-θ' has fallen below its value at the first return (or the motion stopped crossing). It is
+if the motion it starts dies out: the last of ``cycles`` cycles between returns to the
+section θ = 0 is smaller (max|θ|) than the first one after the skipped one (or the motion
+stopped crossing). It is
 unsafe if the motion escapes (|θ| > :data:`~cosim.analysis.periodic.ESCAPE_RAD`, the
 vehicle jackknifes) or grows. The largest safe gust is found by bisection in log g between
 the last safe and the first unsafe gust of a grid. Below a subcritical Hopf point it is
@@ -12,17 +13,17 @@ from __future__ import annotations
 
 import math
 
-from .periodic import Kick, Shooter
+from .periodic import SKIPPED_CYCLES, Kick, Shooter
 
 
 def is_safe(kick: Kick) -> bool:
     """True if the motion after the gust of ``kick`` died out (see the module docstring)."""
     if kick.end == "escaped":
         return False
-    rates = kick.rates_radps
-    if len(rates) < 3:
+    peaks = kick.peaks_rad
+    if len(peaks) < SKIPPED_CYCLES + 2:
         return True                          # stopped crossing: decayed (or overdamped)
-    return rates[-1] < rates[1]
+    return peaks[-1] < peaks[SKIPPED_CYCLES]
 
 
 def safe_gust(shooter: Shooter, kicks, cycles: int = 8, rtol: float = 0.01,
@@ -36,7 +37,7 @@ def safe_gust(shooter: Shooter, kicks, cycles: int = 8, rtol: float = 0.01,
     the basin along the kicks), tried first as a bracket of width ``rtol``.
     """
     def safe(g: float) -> bool:
-        return is_safe(shooter.kick(g, crossings=cycles + 1, max_periods=cycles + 3))
+        return is_safe(shooter.kick(g, crossings=cycles + 2, max_periods=cycles + 4))
     if hint_n:
         lo, hi = hint_n / (1 + rtol) ** 0.5, hint_n * (1 + rtol) ** 0.5
         if safe(lo) and not safe(hi) and not any(not safe(k.gust_n) for k in kicks

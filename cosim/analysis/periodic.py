@@ -1,15 +1,17 @@
 """Periodic orbits (limit cycles) of the co-simulated bus by shooting on a Poincaré section.
 
-The section is θ = 0 crossed upwards (θ' > 0); its coordinate is the articulation rate
-θ'_n at the n-th crossing. Near straight running the motion that outlives the first
-period lies on the two-dimensional (centre-like) manifold of the least-damped mode, so
-the return map is one-dimensional: θ'_{n+1} = P(θ'_n). The manifold is reached by a kick:
-from straight running (saved once with the FMUs' state get/set) the paper's gust pulse of
-force g, then the crossings that follow. Skipping the first crossing (transient of the
-well-damped modes), a kick g gives the map sample (θ'_2, θ'_3): a periodic orbit is a
-root g* of F(g) = ln(θ'_3 / θ'_2) (bracketed on a log grid of g, refined by Brent's
-method), its critical Floquet multiplier the slope dθ'_3/dθ'_2 at g* (central
-difference), the other multipliers those of well-damped modes (≪ 1, not computed).
+The section θ = 0 crossed upwards (θ' > 0) cuts the motion into cycles; the map's coordinate
+is a cycle's amplitude A_n = max|θ| between the n-th and the next crossing. Near straight
+running the motion that outlives the first period lies on the two-dimensional (centre-like)
+manifold of the least-damped mode, so the return map is one-dimensional: A_{n+1} = P(A_n).
+The manifold is reached by a kick: from straight running (saved once with the FMUs' state
+get/set) the paper's gust pulse of force g, then the cycles that follow. Skipping the first
+cycle (transient of the well-damped modes), a kick g gives the map sample (A_2, A_3): a
+periodic orbit is a root g* of F(g) = ln(A_3 / A_2) (bracketed on a log grid of g, refined
+by Brent's method), its critical Floquet multiplier the slope dA_3/dA_2 at g* (central
+difference), the other multipliers those of well-damped modes (≪ 1, not computed). (The
+crossing rate θ' would serve near the Hopf point too, but at large amplitude it can fall
+while the amplitude grows.)
 
 Every evaluation is the co-simulation itself (:class:`cosim.master.session.Session`: the
 same connections, coupling and step as ``buscosim run``), so what it finds is the limit
@@ -38,6 +40,8 @@ ESCAPE_RAD = math.radians(55.0)
 SETTLE_S = 1.0              # straight running before the kicks (joint pressures settle) [s]
 MIN_RATE_RADPS = 1e-7       # a crossing slower than this: the motion has died out
 _CLIP = 5.0                 # |F| beyond this is clipped (escape = +, died out = −)
+SKIPPED_CYCLES = 1          # cycles after the kick left out of the map (damped modes)
+CROSSINGS = SKIPPED_CYCLES + 3                # crossings that close the two cycles of F
 
 
 @dataclass(frozen=True)
@@ -51,10 +55,11 @@ class Kick:
     peaks_rad: tuple
     end: str
 
-    def growth(self, n: int = 2) -> float:
-        """ln(θ'_{n+1} / θ'_n) (crossings counted from 1), clipped: the return map's F."""
-        if len(self.rates_radps) > n:
-            return float(np.clip(math.log(self.rates_radps[n] / self.rates_radps[n - 1]),
+    def growth(self) -> float:
+        """ln(A_3 / A_2) of the cycles after the skipped one, clipped: the return map's F."""
+        n = SKIPPED_CYCLES
+        if len(self.peaks_rad) > n + 1:
+            return float(np.clip(math.log(self.peaks_rad[n + 1] / self.peaks_rad[n]),
                                  -_CLIP, _CLIP))
         return _CLIP if self.end == "escaped" else -_CLIP
 
@@ -121,7 +126,7 @@ class Shooter:
     def speed_kmh(self) -> float:
         return self.opts.speed_mps * 3.6
 
-    def kick(self, gust_n: float, crossings: int = 3, max_periods: float = 12.0,
+    def kick(self, gust_n: float, crossings: int = CROSSINGS, max_periods: float = 12.0,
              period_guess_s: float = 6.0) -> Kick:
         """Restore straight running, apply the gust pulse, follow ``crossings`` crossings."""
         s = self.session
@@ -166,18 +171,18 @@ class Shooter:
 
 def _orbit_at(shooter: Shooter, k: Kick) -> Orbit:
     """The orbit through the kick ``k`` with its multiplier (central difference)."""
-    g_star = k.gust_n
+    g_star, n = k.gust_n, SKIPPED_CYCLES
     lo, hi = shooter.kick(g_star * (1 - 2e-3)), shooter.kick(g_star * (1 + 2e-3))
     floquet = float("nan")
-    if len(lo.rates_radps) > 2 and len(hi.rates_radps) > 2:
-        d2 = hi.rates_radps[1] - lo.rates_radps[1]
-        if d2 != 0:
-            floquet = (hi.rates_radps[2] - lo.rates_radps[2]) / d2
-    if len(k.rates_radps) < 3:
+    if len(lo.peaks_rad) > n + 1 and len(hi.peaks_rad) > n + 1:
+        d = hi.peaks_rad[n] - lo.peaks_rad[n]
+        if d != 0:
+            floquet = (hi.peaks_rad[n + 1] - lo.peaks_rad[n + 1]) / d
+    if len(k.peaks_rad) < n + 2:
         raise ModelError(f"the orbit at gust {g_star:.4g} N did not return to the section "
                          f"({k.end})")
-    return Orbit(shooter.speed_kmh, g_star, math.degrees(k.peaks_rad[1]),
-                 k.times_s[2] - k.times_s[1], floquet, k.rates_radps[1])
+    return Orbit(shooter.speed_kmh, g_star, math.degrees(k.peaks_rad[n]),
+                 k.times_s[n + 1] - k.times_s[n], floquet, k.rates_radps[n])
 
 
 def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
@@ -211,7 +216,7 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
             return seen[lg].growth()
         lg = brentq(growth, math.log(a.gust_n), math.log(b.gust_n), xtol=1e-6)
         k = seen.get(lg) or shooter.kick(math.exp(lg))
-        if len(k.rates_radps) >= 3 and abs(k.growth()) < 1e-4:
+        if len(k.peaks_rad) >= SKIPPED_CYCLES + 2 and abs(k.growth()) < 1e-4:
             orbit = _orbit_at(shooter, k)
             # the return map of a flow on a two-dimensional manifold increases: a slope ≤ 0
             # means the motion left the manifold (it turns on its way out, near the escape)

@@ -101,58 +101,73 @@ def _agrees(hopf: dict, fit: dict):
 
 
 def _plot(study, hopf, branches, safe, path: Path, folds=()) -> None:
+    """The bifurcation diagram (left) and the safe gust (right) over speed."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.8), sharex=True)
+    vc = hopf.get("v_crit_kmh")
+    speeds = [x["speed_kmh"] for x in safe] or list(study.speeds_kmh)
+    _branches(ax, branches, vc, folds)
+    if vc is not None:                    # straight running (θ = 0): stable, then not
+        ax.plot([min(speeds), vc], [0, 0], "-", color="k", lw=2,
+                label="straight running, stable")
+        ax.plot([vc, max(speeds)], [0, 0], "--", color="k", lw=2,
+                label="straight running, unstable")
+    for a_ in (ax, bx):
+        if vc is not None:
+            a_.axvline(vc, color="C3", lw=1, label=f"V_crit = {vc:.2f} km/h")
+            a_.axvspan(vc, max(speeds), color="C3", alpha=0.06)
+        a_.grid(alpha=0.3)
+        a_.set_xlabel("speed V0 [km/h]")
+    ax.set_ylim(bottom=-0.5)
+    ax.plot([], [], "-o", color="C0", label="stable cycle")
+    ax.plot([], [], "--o", color="C0", mfc="white", label="unstable cycle")
+    ax.set_ylabel("cycle amplitude max|θ| [deg]")
+    ax.set_title(f"{study.joint.name}, {study.load}, {study.tyre} tyres: limit cycles")
+    ax.legend(fontsize=8)
+    _safe_gusts(bx, safe)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+
+
+def _branches(ax, branches, vc, folds) -> None:
+    """Cycles: the i-th smallest per speed is branch i; solid where stable, into the Hopf
+    point and into the folds."""
     ranks: dict = {}
-    for b in branches:                    # the i-th smallest cycle per speed: branch i
+    for b in branches:
         ranks.setdefault(b["speed_kmh"], []).append(b)
     lines: dict = {}
     for v in sorted(ranks):
         for i, b in enumerate(ranks[v]):
             lines.setdefault(i, []).append(b)
-    vc = hopf.get("v_crit_kmh")
     if vc is not None and lines.get(0):   # the smallest cycles are born at the Hopf point
         first = min(lines[0], key=lambda b: abs(b["speed_kmh"] - vc))
         if abs(first["speed_kmh"] - vc) <= 1.5:
             ax.plot([first["speed_kmh"], vc], [first["amplitude_deg"], 0.0],
                     "-" if first["stable"] else "--", color="C0")
-    for i, pts in lines.items():
+    for pts in lines.values():
         for a, b in zip(pts, pts[1:]):
-            style = "-" if a["stable"] and b["stable"] else "--"
             ax.plot([a["speed_kmh"], b["speed_kmh"]], [a["amplitude_deg"], b["amplitude_deg"]],
-                    style, color="C0")
+                    "-" if a["stable"] and b["stable"] else "--", color="C0")
         for b in pts:
             ax.plot(b["speed_kmh"], b["amplitude_deg"], "o", color="C0",
                     mfc="C0" if b["stable"] else "white")
-    speeds = [x["speed_kmh"] for x in safe] or list(study.speeds_kmh)
-    v_lo, v_hi = min(speeds), max(speeds)
-    if vc is not None:                    # straight running (θ = 0): stable, then not
-        ax.plot([v_lo, vc], [0, 0], "-", color="k", lw=2, label="straight running, stable")
-        ax.plot([vc, v_hi], [0, 0], "--", color="k", lw=2, label="straight running, unstable")
-    for a_ in (ax, bx):
-        if vc is not None:
-            a_.axvline(vc, color="C3", lw=1, label=f"V_crit = {vc:.2f} km/h")
-            a_.axvspan(vc, v_hi, color="C3", alpha=0.06)
-        a_.grid(alpha=0.3)
-        a_.set_xlabel("speed V0 [km/h]")
-    ax.set_ylim(bottom=-0.5)
     for f in folds:                        # the pair of cycles that meets there
         amps = [o["amplitude_deg"] for o in f.get("orbits") or []]
         if f.get("v_fold_kmh") is None or not amps:
             continue
         vf, af = f["v_fold_kmh"], sum(amps) / len(amps)
         near = min(ranks, key=lambda v: abs(v - vf) if len(ranks[v]) >= 2 else math.inf)
-        for b in ranks[near][:2]:          # both branches run into the fold
+        for b in ranks[near][:2]:
             ax.plot([b["speed_kmh"], vf], [b["amplitude_deg"], af],
                     "-" if b["stable"] else "--", color="C0")
         ax.plot(vf, af, "D", color="C1", ms=7, label=f"fold at {vf:.2f} km/h")
-    ax.plot([], [], "-o", color="C0", label="stable cycle")
-    ax.plot([], [], "--o", color="C0", mfc="white", label="unstable cycle")
-    ax.set_ylabel("cycle amplitude max|θ| [deg]")
-    ax.set_title(f"{study.joint.name}, {study.load}, {study.tyre} tyres: limit cycles")
-    ax.legend(fontsize=8)
+
+
+def _safe_gusts(bx, safe) -> None:
     pts = [(s["speed_kmh"], s["max_safe_gust_n"]) for s in safe if s["max_safe_gust_n"]]
     bx.set_yscale("log")
     if pts:
@@ -167,10 +182,6 @@ def _plot(study, hopf, branches, safe, path: Path, folds=()) -> None:
     bx.set_ylabel("largest safe gust at the trailer (0.2 s) [N]")
     bx.set_title("safe-gust basin of straight running")
     bx.legend(fontsize=8)
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
 
 
 def _report(study, s: dict, branches, safe) -> str:
