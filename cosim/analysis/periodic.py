@@ -172,12 +172,14 @@ class Shooter:
 def _orbit_at(shooter: Shooter, k: Kick) -> Orbit:
     """The orbit through the kick ``k`` with its multiplier (central difference)."""
     g_star, n = k.gust_n, SKIPPED_CYCLES
-    lo, hi = shooter.kick(g_star * (1 - 2e-3)), shooter.kick(g_star * (1 + 2e-3))
     floquet = float("nan")
-    if len(lo.peaks_rad) > n + 1 and len(hi.peaks_rad) > n + 1:
-        d = hi.peaks_rad[n] - lo.peaks_rad[n]
-        if d != 0:
-            floquet = (hi.peaks_rad[n + 1] - lo.peaks_rad[n + 1]) / d
+    for step in (1e-4, 1e-5):          # a strongly repelling orbit escapes a wider step
+        lo, hi = shooter.kick(g_star * (1 - step)), shooter.kick(g_star * (1 + step))
+        if len(lo.peaks_rad) > n + 1 and len(hi.peaks_rad) > n + 1:
+            d = hi.peaks_rad[n] - lo.peaks_rad[n]
+            if d != 0:
+                floquet = (hi.peaks_rad[n + 1] - lo.peaks_rad[n + 1]) / d
+            break
     if len(k.peaks_rad) < n + 2:
         raise ModelError(f"the orbit at gust {g_star:.4g} N did not return to the section "
                          f"({k.end})")
@@ -188,9 +190,10 @@ def _orbit_at(shooter: Shooter, k: Kick) -> Orbit:
 def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
     """Every orbit whose kick lies between two grid gusts of opposite F sign.
 
-    F jumps to +clip where the motion escapes (and may dip just before): a bracket whose
-    upper end escaped is narrowed to the largest kick that still returns (bisection to 2 %)
-    and sampled at three more kicks below it; each sign change of F among them is refined. A candidate counts only where its own kick returns
+    F jumps to +clip where the motion escapes: a bracket whose upper end escaped is narrowed
+    to the escape edge (bisection to 5 %) and sampled at two more kicks below it; each sign
+    change of F among them is refined, and so is the edge itself where F < 0 just below it
+    (a strongly repelling cycle, multiplier ≫ 1, lies within the last per cent). A candidate counts only where its own kick returns
     with |F| < 1e-4 and the map's slope there is positive.
     """
     kicks = [shooter.kick(g) for g in sorted(gusts_n)]
@@ -199,12 +202,12 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
         if a.end == "escaped":
             continue
         if b.end == "escaped":                 # finer kicks up to the last that returns
-            edge = _last_return(shooter, a, b)
-            if edge is None:
-                continue
-            sub = [a] + [shooter.kick(g) for g in np.geomspace(a.gust_n, edge.gust_n, 5)[1:-1]]
+            edge, first_out = _escape_edge(shooter, a, b)
+            sub = [a] + [shooter.kick(g) for g in np.geomspace(a.gust_n, edge.gust_n, 4)[1:-1]]
             brackets += [(x, y) for x, y in zip(sub, sub[1:] + [edge])
                          if x.growth() * y.growth() < 0]
+            if edge.growth() < 0:              # a strongly repelling cycle just below escape
+                brackets.append((edge, first_out))
         elif a.growth() * b.growth() < 0:
             brackets.append((a, b))
     orbits = []
@@ -225,16 +228,15 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
     return orbits, kicks
 
 
-def _last_return(shooter: Shooter, lo: Kick, hi: Kick, rtol: float = 0.02):
-    """The largest kick in (lo, hi) whose motion still returns (hi escaped), or None."""
-    found = None
+def _escape_edge(shooter: Shooter, lo: Kick, hi: Kick, rtol: float = 0.05):
+    """(the largest kick found that returns, the smallest that escapes) in [lo, hi]."""
     while hi.gust_n / lo.gust_n > 1 + rtol:
         mid = shooter.kick(math.sqrt(lo.gust_n * hi.gust_n))
         if mid.end == "escaped":
             hi = mid
         else:
-            lo = found = mid
-    return found
+            lo = mid
+    return lo, hi
 
 
 def gust_grid(n: int = 16, low_n: float = 30.0, high_n: float = 3e5) -> np.ndarray:
