@@ -58,8 +58,8 @@ def add_parsers(sub) -> None:
                        "the safe-gust basin of one joint FMU")
     p.add_argument("--joint", required=True, help="joint FMU (needs state get/set to be fast)")
     p.add_argument("--joint-map", default="", help="joint map of a third-party FMU")
-    p.add_argument("--label", default="", help="design name in tables and plots (default: the "
-                   "file stem)")
+    p.add_argument("--label", default="", help="design name in tables and plots; empty: the "
+                   "file stem")
     p.add_argument("--load", default="empty", help="load case")
     p.add_argument("--tyre", default="linear", choices=("linear", "magic"), help="tyre model")
     p.add_argument("--mu", default="0.8", help="friction coefficient of the magic tyre")
@@ -70,8 +70,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="joint FMU parameter with optional unit; repeatable")
     p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")
-    p.add_argument("--workers", type=int, default=None, help="local Dask worker processes "
-                   "(default: the cores)")
+    p.add_argument("--workers", type=int, default=None, help="local Dask worker processes; "
+                   "None: the cores")
     p.add_argument("--fresh", action="store_true", help="recompute every speed")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_postcritical)
