@@ -105,11 +105,11 @@ def report_lines(study, s: dict, branches, safe) -> list[str]:
               "Straight running at a held speed. Periodic orbits of the co-simulated bus (the "
               "FMUs, their coupling and step as in `buscosim run`) by shooting on the section "
               "θ = 0 (θ' > 0): a gust pulse from the saved straight running, then the return "
-              "map of the crossing rate θ'; an orbit is a fixed point of the map, its "
-              "multiplier the map's slope (> 1: unstable). The map is one-dimensional because "
-              "the other modes are damped within a period. Orbits beyond "
-              f"{s['escape_deg']:.0f}° are not followed (jackknife limit 60°). The safe gust "
-              "is bisected to 1 % on 8 returns to the section. l1 uses the joint's equivalent "
+              "map of the cycle amplitude max|θ| between crossings; an orbit is a fixed point "
+              "of the map, its multiplier the map's slope (> 1: unstable). The map is "
+              "one-dimensional because the other modes are damped within a period. Motions "
+              f"beyond {s['escape_deg']:.0f}° count as escaped (jackknife limit 60°). The safe "
+              "gust is bisected to 1 % on 8 cycles after the gust. l1 uses the joint's equivalent "
               "c, k, so it misses the joint's own nonlinearity (friction, relief valves); "
               "the co-simulated branch includes it."]
     return lines
