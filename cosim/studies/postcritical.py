@@ -126,17 +126,21 @@ def fold_task(payload: dict) -> dict:
     return {"v_fold_kmh": 0.5 * (lo + hi), "bracket_kmh": [lo, hi], "orbits": last}
 
 
+def _task(payload: dict, shas: dict) -> Task:
+    """A task keyed by its payload with the FMU paths replaced by their sha256."""
+    j = payload["joint"]
+    ident = {k: v for k, v in payload.items() if k not in ("joint", "vehicle_fmu")}
+    ident |= {"joint": shas[j["fmu"]], "joint_map": j["joint_map"], "params": j["params"],
+              "vehicle": shas[payload["vehicle_fmu"]]}
+    return Task(task_key(ident), payload)
+
+
 def speed_task_for(joint: Joint, vehicle_fmu: str, load: str, v_kmh: float,
                    vehicle_params, grid, shas: dict) -> Task:
     """The engine task of :func:`speed_task` (``shas``: FMU path -> sha256)."""
-    payload = {"analysis": "postcritical-speed", "joint": joint_payload(joint),
-               "vehicle_fmu": vehicle_fmu, "load": load, "speed_kmh": float(v_kmh),
-               "vehicle_params": list(vehicle_params), "grid": list(grid)}
-    ident = {"analysis": payload["analysis"], "joint": shas[joint.fmu],
-             "vehicle": shas[vehicle_fmu], "joint_map": joint.joint_map,
-             "params": list(joint.params), "load": load, "speed_kmh": float(v_kmh),
-             "vehicle_params": payload["vehicle_params"], "grid": payload["grid"]}
-    return Task(task_key(ident), payload)
+    return _task({"analysis": "postcritical-speed", "joint": joint_payload(joint),
+                  "vehicle_fmu": vehicle_fmu, "load": load, "speed_kmh": float(v_kmh),
+                  "vehicle_params": list(vehicle_params), "grid": list(grid)}, shas)
 
 
 def study_speeds(study: PostcriticalStudy, hopf: dict) -> list[float]:
@@ -159,7 +163,7 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
              for v in study_speeds(study, hopf)]
     counts = run_tasks(tasks, out / "points", engine, progress)
     results = [(t.payload["speed_kmh"], read_record(out / "points", t.key)) for t in tasks]
-    folds = _folds(results, tasks[0].payload, out, engine)
+    folds = _folds(results, tasks[0].payload, shas, out, engine)
     summary = write_outputs(study, hopf, results, Path(out), folds)
     return dict(summary, counts=counts)
 
@@ -167,26 +171,17 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
 FOLD_TOL_KMH = 0.05
 
 
-def _folds(results, payload: dict, out: Path, engine: Engine) -> list[dict]:
+def _folds(results, payload: dict, shas: dict, out: Path, engine: Engine) -> list[dict]:
     """Refine every fold bracketed by neighbouring speeds (tasks, resumable)."""
     n = [(v, len(r["orbits"])) for v, r in results if r and r.get("status") == "ok"]
-    tasks = []
-    for (a, na), (b, nb) in zip(n, n[1:]):
-        if abs(na - nb) == 2:
-            p = dict(payload, analysis="postcritical-fold", bracket=[[a, na], [b, nb]],
-                     tol_kmh=FOLD_TOL_KMH)
-            p.pop("speed_kmh", None)
-            ident = {k: v for k, v in p.items() if k != "joint"} | {
-                "joint": load_model_info(p["joint"]["fmu"]).sha256,
-                "vehicle": load_model_info(p["vehicle_fmu"]).sha256,
-                "joint_params": p["joint"]["params"], "joint_map": p["joint"]["joint_map"]}
-            ident.pop("vehicle_fmu")
-            tasks.append(Task(task_key(ident), p))
+    base = {k: v for k, v in payload.items() if k != "speed_kmh"}
+    tasks = [_task(dict(base, analysis="postcritical-fold", bracket=[[a, na], [b, nb]],
+                        tol_kmh=FOLD_TOL_KMH), shas)
+             for (a, na), (b, nb) in zip(n, n[1:]) if abs(na - nb) == 2]
     if tasks:
         run_tasks(tasks, out / "points", engine)
-    return [read_record(out / "points", t.key) or {"status": "failed",
-                                                     "bracket_kmh": [t.payload["bracket"][0][0],
-                                                                     t.payload["bracket"][1][0]]}
+    return [read_record(out / "points", t.key)
+            or {"status": "failed", "bracket_kmh": [x[0] for x in t.payload["bracket"]]}
             for t in tasks]
 
 
