@@ -245,14 +245,16 @@ def test_invalid_parameter_is_refused_at_initialization(fmu_dir):
 
 SCRIPT = r"""
 import sys
+import tempfile
 from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 folder = Path(sys.argv[1])
+unzipped = tempfile.TemporaryDirectory()          # removed at exit, not left in /tmp
 instances = []
-for path in sorted(folder.glob("*.fmu")) + [folder / "joint_B.fmu"]:   # joint_B twice
-    md = read_model_description(path)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path),
+for i, path in enumerate(sorted(folder.glob("*.fmu")) + [folder / "joint_B.fmu"]):
+    md = read_model_description(path)                                 # joint_B twice
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path, f"{unzipped.name}/{i}"),
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName=path.stem)
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
