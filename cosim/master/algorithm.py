@@ -99,6 +99,11 @@ class FixedStepAlgorithm:
                          f"{status} (reported by the FMU; not retried, FMI 2.0.2 §4.2.2)"
                          + (f"; FMU log: {log}" if log else ""))
 
+    @staticmethod
+    def _ended_at_step_end(exc: TerminationRequested, t: float, h: float) -> bool:
+        """The FMU completed the step before asking to end: its outputs at t + h are valid."""
+        return abs(exc.time_s - (t + h)) <= 1e-9 * max(1.0, abs(t + h))
+
     def _advance(self, i: int, t: float, h: float) -> None:
         inst = self.instances[i]
         status = inst.step(t, h)
@@ -106,21 +111,53 @@ class FixedStepAlgorithm:
             self._fail(inst, status, t, h)
         inst.read_outputs(t + h)
 
+    def _finish_step(self, exc: TerminationRequested, rest, t: float, h: float, overrides,
+                     stepped: set):
+        """A termination request at the step end: the other instances complete the step so
+        that the sample at t + h is whole (fmpy records it too), then the run ends."""
+        if not self._ended_at_step_end(exc, t, h):
+            raise exc
+        exc.step_complete = True
+        for i in rest:
+            self._set_inputs(i, overrides, stepped)
+            try:
+                self._advance(i, t, h)
+            except TerminationRequested as other:
+                if not self._ended_at_step_end(other, t, h):
+                    exc.step_complete = False
+            stepped.add(i)
+        raise exc
+
     def step(self, k: int, t: float, h: float, overrides: dict) -> None:
         """Advance every instance from t = t0 + k h to t + h."""
         self.k = k
         if self.kind == "jacobi":
             for i in self.order:
                 self._set_inputs(i, overrides, ())
+            ended = None
             for inst in self._ordered:
                 status = inst.step(t, h)
                 if status != "ok":
-                    self._fail(inst, status, t, h)
+                    try:
+                        self._fail(inst, status, t, h)
+                    except TerminationRequested as exc:
+                        if not self._ended_at_step_end(exc, t, h):
+                            raise
+                        ended = ended or exc
             for inst in self._ordered:
                 inst.read_outputs(t + h)
+            if ended is not None:
+                ended.step_complete = True
+                raise ended
             return
         stepped: set = set()
-        for i in self.order:
+        for n, i in enumerate(self.order):
             self._set_inputs(i, overrides, stepped)
-            self._advance(i, t, h)
+            try:
+                self._advance(i, t, h)
+            except TerminationRequested as exc:
+                if self._ended_at_step_end(exc, t, h):
+                    self.instances[i].read_outputs(t + h)
+                stepped.add(i)
+                self._finish_step(exc, self.order[n + 1:], t, h, overrides, stepped)
             stepped.add(i)

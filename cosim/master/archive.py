@@ -67,9 +67,29 @@ def check_archive(path) -> list[zipfile.ZipInfo]:
         problems.append(f"uncompressed size {total} B exceeds the limit of {MAX_TOTAL_BYTES} B")
     if "modelDescription.xml" not in seen:
         problems.append("no modelDescription.xml at the archive root")
+    if not problems:
+        problems += _crc_problems(path)
     if problems:
         raise FmuFileError(f"{path}: unsafe or broken FMU archive: " + "; ".join(problems))
     return infos
+
+
+def _crc_problems(path: Path) -> list[str]:
+    """Read every entry once (zip CRC-32, deflate stream): a damaged FMU is refused, naming
+    the entry, before fmpy or the loader meets it; one decompression, cached per file."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            for info in zf.infolist():
+                try:
+                    with zf.open(info) as fh:
+                        while fh.read(1 << 20):
+                            pass
+                except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+                    return [f"entry {info.filename!r} is damaged ({exc}): copy or download "
+                            "the FMU again"]
+    except (zipfile.BadZipFile, OSError) as exc:
+        return [f"cannot read the archive ({exc})"]
+    return []
 
 
 def refuse_entities(path: Path, xml: bytes) -> None:

@@ -44,3 +44,5 @@ class TerminationRequested(CosimError):
         super().__init__(f"{instance} requested termination at t = {time_s:.6g} s"
                          + (f": {message}" if message else ""))
         self.instance, self.time_s, self.message = instance, time_s, message
+        #: every instance completed the step that ends at ``time_s``: its sample is valid
+        self.step_complete = False

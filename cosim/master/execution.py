@@ -202,7 +202,12 @@ class Execution:
             result.steps_done = self.n
         except TerminationRequested as exc:
             result.status, result.reason = "terminated", str(exc)
-            result.failed_at_s = exc.time_s
+            if exc.step_complete:            # the sample at the terminating step is valid
+                result.steps_done += 1
+                for ob in observers:
+                    ob.sample(result.steps_done, instances)
+            # the sidecar's time is the CSV's last row; the FMU's own time is in the reason
+            result.failed_at_s = self.t0 + result.steps_done * self.h
         except ModelError as exc:
             result.status, result.reason = "failed", str(exc)
             result.failed_at_s = self.t0 + result.steps_done * self.h
