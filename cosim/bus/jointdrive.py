@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 from ..master.assign import name_problems, typed_values
 from ..master.errors import ModelError, SystemStructureError
-from ..master.fmu import ModelInfo, Slave, load_model_info, start_value_setter
+from ..master.fmu import ModelInfo, load_model_info, make_slave, start_value_setter
 from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, REQUIRED_INPUTS, \
     REQUIRED_OUTPUTS, bind_joint, parse_joint_map
 
@@ -51,7 +51,7 @@ class JointDriver:
         :meth:`save_trim` / :meth:`restore_trim` return it to trim exactly.
         """
         self.close()
-        self.slave = Slave(self.info, JOINT)
+        self.slave = make_slave(self.info, JOINT)
         self.slave.setup(0.0)
         for name, value in self.parameters.items():
             start_value_setter(self.slave, self.info.variables[name], value)

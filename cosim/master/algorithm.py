@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 from .errors import ModelError, TerminationRequested
 from .instance import Instance
+from .slavebase import step_name
 
 
 @dataclass(frozen=True)
@@ -95,8 +96,9 @@ class FixedStepAlgorithm:
         if terminated is not None and terminated():
             last = inst.slave.last_successful_time()
             raise TerminationRequested(inst.name, t if last is None else last, log)
-        raise ModelError(f"{inst.name}: fmi2DoStep(t = {t:.6g} s, h = {h:.3g} s) returned "
-                         f"{status} (reported by the FMU; not retried, FMI 2.0.2 §4.2.2)"
+        raise ModelError(f"{inst.name}: {step_name(inst.info)}(t = {t:.6g} s, h = {h:.3g} s) "
+                         f"returned {status} (reported by the FMU; not retried, FMI 2.0.2 "
+                         "§4.2.2, FMI 3.0 §4.2.1)"
                          + (f"; FMU log: {log}" if log else ""))
 
     @staticmethod

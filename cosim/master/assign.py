@@ -85,7 +85,7 @@ def convert(assignment: Assignment, var):
     """The value of ``assignment`` for the variable ``var`` (a master ``Variable``)."""
     what = f"{assignment.option} {assignment.ref}"
     text = assignment.text
-    if var.type == "String":
+    if var.type in ("String", "Binary"):
         return text
     if var.type == "Boolean":
         if text.lower() in _TRUE + _FALSE:
@@ -97,10 +97,11 @@ def convert(assignment: Assignment, var):
             raise ConfigError(f"{what}: {text!r} is not a whole number ({var.type})")
         return int(value)
     unit = variable_unit(var)
-    if unit == "degC":
+    if unit == "degC" and getattr(var, "unit_def", None) is None:
         return parse_temperature(text, what)
     try:
-        return parse_quantity(text, unit, what)
+        # the FMU's own BaseUnit definition of its unit, when it gives one
+        return parse_quantity(text, getattr(var, "unit_def", None) or unit, what)
     except ConfigError:
         raise
     except KeyError:        # the variable's own unit is one our parser does not know

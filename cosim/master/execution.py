@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from .algorithm import FixedStepAlgorithm, Link
 from .errors import ConfigError, ModelError, TerminationRequested
-from .instance import FAMILY, Instance, typed_start
+from .instance import FAMILY, TEXT, Instance, typed_start
 from .fmu import start_value_setter
 from .manipulators import SetValue, from_event
 from .remote import slave_factory as remote_factory
@@ -85,8 +85,9 @@ class Execution:
             extrapolate = sysm.spec.experiment.extrapolate if c.extrapolate is None else c.extrapolate
             family = FAMILY[sysm.infos[ti].variables[tv].type]
             numeric = family in ("Real", "Integer")
+            scale, offset = sysm.unit_links.get((c.source, c.target), (c.scale, c.offset))
             links.append(Link(names.index(si), slot(outs, si, sv), names.index(ti),
-                              slot(ins, ti, tv), c.scale if numeric else None, c.offset,
+                              slot(ins, ti, tv), scale if numeric else None, offset,
                               extrapolate and family == "Real"))
         self._man_slots = []
         for m in self.manipulators:
@@ -110,7 +111,7 @@ class Execution:
             inst, var = split_name(ref, "record")
             v = sysm.infos[inst].variables[var]
             table, kind = (outs, "out") if v.causality != "input" else (ins, "in")
-            cols.append((ref, names.index(inst), kind, slot(table, inst, var), v.type == "String"))
+            cols.append((ref, names.index(inst), kind, slot(table, inst, var), v.type in TEXT))
         self._outs, self._ins, self._links, self._cols = outs, ins, links, cols
         order = sysm.gauss_seidel_order()
         self._order = [names.index(n) for n in order]

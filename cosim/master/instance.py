@@ -14,13 +14,15 @@ from .errors import ModelError
 
 #: type families: which FMI types may be connected to each other
 FAMILY = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean",
-          "String": "String"}
+          "String": "String", "Binary": "Binary"}
+#: families recorded as text (quoted CSV fields), never by default
+TEXT = ("String", "Binary")
 
 
 def typed_start(var):
     """The start value of ``var`` as a Python value of its type (0 of the type if none)."""
     s = var.start
-    if var.type == "String":
+    if var.type in TEXT:
         return "" if s is None else str(s)
     if var.type == "Boolean":
         return s if isinstance(s, bool) else str(s).lower() in ("true", "1")
@@ -38,7 +40,7 @@ class _Typed:
             fam = "Integer" if FAMILY[v.type] == "Integer" else v.type
             self.groups.setdefault(fam, ([], []))
             self.groups[fam][0].append(slot)
-            self.groups[fam][1].append(v.value_reference)
+            self.groups[fam][1].append(v.ref)
         self.only_real = set(self.groups) <= {"Real"}
 
 
@@ -81,8 +83,10 @@ class Instance:
             if fam == "Real":
                 continue
             got = {"Integer": self.slave.get_integer, "Boolean": self.slave.get_boolean,
-                   "String": self.slave.get_string}[fam](vrs)
-            conv = {"Integer": int, "Boolean": lambda b: int(bool(b)), "String": str}[fam]
+                   "String": self.slave.get_string,
+                   "Binary": getattr(self.slave, "get_binary", None)}[fam](vrs)
+            conv = {"Integer": int, "Boolean": lambda b: int(bool(b)), "String": str,
+                    "Binary": str}[fam]
             for slot, v in zip(slots, got):
                 values[slot] = conv(v)
         return values
@@ -96,6 +100,8 @@ class Instance:
                 self.slave.set_integer(vrs, [int(round(values[s])) for s in slots])
             elif fam == "Boolean":
                 self.slave.set_boolean(vrs, [bool(values[s]) for s in slots])
+            elif fam == "Binary":
+                self.slave.set_binary(vrs, [str(values[s]) for s in slots])
             else:
                 self.slave.set_string(vrs, [str(values[s]) for s in slots])
 

@@ -19,6 +19,7 @@ import sys
 import time
 
 from .errors import ConfigError, FmuFileError, ModelError
+from .slavebase import step_name
 
 _HEADER = struct.Struct("<I")
 
@@ -62,6 +63,7 @@ class RemoteSlave:
 
     def __init__(self, info, instance_name: str, timeout_s: float | None = 60.0):
         self.info, self.name, self.timeout_s = info, instance_name, timeout_s
+        self._p = "fmi3" if info.fmi_version.startswith("3") else "fmi2"
         self.log: list[str] = []
         self.health = "ok"
         self.time = None
@@ -71,7 +73,7 @@ class RemoteSlave:
         self._proc = subprocess.Popen([sys.executable, "-m", "cosim.master.slave_worker",
                                        str(os.getpid())],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE)
-        self._request("instantiate", info, instance_name, what="fmi2Instantiate")
+        self._request("instantiate", info, instance_name, what=self._p + "Instantiate")
 
     # ------------------------------------------------------------------ transport
     def _kill(self) -> None:
@@ -123,17 +125,17 @@ class RemoteSlave:
 
     # ------------------------------------------------------------------ Slave interface
     def log_tail(self, n: int = 3) -> str:
-        from .fmu import log_tail
+        from .slavebase import log_tail
         return log_tail(self.log, n)
 
     def setup(self, start_time, stop_time=None, tolerance=None) -> None:
-        self._request("setup", start_time, stop_time, tolerance, what="fmi2SetupExperiment")
+        self._request("setup", start_time, stop_time, tolerance, what=self._p + "SetupExperiment")
 
     def enter_initialization(self) -> None:
-        self._request("enter_initialization", what="fmi2EnterInitializationMode")
+        self._request("enter_initialization", what=self._p + "EnterInitializationMode")
 
     def exit_initialization(self) -> None:
-        self._request("exit_initialization", what="fmi2ExitInitializationMode")
+        self._request("exit_initialization", what=self._p + "ExitInitializationMode")
 
     def real_writer(self, refs):
         refs = tuple(refs)
@@ -157,7 +159,7 @@ class RemoteSlave:
         def step(t, h):
             self.time = t
             status, outputs = self._request("step", t, h, self._reader_vrs,
-                                            what=f"fmi2DoStep(t = {t:.6g} s, h = {h:.3g} s)")
+                                            what=f"{step_name(self.info)}(t = {t:.6g} s, h = {h:.3g} s)")
             self._outputs = outputs
             return status
         return step
@@ -166,38 +168,50 @@ class RemoteSlave:
         return self.stepper()(t, h)
 
     def get_real(self, refs):
-        return self._request("get_real", tuple(refs), what="fmi2GetReal")
+        return self._request("get_real", tuple(refs), what=self._p + "GetReal")
 
     def set_real(self, refs, values) -> None:
         self._pending.update(zip(refs, values))
 
     def get_integer(self, refs):
-        return self._request("get_integer", tuple(refs), what="fmi2GetInteger")
+        return self._request("get_integer", tuple(refs), what=self._p + "GetInteger")
 
     def get_boolean(self, refs):
-        return self._request("get_boolean", tuple(refs), what="fmi2GetBoolean")
+        return self._request("get_boolean", tuple(refs), what=self._p + "GetBoolean")
 
     def get_string(self, refs):
-        return self._request("get_string", tuple(refs), what="fmi2GetString")
+        return self._request("get_string", tuple(refs), what=self._p + "GetString")
+
+    def get_binary(self, refs):
+        return self._request("get_binary", tuple(refs), what="fmi3GetBinary")
+
+    def set_binary(self, refs, values) -> None:
+        self._request("set_binary", tuple(refs), list(values), what="fmi3SetBinary")
+
+    def stats(self) -> dict:
+        try:
+            return self._request("stats", what="solver statistics")
+        except ModelError:
+            return {}
 
     def set_integer(self, refs, values) -> None:
-        self._request("set_integer", tuple(refs), list(values), what="fmi2SetInteger")
+        self._request("set_integer", tuple(refs), list(values), what=self._p + "SetInteger")
 
     def set_boolean(self, refs, values) -> None:
-        self._request("set_boolean", tuple(refs), list(values), what="fmi2SetBoolean")
+        self._request("set_boolean", tuple(refs), list(values), what=self._p + "SetBoolean")
 
     def set_string(self, refs, values) -> None:
-        self._request("set_string", tuple(refs), list(values), what="fmi2SetString")
+        self._request("set_string", tuple(refs), list(values), what=self._p + "SetString")
 
     def terminated(self) -> bool:
         try:
-            return bool(self._request("terminated", what="fmi2GetBooleanStatus"))
+            return bool(self._request("terminated", what=self._p + "GetBooleanStatus"))
         except ModelError:
             return False
 
     def last_successful_time(self):
         try:
-            return self._request("last_successful_time", what="fmi2GetRealStatus")
+            return self._request("last_successful_time", what=self._p + "GetRealStatus")
         except ModelError:
             return None
 
@@ -231,11 +245,11 @@ def slave_factory(isolate: str = "never", timeout_s: float | None = None):
     ``always`` / ``never``; ``auto`` isolates FMUs we did not build (neither our native nor
     PythonFMU FMUs): a supplier's crash must not cost the run.
     """
-    from .fmu import Slave
+    from .fmu import make_slave
 
     def make(info, name):
         ours = info.generation_tool.startswith("buscosim") or info.made_by_pythonfmu
         if isolate == "always" or (isolate == "auto" and not ours):
             return RemoteSlave(info, name, timeout_s if timeout_s is not None else 60.0)
-        return Slave(info, name)
+        return make_slave(info, name)
     return make

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from .errors import ConfigError, UnsupportedFmuError
 from .execution import Execution
-from .fmu import Slave
+from .fmu import make_slave
 from .system import System, split_name
 
 
@@ -54,7 +54,7 @@ class Session:
                              for info in system.infos.values() if not info.can_get_set_state]
         self._driven = {name: Driven(name) for name in driven}
         self.execution = Execution(system, manipulators=list(self._driven.values()),
-                                   slave_factory=lambda info, name: Slave(info, name))
+                                   slave_factory=make_slave)
         self.instances: list = []
         self.k = 0
         self._names = list(system.infos)

@@ -11,7 +11,7 @@ import sys
 
 from . import pythonfmu
 from .errors import ConfigError, FmuFileError, UnsupportedFmuError
-from .fmu import Slave
+from .fmu import make_slave
 from .remote import receive, send
 
 
@@ -67,7 +67,7 @@ def main() -> None:
             break
         try:
             if op == "instantiate":
-                slave = Slave(*args)
+                slave = make_slave(*args)
                 value = None
             else:
                 value = _handle(slave, op, args, pending)

@@ -14,7 +14,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .connections import connection_problems
+from .connections import connection_problems, unit_link
 from .errors import ConfigError, SystemStructureError
 from .fmu import ModelInfo, load_model_info
 from .units import unit_conversion
@@ -226,6 +226,7 @@ class System:
     spec: SystemSpec
     infos: dict = field(default_factory=dict)          # instance -> ModelInfo
     notices: list = field(default_factory=list)
+    unit_links: dict = field(default_factory=dict)     # (source, target) -> (scale, offset)
 
     def __post_init__(self):
         problems = experiment_problems(self.spec.experiment)
@@ -241,6 +242,12 @@ class System:
         problems += self._name_problems(self.spec.record, "record", None)
         if problems:
             raise SystemStructureError("invalid system: " + "; ".join(problems))
+        self.unit_links = {}                 # (source, target) -> (scale, offset)
+        for c in self.spec.connections:
+            link = unit_link(c, self._lookup(c.source, "")[1], self._lookup(c.target, "")[1])
+            if link is not None:
+                self.unit_links[(c.source, c.target)] = link[:2]
+                self.notices.append(link[2])
         connected = {c.target for c in self.spec.connections}
         for inst, info in self.infos.items():
             if info.capabilities.get("needsExecutionTool"):
@@ -298,7 +305,7 @@ class System:
         if self.spec.record:
             return list(self.spec.record)
         return [f"{inst}.{v.name}" for inst, info in self.infos.items()
-                for v in info.variables.values() if v.causality == "output" and v.type != "String"]
+                for v in info.variables.values() if v.causality == "output" and v.type not in ("String", "Binary")]
 
     def gauss_seidel_order(self) -> list[str]:
         """Instance order: the spec's, else a topological sort of the connection graph.

@@ -1,62 +1,156 @@
-"""Parsing of quantities with explicit units: ``"15000 N*m/deg"``, ``"152 kN/rad"``, ``"40 km/h"``.
+"""Units: Modelica unit expressions, FMI ``BaseUnit`` definitions and quantities with units.
 
-A bare number is taken in SI (the expected unit). Angles are a dimension of
-their own here so that ``N*m/deg`` and ``N*m/rad`` convert correctly and a
-torque is never mistaken for a stiffness.
+Two units are the same quantity when their exponents of the FMI base units agree
+(kg, m, s, A, K, mol, cd, rad; FMI 2.0 §2.2.2, FMI 3.0 §2.4.3); ``factor`` and
+``offset`` convert between them, ``value_SI = factor * value + offset``. A unit an
+FMU defines with a ``BaseUnit`` is taken from that definition; any other unit is
+parsed as a Modelica unit expression (``N.m``, ``m/s2``, ``kg.m2``, ``1/s``,
+``N.m/rad``, ``degC``, ``bar``, ``%``, ``rpm``, ``l/min``), which also accepts our
+command-line spellings (``N*m/deg``, ``m/s^2``, ``N m``, ``kN/rad``).
+
+Our own parser rather than pint: pint reads neither Modelica's ``.`` product nor its
+trailing exponents (``m/s2``), and the comparison the standard prescribes is on the
+eight exponents, which is all this module computes.
 """
 from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
 
 from .errors import ConfigError
 
-# symbol: (factor to SI, dimension exponents (kg, m, s, rad))
+BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+@dataclass(frozen=True)
+class UnitDef:
+    """``value_SI = factor * value + offset``; ``exps`` of :data:`BASE`."""
+
+    factor: float = 1.0
+    offset: float = 0.0
+    exps: tuple = (0,) * 8
+
+    def describe(self) -> str:
+        """The SI base form, e.g. ``kg.m2.s-2``; ``1`` for a number."""
+        parts = [f"{b}{'' if e == 1 else e}" for b, e in zip(BASE, self.exps) if e]
+        return ".".join(parts) or "1"
+
+
+def _d(**exps) -> tuple:
+    return tuple(exps.get(b, 0) for b in BASE)
+
+
+# symbol: (factor to SI, exponents); SI prefixes are added by the parser
 _UNITS = {
-    "kg": (1.0, (1, 0, 0, 0)), "g": (1e-3, (1, 0, 0, 0)), "t": (1e3, (1, 0, 0, 0)),
-    "m": (1.0, (0, 1, 0, 0)), "mm": (1e-3, (0, 1, 0, 0)), "cm": (1e-2, (0, 1, 0, 0)),
-    "km": (1e3, (0, 1, 0, 0)), "L": (1e-3, (0, 3, 0, 0)),
-    "s": (1.0, (0, 0, 1, 0)), "ms": (1e-3, (0, 0, 1, 0)), "min": (60.0, (0, 0, 1, 0)),
-    "h": (3600.0, (0, 0, 1, 0)),
-    "Hz": (1.0, (0, 0, -1, 0)),
-    "rad": (1.0, (0, 0, 0, 1)), "deg": (math.pi / 180, (0, 0, 0, 1)),
-    "N": (1.0, (1, 1, -2, 0)), "kN": (1e3, (1, 1, -2, 0)),
-    "Pa": (1.0, (1, -1, -2, 0)), "kPa": (1e3, (1, -1, -2, 0)), "MPa": (1e6, (1, -1, -2, 0)),
-    "bar": (1e5, (1, -1, -2, 0)), "W": (1.0, (1, 2, -3, 0)), "J": (1.0, (1, 2, -2, 0)),
+    "kg": (1.0, _d(kg=1)), "g": (1e-3, _d(kg=1)), "t": (1e3, _d(kg=1)),
+    "m": (1.0, _d(m=1)), "s": (1.0, _d(s=1)), "A": (1.0, _d(A=1)), "K": (1.0, _d(K=1)),
+    "mol": (1.0, _d(mol=1)), "cd": (1.0, _d(cd=1)), "rad": (1.0, _d(rad=1)),
+    "deg": (math.pi / 180, _d(rad=1)), "rev": (2 * math.pi, _d(rad=1)),
+    "min": (60.0, _d(s=1)), "h": (3600.0, _d(s=1)), "d": (86400.0, _d(s=1)),
+    "Hz": (1.0, _d(s=-1)), "rpm": (2 * math.pi / 60, _d(rad=1, s=-1)),
+    "N": (1.0, _d(kg=1, m=1, s=-2)), "Pa": (1.0, _d(kg=1, m=-1, s=-2)),
+    "bar": (1e5, _d(kg=1, m=-1, s=-2)), "J": (1.0, _d(kg=1, m=2, s=-2)),
+    "W": (1.0, _d(kg=1, m=2, s=-3)), "V": (1.0, _d(kg=1, m=2, s=-3, A=-1)),
+    "Ohm": (1.0, _d(kg=1, m=2, s=-3, A=-2)), "C": (1.0, _d(s=1, A=1)),
+    "l": (1e-3, _d(m=3)), "L": (1e-3, _d(m=3)), "%": (0.01, _d()), "1": (1.0, _d()),
 }
+_PREFIXES = {"G": 1e9, "M": 1e6, "k": 1e3, "h": 1e2, "d": 1e-1, "c": 1e-2, "m": 1e-3,
+             "u": 1e-6, "µ": 1e-6, "n": 1e-9}
+_PREFIXABLE = {"g", "m", "s", "A", "K", "mol", "N", "Pa", "J", "W", "V", "Hz", "l", "L",
+               "bar", "rad", "Ohm", "C"}
+#: units with an offset, valid only alone (value_SI = value + offset)
+_AFFINE = {"degC": UnitDef(1.0, 273.15, _d(K=1)), "°C": UnitDef(1.0, 273.15, _d(K=1)),
+           "degF": UnitDef(5 / 9, 273.15 - 32 * 5 / 9, _d(K=1))}
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+_FACTOR = re.compile(r"^(.*?)(?:\^?([-+]?\d+))?$")
 
 
-def _parse_unit(expr: str) -> tuple[float, tuple]:
-    factor, dims = 1.0, [0, 0, 0, 0]
-    expr = expr.replace("·", "*").replace("°", "deg").strip()
-    tokens = re.findall(r"[*/]|[^*/\s]+", expr)
-    sign = 1
-    for tok in tokens:
-        if tok in "*/":
-            sign = -1 if tok == "/" else 1
+def _symbol(name: str) -> tuple[float, tuple]:
+    if name in _UNITS:
+        return _UNITS[name]
+    if len(name) > 1 and name[0] in _PREFIXES and name[1:] in _PREFIXABLE:
+        f, d = _UNITS[name[1:]]
+        return _PREFIXES[name[0]] * f, d
+    if len(name) > 2 and name[:2] == "da" and name[2:] in _PREFIXABLE:
+        f, d = _UNITS[name[2:]]
+        return 10 * f, d
+    raise KeyError(name)
+
+
+def _factor(token: str) -> tuple[float, tuple]:
+    """One factor: a symbol with an optional integer exponent (``m2``, ``s-1``, ``m^2``)."""
+    m = _FACTOR.match(token)
+    name, power = m.group(1), m.group(2)
+    if not name:                         # a bare number: only "1" (as in "1/s")
+        if power in ("1", "+1"):
+            return 1.0, _d()
+        raise KeyError(token)
+    f, d = _symbol(name)
+    n = int(power) if power else 1
+    return f ** n, tuple(n * e for e in d)
+
+
+def _product(text: str, groups: list) -> tuple[float, list]:
+    """Factors joined by ``.``, ``*`` or spaces; ``@N`` is the N-th parenthesised group."""
+    factor, dims = 1.0, [0] * 8
+    for tok in re.split(r"[.*\s·]+", text.strip()):
+        if not tok:
             continue
-        name, _, power = tok.partition("^")
-        if name not in _UNITS:
-            raise KeyError(name)
-        f, d = _UNITS[name]
-        n = sign * (int(power) if power else 1)
-        factor *= f ** n
-        dims = [a + n * b for a, b in zip(dims, d)]
-        sign = 1  # a space after '/' term multiplies again: "N m/rad" = N*m/rad
-    return factor, tuple(dims)
+        f, d = groups[int(tok[1:])] if tok.startswith("@") else _factor(tok)
+        factor *= f
+        dims = [a + b for a, b in zip(dims, d)]
+    return factor, dims
 
 
-def parse_quantity(text, unit: str, name: str = "value") -> float:
-    """Return ``text`` converted to the SI unit ``unit``.
+def _expression(text: str, groups: list) -> tuple[float, list]:
+    """``a/b/c`` = a / (b c); parenthesised groups are evaluated first."""
+    while "(" in text:
+        inner = re.search(r"\(([^()]*)\)", text)
+        if not inner:
+            raise KeyError(text)
+        groups.append(_expression(inner.group(1), groups))
+        text = f"{text[:inner.start()]} @{len(groups) - 1} {text[inner.end():]}"
+    if ")" in text:
+        raise KeyError(text)
+    parts = text.split("/")
+    factor, dims = _product(parts[0], groups) if parts[0].strip() else (1.0, [0] * 8)
+    for part in parts[1:]:
+        f, d = _product(part, groups)
+        factor /= f
+        dims = [a - b for a, b in zip(dims, d)]
+    return factor, dims
+
+
+def parse_unit(expr: str) -> UnitDef:
+    """A unit expression as a :class:`UnitDef`; KeyError naming an unknown symbol."""
+    text = str(expr).replace("°C", "degC").replace("°", "deg").strip()
+    if text in _AFFINE:
+        return _AFFINE[text]
+    if not text:
+        return UnitDef()
+    factor, dims = _expression(text, [])
+    return UnitDef(factor, 0.0, tuple(dims))
+
+
+def conversion(src: UnitDef, dst: UnitDef) -> tuple[float, float] | None:
+    """(scale, offset) with ``dst_value = src_value * scale + offset``; None if the
+    units are of different quantities."""
+    if src.exps != dst.exps:
+        return None
+    return src.factor / dst.factor, (src.offset - dst.offset) / dst.factor
+
+
+def parse_quantity(text, unit: str | UnitDef, name: str = "value") -> float:
+    """Return ``text`` converted to ``unit`` (a unit expression or a :class:`UnitDef`).
 
     Parameters
     ----------
     text : str or float
-        ``"8.6e5"`` (already in ``unit``), ``"15000 N*m/deg"``, ``"-20%"`` is not
-        accepted here (see :func:`parse_change`).
-    unit : str
-        The SI unit expected, e.g. ``"N*m/rad"``; also names the dimension.
+        ``"8.6e5"`` (already in ``unit``), ``"15000 N*m/deg"``, ``"80 degC"``; a
+        percentage is not accepted here (see :func:`parse_change`).
+    unit : str or UnitDef
+        The unit expected, e.g. ``"N.m/rad"``; also names the quantity.
     name : str
         Name used in error messages (an option or a parameter).
     """
@@ -64,20 +158,25 @@ def parse_quantity(text, unit: str, name: str = "value") -> float:
         return float(text)
     m = _NUMBER.match(str(text))
     if not m:
+        shown = unit.describe() if isinstance(unit, UnitDef) else unit
         raise ConfigError(f"{name}: cannot read {text!r} as a number with an optional unit "
-                          f"(e.g. '1.5e3' or '1.5 {unit}')")
+                          f"(e.g. '1.5e3' or '1.5 {shown}')")
     value, unit_text = float(m.group(1)), m.group(2)
     if not unit_text:
         return value
     try:
-        f_given, d_given = _parse_unit(unit_text)
+        given = parse_unit(unit_text)
     except KeyError as exc:
-        raise ConfigError(f"{name}: unknown unit {exc.args[0]!r} in {text!r}; "
-                          f"known: {', '.join(sorted(_UNITS))}") from None
-    f_want, d_want = _parse_unit(unit)
-    if d_given != d_want:
-        raise ConfigError(f"{name}: unit {unit_text!r} of {text!r} does not convert to {unit!r}")
-    return value * f_given / f_want
+        raise ConfigError(f"{name}: unknown unit {exc.args[0]!r} in {text!r}; use a Modelica "
+                          f"unit expression (e.g. N.m/rad, m/s2, kg.m2, degC, bar) of "
+                          f"{', '.join(sorted(_UNITS))} with SI prefixes") from None
+    want = unit if isinstance(unit, UnitDef) else parse_unit(unit)
+    conv = conversion(given, want)
+    if conv is None:
+        shown = unit.describe() if isinstance(unit, UnitDef) else unit
+        raise ConfigError(f"{name}: unit {unit_text!r} of {text!r} does not convert to "
+                          f"{shown!r} ({given.describe()} is not {want.describe()})")
+    return value * conv[0] + conv[1]
 
 
 def parse_change(text: str, base: float, unit: str, name: str) -> float:
@@ -106,31 +205,20 @@ def parse_range(text: str, unit: str, name: str) -> tuple[float, float, int]:
     return start, stop, count
 
 
-_TEMPERATURE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(degC|°C|C|K)?\s*$")
-
-
 def parse_temperature(text, name: str = "temperature") -> float:
     """A temperature in °C from ``"80"``, ``"80 degC"``, ``"80 °C"`` or ``"353.15 K"``."""
-    if isinstance(text, (int, float)):
-        return float(text)
-    m = _TEMPERATURE.match(str(text))
-    if not m:
+    if isinstance(text, str) and re.fullmatch(r"\s*\S+\s*C\s*", text):
+        text = text.strip()[:-1] + " degC"          # "80 C": Celsius, not coulomb
+    if not isinstance(text, (int, float)) and not _NUMBER.match(str(text)):
         raise ConfigError(f"{name}: cannot read {text!r} as a temperature "
                           "(e.g. '80', '80 degC' or '353.15 K')")
-    value = float(m.group(1))
-    return value - 273.15 if m.group(2) == "K" else value
+    return parse_quantity(text, "degC", name)
 
 
 def unit_definition(unit: str) -> tuple[float, float, dict]:
-    """(factor, offset, SI base exponents) of ``unit`` for an FMI 2.0 ``BaseUnit``.
-
-    ``value_SI = factor * value + offset``; exponents of kg, m, s, rad (and K for
-    ``degC``).
-    """
-    if unit in ("degC", "°C"):
-        return 1.0, 273.15, {"K": 1}
-    factor, dims = _parse_unit(unit)
-    return factor, 0.0, dict(zip(("kg", "m", "s", "rad"), dims))
+    """(factor, offset, exponents) of ``unit`` for an FMI ``BaseUnit`` element."""
+    u = parse_unit(unit)
+    return u.factor, u.offset, {b: e for b, e in zip(BASE, u.exps) if e}
 
 
 def unit_conversion(text: str) -> tuple[float, float]:
@@ -139,21 +227,12 @@ def unit_conversion(text: str) -> tuple[float, float]:
     if not sep:
         raise ConfigError(f"unit = {text!r}: expected 'FROM->TO', e.g. 'deg->rad'")
     try:
-        f_src, off_src, d_src = unit_definition(src.strip())
-        f_dst, off_dst, d_dst = unit_definition(dst.strip())
+        a, b = parse_unit(src.strip()), parse_unit(dst.strip())
     except KeyError as exc:
-        raise ConfigError(f"unit = {text!r}: unknown unit {exc.args[0]!r}; known: "
-                          f"{', '.join(sorted(_UNITS))}, degC") from None
-    if d_src != d_dst:
-        raise ConfigError(f"unit = {text!r}: {src.strip()} does not convert to {dst.strip()}")
-    return f_src / f_dst, (off_src - off_dst) / f_dst
-
-
-def same_quantity_scale(src_unit: str, dst_unit: str):
-    """Scale from ``src_unit`` to ``dst_unit`` if both parse and have one dimension, else None."""
-    try:
-        f_src, off_src, d_src = unit_definition(src_unit)
-        f_dst, off_dst, d_dst = unit_definition(dst_unit)
-    except KeyError:
-        return None
-    return f_src / f_dst if d_src == d_dst and off_src == off_dst else None
+        raise ConfigError(f"unit = {text!r}: unknown unit {exc.args[0]!r}; use Modelica "
+                          f"unit expressions of {', '.join(sorted(_UNITS))}, degC") from None
+    conv = conversion(a, b)
+    if conv is None:
+        raise ConfigError(f"unit = {text!r}: {src.strip()} ({a.describe()}) does not convert "
+                          f"to {dst.strip()} ({b.describe()})")
+    return conv
