@@ -97,7 +97,7 @@ def bind_joint(info: ModelInfo, joint_map: dict | None = None) -> tuple[dict, li
 
 
 #: the standard columns of every bus CSV, in our units and sign, and their units
-STANDARD_COLUMNS = {"theta_rad": "rad", "theta_dot_radps": "rad/s", "torque_nm": "N*m"}
+STANDARD_COLUMNS = {"theta_rad": "rad", "theta_dot_radps": "rad/s", "torque_nm": "N.m"}
 
 
 def standard_columns(labels, ports: dict) -> tuple[dict, dict]:

@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 from ..master.assign import name_problems, typed_values
 from ..master.errors import ModelError, SystemStructureError
-from ..master.fmu import ModelInfo, load_model_info, make_slave, start_value_setter
+from ..master.fmu import ModelInfo, load_model_info, start_value_setter
+from ..master.slaves import make_slave
 from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, REQUIRED_INPUTS, \
     REQUIRED_OUTPUTS, bind_joint, parse_joint_map
 

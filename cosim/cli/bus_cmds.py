@@ -129,11 +129,16 @@ def cmd_run(args) -> int:
 def _inspect_data(fmu) -> dict:
     return {"path": str(fmu.path), "model_name": fmu.model_name, "guid": fmu.guid,
             "generation_tool": fmu.generation_tool, "sha256": fmu.sha256,
+            "fmi_version": fmu.fmi_version, "interface": fmu.interface,
+            "interfaces": list(fmu.interfaces), "continuous_states": fmu.n_states,
+            "event_indicators": fmu.n_event_indicators,
             "capabilities": fmu.capabilities, "default_step_s": fmu.default_step_s,
             "default_tolerance": fmu.default_tolerance,
-            "variables": [{"name": v.name, "type": v.type, "causality": v.causality,
+            "variables": [{"name": v.name, "type": v.fmi_type or v.type, "causality": v.causality,
                            "variability": v.variability, "value_reference": v.value_reference,
-                           "start": v.start, "unit": v.unit, "description": v.description}
+                           "start": v.start, "unit": v.unit, "display_unit": v.display_unit,
+                           "si_base": v.unit_def.describe() if v.unit_def else None,
+                           "description": v.description}
                           for v in fmu.variables.values()]}
 
 
@@ -147,13 +152,18 @@ def cmd_inspect(args) -> int:
         print(json.dumps(_inspect_data(fmu), indent=2, default=str))
         return EXIT_OK
     print(f"{fmu.path}: model {fmu.model_name} ({fmu.generation_tool}), sha256 {fmu.sha256[:16]}")
+    print(f"  FMI {fmu.fmi_version}, offers {' and '.join(fmu.interfaces)}; runs as "
+          f"{fmu.interface}" + (f" ({fmu.n_states} continuous states, {fmu.n_event_indicators} "
+                                "event indicators; integrated by CVODE)"
+                                if fmu.interface == "model-exchange" else ""))
     flags = ", ".join(f"{k}={v}" for k, v in fmu.capabilities.items() if v)
     print(f"  capabilities: {flags or 'none'}; default experiment: step "
           f"{fmu.default_step_s} s, tolerance {fmu.default_tolerance}")
     for v in fmu.variables.values():
         start = "" if v.start is None else f" start={v.start}"
-        unit = f" [{v.unit}]" if v.unit else ""
-        print(f"  {v.name:28s} {v.causality:12s} {v.variability:10s} {v.type:8s} "
+        unit = f" [{v.unit}" + (f", display {v.display_unit}" if v.display_unit else "") + \
+            (f" = {v.unit_def.describe()}" if v.unit_def else "") + "]" if v.unit else ""
+        print(f"  {v.name:28s} {v.causality:12s} {v.variability:10s} {v.fmi_type or v.type:8s} "
               f"vr={v.value_reference}{start}{unit}  {v.description}")
     print("validation problems: none")
     return EXIT_OK

@@ -15,14 +15,15 @@ from dataclasses import dataclass
 from .errors import ConfigError
 from .units import parse_quantity, parse_temperature
 
-# name suffix -> unit, for FMUs that declare no unit (longest suffixes first)
+# name suffix -> unit (Modelica unit expressions, the spelling FMI tools write), for FMUs
+# that declare no unit and for the units our FMUs declare (longest suffixes first)
 _SUFFIX_UNITS = (
-    ("_m3_per_s_pa", "m^3/s/Pa"), ("_n_per_pa", "N/Pa"), ("_ns_per_m", "N*s/m"),
-    ("_nms_per_rad", "N*m*s/rad"), ("_nm_per_rad", "N*m/rad"), ("_n_per_rad", "N/rad"),
-    ("_mm2", "mm^2"), ("_m3", "m^3"), ("_kmh", "km/h"), ("_l", "L"),
-    ("_nm_per_deg", "N*m/deg"), ("_radps", "rad/s"), ("_mps2", "m/s^2"), ("_mps", "m/s"),
-    ("_kgpm3", "kg/m^3"), ("_kgm2", "kg*m^2"), ("_m2", "m^2"), ("_rad", "rad"), ("_deg", "deg"),
-    ("_nm", "N*m"), ("_kg", "kg"), ("_pa", "Pa"), ("_bar", "bar"), ("_hz", "Hz"), ("_w", "W"),
+    ("_m3_per_s_pa", "m3/(s.Pa)"), ("_n_per_pa", "N/Pa"), ("_ns_per_m", "N.s/m"),
+    ("_nms_per_rad", "N.m.s/rad"), ("_nm_per_rad", "N.m/rad"), ("_n_per_rad", "N/rad"),
+    ("_mm2", "mm2"), ("_m3", "m3"), ("_kmh", "km/h"), ("_l", "l"),
+    ("_nm_per_deg", "N.m/deg"), ("_radps", "rad/s"), ("_mps2", "m/s2"), ("_mps", "m/s"),
+    ("_kgpm3", "kg/m3"), ("_kgm2", "kg.m2"), ("_m2", "m2"), ("_rad", "rad"), ("_deg", "deg"),
+    ("_nm", "N.m"), ("_kg", "kg"), ("_pa", "Pa"), ("_bar", "bar"), ("_hz", "Hz"), ("_w", "W"),
     ("_j", "J"), ("_n", "N"), ("_m", "m"), ("_s", "s"), ("_c", "degC"),
 )
 _TRUE, _FALSE = ("true", "1", "yes", "on"), ("false", "0", "no", "off")

@@ -35,6 +35,7 @@ class RunResult:
     reason: str = ""
     notices: list = field(default_factory=list)
     steps_done: int = 0
+    solver_stats: dict = field(default_factory=dict)   # instance -> Model Exchange counts
 
 
 class Execution:
@@ -220,6 +221,11 @@ class Execution:
         finally:
             INTERRUPT["running"] = max(0, INTERRUPT["running"] - 1)
             for inst in instances:
+                if inst.info.interface == "model-exchange":
+                    try:
+                        result.solver_stats[inst.name] = inst.slave.stats()
+                    except Exception as exc:      # statistics are a report, never a failure
+                        result.solver_stats[inst.name] = {"unavailable": str(exc)}
                 inst.slave.close()
         return result
 

@@ -2,7 +2,7 @@
 
 Model infos come from :mod:`cosim.master.modelinfo` (re-exported here); FMI 3.0
 co-simulation is :mod:`cosim.master.fmu3`, Model Exchange :mod:`cosim.master.me`,
-and :func:`make_slave` picks the one an FMU needs. These modules are the only ones
+and :func:`cosim.master.slaves.make_slave` picks the one an FMU needs. These modules are the only ones
 that speak FMI's camelCase.
 """
 from __future__ import annotations
@@ -93,6 +93,34 @@ class Fmi2Access(SlaveBase):
     def set_string(self, refs, values) -> None:
         self._call("setString", list(refs), [str(v) for v in values])
 
+    def _exit_initialization(self) -> None:
+        """Leave initialization; an FMU that refuses here rejects its start values (ConfigError)."""
+        try:
+            self._call("exitInitializationMode")
+        except ModelError as exc:
+            raise ConfigError(f"{exc} -- check the start values and parameters given to "
+                              f"{self.name}") from None
+
+
+    def close(self) -> None:
+        """Terminate and free the instance as its state allows (FMI 2.0.2 §4.2.4).
+
+        After fatal nothing more is called; after error the instance is freed without
+        fmi2Terminate; otherwise terminated, then freed. Errors are logged, not raised.
+        """
+        if getattr(self, "_instantiated", False):
+            self._instantiated = False
+            if self.health == "fatal":
+                return
+            try:
+                if self.health != "error":
+                    self._fmu.terminate()
+            except Exception as exc:   # an instance that failed may refuse to terminate
+                self.log.append(f"[close] terminate: {exc}")
+            # the library is never unloaded (fmpy keeps it); see cosim.master.pythonfmu
+            if pythonfmu.may_free_instance(self.info):
+                self._fmu.fmi2FreeInstance(self._fmu.component)
+
 
 class Slave(Fmi2Access):
     """One FMU instance (FMI 2.0 CS) driven through fmpy, with its log collected.
@@ -160,12 +188,7 @@ class Slave(Fmi2Access):
         self._call("enterInitializationMode")
 
     def exit_initialization(self) -> None:
-        """Leave initialization; an FMU that refuses here rejects its start values (ConfigError)."""
-        try:
-            self._call("exitInitializationMode")
-        except ModelError as exc:
-            raise ConfigError(f"{exc} -- check the start values and parameters given to "
-                              f"{self.name}") from None
+        self._exit_initialization()
 
     def stepper(self):
         """A fast ``step(t, h) -> status name`` (master hot path); see :meth:`do_step`.
@@ -202,24 +225,6 @@ class Slave(Fmi2Access):
     def set_state(self, state) -> None:
         self._call("setFMUState", state)
 
-    def close(self) -> None:
-        """Terminate and free the instance as its state allows (FMI 2.0.2 §4.2.4).
-
-        After fatal nothing more is called; after error the instance is freed without
-        fmi2Terminate; otherwise terminated, then freed. Errors are logged, not raised.
-        """
-        if getattr(self, "_instantiated", False):
-            self._instantiated = False
-            if self.health == "fatal":
-                return
-            try:
-                if self.health != "error":
-                    self._fmu.terminate()
-            except Exception as exc:   # an instance that failed may refuse to terminate
-                self.log.append(f"[close] terminate: {exc}")
-            # the library is never unloaded (fmpy keeps it); see cosim.master.pythonfmu
-            if pythonfmu.may_free_instance(self.info):
-                self._fmu.fmi2FreeInstance(self._fmu.component)
 
 def start_value_setter(slave, var: Variable, value) -> None:
     """Set a parameter or start value of the right FMI type."""
@@ -229,13 +234,3 @@ def start_value_setter(slave, var: Variable, value) -> None:
               "Binary": getattr(slave, "set_binary", None)}[var.type]
     setter([var.ref], [value])
 
-
-def make_slave(info: ModelInfo, instance_name: str):
-    """The in-process slave an FMU needs: FMI 2.0 or 3.0, co-simulation or Model Exchange."""
-    if info.interface == "model-exchange":
-        from .me import ModelExchangeSlave
-        return ModelExchangeSlave(info, instance_name)
-    if info.fmi_version.startswith("3"):
-        from .fmu3 import Slave3
-        return Slave3(info, instance_name)
-    return Slave(info, instance_name)

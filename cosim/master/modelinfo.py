@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import re
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -162,6 +163,10 @@ def _read_model_info(path: Path, wanted: str | None) -> ModelInfo:
     with zipfile.ZipFile(path) as zf:
         xml = zf.read("modelDescription.xml")
     refuse_entities(path, xml)
+    version = re.search(rb'fmiVersion\s*=\s*"([^"]*)"', xml)
+    if version and version.group(1).decode("ascii", "replace") not in PLATFORM_DIRS:
+        raise UnsupportedFmuError(f"{path}: FMI version {version.group(1).decode('ascii', 'replace')}"
+                                  " (FMI 2.0 and 3.0 are supported)")
     try:
         md = fmpy.read_model_description(str(path), validate=False)
     except Exception as exc:

@@ -124,7 +124,10 @@ def csv_text(result, table: TraceTable | None = None) -> str:
 
 def spec_as_dict(spec) -> dict:
     """A :class:`cosim.master.system.SystemSpec` as plain JSON-able data (the sidecar's config)."""
-    return {"components": {k: {"fmu": str(v[0]), "start": v[1]} for k, v in spec.components.items()},
+    return {"components": {k: {"fmu": str(v[0]), "start": v[1],
+                               **({"interface": spec.interfaces[k]} if k in spec.interfaces
+                                  else {})}
+                           for k, v in spec.components.items()},
             "connections": [dataclasses.asdict(c) for c in spec.connections],
             "experiment": dataclasses.asdict(spec.experiment),
             "record": list(spec.record),
@@ -143,7 +146,10 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
         "notices": result.notices,
         "configuration": config,
         "fmus": {name: {"path": str(info.path), "sha256": info.sha256,
-                        "generation_tool": info.generation_tool}
+                        "generation_tool": info.generation_tool,
+                        "fmi_version": info.fmi_version, "interface": info.interface,
+                        **({"solver": result.solver_stats[name]}
+                           if name in getattr(result, "solver_stats", {}) else {})}
                  for name, info in system.infos.items()},
         "versions": {**(versions or {}), "fmpy": fmpy.__version__,
                      "numpy": np.__version__, "python": platform.python_version()},

@@ -245,7 +245,7 @@ def slave_factory(isolate: str = "never", timeout_s: float | None = None):
     ``always`` / ``never``; ``auto`` isolates FMUs we did not build (neither our native nor
     PythonFMU FMUs): a supplier's crash must not cost the run.
     """
-    from .fmu import make_slave
+    from .slaves import make_slave
 
     def make(info, name):
         ours = info.generation_tool.startswith("buscosim") or info.made_by_pythonfmu

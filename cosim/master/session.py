@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from .errors import ConfigError, UnsupportedFmuError
 from .execution import Execution
-from .fmu import make_slave
+from .slaves import make_slave
 from .system import System, split_name
 
 

@@ -11,7 +11,7 @@ import sys
 
 from . import pythonfmu
 from .errors import ConfigError, FmuFileError, UnsupportedFmuError
-from .fmu import make_slave
+from .slaves import make_slave
 from .remote import receive, send
 
 

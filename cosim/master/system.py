@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .connections import connection_problems, unit_link
-from .errors import ConfigError, SystemStructureError
+from .errors import ConfigError, SystemStructureError, UnsupportedFmuError
 from .fmu import ModelInfo, load_model_info
+from .modelinfo import INTERFACES
 from .units import unit_conversion
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -78,6 +79,7 @@ class SystemSpec:
     record: tuple = ()           # "inst.var"; empty = every output of every instance
     events: tuple = ()
     base: Path = Path(".")
+    interfaces: dict = field(default_factory=dict)   # name -> co-simulation | model-exchange
 
 
 def split_name(text: str, what: str) -> tuple[str, str]:
@@ -141,14 +143,21 @@ def load_system(path) -> SystemSpec:
     if unknown:
         problems.append(f"unknown top-level keys {sorted(unknown)}; allowed: experiment, "
                         "components, connections, events, record")
-    comps = {}
+    comps, interfaces = {}, {}
     for name, comp in (data.get("components") or {}).items():
         if not isinstance(comp, dict) or "fmu" not in comp:
             problems.append(f"components.{name}: needs fmu = \"path.fmu\"")
             continue
-        extra = set(comp) - {"fmu", "start"}
+        extra = set(comp) - {"fmu", "start", "interface"}
         if extra:
-            problems.append(f"components.{name}: unknown keys {sorted(extra)}; allowed: fmu, start")
+            problems.append(f"components.{name}: unknown keys {sorted(extra)}; allowed: fmu, "
+                            "start, interface")
+        if "interface" in comp:
+            if comp["interface"] not in INTERFACES:
+                problems.append(f"components.{name}.interface = {comp['interface']!r}; use "
+                                f"{' or '.join(INTERFACES)}")
+            else:
+                interfaces[name] = comp["interface"]
         comps[name] = (comp["fmu"], dict(comp.get("start", {})))
     if not comps:
         problems.append("no [components.NAME] with an fmu")
@@ -159,7 +168,8 @@ def load_system(path) -> SystemSpec:
                    for e in data.get("events", []) if isinstance(e, dict))
     if problems:
         raise ConfigError(f"{path}: " + "; ".join(problems))
-    return SystemSpec(comps, conns, exp, tuple(data.get("record", ())), events, path.parent)
+    return SystemSpec(comps, conns, exp, tuple(data.get("record", ())), events, path.parent,
+                      interfaces)
 
 
 def _experiment(table: dict, problems: list) -> Experiment:
@@ -230,13 +240,19 @@ class System:
 
     def __post_init__(self):
         problems = experiment_problems(self.spec.experiment)
+        unloadable = []
         for name, (fmu, _) in self.spec.components.items():
             if name in self.infos:          # given by the caller (tests, SSP import)
                 continue
             path = Path(fmu)
             if not path.is_absolute():
                 path = self.spec.base / path
-            self.infos[name] = load_model_info(path)
+            try:
+                self.infos[name] = load_model_info(path, self.spec.interfaces.get(name))
+            except UnsupportedFmuError as exc:     # every component's reasons at once
+                unloadable.append(f"components.{name}: {exc}")
+        if unloadable:
+            raise SystemStructureError("invalid system: " + "; ".join(problems + unloadable))
         problems += self._start_value_problems()
         problems += connection_problems(self)
         problems += self._name_problems(self.spec.record, "record", None)

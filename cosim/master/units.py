@@ -32,9 +32,13 @@ class UnitDef:
     exps: tuple = (0,) * 8
 
     def describe(self) -> str:
-        """The SI base form, e.g. ``kg.m2.s-2``; ``1`` for a number."""
+        """The SI base form with factor and offset, e.g. ``kg.m2.s-2``, ``1e+05 kg.m-1.s-2``,
+        ``K + 273.15``; ``1`` for a number."""
         parts = [f"{b}{'' if e == 1 else e}" for b, e in zip(BASE, self.exps) if e]
-        return ".".join(parts) or "1"
+        text = ".".join(parts) or "1"
+        if self.factor != 1.0:
+            text = f"{self.factor:.10g} {text}"
+        return text + (f" + {self.offset:.10g}" if self.offset else "")
 
 
 def _d(**exps) -> tuple:

@@ -70,7 +70,7 @@ def test_a_mapped_third_party_joint_has_the_standard_columns_in_our_sign(fmu_dir
         assert scale > 0
         # the same physics in C and Python, one with a joint map (deg, opposite sign): 1e-9
         np.testing.assert_allclose(kv[col], lin[col], rtol=0, atol=1e-9 * scale, err_msg=col)
-    assert units["joint.torque_nm"] == "N*m" and units["joint.theta_rad"] == "rad"
+    assert units["joint.torque_nm"] == "N.m" and units["joint.theta_rad"] == "rad"
     assert "joint.Mz" in kv.columns                      # the raw variable stays beside it
     side = json.loads((tmp_path / "kv.json").read_text())["columns"]
     assert side["joint.torque_nm"]["source"] == "joint.Mz x -1 (joint map)"

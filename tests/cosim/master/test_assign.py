@@ -39,7 +39,7 @@ def test_values_convert_to_the_unit_of_the_variable():
     assert convert(parse_assignment("v.load_case=full"), _var("load_case", "String")) == "full"
     assert convert(parse_assignment("v.held_speed=0"), _var("held_speed", "Integer")) == 0
     assert convert(parse_assignment("v.on=true"), _var("on", "Boolean")) is True
-    assert variable_unit(_var("c_nms_per_rad")) == "N*m*s/rad"
+    assert variable_unit(_var("c_nms_per_rad")) == "N.m.s/rad"
 
 
 @pytest.mark.parametrize("text, var, words", [

@@ -230,7 +230,7 @@ def test_broken_fmus_are_fmu_errors_exit_2(fmu_dir, kv_fmu, tmp_path):
     guid = _rewrite(fmu_dir / "joint_B.fmu", tmp_path / "guid.fmu", lambda n, d: re.sub(
         rb'guid="\{[^}]*\}"', b'guid="{00000000-0000-0000-0000-000000000000}"', d)
         if n == "modelDescription.xml" else d)
-    cases = [((tmp_path / "crc.fmu",), "cannot extract the archive"),
+    cases = [((tmp_path / "crc.fmu",), "entry 'binaries/linux64/joint_B.so' is damaged"),
              ((nonelf, *KV, "--isolate", "never"), "cannot load binaries/linux64/kv_joint.so"),
              ((nonelf, *KV, "--isolate", "always"), "cannot load binaries/linux64/kv_joint.so"),
              ((guid,), "GUID does not match"),

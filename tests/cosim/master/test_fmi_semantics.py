@@ -244,16 +244,20 @@ def test_tolerance_on_the_command_line(fmus, tmp_path):
 
 
 # ---------------------------------------------------------------- units (§2.2.2)
-def test_a_unit_mismatch_is_an_error_unless_converted(fmus):
+def test_a_unit_of_the_same_quantity_is_converted_with_a_notice(fmus):
+    """FMI 2.0.2 §2.2.2: deg (BaseUnit rad, factor pi/180) -> rad (the sink's suffix) is one
+    quantity: converted on the connection, with a notice naming both units."""
     comps = {"a": (fmus["feedthrough_fmu"], {"bias": 90.0}), "s": (fmus["sink_fmu"], {})}
-    with pytest.raises(SystemStructureError, match='unit deg -> rad: give unit = "deg->rad"'):
-        _system(comps, [Connection("a.y", "s.u_rad")])
+    auto = _system(comps, [Connection("a.y", "s.u_rad")], record=("s.u_rad",))
+    assert any("a.y -> s.u_rad: deg converted to rad" in n for n in auto.notices), auto.notices
     system = _system(comps, [Connection("a.y", "s.u_rad", *_deg_rad(), unit="deg->rad")],
                      record=("s.u_rad",))
-    data = Execution(system).run().recorder.as_dict()
-    assert data["s.u_rad"][0] == pytest.approx(math.pi / 2, rel=1e-15)
+    for sysm in (auto, system):
+        data = Execution(sysm).run().recorder.as_dict()
+        # 90 deg * pi/180: one multiplication each way, rel 1e-15
+        assert data["s.u_rad"][0] == pytest.approx(math.pi / 2, rel=1e-15)
     explicit = _system(comps, [Connection("a.y", "s.u_rad", scale=2.0)])    # explicit: accepted
-    assert explicit.notices == [] or all("u_rad" not in n for n in explicit.notices)
+    assert all("u_rad" not in n for n in explicit.notices)
 
 
 def _deg_rad():
@@ -293,7 +297,7 @@ def test_ssp_parameters_typed_from_the_model_description_and_only_connected_conn
 def test_inspect_shows_capabilities_units_and_json(fmus):
     r = cli("inspect", fmus["feedthrough_fmu"])
     assert r.returncode == 0 and "canHandleVariableCommunicationStepSize=True" in r.stdout
-    assert "[deg]" in r.stdout
+    assert "[deg = 0.01745329252 rad]" in r.stdout
     r = cli("inspect", fmus["types_fmu"], "--json")
     data = json.loads(r.stdout)
     kinds = {v["name"]: (v["type"], v["value_reference"]) for v in data["variables"]}

@@ -86,12 +86,14 @@ def test_not_a_zip_and_missing(tmp_path):
 
 
 @pytest.mark.parametrize("kwargs, reason", [
-    ({"cs": False, "me": True}, "Model Exchange only"),
-    ({"fmi": "3.0"}, "FMI version 3.0"),
+    ({"fmi": "1.0"}, "FMI version 1.0 (FMI 2.0 and 3.0 are supported)"),
+    ({"fmi": "3.0"}, "no binaries/x86_64-linux/kv_joint.so"),      # FMI 3.0's platform folder
+    ({"cs": False, "me": False}, "neither Co-Simulation nor Model Exchange"),
 ])
 def test_unsupported_kinds(tmp_path, kwargs, reason):
+    import re
     p = _fmu(tmp_path / "kind.fmu", [("modelDescription.xml", _md(**kwargs))] + GOOD[1:])
-    with pytest.raises(UnsupportedFmuError, match=reason):
+    with pytest.raises(UnsupportedFmuError, match=re.escape(reason)):
         load_model_info(p)
 
 
