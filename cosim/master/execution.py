@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from .algorithm import FixedStepAlgorithm, Link
 from .errors import ConfigError, ModelError, TerminationRequested
-from .instance import FAMILY, TEXT, Instance, typed_start
+from .instance import FAMILY, TEXT, WIDE_INTEGERS, Instance, typed_start
 from .fmu import start_value_setter
 from .manipulators import SetValue, from_event
 from .remote import slave_factory as remote_factory
@@ -112,7 +112,8 @@ class Execution:
             inst, var = split_name(ref, "record")
             v = sysm.infos[inst].variables[var]
             table, kind = (outs, "out") if v.causality != "input" else (ins, "in")
-            cols.append((ref, names.index(inst), kind, slot(table, inst, var), v.type in TEXT))
+            cols.append((ref, names.index(inst), kind, slot(table, inst, var),
+                         v.type in TEXT or v.fmi_type in WIDE_INTEGERS))
         self._outs, self._ins, self._links, self._cols = outs, ins, links, cols
         order = sysm.gauss_seidel_order()
         self._order = [names.index(n) for n in order]

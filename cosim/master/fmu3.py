@@ -4,7 +4,9 @@ A slave reads and writes by *ref*: a value reference (scalar) or ``(vr, element)
 (one element of an array, :attr:`cosim.master.modelinfo.Variable.ref`). A batch of refs
 is split by FMI type (Float32/64, Int8…UInt64, Boolean, String, Binary; Enumeration
 through Int64, FMI 3.0 §2.2.6.1) into one call per type, each for the whole arrays of its
-value references; writing one element of an array reads the array first. Binary
+value references; writing one element of an array writes the whole array, the other
+elements as last written (their start values at first: FMI 3.0 allows no get before
+initialization). Binary
 values travel as hex text (so that they can be connected and recorded like Strings).
 Scalar Float64 batches, the master's hot path, use prebound ctypes calls.
 """
@@ -36,10 +38,14 @@ class Fmi3Access(SlaveBase):
     version_prefix = "fmi3"
 
     def _bind_access(self) -> None:
-        self._types, self._sizes = {}, {}
+        from .instance import typed_start
+        self._types, self._sizes, self._shadow = {}, {}, {}
         for v in self.info.variables.values():
             self._types[v.value_reference] = v.fmi_type
             self._sizes[v.value_reference] = v.size
+            if v.element is not None:
+                shadow = self._shadow.setdefault(v.value_reference, [None] * v.size)
+                shadow[v.element] = typed_start(v)
         dll = self._fmu.dll
         self._c_get = dll._FuncPtr(("fmi3GetFloat64", dll))
         self._c_set = dll._FuncPtr(("fmi3SetFloat64", dll))
@@ -78,11 +84,19 @@ class Fmi3Access(SlaveBase):
 
     def _set(self, refs, values) -> None:
         batches, where = self._plan(refs)
-        partial = any(isinstance(r, tuple) for r in refs)
-        current = {t: list(self._get_batch(b)) if partial else [None] * b.n_values
-                   for t, b in batches.items()}
+        current = {}
+        for t, b in batches.items():
+            vals = []
+            for vr in b.vrs:
+                vals += self._shadow.get(vr, [None] * self._sizes[vr])
+            current[t] = vals
         for (b, pos), value in zip(where, values):
             current[b.fmi_type][pos] = value
+        for t, b in batches.items():
+            for vr in b.vrs:
+                if vr in self._shadow:
+                    off = b.offsets[vr]
+                    self._shadow[vr] = current[t][off:off + self._sizes[vr]]
         for t, b in batches.items():
             vals = current[t]
             if t == "Binary":

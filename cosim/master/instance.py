@@ -17,6 +17,8 @@ FAMILY = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boole
           "String": "String", "Binary": "Binary"}
 #: families recorded as text (quoted CSV fields), never by default
 TEXT = ("String", "Binary")
+#: FMI 3.0 integers a float64 row cannot hold exactly: recorded as Python ints
+WIDE_INTEGERS = ("Int64", "UInt64")
 
 
 def typed_start(var):

@@ -106,14 +106,22 @@ def write_csv(fh, result, table: TraceTable | None = None, chunk_rows: int = 200
 
 
 def _write_block(fh, cols) -> None:
-    """Rows of the columns ``cols`` (same length), %.12g; String fields quoted."""
+    """Rows of the columns ``cols`` (same length), %.12g; String fields quoted, 64-bit
+    integers (object columns of Python ints) written exactly."""
     import numpy as np
     if all(np.asarray(c).dtype.kind not in "OUS" for c in cols):
         np.savetxt(fh, np.column_stack(cols), fmt="%.12g", delimiter=",")
         return
     for row in zip(*cols):
-        fh.write(",".join('"' + v.replace('"', '""') + '"' if isinstance(v, str)
-                          else f"{v:.12g}" for v in row) + "\n")
+        fh.write(",".join(_field(v) for v in row) + "\n")
+
+
+def _field(v) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace('"', '""') + '"'
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.12g}"
 
 
 def csv_text(result, table: TraceTable | None = None) -> str:

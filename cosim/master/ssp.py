@@ -1,9 +1,12 @@
 """SSP 1.0 import and export, so the same system runs in libcosim, OMSimulator or fmpy.
 
 Export writes ``SystemStructure.ssd`` (components, connectors, connections with
-linear transformations, start values as inline parameter sets, default
-experiment) and the FMUs under ``resources/``. Import reads an ``.ssp`` with
-fmpy's reader (schema-validated) into a :class:`~cosim.master.system.SystemSpec`.
+linear transformations — the unit conversions the master applies included —, start
+values as inline parameter sets, default experiment) and the FMUs under
+``resources/``. A component run as Model Exchange (or pinned to Co-Simulation) carries
+``implementation="ModelExchange" | "CoSimulation"`` (SSP 1.0 §5.3.2), which import
+reads back. Import reads an ``.ssp`` with fmpy's reader (schema-validated) into a
+:class:`~cosim.master.system.SystemSpec`. FMI 2.0 and 3.0 FMUs may be mixed.
 """
 from __future__ import annotations
 
@@ -40,10 +43,16 @@ def _value_element(value, var):
     return kind, {"value": str(value)}
 
 
-def _component(parent, name: str, info, starts: dict, used: set) -> None:
+_IMPLEMENTATION = {"model-exchange": "ModelExchange", "co-simulation": "CoSimulation"}
+
+
+def _component(parent, name: str, info, starts: dict, used: set, pinned: bool) -> None:
     """A component with connectors for its connected variables and those given start values."""
-    comp = ET.SubElement(parent, _q("ssd", "Component"), name=name,
-                         source=f"resources/{name}.fmu", type="application/x-fmu-sharedlibrary")
+    attrs = {"name": name, "source": f"resources/{name}.fmu",
+             "type": "application/x-fmu-sharedlibrary"}
+    if pinned or info.interface != info.interfaces[0]:
+        attrs["implementation"] = _IMPLEMENTATION[info.interface]
+    comp = ET.SubElement(parent, _q("ssd", "Component"), **attrs)
     conns = ET.SubElement(comp, _q("ssd", "Connectors"))
     for v in info.variables.values():
         if v.name in used or v.name in starts:
@@ -74,16 +83,19 @@ def ssd_xml(system, name: str = "bus") -> bytes:
             inst, var = split_name(ref, "variable")
             used[inst].add(var)
     for inst, info in system.infos.items():
-        _component(elements, inst, info, dict(spec.components[inst][1]), used[inst])
+        _component(elements, inst, info, dict(spec.components[inst][1]), used[inst],
+                   inst in spec.interfaces)
     conns = ET.SubElement(sys_el, _q("ssd", "Connections"))
     for c in spec.connections:
         si, sv = split_name(c.source, "source")
         ti, tv = split_name(c.target, "target")
         el = ET.SubElement(conns, _q("ssd", "Connection"), startElement=si, startConnector=sv,
                            endElement=ti, endConnector=tv)
-        if c.scale != 1.0 or c.offset != 0.0:
-            ET.SubElement(el, _q("ssc", "LinearTransformation"), factor=repr(c.scale),
-                          offset=repr(c.offset))
+        scale, offset = getattr(system, "unit_links", {}).get((c.source, c.target),
+                                                              (c.scale, c.offset))
+        if scale != 1.0 or offset != 0.0:
+            ET.SubElement(el, _q("ssc", "LinearTransformation"), factor=repr(scale),
+                          offset=repr(offset))
     exp = spec.experiment
     ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime=repr(exp.start_s),
                   stopTime=repr(exp.stop_s))
@@ -134,6 +146,13 @@ def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
         for member in zf.namelist():
             if member.startswith("resources/") and member.endswith(".fmu"):
                 zf.extract(member, folder)
+    with zipfile.ZipFile(path) as zf:
+        raw = ET.fromstring(zf.read("SystemStructure.ssd"))
+    interfaces, wanted = {}, {v: k for k, v in _IMPLEMENTATION.items()}
+    for el in raw.iter(_q("ssd", "Component")):
+        impl = el.get("implementation", "any")
+        if impl in wanted:
+            interfaces[el.get("name")] = wanted[impl]
     components, problems = {}, []
     for el in ssd.system.elements:
         if not isinstance(el, Component):
@@ -147,8 +166,6 @@ def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
                     starts[p.name.split(".")[-1] if p.name.startswith(el.name + ".")
                            else p.name] = _convert(p)
         components[el.name] = (str(folder / el.source), starts)
-    with zipfile.ZipFile(path) as zf:
-        raw = ET.fromstring(zf.read("SystemStructure.ssd"))
     # fmpy looks for LinearTransformation in the ssd namespace; SSP 1.0 puts it in ssc
     transforms = {}
     for el in raw.iter(_q("ssd", "Connection")):
@@ -172,4 +189,5 @@ def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
     de = raw.find(_q("ssd", "DefaultExperiment"))
     start = float(de.get("startTime", 0.0)) if de is not None else 0.0
     stop = float(de.get("stopTime", 10.0)) if de is not None else 10.0
-    return SystemSpec(components, tuple(conns), Experiment(start, stop, step_s), base=folder)
+    return SystemSpec(components, tuple(conns), Experiment(start, stop, step_s), base=folder,
+                      interfaces=interfaces)
