@@ -119,12 +119,12 @@ def _design(design):
     return d, ident
 
 
-def build_joint(design, out_dir, backend: str = "native") -> Path:
+def build_joint(design, out_dir, backend: str = "native", fmi_version: str = "2") -> Path:
     """Build ``joint_<name>.fmu`` for a shipped design name or a design TOML path."""
     d, ident = _design(design)
     out = ensure_dir(out_dir) / f"joint_{ident}.fmu"
     if backend == "native":
-        return native.build(native_models.hydraulic_joint(d), out)
+        return native.build(native_models.hydraulic_joint(d), out, fmi_version)
     with tempfile.TemporaryDirectory(prefix="buscosim_design_") as tmp:
         design_file = Path(tmp) / "design.toml"
         shutil.copy(d.source, design_file)
@@ -132,40 +132,49 @@ def build_joint(design, out_dir, backend: str = "native") -> Path:
         return _build(script, f"joint_{ident}", "joint_model", out, [design_file])
 
 
-def build_linear_joint(out_dir, backend: str = "native") -> Path:
+def build_linear_joint(out_dir, backend: str = "native", fmi_version: str = "2") -> Path:
     """Build ``joint_linear.fmu`` (Kelvin–Voigt reference joint)."""
     out = ensure_dir(out_dir) / "joint_linear.fmu"
     if backend == "native":
-        return native.build(native_models.linear_joint(), out)
+        return native.build(native_models.linear_joint(), out, fmi_version)
     return _build(_JOINT_SCRIPT.format(base="LinearJointSlave", cls="joint_linear"),
                   "joint_linear", "joint_model", out)
 
 
-def build_vehicle(out_dir, backend: str = "native") -> Path:
+def build_vehicle(out_dir, backend: str = "native", fmi_version: str = "2") -> Path:
     """Build ``vehicle.fmu`` (nonlinear single-track model)."""
     out = ensure_dir(out_dir) / "vehicle.fmu"
     if backend == "native":
-        return native.build(native_models.vehicle_model(), out)
+        return native.build(native_models.vehicle_model(), out, fmi_version)
     return _build(_VEHICLE_SCRIPT, "vehicle", "vehicle_model", out,
                   state_outputs=vehicle.STATE_OUTPUTS)
 
 
-def build_all(out_dir, designs=None, progress=None, backend: str = "native") -> list[Path]:
+def build_all(out_dir, designs=None, progress=None, backend: str = "native",
+              fmi_version: str = "2") -> list[Path]:
     """Build every shipped design (or ``designs``), the linear joint and the vehicle.
 
     ``backend`` is ``"native"`` (C, needs a C compiler: ``$CC`` or ``cc``) or
-    ``"pythonfmu"``. Every design is checked before anything is built.
+    ``"pythonfmu"``; ``fmi_version`` "2" or "3" (native only: the same C model files over
+    an FMI 3.0 shell). Every design is checked before anything is built.
     """
     if backend not in BACKENDS:
         raise ConfigError(f"--backend {backend!r}; use one of {', '.join(BACKENDS)}")
+    if str(fmi_version) not in ("2", "3"):
+        raise ConfigError(f"--fmi-version {fmi_version!r}; use 2 or 3")
+    fmi_version = str(fmi_version)
+    if fmi_version == "3" and backend != "native":
+        raise ConfigError("--fmi-version 3 needs --backend native (PythonFMU 0.7.0 writes "
+                          "FMI 2.0 FMUs only)")
     if backend == "native":
         native.compiler()                  # no compiler: say so before building anything
     names = list(designs or shipped_designs())
     for d in names:
         _design(d)
     paths = []
-    for make in [lambda d=d: build_joint(d, out_dir, backend) for d in names] + \
-            [lambda: build_linear_joint(out_dir, backend), lambda: build_vehicle(out_dir, backend)]:
+    for make in [lambda d=d: build_joint(d, out_dir, backend, fmi_version) for d in names] + \
+            [lambda: build_linear_joint(out_dir, backend, fmi_version),
+             lambda: build_vehicle(out_dir, backend, fmi_version)]:
         paths.append(make())
         if progress:
             progress(paths[-1])

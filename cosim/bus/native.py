@@ -1,8 +1,8 @@
-"""Native FMUs: FMI 2.0 co-simulation FMUs compiled from C with the system C compiler.
+"""Native FMUs: FMI 2.0 or 3.0 co-simulation FMUs compiled from C with the system C compiler.
 
 One C file of model equations per FMU (``native/joint_hydraulic.c``, ``joint_linear.c``,
-``vehicle.c``) over a shared FMI shell (``native/fmi2_shell.c``), the shape of the Modelica
-Reference FMUs. This module writes each FMU's ``config.h`` (identifiers, the variable
+``vehicle.c``) over a shared FMI shell (``native/fmi2_shell.c`` or ``fmi3_shell.c``, the
+same model files under both), the shape of the Modelica Reference FMUs. This module writes each FMU's ``config.h`` (identifiers, the variable
 tables, the design's structure) and ``modelDescription.xml`` from one list of
 :class:`NativeVar`, compiles the shared library and zips the FMU with its sources
 (``sources/``, the ``SourceFiles`` element), so other platforms can compile it too.
@@ -26,7 +26,11 @@ from ..master.output import atomic_path
 from ..master.units import unit_definition
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"
-SHELL_SOURCES = ("fmi2_shell.c", "model.h")
+#: per FMI version: the shell, the standard's headers (from fmpy), the platform folder
+VERSIONS = {"2": ("fmi2_shell.c", ("fmi2Functions.h", "fmi2FunctionTypes.h",
+                                   "fmi2TypesPlatform.h"), "linux64"),
+            "3": ("fmi3_shell.c", ("fmi3Functions.h", "fmi3FunctionTypes.h",
+                                   "fmi3PlatformTypes.h"), "x86_64-linux")}
 _CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fvisibility=default")
 
 
@@ -126,17 +130,7 @@ def model_description(model: NativeModel, guid: str) -> bytes:
     files = ET.SubElement(cs, "SourceFiles")
     for name in ("fmi2_shell.c", model.model_c):
         ET.SubElement(files, "File", name=name)
-    units = {u for v in model.variables if v.type == "Real" and (u := variable_unit(v))}
-    unit_defs = ET.SubElement(root, "UnitDefinitions")
-    for u in sorted(units):
-        factor, offset, exps = unit_definition(u)
-        el = ET.SubElement(unit_defs, "Unit", name=u)
-        base = {k: str(e) for k, e in exps.items() if e}
-        if factor != 1.0:
-            base["factor"] = repr(factor)
-        if offset:
-            base["offset"] = repr(offset)
-        ET.SubElement(el, "BaseUnit", **base)
+    _unit_definitions(root, model)
     ET.SubElement(root, "DefaultExperiment", startTime="0.0", stepSize="0.001")
     mv = ET.SubElement(root, "ModelVariables")
     typed = _typed(model.variables)
@@ -172,29 +166,100 @@ def model_description(model: NativeModel, guid: str) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 
 
-def _guid(model: NativeModel) -> str:
+def _unit_definitions(root, model: NativeModel) -> None:
+    units = {u for v in model.variables if v.type == "Real" and (u := variable_unit(v))}
+    unit_defs = ET.SubElement(root, "UnitDefinitions")
+    for u in sorted(units):
+        factor, offset, exps = unit_definition(u)
+        el = ET.SubElement(unit_defs, "Unit", name=u)
+        base = {k: str(e) for k, e in exps.items() if e}
+        if factor != 1.0:
+            base["factor"] = repr(factor)
+        if offset:
+            base["offset"] = repr(offset)
+        ET.SubElement(el, "BaseUnit", **base)
+
+
+_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "String": "String"}
+
+
+def model_description3(model: NativeModel, guid: str) -> bytes:
+    """``modelDescription.xml`` (FMI 3.0, co-simulation): value references unique over all
+    variables (Float64 by index, Int32 after them, Strings last; see fmi3_shell.c)."""
+    root = ET.Element("fmiModelDescription", fmiVersion="3.0", modelName=model.identifier,
+                      instantiationToken=guid, description=model.description,
+                      generationTool="buscosim native", variableNamingConvention="flat")
+    cs = ET.SubElement(root, "CoSimulation", modelIdentifier=model.identifier,
+                       canHandleVariableCommunicationStepSize="true",
+                       canGetAndSetFMUState="true", canSerializeFMUState="true",
+                       hasEventMode="false")
+    del cs                     # FMI 3.0 lists sources in sources/buildDescription.xml
+    _unit_definitions(root, model)
+    ET.SubElement(root, "DefaultExperiment", startTime="0.0", stepSize="0.001")
+    mv = ET.SubElement(root, "ModelVariables")
+    typed = _typed(model.variables)
+    base = {"Real": 0, "Integer": len(typed["Real"]),
+            "String": len(typed["Real"]) + len(typed["Integer"])}
+    outputs = []
+    for v in model.variables:
+        vr = str(base[v.type] + typed[v.type].index(v))
+        variability = v.variability or ("fixed" if v.causality == "parameter" else
+                                        "continuous" if v.type == "Real" else "discrete")
+        attrs = dict(name=v.name, valueReference=vr, causality=v.causality,
+                     variability=variability, description=v.description)
+        if v.causality == "output":
+            attrs["initial"] = "calculated"
+            outputs.append((vr, v.name))
+        elif v.type != "String":
+            attrs["start"] = str(int(v.start)) if v.type == "Integer" else repr(float(v.start))
+        if v.type == "Real" and variable_unit(v):
+            attrs["unit"] = variable_unit(v)
+        el = ET.SubElement(mv, _FMI3_TYPE[v.type], **attrs)
+        if v.type == "String" and v.causality != "output":
+            ET.SubElement(el, "Start", value=str(v.start))
+    # FMI 3.0 §2.4.7.4: the independent variable; its value reference follows the others
+    ET.SubElement(mv, "Float64", name="time", valueReference=str(len(model.variables)),
+                  causality="independent", variability="continuous",
+                  description="simulation time")
+    ms = ET.SubElement(root, "ModelStructure")
+    for vr, name in outputs:
+        el = ET.SubElement(ms, "Output", valueReference=vr)
+        if name in model.state_outputs:
+            el.set("dependencies", "")
+    for vr, _ in outputs:
+        ET.SubElement(ms, "InitialUnknown", valueReference=vr)
+    ET.indent(root, "  ")
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def _guid(model: NativeModel, fmi_version: str = "2") -> str:
     h = hashlib.sha256()
-    for name in (*SHELL_SOURCES, model.model_c, model.model_h, *model.extra_sources):
+    shell = VERSIONS[fmi_version][0]
+    for name in (shell, "model.h", model.model_c, model.model_h, *model.extra_sources):
         h.update((NATIVE_DIR / name).read_bytes())
     h.update(repr((model.identifier, model.variables, model.config)).encode())
     return "{" + str(uuid.UUID(h.hexdigest()[:32])) + "}"
 
 
-def build(model: NativeModel, out_path) -> Path:
-    """Compile ``model`` into the FMU ``out_path`` (written atomically); return its path."""
+def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
+    """Compile ``model`` into the FMU ``out_path`` (written atomically) as an FMI 2.0 or 3.0
+    (``fmi_version`` "2" or "3") co-simulation FMU; return its path."""
+    if fmi_version not in VERSIONS:
+        raise ConfigError(f"--fmi-version {fmi_version!r}; use 2 or 3")
+    shell, headers, platform = VERSIONS[fmi_version]
     cc = compiler()
-    guid = _guid(model)
+    guid = _guid(model, fmi_version)
     out_path = Path(out_path)
     with tempfile.TemporaryDirectory(prefix="buscosim_native_") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
-        for name in (*SHELL_SOURCES, model.model_c, model.model_h, *model.extra_sources):
+        for name in (shell, "model.h", model.model_c, model.model_h, *model.extra_sources):
             shutil.copy(NATIVE_DIR / name, src / name)
-        for header in ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
+        for header in headers:
             shutil.copy(_fmi_headers() / header, src / header)
         (src / "config.h").write_text(config_header(model, guid), encoding="utf-8")
         lib = Path(tmp) / f"{model.identifier}.so"
-        cmd = [cc, *_CFLAGS, f"-I{src}", "-o", str(lib), str(src / "fmi2_shell.c"),
+        cmd = [cc, *_CFLAGS, f"-I{src}", "-o", str(lib), str(src / shell),
                str(src / model.model_c), "-lm"]
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
@@ -203,8 +268,9 @@ def build(model: NativeModel, out_path) -> Path:
         try:
             with atomic_path(out_path) as tmp_fmu:
                 with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zf:
-                    zf.writestr("modelDescription.xml", model_description(model, guid))
-                    zf.write(lib, f"binaries/linux64/{model.identifier}.so")
+                    describe = model_description if fmi_version == "2" else model_description3
+                    zf.writestr("modelDescription.xml", describe(model, guid))
+                    zf.write(lib, f"binaries/{platform}/{model.identifier}.so")
                     for p in sorted(src.iterdir()):
                         zf.write(p, f"sources/{p.name}")
                     for name, data in model.resources:

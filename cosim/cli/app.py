@@ -18,8 +18,8 @@ from ..master import execution, fmu
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, PROGRESS, info, \
     print_fmu_log
 
-DESCRIPTION = ("Stability analysis and FMI 2.0 co-simulation of pusher articulated buses with "
-               "hydraulic articulation joints.")
+DESCRIPTION = ("Stability analysis and FMI 2.0/3.0 co-simulation (Co-Simulation and Model "
+               "Exchange FMUs) of pusher articulated buses with hydraulic articulation joints.")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -63,6 +63,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         info("interrupted")
         return EXIT_INTERRUPTED
+    except BrokenPipeError:           # stdout closed by the reader (`| head`): nothing to say
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OUTPUT
     except (ConfigError, FmuFileError, UnsupportedFmuError) as exc:
         info(f"error: {exc}")
         return EXIT_CONFIG

@@ -42,7 +42,7 @@ def cmd_demo(args) -> int:
 
 def cmd_build(args) -> int:
     paths = build_all(args.out, args.design or None, progress=lambda p: info(f"  built {p}"),
-                      backend=args.backend)
+                      backend=args.backend, fmi_version=args.fmi_version)
     print(f"{len(paths)} FMUs in {args.out}")
     return EXIT_OK
 
@@ -205,6 +205,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--backend", choices=BACKENDS, default="native",
                    help="native: C FMUs compiled with $CC or cc (default); pythonfmu: Python "
                         "FMUs (one instance per process, needs Python where they run)")
+    p.add_argument("--fmi-version", choices=("2", "3"), default="2",
+                   help="FMI 2.0 or 3.0 co-simulation FMUs (the same C model files; native "
+                        "only)")
     p.set_defaults(func=cmd_build)
 
     p = sub.add_parser("characteristic", help="M(theta) curves of any joint FMU at constant rates")

@@ -19,9 +19,9 @@ restarts) are :meth:`ModelExchangeBase.stats`, which the run's sidecar reports.
 from __future__ import annotations
 
 import ctypes
-import math
 
 from .errors import ModelError
+from .slavebase import STATUS
 from .fmu import Fmi2Access
 from .fmu3 import Fmi3Access
 
@@ -37,7 +37,11 @@ class _NoInput:
 
 
 def _close(a: float, b: float) -> bool:
-    return math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-12)
+    """Two times are one: 1e-12 relative (at least 1e-12 s), far below any step."""
+    return abs(a - b) <= 1e-12 * max(1.0, abs(b))
+
+
+_CVODE: list = []          # fmpy's CVode function and its two flags, bound once
 
 
 class ModelExchangeBase:
@@ -69,18 +73,71 @@ class ModelExchangeBase:
                              "termination during its initial event update")
         self._make_solver()
 
+    def _raw(self, name: str, *argtypes):
+        """``f(*args)`` calling the FMU's C function ``name`` on this instance directly (no
+        fmpy wrapper: CVODE calls these thousands of times); a failure is remembered in
+        ``self._failed`` (CVODE's callbacks cannot raise) and raised after the step."""
+        dll = self._fmu.dll
+        func = dll._FuncPtr((name, dll))
+        func.argtypes = (ctypes.c_void_p, *argtypes)
+        comp = ctypes.c_void_p(self._fmu.component)
+
+        def call(*args):
+            status = func(comp, *args)
+            if status > 1 and self._failed is None:
+                self._note_status(status)
+                self._failed = (name, status)
+            return status
+        return call
+
     def _make_solver(self) -> None:
         from fmpy.sundials import CVodeSolver
         tol, start, stop = self._experiment
-        fmu = self._fmu
+        p = self.version_prefix
+        vec, n = ctypes.POINTER(ctypes.c_double), ctypes.c_size_t
+        self._failed = None
+        self._set_time = self._raw(f"{p}SetTime", ctypes.c_double)
+        b = ctypes.c_int if p == "fmi2" else ctypes.c_bool
+        self._completed = self._raw(f"{p}CompletedIntegratorStep", b, ctypes.POINTER(b),
+                                    ctypes.POINTER(b))
+        self._flags = (b(), b())
+        self._flag_refs = tuple(ctypes.byref(f) for f in self._flags)
+        derivatives = "fmi2GetDerivatives" if p == "fmi2" else "fmi3GetContinuousStateDerivatives"
         self._solver = CVodeSolver(
             nx=self.info.n_states, nz=self.info.n_event_indicators,
-            get_x=fmu.getContinuousStates, set_x=fmu.setContinuousStates,
-            get_dx=self._derivatives_function(), get_z=fmu.getEventIndicators,
-            get_nominals=fmu.getNominalsOfContinuousStates, set_time=fmu.setTime,
-            input=_NoInput(), startTime=start,
+            get_x=self._raw(f"{p}GetContinuousStates", vec, n),
+            set_x=self._raw(f"{p}SetContinuousStates", vec, n),
+            get_dx=self._raw(derivatives, vec, n), get_z=self._raw(f"{p}GetEventIndicators", vec, n),
+            get_nominals=self._raw(f"{p}GetNominalsOfContinuousStates", vec, n),
+            set_time=self._set_time, input=_NoInput(), startTime=start,
             maxStep=(stop - start) / 50.0 if stop is not None else float("inf"),
             relativeTolerance=tol if tol is not None else 1e-5)
+        self._needs_completed = self.info.capabilities.get("needsCompletedIntegratorStep", True)
+        self._tret = ctypes.c_double()
+        self._tret_ref = ctypes.byref(self._tret)
+        if not _CVODE:
+            from fmpy.sundials.cvode import CV_NORMAL, CV_ROOT_RETURN, CVode
+            _CVODE.extend((CVode, CV_NORMAL, CV_ROOT_RETURN))
+
+    def _cvode_step(self, t_next: float) -> tuple[bool, float]:
+        """CVode to ``t_next`` (CV_NORMAL: interpolated there, or stopped at a root); the FMU
+        gets the states at the time reached. fmpy's ``CVodeSolver.step`` without its copy of
+        the FMU's states into the output vector before the call (CVODE only writes it)."""
+        s = self._solver
+        flag = _CVODE[0](s.cvode_mem, t_next, s.x, self._tret_ref, _CVODE[1])
+        if not s.discrete:
+            s.set_x(s.px, s.nx)
+        if flag < 0:
+            raise RuntimeError("CVode error (code %s) in module %s, function %s: %s"
+                               % (s.error_info or (flag, "?", "?", "?")))
+        return flag == _CVODE[2], self._tret.value
+
+    def _raise_failed(self) -> None:
+        if self._failed is not None:
+            name, status = self._failed
+            self._failed = None
+            raise self._error(f"{name} during the CVODE integration to t = {self.time:.6g} s",
+                              STATUS.get(status, status))
 
     # ------------------------------------------------------------------ events
     def _event_iteration(self) -> None:
@@ -181,13 +238,17 @@ class ModelExchangeBase:
         if self._next_event is not None and self._next_event < t_end \
                 and not _close(self._next_event, t_end):
             t_next = max(self._next_event, self.time)
-        state_event, _, time = self._solver.step(self.time, t_next)
-        self._call("setTime", time)
+        state_event, time = self._cvode_step(t_next)
+        self._set_time(time)
         self.time = time
+        self._raise_failed()
         step_event = False
-        if self.info.capabilities.get("needsCompletedIntegratorStep", True):
-            step_event, terminate = self._fmu.completedIntegratorStep()
-            if terminate:
+        if self._needs_completed:
+            event, terminate = self._flags
+            self._completed(True, *self._flag_refs)
+            self._raise_failed()
+            step_event = bool(event.value)
+            if terminate.value:
                 self._terminate, self._last_time = True, time
                 return
         time_event = self._next_event is not None and _close(time, self._next_event)
