@@ -90,8 +90,12 @@ def cmd_run(args) -> int:
         export_ssp(system, args.export_ssp)
         print(f"system written to {args.export_ssp}")
     if args.dry_run:
+        for note in system.notices:          # unit conversions, unconnected inputs, tools
+            info(f"note: {note}")
+        kinds = ", ".join(f"{n}: {i.kind}" for n, i in system.infos.items())
         if not args.export_ssp:
-            print(f"system valid: {len(system.infos)} instances, {len(spec.connections)} connections")
+            print(f"system valid: {len(system.infos)} instances ({kinds}), "
+                  f"{len(spec.connections)} connections")
         return EXIT_OK
     check_outputs(system, args.out, args.plot, [args.system] if args.system else [])
     bar = Progress("co-simulation", 100.0, "%")
