@@ -90,8 +90,8 @@ def cmd_run(args) -> int:
         export_ssp(system, args.export_ssp)
         print(f"system written to {args.export_ssp}")
     if args.dry_run:
-        for note in system.notices:          # unit conversions, unconnected inputs, tools
-            info(f"note: {note}")
+        for text in system.notices:          # unit conversions, unconnected inputs, tools
+            note(text)
         kinds = ", ".join(f"{n}: {i.kind}" for n, i in system.infos.items())
         if not args.export_ssp:
             print(f"system valid: {len(system.infos)} instances ({kinds}), "

@@ -11,7 +11,7 @@ import ctypes
 
 from . import pythonfmu
 from .archive import extracted
-from .errors import ConfigError, FmuFileError, ModelError
+from .errors import FmuFileError, ModelError
 from .modelinfo import ModelInfo, Variable, load_model_info   # noqa: F401 (re-exported)
 from .slavebase import LOG_SINK, STATUS, SlaveBase, claim_instance, log_tail  # noqa: F401
 
@@ -20,6 +20,38 @@ _STATUS = STATUS
 
 class Fmi2Access(SlaveBase):
     """Typed get/set of an FMI 2.0 instance (CS or ME): Reals through prebound ctypes calls."""
+
+    def _instantiate(self, fmpy_class, unzip_dir: str | None = None) -> None:
+        """Load the library and instantiate (FMU2Slave or FMU2Model); a refusal is an FMU
+        error (exit 2) that names the tool when the FMU needs one."""
+        from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
+        info = self.info
+        claim_instance(info)
+        try:
+            self._fmu = fmpy_class(guid=info.guid, unzipDirectory=unzip_dir or extracted(info),
+                                   modelIdentifier=info.model_identifier, instanceName=self.name)
+        except Exception as exc:                # not a loadable library for this platform
+            raise FmuFileError(f"{info.path}: cannot load binaries/linux64/"
+                               f"{info.model_identifier}.so ({exc})") from None
+
+        def logger(env, name, status, category, message):
+            self._log_message(status, message.decode("utf-8", "replace") if message else "")
+        self._logger = fmi2CallbackLoggerTYPE(logger)
+        cb = fmi2CallbackFunctions()
+        cb.logger = self._logger
+        cb.allocateMemory, cb.freeMemory = defaultCallbacks.allocateMemory, defaultCallbacks.freeMemory
+        self._callbacks = cb
+        # logging on: PythonFMU binaries drop even error messages without it, and an
+        # error's reason is what the user needs
+        try:
+            self._call("instantiate", callbacks=cb, loggingOn=True)
+        except ModelError as exc:               # the FMU refuses: GUID, resources, licence…
+            tool = (f"; it declares needsExecutionTool: is {info.generation_tool or 'its tool'}"
+                    " installed and licensed here?"
+                    if info.capabilities.get("needsExecutionTool") else "")
+            raise FmuFileError(f"{exc} -- the FMU refused to instantiate{tool}") from None
+        self._instantiated = True
+        self._bind_access()
 
     def _bind_access(self) -> None:
         """fmi2Get/SetReal as our own function objects: without argtypes, called with ready
@@ -93,33 +125,11 @@ class Fmi2Access(SlaveBase):
     def set_string(self, refs, values) -> None:
         self._call("setString", list(refs), [str(v) for v in values])
 
-    def _exit_initialization(self) -> None:
-        """Leave initialization; an FMU that refuses here rejects its start values (ConfigError)."""
-        try:
-            self._call("exitInitializationMode")
-        except ModelError as exc:
-            raise ConfigError(f"{exc} -- check the start values and parameters given to "
-                              f"{self.name}") from None
 
-
-    def close(self) -> None:
-        """Terminate and free the instance as its state allows (FMI 2.0.2 §4.2.4).
-
-        After fatal nothing more is called; after error the instance is freed without
-        fmi2Terminate; otherwise terminated, then freed. Errors are logged, not raised.
-        """
-        if getattr(self, "_instantiated", False):
-            self._instantiated = False
-            if self.health == "fatal":
-                return
-            try:
-                if self.health != "error":
-                    self._fmu.terminate()
-            except Exception as exc:   # an instance that failed may refuse to terminate
-                self.log.append(f"[close] terminate: {exc}")
-            # the library is never unloaded (fmpy keeps it); see cosim.master.pythonfmu
-            if pythonfmu.may_free_instance(self.info):
-                self._fmu.fmi2FreeInstance(self._fmu.component)
+    def _free(self) -> None:
+        # the library is never unloaded (fmpy keeps it); see cosim.master.pythonfmu
+        if pythonfmu.may_free_instance(self.info):
+            self._fmu.fmi2FreeInstance(self._fmu.component)
 
 
 class Slave(Fmi2Access):
@@ -131,36 +141,9 @@ class Slave(Fmi2Access):
     """
 
     def __init__(self, info: ModelInfo, instance_name: str, unzip_dir: str | None = None):
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
-            defaultCallbacks
+        from fmpy.fmi2 import FMU2Slave
         self._init_log(info, instance_name)
-        claim_instance(info)
-        unzip_dir = unzip_dir or extracted(info)
-        try:
-            self._fmu = FMU2Slave(guid=info.guid, unzipDirectory=unzip_dir,
-                                  modelIdentifier=info.model_identifier, instanceName=instance_name)
-        except Exception as exc:                # not a loadable library for this platform
-            raise FmuFileError(f"{info.path}: cannot load binaries/linux64/"
-                               f"{info.model_identifier}.so ({exc})") from None
-
-        def logger(env, name, status, category, message):
-            self._log_message(status, message.decode("utf-8", "replace") if message else "")
-        self._logger = fmi2CallbackLoggerTYPE(logger)
-        cb = fmi2CallbackFunctions()
-        cb.logger = self._logger
-        cb.allocateMemory, cb.freeMemory = defaultCallbacks.allocateMemory, defaultCallbacks.freeMemory
-        self._callbacks = cb
-        # logging on: PythonFMU binaries drop even error messages without it, and an
-        # error's reason is what the user needs
-        try:
-            self._call("instantiate", callbacks=cb, loggingOn=True)
-        except ModelError as exc:               # the FMU refuses: GUID, resources, licence…
-            tool = (f"; it declares needsExecutionTool: is {info.generation_tool or 'its tool'}"
-                    " installed and licensed here?"
-                    if info.capabilities.get("needsExecutionTool") else "")
-            raise FmuFileError(f"{exc} -- the FMU refused to instantiate{tool}") from None
-        self._instantiated = True
-        self._bind_access()
+        self._instantiate(FMU2Slave, unzip_dir)
         dll = self._fmu.dll
         self._c_step = dll._FuncPtr(("fmi2DoStep", dll))
         self._c_step.argtypes = (ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import ctypes
 
 from .archive import extracted
-from .errors import ConfigError, FmuFileError, ModelError
+from .errors import FmuFileError, ModelError
 from .slavebase import STATUS, SlaveBase, claim_instance
 
 _CALL_TYPE = {"Enumeration": "Int64"}
@@ -197,31 +197,14 @@ class Fmi3Access(SlaveBase):
         tol, start, stop = self._experiment
         self._call("enterInitializationMode", tolerance=tol, startTime=start, stopTime=stop)
 
-    def _exit_initialization(self) -> None:
-        try:
-            self._call("exitInitializationMode")
-        except ModelError as exc:
-            raise ConfigError(f"{exc} -- check the start values and parameters given to "
-                              f"{self.name}") from None
-
     def get_state(self):
         return self._call("getFMUState")
 
     def set_state(self, state) -> None:
         self._call("setFMUState", state)
 
-    def close(self) -> None:
-        """Terminate and free as the state allows (FMI 3.0 §2.3.4); never raises."""
-        if getattr(self, "_instantiated", False):
-            self._instantiated = False
-            if self.health == "fatal":
-                return
-            try:
-                if self.health != "error":
-                    self._fmu.terminate()
-            except Exception as exc:
-                self.log.append(f"[close] terminate: {exc}")
-            self._fmu.fmi3FreeInstance(self._fmu.component)
+    def _free(self) -> None:
+        self._fmu.fmi3FreeInstance(self._fmu.component)
 
 
 class Slave3(Fmi3Access):

@@ -312,33 +312,9 @@ class ModelExchange2(ModelExchangeBase, Fmi2Access):
     """An FMI 2.0 Model Exchange instance."""
 
     def __init__(self, info, instance_name: str):
-        from fmpy.fmi2 import FMU2Model, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, \
-            defaultCallbacks
-        from .archive import extracted
-        from .errors import FmuFileError
-        from .slavebase import claim_instance
+        from fmpy.fmi2 import FMU2Model
         self._init_log(info, instance_name)
-        claim_instance(info)
-        try:
-            self._fmu = FMU2Model(guid=info.guid, unzipDirectory=extracted(info),
-                                  modelIdentifier=info.model_identifier, instanceName=instance_name)
-        except Exception as exc:
-            raise FmuFileError(f"{info.path}: cannot load binaries/linux64/"
-                               f"{info.model_identifier}.so ({exc})") from None
-
-        def logger(env, name, status, category, message):
-            self._log_message(status, message.decode("utf-8", "replace") if message else "")
-        self._logger = fmi2CallbackLoggerTYPE(logger)
-        cb = fmi2CallbackFunctions()
-        cb.logger = self._logger
-        cb.allocateMemory, cb.freeMemory = defaultCallbacks.allocateMemory, defaultCallbacks.freeMemory
-        self._callbacks = cb
-        try:
-            self._call("instantiate", callbacks=cb, loggingOn=True)
-        except ModelError as exc:
-            raise FmuFileError(f"{exc} -- the FMU refused to instantiate") from None
-        self._instantiated = True
-        self._bind_access()
+        self._instantiate(FMU2Model)
         self._me_init()
 
     def enter_initialization(self) -> None:

@@ -7,7 +7,7 @@ nothing.
 """
 from __future__ import annotations
 
-from .errors import ModelError, UnsupportedFmuError
+from .errors import ConfigError, ModelError, UnsupportedFmuError
 from . import pythonfmu
 
 STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
@@ -85,6 +85,29 @@ class SlaveBase:
         order = ("ok", "discard", "error", "fatal")
         if status in rank and order.index(rank[status]) > order.index(self.health):
             self.health = rank[status]
+
+    def _exit_initialization(self) -> None:
+        """Leave initialization; an FMU that refuses here rejects its start values (ConfigError)."""
+        try:
+            self._call("exitInitializationMode")
+        except ModelError as exc:
+            raise ConfigError(f"{exc} -- check the start values and parameters given to "
+                              f"{self.name}") from None
+
+    def close(self) -> None:
+        """Terminate and free the instance as its state allows (FMI 2.0.2 §4.2.4, FMI 3.0
+        §2.3.4): after fatal nothing more is called; after error the instance is freed without
+        terminating; otherwise terminated, then freed. Errors are logged, not raised."""
+        if getattr(self, "_instantiated", False):
+            self._instantiated = False
+            if self.health == "fatal":
+                return
+            try:
+                if self.health != "error":
+                    self._fmu.terminate()
+            except Exception as exc:   # an instance that failed may refuse to terminate
+                self.log.append(f"[close] terminate: {exc}")
+            self._free()
 
     def stats(self) -> dict:
         """Solver statistics of the instance (Model Exchange); empty for co-simulation."""

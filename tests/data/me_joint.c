@@ -3,9 +3,11 @@
  * der(q) = (theta - q) / tau, and the torque is M = c s + k q (resisting). Beyond
  * |q| = q_lock the end stop engages: mode = +-1 (a discrete state, changed only at the
  * state events z = q -+ q_lock) adds k_lock (q -+ q_lock), so M stays continuous.
- * Outputs torque_nm, q_rad (a state) and mode; events counted in n_events. */
+ * Outputs torque_nm, q_rad (a state) and mode; events counted in n_events. The FMU state
+ * (get/set, for the master's sessions) is a copy of the instance. */
 #define HAVE_INTEGER
 #define HAVE_EXIT_INIT
+#define HAVE_FMU_STATE
 #include "test_fmu.h"
 
 enum { VR_THETA, VR_S, VR_M, VR_Q, VR_C, VR_K, VR_TAU, VR_QLOCK, VR_KLOCK, VR_DQ, NR };
@@ -96,4 +98,19 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) { return fmi2OK; }
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSet, fmi2Boolean *enterEvent,
                                        fmi2Boolean *terminate) {
     *enterEvent = fmi2False; *terminate = fmi2False; return fmi2OK;
+}
+fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
+    if (!*state) *state = malloc(sizeof(Comp));
+    if (!*state) return fmi2Error;
+    memcpy(*state, comp, sizeof(Comp));
+    return fmi2OK;
+}
+fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
+    if (!state) return fmi2Error;
+    memcpy(comp, state, sizeof(Comp));
+    return fmi2OK;
+}
+fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
+    if (state && *state) { free(*state); *state = NULL; }
+    return fmi2OK;
 }

@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="me_joint" guid="{a0a0a0a0-0000-4000-8000-000000000012}"
     generationTool="hand-written test FMU (Model Exchange only)" variableNamingConvention="flat" numberOfEventIndicators="2">
-  <ModelExchange modelIdentifier="me_joint" completedIntegratorStepNotNeeded="true"/>
+  <ModelExchange modelIdentifier="me_joint" completedIntegratorStepNotNeeded="true" canGetAndSetFMUstate="true"/>
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
     <Unit name="rad/s"><BaseUnit s="-1" rad="1"/></Unit>

@@ -13,8 +13,7 @@
 
 #include "fmi2Functions.h"
 #include "model.h"
-
-typedef enum { ST_INSTANTIATED, ST_INIT, ST_STEP, ST_TERMINATED, ST_ERROR } Phase;
+#include "shell_common.h"
 
 typedef struct {
     Values v;
@@ -55,8 +54,6 @@ static int allowed(Instance *c, const char *fn, unsigned mask) {
     return 0;
 }
 
-#define M(x) (1u << (x))
-#define ANY (M(ST_INSTANTIATED) | M(ST_INIT) | M(ST_STEP) | M(ST_TERMINATED) | M(ST_ERROR))
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -68,13 +65,6 @@ fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean on, size_t n,
     if (!allowed(c, "fmi2SetDebugLogging", ANY)) return fmi2Error;
     c->logging = on ? 1 : 0;
     return fmi2OK;
-}
-
-static void set_start(Values *v) {
-    memset(v, 0, sizeof *v);
-    for (int k = 0; k < N_REAL; k++) v->r[k] = REAL_START[k];
-    for (int k = 0; k < N_INT; k++) v->i[k] = INT_START[k];
-    for (int k = 0; k < N_STRING; k++) snprintf(v->s[k], STRING_LEN, "%s", STRING_START[k]);
 }
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
@@ -151,7 +141,6 @@ fmi2Status fmi2Reset(fmi2Component comp) {
 }
 
 /* ------------------------------------------------------------------ get / set */
-#define GETTERS (M(ST_INIT) | M(ST_STEP) | M(ST_TERMINATED) | M(ST_ERROR))
 
 /* in initialization mode the outputs follow the inputs and parameters set so far
  * (FMI 2.0.2 §3.2.3: a master propagates connected inputs before exiting) */
@@ -171,12 +160,11 @@ static int check_vr(Instance *c, const char *fn, fmi2ValueReference vr, int n) {
     return 0;
 }
 
-/* causality codes: 'i' input, 'o' output, 'p' fixed parameter, 't' tunable, 'l' local */
 static int settable(Instance *c, const char *fn, char causality, fmi2ValueReference vr) {
-    if (causality == 'i' || causality == 't') return 1;
-    if (causality == 'p' && (c->phase == ST_INSTANTIATED || c->phase == ST_INIT)) return 1;
+    const char *why = not_settable(causality, c->phase);
+    if (!why) return 1;
     logf_(c, fmi2Error, "logStatusError", "%s: value reference %u (%s) cannot be set now",
-          fn, vr, causality == 'p' ? "a fixed parameter after initialization" : "not an input");
+          fn, vr, why);
     return 0;
 }
 
@@ -225,7 +213,6 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
     return fmi2OK;
 }
 
-#define SETTERS (M(ST_INSTANTIATED) | M(ST_INIT) | M(ST_STEP))
 
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n,
                        const fmi2Real value[]) {

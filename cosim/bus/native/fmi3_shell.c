@@ -15,12 +15,11 @@
 
 #include "fmi3Functions.h"
 #include "model.h"
+#include "shell_common.h"
 
 #define INT_VR0 N_REAL_VARS
 #define STRING_VR0 (N_REAL_VARS + N_INT_VARS)
 #define TIME_VR (N_REAL_VARS + N_INT_VARS + N_STRING_VARS)   /* the independent variable */
-
-typedef enum { ST_INSTANTIATED, ST_INIT, ST_STEP, ST_TERMINATED, ST_ERROR } Phase;
 
 typedef struct {
     Values v;
@@ -60,10 +59,6 @@ static int allowed(Instance *c, const char *fn, unsigned mask) {
     return 0;
 }
 
-#define M(x) (1u << (x))
-#define ANY (M(ST_INSTANTIATED) | M(ST_INIT) | M(ST_STEP) | M(ST_TERMINATED) | M(ST_ERROR))
-#define GETTERS (M(ST_INIT) | M(ST_STEP) | M(ST_TERMINATED) | M(ST_ERROR))
-#define SETTERS (M(ST_INSTANTIATED) | M(ST_INIT) | M(ST_STEP))
 #define UNUSED(x) (void)(x)
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -75,13 +70,6 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance inst, fmi3Boolean on, size_t n,
     if (!allowed(c, "fmi3SetDebugLogging", ANY)) return fmi3Error;
     c->logging = on ? 1 : 0;
     return fmi3OK;
-}
-
-static void set_start(Values *v) {
-    memset(v, 0, sizeof *v);
-    for (int k = 0; k < N_REAL; k++) v->r[k] = REAL_START[k];
-    for (int k = 0; k < N_INT; k++) v->i[k] = INT_START[k];
-    for (int k = 0; k < N_STRING; k++) snprintf(v->s[k], STRING_LEN, "%s", STRING_START[k]);
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String name, fmi3String token, fmi3String res,
@@ -193,12 +181,11 @@ static int slot(Instance *c, const char *fn, fmi3ValueReference vr, int base, in
     return -1;
 }
 
-/* causality codes: 'i' input, 'o' output, 'p' fixed parameter, 't' tunable, 'l' local */
 static int settable(Instance *c, const char *fn, char causality, fmi3ValueReference vr) {
-    if (causality == 'i' || causality == 't') return 1;
-    if (causality == 'p' && (c->phase == ST_INSTANTIATED || c->phase == ST_INIT)) return 1;
+    const char *why = not_settable(causality, c->phase);
+    if (!why) return 1;
     logf_(c, fmi3Error, "logStatusError", "%s: value reference %u (%s) cannot be set now",
-          fn, vr, causality == 'p' ? "a fixed parameter after initialization" : "not an input");
+          fn, vr, why);
     c->phase = ST_ERROR;
     return 0;
 }

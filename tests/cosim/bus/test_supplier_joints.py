@@ -122,3 +122,34 @@ def test_a_model_exchange_joint_runs_in_the_bus_like_the_linear_joint(fmu_dir, s
     side = json.loads((tmp_path / "me.json").read_text())
     assert side["fmus"]["joint"]["interface"] == "model-exchange"
     assert side["fmus"]["joint"]["solver"]["steps"] > 0
+
+
+def test_a_session_saves_and_restores_a_model_exchange_joint(fmu_dir, supplier):
+    """postcritical's shooting on an ME joint: the FMU state, the wrapper's time and event
+    bookkeeping are saved; after a restore CVODE restarts there, so two replays from one
+    snapshot are equal bit for bit, and both equal the first pass to the solver's tolerance."""
+    from cosim.bus.interface import VEHICLE_GUST_INPUT, VEHICLE_THETA
+    from cosim.bus.system import RunOptions, default_system
+    from cosim.master.session import Session
+    opts = RunOptions(joint_fmu=str(supplier["me_joint"]), vehicle_fmu=str(fmu_dir / "vehicle.fmu"),
+                      speed_mps=50 / 3.6, gust_n=0.0, tolerance=1e-8, params=(
+                          "joint.c=5e3", "joint.k=2e4", "joint.tau=1e-3"))
+    spec, _ = default_system(opts)
+    with Session(System(spec), driven=(VEHICLE_GUST_INPUT,)) as s:
+        theta = s.reader(VEHICLE_THETA)
+        s.advance(100)
+        snap = s.save()
+        passes = []
+        for _ in range(3):
+            s.set(VEHICLE_GUST_INPUT, 5000.0)
+            s.advance(100)
+            s.set(VEHICLE_GUST_INPUT, 0.0)
+            trace = []
+            for _ in range(400):
+                s.advance(1)
+                trace.append(theta())
+            passes.append(np.array(trace))
+            s.restore(snap)
+    assert np.abs(passes[0]).max() > 1e-4                # the kick moved the bus
+    np.testing.assert_array_equal(passes[1], passes[2])
+    np.testing.assert_allclose(passes[1], passes[0], rtol=0, atol=1e-5 * np.abs(passes[0]).max())
