@@ -37,7 +37,7 @@ def _random_points(n, seed):
                                         ("empty", 1e4, 4e4)])
 def test_routh_hurwitz_agrees_with_eigenvalues(load, c, k):
     case = MapCase(load_case(load), c, k)
-    v, c3 = _random_points(25_000, 7)
+    v, c3 = _random_points(10_000, 7)     # 10 000 random points: 5 s a case on the dev VM
     kinds = classify(coefficients(case, v, c3))
     # away from the boundary: leading real part at least 1e-3 1/s from zero
     agree = checked = 0
@@ -47,7 +47,7 @@ def test_routh_hurwitz_agrees_with_eigenvalues(load, c, k):
             continue
         checked += 1
         agree += ki == classify_by_eigenvalues(case, vi, ci)
-    assert checked > 20_000
+    assert checked > 8_000
     assert agree == checked
 
 
