@@ -1,4 +1,5 @@
 """Helpers: run the CLI in a fresh process (PythonFMU FMUs can be instantiated once per process)."""
+import os
 import shutil
 import subprocess
 import sys
@@ -8,9 +9,34 @@ from pathlib import Path
 DATA = Path(__file__).resolve().parent.parent / "data"
 
 
-def cli(*args, timeout=900):
+def cli(*args, timeout=900, env=None):
     return subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout)
+                          capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def tagged_env(tag: str) -> dict:
+    """This process's environment plus a tag that every process a test starts inherits, so
+    that the test finds its own leftovers (never other jobs' processes of the same name)."""
+    return {**os.environ, "BUSCOSIM_TEST_TAG": tag}
+
+
+def tagged_processes(tag: str, name: str = "") -> list[int]:
+    """Live processes (not zombies) that carry ``tag`` in their environment and ``name`` in
+    their command line."""
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            environ = (proc / "environ").read_bytes()
+            cmdline = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode("utf-8", "replace")
+            state = (proc / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:                      # gone meanwhile, or not ours to read
+            continue
+        if f"BUSCOSIM_TEST_TAG={tag}".encode() in environ.split(b"\0") and name in cmdline \
+                and state != "Z":
+            found.append(int(proc.name))
+    return found
 
 
 def build_c_fmu(out_dir: Path, name: str = "kv_joint") -> Path:

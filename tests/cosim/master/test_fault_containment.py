@@ -7,23 +7,24 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, cli
+from ..util import KV_MAP, cli, tagged_env, tagged_processes
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
 
 
 def _run(fmu_dir, joint, out, *extra):
     return cli("run", "--quiet", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", joint,
-               "--stop-time", "10", "--out", out, *extra)
+               "--stop-time", "10", "--out", out, *extra, env=tagged_env(Path(out).parent.name))
 
 
-def _workers_left() -> int:
-    r = subprocess.run(["pgrep", "-f", "cosim.master.slave_worker"], capture_output=True)
-    return len(r.stdout.split())
+def _workers_left(tmp_path) -> int:
+    """Slave workers left by the runs of this test (tagged with its folder's name)."""
+    return len(tagged_processes(tmp_path.name, "cosim.master.slave_worker"))
 
 
 @pytest.mark.parametrize("hook, words", [
@@ -39,7 +40,7 @@ def test_a_hanging_or_crashing_third_party_fmu_fails_the_run_not_the_master(
     side = json.loads((tmp_path / "f.json").read_text())
     assert side["status"] == "failed" and side["failed_at_s"] == pytest.approx(2.0)
     assert pd.read_csv(tmp_path / "f.csv")["time_s"].iloc[-1] == pytest.approx(2.0)
-    assert _workers_left() == 0
+    assert _workers_left(tmp_path) == 0
 
 
 def test_isolated_and_in_process_runs_are_identical(fmu_dir, tmp_path):
@@ -174,12 +175,13 @@ def test_a_killed_master_leaves_no_worker(fmu_dir, kv_fmu, tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--vehicle",
                              str(fmu_dir / "vehicle.fmu"), "--joint", str(kv_fmu), *KV,
                              "--param", "joint.hang_at_s=0.5", "--out", str(tmp_path / "k.csv")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=tagged_env(tmp_path.name))
     time.sleep(3)
     proc.kill()
     proc.wait()
     time.sleep(0.5)
-    assert _workers_left() == 0
+    assert _workers_left(tmp_path) == 0
 
 
 @pytest.mark.slow
@@ -238,7 +240,7 @@ def test_broken_fmus_are_fmu_errors_exit_2(fmu_dir, kv_fmu, tmp_path):
     for (joint, *extra), words in cases:
         r = _run(fmu_dir, joint, tmp_path / "x.csv", "--stop-time", "1", *extra)
         assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
-    assert _workers_left() == 0
+    assert _workers_left(tmp_path) == 0
 
 
 def test_an_fmu_that_needs_its_tool_is_noted_and_a_refusal_names_the_tool(fmu_dir, tmp_path):
