@@ -153,3 +153,37 @@ def test_a_session_saves_and_restores_a_model_exchange_joint(fmu_dir, supplier):
     assert np.abs(passes[0]).max() > 1e-4                # the kick moved the bus
     np.testing.assert_array_equal(passes[1], passes[2])
     np.testing.assert_allclose(passes[1], passes[0], rtol=0, atol=1e-5 * np.abs(passes[0]).max())
+
+
+def test_degc_to_kelvin_through_a_system_file_and_the_offset_our_fmus_declare(
+        fmu_dir, supplier, tmp_path):
+    """`unit = "degC->K"` in a system file: 80 -> 353.15 in the CSV; and our joint FMUs
+    declare temperature_c in degC with BaseUnit K, offset 273.15 (what a Modelica tool reads)."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+    sysfile = tmp_path / "t.toml"
+    fmu = supplier["modelica_joint"]
+    sysfile.write_text(f'''
+connections = [{{ from = "a.oil_temperature_out", to = "b.ambient", unit = "degC->K" }}]
+record = ["b.ambient_out"]
+[experiment]
+stop_s = 0.002
+step_s = 0.001
+isolate = "never"
+[components.a]
+fmu = "{fmu}"
+start = {{ oil_temperature = 80.0 }}
+[components.b]
+fmu = "{fmu}"
+''')
+    r = cli("run", "--system", sysfile, "--quiet", "--out", tmp_path / "t.csv")
+    assert r.returncode == 0, r.stderr
+    # 80 + 273.15 once in binary, then %.12g in the CSV: 1e-9
+    assert pd.read_csv(tmp_path / "t.csv")["b.ambient_out"].iloc[-1] == pytest.approx(353.15,
+                                                                                    abs=1e-9)
+    root = ET.fromstring(zipfile.ZipFile(fmu_dir / "joint_A.fmu").read("modelDescription.xml"))
+    unit = next(u for u in root.iter("Unit") if u.get("name") == "degC")
+    base = unit.find("BaseUnit")
+    assert base.get("K") == "1" and float(base.get("offset")) == 273.15
+    var = next(v for v in root.iter("ScalarVariable") if v.get("name") == "temperature_c")
+    assert var.find("Real").get("unit") == "degC"
