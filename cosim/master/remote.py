@@ -70,10 +70,28 @@ class RemoteSlave:
         self._pending: dict = {}           # vr -> value written since the last call
         self._reader_vrs: tuple = ()
         self._outputs = None               # outputs that came back with the last step
-        self._proc = subprocess.Popen([sys.executable, "-m", "cosim.master.slave_worker",
-                                       str(os.getpid())],
-                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        self._start_worker()
         self._request("instantiate", info, instance_name, what=self._p + "Instantiate")
+
+    def _start_worker(self) -> None:
+        """The worker talks to us on two pipes of its own (file descriptors passed to it), not
+        on stdin/stdout: an FMU that prints (many tools' FMUs log to stdout) writes to the
+        worker's stdout, which is our stderr, and can never corrupt a reply."""
+        req_r, req_w = os.pipe()
+        rep_r, rep_w = os.pipe()
+        try:
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "cosim.master.slave_worker", str(os.getpid()),
+                 str(req_r), str(rep_w)], pass_fds=(req_r, rep_w), stdin=subprocess.DEVNULL,
+                stdout=2)
+        except BaseException:
+            for fd in (req_r, req_w, rep_r, rep_w):
+                os.close(fd)
+            raise
+        os.close(req_r)
+        os.close(rep_w)
+        self._send_fh = os.fdopen(req_w, "wb")
+        self._recv_fd = rep_r
 
     # ------------------------------------------------------------------ transport
     def _kill(self) -> None:
@@ -87,9 +105,9 @@ class RemoteSlave:
             raise ModelError(f"{self.name} ({self.info.path.name}): {what}: the worker is gone")
         pending, self._pending = self._pending, {}
         try:
-            send(self._proc.stdin, (op, args, pending))
+            send(self._send_fh, (op, args, pending))
             deadline = None if self.timeout_s is None else time.monotonic() + self.timeout_s
-            reply = receive(self._proc.stdout.fileno(), deadline)
+            reply = receive(self._recv_fd, deadline)
         except TimeoutError:
             self._kill()
             raise ModelError(f"{self.name} ({self.info.path.name}): {what}"
@@ -220,17 +238,19 @@ class RemoteSlave:
         if self._proc.poll() is None and self.health not in ("fatal", "closed"):
             try:
                 self._request("close", what="fmi2Terminate/fmi2FreeInstance")
-                send(self._proc.stdin, ("exit", (), {}))
+                send(self._send_fh, ("exit", (), {}))
                 self._proc.wait(timeout=5)
             except Exception:
                 pass
         if self._proc.poll() is None:
             self._kill()
-        for fh in (self._proc.stdin, self._proc.stdout):
-            try:
-                fh.close()
-            except OSError:
-                pass
+        try:
+            self._send_fh.close()
+        except OSError:
+            pass
+        if self._recv_fd is not None:
+            os.close(self._recv_fd)
+            self._recv_fd = None
 
     def __enter__(self):
         return self

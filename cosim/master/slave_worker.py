@@ -1,7 +1,8 @@
 """The worker process of a :class:`cosim.master.remote.RemoteSlave`: one FMU instance.
 
-Requests on stdin, answers on stdout (length-prefixed pickles); Ctrl-C is left to the
-master, which ends the worker itself.
+Requests and answers (length-prefixed pickles) on two pipes of their own, whose file
+descriptors the master passes as arguments; stdout stays the FMU's (it goes to the master's
+stderr). Ctrl-C is left to the master, which ends the worker itself.
 """
 from __future__ import annotations
 
@@ -56,7 +57,10 @@ def main() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if len(sys.argv) > 1:
         _die_with_parent(int(sys.argv[1]))
-    inp, out = sys.stdin.buffer, sys.stdout.buffer
+    if len(sys.argv) > 3:
+        inp, out = os.fdopen(int(sys.argv[2]), "rb"), os.fdopen(int(sys.argv[3]), "wb")
+    else:                                       # started by hand: stdin and stdout
+        inp, out = sys.stdin.buffer, sys.stdout.buffer
     slave, sent = None, 0
     while True:
         try:
