@@ -128,6 +128,19 @@ def _convert(parameter):
 _EXTRACTED: list = []
 
 
+def _source_problem(name: str, source) -> str | None:
+    """A component's ``source`` must name an FMU inside the archive (SSP 1.0 §5.3.2): a
+    relative path with no ``..``, no scheme; an SSP may not run an FMU from elsewhere on the host."""
+    from pathlib import PurePosixPath
+    text = str(source or "")
+    parts = PurePosixPath(text).parts
+    if not text or text.startswith(("/", "\\")) or ":" in text or ".." in parts \
+            or "\\" in text:
+        return (f"component {name!r}: source {text!r} must be a relative path inside the SSP "
+                "(e.g. resources/x.fmu); absolute paths, URIs and '..' are refused")
+    return None
+
+
 def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
     """Read an ``.ssp`` (flat system of FMU components) into a SystemSpec."""
     from fmpy.ssp.ssd import Component, read_ssd
@@ -158,6 +171,10 @@ def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
         if not isinstance(el, Component):
             problems.append(f"element {el.name!r} is not an FMU component (nested systems "
                             "are not supported)")
+            continue
+        bad = _source_problem(el.name, el.source)
+        if bad:
+            problems.append(bad)
             continue
         starts = {}
         for binding in el.parameterBindings:

@@ -132,6 +132,9 @@ def read_toml(path) -> dict:
         raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); TOML files "
+                          "are UTF-8 -- save it as UTF-8") from None
 
 
 def load_system(path) -> SystemSpec:

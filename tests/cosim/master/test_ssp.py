@@ -114,3 +114,31 @@ def test_exported_default_bus_with_native_fmus_runs_in_libcosim_like_buscosim(fm
     assert abs(theta_ours) > 1e-4
     # the same fixed-step Jacobi coupling at 1 ms: equal to the CSV's %.12g (rel 1e-10)
     assert theta_lc == pytest.approx(theta_ours, rel=1e-10)
+
+
+@pytest.mark.parametrize("source", ["/etc/x.fmu", "resources/../../x.fmu", "file:///tmp/x.fmu"])
+def test_an_ssp_component_must_come_from_inside_the_archive(loop, tmp_path, source):
+    """A source that is absolute, a URI or climbs out of the archive would run an FMU from
+    anywhere on the host: refused naming the component (exit 2)."""
+    ssp = export_ssp(System(loop), tmp_path / "loop.ssp")
+    with zipfile.ZipFile(ssp) as zf:
+        entries = {n: zf.read(n) for n in zf.namelist()}
+    entries["SystemStructure.ssd"] = entries["SystemStructure.ssd"].replace(
+        b'source="resources/mass.fmu"', f'source="{source}"'.encode())
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(bad, "w") as zf:
+        for n, d in entries.items():
+            zf.writestr(n, d)
+    from cosim.master.errors import ConfigError
+    with pytest.raises(ConfigError, match="component 'mass': source .* must be a relative path"):
+        import_ssp(bad)
+    r = cli("run", "--system", bad, "--dry-run")
+    assert r.returncode == 2 and "must be a relative path" in r.stderr, r.stderr
+
+
+def test_a_system_file_that_is_not_utf8_is_a_configuration_error(tmp_path):
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes('[experiment]\nstop_s = 1.0 # Länge\n'.encode("latin-1"))
+    r = cli("run", "--system", bad, "--dry-run")
+    assert r.returncode == 2 and "not UTF-8 text" in r.stderr and "latin1.toml" in r.stderr
+    assert "Traceback" not in r.stderr
