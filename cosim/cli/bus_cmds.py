@@ -156,10 +156,13 @@ def cmd_inspect(args) -> int:
         print(json.dumps(_inspect_data(fmu), indent=2, default=str))
         return EXIT_OK
     print(f"{fmu.path}: model {fmu.model_name} ({fmu.generation_tool}), sha256 {fmu.sha256[:16]}")
+    other = [i for i in fmu.interfaces if i != fmu.interface]
+    why = (f"; `interface = \"{other[0]}\"` in a system file selects the other" if other else
+           "" if fmu.interface == "co-simulation" else
+           f" ({fmu.n_states} continuous states, {fmu.n_event_indicators} event indicators;"
+           " integrated by CVODE, the FMU offers no co-simulation)")
     print(f"  FMI {fmu.fmi_version}, offers {' and '.join(fmu.interfaces)}; runs as "
-          f"{fmu.interface}" + (f" ({fmu.n_states} continuous states, {fmu.n_event_indicators} "
-                                "event indicators; integrated by CVODE)"
-                                if fmu.interface == "model-exchange" else ""))
+          f"{fmu.interface}{why}")
     flags = ", ".join(f"{k}={v}" for k, v in fmu.capabilities.items() if v)
     print(f"  capabilities: {flags or 'none'}; default experiment: step "
           f"{fmu.default_step_s} s, tolerance {fmu.default_tolerance}")

@@ -205,3 +205,14 @@ def test_clocks_and_fmi1_are_refused_with_the_reason(tmp_path):
         load_model_info(tmp_path / "clock.fmu")
     with pytest.raises(UnsupportedFmuError, match="FMI version 1.0"):
         load_model_info(tmp_path / "fmi1.fmu")
+
+
+def test_array_elements_are_set_one_by_one(tmp_path):
+    """FMI 3.0 arrays: ``D[1,1]`` and ``u[2]`` set alone, the other elements keep their start
+    values. StateSpace at t = 0: y = C x0 + D u with x0 = 0, so y = (3·1, 1·5, 1·3) exactly."""
+    fmu = REF / "fmi3" / "StateSpace.fmu"
+    sysfile = _system_file(tmp_path / "s.toml", fmu, "co-simulation", 0.1, 0.1,
+                           {"D[1,1]": 3.0, "u[2]": 5.0}, ["m.y[1]", "m.y[2]", "m.y[3]"])
+    assert run_cli("run", "--system", sysfile, "--quiet", "--out", tmp_path / "r.csv") == 0
+    first = pd.read_csv(tmp_path / "r.csv").iloc[0]
+    assert (first["m.y[1]"], first["m.y[2]"], first["m.y[3]"]) == (3.0, 5.0, 3.0)
