@@ -73,7 +73,7 @@ def _system_file(path: Path, fmu: Path, kind: str, stop: float, h: float, starts
              "[components.m]", f'fmu = "{fmu}"', f'interface = "{kind}"']
     if starts:
         lines.append("[components.m.start]")
-        lines += [f"{k} = {json.dumps(v)}" for k, v in starts.items()]
+        lines += [f"{json.dumps(k)} = {json.dumps(v)}" for k, v in starts.items()]
     path.write_text("\n".join(lines) + "\n")
     return path
 
