@@ -113,12 +113,14 @@ class FixedStepAlgorithm:
             self._fail(inst, status, t, h)
         inst.read_outputs(t + h)
 
-    def _finish_step(self, exc: TerminationRequested, rest, t: float, h: float, overrides,
-                     stepped: set):
-        """A termination request at the step end: the other instances complete the step so
-        that the sample at t + h is whole (fmpy records it too), then the run ends."""
+    def _finish_step(self, exc: TerminationRequested, i: int, rest, t: float, h: float,
+                     overrides, stepped: set):
+        """Instance ``i`` asked to end the run. At the step end, the other instances complete
+        the step so that the sample at t + h is whole (fmpy records it too); then the run ends."""
+        stepped.add(i)
         if not self._ended_at_step_end(exc, t, h):
             raise exc
+        self.instances[i].read_outputs(t + h)
         exc.step_complete = True
         for i in rest:
             self._set_inputs(i, overrides, stepped)
@@ -158,8 +160,5 @@ class FixedStepAlgorithm:
             try:
                 self._advance(i, t, h)
             except TerminationRequested as exc:
-                if self._ended_at_step_end(exc, t, h):
-                    self.instances[i].read_outputs(t + h)
-                stepped.add(i)
-                self._finish_step(exc, self.order[n + 1:], t, h, overrides, stepped)
+                self._finish_step(exc, i, self.order[n + 1:], t, h, overrides, stepped)
             stepped.add(i)

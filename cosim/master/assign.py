@@ -98,11 +98,11 @@ def convert(assignment: Assignment, var):
             raise ConfigError(f"{what}: {text!r} is not a whole number ({var.type})")
         return int(value)
     unit = variable_unit(var)
-    if unit == "degC" and getattr(var, "unit_def", None) is None:
+    if unit == "degC" and var.unit_def is None:
         return parse_temperature(text, what)
     try:
         # the FMU's own BaseUnit definition of its unit, when it gives one
-        return parse_quantity(text, getattr(var, "unit_def", None) or unit, what)
+        return parse_quantity(text, var.unit_def or unit, what, unit_name=unit)
     except ConfigError:
         raise
     except KeyError:        # the variable's own unit is one our parser does not know

@@ -19,7 +19,7 @@ import sys
 import time
 
 from .errors import ConfigError, FmuFileError, ModelError
-from .slavebase import step_name
+from .slavebase import call_name, step_name
 
 _HEADER = struct.Struct("<I")
 
@@ -63,7 +63,6 @@ class RemoteSlave:
 
     def __init__(self, info, instance_name: str, timeout_s: float | None = 60.0):
         self.info, self.name, self.timeout_s = info, instance_name, timeout_s
-        self._p = "fmi3" if info.fmi_version.startswith("3") else "fmi2"
         self.log: list[str] = []
         self.health = "ok"
         self.time = None
@@ -71,7 +70,7 @@ class RemoteSlave:
         self._reader_vrs: tuple = ()
         self._outputs = None               # outputs that came back with the last step
         self._start_worker()
-        self._request("instantiate", info, instance_name, what=self._p + "Instantiate")
+        self._request("instantiate", info, instance_name, what=self._name("Instantiate"))
 
     def _start_worker(self) -> None:
         """The worker talks to us on two pipes of its own (file descriptors passed to it), not
@@ -92,6 +91,10 @@ class RemoteSlave:
         os.close(rep_w)
         self._send_fh = os.fdopen(req_w, "wb")
         self._recv_fd = rep_r
+
+    def _name(self, call: str) -> str:
+        """The FMI function a request stands for, in the FMU's version (for messages)."""
+        return call_name(self.info, call)
 
     # ------------------------------------------------------------------ transport
     def _kill(self) -> None:
@@ -147,13 +150,14 @@ class RemoteSlave:
         return log_tail(self.log, n)
 
     def setup(self, start_time, stop_time=None, tolerance=None) -> None:
-        self._request("setup", start_time, stop_time, tolerance, what=self._p + "SetupExperiment")
+        self._request("setup", start_time, stop_time, tolerance,
+                      what=self._name("SetupExperiment"))
 
     def enter_initialization(self) -> None:
-        self._request("enter_initialization", what=self._p + "EnterInitializationMode")
+        self._request("enter_initialization", what=self._name("EnterInitializationMode"))
 
     def exit_initialization(self) -> None:
-        self._request("exit_initialization", what=self._p + "ExitInitializationMode")
+        self._request("exit_initialization", what=self._name("ExitInitializationMode"))
 
     def real_writer(self, refs):
         refs = tuple(refs)
@@ -186,19 +190,19 @@ class RemoteSlave:
         return self.stepper()(t, h)
 
     def get_real(self, refs):
-        return self._request("get_real", tuple(refs), what=self._p + "GetReal")
+        return self._request("get_real", tuple(refs), what=self._name("GetReal"))
 
     def set_real(self, refs, values) -> None:
         self._pending.update(zip(refs, values))
 
     def get_integer(self, refs):
-        return self._request("get_integer", tuple(refs), what=self._p + "GetInteger")
+        return self._request("get_integer", tuple(refs), what=self._name("GetInteger"))
 
     def get_boolean(self, refs):
-        return self._request("get_boolean", tuple(refs), what=self._p + "GetBoolean")
+        return self._request("get_boolean", tuple(refs), what=self._name("GetBoolean"))
 
     def get_string(self, refs):
-        return self._request("get_string", tuple(refs), what=self._p + "GetString")
+        return self._request("get_string", tuple(refs), what=self._name("GetString"))
 
     def get_binary(self, refs):
         return self._request("get_binary", tuple(refs), what="fmi3GetBinary")
@@ -213,23 +217,23 @@ class RemoteSlave:
             return {}
 
     def set_integer(self, refs, values) -> None:
-        self._request("set_integer", tuple(refs), list(values), what=self._p + "SetInteger")
+        self._request("set_integer", tuple(refs), list(values), what=self._name("SetInteger"))
 
     def set_boolean(self, refs, values) -> None:
-        self._request("set_boolean", tuple(refs), list(values), what=self._p + "SetBoolean")
+        self._request("set_boolean", tuple(refs), list(values), what=self._name("SetBoolean"))
 
     def set_string(self, refs, values) -> None:
-        self._request("set_string", tuple(refs), list(values), what=self._p + "SetString")
+        self._request("set_string", tuple(refs), list(values), what=self._name("SetString"))
 
     def terminated(self) -> bool:
         try:
-            return bool(self._request("terminated", what=self._p + "GetBooleanStatus"))
+            return bool(self._request("terminated", what=self._name("GetBooleanStatus")))
         except ModelError:
             return False
 
     def last_successful_time(self):
         try:
-            return self._request("last_successful_time", what=self._p + "GetRealStatus")
+            return self._request("last_successful_time", what=self._name("GetRealStatus"))
         except ModelError:
             return None
 

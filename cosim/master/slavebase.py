@@ -34,6 +34,20 @@ def step_name(info) -> str:
     return "fmi3DoStep" if getattr(info, "fmi_version", "2.0").startswith("3") else "fmi2DoStep"
 
 
+#: FMI 2.0 names of the calls a slave makes, as FMI 3.0 calls them (families for types)
+_FMI3_CALLS = {"SetupExperiment": "EnterInitializationMode", "GetReal": "GetFloat64",
+               "SetReal": "SetFloat64", "GetInteger": "GetInt*", "SetInteger": "SetInt*",
+               "GetBooleanStatus": "DoStep (terminateSimulation)",
+               "GetRealStatus": "DoStep (lastSuccessfulTime)"}
+
+
+def call_name(info, call: str) -> str:
+    """``fmi2GetReal`` or ``fmi3GetFloat64``: the name of ``call`` in the FMU's version."""
+    if getattr(info, "fmi_version", "2.0").startswith("3"):
+        return "fmi3" + _FMI3_CALLS.get(call, call)
+    return "fmi2" + call
+
+
 def claim_instance(info) -> None:
     """Refuse a second instance of an FMU that allows one per process; prepare the process."""
     key = (info.model_identifier, info.sha256)

@@ -145,7 +145,8 @@ def conversion(src: UnitDef, dst: UnitDef) -> tuple[float, float] | None:
     return src.factor / dst.factor, (src.offset - dst.offset) / dst.factor
 
 
-def parse_quantity(text, unit: str | UnitDef, name: str = "value") -> float:
+def parse_quantity(text, unit: str | UnitDef, name: str = "value",
+                   unit_name: str | None = None) -> float:
     """Return ``text`` converted to ``unit`` (a unit expression or a :class:`UnitDef`).
 
     Parameters
@@ -157,12 +158,14 @@ def parse_quantity(text, unit: str | UnitDef, name: str = "value") -> float:
         The unit expected, e.g. ``"N.m/rad"``; also names the quantity.
     name : str
         Name used in error messages (an option or a parameter).
+    unit_name : str, optional
+        How messages name ``unit`` when it is a :class:`UnitDef` (the FMU's unit name).
     """
     if isinstance(text, (int, float)):
         return float(text)
     m = _NUMBER.match(str(text))
     if not m:
-        shown = unit.describe() if isinstance(unit, UnitDef) else unit
+        shown = unit_name or (unit.describe() if isinstance(unit, UnitDef) else unit)
         raise ConfigError(f"{name}: cannot read {text!r} as a number with an optional unit "
                           f"(e.g. '1.5e3' or '1.5 {shown}')")
     value, unit_text = float(m.group(1)), m.group(2)
@@ -177,7 +180,7 @@ def parse_quantity(text, unit: str | UnitDef, name: str = "value") -> float:
     want = unit if isinstance(unit, UnitDef) else parse_unit(unit)
     conv = conversion(given, want)
     if conv is None:
-        shown = unit.describe() if isinstance(unit, UnitDef) else unit
+        shown = unit_name or (unit.describe() if isinstance(unit, UnitDef) else unit)
         raise ConfigError(f"{name}: unit {unit_text!r} of {text!r} does not convert to "
                           f"{shown!r} ({given.describe()} is not {want.describe()})")
     return value * conv[0] + conv[1]
