@@ -12,8 +12,10 @@ from pathlib import Path
 
 from .._version import __version__
 from ..master.execution import Execution, RunResult
+from ..master.remote import DEFAULT_TIMEOUT_S
 from ..master.assign import variable_unit
-from ..master.output import CsvStream, TraceTable, spec_as_dict, write_results
+from ..master.output import TraceTable, spec_as_dict, write_results
+from ..master.stream import CsvStream
 from ..master.ssp import import_ssp
 from ..master.system import System, SystemSpec, load_system
 from .plots import TracePlot
@@ -79,7 +81,9 @@ def validate(system: System) -> None:
 
 def execute(system: System, observers=(), notices=()) -> RunOutcome:
     """Run a validated system with the bus events; nothing is written yet."""
-    result = Execution(system, observers=observers, event_kinds=BUS_EVENTS).run()
+    timeout_s = system.spec.experiment.step_timeout_s
+    result = Execution(system, observers=observers, event_kinds=BUS_EVENTS).run(
+        watch_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s)
     return RunOutcome(result, system, notices=list(notices) + result.notices)
 
 
@@ -92,7 +96,8 @@ def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot
     """
     stream = CsvStream(csv_path) if csv_path is not None else None
     try:                          # the CSV is written while the run records (fast Ctrl-C)
-        outcome = execute(system, list(observers) + ([stream] if stream else []), notices)
+        outcome = execute(system, list(observers) + ([stream] if stream else []),
+                          list(notices) + (stream.notices if stream else []))
     except BaseException:
         if stream is not None:
             stream.discard()
@@ -127,7 +132,8 @@ def execute_bus(opts: RunOptions, csv_path=None, observers=(), units_row: bool =
     table, derived = bus_table(system, opts, units_row)
     stream = CsvStream(csv_path, table.units, units_row, derived) if csv_path else None
     try:
-        outcome = execute(system, list(observers) + ([stream] if stream else []), notices)
+        outcome = execute(system, list(observers) + ([stream] if stream else []),
+                          list(notices) + (stream.notices if stream else []))
     except BaseException:
         if stream is not None:
             stream.discard()

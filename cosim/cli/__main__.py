@@ -1,4 +1,4 @@
 """``python -m cosim.cli``: the same as the ``buscosim`` command."""
-from .app import entry
+from . import entry
 
 entry()

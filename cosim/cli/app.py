@@ -89,4 +89,6 @@ def main(argv=None) -> int:
 
 def entry() -> None:
     """Console entry point: :func:`main`, then the process ends through the PythonFMU rules."""
-    pythonfmu.exit_process(main())
+    from ..master import watchdog
+    code = main()
+    pythonfmu.exit_process(code, hard=bool(watchdog.abandoned()))

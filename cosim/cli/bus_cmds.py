@@ -255,7 +255,9 @@ def add_parsers(sub) -> None:
                    help="run FMUs in worker processes of their own: auto = the FMUs we did not "
                         "build (default, or the system file's)")
     p.add_argument("--step-timeout", default=None, metavar="SECONDS",
-                   help="deadline of every call of an isolated FMU (default 60 s)")
+                   help="deadline of every FMU call, 60 s if not given (an isolated FMU's "
+                   "worker is killed; an FMU in this process is left stuck and the run ends "
+                   "with its trace)")
     p.add_argument("--decimation", type=int, default=None,
                    help="record every N-th step (and the last); default: every step")
     p.add_argument("--units-row", action="store_true",

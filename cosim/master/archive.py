@@ -105,11 +105,20 @@ _UNZIPPED: dict = {}
 def _remove_stale_extractions() -> None:
     """Remove extracted FMUs of processes that ended without cleaning up (killed)."""
     import os
-    import shutil
     for folder in Path(tempfile.gettempdir()).glob("buscosim_fmu_*_*"):
         pid = folder.name.split("_")[2]
         if pid.isdigit() and int(pid) != os.getpid() and not Path(f"/proc/{pid}").exists():
-            shutil.rmtree(folder, ignore_errors=True)
+            remove_extractions(int(pid))
+
+
+def remove_extractions(pid: int | None = None) -> None:
+    """Remove the extracted FMUs of process ``pid`` (default: this one), e.g. of a worker
+    that was killed and could not remove its own."""
+    import os
+    import shutil
+    pid = os.getpid() if pid is None else pid
+    for folder in Path(tempfile.gettempdir()).glob(f"buscosim_fmu_{pid}_*"):
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def extracted(info) -> str:

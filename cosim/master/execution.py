@@ -6,6 +6,7 @@ instance, reads and checks outputs; observers sample at t + h.
 """
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 from .algorithm import FixedStepAlgorithm, Link
@@ -68,6 +69,7 @@ class Execution:
         self.algorithm = FixedStepAlgorithm(exp.algorithm)
         self.slave_factory = slave_factory or remote_factory(exp.isolate, exp.step_timeout_s)
         self.extra_observers = list(observers)
+        self._phase, self._lock = 0, threading.Lock()
         self._plan()
 
     def _plan(self) -> None:
@@ -121,6 +123,7 @@ class Execution:
     def _instantiate(self, instances: list) -> None:
         """Fill ``instances`` (the caller closes what was made if one fails)."""
         for name, info in self.system.infos.items():
+            self._phase += 1
             slave = self.slave_factory(info, name)
             instances.append(Instance(name, info, slave, self._outs[name], self._ins[name]))
 
@@ -130,6 +133,7 @@ class Execution:
         then exit; returns notices (an algebraic loop that does not settle)."""
         exp = self.system.spec.experiment
         for inst in instances:
+            self._phase += 1
             info = inst.info
             inst.slave.setup(exp.start_s, exp.stop_s, exp.tolerance if exp.tolerance is not None
                              else info.default_tolerance)
@@ -141,6 +145,7 @@ class Execution:
             inst.slave.enter_initialization()
         notices = self._propagate(instances)
         for i in self._order:
+            self._phase += 1
             instances[i].slave.exit_initialization()
         for inst in instances:
             inst.read_outputs(self.t0)
@@ -175,31 +180,60 @@ class Execution:
         self.algorithm.step(k, self.t0 + k * self.h, self.h,
                             self._overrides(k) if self.manipulators else None)
 
-    def run(self) -> RunResult:
-        """Run to the stop time; a model failure ends the run with status 'failed'."""
+    def run(self, watch_s: float | None = None) -> RunResult:
+        """Run to the stop time; a model failure ends the run with status 'failed'.
+
+        ``watch_s``: run under :mod:`cosim.master.watchdog` (a thread of its own) so that an
+        in-process FMU call that does not return within ``watch_s``, or a signal while one
+        is stuck, ends the run with what was recorded (``result.reason`` says which call).
+        """
         rec = TimeSeriesRecorder(self._cols, self.n, self.system.spec.experiment.decimation,
                                  self.t0, self.h)
+        driven = {m.target for m in self.manipulators}
+        notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
+        notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]
+        self.result = RunResult("ok", rec, notices=notices)
+        self._phase, self._lock = 0, threading.Lock()
+        if watch_s is None:
+            return self._run_steps()
+        from .watchdog import watch
+        return watch(self, watch_s, INTERRUPT)
+
+    def beat(self) -> tuple:
+        """Changes whenever a step ends or an FMU passes a phase (for the watchdog)."""
+        return self._phase, self.result.steps_done
+
+    def abandon(self) -> RunResult:
+        """The result as recorded so far, the run left stuck in an FMU call: the observers are
+        locked for good, so a call that returns late records nothing more."""
+        self._lock.acquire(timeout=5.0)
+        result = self.result
+        if result.status == "ok" and result.steps_done < self.n:
+            result.steps_done = result.recorder.last_k
+        return result
+
+    def _run_steps(self) -> RunResult:
+        result, rec = self.result, self.result.recorder
         observers = [rec] + self.extra_observers
         for ob in self.extra_observers:      # e.g. a CSV stream that formats what is spooled
             if hasattr(ob, "attach_recorder"):
                 ob.attach_recorder(rec)
-        driven = {m.target for m in self.manipulators}
-        notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
-        notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]
-        result = RunResult("ok", rec, notices=notices)
         instances: list = []
+        lock = self._lock
         try:
-            result.notices += self.start(instances)
-            for ob in observers:
-                ob.sample(0, instances)
+            result.notices += self.start(instances) + self._deadline_notice(instances)
+            with lock:
+                for ob in observers:
+                    ob.sample(0, instances)
             step, t0, h = self.algorithm.step, self.t0, self.h
             overrides = self._overrides if self.manipulators else (lambda k: None)
             INTERRUPT["running"] += 1
             for k in range(self.n):
                 result.steps_done = k        # the steps completed before this one
                 step(k, t0 + k * h, h, overrides(k))
-                for ob in observers:
-                    ob.sample(k + 1, instances)
+                with lock:
+                    for ob in observers:
+                        ob.sample(k + 1, instances)
                 if INTERRUPT["requested"]:   # a signal asked to stop: here, between steps
                     raise KeyboardInterrupt
             result.steps_done = self.n
@@ -207,8 +241,9 @@ class Execution:
             result.status, result.reason = "terminated", str(exc)
             if exc.step_complete:            # the sample at the terminating step is valid
                 result.steps_done += 1
-                for ob in observers:
-                    ob.sample(result.steps_done, instances)
+                with lock:
+                    for ob in observers:
+                        ob.sample(result.steps_done, instances)
             # the sidecar's time is the CSV's last row; the FMU's own time is in the reason
             result.failed_at_s = self.t0 + result.steps_done * self.h
         except ModelError as exc:
@@ -221,14 +256,34 @@ class Execution:
             result.failed_at_s = self.t0 + result.steps_done * self.h
         finally:
             INTERRUPT["running"] = max(0, INTERRUPT["running"] - 1)
-            for inst in instances:
-                if inst.info.interface == "model-exchange":
-                    try:
-                        result.solver_stats[inst.name] = inst.slave.stats()
-                    except Exception as exc:      # statistics are a report, never a failure
-                        result.solver_stats[inst.name] = {"unavailable": str(exc)}
-                inst.slave.close()
+            self._close(instances, result)
         return result
+
+    def _deadline_notice(self, instances) -> list:
+        inner = [i.name for i in instances if not getattr(i.slave, "deadline_enforced", False)]
+        if self.system.spec.experiment.step_timeout_s is None or not inner:
+            return []
+        return [f"--step-timeout with FMUs in this process ({', '.join(inner)}): a call that "
+                "does not return in time ends the run with its trace (exit 3), but the FMU can "
+                "be neither stopped nor freed, and a crash of such an FMU ends the master (the "
+                "trace stays as <out>.partial-<pid>.csv up to the last flush); --isolate "
+                "always stops both"]
+
+    def _close(self, instances, result) -> None:
+        for inst in instances:
+            self._phase += 1
+            if inst.info.interface == "model-exchange":
+                try:
+                    result.solver_stats[inst.name] = inst.slave.stats()
+                except Exception as exc:      # statistics are a report, never a failure
+                    result.solver_stats[inst.name] = {"unavailable": str(exc)}
+            inst.slave.close()
+            error = getattr(inst.slave, "close_error", None)
+            if error and result.status == "ok":
+                result.status, result.failed_at_s = "failed", self.t0 + result.steps_done * self.h
+                result.reason = error + ("; every step had completed and is in the trace"
+                                         if result.steps_done == self.n else "")
+        self._phase += 1
 
     def _overrides(self, k: int) -> dict | None:
         """The values the manipulators impose on [t_k, t_k+1], or None. An input that no

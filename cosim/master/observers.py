@@ -7,6 +7,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .errors import OutputError
+
+_monotonic = time.monotonic
+
 
 class Columns(Mapping):
     """The recorded columns, read from the spool file on demand (label -> numpy array).
@@ -89,6 +93,11 @@ class TimeSeriesRecorder:
         self.n = 0
         self.last_k = 0
         self.sinks: list = []                        # callables(rows, strings) per chunk
+        self._sizes: list = []                       # rows of each spooled chunk
+        #: wall time after which the rows so far are spooled (and passed to the sinks) even
+        #: if the chunk is not full (a crash-consistent CSV stream sets it); None: never
+        self.flush_interval_s = None
+        self._flush_at = None
         self._plan()
 
     def _plan(self) -> None:
@@ -131,6 +140,15 @@ class TimeSeriesRecorder:
         self._in_chunk += 1
         if self._in_chunk == self.CHUNK_ROWS:
             self._spill()
+        elif not self._in_chunk & 63 and self.flush_interval_s is not None:
+            self._spill_if_due()
+
+    def _spill_if_due(self) -> None:
+        now = _monotonic()
+        if self._flush_at is None:
+            self._flush_at = now + self.flush_interval_s
+        elif now >= self._flush_at:
+            self._spill()
 
     def _spill(self) -> None:
         if self._in_chunk:
@@ -138,15 +156,22 @@ class TimeSeriesRecorder:
                        for j, v in self._strings.items()}
             for sink in self.sinks:          # e.g. the CSV being written during the run
                 sink(self._chunk[: self._in_chunk], strings)
-            self._file.seek(0, 2)
-            self._file.write(np.ascontiguousarray(self._chunk[: self._in_chunk].T).tobytes())
+            try:
+                self._file.seek(0, 2)
+                self._file.write(np.ascontiguousarray(self._chunk[: self._in_chunk].T).tobytes())
+            except OSError as exc:
+                raise OutputError(f"cannot spool the trace to the temporary folder: "
+                                  f"{exc.strerror or exc} (set TMPDIR to a folder with room)"
+                                  ) from None
             self._spilled += self._in_chunk
+            self._sizes.append(self._in_chunk)
             self._in_chunk = 0
+        if self.flush_interval_s is not None:
+            self._flush_at = _monotonic() + self.flush_interval_s
 
     def _chunk_sizes(self):
         self._spill()
-        full, rest = divmod(self._spilled, self.CHUNK_ROWS)
-        return [self.CHUNK_ROWS] * full + ([rest] if rest else [])
+        return self._sizes
 
     def column_index(self, j: int) -> np.ndarray:
         """Column ``j`` of the rows (0 = the step count) over the whole run."""

@@ -102,10 +102,10 @@ def write_csv(fh, result, table: TraceTable | None = None, chunk_rows: int = 200
         chunks = ([np.asarray(data[k][s:s + chunk_rows]) for k in labels]
                   for s in range(0, n, chunk_rows))
     for cols in chunks:
-        _write_block(fh, cols)
+        write_block(fh, cols)
 
 
-def _write_block(fh, cols) -> None:
+def write_block(fh, cols) -> None:
     """Rows of the columns ``cols`` (same length), %.12g; String fields quoted, 64-bit
     integers (object columns of Python ints) written exactly."""
     import numpy as np
@@ -164,55 +164,13 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
     }
 
 
-class CsvStream:
-    """An observer that writes the CSV while the run records: every chunk of rows the recorder
-    spools is formatted at once, so at the end (or after Ctrl-C) only the last one is left.
-
-    ``derived``: label -> (recorded label, scale), as :meth:`Columns.with_derived`.
-    """
-
-    def __init__(self, path, units: dict | None = None, units_row: bool = False,
-                 derived: dict | None = None):
-        self.path = Path(path)
-        folder = self.path.parent if str(self.path.parent) else Path(".")
-        fd, self.tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".csv", dir=folder)
-        self._fh = os.fdopen(fd, "w", encoding="utf-8", newline="\n")
-        self._out = _Hashing(self._fh)
-        self._units, self._units_row, self._derived = units or {}, units_row, derived or {}
-        self._columns = None
-
-    def attach_recorder(self, rec) -> None:
-        from .observers import Columns
-        self._columns = Columns(rec, self._derived)
-        labels = list(self._columns)
-        self._out.write(",".join(labels) + "\n")
-        if self._units_row:
-            self._out.write(",".join(self._units.get(k, "") for k in labels) + "\n")
-        rec.sinks.append(self._block)
-        self._rec = rec
-
-    def sample(self, k, instances) -> None:
-        pass
-
-    def _block(self, rows, strings) -> None:
-        _write_block(self._out, self._columns.block_columns(rows, strings))
-
-    def finish(self) -> str:
-        """Write the last rows, close; return the CSV's sha256 (the file is ``self.tmp``)."""
-        self._rec.flush()
-        self._fh.close()
-        return self._out.hexdigest()
-
-    def discard(self) -> None:
-        with contextlib.suppress(OSError):
-            self._fh.close()
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(self.tmp)
-
-
 def write_results(result, system, csv_path, config: dict, versions: dict | None = None,
-                  table: TraceTable | None = None, stream: CsvStream | None = None) -> Path:
-    """Write the CSV and its sidecar ``<stem>.json`` atomically; return the sidecar path."""
+                  table: TraceTable | None = None, stream=None) -> Path:
+    """Write the CSV and its sidecar ``<stem>.json`` atomically; return the sidecar path.
+
+    ``stream``: the :class:`cosim.master.stream.CsvStream` that wrote the CSV during the run
+    (its partial pair becomes the final one).
+    """
     csv_path = Path(csv_path)
     side = csv_path.with_suffix(".json")
     meta = sidecar(result, system, config, versions)

@@ -56,12 +56,13 @@ def loaded() -> bool:
     return _loaded
 
 
-def exit_process(code: int) -> None:
-    """End the process with ``code``; hard (``os._exit``, after flushing) if PythonFMU was loaded.
+def exit_process(code: int, hard: bool = False) -> None:
+    """End the process with ``code``; hard (``os._exit``, after flushing) if PythonFMU was loaded
+    or ``hard`` (an FMU call left stuck in a thread: it can be neither joined nor freed).
 
     Every output must have been written and closed before: nothing is finalized.
     """
-    if _loaded:
+    if _loaded or hard:
         sys.stdout.flush()
         sys.stderr.flush()
         for func in _cleanups:

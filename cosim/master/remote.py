@@ -22,6 +22,8 @@ from .errors import ConfigError, FmuFileError, ModelError
 from .slavebase import call_name, step_name
 
 _HEADER = struct.Struct("<I")
+#: deadline of an FMU call when the experiment gives none (--step-timeout)
+DEFAULT_TIMEOUT_S = 60.0
 
 
 def send(fh, obj) -> None:
@@ -61,10 +63,14 @@ class RemoteSlave:
         Deadline of every call (None: wait for ever).
     """
 
+    #: every call has a deadline of its own (the watchdog of in-process FMUs leaves it be)
+    deadline_enforced = True
+
     def __init__(self, info, instance_name: str, timeout_s: float | None = 60.0):
         self.info, self.name, self.timeout_s = info, instance_name, timeout_s
         self.log: list[str] = []
         self.health = "ok"
+        self.close_error = None
         self.time = None
         self._pending: dict = {}           # vr -> value written since the last call
         self._reader_vrs: tuple = ()
@@ -98,9 +104,11 @@ class RemoteSlave:
 
     # ------------------------------------------------------------------ transport
     def _kill(self) -> None:
+        from .archive import remove_extractions
         if self._proc.poll() is None:
             self._proc.kill()
         self._proc.wait()
+        remove_extractions(self._proc.pid)     # what the killed worker could not remove
         self.health = "fatal"
 
     def _request(self, op: str, *args, what: str):
@@ -123,7 +131,7 @@ class RemoteSlave:
             raise
         except (EOFError, BrokenPipeError, OSError):
             code = self._proc.wait()
-            self.health = "fatal"
+            self._kill()                           # gone already: its extraction is removed
             how = (f"signal {-code} ({signal.Signals(-code).name})" if code < 0
                    else f"exit code {code}")
             raise ModelError(f"{self.name} ({self.info.path.name}): the FMU crashed with {how} in "
@@ -238,12 +246,16 @@ class RemoteSlave:
             return None
 
     def close(self) -> None:
-        """Free the instance as its state allows, end the worker; never raises."""
+        """Free the instance as its state allows, end the worker; never raises (a call that
+        hangs or crashes here is kept in ``close_error`` for the run's result)."""
         if self._proc.poll() is None and self.health not in ("fatal", "closed"):
             try:
-                self._request("close", what="fmi2Terminate/fmi2FreeInstance")
+                self._request("close", what=f"{self._name('Terminate')}/"
+                              f"{self._name('FreeInstance')}")
                 send(self._send_fh, ("exit", (), {}))
                 self._proc.wait(timeout=5)
+            except ModelError as exc:      # a hang or crash at the end: the run says so
+                self.close_error = str(exc)
             except Exception:
                 pass
         if self._proc.poll() is None:
@@ -274,6 +286,7 @@ def slave_factory(isolate: str = "never", timeout_s: float | None = None):
     def make(info, name):
         ours = info.generation_tool.startswith("buscosim") or info.made_by_pythonfmu
         if isolate == "always" or (isolate == "auto" and not ours):
-            return RemoteSlave(info, name, timeout_s if timeout_s is not None else 60.0)
+            return RemoteSlave(info, name, timeout_s if timeout_s is not None
+                               else DEFAULT_TIMEOUT_S)
         return make_slave(info, name)
     return make

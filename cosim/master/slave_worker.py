@@ -40,25 +40,35 @@ def _handle(slave, op, args, pending):
     return getattr(slave, op)(*args)
 
 
-def _die_with_parent(parent: int) -> None:
-    """Linux: the kernel kills this worker when the master's process ends (no orphan, even
-    when the master is killed with SIGKILL)."""
-    try:
-        import ctypes
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, int(signal.SIGKILL))          # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-    if os.getppid() != parent:                      # the master is already gone
-        sys.exit(1)
+def _die_with_parent(parent: int, requests: int) -> None:
+    """End this worker, its extracted FMU removed, as soon as the master is gone (also when
+    it was killed with SIGKILL, and while the FMU is stuck in a call: ctypes releases the GIL,
+    so this thread runs). The master's end closes the request pipe: a hang-up on it."""
+    import select
+    import threading
+
+    from .archive import remove_extractions
+
+    def watch():
+        poller = select.poll()
+        poller.register(requests, select.POLLHUP)
+        while True:
+            for _, event in poller.poll(500):
+                if event & (select.POLLHUP | select.POLLERR | select.POLLNVAL):
+                    break
+            else:
+                if os.getppid() == parent:
+                    continue
+            remove_extractions()
+            pythonfmu.exit_process(1, hard=True)
+    threading.Thread(target=watch, name="die-with-master", daemon=True).start()
 
 
 def main() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if len(sys.argv) > 1:
-        _die_with_parent(int(sys.argv[1]))
     if len(sys.argv) > 3:
         inp, out = os.fdopen(int(sys.argv[2]), "rb"), os.fdopen(int(sys.argv[3]), "wb")
+        _die_with_parent(int(sys.argv[1]), inp.fileno())
     else:                                       # started by hand: stdin and stdout
         inp, out = sys.stdin.buffer, sys.stdout.buffer
     slave, sent = None, 0

@@ -5,14 +5,17 @@
  * reported at the step end belongs to theta_k + s_k h and s_k.
  * Test hooks: fail_at_s (doStep returns fmi2Error from then on), nan_at_s (Mz = NaN),
  * crash_at_s (doStep dereferences NULL: the process dies with SIGSEGV), hang_at_s (doStep
- * never returns). */
+ * never returns), hang_in_terminate (> 0: fmi2Terminate never returns), print_per_step (that
+ * many lines to stdout in every doStep, as chatty tools' FMUs do) and the environment variable
+ * KV_JOINT_HANG_IN_INSTANTIATE (set: fmi2Instantiate never returns). */
+#include <stdio.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
 
 #define DEG (3.14159265358979323846 / 180.0)
-enum { VR_PHI, VR_PHIDOT, VR_MZ, VR_C, VR_K, VR_FAIL, VR_NAN, VR_CRASH, VR_HANG, NVR };
+enum { VR_PHI, VR_PHIDOT, VR_MZ, VR_C, VR_K, VR_FAIL, VR_NAN, VR_CRASH, VR_HANG, VR_HANG_TERM, VR_PRINT, NVR };
 
 typedef struct {
     double v[NVR];
@@ -32,6 +35,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean l, size_t n, const f
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String res,
                               const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) {
+    if (getenv("KV_JOINT_HANG_IN_INSTANTIATE")) for (volatile int spin = 1; spin;) {}
     Comp *c = calloc(1, sizeof(Comp));
     if (!c) return NULL;
     c->cb = *cb;
@@ -50,7 +54,10 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Comp *p = c; out(p, p->v[VR_PHI] * DEG, p->v[VR_PHIDOT] * DEG); return fmi2OK;
 }
-fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
+fmi2Status fmi2Terminate(fmi2Component c) {
+    if (((Comp *)c)->v[VR_HANG_TERM] > 0) for (volatile int spin = 1; spin;) {}
+    return fmi2OK;
+}
 fmi2Status fmi2Reset(fmi2Component c) { return fmi2OK; }
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
     for (size_t i = 0; i < n; i++) { if (vr[i] >= NVR) return fmi2Error; v[i] = ((Comp *)c)->v[vr[i]]; }
@@ -85,6 +92,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no) {
                      "kv_joint: failure requested by fail_at_s");
         return fmi2Error;
     }
+    for (int i = 0; i < (int)p->v[VR_PRINT]; i++)
+        printf("kv_joint: step at t = %g, line %d of a chatty FMU's log\n", t, i);
+    if (p->v[VR_PRINT] > 0) fflush(stdout);
     double theta = p->v[VR_PHI] * DEG, s = p->v[VR_PHIDOT] * DEG;
     p->t = t + h;
     out(p, theta + s * h, s);

@@ -198,7 +198,7 @@ def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
     deadline = time.monotonic() + 60      # until it steps (the CSV is written as it runs)
 
     def streamed() -> int:
-        return sum(p.stat().st_size for p in tmp_path.glob(".p.csv.*.csv"))
+        return sum(p.stat().st_size for p in tmp_path.glob("p.partial-*.csv"))
     while time.monotonic() < deadline and streamed() < 20000:
         time.sleep(0.1)
     assert streamed() >= 20000, "the run did not start within 60 s"
