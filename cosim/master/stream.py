@@ -2,11 +2,12 @@
 
 During the run the trace is ``<stem>.partial-<pid>.csv`` beside the target, with its own
 sidecar ``<stem>.partial-<pid>.json`` (``"status": "unfinished"``). Rows reach the file
-chunk by chunk, at least every :data:`FLUSH_INTERVAL_S` of wall time; at most that often
-the CSV is synced to disk and the partial sidecar rewritten (atomically) with the number
-of rows and bytes on disk, the last time and the sha256 of those bytes. Whatever ends the
-process — SIGKILL, a segfault in an FMU, power loss — the pair says what was recorded and
-that the run did not finish. At the end of a run the partial CSV becomes the target and
+chunk by chunk (4096 rows), at least every :data:`FLUSH_INTERVAL_S` of wall time, and with
+each chunk the partial sidecar is rewritten (atomically) with the number of rows and bytes
+written, the last time and the sha256 of those bytes. Whatever ends the process — SIGKILL,
+a segfault in an FMU — the pair says what was recorded and that the run did not finish;
+the file is synced to the disk at most every FLUSH_INTERVAL_S, so that after a power loss
+the rows up to the last sync are there. At the end of a run the partial CSV becomes the target and
 the final sidecar replaces the partial one (:func:`cosim.master.output.write_results`); a
 failed write (ENOSPC) removes both and leaves the previous pair untouched. The next run to
 the same target removes the pairs of runs that died.
@@ -121,8 +122,7 @@ class CsvStream:
         self._guard(write_block, self, self._columns.block_columns(rows, strings))
         self._rows += len(rows)
         self._last_k = int(rows[-1, 0])
-        if time.monotonic() >= self._next_sync:
-            self._guard(self._sync)
+        self._guard(self._sync)
 
     def _guard(self, write, *args) -> None:
         """A write error (a full disk) is an OutputError naming the file; nothing is kept."""
@@ -135,9 +135,12 @@ class CsvStream:
                               ) from None
 
     def _sync(self) -> None:
-        """The rows so far on disk, then the partial sidecar saying so (written atomically)."""
+        """The rows so far to the file, then the partial sidecar saying so (atomically); the
+        file is synced to the disk at most every FLUSH_INTERVAL_S (a sync costs ms)."""
         self._fh.flush()
-        os.fdatasync(self._fh.fileno())
+        if time.monotonic() >= self._next_sync:
+            os.fdatasync(self._fh.fileno())
+            self._next_sync = time.monotonic() + FLUSH_INTERVAL_S
         rec = self._rec
         meta = {"status": "unfinished",
                 "note": "written while the run went on; if the run is over, it died (killed "
@@ -150,7 +153,6 @@ class CsvStream:
         tmp = self.side.with_name(f".{self.side.name}.tmp")
         tmp.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
         os.replace(tmp, self.side)
-        self._next_sync = time.monotonic() + FLUSH_INTERVAL_S
 
     def finish(self) -> str:
         """Write the last rows, close; return the CSV's sha256 (the file is ``self.tmp``)."""

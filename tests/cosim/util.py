@@ -16,7 +16,8 @@ def cli(*args, timeout=900, env=None):
 
 def tagged_env(tag: str) -> dict:
     """This process's environment plus a tag that every process a test starts inherits, so
-    that the test finds its own leftovers (never other jobs' processes of the same name)."""
+    that the test finds its own leftovers (never other jobs' processes of the same name).
+    Give the test's full ``str(tmp_path)``: folder names alone repeat across xdist workers."""
     return {**os.environ, "BUSCOSIM_TEST_TAG": tag}
 
 

@@ -7,7 +7,8 @@
  * crash_at_s (doStep dereferences NULL: the process dies with SIGSEGV), hang_at_s (doStep
  * never returns), hang_in_terminate (> 0: fmi2Terminate never returns), print_per_step (that
  * many lines to stdout in every doStep, as chatty tools' FMUs do) and the environment variable
- * KV_JOINT_HANG_IN_INSTANTIATE (set: fmi2Instantiate never returns). */
+ * KV_JOINT_HANG_IN_INSTANTIATE (set: fmi2Instantiate never returns). A hang in doStep says so
+ * on stderr first (a test waits for that line before it sends a signal). */
 #include <stdio.h>
 #include <math.h>
 #include <stdlib.h>
@@ -86,7 +87,11 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no) {
     Comp *p = c;
     if (t >= p->v[VR_CRASH]) *(volatile int *)0 = 1;
-    if (t >= p->v[VR_HANG]) for (volatile int spin = 1; spin;) {}
+    if (t >= p->v[VR_HANG]) {
+        fprintf(stderr, "kv_joint: hanging in fmi2DoStep at t = %g s\n", t);   /* readiness */
+        fflush(stderr);
+        for (volatile int spin = 1; spin;) {}
+    }
     if (t >= p->v[VR_FAIL]) {
         p->cb.logger(p->cb.componentEnvironment, p->name, fmi2Error, "logStatusError",
                      "kv_joint: failure requested by fail_at_s");

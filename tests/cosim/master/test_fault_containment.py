@@ -19,12 +19,12 @@ KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
 
 def _run(fmu_dir, joint, out, *extra):
     return cli("run", "--quiet", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", joint,
-               "--stop-time", "10", "--out", out, *extra, env=tagged_env(Path(out).parent.name))
+               "--stop-time", "10", "--out", out, *extra, env=tagged_env(str(Path(out).parent)))
 
 
 def _workers_left(tmp_path) -> int:
     """Slave workers left by the runs of this test (tagged with its folder's name)."""
-    return len(tagged_processes(tmp_path.name, "cosim.master.slave_worker"))
+    return len(tagged_processes(str(tmp_path), "cosim.master.slave_worker"))
 
 
 @pytest.mark.parametrize("hook, words", [
@@ -176,7 +176,7 @@ def test_a_killed_master_leaves_no_worker(fmu_dir, kv_fmu, tmp_path):
                              str(fmu_dir / "vehicle.fmu"), "--joint", str(kv_fmu), *KV,
                              "--param", "joint.hang_at_s=0.5", "--out", str(tmp_path / "k.csv")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            env=tagged_env(tmp_path.name))
+                            env=tagged_env(str(tmp_path)))
     time.sleep(3)
     proc.kill()
     proc.wait()
@@ -280,7 +280,7 @@ def test_an_isolated_fmu_that_prints_to_stdout_does_not_disturb_the_run(tmp_path
         sysfile.write_text(f'[experiment]\nstop_s = 0.05\nstep_s = 0.01\nisolate = "{mode}"\n'
                            f'[components.c]\nfmu = "{fmu}"\nstart = {{ u = 1.5 }}\n')
         r = cli("run", "--system", sysfile, "--quiet", "--out", tmp_path / f"{mode}.csv",
-                "--step-timeout", "10", env=tagged_env(tmp_path.name))
+                "--step-timeout", "10", env=tagged_env(str(tmp_path)))
         assert r.returncode == 0, r.stderr
         results[mode] = (pd.read_csv(tmp_path / f"{mode}.csv"), r)
     isolated, r = results["always"]
