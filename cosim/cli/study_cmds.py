@@ -52,6 +52,9 @@ def cmd_compare(args) -> int:
              f"{Path(args.out) / 'points'}; --fresh recomputes them)")
     ended = [r for r in rows if r.get("status") in ("failed", "terminated") and outcome(r) == "unstable"]
     errors = [r for r in rows if outcome(r) == "failed" or r.get("kind") == "error"]
+    for r in errors:
+        info(f"FAILED: {r['design']}, load {r['load']}, {r['speed_kmh']:g} km/h: "
+             f"{r.get('error') or r.get('id_error') or r.get('status')}")
     print(f"summary {Path(args.out) / 'summary.csv'}, report {Path(args.out) / 'report.md'}"
           + (f"; {len(ended)} unstable run(s) ended early at a model limit" if ended else "")
           + (f"; {len(errors)} case(s) FAILED (see the error column)" if errors else ""))

@@ -144,13 +144,14 @@ def outcome(row: dict) -> str:
     The same words as ``buscosim run`` (:func:`cosim.analysis.verdict.run_words`).
 
     A run that grew until the model's validity limit (the vehicle's jackknife
-    limit) ended with status 'failed' but is an unstable result, not a failure.
+    limit) ended with status 'failed' but is an unstable result, not a failure; any other
+    failed run is 'failed', whatever its trace looked like before.
     """
     status, kind = row.get("status"), row.get("verdict")
     if status == "terminated":             # the vehicle ended the run: it jackknifed
         return "jackknifed"
     if status == "failed" and kind in ("oscillatory", "divergent") \
-            and row.get("failed_at_s") is not None:
+            and row.get("failed_at_s") is not None and "jackknif" in (row.get("error") or ""):
         return "unstable"
     if status != "ok" or kind is None:
         return "failed"

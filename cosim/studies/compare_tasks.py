@@ -102,16 +102,19 @@ def gust_task(payload: dict) -> dict:
     energy = [v for k, v in data.items() if k.endswith("energy_dissipated_j")]
     after = t >= GUST_AT_S
     peak = float(np.max(np.abs(th[after]))) if after.any() else 0.0
-    v = verdict(t, th, verdict_start_s(GUST_AT_S))
+    # a failed run is no verdict (a crash before the window would read as "stable, 0.0"),
+    # unless it failed at the vehicle's jackknife limit: then its growth is the result
+    judged = res.status in ("ok", "terminated") or "jackknif" in (res.reason or "")
+    v = verdict(t, th, verdict_start_s(GUST_AT_S)) if judged else None
     settle_s = None
-    if v.kind == "stable" and peak > 0:
+    if v is not None and v.kind == "stable" and peak > 0:
         above = np.nonzero(np.abs(th) > 0.05 * peak)[0]
         if above.size and above[-1] < len(t) - 1:     # back within 5 % of the peak for good
             settle_s = float(t[above[-1] + 1] - GUST_AT_S)
     return {"run_status": res.status, "error": res.reason, "failed_at_s": res.failed_at_s,
             "peak_theta_deg": math.degrees(peak),
-            "verdict": v.kind, "growth_rate_per_s": v.growth_rate_per_s,
-            "frequency_hz": v.frequency_hz, "settling_time_s": settle_s,
+            "verdict": v and v.kind, "growth_rate_per_s": v and v.growth_rate_per_s,
+            "frequency_hz": v and v.frequency_hz, "settling_time_s": settle_s,
             "peak_torque_nm": float(np.max(np.abs(torque))),
             "energy_j": float(energy[0][-1]) if energy else None, "csv": str(path),
             "files": [str(path)],

@@ -55,3 +55,24 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
     assert again.returncode == 0 and "6 of 6 cases done before" in again.stderr, again.stderr
     assert {p.name: p.stat().st_mtime_ns for p in (out / "points").iterdir()} == before
     assert (out / "summary.csv").read_text() == summary
+
+
+def test_a_gust_case_that_fails_is_no_verdict(fmu_dir, kv_fmu, tmp_path):
+    """A joint that fails at 2 s (before the verdict window): the case is 'failed' with the
+    reason and no growth rate, never 'stable, σ = 0' (issue 21, item 9)."""
+    from cosim.studies.compare_cases import make_joints, outcome
+    from cosim.studies.compare_tasks import gust_task, joint_payload
+    from tests.cosim.util import KV_MAP
+    [joint] = make_joints([str(kv_fmu)], [f"kv_joint={KV_MAP}"],
+                          ["kv_joint.c=5e3", "kv_joint.k=2e4", "kv_joint.fail_at_s=2"])
+    res = gust_task({"joint": joint_payload(joint), "load": "full", "speed_kmh": 60.0,
+                     "vehicle_fmu": str(fmu_dir / "vehicle.fmu"), "stop_s": 12.0,
+                     "trace": str(tmp_path / "g.csv")})
+    assert res["run_status"] == "failed" and "fail_at_s" in res["error"]
+    assert res["verdict"] is None and res["growth_rate_per_s"] is None
+    row = {"status": res["run_status"], "error": res["error"], "verdict": res["verdict"],
+           "failed_at_s": res["failed_at_s"]}
+    assert outcome(row) == "failed"
+    # an unstable run that reached the vehicle's jackknife limit stays a result
+    assert outcome(dict(row, verdict="oscillatory", error="vehicle: jackknifed: |theta| = "
+                        "61 deg beyond theta_limit_deg = 60")) == "unstable"
