@@ -75,9 +75,10 @@ def read_record(points_dir: Path, key: str) -> dict | None:
     return rec
 
 
-def _materialize(sha: str, blob: bytes) -> str:
-    """The FMU ``blob`` as a file on this worker (written once per content)."""
-    folder = Path(tempfile.gettempdir()) / "buscosim_sweep_fmus"
+def _materialize(sha: str, blob: bytes, scratch: str) -> str:
+    """The FMU ``blob`` as a file on this worker (written once per content and run), in the
+    run's folder ``scratch`` of the worker's temp folder (removed at the run's end)."""
+    folder = Path(tempfile.gettempdir()) / scratch
     folder.mkdir(exist_ok=True)
     path = folder / f"{sha}.fmu"
     if not path.is_file() or path.stat().st_size != len(blob):
@@ -87,14 +88,32 @@ def _materialize(sha: str, blob: bytes) -> str:
     return str(path)
 
 
-def run_point(payload: dict, blobs: dict, timeout_s: float | None, isolate: bool) -> dict:
+def run_point(payload: dict, blobs: dict, timeout_s: float | None, isolate: bool,
+              scratch: str = "") -> dict:
     """A Dask task: materialize shipped FMUs, run the payload (isolated if asked or timed)."""
     if blobs:
-        paths = {sha: _materialize(sha, blob) for sha, blob in blobs.items()}
+        paths = {sha: _materialize(sha, blob, scratch) for sha, blob in blobs.items()}
         payload = dict(payload, fmu_paths=paths)
     if timeout_s is None and not isolate:
         return evaluate(payload)
     return _run_isolated(payload, timeout_s)
+
+
+def _remove_scratch(scratch: str) -> None:
+    """On a worker at the run's end: its shipped FMUs."""
+    import shutil
+    shutil.rmtree(Path(tempfile.gettempdir()) / scratch, ignore_errors=True)
+
+
+def _scratch_root() -> Path:
+    """This run's temporary folder (Dask's worker space, shipped FMUs of local workers); the
+    folders of runs whose driver was killed are removed first."""
+    import shutil
+    for old in Path(tempfile.gettempdir()).glob("buscosim_sweep_*_*"):
+        pid = old.name.split("_")[2]
+        if pid.isdigit() and not Path(f"/proc/{pid}").exists():
+            shutil.rmtree(old, ignore_errors=True)
+    return Path(tempfile.mkdtemp(prefix=f"buscosim_sweep_{os.getpid()}_"))
 
 
 def _run_isolated(payload: dict, timeout_s: float | None) -> dict:
@@ -117,7 +136,7 @@ def _run_isolated(payload: dict, timeout_s: float | None) -> dict:
     return json.loads(stdout)
 
 
-def _client(engine: Engine):
+def _client(engine: Engine, scratch: Path):
     import warnings
 
     import dask
@@ -130,11 +149,15 @@ def _client(engine: Engine):
                      # pure-Python co-simulation loop: 15-30 % longer points measured
                      # (benchmarks/sweep_scaling.py); local workers run without them
                      "distributed.worker.profile.enabled": False,
-                     "distributed.admin.system-monitor.gil.enabled": False})
+                     "distributed.admin.system-monitor.gil.enabled": False,
+                     # the scheduler's and workers' scratch space: this run's folder, removed
+                     # at its end (not a dask-scratch-space/ left in the temp folder)
+                     "temporary-directory": str(scratch)})
     if engine.scheduler:
         return Client(engine.scheduler, timeout=30), None
     cluster = LocalCluster(n_workers=engine.workers or os.cpu_count() or 1, threads_per_worker=1,
-                           processes=True, dashboard_address=None, silence_logs=50)
+                           processes=True, dashboard_address=None, silence_logs=50,
+                           local_directory=str(scratch))
     return Client(cluster), cluster
 
 
@@ -171,7 +194,8 @@ def run_tasks(tasks: list, points_dir, engine: Engine = Engine(), progress=None)
 
 def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
     from distributed import as_completed
-    client, cluster = _client(engine)
+    scratch = _scratch_root()
+    client, cluster = _client(engine, scratch)
     try:
         shipped = {}
         fmus = {sha: p for t in todo for p, sha in t.fmus.items()}
@@ -182,7 +206,8 @@ def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
         for task in todo:
             blobs = {sha: shipped[sha] for sha in task.fmus.values() if sha in shipped}
             fut = client.submit(run_point, task.payload, blobs, engine.point_timeout_s,
-                                engine.isolate, key=f"point-{task.key}", pure=False)
+                                engine.isolate, scratch.name + "_fmus", key=f"point-{task.key}",
+                                pure=False)
             futures[fut] = task
         for done, fut in enumerate(as_completed(futures), 1):
             task = futures[fut]
@@ -198,6 +223,18 @@ def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
             if progress:
                 progress(done, len(futures), counts["failed"])
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        _close(client, cluster, scratch)
+
+
+def _close(client, cluster, scratch: Path) -> None:
+    """End the run's use of the cluster and remove what it made on every worker."""
+    import shutil
+    try:
+        client.run(_remove_scratch, scratch.name + "_fmus", wait=True)
+    except Exception:        # a worker gone or a cluster shutting down: best effort
+        pass
+    client.close()
+    if cluster is not None:
+        cluster.close()
+    shutil.rmtree(scratch, ignore_errors=True)
+    _remove_scratch(scratch.name + "_fmus")

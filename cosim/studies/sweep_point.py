@@ -85,7 +85,19 @@ def _linearize(payload, opts, p, with_vcrit: bool) -> dict:
     return res
 
 
+def _die_with_parent() -> None:
+    """Linux: the kernel ends this point's process when its Dask worker ends (this process is
+    in a session of its own, so no signal of the cluster's reaches it otherwise)."""
+    import ctypes
+    import signal
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGKILL))  # PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def main() -> None:
+    _die_with_parent()
     payload = json.loads(sys.stdin.read())
     result = evaluate(payload)
     sys.stdout.write(json.dumps(result, default=lambda x: None if x != x else x))

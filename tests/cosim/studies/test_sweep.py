@@ -9,7 +9,7 @@ import time
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, cli
+from ..util import KV_MAP, cli, tagged_env, tagged_processes
 
 pytest.importorskip("distributed")
 
@@ -194,3 +194,41 @@ speed_kmh = [40]
     cs = cli("critical-speed", "--c", repr(ref["c_nms_per_rad"]), "--k",
              repr(ref["k_nm_per_rad"]), "--json")
     assert row["v_crit_kmh"] == pytest.approx(json.loads(cs.stdout)["v_crit_kmh"], rel=1e-12)
+
+
+def test_a_driver_killed_while_a_point_hangs_leaves_no_process_and_no_folder(fmu_dir, kv_fmu,
+                                                                            tmp_path):
+    """SIGKILL of the driver alone (issue 21, item 4): the hanging point's process and its FMU
+    worker end with the cluster; the next sweep removes the dead driver's temp folders."""
+    (tmp_path / "tmp").mkdir()
+    env = {**tagged_env(str(tmp_path)), "TMPDIR": str(tmp_path / "tmp")}
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_s = 12.0
+joint_map = "{KV_MAP}"
+[axes]
+joint = ["{kv_fmu}"]
+"joint.hang_at_s" = [1e300, 2.0]
+''')
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(sw), "--out",
+                             str(tmp_path / "out"), "--workers", "2", "--point-timeout", "600"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    deadline = time.time() + 120                   # until the healthy point is done
+    while time.time() < deadline and not list((tmp_path / "out" / "points").glob("[!.]*.json")):
+        time.sleep(0.1)
+    assert tagged_processes(str(tmp_path), "cosim.studies.sweep_point"), "no hanging point"
+    proc.kill()
+    proc.wait()
+    deadline = time.time() + 60
+    while time.time() < deadline and tagged_processes(str(tmp_path), "python"):
+        time.sleep(0.2)
+    assert tagged_processes(str(tmp_path), "python") == []
+    one = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_s = 3.0
+[axes]
+joint = ["{fmu_dir / 'joint_B.fmu'}"]
+''', "one.toml")
+    r = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep", str(one), "--out",
+                        str(tmp_path / "one"), "--workers", "1"], capture_output=True, text=True,
+                       env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "tmp").iterdir()) == []
