@@ -32,13 +32,20 @@ def send(fh, obj) -> None:
     fh.flush()
 
 
-def _read_exact(fd: int, n: int, deadline: float | None) -> bytes:
+def _read_exact(fd: int, n: int, deadline: float | None, output=None) -> bytes:
+    """``n`` bytes from ``fd``; meanwhile whatever the worker prints is drained into
+    ``output`` (a :class:`FmuOutput`), so that an FMU that floods stdout never blocks."""
     chunks, got = [], 0
+    fds = [fd] if output is None else [fd, output.fd]
     while got < n:
         wait = None if deadline is None else max(0.0, deadline - time.monotonic())
-        ready, _, _ = select.select([fd], [], [], wait)
+        ready, _, _ = select.select(fds, [], [], wait)
         if not ready:
             raise TimeoutError
+        if output is not None and output.fd in ready:
+            output.drain()
+            if fd not in ready:
+                continue
         chunk = os.read(fd, n - got)
         if not chunk:
             raise EOFError
@@ -47,9 +54,46 @@ def _read_exact(fd: int, n: int, deadline: float | None) -> bytes:
     return b"".join(chunks)
 
 
-def receive(fd: int, deadline: float | None = None):
-    (n,) = _HEADER.unpack(_read_exact(fd, _HEADER.size, deadline))
-    return pickle.loads(_read_exact(fd, n, deadline))
+def receive(fd: int, deadline: float | None = None, output=None):
+    (n,) = _HEADER.unpack(_read_exact(fd, _HEADER.size, deadline, output))
+    return pickle.loads(_read_exact(fd, n, deadline, output))
+
+
+class FmuOutput:
+    """What an isolated FMU (and its worker) prints on stdout and stderr, as lines of the
+    FMU's log: ``[stdout] text``, each cut at :attr:`LINE_CHARS`; the log keeps its last 200
+    entries, so a flooding FMU costs bounded memory. ``sink(text)`` gets every line."""
+
+    LINE_CHARS = 500
+
+    def __init__(self, fd: int, log: list, sink=None):
+        self.fd, self._log, self._sink, self._partial = fd, log, sink, b""
+        os.set_blocking(fd, False)
+
+    def drain(self) -> None:
+        while True:
+            try:
+                data = os.read(self.fd, 65536)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                data = b""
+            if not data:                        # the worker is gone: its last words
+                if self._partial:
+                    self._lines(self._partial + b"\n")
+                return
+            self._lines(self._partial + data)
+
+    def _lines(self, data: bytes) -> None:
+        *lines, self._partial = data.split(b"\n")
+        self._partial = self._partial[-65536:]
+        for raw in lines[-200:]:
+            text = raw.decode("utf-8", "replace").rstrip()[:self.LINE_CHARS]
+            if text:
+                self._log.append(f"[stdout] {text}")
+                if self._sink is not None:
+                    self._sink(text)
+        del self._log[:-200]
 
 
 class RemoteSlave:
@@ -88,7 +132,7 @@ class RemoteSlave:
             self._proc = subprocess.Popen(
                 [sys.executable, "-m", "cosim.master.slave_worker", str(os.getpid()),
                  str(req_r), str(rep_w)], pass_fds=(req_r, rep_w), stdin=subprocess.DEVNULL,
-                stdout=2)
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         except BaseException:
             for fd in (req_r, req_w, rep_r, rep_w):
                 os.close(fd)
@@ -97,6 +141,12 @@ class RemoteSlave:
         os.close(rep_w)
         self._send_fh = os.fdopen(req_w, "wb")
         self._recv_fd = rep_r
+        self._output = FmuOutput(self._proc.stdout.fileno(), self.log, self._sink_output)
+
+    def _sink_output(self, text: str) -> None:
+        from .slavebase import LOG_SINK
+        if LOG_SINK:
+            LOG_SINK[0](self.name, "stdout", text)
 
     def _name(self, call: str) -> str:
         """The FMI function a request stands for, in the FMU's version (for messages)."""
@@ -118,12 +168,13 @@ class RemoteSlave:
         try:
             send(self._send_fh, (op, args, pending))
             deadline = None if self.timeout_s is None else time.monotonic() + self.timeout_s
-            reply = receive(self._recv_fd, deadline)
+            reply = receive(self._recv_fd, deadline, self._output)
         except TimeoutError:
             self._kill()
             raise ModelError(f"{self.name} ({self.info.path.name}): {what}"
                              f"{self._at(what)} did not return within {self.timeout_s:g} s (the "
-                             "FMU hangs; --step-timeout); its worker process was killed") from None
+                             "FMU hangs; --step-timeout); its worker process was killed"
+                             + self._said()) from None
         except KeyboardInterrupt:
             # Ctrl-C in the middle of a request: its reply may be half read, so this worker
             # can no longer be talked to; end it (close() then has nothing to free)
@@ -135,10 +186,16 @@ class RemoteSlave:
             how = (f"signal {-code} ({signal.Signals(-code).name})" if code < 0
                    else f"exit code {code}")
             raise ModelError(f"{self.name} ({self.info.path.name}): the FMU crashed with {how} in "
-                             f"{what}{self._at(what)}; its worker process is gone") from None
+                             f"{what}{self._at(what)}; its worker process is gone"
+                             + self._said()) from None
         kind, value, new_log, health = reply
+        self._output.drain()
         if new_log:
-            self.log = (self.log + new_log)[-200:]
+            self.log += new_log
+            del self.log[:-200]
+            from .slavebase import LOG_SINK
+            for entry in new_log if LOG_SINK else ():
+                LOG_SINK[0](self.name, *_status_and_text(entry))
         self.health = health
         if kind == "ok":
             return value
@@ -148,6 +205,12 @@ class RemoteSlave:
             self._kill()
             raise FmuFileError(value)
         raise ModelError(value)
+
+    def _said(self) -> str:
+        """The last lines the FMU printed or logged, for a failure message."""
+        self._output.drain()
+        tail = self.log_tail(3)
+        return f"; FMU log: {tail}" if tail else ""
 
     def _at(self, what: str = "") -> str:
         return "" if self.time is None or "t =" in what else f" at t = {self.time:.6g} s"
@@ -262,6 +325,8 @@ class RemoteSlave:
             self._kill()
         try:
             self._send_fh.close()
+            self._output.drain()
+            self._proc.stdout.close()
         except OSError:
             pass
         if self._recv_fd is not None:
@@ -273,6 +338,14 @@ class RemoteSlave:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _status_and_text(entry: str) -> tuple[str, str]:
+    """``"[warning] text"`` (a worker's log entry) -> ("warning", "text")."""
+    if entry.startswith("[") and "] " in entry:
+        status, text = entry[1:].split("] ", 1)
+        return status, text
+    return "info", entry
 
 
 def slave_factory(isolate: str = "never", timeout_s: float | None = None):

@@ -138,7 +138,7 @@ def test_a_killed_master_leaves_a_valid_partial_trace_and_its_worker_ends(
     (tmp_path / "out").mkdir()
     proc = subprocess.Popen(_args(fmu_dir, kv_fmu, tmp_path / "out" / "k.csv", *KV,
                                   "--param", "joint.hang_at_s=0", "--isolate", "always",
-                                  "--stop-time", 60),
+                                  "--stop-time", 60, "--verbose"),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             env=_env(tmp_path))
     _wait_line(proc.stderr, "kv_joint: hanging in fmi2DoStep")
@@ -223,3 +223,23 @@ def test_a_signal_in_the_first_instants_is_exit_130_never_a_traceback(fmu_dir, t
     assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
     left = sorted(p.name for p in (tmp_path / "out").iterdir())
     assert left in ([], ["e.csv", "e.json"])   # nothing, or the interrupted run's pair
+
+
+@pytest.mark.parametrize("fault, words", [
+    ("joint.fail_at_s=3", "[error] kv_joint: failure requested by fail_at_s"),
+    ("joint.hang_at_s=3", "[stdout] kv_joint: hanging in fmi2DoStep at t = 3 s")])
+def test_an_isolated_fmu_flooding_stdout_runs_and_its_last_lines_name_the_failure(
+        fmu_dir, kv_fmu, tmp_path, fault, words):
+    """100 lines per step (300 000 lines, 17 MB) from an isolated FMU: drained while the
+    master waits (never a blocked worker), kept as the FMU log's last 200 lines."""
+    (tmp_path / "out").mkdir()
+    out = tmp_path / "out" / "p.csv"
+    r, _ = _run(fmu_dir, kv_fmu, out, *KV, "--param", "joint.print_per_step=100", "--param",
+                fault, "--isolate", "always", "--stop-time", 5, "--step-timeout", 5,
+                env=_env(tmp_path))
+    assert r.returncode == 3 and words in r.stderr, r.stderr[-2000:]
+    # without --verbose only the failure message's tail of the log (3 entries, twice)
+    assert (r.stderr + r.stdout).count("of a chatty FMU's log") <= 6
+    side, rows = _valid_pair(out)
+    assert side["status"] == "failed" and rows["time_s"].iloc[-1] == pytest.approx(3.0)
+    _nothing_left(tmp_path, ["p.csv", "p.json"])

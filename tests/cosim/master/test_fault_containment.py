@@ -269,24 +269,27 @@ def test_an_fmu_that_needs_its_tool_is_noted_and_a_refusal_names_the_tool(fmu_di
 
 def test_an_isolated_fmu_that_prints_to_stdout_does_not_disturb_the_run(tmp_path):
     """Worker replies travel on a pipe of their own: an FMU printing (even bytes shaped like
-    the protocol) at every step runs isolated like in process and like fmpy; its text
-    reaches the master's stderr, never its stdout."""
+    the protocol) at every step runs isolated like in process and like fmpy; its text goes to
+    its FMU log (on stderr with --verbose), never to the master's stdout."""
     import fmpy
     from ..util import build_c_fmu
     fmu = build_c_fmu(tmp_path, "chatty_fmu")
     results = {}
-    for mode in ("always", "never"):
+    for mode, verbose in (("always", "--verbose"), ("always", "--quiet"), ("never", "--quiet")):
         sysfile = tmp_path / f"{mode}.toml"
         sysfile.write_text(f'[experiment]\nstop_s = 0.05\nstep_s = 0.01\nisolate = "{mode}"\n'
                            f'[components.c]\nfmu = "{fmu}"\nstart = {{ u = 1.5 }}\n')
-        r = cli("run", "--system", sysfile, "--quiet", "--out", tmp_path / f"{mode}.csv",
-                "--step-timeout", "10", env=tagged_env(str(tmp_path)))
+        r = cli("run", "--system", sysfile, "--quiet", verbose, "--out",
+                tmp_path / f"{mode}{verbose}.csv", "--step-timeout", "10",
+                env=tagged_env(str(tmp_path)))
         assert r.returncode == 0, r.stderr
-        results[mode] = (pd.read_csv(tmp_path / f"{mode}.csv"), r)
-    isolated, r = results["always"]
-    assert "chatty_fmu: hello from c" in r.stderr and " step 5" in r.stderr
+        results[mode, verbose] = (pd.read_csv(tmp_path / f"{mode}{verbose}.csv"), r)
+    isolated, r = results["always", "--verbose"]
+    assert "[c] stdout: chatty_fmu: hello from c" in r.stderr and " step 5" in r.stderr
     assert " step 1" not in r.stdout and "hello" not in r.stdout
-    pd.testing.assert_frame_equal(isolated, results["never"][0])
+    quiet = results["always", "--quiet"][1]
+    assert "hello" not in quiet.stderr + quiet.stdout
+    pd.testing.assert_frame_equal(isolated, results["never", "--quiet"][0])
     ref = fmpy.simulate_fmu(str(fmu), stop_time=0.05, step_size=0.01, output_interval=0.01,
                             start_values={"u": 1.5}, output=["y", "n"])
     assert list(isolated["c.n"]) == list(ref["n"]) and list(isolated["c.y"]) == list(ref["y"])
