@@ -216,6 +216,9 @@ def load_design(path_or_name) -> Design:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise DesignError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise DesignError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); design "
+                          "files are TOML in UTF-8 -- save it as UTF-8") from None
     except tomllib.TOMLDecodeError as exc:
         raise DesignError(f"{path}: not valid TOML ({exc})") from None
     return design_from_dict(data, str(path))

@@ -66,6 +66,10 @@ def test_bad_toml_and_missing_file(tmp_path):
         load_design(bad)
     with pytest.raises(DesignError, match="unknown design 'Z'"):
         load_design("Z")
+    latin = tmp_path / "latin1.toml"
+    latin.write_bytes("name = 'Ölventil'\n".encode("latin-1"))
+    with pytest.raises(DesignError, match=r"latin1.toml: not UTF-8 text \(byte 8"):
+        load_design(latin)
 
 
 def test_all_problems_reported_at_once():
