@@ -77,13 +77,26 @@ def _plot(spec, rows, params, path) -> None:
         ax.axhspan(ax.get_ylim()[0], 0, color="#e8f5e9", zorder=0)
         ax.axhline(0, color="k", lw=0.8)
         ax.text(0.01, 0.02, "shaded: stable (σ < 0)", transform=ax.transAxes, fontsize=7)
+    _mark_without_value(ax, [r for r in rows if r.get(key) is None])
     ax.set_xlabel("speed [km/h]")
     ax.set_ylabel(label)
     ax.set_title(f"sweep {Path(spec.source).name}: {spec.analysis}", fontsize=10)
     ax.grid(alpha=0.3)
-    if series:
+    if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)
+
+
+def _mark_without_value(ax, rows) -> None:
+    """Points without a value are shown as what they are (failed or undetermined) on the
+    axis's lower edge, never left out."""
+    for word, marker, color in (("failed", "x", "#c62828"), ("undetermined", "^", "#757575")):
+        mine = [r for r in rows if (r.get("word") or ("failed" if r.get("status") != "ok"
+                                                      else "undetermined")) == word]
+        if mine:
+            ax.plot([r["speed_kmh"] for r in mine], [0.0] * len(mine), marker, ms=7, color=color,
+                    ls="none", transform=ax.get_xaxis_transform(), clip_on=False,
+                    label=f"{word} ({len(mine)}; see results.csv)")
