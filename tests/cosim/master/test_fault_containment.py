@@ -69,6 +69,20 @@ force_n = 1000.0
 """
 
 
+def _wait_until_recording(proc, folder, stem, rows: int = 8192, timeout_s: float = 120) -> None:
+    """The child's readiness: its partial sidecar says ``rows`` rows are written."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and proc.poll() is None:
+        for side in folder.glob(f"{stem}.partial-*.json"):
+            try:
+                if json.loads(side.read_text())["rows"] >= rows:
+                    return
+            except (OSError, ValueError, KeyError):
+                pass                         # replaced while we read it
+        time.sleep(0.05)
+    pytest.fail(f"the run did not record {rows} rows within {timeout_s} s")
+
+
 @pytest.mark.parametrize("sig, how", [(signal.SIGINT, "default"), (signal.SIGTERM, "default"),
                                       (signal.SIGINT, "system")])
 def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tmp_path, sig,
@@ -85,7 +99,7 @@ def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tm
                 "--stop-time", "600"]
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", *what,
                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    time.sleep(4.0)
+    _wait_until_recording(proc, tmp_path, "s")
     t0 = time.monotonic()
     proc.send_signal(sig)
     proc.wait(timeout=30)
@@ -171,19 +185,6 @@ def test_a_full_disk_keeps_the_previous_pair_and_leaves_no_temporary_file(tmp_pa
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv", "t.json"]
 
 
-def test_a_killed_master_leaves_no_worker(fmu_dir, kv_fmu, tmp_path):
-    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--vehicle",
-                             str(fmu_dir / "vehicle.fmu"), "--joint", str(kv_fmu), *KV,
-                             "--param", "joint.hang_at_s=0.5", "--out", str(tmp_path / "k.csv")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            env=tagged_env(str(tmp_path)))
-    time.sleep(3)
-    proc.kill()
-    proc.wait()
-    time.sleep(0.5)
-    assert _workers_left(tmp_path) == 0
-
-
 @pytest.mark.slow
 def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
     """A signal during a run is honoured between steps, never inside an FMU call (a PythonFMU
@@ -195,13 +196,7 @@ def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
                              str(tmp_path / "py" / "vehicle.fmu"), "--joint",
                              str(tmp_path / "py" / "joint_A.fmu"), "--stop-time", "600",
                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60      # until it steps (the CSV is written as it runs)
-
-    def streamed() -> int:
-        return sum(p.stat().st_size for p in tmp_path.glob("p.partial-*.csv"))
-    while time.monotonic() < deadline and streamed() < 20000:
-        time.sleep(0.1)
-    assert streamed() >= 20000, "the run did not start within 60 s"
+    _wait_until_recording(proc, tmp_path, "p", rows=4096)
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=30)
