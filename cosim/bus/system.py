@@ -45,7 +45,7 @@ class RunOptions:
     tolerance: float | None = None
 
 
-def _info(path, option: str):
+def bus_fmu_info(path, option: str):
     """The model info of a bus FMU; a missing default FMU says how to build it."""
     try:
         return load_model_info(path)
@@ -58,13 +58,13 @@ def _info(path, option: str):
 
 def joint_ports(opts: RunOptions) -> dict:
     """The joint FMU's variables bound to the standard interface (see cosim.bus.interface)."""
-    return bind_joint(_info(opts.joint_fmu, "--joint"), parse_joint_map(opts.joint_map))[0]
+    return bind_joint(bus_fmu_info(opts.joint_fmu, "--joint"), parse_joint_map(opts.joint_map))[0]
 
 
 def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
     """Vehicle + joint system; returns (spec, notices about skipped optional joint variables)."""
-    joint_info = _info(opts.joint_fmu, "--joint")
-    vehicle_info = _info(opts.vehicle_fmu, "--vehicle")
+    joint_info = bus_fmu_info(opts.joint_fmu, "--joint")
+    vehicle_info = bus_fmu_info(opts.vehicle_fmu, "--vehicle")
     ports, notices = bind_joint(joint_info, parse_joint_map(opts.joint_map))
     # the joint builds its own path from θ_k, s_k: never extrapolate those (cosim.master.algorithm)
     conns = [Connection(f"{VEHICLE}.{std}", f"{JOINT}.{ports[std].variable}", 1.0 / ports[std].scale,

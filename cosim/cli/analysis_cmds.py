@@ -12,7 +12,7 @@ from ..analysis.stability import critical_speed
 from ..bus.jointdrive import JointSpec
 from ..master.output import atomic_write_text
 from ..master.units import parse_quantity
-from .common import EXIT_OK, Progress, info, note, parse_floats
+from .common import EXIT_OK, Progress, check_distinct_outputs, info, note, parse_floats
 
 
 def cmd_critical_speed(args) -> int:
@@ -32,6 +32,7 @@ def cmd_critical_speed(args) -> int:
 
 
 def cmd_linearize(args) -> int:
+    check_distinct_outputs({"--json": args.json, "--plot": args.plot})
     speed = parse_quantity(args.speed_kmh, "km/h", "--speed-kmh")
     freqs = parse_floats(args.freq, "Hz", "--freq") if args.freq else DEFAULT_FREQS_HZ
     amps = parse_floats(args.amp_deg, "deg", "--amp-deg") if args.amp_deg else None
@@ -55,6 +56,7 @@ def cmd_linearize(args) -> int:
 
 
 def cmd_map(args) -> int:
+    check_distinct_outputs({"--csv": args.csv, "--plot": args.plot})
     c, k, source = args.c, args.k, ""
     if args.from_json:
         c, k, source = ck_from_json(args.from_json)

@@ -86,6 +86,9 @@ def cmd_run(args) -> int:
     spec = dataclasses.replace(spec, experiment=_experiment_overrides(spec.experiment, args))
     system = System(spec)
     validate(system)
+    check_distinct_outputs({"--out": args.out, "--out's sidecar": Path(args.out).with_suffix(
+        ".json"), "--plot": args.plot, "--export-ssp": args.export_ssp,
+        "--system": args.system})
     if args.export_ssp:
         export_ssp(system, args.export_ssp)
         print(f"system written to {args.export_ssp}")
@@ -177,6 +180,7 @@ def cmd_inspect(args) -> int:
 
 
 def cmd_characteristic(args) -> int:
+    check_distinct_outputs({"--csv": args.csv, "--plot": args.plot})
     rates = parse_floats(args.s, "rad/s", "--s")
     theta_max = math.radians(parse_quantity(args.theta_max_deg, "deg", "--theta-max-deg"))
     speed = parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6

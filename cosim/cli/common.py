@@ -62,3 +62,48 @@ def print_fmu_log(instance: str, status: str, message: str) -> None:
 def parse_floats(text: str, unit: str, name: str) -> list[float]:
     """``"30,40,50"`` (each with an optional unit) → floats in ``unit``."""
     return [parse_quantity(x, unit, name) for x in str(text).split(",") if x.strip()]
+
+
+def check_distinct_outputs(outputs: dict) -> None:
+    """Refuse two outputs of one command on one file (``{"--plot": path, ...}``, None skipped;
+    a run's sidecar counts as ``--out``'s), before anything runs (ConfigError)."""
+    from pathlib import Path
+
+    from ..master.errors import ConfigError
+    seen: dict = {}
+    problems = []
+    for option, path in outputs.items():
+        if not path:
+            continue
+        key = Path(path).resolve()
+        if key in seen:
+            problems.append(f"{seen[key]} and {option} are the same file {path}; give each "
+                            "output a name of its own")
+        seen.setdefault(key, option)
+    if problems:
+        raise ConfigError("; ".join(problems))
+
+
+def check_output_folder(path, option: str = "--out") -> None:
+    """Refuse, before any worker starts, an output folder that is a file or cannot be made
+    (ConfigError naming the option)."""
+    import os
+    from pathlib import Path
+
+    from ..master.errors import ConfigError
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ConfigError(f"{option} {p}: is a file, not a folder; give a folder name")
+    existing = next(a for a in [p, *p.resolve().parents] if a.exists())
+    if not os.access(existing, os.W_OK):
+        raise ConfigError(f"{option} {p}: folder {existing} is not writable")
+
+
+def interrupted_study(out, total: int, what: str = "cases") -> int:
+    """Ctrl-C of a study: one line with what is kept and how to resume; exit 130."""
+    from pathlib import Path
+    points = Path(out) / "points"
+    done = len(list(points.glob("[!.]*.json"))) if points.is_dir() else 0
+    info(f"interrupted: {min(done, total)} of {total} {what} finished and kept in {points}; "
+         "run the same command again to resume")
+    return EXIT_INTERRUPTED

@@ -12,7 +12,8 @@ from ..master.units import parse_quantity, parse_range
 from ..studies.compare_cases import Joint
 from ..studies.engine import Engine
 from ..studies.postcritical import PostcriticalStudy, run_postcritical
-from .common import EXIT_MODEL, EXIT_OK, Progress, info, parse_floats
+from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
+    interrupted_study, parse_floats
 
 
 def _speeds(text: str) -> tuple:
@@ -34,10 +35,16 @@ def cmd_postcritical(args) -> int:
     study = PostcriticalStudy(joint, args.load, _speeds(args.speeds_kmh), args.tyre,
                               parse_quantity(args.mu, "1", "--mu"), args.vehicle,
                               (count, low, high))
+    check_output_folder(args.out)
+    bar = Progress("postcritical", len(study.speeds_kmh), "speed")
     info(f"{joint.name}, {study.load}, {study.tyre} tyres: Hopf point, then "
          f"{len(study.speeds_kmh)}+ speeds on {args.workers or os.cpu_count()} local workers")
-    bar = Progress("postcritical", len(study.speeds_kmh), "speed")
-    s = run_postcritical(study, args.out, Engine(args.workers, fresh=args.fresh), progress=bar)
+    try:
+        s = run_postcritical(study, args.out, Engine(args.workers, fresh=args.fresh),
+                             progress=bar)
+    except KeyboardInterrupt:
+        bar.close()
+        return interrupted_study(args.out, len(study.speeds_kmh), "speeds")
     bar.close()
     if s["counts"]["skipped"]:
         info(f"{s['counts']['skipped']} of {s['counts']['points']} speeds done before (kept in "

@@ -11,7 +11,9 @@ from ..studies.compare import run_compare
 from ..studies.compare_cases import CompareStudy, make_joints, outcome
 from ..studies.manoeuvres import run_all
 from ..studies.paper import make_figures
-from .common import EXIT_MODEL, EXIT_OK, Progress, info, parse_floats
+from ..bus.system import bus_fmu_info
+from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
+    interrupted_study, parse_floats
 
 
 def cmd_paper_figures(args) -> int:
@@ -42,10 +44,16 @@ def cmd_compare(args) -> int:
                          tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
                          args.jobs, args.postcritical)
-    info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} local Dask workers")
+    bus_fmu_info(study.vehicle_fmu, "--vehicle")      # every input and output checked first
+    check_output_folder(args.out)
     counts: dict = {}
     bar = Progress("compare", study.n_cases, "case")
-    rows = run_compare(study, args.out, progress=bar, fresh=args.fresh, counts=counts)
+    info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} local Dask workers")
+    try:
+        rows = run_compare(study, args.out, progress=bar, fresh=args.fresh, counts=counts)
+    except KeyboardInterrupt:
+        bar.close()
+        return interrupted_study(args.out, study.n_cases)
     bar.close()
     if counts.get("skipped"):
         info(f"{counts['skipped']} of {counts['points']} cases done before (kept in "
@@ -68,10 +76,15 @@ def cmd_sweep(args) -> int:
     timeout = None if args.point_timeout is None else \
         parse_quantity(args.point_timeout, "s", "--point-timeout")
     engine = Engine(args.workers, args.scheduler, timeout, args.fresh)
+    check_output_folder(args.out)
+    bar = Progress("sweep", len(spec.points), "point")
     info(f"{len(spec.points)} points ({spec.analysis}) on "
          + (args.scheduler or f"{args.workers or os.cpu_count()} local workers"))
-    bar = Progress("sweep", len(spec.points), "point")
-    counts = run_sweep(spec, args.out, engine, progress=bar)
+    try:
+        counts = run_sweep(spec, args.out, engine, progress=bar)
+    except KeyboardInterrupt:
+        bar.close()
+        return interrupted_study(args.out, len(spec.points), "points")
     bar.close()
     print(f"{counts['points']} points: {counts['computed']} computed, {counts['skipped']} "
           f"already done, {counts['failed']} failed -> {Path(args.out) / 'results.csv'}")

@@ -155,10 +155,32 @@ def _client(engine: Engine, scratch: Path):
                      "temporary-directory": str(scratch)})
     if engine.scheduler:
         return Client(engine.scheduler, timeout=30), None
-    cluster = LocalCluster(n_workers=engine.workers or os.cpu_count() or 1, threads_per_worker=1,
-                           processes=True, dashboard_address=None, silence_logs=50,
-                           local_directory=str(scratch))
+    try:
+        cluster = LocalCluster(n_workers=engine.workers or os.cpu_count() or 1,
+                               threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=50, local_directory=str(scratch))
+    except BaseException:            # Ctrl-C while the workers start: end them, quietly
+        _end_half_started_clusters()
+        raise
     return Client(cluster), cluster
+
+
+def _end_half_started_clusters() -> None:
+    """Close clusters whose start was interrupted and end their worker processes, so that
+    Dask's own exit hook has nothing left to trip over (it would print a traceback)."""
+    import atexit
+    import multiprocessing
+
+    from distributed.deploy import spec
+    for cluster in list(spec.SpecCluster._instances):
+        try:
+            cluster.close(timeout=5)
+        except BaseException:
+            pass
+    atexit.unregister(spec.close_clusters)
+    for child in multiprocessing.active_children():
+        child.terminate()
+        child.join(timeout=5)
 
 
 def _remove_stale_temp_files(points: Path, age_s: float = 60.0) -> None:
