@@ -6,6 +6,8 @@ and frequency, jackknifed at t (the vehicle FMU ended the run), or undetermined.
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import dataclasses
 import math
 from dataclasses import dataclass
@@ -50,6 +52,7 @@ def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=No
         "word": word, "sentence": sentence, "kind": v.kind if v else None,
         "growth_rate_per_s": v.growth_rate_per_s if v else None,
         "frequency_hz": v.frequency_hz if v else None}})
-    if csv_path is not None:
-        outcome.write(csv_path, plot_path, plot_title)
+    if csv_path is not None:         # the plot says the verdict too
+        title = f"{plot_title or Path(csv_path).name}\nverdict: {sentence}"
+        outcome.write(csv_path, plot_path, title)
     return BusRun(outcome, v, word, sentence)

@@ -22,6 +22,19 @@ DESCRIPTION = ("Stability analysis and FMI 2.0/3.0 co-simulation (Co-Simulation 
                "Exchange FMUs) of pusher articulated buses with hydraulic articulation joints.")
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """One default per option: none when the help states it, when the option is required,
+    or when there is none to state (None, empty, False)."""
+
+    def _get_help_string(self, action) -> str:
+        text = action.help or ""
+        default = action.default
+        if "default" in text.lower() or action.required or default in (None, "", False, []) \
+                or default is argparse.SUPPRESS or not action.option_strings:
+            return text
+        return super()._get_help_string(action)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="buscosim", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"buscosim {__version__}")
@@ -31,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     analysis_cmds.add_parsers(sub)
     postcritical_cmd.add_parsers(sub)
     for p in sub.choices.values():      # every command: defaults in --help, --quiet, --verbose
-        p.formatter_class = argparse.ArgumentDefaultsHelpFormatter
+        p.formatter_class = _HelpFormatter
         p.add_argument("--quiet", action="store_true", help="no progress bar")
         p.add_argument("--verbose", action="store_true", help="print every FMU log message")
     return parser

@@ -20,8 +20,8 @@ from ..master.ssp import export_ssp
 from ..master.system import System, n_steps
 from ..master.units import parse_quantity
 from ..studies.demo import run_demo
-from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, info, note, \
-    Progress, parse_floats, progress_bar
+from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, Progress, \
+    check_distinct_outputs, info, note, parse_floats, progress_bar
 
 JOINT_MAP_HELP = "rename joint variables: theta_rad=phi,theta_dot_radps=phidot,torque_nm=Mz*-1"
 
@@ -35,6 +35,8 @@ def cmd_demo(args) -> int:
         info(f"co-simulation: {res.reason}")
     f = res.files
     print(f"co-simulation {res.status}: {f['traces.csv']}, {f['traces.png']}")
+    if res.verdict:
+        print(f"verdict: {res.verdict}")
     print(f"stability map {f['stability_map.png']}, thresholds {f['stability_thresholds.csv']}, "
           f"claims {f['paper_claims.txt']}")
     return EXIT_OK if res.status == "ok" else EXIT_MODEL

@@ -160,4 +160,8 @@ def test_demo_main_job_writes_everything(tmp_path):
                  "stability_thresholds.csv", "paper_claims.txt"):
         assert (out / name).stat().st_size > 0, name
     assert len(list((tmp_path / "fmus").glob("*.fmu"))) == 7
-    assert json.loads((out / "traces.json").read_text())["status"] == "ok"
+    side = json.loads((out / "traces.json").read_text())
+    assert side["status"] == "ok"
+    # the verdict in the sidecar and on stdout, the same words (the plot's title has them too)
+    assert side["verdict"]["word"] in ("stable", "unstable")
+    assert f"verdict: {side['verdict']['sentence']}" in r.stdout

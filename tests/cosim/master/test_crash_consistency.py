@@ -4,7 +4,6 @@ code, the message, a valid trace (its sha256 as its sidecar says) and that nothi
 is left: files in its folders, extracted FMUs in its TMPDIR, processes carrying its tag."""
 import hashlib
 import json
-import os
 import resource
 import signal
 import subprocess
