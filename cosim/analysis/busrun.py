@@ -49,7 +49,8 @@ def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=No
     outcome = execute_bus(opts, csv_path, observers, units_row)
     v, word, sentence = judge(outcome, opts)
     outcome.table = dataclasses.replace(outcome.table, extra={"verdict": {
-        "word": word, "sentence": sentence, "kind": v.kind if v else None,
+        "word": word, "sentence": sentence, "mode": v.mode if v else None,
+        "marginal": v.marginal if v else None,
         "growth_rate_per_s": v.growth_rate_per_s if v else None,
         "frequency_hz": v.frequency_hz if v else None}})
     if csv_path is not None:         # the plot says the verdict too

@@ -12,11 +12,27 @@ from typing import NamedTuple
 import numpy as np
 
 
+#: |σ| below this is "marginal" [1/s]: a 30 s window after the gust resolves about ±0.01 1/s
+MARGINAL_PER_S = 0.01
+
+
 class Verdict(NamedTuple):
     kind: str                 # 'oscillatory', 'divergent', 'stable' or 'undetermined'
     growth_rate_per_s: float  # σ (> 0 grows)
     frequency_hz: float       # 0 for a non-oscillating motion
     n_extrema: int
+
+    @property
+    def mode(self) -> str | None:
+        """'oscillatory' or 'non-oscillatory' (None when undetermined)."""
+        if self.kind == "undetermined":
+            return None
+        return "oscillatory" if self.frequency_hz else "non-oscillatory"
+
+    @property
+    def marginal(self) -> bool:
+        """|σ| < :data:`MARGINAL_PER_S`: the word holds, but the bus is near its limit."""
+        return self.kind != "undetermined" and abs(self.growth_rate_per_s) < MARGINAL_PER_S
 
 
 def _extrema(t, y):
@@ -73,6 +89,16 @@ def verdict(t, theta, t_from: float, growth_tol_per_s: float = 1e-3,
         if late > 100 * early:
             sigma = float(np.log(late / early) / (t[-1] - t[0]))
             return Verdict("divergent", sigma, 0.0, len(ext))
+        if late < early / 100:
+            # an (over)damped decay by two orders of magnitude that creeps through zero at
+            # the end: stable; σ from ln|θ| before the first crossing
+            first = int(np.nonzero(np.sign(y[1:]) != np.sign(y[:-1]))[0][0]) + 1
+            mag = np.abs(y[:first])
+            keep = mag > 1e-3 * mag.max()
+            if np.count_nonzero(keep) >= 5:
+                sigma = float(np.polyfit(t[:first][keep], np.log(mag[keep]), 1)[0])
+                if sigma < 0:
+                    return Verdict("stable", sigma, 0.0, len(ext))
         return Verdict("undetermined", float("nan"), 0.0, len(ext))
     mag = np.abs(y)
     keep = mag > 1e-12 * mag.max()
@@ -99,11 +125,16 @@ def run_words(status: str, reason: str, v: Verdict | None, at_s: float | None) -
     if v is None or v.kind == "undetermined":
         return "undetermined", ("undetermined: the window after the excitation is too short "
                                 "for the mode (or there was no excitation)")
+    near = (f"; marginal: |σ| < {MARGINAL_PER_S:g} 1/s, close to the stability limit"
+            if v.marginal else "")
     if v.kind == "stable":
-        return "stable", f"stable: decay rate {v.growth_rate_per_s:+.4f} 1/s" + (
-            f", frequency {v.frequency_hz:.3f} Hz" if v.frequency_hz else "")
+        return "stable", ("stable" + ("" if v.frequency_hz else " (non-oscillatory)")
+                          + f": decay rate {v.growth_rate_per_s:+.4f} 1/s"
+                          + (f", frequency {v.frequency_hz:.3f} Hz" if v.frequency_hz else "")
+                          + near)
     return "unstable", (f"unstable ({v.kind}): growth rate {v.growth_rate_per_s:+.4f} 1/s"
-                        + (f", frequency {v.frequency_hz:.3f} Hz" if v.frequency_hz else ""))
+                        + (f", frequency {v.frequency_hz:.3f} Hz" if v.frequency_hz else "")
+                        + near)
 
 
 def describe(v: Verdict) -> str:

@@ -108,7 +108,8 @@ def _record(out: Path, task: Task) -> dict:
                                                       "error": "no result (interrupted?)"}
 
 
-_GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "growth_rate_per_s",
+_GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "mode", "marginal",
+              "growth_rate_per_s",
               "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv")
 
 
@@ -134,7 +135,8 @@ def _map_rows(ident, load: str, speeds_kmh) -> dict:
 
 
 COLUMNS = ("design", "load", "speed_kmh", "c_eq_nms_per_rad", "k_eq_nm_per_rad", "f_eq_hz",
-           "scheduled", "v_crit_kmh", "kind", "outcome", "status", "failed_at_s", "verdict",
+           "scheduled", "v_crit_kmh", "kind", "verdict", "mode", "marginal", "status",
+           "failed_at_s",
            "peak_theta_deg", "growth_rate_per_s", "frequency_hz", "settling_time_s",
            "peak_torque_nm", "energy_j", "error", "id_error", "csv")
 
@@ -144,7 +146,8 @@ def _write_summary(rows, path) -> None:
     w = csv.DictWriter(buf, COLUMNS, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
     for r in rows:
-        r = dict(r, outcome=outcome(r))         # the word of report.md and buscosim run
+        # one vocabulary with buscosim run and sweeps: verdict = the word, mode, marginal
+        r = dict(r, verdict=outcome(r))
         w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in COLUMNS})
     atomic_write_text(path, buf.getvalue())
 

@@ -103,11 +103,14 @@ def _cell(rows, design, load, v) -> str:
         why = r.get("error") or ""
         why = why.rsplit("failed: ", 1)[-1] if "failed: " in why else why
         stopped = f"; run stopped at {r['failed_at_s']:.1f} s: {why[:100]}"
+    near = ", marginal" if r.get("marginal") else ""
     if r["verdict"] == "stable" and not stopped:
-        return "stable, " + (f"settles (5 %) in {r['settling_time_s']:.1f} s"
-                             if r["settling_time_s"] is not None else
-                             f"decays, σ = {r['growth_rate_per_s']:+.3f} 1/s")
-    return f"**unstable** ({r['verdict']}, σ = {r['growth_rate_per_s']:+.3f} 1/s{stopped})"
+        how = "" if r.get("mode") != "non-oscillatory" else " (non-oscillatory)"
+        return f"stable{how}{near}, " + (f"settles (5 %) in {r['settling_time_s']:.1f} s"
+                                         if r["settling_time_s"] is not None else
+                                         f"decays, σ = {r['growth_rate_per_s']:+.3f} 1/s")
+    return (f"**unstable** ({r['verdict']}{near}, σ = {r['growth_rate_per_s']:+.3f} 1/s"
+            f"{stopped})")
 
 
 def _coupled_section(joints, loads, speeds) -> list[str]:

@@ -113,7 +113,8 @@ def gust_task(payload: dict) -> dict:
             settle_s = float(t[above[-1] + 1] - GUST_AT_S)
     return {"run_status": res.status, "error": res.reason, "failed_at_s": res.failed_at_s,
             "peak_theta_deg": math.degrees(peak),
-            "verdict": v and v.kind, "growth_rate_per_s": v and v.growth_rate_per_s,
+            "verdict": v and v.kind, "mode": v and v.mode, "marginal": v and v.marginal,
+            "growth_rate_per_s": v and v.growth_rate_per_s,
             "frequency_hz": v and v.frequency_hz, "settling_time_s": settle_s,
             "peak_torque_nm": float(np.max(np.abs(torque))),
             "energy_j": float(energy[0][-1]) if energy else None, "csv": str(path),

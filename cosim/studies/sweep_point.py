@@ -58,7 +58,8 @@ def _gust(payload, opts, p) -> dict:
                     params=tuple(f"joint.{a}" for a in _params(p)))
     run = run_with_verdict(ro)
     v = run.verdict
-    res = {"word": run.word, "sentence": run.sentence, "run_status": run.outcome.status,
+    res = {"verdict": run.word, "sentence": run.sentence, "run_status": run.outcome.status,
+           "mode": v.mode if v else None, "marginal": v.marginal if v else None,
            "sigma_per_s": v.growth_rate_per_s if v else None,
            "frequency_hz": v.frequency_hz if v else None}
     if run.word == "failed":

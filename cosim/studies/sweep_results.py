@@ -8,7 +8,8 @@ from pathlib import Path
 
 from ..master.output import atomic_path, atomic_write_text
 
-RESULT_COLUMNS = ("status", "word", "sigma_per_s", "frequency_hz", "c_nms_per_rad",
+RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequency_hz",
+                  "c_nms_per_rad",
                   "k_nm_per_rad", "v_crit_kmh", "kind", "wall_s", "worker", "error", "key")
 
 
@@ -94,7 +95,7 @@ def _mark_without_value(ax, rows) -> None:
     """Points without a value are shown as what they are (failed or undetermined) on the
     axis's lower edge, never left out."""
     for word, marker, color in (("failed", "x", "#c62828"), ("undetermined", "^", "#757575")):
-        mine = [r for r in rows if (r.get("word") or ("failed" if r.get("status") != "ok"
+        mine = [r for r in rows if (r.get("verdict") or ("failed" if r.get("status") != "ok"
                                                       else "undetermined")) == word]
         if mine:
             ax.plot([r["speed_kmh"] for r in mine], [0.0] * len(mine), marker, ms=7, color=color,

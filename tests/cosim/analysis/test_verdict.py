@@ -51,3 +51,30 @@ def test_decayed_trace_with_noise_is_stable():
     rng = np.random.default_rng(1)
     y = 1e-3 * np.exp(-1.0 * T) * np.cos(2 * np.pi * 0.5 * T) + 1e-12 * rng.standard_normal(T.size)
     assert verdict(T, y, 2.0).kind == "stable"
+
+
+def test_an_overdamped_decay_that_creeps_through_zero_is_stable_non_oscillatory():
+    """Design A at -20 °C: θ falls by orders of magnitude and crosses zero once at the end
+    (two real modes); it was "undetermined" (issue 24, item 3)."""
+    from cosim.analysis.verdict import run_words
+    t = np.linspace(8.0, 20.0, 12001)
+    tau = t - 8.0
+    y = np.exp(-0.5 * tau) - 0.01 * np.exp(-0.05 * tau)
+    assert y[0] > 0 > y[-1]                       # one crossing, no extremum in the window
+    v = verdict(t, y, 8.0)
+    assert v.kind == "stable" and v.mode == "non-oscillatory" and not v.marginal
+    # σ of the fast mode -0.5 1/s, bent by the slow one near the crossing: within 40 %
+    assert v.growth_rate_per_s == pytest.approx(-0.5, rel=0.4)
+    assert run_words("ok", "", v, 20.0)[1].startswith("stable (non-oscillatory): decay rate")
+
+
+@pytest.mark.parametrize("sigma", [0.004, -0.004])
+def test_a_growth_rate_near_zero_keeps_its_word_and_is_marginal(sigma):
+    from cosim.analysis.verdict import MARGINAL_PER_S, run_words
+    t = np.linspace(8.0, 38.0, 30001)
+    v = verdict(t, np.exp(sigma * t) * np.sin(2 * np.pi * 0.2 * t), 8.0)
+    assert v.growth_rate_per_s == pytest.approx(sigma, abs=1e-4)   # measured error 1e-6
+    assert v.marginal and abs(sigma) < MARGINAL_PER_S and v.mode == "oscillatory"
+    word, sentence = run_words("ok", "", v, 38.0)
+    assert word == ("unstable" if sigma > 0 else "stable")
+    assert f"marginal: |σ| < {MARGINAL_PER_S:g} 1/s" in sentence

@@ -36,7 +36,8 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
         [("s1/joint", "30.0"), ("s1/joint", "60.0"), ("s2/joint", "30.0"), ("s2/joint", "60.0")]
     c = {r["design"]: float(r["c_eq_nms_per_rad"]) for r in rows}
     assert c["s2/joint"] > 2 * c["s1/joint"]          # design D damps far more than A
-    assert {r["outcome"] for r in rows} <= {"stable", "unstable", "jackknifed"}
+    assert {r["verdict"] for r in rows} <= {"stable", "unstable", "jackknifed"}
+    assert {r["mode"] for r in rows} <= {"oscillatory", "non-oscillatory"}
     traces = sorted(p.name for p in (out / "traces").glob("*.csv"))
     assert traces == ["s1_joint_empty_30.csv", "s1_joint_empty_60.csv",
                       "s2_joint_empty_30.csv", "s2_joint_empty_60.csv"]
@@ -90,7 +91,7 @@ def test_a_crashing_fmu_among_good_ones_is_failed_and_named(fmu_dir, kv_fmu, tmp
     assert r.returncode == 3, r.stderr
     assert "FAILED: kv_joint, load full, 60 km/h:" in r.stderr
     rows = {row["design"]: row for row in csv.DictReader((out / "summary.csv").open())}
-    assert rows["kv_joint"]["outcome"] == "failed" and rows["kv_joint"]["error"]
-    assert rows["kv_joint"]["verdict"] == "" and rows["kv_joint"]["growth_rate_per_s"] == ""
-    assert rows["joint_B"]["outcome"] in ("stable", "unstable")
+    assert rows["kv_joint"]["verdict"] == "failed" and rows["kv_joint"]["error"]
+    assert rows["kv_joint"]["mode"] == "" and rows["kv_joint"]["growth_rate_per_s"] == ""
+    assert rows["joint_B"]["verdict"] in ("stable", "unstable")
     assert rows["joint_B"]["growth_rate_per_s"] != ""

@@ -39,7 +39,7 @@ speed_kmh = [40, 60]
     assert one.returncode == 0, one.stderr
     verdict = json.loads((tmp_path / "one.json").read_text())["verdict"]
     row = res[(res.joint == "joint_A") & (res.speed_kmh == 60) & (res["joint.temperature_c"] == "60 degC")]
-    assert row["word"].item() == verdict["word"]
+    assert row["verdict"].item() == verdict["word"] and row["mode"].item() == verdict["mode"]
     assert row["sigma_per_s"].item() == pytest.approx(verdict["growth_rate_per_s"], rel=1e-9)
     before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "points").iterdir()}
     again = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2")
