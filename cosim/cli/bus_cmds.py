@@ -16,7 +16,7 @@ from ..master.errors import FmuFileError
 from ..master.fmu import load_model_info
 from ..master.observers import ProgressObserver
 from ..master.output import check_outputs
-from ..master.ssp import export_ssp
+from ..master.ssp import EVENTS_ANNOTATION, export_ssp
 from ..master.system import System, n_steps
 from ..master.units import parse_quantity
 from ..studies.demo import run_demo
@@ -94,6 +94,11 @@ def cmd_run(args) -> int:
     if args.export_ssp:
         export_ssp(system, args.export_ssp)
         print(f"system written to {args.export_ssp}")
+        if spec.events:
+            note(f"{len(spec.events)} scenario event(s) ("
+                 + ", ".join(sorted({e.kind for e in spec.events})) + f") written as the SSP "
+                 f"annotation {EVENTS_ANNOTATION}: buscosim reads them back, other tools "
+                 "(libcosim, OMSimulator, fmpy) skip them")
     if args.dry_run:
         for text in system.notices:          # unit conversions, unconnected inputs, tools
             note(text)

@@ -5,7 +5,8 @@ linear transformations — the unit conversions the master applies included —,
 values as inline parameter sets, default experiment) and the FMUs under
 ``resources/``. A component run as Model Exchange (or pinned to Co-Simulation) carries
 ``implementation="ModelExchange" | "CoSimulation"`` (SSP 1.0 §5.3.2), which import
-reads back. Import reads an ``.ssp`` with fmpy's reader (schema-validated) into a
+reads back; scenario events (the gust, pulses, ramps…) travel as an annotation of the
+default experiment (``org.buscosim.events``), which other tools skip. Import reads an ``.ssp`` with fmpy's reader (schema-validated) into a
 :class:`~cosim.master.system.SystemSpec`. FMI 2.0 and 3.0 FMUs may be mixed.
 """
 from __future__ import annotations
@@ -97,10 +98,48 @@ def ssd_xml(system, name: str = "bus") -> bytes:
             ET.SubElement(el, _q("ssc", "LinearTransformation"), factor=repr(scale),
                           offset=repr(offset))
     exp = spec.experiment
-    ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime=repr(exp.start_s),
-                  stopTime=repr(exp.stop_s))
+    de = ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime=repr(exp.start_s),
+                       stopTime=repr(exp.stop_s))
+    if spec.events:
+        _events_annotation(de, spec.events)
     ET.indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+#: the annotation of the default experiment that carries our scenario events (SSP 1.0 allows
+#: tool-specific annotations there; other tools skip it, our import reads it back)
+EVENTS_ANNOTATION = "org.buscosim.events"
+_EVENTS_NS = "urn:buscosim:events:1"
+ET.register_namespace("buscosim", _EVENTS_NS)
+
+
+def _events_annotation(parent, events) -> None:
+    import json
+    notes = ET.SubElement(parent, _q("ssd", "Annotations"))     # of type ssc:TAnnotations
+    note = ET.SubElement(notes, _q("ssc", "Annotation"), type=EVENTS_ANNOTATION)
+    holder = ET.SubElement(note, f"{{{_EVENTS_NS}}}Events")
+    for e in events:
+        ET.SubElement(holder, f"{{{_EVENTS_NS}}}Event", type=e.kind).text = json.dumps(
+            e.params, sort_keys=True)
+
+
+def _read_events(raw, path) -> tuple:
+    """The scenario events of our annotation in the default experiment (none without it)."""
+    import json
+
+    from .system import Event
+    events = []
+    for note in raw.iter(_q("ssc", "Annotation")):
+        if note.get("type") != EVENTS_ANNOTATION:
+            continue
+        for el in note.iter(f"{{{_EVENTS_NS}}}Event"):
+            try:
+                params = json.loads(el.text or "{}")
+            except ValueError as exc:
+                raise ConfigError(f"{path}: event {el.get('type')!r} in the annotation "
+                                  f"{EVENTS_ANNOTATION}: not JSON ({exc})") from None
+            events.append(Event(el.get("type", ""), params))
+    return tuple(events)
 
 
 def export_ssp(system, path, name: str = "bus") -> Path:
@@ -207,4 +246,4 @@ def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
     start = float(de.get("startTime", 0.0)) if de is not None else 0.0
     stop = float(de.get("stopTime", 10.0)) if de is not None else 10.0
     return SystemSpec(components, tuple(conns), Experiment(start, stop, step_s), base=folder,
-                      interfaces=interfaces)
+                      interfaces=interfaces, events=_read_events(raw, path))

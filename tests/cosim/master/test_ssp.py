@@ -73,19 +73,25 @@ def test_exported_ssp_runs_in_libcosim_with_the_same_result(loop, tmp_path):
     assert x_lc == pytest.approx(x_ours, rel=1e-12)
 
 
-def test_cli_export_then_run_the_ssp(fmu_dir, tmp_path):
-    common = ("--stop-time", "2", "--gust-n", "0", "--quiet")
+def test_cli_export_then_run_the_ssp_with_its_gust(fmu_dir, tmp_path):
+    """The exported system carries the scenario events (an annotation of the default
+    experiment), says so, and runs with them exactly as the default bus did (issue 24 item 7)."""
+    common = ("--stop-time", "6", "--gust-at", "1", "--quiet")
     a = cli("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_B.fmu",
             "--param", "vehicle.theta0_rad=0.01", *common, "--out", tmp_path / "a.csv",
             "--export-ssp", tmp_path / "bus.ssp")
     assert a.returncode == 0, a.stderr
+    assert "1 scenario event(s) (gust) written as the SSP annotation" in a.stderr
+    spec = import_ssp(tmp_path / "bus.ssp")
+    assert [(e.kind, e.params["start_s"], e.params["force_n"]) for e in spec.events] == \
+        [("gust", 1.0, 1000.0)]
     b = cli("run", "--system", tmp_path / "bus.ssp", "--quiet", "--out", tmp_path / "b.csv")
     assert b.returncode == 0, b.stderr
     da, db = pd.read_csv(tmp_path / "a.csv"), pd.read_csv(tmp_path / "b.csv")
     theta_a, theta_b = da["vehicle.theta_rad"].to_numpy(), db["vehicle.theta_rad"].to_numpy()
-    assert len(theta_a) == len(theta_b) == 2001 and abs(theta_a[0]) == pytest.approx(0.01)
-    # the same FMUs, start values, connections and steps: identical (events are not in SSP,
-    # and there are none here)
+    assert len(theta_a) == len(theta_b) == 6001 and abs(theta_a[0]) == pytest.approx(0.01)
+    # the same FMUs, start values, connections, steps and gust: identical (without the gust
+    # θ differs from 1.2 s on)
     assert np.array_equal(theta_a, theta_b)
 
 
