@@ -112,12 +112,13 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("compare", help="compare joint FMUs over loads and speeds (report)")
     p.add_argument("fmus", nargs="+", help="joint FMUs")
-    p.add_argument("--joint-map-for", action="append", default=[], metavar="NAME=MAP",
-                   help="joint map for the FMU whose file stem is NAME; repeatable")
-    p.add_argument("--param", action="append", default=[], metavar="NAME.PARAM=VALUE",
-                   help="FMU parameter for the FMU whose file stem is NAME, with optional unit, "
-                        "e.g. joint_linear.c_nms_per_rad=1e4; repeatable")
-    p.add_argument("--param-for", action="append", default=[], metavar="NAME.PARAM=VALUE",
+    p.add_argument("--joint-map-for", action="append", default=[], metavar="LABEL=MAP",
+                   help="joint map for the FMU labelled LABEL (its shortest unique path "
+                        "suffix without .fmu, e.g. s3/joint, or --label); repeatable")
+    p.add_argument("--param", action="append", default=[], metavar="LABEL.PARAM=VALUE",
+                   help="FMU parameter for the FMU labelled LABEL, with optional unit, "
+                        "e.g. s1/joint.temperature_c='80 degC'; repeatable")
+    p.add_argument("--param-for", action="append", default=[], metavar="LABEL.PARAM=VALUE",
                    help="the same as --param (older name)")
     p.add_argument("--label", action="append", default=[], metavar="LABEL=PATH",
                    help="name an FMU in tables, plots and file names (default: the shortest "

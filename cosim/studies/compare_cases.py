@@ -13,7 +13,7 @@ from ..bus.jointdrive import JointSpec
 from ..bus.scenario import GUST_AT_S, verdict_start_s
 from ..bus.system import DEFAULT_VEHICLE_FMU
 from ..master.assign import parse_assignment
-from ..master.errors import ConfigError
+from ..master.errors import ConfigError, CosimError
 
 ID_SPEED_KMH = 40.0
 SCHEDULE_RTOL = 0.01        # |ΔK(jω)| / |K(jω)| that marks a speed-scheduled joint
@@ -133,9 +133,23 @@ def make_joints(fmus, joint_maps=(), params=(), labels=()) -> tuple:
         raise ConfigError("; ".join(problems))
     joints = tuple(Joint(n, str(f), maps.get(n, ""), tuple(per_joint.get(n, ())))
                    for n, f in zip(names, fmus))
-    for j in joints:
-        j.spec.driver()           # binds the joint map, types the parameters; nothing starts
+    for j in joints:              # binds the joint map, types the parameters; nothing starts
+        try:
+            j.spec.driver()
+        except CosimError as exc:
+            problems.append(_for_label(j, str(exc)))
+    if problems:
+        raise ConfigError("; ".join(problems))
     return joints
+
+
+def _for_label(joint, text: str) -> str:
+    """A joint's problem as `compare` says it: the label and path, and this command's options
+    (``--joint-map-for LABEL=…``, ``--param LABEL.NAME=…``)."""
+    text = text.replace("map it with --joint-map ", f"map it with --joint-map-for {joint.name}=")
+    text = text.replace("--joint-map item", f"--joint-map-for {joint.name} item")
+    return f"{joint.name} ({joint.fmu}): {text}" + (
+        f" (set it as --param {joint.name}.NAME=VALUE)" if "unknown parameter" in text else "")
 
 
 def outcome(row: dict) -> str:

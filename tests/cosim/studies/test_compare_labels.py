@@ -95,3 +95,24 @@ def test_a_crashing_fmu_among_good_ones_is_failed_and_named(fmu_dir, kv_fmu, tmp
     assert rows["kv_joint"]["mode"] == "" and rows["kv_joint"]["growth_rate_per_s"] == ""
     assert rows["joint_B"]["verdict"] in ("stable", "unstable")
     assert rows["joint_B"]["growth_rate_per_s"] != ""
+
+
+def test_every_problem_of_a_comparison_names_the_supplier_and_this_commands_option(
+        fmu_dir, kv_fmu, tmp_path):
+    """Three suppliers' joint.fmu: a typo in one's parameter and another without our names are
+    both reported at once, each with its label, path and the option of `compare` (issue 24)."""
+    from cosim.master.errors import ConfigError
+    from cosim.studies.compare_cases import make_joints
+    for sup, src in (("s1", fmu_dir / "joint_A.fmu"), ("s2", fmu_dir / "joint_D.fmu"),
+                     ("s3", kv_fmu)):
+        (tmp_path / sup).mkdir()
+        shutil.copy(src, tmp_path / sup / "joint.fmu")
+    paths = [str(tmp_path / s / "joint.fmu") for s in ("s1", "s2", "s3")]
+    with pytest.raises(ConfigError) as exc:
+        make_joints(paths, params=["s2/joint.temperatur_c=80"])
+    text = str(exc.value)
+    assert f"s2/joint ({paths[1]}): joint.fmu: unknown parameter 'temperatur_c' (did you " \
+           "mean temperature_c?)" in text
+    assert "(set it as --param s2/joint.NAME=VALUE)" in text
+    assert f"s3/joint ({paths[2]}): joint.fmu has no variable 'theta_rad'" in text
+    assert "map it with --joint-map-for s3/joint=theta_rad=NAME" in text
