@@ -9,6 +9,7 @@ from ..master.units import parse_quantity
 from ..studies.claims import evaluate_claims, format_claims
 from ..studies.compare import run_compare
 from ..studies.compare_cases import CompareStudy, make_joints, outcome
+from ..studies.provenance import torque_warnings
 from ..studies.manoeuvres import run_all
 from ..studies.paper import make_figures
 from ..bus.system import bus_fmu_info
@@ -58,6 +59,8 @@ def cmd_compare(args) -> int:
     if counts.get("skipped"):
         info(f"{counts['skipped']} of {counts['points']} cases done before (kept in "
              f"{Path(args.out) / 'points'}; --fresh recomputes them)")
+    for text in torque_warnings(rows):
+        info(f"warning: {text}")
     ended = [r for r in rows if r.get("status") in ("failed", "terminated") and outcome(r) == "unstable"]
     errors = [r for r in rows if outcome(r) == "failed" or r.get("kind") == "error"]
     for r in errors:

@@ -144,6 +144,10 @@ def spec_as_dict(spec) -> dict:
 
 def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
     """Status, configuration, FMU checksums and versions of a run (``versions`` adds entries)."""
+    import datetime
+    import shlex
+    import sys
+
     import fmpy
     import numpy as np
     return {
@@ -153,7 +157,7 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
         "steps_done": result.steps_done,
         "notices": result.notices,
         "configuration": config,
-        "fmus": {name: {"path": str(info.path), "sha256": info.sha256,
+        "fmus": {name: {"path": str(info.path), "sha256": info.sha256, "guid": info.guid,
                         "generation_tool": info.generation_tool,
                         "fmi_version": info.fmi_version, "interface": info.interface,
                         **({"solver": result.solver_stats[name]}
@@ -161,6 +165,10 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
                  for name, info in system.infos.items()},
         "versions": {**(versions or {}), "fmpy": fmpy.__version__,
                      "numpy": np.__version__, "python": platform.python_version()},
+        "command": shlex.join([Path(sys.argv[0]).name or "python", *sys.argv[1:]])
+        if sys.argv else "",
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(
+            timespec="seconds"),
     }
 
 

@@ -22,6 +22,7 @@ from ..master.isolation import needs_fresh_process
 from ..master.output import atomic_write_text, ensure_dir
 from .compare_cases import ID_SPEED_KMH, CompareStudy, file_label, outcome
 from .compare_report import growth_plot, overlays, report
+from .provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
 from .compare_tasks import joint_payload
 from .engine import Engine, Task, read_record, run_tasks, task_key
 from .report_html import html_report
@@ -68,6 +69,8 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     given, receives the engine's counts (points, skipped, computed, failed).
     """
     out = ensure_dir(out_dir)
+    inputs = study_inputs(study.joints, study.vehicle_fmu)
+    write_inputs(inputs, out)
     traces = ensure_dir(out / "traces")
     id_tasks, gust_tasks = compare_tasks(study, traces.resolve())
     isolate = needs_fresh_process([j.fmu for j in study.joints] + [study.vehicle_fmu])
@@ -76,6 +79,7 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     if counts is not None:
         counts.update(done)
     ids = [_record(out, t) for t in id_tasks]
+    shas = {j["path"]: j["sha256"] for j in inputs["joints"]}
     gusts = iter(_record(out, t) for t in gust_tasks)
     rows = []
     for j, ident in zip(study.joints, ids):
@@ -83,13 +87,18 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
             map_rows = _map_rows(ident, load, study.speeds_kmh)
             for v in study.speeds_kmh:
                 g = next(gusts)                 # gust tasks are in joint, load, speed order
-                row = dict(map_rows[float(v)], design=j.name, load=load, speed_kmh=float(v))
+                row = dict(map_rows[float(v)], design=j.name, load=load, speed_kmh=float(v),
+                           fmu=j.fmu, fmu_sha256=shas[j.fmu], joint_map=j.joint_map,
+                           params=" ".join(j.params))
                 if g.get("status") != "ok":
                     row.update(status="error", error=g.get("error"))
                 else:
                     row.update({k2: g.get(k2) for k2 in _GUST_KEYS}, status=g["run_status"])
                     row["_trace"] = (g["time_s"], g["theta_deg"])
                 rows.append(row)
+    for row in rows:
+        if row.get("csv"):
+            row["csv"] = relative(row["csv"], out)
     _write_summary(rows, out / "summary.csv")
     figures = overlays(rows, study.loads, study.speeds_kmh, out)
     figures["_growth"] = growth_plot(rows, study.joints, study.loads, out)
@@ -99,6 +108,11 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
         extra = run_section(study, rows, out, engine, progress)
         atomic_write_text(out / "report.md", (out / "report.md").read_text() + "\n"
                           + "\n".join(extra) + "\n")
+    # a joint that resists nothing (or drives) is said first, before any map from it
+    title, rest = (out / "report.md").read_text().split("\n", 1)
+    warned = "".join(f"\n**Check the joint map:** {w}\n" for w in torque_warnings(rows))
+    atomic_write_text(out / "report.md", title + "\n" + warned + rest + "\n"
+                      + "\n".join(inputs_section(inputs)) + "\n")
     html_report(out / "report.md", out / "report.html")
     return rows
 
@@ -134,7 +148,8 @@ def _map_rows(ident, load: str, speeds_kmh) -> dict:
             for v in speeds}
 
 
-COLUMNS = ("design", "load", "speed_kmh", "c_eq_nms_per_rad", "k_eq_nm_per_rad", "f_eq_hz",
+COLUMNS = ("design", "fmu", "fmu_sha256", "joint_map", "params", "load", "speed_kmh",
+           "c_eq_nms_per_rad", "k_eq_nm_per_rad", "f_eq_hz",
            "scheduled", "v_crit_kmh", "kind", "verdict", "mode", "marginal", "status",
            "failed_at_s",
            "peak_theta_deg", "growth_rate_per_s", "frequency_hz", "settling_time_s",

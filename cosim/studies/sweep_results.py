@@ -29,7 +29,8 @@ def collect(spec, out: Path) -> list[dict]:
             rec = json.loads(path.read_text())
         except (OSError, ValueError):
             continue
-        row = {"joint": labels[point["joint"]], "load": point["load"],
+        row = {"joint": labels[point["joint"]], "fmu": point["joint"],
+               "fmu_sha256": shas[point["joint"]], "load": point["load"],
                "speed_kmh": point["speed_kmh"]}
         row.update({f"joint.{k}": v for k, v in point["params"].items()})
         row.update({k: rec.get(k) for k in RESULT_COLUMNS})
@@ -40,7 +41,7 @@ def collect(spec, out: Path) -> list[dict]:
 def write_results(spec, out: Path) -> list[dict]:
     rows = collect(spec, out)
     params = sorted({k for r in rows for k in r if k.startswith("joint.")})
-    cols = ["joint", "load", "speed_kmh", *params, *RESULT_COLUMNS]
+    cols = ["joint", "fmu", "fmu_sha256", "load", "speed_kmh", *params, *RESULT_COLUMNS]
     buf = io.StringIO()
     w = csv.DictWriter(buf, cols, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
@@ -48,6 +49,12 @@ def write_results(spec, out: Path) -> list[dict]:
         w.writerow({k: "" if r.get(k) is None else r.get(k) for k in cols})
     atomic_write_text(out / "results.csv", buf.getvalue())
     atomic_write_text(out / "results.json", json.dumps(rows, indent=1, default=str) + "\n")
+    from .provenance import fmu_record, invocation
+    fmus = sorted({pt["joint"] for pt in spec.points}) + (
+        [spec.vehicle_fmu] if spec.analysis == "gust" else [])
+    atomic_write_text(out / "inputs.json", json.dumps(
+        {"sweep_file": str(spec.source), "fmus": [fmu_record(p) for p in fmus],
+         **invocation()}, indent=2) + "\n")
     if rows and spec.analysis != "noop":
         _plot(spec, rows, params, out / "results.png")
     return rows

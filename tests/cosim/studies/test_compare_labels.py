@@ -43,6 +43,22 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
                       "s2_joint_empty_30.csv", "s2_joint_empty_60.csv"]
     report = (out / "report.md").read_text()
     assert "## s1/joint" in report and "## s2/joint" in report
+    # traceable: each row's FMU as given and its sha256, traces relative to the folder, the
+    # inputs in the report and in inputs.json with the command and date (issue 24, item 4)
+    import hashlib
+    import json
+    sha = {s: hashlib.sha256((tmp_path / s / "joint.fmu").read_bytes()).hexdigest()
+           for s in ("s1", "s2")}
+    assert [(r["fmu"], r["fmu_sha256"], r["csv"]) for r in rows][:1] == \
+        [(str(tmp_path / "s1" / "joint.fmu"), sha["s1"], "traces/s1_joint_empty_30.csv")]
+    inputs = json.loads((out / "inputs.json").read_text())
+    assert [j["sha256"] for j in inputs["joints"]] == [sha["s1"], sha["s2"]]
+    assert inputs["command"].startswith("buscosim compare ") and inputs["date_utc"][:2] == "20"
+    assert inputs["vehicle"]["sha256"] == hashlib.sha256(
+        (fmu_dir / "vehicle.fmu").read_bytes()).hexdigest()
+    assert "## Inputs" in report and f"`{sha['s2'][:16]}…`" in report
+    trace = json.loads((out / "traces" / "s1_joint_empty_30.json").read_text())
+    assert trace["fmus"]["joint"]["sha256"] == sha["s1"] and trace["fmus"]["joint"]["guid"]
     assert "temperature_c = 60 degC" in report
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 2 and "<table>" in html
@@ -116,3 +132,18 @@ def test_every_problem_of_a_comparison_names_the_supplier_and_this_commands_opti
     assert "(set it as --param s2/joint.NAME=VALUE)" in text
     assert f"s3/joint ({paths[2]}): joint.fmu has no variable 'theta_rad'" in text
     assert "map it with --joint-map-for s3/joint=theta_rad=NAME" in text
+
+
+def test_a_joint_that_resists_nothing_or_drives_is_flagged():
+    """A joint map written the wrong way round (phi*57.3) identifies c, k ≈ 0; a flipped torque
+    sign identifies c, k < 0: both said before any map is trusted (issue 24, item 4)."""
+    from cosim.studies.provenance import torque_warnings
+    rows = [{"design": "s1/joint", "c_eq_nms_per_rad": 11285.0, "k_eq_nm_per_rad": 7.4},
+            {"design": "s3/joint", "c_eq_nms_per_rad": 1.52, "k_eq_nm_per_rad": 6.09},
+            {"design": "s3/joint", "c_eq_nms_per_rad": 1.52, "k_eq_nm_per_rad": 6.09},
+            {"design": "s4/joint", "c_eq_nms_per_rad": -5000.0, "k_eq_nm_per_rad": -2e4}]
+    found = torque_warnings(rows)
+    assert len(found) == 2                        # one per design; design A's k ≈ 0 is fine
+    assert found[0].startswith("s3/joint: identified c = 1.52") and \
+        "no resisting torque; check --joint-map-for s3/joint" in found[0]
+    assert "the sign of a driving joint" in found[1] and "s4/joint" in found[1]

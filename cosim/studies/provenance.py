@@ -1,0 +1,102 @@
+"""Where a study's results come from: each FMU as given (path, sha256, GUID or instantiation
+token, generation tool), joint maps and parameters, the vehicle FMU, the buscosim version, the
+command line and the date — for reports, CSVs and ``inputs.json``, so that a supplier can
+trace every number to the files it was computed from.
+"""
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import shlex
+import sys
+from pathlib import Path
+
+from .._version import __version__
+from ..master.fmu import load_model_info
+from ..master.output import atomic_write_text
+
+#: |c| [N m s/rad] and |k| [N m/rad] below which an identified joint resists nothing: far
+#: below any articulation damper (the paper's designs: c of 10^4 N m s/rad and more)
+NO_TORQUE_C, NO_TORQUE_K = 10.0, 100.0
+
+
+def fmu_record(path) -> dict:
+    """An FMU as given and what identifies its content."""
+    info = load_model_info(path)
+    return {"path": str(path), "sha256": info.sha256, "guid": info.guid,
+            "generation_tool": info.generation_tool, "fmi_version": info.fmi_version,
+            "model_name": info.model_name}
+
+
+def invocation() -> dict:
+    """The buscosim version, the command line (as the shell would take it) and the UTC date."""
+    argv = ["buscosim", *sys.argv[1:]] if sys.argv and sys.argv[0] else list(sys.argv)
+    return {"buscosim": __version__, "command": shlex.join(argv),
+            "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                timespec="seconds")}
+
+
+def study_inputs(joints, vehicle_fmu) -> dict:
+    """Every input of a comparison: each joint (label, FMU record, map, parameters), the
+    vehicle FMU and the invocation."""
+    return {"joints": [{"label": j.name, **fmu_record(j.fmu), "joint_map": j.joint_map,
+                        "params": list(j.params)} for j in joints],
+            "vehicle": fmu_record(vehicle_fmu), **invocation()}
+
+
+def write_inputs(inputs: dict, out: Path) -> None:
+    atomic_write_text(Path(out) / "inputs.json", json.dumps(inputs, indent=2) + "\n")
+
+
+def relative(path, out) -> str:
+    """``path`` relative to the output folder ``out`` when it lies inside, else as it is."""
+    try:
+        return os.path.relpath(Path(path).resolve(), Path(out).resolve()) \
+            if Path(path).resolve().is_relative_to(Path(out).resolve()) else str(path)
+    except (OSError, ValueError):
+        return str(path)
+
+
+def torque_problem(label: str, c, k) -> str | None:
+    """A joint that resists nothing, or drives: said before any map is drawn from it."""
+    if c is None or k is None:
+        return None
+    if abs(c) < NO_TORQUE_C and abs(k) < NO_TORQUE_K:
+        return (f"{label}: identified c = {c:.3g} N m s/rad, k = {k:.3g} N m/rad: the joint "
+                f"produces no resisting torque; check --joint-map-for {label} (a scale the "
+                "wrong way round, e.g. phi*57.3 for phi*0.01745?)")
+    if c < 0 or k < 0:
+        return (f"{label}: identified c = {c:.3g} N m s/rad, k = {k:.3g} N m/rad: the torque "
+                "has the sign of a driving joint; check the torque's sign in --joint-map-for "
+                f"{label} (torque_nm=NAME*-1 for an FMU reporting the torque on the trailer)")
+    return None
+
+
+def inputs_section(inputs: dict) -> list[str]:
+    """The report's "Inputs" section (markdown lines)."""
+    lines = ["## Inputs", "", "| design | FMU | sha256 | GUID / token | tool | joint map | "
+             "parameters |", "|---|---|---|---|---|---|---|"]
+    for j in inputs["joints"]:
+        lines.append(f"| {j['label']} | `{j['path']}` | `{j['sha256'][:16]}…` | "
+                     f"`{j['guid']}` | {j['generation_tool'] or '—'} | "
+                     f"`{j['joint_map'] or '(none)'}` | "
+                     f"{', '.join(j['params']) or '—'} |")
+    v = inputs["vehicle"]
+    return lines + ["", f"Vehicle FMU `{v['path']}` (sha256 `{v['sha256'][:16]}…`, "
+                    f"{v['generation_tool'] or '—'}). buscosim {inputs['buscosim']}, "
+                    f"{inputs['date_utc']}: `{inputs['command']}`. Everything: `inputs.json`.",
+                    ""]
+
+
+def torque_warnings(rows) -> list[str]:
+    """:func:`torque_problem` of each design (its first identified load) in summary rows."""
+    seen, out = set(), []
+    for r in rows:
+        if r["design"] in seen or r.get("c_eq_nms_per_rad") is None:
+            continue
+        seen.add(r["design"])
+        text = torque_problem(r["design"], r["c_eq_nms_per_rad"], r["k_eq_nm_per_rad"])
+        if text:
+            out.append(text)
+    return out
