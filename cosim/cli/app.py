@@ -14,7 +14,7 @@ from ..master import pythonfmu
 from ..master.errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
     UnsupportedFmuError
 from . import analysis_cmds, bus_cmds, postcritical_cmd, study_cmds
-from ..master import execution, fmu
+from ..master import execution, fmu, modelinfo
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, PROGRESS, info, \
     print_fmu_log
 
@@ -47,6 +47,10 @@ def build_parser() -> argparse.ArgumentParser:
         p.formatter_class = _HelpFormatter
         p.add_argument("--quiet", action="store_true", help="no progress bar")
         p.add_argument("--verbose", action="store_true", help="print every FMU log message")
+        p.add_argument("--accept-problems", action="store_true",
+                       help="run FMUs whose model description fails validation in ways the "
+                            "master can live with (each problem is named in the notices and "
+                            "the sidecar)")
     return parser
 
 
@@ -67,6 +71,9 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, _interrupt)       # also when started ignoring it
     if args.verbose:
         fmu.LOG_SINK[:] = [print_fmu_log]
+    if args.accept_problems:              # also for the workers this command starts
+        import os
+        os.environ[modelinfo.ACCEPT_ENV] = "1"
     try:
         rc = args.func(args)
         if execution.INTERRUPT["requested"]:       # a run stopped early: the command too

@@ -157,14 +157,20 @@ def _inspect_data(fmu) -> dict:
 
 
 def cmd_inspect(args) -> int:
+    """Everything the FMU's files say; validation problems are warnings (the variables are
+    still listed), what the master cannot run at all is an error (exit 2)."""
     try:
-        fmu = load_model_info(args.fmu)
+        fmu = load_model_info(args.fmu, accept_problems=True)
     except FmuFileError as exc:
-        print(json.dumps({"problems": str(exc)}) if args.json else f"validation problems: {exc}")
+        print(json.dumps({"problems": [str(exc)]}) if args.json else f"cannot read: {exc}")
         return EXIT_CONFIG
     if args.json:
-        print(json.dumps(_inspect_data(fmu), indent=2, default=str))
+        print(json.dumps({**_inspect_data(fmu), "problems": list(fmu.problems)}, indent=2,
+                         default=str))
         return EXIT_OK
+    for problem in fmu.problems:
+        note(f"{fmu.path.name}: model description problem: {problem} (runs only with "
+             "--accept-problems)")
     print(f"{fmu.path}: model {fmu.model_name} ({fmu.generation_tool}), sha256 {fmu.sha256[:16]}")
     other = [i for i in fmu.interfaces if i != fmu.interface]
     why = (f"; `interface = \"{other[0]}\"` in a system file selects the other" if other else

@@ -14,6 +14,8 @@ each with its flat ``element`` index in the array of its value reference.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import hashlib
 import itertools
 import re
@@ -83,6 +85,7 @@ class ModelInfo:
     n_states: int = 0                         # Model Exchange: continuous states
     n_event_indicators: int = 0
     default_stop_s: float | None = None
+    problems: tuple = ()                      # validation problems accepted (accept_problems)
 
     @property
     def once_per_process(self) -> bool:
@@ -104,25 +107,35 @@ CAPABILITIES = ("canHandleVariableCommunicationStepSize", "canInterpolateInputs"
 _INFO_CACHE: dict = {}
 
 
-def load_model_info(path, interface: str | None = None) -> ModelInfo:
+#: set (to "1") by ``--accept-problems``; inherited by worker processes
+ACCEPT_ENV = "BUSCOSIM_ACCEPT_PROBLEMS"
+
+
+def load_model_info(path, interface: str | None = None,
+                    accept_problems: bool | None = None) -> ModelInfo:
     """Check ``path`` and read its model description; raise typed errors with all problems.
 
     ``interface`` (``co-simulation`` or ``model-exchange``) chooses the interface; by
-    default Co-Simulation if the FMU offers it. A file is checked and read once per
-    process while it is unchanged (same path, modification time and size).
+    default Co-Simulation if the FMU offers it. ``accept_problems`` (default: the
+    environment variable :data:`ACCEPT_ENV`) returns an FMU whose model description fails
+    validation with the problems in ``problems``; what the master cannot live with (no
+    binary, an unsupported interface or version, clocks) stays an error. A file is checked
+    and read once per process while it is unchanged (same path, modification time and size).
     """
+    import os
     path = Path(path)
+    accept = os.environ.get(ACCEPT_ENV) == "1" if accept_problems is None else accept_problems
     if interface is not None and interface not in INTERFACES:
         raise UnsupportedFmuError(f"{path}: interface {interface!r}; use "
                                   f"{' or '.join(INTERFACES)}")
     try:
         st = path.stat()
-        key = (str(path), str(path.resolve()), st.st_mtime_ns, st.st_size, interface)
+        key = (str(path), str(path.resolve()), st.st_mtime_ns, st.st_size, interface, accept)
     except OSError:
         key = None
     if key is not None and key in _INFO_CACHE:
         return _INFO_CACHE[key]
-    info = _read_model_info(path, interface)
+    info = _read_model_info(path, interface, accept)
     if key is not None:
         _INFO_CACHE[key] = info
     return info
@@ -155,7 +168,7 @@ def _interface(path: Path, md, names: set, wanted: str | None) -> tuple[str, obj
     return chosen, offered[chosen]
 
 
-def _read_model_info(path: Path, wanted: str | None) -> ModelInfo:
+def _read_model_info(path: Path, wanted: str | None, accept: bool) -> ModelInfo:
     import fmpy
     from fmpy.validation import validate_fmu
     infos = check_archive(path)
@@ -176,9 +189,12 @@ def _read_model_info(path: Path, wanted: str | None) -> ModelInfo:
         problems = validate_fmu(str(path))
     except Exception as exc:                  # fmpy's validator itself failed
         problems = [f"the validator failed ({exc})"]
-    if problems:
-        raise FmuFileError(f"{path}: invalid model description: " + "; ".join(problems))
-    return _model_info(path, md, interface, element)
+    if problems and not accept:
+        raise FmuFileError(f"{path}: invalid model description: " + "; ".join(problems)
+                           + " (if the master can live with that: --accept-problems, or "
+                           "accept_problems = true in the system file's component)")
+    info = _model_info(path, md, interface, element)
+    return dataclasses.replace(info, problems=tuple(problems)) if problems else info
 
 
 def _unit_defs(md) -> dict:

@@ -133,6 +133,8 @@ def csv_text(result, table: TraceTable | None = None) -> str:
 def spec_as_dict(spec) -> dict:
     """A :class:`cosim.master.system.SystemSpec` as plain JSON-able data (the sidecar's config)."""
     return {"components": {k: {"fmu": str(v[0]), "start": v[1],
+                               **({"accept_problems": True} if k in spec.accept_problems
+                                  else {}),
                                **({"interface": spec.interfaces[k]} if k in spec.interfaces
                                   else {})}
                            for k, v in spec.components.items()},
@@ -160,6 +162,7 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
         "fmus": {name: {"path": str(info.path), "sha256": info.sha256, "guid": info.guid,
                         "generation_tool": info.generation_tool,
                         "fmi_version": info.fmi_version, "interface": info.interface,
+                        **({"accepted_problems": list(info.problems)} if info.problems else {}),
                         **({"solver": result.solver_stats[name]}
                            if name in getattr(result, "solver_stats", {}) else {})}
                  for name, info in system.infos.items()},

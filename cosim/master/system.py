@@ -80,6 +80,7 @@ class SystemSpec:
     events: tuple = ()
     base: Path = Path(".")
     interfaces: dict = field(default_factory=dict)   # name -> co-simulation | model-exchange
+    accept_problems: frozenset = frozenset()         # names whose validation problems are accepted
 
 
 def split_name(text: str, what: str) -> tuple[str, str]:
@@ -146,15 +147,19 @@ def load_system(path) -> SystemSpec:
     if unknown:
         problems.append(f"unknown top-level keys {sorted(unknown)}; allowed: experiment, "
                         "components, connections, events, record")
-    comps, interfaces = {}, {}
+    comps, interfaces, accepted = {}, {}, set()
     for name, comp in (data.get("components") or {}).items():
         if not isinstance(comp, dict) or "fmu" not in comp:
             problems.append(f"components.{name}: needs fmu = \"path.fmu\"")
             continue
-        extra = set(comp) - {"fmu", "start", "interface"}
+        extra = set(comp) - {"fmu", "start", "interface", "accept_problems"}
         if extra:
             problems.append(f"components.{name}: unknown keys {sorted(extra)}; allowed: fmu, "
-                            "start, interface")
+                            "start, interface, accept_problems")
+        if not isinstance(comp.get("accept_problems", False), bool):
+            problems.append(f"components.{name}.accept_problems: true or false")
+        elif comp.get("accept_problems"):
+            accepted.add(name)
         if "interface" in comp:
             if comp["interface"] not in INTERFACES:
                 problems.append(f"components.{name}.interface = {comp['interface']!r}; use "
@@ -172,7 +177,7 @@ def load_system(path) -> SystemSpec:
     if problems:
         raise ConfigError(f"{path}: " + "; ".join(problems))
     return SystemSpec(comps, conns, exp, tuple(data.get("record", ())), events, path.parent,
-                      interfaces)
+                      interfaces, frozenset(accepted))
 
 
 def _experiment(table: dict, problems: list) -> Experiment:
@@ -251,7 +256,9 @@ class System:
             if not path.is_absolute():
                 path = self.spec.base / path
             try:
-                self.infos[name] = load_model_info(path, self.spec.interfaces.get(name))
+                self.infos[name] = load_model_info(
+                    path, self.spec.interfaces.get(name),
+                    True if name in self.spec.accept_problems else None)
             except UnsupportedFmuError as exc:     # every component's reasons at once
                 unloadable.append(f"components.{name}: {exc}")
         if unloadable:
@@ -269,6 +276,9 @@ class System:
                 self.notices.append(link[2])
         connected = {c.target for c in self.spec.connections}
         for inst, info in self.infos.items():
+            for problem in info.problems:
+                self.notices.append(f"{inst} ({info.path.name}): model description problem "
+                                    f"accepted: {problem}")
             if info.capabilities.get("needsExecutionTool"):
                 self.notices.append(f"{inst} ({info.path.name}) declares needsExecutionTool: "
                                     f"{info.generation_tool or 'the tool that exported it'} "
