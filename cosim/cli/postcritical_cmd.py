@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..master.errors import ConfigError
+from ..master.errors import ConfigError, CosimError
 from ..master.units import parse_quantity, parse_range
 from ..studies.compare_cases import Joint
 from ..studies.engine import Engine
@@ -27,7 +27,10 @@ def _speeds(text: str) -> tuple:
 def cmd_postcritical(args) -> int:
     params = tuple(p[len("joint."):] if p.startswith("joint.") else p for p in args.param)
     joint = Joint(args.label or Path(args.joint).stem, args.joint, args.joint_map, params)
-    joint.spec.driver()            # binds the joint map, types the parameters; nothing starts
+    try:                           # binds the joint map, types the parameters; nothing starts
+        joint.spec.driver()
+    except CosimError as exc:
+        raise ConfigError(f"--joint {args.joint}: {exc}") from None
     if not Path(args.vehicle).is_file():
         raise ConfigError(f"--vehicle {args.vehicle}: no such FMU file (build ours with "
                           "`buscosim build`)")

@@ -97,8 +97,11 @@ def _check_fmus(points, joint_map: str, problems: list) -> None:
         try:
             JointSpec(p["joint"], joint_map, tuple(f"{k}={v}" for k, v in p["params"].items()),
                       "axes").driver()
-        except Exception as exc:            # a CosimError subclass: the message names it all
-            problems.append(str(exc))
+        except Exception as exc:            # a CosimError subclass: named by path and key
+            text = str(exc).replace("map it with --joint-map ", "map it with sweep.joint_map = ")
+            text += (" (set FMU parameters as axes.\"joint.NAME\" = [...])"
+                     if "unknown parameter" in text else "")
+            problems.append(f"joint {p['joint']}: {text}")
 
 
 def load_sweep(path) -> SweepSpec:

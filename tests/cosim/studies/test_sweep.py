@@ -173,6 +173,16 @@ speed_kmh = [40]
                   "missing.fmu: no such FMU file"):
         assert words in r.stderr, r.stderr
     assert not (tmp_path / "out").exists()
+    # a problem of an FMU names it by its path and says how a sweep file sets parameters
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+[axes]
+joint = ["{fmu_dir / 'joint_A.fmu'}"]
+"joint.nope" = [1]
+''', "nope.toml")
+    r = cli("sweep", sw, "--out", tmp_path / "out")
+    assert r.returncode == 2
+    assert f"joint {fmu_dir / 'joint_A.fmu'}: joint_A.fmu: unknown parameter 'nope'" in r.stderr
+    assert 'set FMU parameters as axes."joint.NAME"' in r.stderr
 
 
 def test_a_linearize_sweep_equals_buscosim_linearize(fmu_dir, tmp_path):
