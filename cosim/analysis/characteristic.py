@@ -12,7 +12,8 @@ import math
 import numpy as np
 
 from ..master.errors import ConfigError
-from ..master.output import atomic_path, atomic_write_text
+from ..bus.plots import legend_outside, save_figure
+from ..master.output import atomic_write_text
 
 CSV_HEADER = "s_radps,theta_rad,torque_nm"
 
@@ -117,11 +118,10 @@ def plot(rows, path, title: str) -> None:
     ax.set_xlabel("θ [deg]")
     ax.set_ylabel("M [kN m] (resisting)")
     ax.set_title(title, fontsize=10)
-    ax.legend(fontsize=8)
+    legend_outside(ax, fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
+    save_figure(fig, path)
     plt.close(fig)
 
 

@@ -162,7 +162,7 @@ def plot(lin: Linearization, path, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..master.output import atomic_path
+    from ..bus.plots import legend_outside, save_figure
     fig, (ax_k, ax_c) = plt.subplots(2, 1, figsize=(8, 7), sharex=True, dpi=100)
     amps = sorted({r.amplitude_rad for r in lin.table})
     for a in amps:
@@ -183,10 +183,9 @@ def plot(lin: Linearization, path, title: str) -> None:
     ax_k.set_title(title + f"\nequivalent at {eq.frequency_hz:.3g} Hz (critical mode), "
                    f"{math.degrees(eq.amplitude_rad):.2g}°: c = {eq.c_nms_per_rad:.4g}, "
                    f"k = {eq.k_nm_per_rad:.4g}", fontsize=9)
-    ax_k.legend(fontsize=8)
+    legend_outside(ax_k, fontsize=8)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
+    save_figure(fig, path)
     plt.close(fig)
 
 

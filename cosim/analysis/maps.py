@@ -6,7 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..master.output import atomic_path, atomic_write_text
+from ..bus.plots import legend_outside, save_figure
+from ..master.output import atomic_write_text
 from .stability import DIVERGENCE, HOPF, KIND_NAMES, MapCase, classify_grid, thresholds
 
 C3_TABLE1 = 152e3
@@ -88,7 +89,7 @@ def plot(result: MapResult, path, title: str, note: str = "") -> None:
 
     g = result.grid
     kinds = classify_grid(result.base, g.v_kmh, g.c3_n_per_rad)
-    fig, ax = plt.subplots(figsize=(8, 6), dpi=110)
+    fig, ax = plt.subplots(figsize=(10, 6), dpi=110)
     ax.pcolormesh(g.v_kmh, g.c3_n_per_rad / 1e3, kinds.T, shading="nearest", vmin=0, vmax=2,
                   cmap=ListedColormap(["white", "#fde0c5", "#cfe3f5"]), rasterized=True)
     colors = plt.cm.viridis(np.linspace(0, 0.9, max(len(result.curves), 1)))
@@ -108,10 +109,9 @@ def plot(result: MapResult, path, title: str, note: str = "") -> None:
     ax.set_ylabel("C3 [kN/rad]")
     ax.set_title(title, fontsize=10)
     shading = "shaded (base case): orange = unstable oscillatory (Hopf), blue = divergent"
-    ax.text(0.01, 0.01, shading + (("\n" + note) if note else ""), transform=ax.transAxes,
-            fontsize=7, va="bottom")
-    ax.legend(fontsize=6, loc="upper right", ncol=2)
+    ax.text(0.0, -0.09, shading + (("\n" + note) if note else ""), transform=ax.transAxes,
+            fontsize=7, va="top")                     # below the axes, never on the curves
+    legend_outside(ax, fontsize=7)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
+    save_figure(fig, path)
     plt.close(fig)

@@ -41,11 +41,23 @@ class TracePlot:
         axes[0].set_title(title, fontsize=10)
         axes[-1].set_xlabel("time [s]")
         if len(self.runs) > 1:
-            axes[0].legend(fontsize=7)
+            legend_outside(axes[0])
         fig.tight_layout()
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png")
+        save_figure(fig, path)
         plt.close(fig)
+
+
+def legend_outside(ax, **kwargs) -> None:
+    """The legend to the right of the axes, never over the data (the figure is saved with
+    ``bbox_inches="tight"`` so that it is kept)."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+              **{"fontsize": 7, **kwargs})
+
+
+def save_figure(fig, path) -> None:
+    """Write ``fig`` to ``path`` atomically, legends outside the axes included."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", bbox_inches="tight")
 
 
 def _find(data: dict, key: str):

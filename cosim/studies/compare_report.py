@@ -8,7 +8,8 @@ from pathlib import Path
 
 from ..bus.scenario import verdict_start_s
 from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
-from ..master.output import atomic_path, atomic_write_text
+from ..bus.plots import legend_outside, save_figure
+from ..master.output import atomic_write_text
 
 def overlays(rows, loads, speeds, out: Path) -> dict:
     """θ(t) per load: one panel per speed (rows) and design (columns), each with its own
@@ -40,8 +41,7 @@ def overlays(rows, loads, speeds, out: Path) -> dict:
         fig.subplots_adjust(left=0.6 / fig.get_figwidth() + 0.02, right=0.99, bottom=0.08,
                             top=1 - 0.6 / fig.get_figheight(), wspace=0.35, hspace=0.45)
         name = f"overlay_{load}.png"
-        with atomic_path(out / name) as tmp:
-            fig.savefig(tmp, format="png")
+        save_figure(fig, out / name)
         plt.close(fig)
         figures[load] = name
         lines = ["time_s," + ",".join(f"{r['design']}@{r['speed_kmh']:g}kmh.theta_deg"
@@ -79,10 +79,9 @@ def growth_plot(rows, joints, loads, out: Path) -> str:
         ax.set_xlabel("speed [km/h]")
         ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel("growth rate σ [1/s]")
-    axes[0, 0].legend(fontsize=7, title="design (dotted: V_crit of the map)", title_fontsize=7)
+    legend_outside(axes[0, -1], title="design (dotted: V_crit of the map)", title_fontsize=7)
     fig.tight_layout()
-    with atomic_path(out / "growth_rate.png") as tmp:
-        fig.savefig(tmp, format="png")
+    save_figure(fig, out / "growth_rate.png")
     plt.close(fig)
     return "growth_rate.png"
 

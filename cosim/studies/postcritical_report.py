@@ -17,7 +17,8 @@ import numpy as np
 
 from ..analysis.periodic import ESCAPE_RAD
 from ..bus.scenario import GUST_FORCE_N as PAPER_GUST_N
-from ..master.output import atomic_path, atomic_write_text
+from ..bus.plots import legend_outside, save_figure
+from ..master.output import atomic_write_text
 from .report_html import html_report
 
 BRANCH_COLUMNS = ("design", "load", "speed_kmh", "amplitude_deg", "period_s", "floquet_max",
@@ -85,7 +86,7 @@ def write_outputs(study, hopf: dict, results: list, out: Path, folds=()) -> dict
                    agrees_with_lyapunov=_agrees(hopf, fit), failed_speeds=failed,
                    escape_deg=math.degrees(ESCAPE_RAD))
     atomic_write_text(out / "hopf.json", json.dumps(summary, indent=1, default=str) + "\n")
-    _plot(study, hopf, branches, safe, out / "bifurcation.png", folds)
+    _plot(study, summary, branches, safe, out / "bifurcation.png", folds)
     atomic_write_text(out / "report.md", _report(study, summary, branches, safe))
     html_report(out / "report.md", out / "report.html")
     return summary
@@ -101,7 +102,8 @@ def _agrees(hopf: dict, fit: dict):
 
 
 def _plot(study, hopf, branches, safe, path: Path, folds=()) -> None:
-    """The bifurcation diagram (left) and the safe gust (right) over speed."""
+    """The bifurcation diagram (left) and the safe gust (right) over speed; ``hopf``: the
+    summary (the Routh–Hurwitz V_crit and the co-simulated bus's own Hopf point)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -116,20 +118,25 @@ def _plot(study, hopf, branches, safe, path: Path, folds=()) -> None:
                 label="straight running, unstable")
     for a_ in (ax, bx):
         if vc is not None:
-            a_.axvline(vc, color="C3", lw=1, label=f"V_crit = {vc:.2f} km/h")
+            a_.axvline(vc, color="C3", lw=1, label=f"V_crit (Routh–Hurwitz) = {vc:.2f} km/h")
             a_.axvspan(vc, max(speeds), color="C3", alpha=0.06)
         a_.grid(alpha=0.3)
         a_.set_xlabel("speed V0 [km/h]")
+    cosim_vc = hopf.get("v_hopf_cosim_kmh")       # where the fitted cycles reach zero
+    if cosim_vc is not None and math.isfinite(cosim_vc):
+        ax.plot([cosim_vc], [0.0], "D", color="C1", ms=7, zorder=5,
+                label=f"Hopf point of the co-simulated bus, {cosim_vc:.2f} km/h")
     ax.set_ylim(bottom=-0.5)
-    ax.plot([], [], "-o", color="C0", label="stable cycle")
-    ax.plot([], [], "--o", color="C0", mfc="white", label="unstable cycle")
+    for stable, style, face, name in ((True, "-o", "C0", "stable cycle"),
+                                      (False, "--o", "white", "unstable cycle")):
+        if any(b["stable"] == stable for b in branches):    # only entries that are drawn
+            ax.plot([], [], style, color="C0", mfc=face, label=name)
     ax.set_ylabel("cycle amplitude max|θ| [deg]")
     ax.set_title(f"{study.joint.name}, {study.load}, {study.tyre} tyres: limit cycles")
-    ax.legend(fontsize=8)
+    legend_outside(ax, fontsize=8)
     _safe_gusts(bx, safe)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -181,7 +188,7 @@ def _safe_gusts(bx, safe) -> None:
     bx.axhline(PAPER_GUST_N, color="grey", ls=":", label="the paper's gust, 1 kN")
     bx.set_ylabel("largest safe gust at the trailer (0.2 s) [N]")
     bx.set_title("safe-gust basin of straight running")
-    bx.legend(fontsize=8)
+    legend_outside(bx, fontsize=8)
 
 
 def _report(study, s: dict, branches, safe) -> str:

@@ -6,7 +6,8 @@ import io
 import json
 from pathlib import Path
 
-from ..master.output import atomic_path, atomic_write_text
+from ..bus.plots import legend_outside, save_figure
+from ..master.output import atomic_write_text
 
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequency_hz",
                   "c_nms_per_rad",
@@ -91,10 +92,9 @@ def _plot(spec, rows, params, path) -> None:
     ax.set_title(f"sweep {Path(spec.source).name}: {spec.analysis}", fontsize=10)
     ax.grid(alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=6, ncol=2)
+        legend_outside(ax, fontsize=6)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
+    save_figure(fig, path)
     plt.close(fig)
 
 
