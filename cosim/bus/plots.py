@@ -47,11 +47,12 @@ class TracePlot:
         plt.close(fig)
 
 
-def legend_outside(ax, **kwargs) -> None:
-    """The legend to the right of the axes, never over the data (the figure is saved with
-    ``bbox_inches="tight"`` so that it is kept)."""
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
-              **{"fontsize": 7, **kwargs})
+def legend_outside(ax, below: bool = False, **kwargs) -> None:
+    """The legend to the right of the axes (``below``: under them, for panels side by side),
+    never over the data; :func:`save_figure` keeps it in the picture."""
+    where = (dict(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2) if below else
+             dict(loc="upper left", bbox_to_anchor=(1.01, 1.0)))
+    ax.legend(borderaxespad=0.0, **where, **{"fontsize": 7, **kwargs})
 
 
 def save_figure(fig, path) -> None:

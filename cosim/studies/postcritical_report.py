@@ -133,7 +133,7 @@ def _plot(study, hopf, branches, safe, path: Path, folds=()) -> None:
             ax.plot([], [], style, color="C0", mfc=face, label=name)
     ax.set_ylabel("cycle amplitude max|θ| [deg]")
     ax.set_title(f"{study.joint.name}, {study.load}, {study.tyre} tyres: limit cycles")
-    legend_outside(ax, fontsize=8)
+    legend_outside(ax, below=True, fontsize=8)
     _safe_gusts(bx, safe)
     fig.tight_layout()
     save_figure(fig, path)
@@ -188,7 +188,7 @@ def _safe_gusts(bx, safe) -> None:
     bx.axhline(PAPER_GUST_N, color="grey", ls=":", label="the paper's gust, 1 kN")
     bx.set_ylabel("largest safe gust at the trailer (0.2 s) [N]")
     bx.set_title("safe-gust basin of straight running")
-    legend_outside(bx, fontsize=8)
+    legend_outside(bx, below=True, fontsize=8)
 
 
 def _report(study, s: dict, branches, safe) -> str:
