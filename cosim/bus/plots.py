@@ -55,6 +55,17 @@ def legend_outside(ax, below: bool = False, **kwargs) -> None:
     ax.legend(borderaxespad=0.0, **where, **{"fontsize": 7, **kwargs})
 
 
+def mark_without_value(ax, points) -> None:
+    """Cases without a value, ``[(x, word)]`` with word 'failed' or 'undetermined', marked on
+    the axes' lower edge (counted in the legend): shown as what they are, never left out."""
+    for word, marker, color in (("failed", "x", "#c62828"), ("undetermined", "^", "#757575")):
+        xs = [x for x, w in points if w == word]
+        if xs:
+            ax.plot(xs, [0.0] * len(xs), marker, ms=7, color=color, ls="none",
+                    transform=ax.get_xaxis_transform(), clip_on=False,
+                    label=f"{word} ({len(xs)})")
+
+
 def save_figure(fig, path) -> None:
     """Write ``fig`` to ``path`` atomically, legends outside the axes included."""
     with atomic_path(path) as tmp:

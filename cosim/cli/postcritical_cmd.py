@@ -40,9 +40,10 @@ def cmd_postcritical(args) -> int:
                               (count, low, high))
     check_output_folder(args.out)
     bar = Progress("postcritical", len(study.speeds_kmh), "speed")
-    info(f"{joint.name}, {study.load}, {study.tyre} tyres: Hopf point, then "
-         f"{len(study.speeds_kmh)}+ speeds on {args.workers or os.cpu_count()} local workers")
     try:
+        info(f"{joint.name}, {study.load}, {study.tyre} tyres: Hopf point, then "
+             f"{len(study.speeds_kmh)}+ speeds on {args.workers or os.cpu_count()} local "
+             "workers")
         s = run_postcritical(study, args.out, Engine(args.workers, fresh=args.fresh),
                              progress=bar)
     except KeyboardInterrupt:

@@ -49,8 +49,8 @@ def cmd_compare(args) -> int:
     check_output_folder(args.out)
     counts: dict = {}
     bar = Progress("compare", study.n_cases, "case")
-    info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} local Dask workers")
-    try:
+    try:                      # (a signal may arrive while the first line is being written)
+        info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} local Dask workers")
         rows = run_compare(study, args.out, progress=bar, fresh=args.fresh, counts=counts)
     except KeyboardInterrupt:
         bar.close()
@@ -81,9 +81,9 @@ def cmd_sweep(args) -> int:
     engine = Engine(args.workers, args.scheduler, timeout, args.fresh)
     check_output_folder(args.out)
     bar = Progress("sweep", len(spec.points), "point")
-    info(f"{len(spec.points)} points ({spec.analysis}) on "
-         + (args.scheduler or f"{args.workers or os.cpu_count()} local workers"))
     try:
+        info(f"{len(spec.points)} points ({spec.analysis}) on "
+             + (args.scheduler or f"{args.workers or os.cpu_count()} local workers"))
         counts = run_sweep(spec, args.out, engine, progress=bar)
     except KeyboardInterrupt:
         bar.close()

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..bus.scenario import verdict_start_s
 from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
-from ..bus.plots import legend_outside, save_figure
+from ..bus.plots import legend_outside, mark_without_value, save_figure
 from ..master.output import atomic_write_text
 
 def overlays(rows, loads, speeds, out: Path) -> dict:
@@ -74,6 +74,8 @@ def growth_plot(rows, joints, loads, out: Path) -> str:
                        and r["load"] == load and r.get("v_crit_kmh") is not None), None)
             if vc is not None:
                 ax.axvline(vc, color=f"C{j}", ls=":", lw=1)
+        mark_without_value(ax, [(r["speed_kmh"], outcome(r)) for r in rows if r["load"] == load
+                                and r.get("growth_rate_per_s") is None])
         ax.axhline(0.0, color="k", lw=0.8)
         ax.set_title(f"load {load}", fontsize=9)
         ax.set_xlabel("speed [km/h]")

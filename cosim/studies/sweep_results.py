@@ -6,7 +6,7 @@ import io
 import json
 from pathlib import Path
 
-from ..bus.plots import legend_outside, save_figure
+from ..bus.plots import legend_outside, mark_without_value, save_figure
 from ..master.output import atomic_write_text
 
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequency_hz",
@@ -86,7 +86,9 @@ def _plot(spec, rows, params, path) -> None:
         ax.axhspan(ax.get_ylim()[0], 0, color="#e8f5e9", zorder=0)
         ax.axhline(0, color="k", lw=0.8)
         ax.text(0.01, 0.02, "shaded: stable (σ < 0)", transform=ax.transAxes, fontsize=7)
-    _mark_without_value(ax, [r for r in rows if r.get(key) is None])
+    mark_without_value(ax, [(r["speed_kmh"], r.get("verdict") or (
+        "failed" if r.get("status") != "ok" else "undetermined"))
+        for r in rows if r.get(key) is None])
     ax.set_xlabel("speed [km/h]")
     ax.set_ylabel(label)
     ax.set_title(f"sweep {Path(spec.source).name}: {spec.analysis}", fontsize=10)
@@ -97,14 +99,3 @@ def _plot(spec, rows, params, path) -> None:
     save_figure(fig, path)
     plt.close(fig)
 
-
-def _mark_without_value(ax, rows) -> None:
-    """Points without a value are shown as what they are (failed or undetermined) on the
-    axis's lower edge, never left out."""
-    for word, marker, color in (("failed", "x", "#c62828"), ("undetermined", "^", "#757575")):
-        mine = [r for r in rows if (r.get("verdict") or ("failed" if r.get("status") != "ok"
-                                                      else "undetermined")) == word]
-        if mine:
-            ax.plot([r["speed_kmh"] for r in mine], [0.0] * len(mine), marker, ms=7, color=color,
-                    ls="none", transform=ax.get_xaxis_transform(), clip_on=False,
-                    label=f"{word} ({len(mine)}; see results.csv)")
