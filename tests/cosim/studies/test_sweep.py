@@ -139,15 +139,19 @@ speed_kmh = [30, 40]
     assert set(res[res["joint.crash_at_s"] != 6.0]["status"]) == {"ok"}
 
 
-def test_point_timeout_and_crash_in_an_isolated_point(fmu_dir, kv_fmu, tmp_path):
-    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+def _kv_sweep(tmp_path, fmu_dir, kv_fmu, more: str = ""):
+    """Gust points of the test FMU kv_joint: one healthy, one that hangs at 2 s (+ ``more``)."""
+    return _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
 stop_s = 12.0
 joint_map = "{KV_MAP}"
 [axes]
 joint = ["{kv_fmu}"]
 "joint.hang_at_s" = [1e300, 2.0]
-"joint.crash_at_s" = [1e300, 3.0]
-''')
+''' + more)
+
+
+def test_point_timeout_and_crash_in_an_isolated_point(fmu_dir, kv_fmu, tmp_path):
+    sw = _kv_sweep(tmp_path, fmu_dir, kv_fmu, '"joint.crash_at_s" = [1e300, 3.0]\n')
     r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2", "--point-timeout", "8")
     assert r.returncode == 3, r.stderr
     res = pd.read_csv(tmp_path / "out" / "results.csv")
@@ -212,13 +216,7 @@ def test_a_driver_killed_while_a_point_hangs_leaves_no_process_and_no_folder(fmu
     worker end with the cluster; the next sweep removes the dead driver's temp folders."""
     (tmp_path / "tmp").mkdir()
     env = {**tagged_env(str(tmp_path)), "TMPDIR": str(tmp_path / "tmp")}
-    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
-stop_s = 12.0
-joint_map = "{KV_MAP}"
-[axes]
-joint = ["{kv_fmu}"]
-"joint.hang_at_s" = [1e300, 2.0]
-''')
+    sw = _kv_sweep(tmp_path, fmu_dir, kv_fmu)
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(sw), "--out",
                              str(tmp_path / "out"), "--workers", "2", "--point-timeout", "600"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
