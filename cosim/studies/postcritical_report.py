@@ -18,6 +18,7 @@ import numpy as np
 from ..analysis.periodic import ESCAPE_RAD
 from ..bus.scenario import GUST_FORCE_N as PAPER_GUST_N
 from ..bus.plots import legend_outside, save_figure
+from .provenance import inputs_section, study_inputs, write_inputs
 from ..master.output import atomic_write_text
 from .report_html import html_report
 
@@ -87,7 +88,10 @@ def write_outputs(study, hopf: dict, results: list, out: Path, folds=()) -> dict
                    escape_deg=math.degrees(ESCAPE_RAD))
     atomic_write_text(out / "hopf.json", json.dumps(summary, indent=1, default=str) + "\n")
     _plot(study, summary, branches, safe, out / "bifurcation.png", folds)
-    atomic_write_text(out / "report.md", _report(study, summary, branches, safe))
+    inputs = study_inputs([study.joint], study.vehicle_fmu)
+    write_inputs(inputs, out)
+    atomic_write_text(out / "report.md", _report(study, summary, branches, safe) + "\n"
+                      + "\n".join(inputs_section(inputs)) + "\n")
     html_report(out / "report.md", out / "report.html")
     return summary
 
