@@ -28,7 +28,7 @@ from vehicle_model.params import LOAD_CASES
 
 from ..bus.jointdrive import JointSpec
 from ..bus.system import DEFAULT_VEHICLE_FMU
-from ..master.errors import ConfigError
+from ..master.errors import ConfigError, CosimError
 from ..master.fmu import load_model_info
 from ..master.system import read_toml
 from .engine import task_key
@@ -140,10 +140,15 @@ def load_sweep(path) -> SweepSpec:
     check = [_point(dict(zip([n for n, _ in full], combo)), path.parent, "", [])
              for combo in itertools.product(*[v for _, v in full])] if full else []
     _check_fmus(points + check, joint_map, problems)
-    if problems:
-        raise ConfigError(f"{path}: " + "; ".join(dict.fromkeys(problems)))
     veh = Path(vehicle) if vehicle else Path(DEFAULT_VEHICLE_FMU)
     veh = veh if veh.is_absolute() or not vehicle else path.parent / veh
+    if analysis == "gust":                 # checked with the rest, before any worker starts
+        try:
+            load_model_info(veh)
+        except CosimError as exc:
+            problems.append(f"sweep.vehicle_fmu: {exc}")
+    if problems:
+        raise ConfigError(f"{path}: " + "; ".join(dict.fromkeys(problems)))
     return SweepSpec(analysis, options, tuple(points), str(veh), joint_map, str(path),
                      tuple(names))
 

@@ -187,6 +187,11 @@ joint = ["{fmu_dir / 'joint_A.fmu'}"]
     assert r.returncode == 2
     assert f"joint {fmu_dir / 'joint_A.fmu'}: joint_A.fmu: unknown parameter 'nope'" in r.stderr
     assert 'set FMU parameters as axes."joint.NAME"' in r.stderr
+    # a missing vehicle FMU is said before any worker starts
+    (tmp_path / "novehicle.toml").write_text(
+        f'[sweep]\nvehicle_fmu = "nope/vehicle.fmu"\n[axes]\njoint = ["{fmu_dir / "joint_A.fmu"}"]\n')
+    r = cli("sweep", tmp_path / "novehicle.toml", "--out", tmp_path / "out")
+    assert r.returncode == 2 and "sweep.vehicle_fmu:" in r.stderr and "workers" not in r.stderr
 
 
 def test_a_linearize_sweep_equals_buscosim_linearize(fmu_dir, tmp_path):
