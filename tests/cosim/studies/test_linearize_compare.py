@@ -69,7 +69,9 @@ def test_compare_report(fmu_dir, tmp_path, kv_fmu):
     assert len(rows) == 3 * 2 * 2
     good = [row for row in rows if row["design"] != "kv_joint"]
     assert {row["status"] for row in good} == {"ok"}
-    assert {row["verdict"] for row in good} <= {"stable", "oscillatory", "divergent"}
+    # one vocabulary with `buscosim run`: the word, its mode beside it
+    assert {row["verdict"] for row in good} <= {"stable", "unstable", "jackknifed"}
+    assert {row["mode"] for row in good} <= {"oscillatory", "non-oscillatory"}
     assert all(row["status"] == "failed" and "fail_at_s" in row["error"]
                for row in rows if row["design"] == "kv_joint")
     # the linear joint's parameter reached the FMU: its identified c is 1e4 (0.5 %)
