@@ -42,9 +42,11 @@ def cmd_postcritical(args) -> int:
     bar = Progress("postcritical", len(study.speeds_kmh), "speed")
     try:
         info(f"{joint.name}, {study.load}, {study.tyre} tyres: Hopf point, then "
-             f"{len(study.speeds_kmh)}+ speeds on {args.workers or os.cpu_count()} local "
-             "workers")
-        s = run_postcritical(study, args.out, Engine(args.workers, fresh=args.fresh),
+             f"{len(study.speeds_kmh)}+ speeds on " + (
+                 f"the Dask cluster at {args.scheduler}" if args.scheduler else
+                 f"{args.workers or os.cpu_count()} local workers"))
+        s = run_postcritical(study, args.out, Engine(args.workers, args.scheduler,
+                                                     fresh=args.fresh),
                              progress=bar)
     except KeyboardInterrupt:
         bar.close()
@@ -83,6 +85,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")
     p.add_argument("--workers", type=int, default=None, help="local Dask worker processes; "
                    "None: the cores")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the speeds on an existing Dask cluster, e.g. tcp://host:8786 "
+                        "(FMUs travel through Dask: no shared folder needed)")
     p.add_argument("--fresh", action="store_true", help="recompute every speed")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_postcritical)

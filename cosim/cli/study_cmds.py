@@ -44,13 +44,15 @@ def cmd_compare(args) -> int:
     study = CompareStudy(joints, tuple(x.strip() for x in args.loads.split(",") if x.strip()),
                          tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
-                         args.jobs, args.postcritical)
+                         args.jobs, args.postcritical, args.scheduler)
     bus_fmu_info(study.vehicle_fmu, "--vehicle")      # every input and output checked first
     check_output_folder(args.out)
     counts: dict = {}
     bar = Progress("compare", study.n_cases, "case")
     try:                      # (a signal may arrive while the first line is being written)
-        info(f"{study.n_cases} cases on {args.jobs or os.cpu_count()} local Dask workers")
+        info(f"{study.n_cases} cases on " + (f"the Dask cluster at {args.scheduler}"
+                                              if args.scheduler else
+                                              f"{args.jobs or os.cpu_count()} local Dask workers"))
         rows = run_compare(study, args.out, progress=bar, fresh=args.fresh, counts=counts)
     except KeyboardInterrupt:
         bar.close()
@@ -133,6 +135,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--stop-time", default="30", help="co-simulated time per case [s]")
     p.add_argument("--jobs", type=int, default=None, help="local Dask worker processes "
                    "(default: the cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the cases on an existing Dask cluster, e.g. tcp://host:8786 "
+                        "(FMUs and traces travel through Dask: no shared folder needed)")
     p.add_argument("--postcritical", action="store_true", help="add the post-critical "
                    "section: Hopf kind, limit cycles and the safe gust per design, load and "
                    "speed (about 10 s per speed and core)")

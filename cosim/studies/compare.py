@@ -29,7 +29,10 @@ from .report_html import html_report
 
 
 def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
-    """The identification tasks (one per joint) and gust tasks (joint × load × speed)."""
+    """The identification tasks (one per joint) and gust tasks (joint × load × speed).
+
+    On a cluster (``study.scheduler``) a gust task names its trace (``trace_name``, relative
+    to the study's folder) and sends it back through Dask; locally it writes ``trace``."""
     f_crit = {load: critical_mode_frequency(build_case(load, 0, 0), ID_SPEED_KMH)
               for load in study.loads}
     per_speed = [[load, float(v), critical_mode_frequency(build_case(load, 0, 0), float(v))]
@@ -38,23 +41,27 @@ def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
             | {study.vehicle_fmu}}
     ids, gusts = [], []
     for j in study.joints:
-        joint = joint_payload(j)
+        joint = dict(joint_payload(j), sha256=shas[j.fmu])
+        fmus = {j.fmu: shas[j.fmu], study.vehicle_fmu: shas[study.vehicle_fmu]}
         ident = {"joint": shas[j.fmu], "joint_map": j.joint_map, "params": list(j.params)}
         payload = {"analysis": "compare-identify", "joint": joint,
                    "loads_f": [[load, f_crit[load]] for load in study.loads],
                    "per_speed": per_speed}
         ids.append(Task(task_key(dict(ident, analysis=payload["analysis"],
-                                      loads_f=payload["loads_f"], per_speed=per_speed)), payload))
+                                      loads_f=payload["loads_f"], per_speed=per_speed)), payload,
+                        fmus))
         for load in study.loads:
             for v in study.speeds_kmh:
                 trace = traces / f"{file_label(j.name)}_{load}_{float(v):g}.csv"
                 payload = {"analysis": "compare-gust", "joint": joint, "load": load,
                            "speed_kmh": float(v), "vehicle_fmu": study.vehicle_fmu,
-                           "stop_s": study.stop_s, "trace": str(trace)}
+                           "vehicle_sha": shas[study.vehicle_fmu], "stop_s": study.stop_s,
+                           **({"trace_name": f"traces/{trace.name}"} if study.scheduler
+                              else {"trace": str(trace)})}
                 key = task_key(dict(ident, analysis=payload["analysis"], load=load,
                                     speed_kmh=float(v), vehicle=shas[study.vehicle_fmu],
                                     stop_s=study.stop_s, trace=trace.name))
-                gusts.append(Task(key, payload))
+                gusts.append(Task(key, payload, fmus))
     return ids, gusts
 
 
@@ -74,7 +81,7 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     traces = ensure_dir(out / "traces")
     id_tasks, gust_tasks = compare_tasks(study, traces.resolve())
     isolate = needs_fresh_process([j.fmu for j in study.joints] + [study.vehicle_fmu])
-    engine = Engine(workers=study.jobs, isolate=isolate, fresh=fresh)
+    engine = Engine(workers=study.jobs, scheduler=study.scheduler, isolate=isolate, fresh=fresh)
     done = run_tasks(id_tasks + gust_tasks, out / "points", engine, progress)
     if counts is not None:
         counts.update(done)

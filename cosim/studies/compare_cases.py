@@ -49,6 +49,7 @@ class CompareStudy:
     stop_s: float = 30.0
     jobs: int | None = None
     postcritical: bool = False     # add limit cycles and safe gusts (cosim.studies.compare_post)
+    scheduler: str | None = None   # a Dask cluster's address (else local workers)
 
     def __post_init__(self):
         problems = []

@@ -11,6 +11,8 @@ file, so a rerun of ``buscosim compare`` skips every finished case):
 from __future__ import annotations
 
 import math
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +26,7 @@ from ..bus.run import run_bus
 from ..bus.scenario import verdict_start_s
 from ..bus.system import RunOptions
 from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG
+from .engine import pack_file
 
 
 def joint_payload(joint) -> dict:
@@ -94,8 +97,27 @@ def gust_task(payload: dict) -> dict:
     opts = RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
                       joint_map=j["joint_map"], load=load, speed_mps=v_kmh / 3.6,
                       stop_s=payload["stop_s"], gust_at_s=GUST_AT_S, params=spec.run_params())
-    path = Path(payload["trace"])
-    res = run_bus(opts, path).result
+    remote = "trace" not in payload        # on a cluster: the trace goes back through Dask
+    tmp = tempfile.mkdtemp(prefix="buscosim_trace_") if remote else None
+    path = Path(tmp) / Path(payload["trace_name"]).name if remote else Path(payload["trace"])
+    try:
+        res = run_bus(opts, path).result
+        out = _gust_metrics(res)
+        if remote:
+            name = payload["trace_name"]
+            out.update(csv=name, files=[], files_out={
+                name: pack_file(path), str(Path(name).with_suffix(".json")):
+                pack_file(path.with_suffix(".json"))})
+        else:
+            out.update(csv=str(path), files=[str(path)])
+        return out
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _gust_metrics(res) -> dict:
+    """Metrics, verdict and a decimated θ(t) of a gust run's result."""
     data = res.recorder.as_dict()
     t, th = data["time_s"], data[VEHICLE_THETA]
     torque = next(v for k, v in data.items() if k.startswith(f"{JOINT}."))
@@ -117,7 +139,6 @@ def gust_task(payload: dict) -> dict:
             "growth_rate_per_s": v and v.growth_rate_per_s,
             "frequency_hz": v and v.frequency_hz, "settling_time_s": settle_s,
             "peak_torque_nm": float(np.max(np.abs(torque))),
-            "energy_j": float(energy[0][-1]) if energy else None, "csv": str(path),
-            "files": [str(path)],
+            "energy_j": float(energy[0][-1]) if energy else None,
             "time_s": t[:: 10].tolist(), "theta_deg": np.degrees(th[:: 10]).tolist()}
 

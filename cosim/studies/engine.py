@@ -220,7 +220,7 @@ def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
     client, cluster = _client(engine, scratch)
     try:
         shipped = {}
-        fmus = {sha: p for t in todo for p, sha in t.fmus.items()}
+        fmus = {sha: p for t in todo for p, sha in t.fmus.items()} if engine.scheduler else {}
         if fmus:                     # workers need not share our filesystem: FMUs by content
             shipped = client.scatter({sha: Path(p).read_bytes() for sha, p in fmus.items()},
                                      broadcast=True)
@@ -238,6 +238,7 @@ def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
             except Exception as exc:            # KilledWorker: the FMU took its process down
                 res = {"status": "failed", "error": f"the worker process died ({type(exc).__name__}"
                        "): an FMU crashed it"}
+            res = _write_files(res, points.parent)
             counts["computed"] += 1
             counts["failed"] += res.get("status") != "ok"
             record = {"key": task.key, **res}
@@ -246,6 +247,35 @@ def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
                 progress(done, len(futures), counts["failed"])
     finally:
         _close(client, cluster, scratch)
+
+
+def pack_file(path) -> str:
+    """A result file's bytes for the trip back through Dask (zlib, base64 text in JSON)."""
+    import base64
+    import zlib
+    return base64.b64encode(zlib.compress(Path(path).read_bytes(), 6)).decode("ascii")
+
+
+def _write_files(res: dict, root: Path) -> dict:
+    """Write the files a task sent back (``files_out``: name relative to the study's folder ->
+    :func:`pack_file` text) where the driver keeps them; list them in ``files``."""
+    import base64
+    import zlib
+    if not res.get("files_out"):
+        return res
+    from ..master.output import atomic_path
+    res = dict(res)
+    written = []
+    for name, text in res.pop("files_out").items():
+        target = (root / name).resolve()
+        if root.resolve() not in target.parents:    # a task names files inside the folder only
+            continue
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(target) as tmp:
+            Path(tmp).write_bytes(zlib.decompress(base64.b64decode(text)))
+        written.append(str(target))
+    res["files"] = list(res.get("files", ())) + written
+    return res
 
 
 def _close(client, cluster, scratch: Path) -> None:

@@ -127,12 +127,17 @@ def fold_task(payload: dict) -> dict:
 
 
 def _task(payload: dict, shas: dict) -> Task:
-    """A task keyed by its payload with the FMU paths replaced by their sha256."""
+    """A task keyed by its payload with the FMU paths replaced by their sha256; the FMUs go
+    with it by content to a cluster's workers."""
     j = payload["joint"]
-    ident = {k: v for k, v in payload.items() if k not in ("joint", "vehicle_fmu")}
+    ident = {k: v for k, v in payload.items() if k not in ("joint", "vehicle_fmu",
+                                                           "vehicle_sha")}
     ident |= {"joint": shas[j["fmu"]], "joint_map": j["joint_map"], "params": j["params"],
               "vehicle": shas[payload["vehicle_fmu"]]}
-    return Task(task_key(ident), payload)
+    payload = dict(payload, joint=dict(j, sha256=shas[j["fmu"]]),
+                   vehicle_sha=shas[payload["vehicle_fmu"]])
+    return Task(task_key(ident), payload, {j["fmu"]: shas[j["fmu"]],
+                                           payload["vehicle_fmu"]: payload["vehicle_sha"]})
 
 
 def speed_task_for(joint: Joint, vehicle_fmu: str, load: str, v_kmh: float,
@@ -174,7 +179,8 @@ FOLD_TOL_KMH = 0.05
 def _folds(results, payload: dict, shas: dict, out: Path, engine: Engine) -> list[dict]:
     """Refine every fold bracketed by neighbouring speeds (tasks, resumable)."""
     n = [(v, len(r["orbits"])) for v, r in results if r and r.get("status") == "ok"]
-    base = {k: v for k, v in payload.items() if k != "speed_kmh"}
+    base = {k: v for k, v in payload.items() if k not in ("speed_kmh", "vehicle_sha")}
+    base["joint"] = {k: v for k, v in base["joint"].items() if k != "sha256"}
     tasks = [_task(dict(base, analysis="postcritical-fold", bracket=[[a, na], [b, nb]],
                         tol_kmh=FOLD_TOL_KMH), shas)
              for (a, na), (b, nb) in zip(n, n[1:]) if abs(na - nb) == 2]

@@ -26,6 +26,9 @@ def evaluate(payload: dict) -> dict:
     paths = payload.get("fmu_paths") or {}
     payload = dict(payload, joint_fmu=paths.get(payload.get("joint_sha"), payload.get("joint_fmu")),
                    vehicle_fmu=paths.get(payload.get("vehicle_sha"), payload.get("vehicle_fmu")))
+    joint = payload.get("joint")
+    if isinstance(joint, dict) and joint.get("sha256") in paths:   # the studies' joint
+        payload["joint"] = dict(joint, fmu=paths[joint["sha256"]])
     analysis = payload["analysis"]
     out = {"status": "ok", "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
