@@ -219,12 +219,11 @@ def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
     scratch = _scratch_root()
     client, cluster = _client(engine, scratch)
     try:
-        shipped = {}
+        shipped, futures = {}, {}
         fmus = {sha: p for t in todo for p, sha in t.fmus.items()} if engine.scheduler else {}
         if fmus:                     # workers need not share our filesystem: FMUs by content
             shipped = client.scatter({sha: Path(p).read_bytes() for sha, p in fmus.items()},
                                      broadcast=True)
-        futures = {}
         for task in todo:
             blobs = {sha: shipped[sha] for sha in task.fmus.values() if sha in shipped}
             fut = client.submit(run_point, task.payload, blobs, engine.point_timeout_s,
@@ -245,6 +244,12 @@ def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
             atomic_write_text(points / f"{task.key}.json", json.dumps(record, default=str) + "\n")
             if progress:
                 progress(done, len(futures), counts["failed"])
+    except BaseException:            # Ctrl-C: this run's tasks end, a cluster stays up
+        try:
+            client.cancel(list(futures))
+        except Exception:
+            pass
+        raise
     finally:
         _close(client, cluster, scratch)
 

@@ -1,0 +1,100 @@
+"""`compare --scheduler` on a real cluster of separate processes started here (issue 23): a
+`dask scheduler` on 127.0.0.1 and two `dask worker` processes, each in a folder of its own;
+traces come back through Dask (the gust tasks name no path of the driver's)."""
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from ..util import cli, tagged_env, tagged_processes
+
+pytest.importorskip("distributed")
+
+
+def _dask(args, folder, env):
+    folder.mkdir(parents=True, exist_ok=True)
+    return subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_" + args[0], *args[1:]],
+                            cwd=folder, env={**env, "TMPDIR": str(folder)},
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """(address, worker processes); the scheduler's readiness is its "Scheduler at" line, the
+    workers' is the scheduler counting them."""
+    env = tagged_env(str(tmp_path))
+    sched = _dask(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard"],
+                  tmp_path / "scheduler", env)
+    addr = None
+    for line in sched.stderr:
+        if "Scheduler at:" in line:
+            addr = line.split("Scheduler at:")[1].strip()
+            break
+    assert addr, "the scheduler did not start"
+    workers = [_dask(["worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                      "--local-directory", str(tmp_path / name)], tmp_path / name, env)
+               for name in ("w1", "w2")]
+    from distributed import Client
+    with Client(addr, timeout=60) as client:
+        client.wait_for_workers(2, timeout=120)
+    yield addr, workers
+    for proc in [sched, *workers]:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+
+
+def _rows(path):
+    return list(csv.DictReader(path.open()))
+
+
+def test_compare_on_a_cluster_equals_the_local_run(cluster, fmu_dir, tmp_path):
+    addr, _ = cluster
+    common = (fmu_dir / "joint_A.fmu", fmu_dir / "joint_D.fmu", "--vehicle",
+              fmu_dir / "vehicle.fmu", "--loads", "full", "--speeds-kmh", "40,60",
+              "--stop-time", "12")
+    remote = cli("compare", *common, "--scheduler", addr, "--out", tmp_path / "remote",
+                 env=tagged_env(str(tmp_path)))
+    assert remote.returncode == 0, remote.stderr
+    assert f"6 cases on the Dask cluster at {addr}" in remote.stderr
+    local = cli("compare", *common, "--jobs", "2", "--out", tmp_path / "local")
+    assert local.returncode == 0, local.stderr
+    # the same cases, numbers and verdicts; the same trace bytes, written by the driver
+    assert _rows(tmp_path / "remote" / "summary.csv") == _rows(tmp_path / "local" / "summary.csv")
+    for name in ("joint_A_full_40.csv", "joint_D_full_60.csv"):
+        assert (tmp_path / "remote" / "traces" / name).read_bytes() == \
+            (tmp_path / "local" / "traces" / name).read_bytes()
+    # the workers' folders hold no trace and no shipped FMU after the run
+    for w in ("w1", "w2"):
+        left = [p.name for p in (tmp_path / w).rglob("*") if p.suffix in (".csv",)
+                or p.name.startswith("buscosim_sweep_")]
+        assert left == [], left
+    again = cli("compare", *common, "--scheduler", addr, "--out", tmp_path / "remote")
+    assert again.returncode == 0 and "6 of 6 cases done before" in again.stderr
+
+
+def test_a_worker_killed_mid_run_is_survived(cluster, fmu_dir, tmp_path):
+    addr, workers = cluster
+    out = tmp_path / "cmp"
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "compare",
+                             str(fmu_dir / "joint_A.fmu"), "--vehicle",
+                             str(fmu_dir / "vehicle.fmu"), "--loads", "full", "--speeds-kmh",
+                             "30,40,50,60", "--stop-time", "12", "--scheduler", addr, "--out",
+                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=tagged_env(str(tmp_path)))
+    deadline = time.monotonic() + 120          # readiness: the first finished case
+    while time.monotonic() < deadline and not list((out / "points").glob("[!.]*.json")):
+        time.sleep(0.1)
+    os.killpg(workers[0].pid, signal.SIGKILL)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    rows = _rows(out / "summary.csv")
+    assert len(rows) == 4 and {r["status"] for r in rows} == {"ok"}
+    assert tagged_processes(str(tmp_path), "cosim.studies") == []
