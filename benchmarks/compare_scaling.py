@@ -5,7 +5,8 @@ The times include starting and closing the LocalCluster and writing the report; 
 cost is measured with a small compare (one joint, one speed, 12 s: two cases side by side on
 two workers) minus its cases' own compute times, and subtracted.
 Per-case overhead: wall time on 1 worker minus the cases' own compute times (``wall_s`` in
-the point files), per case. Last lines: ``per_case_overhead_ms: <n>`` and
+the point files), per case. Each configuration runs ``ROUNDS`` times, alternating; the
+fastest round counts (the machine is shared). Last lines: ``per_case_overhead_ms: <n>`` and
 ``efficiency: <t1 / (2 t2)>`` (goal >= 0.8).
 """
 import json
@@ -19,6 +20,7 @@ from cosim.studies.compare import run_compare
 from cosim.studies.compare_cases import CompareStudy, make_joints
 
 SPEEDS = (30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0)
+ROUNDS = 2
 
 
 def _time(study, out: Path) -> tuple[float, float]:
@@ -39,11 +41,13 @@ def main() -> None:
         one = CompareStudy(joints[:1], ("full",), (40.0,), str(fmus / "vehicle.fmu"), 12.0, 2)
         wall, cases = _time(one, Path(tmp) / "start")
         startup = wall - cases / 2               # two cases on two workers, side by side
-        runs = {}
-        for workers in (1, 2):
-            study = CompareStudy(joints, ("full",), SPEEDS, str(fmus / "vehicle.fmu"), 30.0,
-                                 workers)
-            runs[workers] = _time(study, Path(tmp) / f"w{workers}")
+        runs: dict = {1: [], 2: []}
+        for _ in range(ROUNDS):               # alternating: a busy moment hits both alike
+            for workers in (1, 2):
+                study = CompareStudy(joints, ("full",), SPEEDS, str(fmus / "vehicle.fmu"),
+                                     30.0, workers)
+                runs[workers].append(_time(study, Path(tmp) / f"w{workers}"))
+        runs = {w: min(r) for w, r in runs.items()}       # the least disturbed round
     n_cases = len(joints) * (1 + len(SPEEDS))
     (t1, c1), (t2, _) = runs[1], runs[2]
     print(f"cluster start + teardown + report: {startup:.2f} s")
