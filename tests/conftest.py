@@ -5,6 +5,11 @@ memory of the process that loads them (see cosim.master.pythonfmu), so every tes
 that instantiates one of them does it in a fresh process (the CLI in a subprocess,
 or cosim.master.isolation.run_cases).
 """
+import os
+import signal
+import subprocess
+import sys
+
 import pytest
 
 
@@ -36,3 +41,47 @@ def pytest_unconfigure(config):
     from cosim.master import pythonfmu
     if pythonfmu.loaded() and "status" in _EXIT:
         pythonfmu.exit_process(_EXIT["status"])
+
+
+def _dask(args, folder, env, log=None):
+    """``dask scheduler|worker …`` in ``folder`` (its cwd and TMPDIR, a session of its own);
+    stderr to ``log`` (a file) or a pipe."""
+    folder.mkdir(parents=True, exist_ok=True)
+    return subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_" + args[0], *args[1:]],
+                            cwd=folder, env={**env, "TMPDIR": str(folder)},
+                            stdout=subprocess.DEVNULL, stderr=log or subprocess.PIPE, text=True,
+                            start_new_session=True)
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """(address, worker processes); the scheduler's readiness is its "Scheduler at" line, the
+    workers' is the scheduler counting them."""
+    from tests.cosim.util import tagged_env
+    env = tagged_env(str(tmp_path))
+    sched = _dask(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard"],
+                  tmp_path / "scheduler", env)
+    addr = None
+    for line in sched.stderr:
+        if "Scheduler at:" in line:
+            addr = line.split("Scheduler at:")[1].strip()
+            break
+    assert addr, "the scheduler did not start"
+    import threading                      # its log goes on: keep the pipe from filling
+    threading.Thread(target=sched.stderr.read, daemon=True).start()
+    logs = [open(tmp_path / f"{name}.log", "w") for name in ("w1", "w2")]
+    workers = [_dask(["worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                      "--local-directory", str(tmp_path / name)], tmp_path / name, env, log)
+               for name, log in zip(("w1", "w2"), logs)]
+    from distributed import Client
+    with Client(addr, timeout=60) as client:
+        client.wait_for_workers(2, timeout=120)
+    yield addr, workers
+    for proc in [sched, *workers]:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+    for log in logs:
+        log.close()

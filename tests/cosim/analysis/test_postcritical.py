@@ -186,7 +186,7 @@ def test_the_safe_gust_falls_to_zero_towards_vcrit_and_bounds_at_the_unstable_cy
 
 
 @pytest.mark.slow
-def test_postcritical_command_writes_every_result_and_resumes(fmu_dir, tmp_path):
+def test_postcritical_command_writes_every_result_and_resumes(fmu_dir, tmp_path, cluster):
     import csv
     import json
 
@@ -216,6 +216,11 @@ def test_postcritical_command_writes_every_result_and_resumes(fmu_dir, tmp_path)
     assert (out / "bifurcation.png").stat().st_size > 10000 and (out / "report.html").exists()
     again = cli(*args)
     assert again.returncode == 0 and "8 of 8 speeds done before" in again.stderr, again.stderr
+    # the same study on a real cluster of separate processes (issue 23): the same results
+    remote = cli(*args[:-4], "--scheduler", cluster[0], "--out", tmp_path / "pcr")
+    assert remote.returncode == 0, remote.stderr
+    for name in ("branches.csv", "safe_gust.csv"):
+        assert (tmp_path / "pcr" / name).read_bytes() == (out / name).read_bytes(), name
     bad = cli("postcritical", "--joint", fmu_dir / "joint_linear.fmu", "--load", "heavy",
               "--speeds-kmh", "0", "--vehicle", fmu_dir / "vehicle.fmu", "--out", tmp_path / "b")
     assert bad.returncode == 2 and "--load 'heavy'" in bad.stderr and "--speeds-kmh" in bad.stderr

@@ -12,43 +12,7 @@ import pytest
 
 from ..util import cli, tagged_env, tagged_processes
 
-pytest.importorskip("distributed")
-
-
-def _dask(args, folder, env):
-    folder.mkdir(parents=True, exist_ok=True)
-    return subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_" + args[0], *args[1:]],
-                            cwd=folder, env={**env, "TMPDIR": str(folder)},
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-
-
-@pytest.fixture
-def cluster(tmp_path):
-    """(address, worker processes); the scheduler's readiness is its "Scheduler at" line, the
-    workers' is the scheduler counting them."""
-    env = tagged_env(str(tmp_path))
-    sched = _dask(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard"],
-                  tmp_path / "scheduler", env)
-    addr = None
-    for line in sched.stderr:
-        if "Scheduler at:" in line:
-            addr = line.split("Scheduler at:")[1].strip()
-            break
-    assert addr, "the scheduler did not start"
-    workers = [_dask(["worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
-                      "--local-directory", str(tmp_path / name)], tmp_path / name, env)
-               for name in ("w1", "w2")]
-    from distributed import Client
-    with Client(addr, timeout=60) as client:
-        client.wait_for_workers(2, timeout=120)
-    yield addr, workers
-    for proc in [sched, *workers]:
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        proc.wait()
+pytest.importorskip("distributed")      # the fixture `cluster` is in tests/conftest.py
 
 
 def _rows(path):
