@@ -146,10 +146,6 @@ def spec_as_dict(spec) -> dict:
 
 def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
     """Status, configuration, FMU checksums and versions of a run (``versions`` adds entries)."""
-    import datetime
-    import shlex
-    import sys
-
     import fmpy
     import numpy as np
     return {
@@ -168,11 +164,22 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
                  for name, info in system.infos.items()},
         "versions": {**(versions or {}), "fmpy": fmpy.__version__,
                      "numpy": np.__version__, "python": platform.python_version()},
-        "command": shlex.join([Path(sys.argv[0]).name or "python", *sys.argv[1:]])
-        if sys.argv else "",
-        "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(
-            timespec="seconds"),
+        **invocation(),
     }
+
+
+def invocation() -> dict:
+    """This process's command line (as the shell would take it) and the UTC date, for the
+    sidecars and the studies' inputs.json."""
+    import datetime
+    import shlex
+    import sys
+    argv = [Path(sys.argv[0]).name or "python", *sys.argv[1:]] if sys.argv else []
+    if argv and argv[0] in ("__main__.py", "app.py"):       # python -m cosim.cli
+        argv[0] = "buscosim"
+    return {"command": shlex.join(argv),
+            "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                timespec="seconds")}
 
 
 def write_results(result, system, csv_path, config: dict, versions: dict | None = None,

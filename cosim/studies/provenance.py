@@ -5,16 +5,14 @@ trace every number to the files it was computed from.
 """
 from __future__ import annotations
 
-import datetime
 import json
 import os
-import shlex
-import sys
 from pathlib import Path
 
 from .._version import __version__
 from ..master.fmu import load_model_info
 from ..master.output import atomic_write_text
+from ..master.output import invocation as master_invocation
 
 #: |c| [N m s/rad] and |k| [N m/rad] below which an identified joint resists nothing: far
 #: below any articulation damper (the paper's designs: c of 10^4 N m s/rad and more)
@@ -30,11 +28,9 @@ def fmu_record(path) -> dict:
 
 
 def invocation() -> dict:
-    """The buscosim version, the command line (as the shell would take it) and the UTC date."""
-    argv = ["buscosim", *sys.argv[1:]] if sys.argv and sys.argv[0] else list(sys.argv)
-    return {"buscosim": __version__, "command": shlex.join(argv),
-            "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(
-                timespec="seconds")}
+    """The buscosim version, the command line and the UTC date (as in every sidecar)."""
+    inv = master_invocation()
+    return {"buscosim": __version__, "command": inv["command"], "date_utc": inv["created_utc"]}
 
 
 def study_inputs(joints, vehicle_fmu) -> dict:

@@ -64,3 +64,14 @@ def build_c_fmu(out_dir: Path, name: str = "kv_joint") -> Path:
 
 KV_MAP = ("theta_rad=phi*0.017453292519943295,theta_dot_radps=phidot*0.017453292519943295,"
           "torque_nm=Mz*-1")
+
+
+def rewrite_fmu(src, dst, change):
+    """A copy of the FMU ``src`` as ``dst`` with each entry's bytes passed through
+    ``change(name, data)``; an entry for which it returns None is left out."""
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            new = change(info.filename, zin.read(info.filename))
+            if new is not None:
+                zout.writestr(info.filename, new)
+    return dst

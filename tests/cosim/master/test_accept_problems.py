@@ -3,31 +3,20 @@ with its problems as warnings; runs refuse it naming the way out; `--accept-prob
 `accept_problems = true` in a system file) runs it like fmpy with validation off, every problem
 in the notices and the sidecar; what the master cannot live with stays an error."""
 import json
-import zipfile
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from ..util import cli
+from ..util import cli, rewrite_fmu
 
 PROBLEM = "ModelStructure/InitialUnknowns does not contain the expected set of variables"
-
-
-def _rewrite(src, dst, change):
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
-        for info in zin.infolist():
-            data = zin.read(info.filename)
-            new = change(info.filename, data)
-            if new is not None:
-                zout.writestr(info.filename, new)
-    return dst
 
 
 @pytest.fixture
 def incomplete_fmu(kv_fmu, tmp_path):
     """kv_joint without its InitialUnknowns (as PythonFMU 0.7.0 writes some FMUs)."""
-    return _rewrite(kv_fmu, tmp_path / "incomplete.fmu", lambda n, d: d.replace(
+    return rewrite_fmu(kv_fmu, tmp_path / "incomplete.fmu", lambda n, d: d.replace(
         b'<InitialUnknowns><Unknown index="3"/></InitialUnknowns>', b"")
         if n == "modelDescription.xml" else d)
 
@@ -74,7 +63,7 @@ def test_runs_refuse_it_and_accept_problems_runs_it_like_fmpy(incomplete_fmu, tm
 
 
 def test_what_the_master_cannot_live_with_stays_an_error(kv_fmu, tmp_path):
-    no_binary = _rewrite(kv_fmu, tmp_path / "nobin.fmu",
+    no_binary = rewrite_fmu(kv_fmu, tmp_path / "nobin.fmu",
                          lambda n, d: None if n.endswith(".so") else d)
     r = cli("run", "--system", _system(tmp_path, no_binary, True), "--quiet",
             "--accept-problems", "--out", tmp_path / "x.csv")

@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, cli, tagged_env, tagged_processes
+from ..util import KV_MAP, cli, rewrite_fmu, tagged_env, tagged_processes
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
 
@@ -204,14 +204,6 @@ def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
     assert json.loads(out.with_suffix(".json").read_text())["status"] == "interrupted"
 
 
-def _rewrite(src, dst, change):
-    import zipfile
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
-        for info in zin.infolist():
-            zout.writestr(info.filename, change(info.filename, zin.read(info.filename)))
-    return dst
-
-
 def test_broken_fmus_are_fmu_errors_exit_2(fmu_dir, kv_fmu, tmp_path):
     """A bad CRC, a binary that does not load (in and out of process), a GUID mismatch and a
     start value of the wrong type: exit 2 naming the file, no traceback."""
@@ -222,9 +214,9 @@ def test_broken_fmus_are_fmu_errors_exit_2(fmu_dir, kv_fmu, tmp_path):
     info = zipfile.ZipFile(fmu_dir / "joint_B.fmu").getinfo(so)
     data[info.header_offset + 30 + len(info.filename) + len(info.extra) + 100] ^= 0xFF
     (tmp_path / "crc.fmu").write_bytes(bytes(data))
-    nonelf = _rewrite(kv_fmu, tmp_path / "nonelf.fmu",
+    nonelf = rewrite_fmu(kv_fmu, tmp_path / "nonelf.fmu",
                       lambda n, d: b"not a library" if n.endswith(".so") else d)
-    guid = _rewrite(fmu_dir / "joint_B.fmu", tmp_path / "guid.fmu", lambda n, d: re.sub(
+    guid = rewrite_fmu(fmu_dir / "joint_B.fmu", tmp_path / "guid.fmu", lambda n, d: re.sub(
         rb'guid="\{[^}]*\}"', b'guid="{00000000-0000-0000-0000-000000000000}"', d)
         if n == "modelDescription.xml" else d)
     cases = [((tmp_path / "crc.fmu",), "entry 'binaries/linux64/joint_B.so' is damaged"),
@@ -251,11 +243,11 @@ def test_an_fmu_that_needs_its_tool_is_noted_and_a_refusal_names_the_tool(fmu_di
         data = data.replace(b"<CoSimulation ", b'<CoSimulation needsExecutionTool="true" ')
         return re.sub(rb'guid="\{[^}]*\}"', b'guid="{00000000-0000-0000-0000-000000000000}"',
                       data) if guid else data
-    ok = _rewrite(fmu_dir / "joint_B.fmu", tmp_path / "tool.fmu", needs_tool)
+    ok = rewrite_fmu(fmu_dir / "joint_B.fmu", tmp_path / "tool.fmu", needs_tool)
     spec, _ = default_system(RunOptions(joint_fmu=str(ok), vehicle_fmu=str(fmu_dir / "vehicle.fmu")))
     notes = System(spec).notices
     assert any("joint (tool.fmu) declares needsExecutionTool" in n for n in notes), notes
-    bad = _rewrite(fmu_dir / "joint_B.fmu", tmp_path / "tool_guid.fmu",
+    bad = rewrite_fmu(fmu_dir / "joint_B.fmu", tmp_path / "tool_guid.fmu",
                    lambda n, d: needs_tool(n, d, guid=True))
     r = cli("run", "--joint", bad, "--vehicle", fmu_dir / "vehicle.fmu", "--stop-time", "1",
             "--out", tmp_path / "x.csv")
