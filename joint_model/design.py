@@ -227,3 +227,41 @@ def load_design(path_or_name) -> Design:
 def shipped_designs() -> list[str]:
     """Names of the designs in ``designs/``."""
     return sorted(p.stem for p in DESIGN_DIR.glob("*.toml"))
+
+
+def design_with(data: dict, values: dict) -> dict:
+    """A copy of the parsed design ``data`` with ``values`` ({path: value}) put in place.
+
+    A path is a tuple of keys and list indices into the file's tables, e.g.
+    ``("laminar", 0, "damping_nms_per_rad")`` or ``("temperature_c",)``; a table the file
+    left out (``[friction]``) is created.
+    """
+    import copy
+    out = copy.deepcopy(data)
+    for path, val in values.items():
+        node = out
+        for key in path[:-1]:
+            node = node[key] if isinstance(key, int) else node.setdefault(key, {})
+        node[path[-1]] = val
+    return out
+
+
+def _toml_value(v) -> str:
+    import json
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    return json.dumps(str(v), ensure_ascii=False)     # a TOML basic string
+
+
+def design_to_toml(data: dict) -> str:
+    """A design (the parsed dict) as TOML text that :func:`load_design` reads back."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items()
+             if not isinstance(v, (dict, list))]
+    for key, v in data.items():
+        tables = [v] if isinstance(v, dict) else v if isinstance(v, list) else []
+        for table in tables:
+            lines += ["", f"[{key}]" if isinstance(v, dict) else f"[[{key}]]"]
+            lines += [f"{k} = {_toml_value(x)}" for k, x in table.items()]
+    return "\n".join(lines) + "\n"

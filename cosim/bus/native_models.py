@@ -192,3 +192,36 @@ def hydraulic_joint(design) -> NativeModel:
                        config, extra_sources=("joint_common.h",),
                        resources=(("design.toml", open(design.source, "rb").read()),)
                        if design.source and not design.source.startswith("<") else ())
+
+
+def design_paths(design) -> dict:
+    """FMU parameter name -> where its value is in the design file (a path for
+    :func:`joint_model.design.design_with`), for every parameter of :func:`hydraulic_joint`
+    that comes from the design (not ``friction_scale`` and ``max_substep_s``)."""
+    import dataclasses
+
+    from joint_model.design import DEFAULTS
+    from joint_model.geometry import Geometry
+    out = {k: (k,) for k in ("temperature_c", "k_mech_nm_per_rad", "charge_pressure_bar")}
+    out |= {f"geometry_{f.name}": ("geometry", f.name) for f in dataclasses.fields(Geometry)}
+    out |= {f"{kind}_{key}": (kind, key) for kind in ("fluid", "friction", "end_stop")
+            for key in DEFAULTS[kind]}
+    for i, a in enumerate(design.accumulators):
+        for key in ("precharge_volume_l", "precharge_pressure_bar", "polytropic_index")\
+                + (("charge_pressure_bar",) if "charge_pressure_bar" in a else ()):
+            out[f"accumulator_{a['node']}_{key}"] = ("accumulator", i, key)
+    for i, lam in enumerate(design.laminar):
+        key = "damping_nms_per_rad" if "damping_nms_per_rad" in lam else "conductance_m3_per_s_pa"
+        for k in (key, "angle_gain_max", "angle_gain_from_deg", "angle_gain_to_deg"):
+            out[f"laminar{i + 1}_{k}"] = ("laminar", i, k)
+    for kind, items in (("relief", design.relief), ("check", design.check)):
+        for i in range(len(items)):
+            out |= {f"{kind}{i + 1}_{k}": (kind, i, k) for k in ("crack_bar", "full_bar", "area_mm2")}
+    if design.shuttle:
+        out |= {f"shuttle_{k}": ("shuttle", k) for k in
+                ("conductance_m3_per_s_pa", "override_bar", "full_bar")}
+    if design.proportional_valve:
+        out |= {f"valve_{k}": ("proportional_valve", k) for k in
+                ("c_low_nms_per_rad", "c_high_nms_per_rad", "v_low_kmh", "v_high_kmh",
+                 "angle_gain_max", "angle_gain_from_deg", "angle_gain_to_deg", "time_constant_s")}
+    return out

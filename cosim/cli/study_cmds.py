@@ -96,7 +96,56 @@ def cmd_sweep(args) -> int:
     return EXIT_OK if not counts["failed"] else EXIT_MODEL
 
 
+def cmd_tune(args) -> int:
+    from ..studies.tune import load_tune, run_tune
+    from ..studies.engine import Engine
+    check_output_folder(args.out)
+    spec = load_tune(args.tune_file, Path(args.out) / "fmu")
+    engine = Engine(args.workers, args.scheduler, fresh=args.fresh)
+    bar = Progress("tune", spec.trials, "trial")
+    try:
+        info(f"{len(spec.free)} free parameter(s), {len(spec.requirements)} requirement(s) on "
+             f"{len(spec.loads)} load(s), a budget of {spec.trials} trials on "
+             + (args.scheduler or f"{args.workers or os.cpu_count()} local workers"))
+        result = run_tune(spec, args.out, engine, progress=lambda n, failed: bar(n, None, failed),
+                          check=not args.no_check)
+    except KeyboardInterrupt:
+        bar.close()
+        return interrupted_study(args.out, spec.trials, "trials")
+    bar.close()
+    out = Path(args.out)
+    if result.trials - result.computed:
+        info(f"{result.trials - result.computed} of {result.trials} trials done before (kept "
+             f"in {out / 'points'}; --fresh recomputes them)")
+    if not result.feasible:
+        where = (f"the closest, trial {result.best.number}, misses: " + "; ".join(result.misses)
+                 if result.best else "no trial ran to the end (see trials.csv)")
+        info(f"no feasible design in the bounds: {where} -> {out / 'closest.json'}, "
+             f"{out / 'report.md'}")
+        return EXIT_MODEL
+    best = result.best
+    values = ", ".join(f"{k} = {v:.4g}" for k, v in best.values.items())
+    print(f"best: trial {best.number}: {values} -> {out / 'best.json'}"
+          + (f", {out / 'best_design.toml'}" if spec.design else "")
+          + f"; report {out / 'report.md'}")
+    return EXIT_OK
+
+
 def add_parsers(sub) -> None:
+    p = sub.add_parser("tune", help="find valve settings that meet stability requirements "
+                       "with the least objective (Dask, resumable)")
+    p.add_argument("tune_file", help="tune TOML (README: Tuning a valve)")
+    p.add_argument("--out", required=True, help="output folder (best.json, trials.csv, "
+                   "tune.png, report.md/html, check/, points/)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes "
+                   "(default: the cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://host:8786 (instead of local)")
+    p.add_argument("--fresh", action="store_true", help="recompute every trial")
+    p.add_argument("--no-check", action="store_true",
+                   help="skip the check run (compare of the best against the start design)")
+    p.set_defaults(func=cmd_tune)
+
     p = sub.add_parser("sweep", help="run a sweep file on Dask (local workers or a cluster)")
     p.add_argument("sweep_file", help="sweep TOML (README: Sweeps)")
     p.add_argument("--out", required=True, help="output folder (points/, results.csv/json/png)")

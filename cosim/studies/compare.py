@@ -91,10 +91,10 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     rows = []
     for j, ident in zip(study.joints, ids):
         for load in study.loads:
-            map_rows = _map_rows(ident, load, study.speeds_kmh)
+            by_speed = map_rows(ident, load, study.speeds_kmh)
             for v in study.speeds_kmh:
                 g = next(gusts)                 # gust tasks are in joint, load, speed order
-                row = dict(map_rows[float(v)], design=j.name, load=load, speed_kmh=float(v),
+                row = dict(by_speed[float(v)], design=j.name, load=load, speed_kmh=float(v),
                            fmu=j.fmu, fmu_sha256=shas[j.fmu], joint_map=j.joint_map,
                            params=" ".join(j.params))
                 if g.get("status") != "ok":
@@ -134,8 +134,9 @@ _GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "mode", "marg
               "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv")
 
 
-def _map_rows(ident, load: str, speeds_kmh) -> dict:
-    """speed -> equivalent c, k and the map's critical speed for one joint and load."""
+def map_rows(ident, load: str, speeds_kmh) -> dict:
+    """speed -> equivalent c, k and the map's critical speed for one joint and load
+    (``ident``: the record of a ``compare-identify`` task)."""
     speeds = [float(v) for v in speeds_kmh]
     if ident.get("status") != "ok":
         return {v: dict(c_eq_nms_per_rad=None, k_eq_nm_per_rad=None, v_crit_kmh=None,

@@ -57,22 +57,24 @@ def identify_task(payload: dict) -> dict:
     return identify_joint(_spec(payload["joint"]), payload["loads_f"], payload["per_speed"])
 
 
-def identify_joint(spec: JointSpec, loads_f: list, per_speed: list) -> dict:
+def identify_joint(spec: JointSpec, loads_f: list, per_speed: list,
+                   amps_deg=SWEEP_AMPS_DEG) -> dict:
     """``{"id": {load: [c, k, f]}, "amplitude": [[amp_deg, c, k]], "scheduled": …}``.
 
     ``loads_f``: ``[[load, f_hz]]``, identified at ID_SPEED_KMH; ``per_speed``:
-    ``[[load, v_kmh, f_hz]]``. If the joint's c or k changes by more than SCHEDULE_RTOL
+    ``[[load, v_kmh, f_hz]]``; ``amps_deg``: the amplitude sweep's amplitudes beyond 0.1°
+    (none: ``()``). If the joint's c or k changes by more than SCHEDULE_RTOL
     between ID_SPEED_KMH and the highest speed (a speed-scheduled valve), ``scheduled`` is
     ``[[load, v_kmh, c, k, f]]`` at every speed, else None.
     """
     with spec.driver() as drv:
         f0 = loads_f[0][1]        # the amplitude sweep runs at the first load's frequency
         rows = _identify_at(drv, ID_SPEED_KMH, [(f, 0.1) for _, f in loads_f]
-                            + [(f0, a) for a in SWEEP_AMPS_DEG])
+                            + [(f0, a) for a in amps_deg])
         rows, sweep = rows[:len(loads_f)], rows[len(loads_f):]
         out = {"id": {load: r for (load, _), r in zip(loads_f, rows)}, "scheduled": None,
                "amplitude": [[0.1] + rows[0][:2]]
-               + [[a, c, k] for a, (c, k, _) in zip(SWEEP_AMPS_DEG, sweep)]}
+               + [[a, c, k] for a, (c, k, _) in zip(amps_deg, sweep)]}
         if "speed_mps" not in drv.ports or not per_speed:
             return out
         v_top = max(v for _, v, _ in per_speed)

@@ -194,42 +194,87 @@ def _remove_stale_temp_files(points: Path, age_s: float = 60.0) -> None:
             pass
 
 
-def run_tasks(tasks: list, points_dir, engine: Engine = Engine(), progress=None) -> dict:
+def run_tasks(tasks: list, points_dir, engine: Engine = Engine(), progress=None,
+              pool: "Pool | None" = None) -> dict:
     """Run every task without a valid result in ``points_dir``; return the counts.
 
     ``progress(done, total, failed)`` after each computed task. Counts: ``points`` (all tasks),
-    ``skipped`` (valid results found), ``computed``, ``failed``.
+    ``skipped`` (valid results found), ``computed``, ``failed``. ``pool``: an open
+    :class:`Pool` to run on (an optimizer's rounds share one cluster); else one for this call.
     """
     points = ensure_dir(points_dir)
     _remove_stale_temp_files(points)
-    todo = []
+    todo, keys = [], set()
     for task in tasks:
         if engine.fresh:
             (points / f"{task.key}.json").unlink(missing_ok=True)
-        if read_record(points, task.key) is None:
+        if task.key not in keys and read_record(points, task.key) is None:
             todo.append(task)
+        keys.add(task.key)
     counts = {"points": len(tasks), "skipped": len(tasks) - len(todo), "computed": 0, "failed": 0}
-    if todo:
-        _run(todo, points, engine, counts, progress)
+    if todo and pool is None:
+        with Pool(engine) as own:
+            _run(todo, points, own, counts, progress)
+    elif todo:
+        _run(todo, points, pool, counts, progress)
     return counts
 
 
-def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
-    from distributed import as_completed
-    scratch = _scratch_root()
-    client, cluster = _client(engine, scratch)
-    try:
-        shipped, futures = {}, {}
-        fmus = {sha: p for t in todo for p, sha in t.fmus.items()} if engine.scheduler else {}
+class Pool:
+    """The cluster of one run, kept for several rounds of tasks: started by the first round
+    with work to do, ended (and this run's files on every worker removed) by :meth:`close`
+    or at the end of a ``with`` block."""
+
+    def __init__(self, engine: Engine = Engine()):
+        self.engine = engine
+        self._open = None            # (client, cluster, scratch) once started
+        self._shipped: dict = {}     # sha256 -> the scattered FMU's future
+
+    def __enter__(self) -> "Pool":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def submit(self, todo) -> dict:
+        """Submit the tasks ``todo``; the futures -> task."""
+        if self._open is None:
+            scratch = _scratch_root()
+            client, cluster = _client(self.engine, scratch)
+            self._open = (client, cluster, scratch)
+        client, _, scratch = self._open
+        fmus = ({sha: p for t in todo for p, sha in t.fmus.items() if sha not in self._shipped}
+                if self.engine.scheduler else {})
         if fmus:                     # workers need not share our filesystem: FMUs by content
-            shipped = client.scatter({sha: Path(p).read_bytes() for sha, p in fmus.items()},
-                                     broadcast=True)
+            self._shipped |= client.scatter({sha: Path(p).read_bytes() for sha, p in fmus.items()},
+                                            broadcast=True)
+        futures = {}
         for task in todo:
-            blobs = {sha: shipped[sha] for sha in task.fmus.values() if sha in shipped}
-            fut = client.submit(run_point, task.payload, blobs, engine.point_timeout_s,
-                                engine.isolate, scratch.name + "_fmus", key=f"point-{task.key}",
-                                pure=False)
+            blobs = {sha: self._shipped[sha] for sha in task.fmus.values() if sha in self._shipped}
+            fut = client.submit(run_point, task.payload, blobs, self.engine.point_timeout_s,
+                                self.engine.isolate, scratch.name + "_fmus",
+                                key=f"point-{task.key}", pure=False)
             futures[fut] = task
+        return futures
+
+    def cancel(self, futures) -> None:
+        if self._open is not None:
+            try:
+                self._open[0].cancel(list(futures))
+            except Exception:
+                pass
+
+    def close(self) -> None:
+        if self._open is not None:
+            opened, self._open = self._open, None
+            _close(*opened)
+
+
+def _run(todo, points: Path, pool: Pool, counts: dict, progress) -> None:
+    from distributed import as_completed
+    futures: dict = {}
+    try:
+        futures = pool.submit(todo)
         for done, fut in enumerate(as_completed(futures), 1):
             task = futures[fut]
             try:
@@ -245,13 +290,8 @@ def _run(todo, points: Path, engine: Engine, counts: dict, progress) -> None:
             if progress:
                 progress(done, len(futures), counts["failed"])
     except BaseException:            # Ctrl-C: this run's tasks end, a cluster stays up
-        try:
-            client.cancel(list(futures))
-        except Exception:
-            pass
+        pool.cancel(futures)
         raise
-    finally:
-        _close(client, cluster, scratch)
 
 
 def pack_file(path) -> str:

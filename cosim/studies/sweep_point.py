@@ -17,7 +17,8 @@ import time
 TASKS = {"compare-identify": ".compare_tasks:identify_task",
          "compare-gust": ".compare_tasks:gust_task",
          "postcritical-speed": ".postcritical:speed_task",
-         "postcritical-fold": ".postcritical:fold_task"}
+         "postcritical-fold": ".postcritical:fold_task",
+         "tune-trial": ".tune.trial:trial_task"}
 
 
 def evaluate(payload: dict) -> dict:

@@ -1,0 +1,192 @@
+"""The search of a tuning: scipy's differential evolution, then COBYQA at the best trial.
+
+Why these: both are in scipy (no new dependency) and both treat a requirement as a
+constraint, not as a penalty. Differential evolution (Lampinen's rules: a feasible trial beats
+an infeasible one, the smaller violation beats the larger) explores the bounds globally, and
+with ``vectorized=True`` it hands us a whole generation at once, whose trials run in parallel
+on the workers. Its convergence is slow near the optimum, which usually lies on a requirement's
+boundary (the least damping that still gives V_crit >= 80 km/h); COBYQA (derivative-free,
+bounds and nonlinear constraints) finds that boundary in a few trials, one after another.
+Optuna's TPE was the other candidate: it also asks in batches and knows constraints, but
+would add a dependency and, at 60 trials, does not place the boundary to 1 %.
+
+Every trial is a task of the sweep engine, keyed by its parameter values; with the seed of the
+file the search is deterministic, so a rerun asks for the same trials and finds the finished
+ones in ``points/`` (resume after Ctrl-C).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...master.fmu import load_model_info
+from ..engine import Engine, Pool, Task, read_record, run_tasks, task_key
+from ..compare_cases import ID_SPEED_KMH
+from .spec import METRICS, V_MAX_KMH, TuneSpec
+
+#: a requirement is met within this relative tolerance (the constrained solver's last digits)
+FEASIBLE_RTOL = 1e-6
+#: share of the budget for differential evolution; the rest polishes the best trial
+EXPLORE_SHARE = 0.6
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One evaluated trial: its number and phase, free values and the engine's record."""
+
+    number: int
+    phase: str                # "start", "evolve" or "polish"
+    values: dict              # free parameter -> value in its FMU unit
+    key: str
+    record: dict
+    position: tuple           # the values as the search sees them: each in [0, 1] of its bounds
+
+
+class Evaluator:
+    """Trials as engine tasks on one pool; remembers every trial in the order asked."""
+
+    def __init__(self, spec: TuneSpec, points, pool: Pool, engine: Engine, progress=None):
+        from ...analysis.cases import build_case
+        from ...analysis.linearize import critical_mode_frequency
+        self.spec, self.points, self.pool, self.engine = spec, points, pool, engine
+        self.progress = progress
+        self.shas = {p: load_model_info(p).sha256 for p in (spec.joint_fmu, spec.vehicle_fmu)}
+        self.loads_f = [[load, critical_mode_frequency(build_case(load, 0, 0), ID_SPEED_KMH)]
+                        for load in spec.loads]
+        self.trials: list[Trial] = []
+        self._by_key: dict = {}
+        self.computed = 0
+
+    def task(self, values: dict) -> Task:
+        s = self.spec
+        params = list(s.fixed) + [f"{n}={v!r}" for n, v in values.items()]
+        payload = {"analysis": "tune-trial", "loads_f": self.loads_f,
+                   "joint": {"name": "trial", "fmu": s.joint_fmu, "joint_map": s.joint_map,
+                             "params": params, "sha256": self.shas[s.joint_fmu]},
+                   "vehicle_fmu": s.vehicle_fmu, "vehicle_sha": self.shas[s.vehicle_fmu],
+                   "gust_kmh": list(s.speeds("gust")), "safe_gust_kmh": list(s.speeds("safe_gust")),
+                   "identify": bool([m for m in self.metric_names() if METRICS[m].source == "id"]),
+                   "gust_n": s.gust_n, "stop_s": s.stop_s}
+        ident = {k: v for k, v in payload.items() if k not in ("joint", "vehicle_fmu")}
+        ident |= {"joint": self.shas[s.joint_fmu], "joint_map": s.joint_map, "params": params}
+        fmus = {s.joint_fmu: self.shas[s.joint_fmu], s.vehicle_fmu: self.shas[s.vehicle_fmu]}
+        return Task(task_key(ident), payload, fmus)
+
+    def metric_names(self) -> set:
+        return {r.metric for r in self.spec.requirements} | {self.spec.objective}
+
+    def values_at(self, u) -> dict:
+        return {f.name: f.value(x) for f, x in zip(self.spec.free, np.atleast_1d(u))}
+
+    def evaluate(self, rows, phase: str, values: list | None = None) -> list[dict]:
+        """The records of the trials at positions ``rows`` (S × N in [0, 1]), or of the
+        explicit ``values`` dicts; new trials run on the pool as one batch."""
+        values = values if values is not None else [self.values_at(u) for u in rows]
+        rows = rows if rows is not None else \
+            [[f.position(v[f.name]) for f in self.spec.free] for v in values]
+        tasks = [self.task(v) for v in values]
+        fresh = [t for t in tasks if t.key not in self._by_key]
+        if fresh:
+            counts = run_tasks(fresh, self.points, self.engine, self._progress, self.pool)
+            self.computed += counts["computed"]
+        for v, t, u in zip(values, tasks, rows):
+            if t.key not in self._by_key:
+                rec = read_record(self.points, t.key) or {"status": "failed",
+                                                          "error": "no result"}
+                trial = Trial(len(self.trials), phase, v, t.key, rec, tuple(map(float, u)))
+                self.trials.append(trial)
+                self._by_key[t.key] = trial
+        return [self._by_key[t.key].record for t in tasks]
+
+    def _progress(self, done, total, failed) -> None:
+        if self.progress:
+            self.progress(len(self.trials) + done, failed)
+
+    def margins(self, record: dict) -> np.ndarray:
+        """Each requirement's relative shortfall on each load (<= 0: met)."""
+        vals = record.get("values") or {}
+        out = []
+        for r in self.spec.requirements:
+            for load in self.spec.loads:
+                out.append(r.margin(_value(vals.get(load, {}), r.key)))
+        return np.array(out)
+
+    def objective(self, record: dict) -> float:
+        """The objective's largest value over the loads (inf where missing)."""
+        vals = record.get("values") or {}
+        got = [_value(vals.get(load, {}), self.spec.objective_key) for load in self.spec.loads]
+        return float(max(got)) if got and None not in got else float("inf")
+
+    def feasible(self, record: dict) -> bool:
+        return record.get("status") == "ok" and bool(np.all(self.margins(record) <= FEASIBLE_RTOL))
+
+
+def _value(vals: dict, key: str):
+    """A metric's value; the map's "stable up to the search limit" counts as V_MAX_KMH."""
+    if key == "v_crit_kmh" and "v_crit_kmh" in vals and vals["v_crit_kmh"] is None:
+        return V_MAX_KMH
+    return vals.get(key)
+
+
+def budget_plan(n_free: int, trials: int, workers: int) -> tuple[int, int]:
+    """(population, generations after the first) of the evolution for ``trials`` in all."""
+    pop = max(5, min(10 * n_free, trials // 3))
+    if workers > 1 and pop % workers and pop + workers - pop % workers <= trials // 2:
+        pop += workers - pop % workers              # whole batches keep every worker busy
+    gens = max(0, int(EXPLORE_SHARE * trials) // pop - 1)
+    return pop, gens
+
+
+def search(ev: Evaluator, workers: int) -> None:
+    """Run the start design, the evolution and the polish; the trials are in ``ev.trials``."""
+    from scipy.optimize import Bounds, NonlinearConstraint, differential_evolution, minimize
+    from scipy.stats import qmc
+    spec = ev.spec
+    n = len(spec.free)
+    start = {f.name: f.start for f in spec.free if f.start is not None}
+    if len(start) == n:
+        ev.evaluate(None, "start", [start])
+    pop, gens = budget_plan(n, spec.trials, workers)
+    init = qmc.LatinHypercube(d=n, rng=np.random.default_rng(spec.seed)).random(pop)
+    u0 = np.array([f.position(start[f.name]) for f in spec.free]) if len(start) == n else None
+    x0 = u0 if u0 is not None and np.all((u0 >= 0) & (u0 <= 1)) else None
+
+    def g_all(u):                    # (N, S) -> (M, S): a generation's trials in one batch
+        return np.array([ev.margins(r) for r in ev.evaluate(np.atleast_2d(u.T), "evolve")]).T
+
+    def f_all(u):
+        return np.array([ev.objective(r) for r in ev.evaluate(np.atleast_2d(u.T), "evolve")])
+    differential_evolution(f_all, Bounds(np.zeros(n), np.ones(n)), init=init, x0=x0,
+                           maxiter=gens, polish=False, vectorized=True, updating="deferred",
+                           constraints=NonlinearConstraint(g_all, -np.inf, 0.0),
+                           rng=np.random.default_rng(spec.seed))
+    left = spec.trials - len(ev.trials)
+    best = best_trial(ev)
+    if left < 2 or best is None:
+        return
+    scale = abs(ev.objective(best.record)) if ev.feasible(best.record) else 1.0
+    scale = scale if np.isfinite(scale) and scale > 0 else 1.0
+    finite = [ev.objective(t.record) for t in ev.trials if np.isfinite(ev.objective(t.record))]
+    worst = max(finite) / scale * 10 if finite else 1e6
+
+    def f(u):
+        obj = ev.objective(ev.evaluate(np.atleast_2d(u), "polish")[0]) / scale
+        return obj if np.isfinite(obj) else worst
+
+    def g(u):
+        return ev.margins(ev.evaluate(np.atleast_2d(u), "polish")[0])
+    minimize(f, np.clip(best.position, 0, 1), method="COBYQA", bounds=Bounds(np.zeros(n), np.ones(n)),
+             constraints=NonlinearConstraint(g, -np.inf, 0.0),
+             options={"maxfev": left, "initial_tr_radius": 0.05, "final_tr_radius": 1e-4})
+
+
+def best_trial(ev: Evaluator) -> Trial | None:
+    """The feasible trial of least objective, else the trial of least shortfall."""
+    ok = [t for t in ev.trials if ev.feasible(t.record)]
+    if ok:
+        return min(ok, key=lambda t: (ev.objective(t.record), t.number))
+    ran = [t for t in ev.trials if t.record.get("status") == "ok"]
+    if not ran:
+        return None
+    return min(ran, key=lambda t: (float(np.sum(np.maximum(ev.margins(t.record), 0))), t.number))

@@ -1,0 +1,115 @@
+"""One trial of a tuning: a joint's parameters in, every requirement's and the objective's value
+per load out (a task of the sweep engine, ``analysis = "tune-trial"``).
+
+What a trial computes is what its metrics need (:data:`.spec.METRICS`):
+
+- ``id``: the equivalent c, k at the critical-mode frequency of each load, identified at
+  :data:`~cosim.studies.compare_cases.ID_SPEED_KMH` as ``compare`` does, and the map's critical
+  speed from them (from c, k per speed for a speed-scheduled valve);
+- ``gust``: a gust co-simulation per load at each speed asked for: peak line pressure,
+  dissipated energy, peak torque and angle, growth rate;
+- ``safe_gust``: the post-critical largest safe gust per load at each speed asked for.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...analysis.basin import safe_gust
+from ...analysis.periodic import Shooter, find_orbits, gust_grid
+from ...analysis.verdict import verdict
+from ...bus.interface import VEHICLE_THETA
+from ...bus.jointdrive import JointSpec
+from ...bus.run import run_bus
+from ...bus.scenario import GUST_AT_S, verdict_start_s
+from ...bus.system import RunOptions
+from ..compare import map_rows
+from ..compare_cases import ID_SPEED_KMH
+from ..compare_tasks import identify_joint
+from ..postcritical import GRID
+
+#: speeds [km/h] at which a speed-scheduled valve's c, k are identified for its critical speed
+SCHEDULE_SPEEDS_KMH = (20.0, ID_SPEED_KMH, 60.0, 80.0, 100.0, 120.0, 150.0)
+
+
+def metric_key(metric: str, at_kmh: float | None) -> str:
+    """How a trial's result names a metric: ``v_crit_kmh``, ``peak_pressure_bar@60``."""
+    return metric if at_kmh is None else f"{metric}@{at_kmh:g}"
+
+
+def trial_task(payload: dict) -> dict:
+    """``{"values": {load: {metric_key: value}}, "notes": [...]}`` of one trial.
+
+    ``payload``: ``joint`` (name, fmu, joint_map, params), ``vehicle_fmu``, ``loads_f``
+    (``[[load, f_hz]]``), ``gust_kmh`` and ``safe_gust_kmh`` (speeds), ``gust_n``, ``stop_s``.
+    A value is None where its computation failed; ``notes`` say why.
+    """
+    j = payload["joint"]
+    spec = JointSpec(j["fmu"], j["joint_map"], tuple(j["params"]), "free/fixed")
+    loads = [load for load, _ in payload["loads_f"]]
+    values: dict = {load: {} for load in loads}
+    notes: list = []
+    if payload.get("identify", True):
+        _identified(spec, payload["loads_f"], values)
+    for v in payload.get("gust_kmh", ()):
+        for load in loads:
+            values[load].update(_gust(payload, spec, load, v, notes))
+    for v in payload.get("safe_gust_kmh", ()):
+        for load in loads:
+            values[load][metric_key("safe_gust_n", v)] = _safe_gust(payload, spec, load, v)
+    return {"values": values, "notes": notes}
+
+
+def _identified(spec: JointSpec, loads_f: list, values: dict) -> None:
+    per_speed = [[load, v, f] for load, f in loads_f for v in SCHEDULE_SPEEDS_KMH]
+    ident = dict(identify_joint(spec, loads_f, per_speed, amps_deg=()), status="ok")
+    for load, _ in loads_f:
+        rows = map_rows(ident, load, SCHEDULE_SPEEDS_KMH)
+        at_id = rows[ID_SPEED_KMH]
+        values[load].update(c_eq_nms_per_rad=at_id["c_eq_nms_per_rad"],
+                            k_eq_nm_per_rad=at_id["k_eq_nm_per_rad"], f_eq_hz=at_id["f_eq_hz"],
+                            v_crit_kmh=at_id["v_crit_kmh"], kind=at_id["kind"],
+                            scheduled=bool(at_id["scheduled"]))
+
+
+def _gust(payload: dict, spec: JointSpec, load: str, v_kmh: float, notes: list) -> dict:
+    opts = RunOptions(joint_fmu=spec.fmu, vehicle_fmu=payload["vehicle_fmu"],
+                      joint_map=spec.joint_map, load=load, speed_mps=v_kmh / 3.6,
+                      stop_s=payload["stop_s"], gust_n=payload["gust_n"], gust_at_s=GUST_AT_S,
+                      params=spec.run_params())
+    res = run_bus(opts).result
+    names = ("peak_pressure_bar", "energy_dissipated_j", "peak_torque_nm", "peak_theta_deg",
+             "growth_rate_per_s")
+    if res.status not in ("ok", "terminated"):
+        notes.append(f"gust run, {load}, {v_kmh:g} km/h: {res.status}: {res.reason}")
+        return {metric_key(n, v_kmh): None for n in names}
+    data = res.recorder.as_dict()
+    t, th = data["time_s"], data[VEHICLE_THETA]
+    after = t >= GUST_AT_S
+    p = [data[k] for k in data if k.endswith(("p_x_pa", "p_y_pa"))]
+    torque = [data[k] for k in data if k.endswith("torque_nm")]
+    energy = [data[k] for k in data if k.endswith("energy_dissipated_j")]
+    v = verdict(t, th, verdict_start_s(GUST_AT_S))
+    got = {"peak_pressure_bar": max(float(np.max(x)) for x in p) / 1e5 if p else None,
+           "energy_dissipated_j": float(energy[0][-1]) if energy else None,
+           "peak_torque_nm": float(np.max(np.abs(torque[0]))) if torque else None,
+           "peak_theta_deg": math.degrees(float(np.max(np.abs(th[after])))) if after.any()
+           else 0.0,
+           "growth_rate_per_s": v.growth_rate_per_s if v else None}
+    for n, x in got.items():
+        if x is None:
+            notes.append(f"gust run, {load}, {v_kmh:g} km/h: the FMU has no output for {n}")
+    return {metric_key(n, v_kmh): x for n, x in got.items()}
+
+
+def _safe_gust(payload: dict, spec: JointSpec, load: str, v_kmh: float) -> float:
+    """The largest safe gust [N]; the grid's largest gust when every gust up to it is safe."""
+    opts = RunOptions(joint_fmu=spec.fmu, vehicle_fmu=payload["vehicle_fmu"],
+                      joint_map=spec.joint_map, load=load, speed_mps=v_kmh / 3.6,
+                      params=spec.run_params())
+    with Shooter(opts) as sh:
+        orbits, kicks = find_orbits(sh, gust_grid(*GRID))
+        unstable = [o.gust_n for o in orbits if not o.stable]
+        safe = safe_gust(sh, kicks, hint_n=min(unstable) if unstable else None)
+    return float(GRID[2]) if safe is None else float(safe)
