@@ -79,3 +79,18 @@ def test_all_problems_reported_at_once():
     with pytest.raises(DesignError) as exc:
         design_from_dict(data, "two.toml")
     assert "typo" in str(exc.value) and "temperature_c" in str(exc.value)
+
+
+@pytest.mark.parametrize("name", shipped_designs())
+def test_a_design_written_back_as_toml_reads_as_the_same_design(name):
+    import tomllib
+
+    from joint_model.design import design_to_toml, design_with
+    d = load_design(name)
+    data = tomllib.loads(open(d.source, encoding="utf-8").read())
+    assert design_from_dict(tomllib.loads(design_to_toml(data)), d.source) == d
+    changed = design_with(data, {("laminar", 0, "angle_gain_max"): 2.5,
+                                 ("friction", "preload_n"): 99.0})
+    back = design_from_dict(tomllib.loads(design_to_toml(changed)))
+    assert back.laminar[0]["angle_gain_max"] == 2.5 and back.friction["preload_n"] == 99.0
+    assert data == tomllib.loads(open(d.source, encoding="utf-8").read())   # a copy changed

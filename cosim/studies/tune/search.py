@@ -56,6 +56,7 @@ class Evaluator:
                         for load in spec.loads]
         self.trials: list[Trial] = []
         self._by_key: dict = {}
+        self._phase = "start"
         self.computed = 0
 
     def task(self, values: dict) -> Task:
@@ -82,22 +83,34 @@ class Evaluator:
     def evaluate(self, rows, phase: str, values: list | None = None) -> list[dict]:
         """The records of the trials at positions ``rows`` (S × N in [0, 1]), or of the
         explicit ``values`` dicts; new trials run on the pool as one batch."""
+        self._phase = phase
         values = values if values is not None else [self.values_at(u) for u in rows]
         rows = rows if rows is not None else \
             [[f.position(v[f.name]) for f in self.spec.free] for v in values]
         tasks = [self.task(v) for v in values]
         fresh = [t for t in tasks if t.key not in self._by_key]
-        if fresh:
-            counts = run_tasks(fresh, self.points, self.engine, self._progress, self.pool)
-            self.computed += counts["computed"]
+        try:
+            if fresh:
+                counts = run_tasks(fresh, self.points, self.engine, self._progress, self.pool)
+                self.computed += counts["computed"]
+        finally:                 # also after Ctrl-C: the batch's finished trials are kept
+            self._register(values, tasks, rows)
         for v, t, u in zip(values, tasks, rows):
             if t.key not in self._by_key:
-                rec = read_record(self.points, t.key) or {"status": "failed",
-                                                          "error": "no result"}
-                trial = Trial(len(self.trials), phase, v, t.key, rec, tuple(map(float, u)))
-                self.trials.append(trial)
-                self._by_key[t.key] = trial
+                self._add(Trial(len(self.trials), phase, v, t.key,
+                                {"status": "failed", "error": "no result"}, tuple(map(float, u))))
         return [self._by_key[t.key].record for t in tasks]
+
+    def _register(self, values, tasks, rows) -> None:
+        for v, t, u in zip(values, tasks, rows):
+            rec = read_record(self.points, t.key) if t.key not in self._by_key else None
+            if rec is not None:
+                self._add(Trial(len(self.trials), self._phase, v, t.key, rec,
+                                tuple(map(float, u))))
+
+    def _add(self, trial: Trial) -> None:
+        self.trials.append(trial)
+        self._by_key[trial.key] = trial
 
     def _progress(self, done, total, failed) -> None:
         if self.progress:

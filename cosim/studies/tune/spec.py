@@ -207,13 +207,17 @@ def _free(name: str, raw, var, problems: list) -> Free | None:
     if not isinstance(raw, list) or len(raw) not in (2, 3) or (len(raw) == 3 and raw[2] != "log"):
         problems.append(f"{where} = {raw!r}: give [low, high] or [low, high, \"log\"]")
         return None
+    if var.causality != "parameter":
+        problems.append(f"{where}: {var.name} is an {var.causality} (driven by the vehicle); "
+                        "only parameters can be tuned")
+        return None
     if var.type != "Real":
         problems.append(f"{where}: {var.name} is {var.type}; only Real parameters can be free")
         return None
     try:
         low, high = (float(convert(Assignment("joint", name, str(x), "free"), var)) for x in raw[:2])
     except ConfigError as exc:
-        problems.append(f"{where}: {exc}")
+        problems.append(f"{where}: {str(exc).replace(f'free joint.{name}: ', '')}")
         return None
     log = len(raw) == 3
     if not low < high:

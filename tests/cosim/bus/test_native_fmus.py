@@ -331,3 +331,27 @@ def test_identified_c_and_k_equal_those_of_the_pythonfmu_fmus(fmu_dir, tmp_path)
             scale = max(abs(k_p), 2 * math.pi * f * abs(c_p))    # |K(jω)|
             assert abs(k_n - k_p) <= 1e-3 * scale and \
                 abs(c_n - c_p) * 2 * math.pi * f <= 1e-3 * scale, (name, f, k_n, k_p, c_n, c_p)
+
+
+@pytest.mark.parametrize("design", shipped_designs())
+def test_design_paths_name_every_design_parameter_of_the_fmu(fmu_dir, design):
+    """`buscosim tune` writes tuned FMU parameters back into a design file by these paths."""
+    from cosim.bus.native_models import design_paths
+    from cosim.master.fmu import load_model_info
+    d = load_design(design)
+    info = load_model_info(fmu_dir / f"joint_{design}.fmu")
+    params = {n for n, v in info.variables.items() if v.causality == "parameter"}
+    paths = design_paths(d)
+    assert set(paths) == params - {"friction_scale", "max_substep_s", "input_order"}
+    for name, path in paths.items():       # each path leads to the FMU's start value
+        node = {"temperature_c": d.temperature_c, "k_mech_nm_per_rad": d.k_mech_nm_per_rad,
+                "charge_pressure_bar": d.charge_pressure_bar, "geometry": vars(d.geometry),
+                "fluid": d.fluid, "friction": d.friction, "end_stop": d.end_stop,
+                "accumulator": d.accumulators, "laminar": d.laminar, "relief": d.relief,
+                "check": d.check, "shuttle": d.shuttle, "proportional_valve": d.proportional_valve}
+        for key in path:
+            node = node[key] if not isinstance(node, dict) or key in node else None
+            if node is None:            # an optional key the file leaves to its default
+                break
+        if node is not None:
+            assert float(node) == pytest.approx(float(info.variables[name].start), rel=1e-12), name

@@ -1,0 +1,197 @@
+"""`buscosim tune` (issue 25): the optimizer finds what the map says, resumes without computing
+a finished trial again, says when nothing is feasible, and checks a file before any trial."""
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from cosim.analysis.cases import build_case
+from cosim.analysis.stability import critical_speed
+
+from ..util import cli, tagged_env
+
+pytest.importorskip("distributed")
+
+
+def _tune_file(path, fmu_dir, free, require, objective="c_eq_nms_per_rad", loads=("empty",),
+               trials=30, fixed="", joint="joint_linear.fmu", extra=""):
+    text = (f'[tune]\njoint = "{fmu_dir / joint}"\nvehicle_fmu = "{fmu_dir / "vehicle.fmu"}"\n'
+            f"loads = {json.dumps(list(loads))}\ntrials = {trials}\n{extra}\n"
+            f"[free]\n{free}\n[fixed]\n{fixed}\n[require]\n{require}\n"
+            f'[minimize]\nobjective = "{objective}"\n')
+    path.write_text(text)
+    return path
+
+
+def _rows(path):
+    return list(csv.DictReader(path.open()))
+
+
+def _c_for_v_crit(v_kmh: float) -> float:
+    """The linear joint's c [N m s/rad] (k = 0) whose map critical speed (empty) is ``v_kmh``:
+    bisection on the map, independent of the tuning (V_crit rises with c here)."""
+    lo, hi = 1e3, 1e6
+    for _ in range(60):
+        mid = (lo * hi) ** 0.5
+        v = critical_speed(build_case("empty", mid, 0.0)).v_crit_kmh
+        lo, hi = (mid, hi) if v is not None and v < v_kmh else (lo, mid)
+    return (lo * hi) ** 0.5
+
+
+def _wait_for_points(proc, points, n, timeout_s=300):
+    """Readiness of the interrupt: ``n`` finished trials on disk."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        if points.is_dir() and len(list(points.glob("[!.]*.json"))) >= n:
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError(f"fewer than {n} trials after {timeout_s} s")
+
+
+def test_linear_joint_finds_the_damping_of_the_required_speed_and_resumes(fmu_dir, tmp_path):
+    v_req = 60.0
+    spec = _tune_file(tmp_path / "t.toml", fmu_dir,
+                      'c_nms_per_rad = ["2e3 N*m*s/rad", "200 kN*m*s/rad", "log"]',
+                      f'v_crit_kmh = ">= {v_req:g} km/h"', fixed="k_nm_per_rad = 0")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "cosim.cli", "tune", str(spec), "--out", str(out),
+           "--workers", "2", "--no-check"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=tagged_env(str(tmp_path)))
+    _wait_for_points(proc, out / "points", 4)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "run the same command again to resume" in err
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "points").glob("[!.]*.json")}
+    assert len(before) >= 4
+    # the outputs of the finished trials were written at the interrupt
+    assert len(_rows(out / "trials.csv")) >= 4
+
+    again = cli(*cmd[3:], env=tagged_env(str(tmp_path)))
+    assert again.returncode == 0, again.stderr
+    assert f"{len(before)} of " in again.stderr and "trials done before" in again.stderr
+    for name, mtime in before.items():        # no finished trial was computed again
+        assert (out / "points" / name).stat().st_mtime_ns == mtime, name
+    best = json.loads((out / "best.json").read_text())
+    c_best = best["parameters"]["c_nms_per_rad"]["value"]
+    c_ref = _c_for_v_crit(v_req)
+    # the issue's accuracy: 2 % on c; the search meets the requirement to 1e-6 relative
+    assert c_best == pytest.approx(c_ref, rel=0.02)
+    assert best["requirements"][0]["per_load"]["empty"]["value"] >= v_req * (1 - 1e-6)
+    rows = _rows(out / "trials.csv")
+    assert len(rows) <= 30 and rows[0]["phase"] == "start" and rows[0]["feasible"] == "False"
+    # the command users have agrees: the map at the best c gives the required speed
+    cs = cli("critical-speed", "--load", "empty", "--c", repr(c_best), "--k", "0", "--json")
+    assert cs.returncode == 0, cs.stderr
+    assert json.loads(cs.stdout)["v_crit_kmh"] == pytest.approx(v_req, rel=0.005)
+    for name in ("tune.png", "report.md", "report.html", "inputs.json"):
+        assert (out / name).stat().st_size > 0, name
+
+
+@pytest.mark.slow
+def test_two_hydraulic_parameters_make_an_infeasible_start_design_feasible(fmu_dir, tmp_path):
+    spec = _tune_file(tmp_path / "t.toml", fmu_dir,
+                      '"laminar1_damping_nms_per_rad" = ["2e3 N*m*s/rad", "8e4 N*m*s/rad", "log"]'
+                      '\n"accumulator_Z_precharge_pressure_bar" = [5, 19]',
+                      'v_crit_kmh = ">= 60"', loads=("empty", "full"), trials=14,
+                      fixed='"temperature_c" = "20 degC"', joint="joint_A.fmu")
+    out = tmp_path / "out"
+    r = cli("tune", spec, "--out", out, "--workers", "2", env=tagged_env(str(tmp_path)))
+    assert r.returncode == 0, r.stderr
+    rows = _rows(out / "trials.csv")
+    start = rows[0]
+    assert start["phase"] == "start" and start["feasible"] == "False"
+    assert "v_crit_kmh >= 60 km/h (full:" in start["misses"]
+    best = json.loads((out / "best.json").read_text())
+    assert best["feasible"] and best["misses"] == []
+    for load in ("empty", "full"):
+        assert best["requirements"][0]["per_load"][load]["value"] >= 60 * (1 - 1e-6)
+    feasible = [float(r["objective"]) for r in rows if r["feasible"] == "True"]
+    assert best["objective"]["value"] == min(feasible)
+    # the check run: the start design and the best, compared at 40/60/80 km/h
+    check = _rows(out / "check" / "summary.csv")
+    assert {(r["design"], r["load"], r["speed_kmh"]) for r in check} == \
+        {(d, ld, v) for d in ("start", "best") for ld in ("empty", "full")
+         for v in ("40.0", "60.0", "80.0")}
+    v_crit = {(r["design"], r["load"]): float(r["v_crit_kmh"]) for r in check}
+    assert v_crit[("start", "full")] < 60 <= v_crit[("best", "full")] * (1 + 1e-6)
+    assert "## Check run" in (out / "report.md").read_text()
+
+
+def test_no_feasible_design_is_exit_3_with_the_closest_trial(fmu_dir, tmp_path):
+    spec = _tune_file(tmp_path / "t.toml", fmu_dir,
+                      'c_nms_per_rad = ["1e3 N*m*s/rad", "5e3 N*m*s/rad"]',
+                      'v_crit_kmh = ">= 80"', fixed="k_nm_per_rad = 0", trials=8)
+    out = tmp_path / "out"
+    r = cli("tune", spec, "--out", out, "--workers", "2", env=tagged_env(str(tmp_path)))
+    assert r.returncode == 3, r.stderr
+    assert "no feasible design in the bounds" in r.stderr
+    assert "misses: v_crit_kmh >= 80 km/h (empty:" in r.stderr
+    assert not (out / "best.json").exists()
+    closest = json.loads((out / "closest.json").read_text())
+    assert not closest["feasible"]
+    # V_crit rises with c: the closest trial is the one of the largest c tried
+    rows = _rows(out / "trials.csv")
+    largest = max(rows, key=lambda row: float(row["c_nms_per_rad"]))
+    assert closest["trial"] == int(largest["trial"])
+    assert "No trial meets every requirement" in (out / "report.md").read_text()
+
+
+def test_every_problem_of_a_tune_file_is_reported_before_anything_runs(fmu_dir, tmp_path):
+    spec = _tune_file(
+        tmp_path / "bad.toml", fmu_dir,
+        '"laminar1_damping_nms_per_rad" = ["8e4 N*m*s/rad", "2e3 N*m*s/rad", "log"]\n'
+        '"laminar9_damping" = [1, 2]\n"temperature_c" = [0, 10]\n"theta_rad" = [0, 1]\n'
+        '"accumulator_Z_precharge_pressure_bar" = ["5 m", 19]',
+        'v_crit_kmh = "> 80"\ncomfort = ">= 3"\nsafe_gust_n = { min = "20 kN" }',
+        objective="c_eq", loads=("empty", "fulll"), trials=3, joint="joint_A.fmu",
+        fixed='"temperature_c" = "20 degC"', extra="colour = 1")
+    out = tmp_path / "out"
+    r = cli("tune", spec, "--out", out)
+    assert r.returncode == 2, r.stderr
+    for text in ("tune.colour: unknown key", "tune.loads", "tune.trials = 3",
+                 "unknown parameter 'laminar9_damping' (did you mean laminar1_damping_nms_per_rad",
+                 "fixed.temperature_c: also in [free]", "bounds reversed",
+                 "free.theta_rad: theta_rad is an input",
+                 "free.accumulator_Z_precharge_pressure_bar: unit 'm'",
+                 "require.v_crit_kmh = '> 80'", "require.comfort: unknown requirement",
+                 "require.safe_gust_n: this metric comes from a run",
+                 "minimize.objective = 'c_eq'"):
+        assert text in r.stderr, text
+    assert not out.exists()            # nothing ran, nothing was written
+
+
+def test_a_design_file_is_tuned_into_a_design_file_build_accepts(fmu_dir, tmp_path):
+    from joint_model.design import DESIGN_DIR, load_design
+    design = tmp_path / "valve.toml"
+    design.write_text((DESIGN_DIR / "A.toml").read_text().replace('name = "A"',
+                                                                   'name = "valve"'))
+    spec = tmp_path / "t.toml"
+    spec.write_text(f'[tune]\ndesign = "valve.toml"\nvehicle_fmu = "{fmu_dir / "vehicle.fmu"}"\n'
+                    'loads = ["full"]\ntrials = 8\n'
+                    '[free]\n"laminar1_damping_nms_per_rad" = ["2e3 N*m*s/rad", "8e4 N*m*s/rad",'
+                    ' "log"]\n[fixed]\n"temperature_c" = "293.15 K"\n'
+                    '[require]\nv_crit_kmh = ">= 50"\n[minimize]\nobjective = "c_eq_nms_per_rad"\n')
+    out = tmp_path / "out"
+    r = cli("tune", spec, "--out", out, "--workers", "2", "--no-check",
+            env=tagged_env(str(tmp_path)))
+    assert r.returncode == 0, r.stderr
+    best = json.loads((out / "best.json").read_text())
+    tuned = load_design(out / "best_design.toml")
+    start = load_design(design)
+    c_best = best["parameters"]["laminar1_damping_nms_per_rad"]["value"]
+    assert tuned.laminar[0]["damping_nms_per_rad"] == c_best
+    # the fixed value, converted to the design's unit (293.15 K = 20 degC, atol: float sum)
+    assert tuned.temperature_c == pytest.approx(20.0, abs=1e-9)
+    # everything else is the start design's
+    assert tuned.laminar[1:] == start.laminar[1:] and tuned.relief == start.relief
+    built = cli("build", "--design", out / "best_design.toml", "--out", tmp_path / "built")
+    assert built.returncode == 0, built.stderr
+    assert (tmp_path / "built" / "joint_valve.fmu").is_file()
