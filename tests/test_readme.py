@@ -37,3 +37,15 @@ def test_readme_lists_every_command():
     sub = next(a for a in build_parser()._actions if a.dest == "command")
     missing = [name for name in sub.choices if f"buscosim {name}" not in text]
     assert not missing, f"commands not in the README: {missing}"
+
+
+def test_the_readme_tune_file_is_valid_as_written(fmu_dir, tmp_path):
+    from cosim.studies.tune import load_tune
+    section = README.read_text(encoding="utf-8").split("## Tuning a valve", 1)[1]
+    (tmp_path / "fmus").symlink_to(fmu_dir, target_is_directory=True)
+    (tmp_path / "tune.toml").write_text(re.search(r"```toml\n(.*?)```", section, re.S).group(1))
+    spec = load_tune(tmp_path / "tune.toml", tmp_path / "out")
+    assert [f.name for f in spec.free] == ["laminar1_damping_nms_per_rad",
+                                           "accumulator_Z_precharge_pressure_bar"]
+    assert {r.metric for r in spec.requirements} == {"v_crit_kmh", "safe_gust_n"}
+    assert spec.free[0].log and spec.free[0].high == 8e4 and spec.loads == ("empty", "full")

@@ -22,8 +22,17 @@ def plot(ev: Evaluator, path) -> None:
     import matplotlib.pyplot as plt
 
     from ...bus.plots import legend_outside, save_figure
-    spec = ev.spec
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.6))
+    _objective_panel(ax1, ev)
+    legend_outside(ax1, below=True)
+    _requirement_panel(ax2, ev)
+    legend_outside(ax2, below=True)
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def _objective_panel(ax1, ev: Evaluator) -> None:
+    spec = ev.spec
     n = [t.number for t in ev.trials]
     obj = [ev.objective(t.record) for t in ev.trials]
     ok = [ev.feasible(t.record) for t in ev.trials]
@@ -44,7 +53,11 @@ def plot(ev: Evaluator, path) -> None:
     obj_m = METRICS[spec.objective]
     ax1.set(xlabel="trial", ylabel=f"{spec.objective_key} [{obj_m.unit}] (largest over loads)",
             title="objective over the trials")
-    legend_outside(ax1, below=True)
+
+
+def _requirement_panel(ax2, ev: Evaluator) -> None:
+    from matplotlib.ticker import NullFormatter
+    spec = ev.spec
     r0 = spec.requirements[0]
     name = influential(ev)
     unit = next(f.unit for f in spec.free if f.name == name)
@@ -57,12 +70,9 @@ def plot(ev: Evaluator, path) -> None:
     if next(f for f in spec.free if f.name == name).log and any(
             t.values[name] > 0 for t in ev.trials if t.record.get("status") == "ok"):
         ax2.set_xscale("log")
-        ax2.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax2.xaxis.set_minor_formatter(NullFormatter())
     ax2.set(xlabel=f"{name} [{unit or '-'}]", ylabel=f"{r0.key} [{METRICS[r0.metric].unit}]",
             title=f"{r0.metric} against the most influential parameter")
-    legend_outside(ax2, below=True)
-    save_figure(fig, path)
-    plt.close(fig)
 
 
 def check_study(ev: Evaluator, best: Trial, workers, scheduler) -> CompareStudy:

@@ -2,7 +2,6 @@
 a finished trial again, says when nothing is feasible, and checks a file before any trial."""
 import csv
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -41,6 +40,17 @@ def _c_for_v_crit(v_kmh: float) -> float:
         v = critical_speed(build_case("empty", mid, 0.0)).v_crit_kmh
         lo, hi = (mid, hi) if v is not None and v < v_kmh else (lo, mid)
     return (lo * hi) ** 0.5
+
+
+def _ancestors(pid: int) -> set:
+    out = set()
+    while pid > 1:
+        try:
+            pid = int(open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[1])
+        except OSError:
+            break
+        out.add(pid)
+    return out
 
 
 def _wait_for_points(proc, points, n, timeout_s=300):
@@ -125,12 +135,14 @@ def test_two_hydraulic_parameters_make_an_infeasible_start_design_feasible(fmu_d
     assert "## Check run" in (out / "report.md").read_text()
 
 
-def test_no_feasible_design_is_exit_3_with_the_closest_trial(fmu_dir, tmp_path):
+def test_no_feasible_design_is_exit_3_with_the_closest_trial(fmu_dir, tmp_path, cluster):
+    """On a cluster of separate processes (tests/conftest.py): the FMUs go by content."""
+    addr, worker_procs = cluster
     spec = _tune_file(tmp_path / "t.toml", fmu_dir,
                       'c_nms_per_rad = ["1e3 N*m*s/rad", "5e3 N*m*s/rad"]',
                       'v_crit_kmh = ">= 80"', fixed="k_nm_per_rad = 0", trials=8)
     out = tmp_path / "out"
-    r = cli("tune", spec, "--out", out, "--workers", "2", env=tagged_env(str(tmp_path)))
+    r = cli("tune", spec, "--out", out, "--scheduler", addr, env=tagged_env(str(tmp_path)))
     assert r.returncode == 3, r.stderr
     assert "no feasible design in the bounds" in r.stderr
     assert "misses: v_crit_kmh >= 80 km/h (empty:" in r.stderr
@@ -142,6 +154,11 @@ def test_no_feasible_design_is_exit_3_with_the_closest_trial(fmu_dir, tmp_path):
     largest = max(rows, key=lambda row: float(row["c_nms_per_rad"]))
     assert closest["trial"] == int(largest["trial"])
     assert "No trial meets every requirement" in (out / "report.md").read_text()
+    # the cluster's workers computed the trials: each record's process descends from one
+    pids = {int(json.loads(p.read_text())["worker"].split(":")[1])
+            for p in (out / "points").glob("*.json")}
+    roots = {w.pid for w in worker_procs}
+    assert pids and all(_ancestors(pid) & roots for pid in pids)
 
 
 def test_every_problem_of_a_tune_file_is_reported_before_anything_runs(fmu_dir, tmp_path):
