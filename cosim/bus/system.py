@@ -41,6 +41,7 @@ class RunOptions:
     extrapolate: bool = False
     decimation: int = 1
     isolate: str = "auto"
+    engine: str = "auto"             # the stepping loop: auto, core (compiled), python
     step_timeout_s: float | None = None
     tolerance: float | None = None
 
@@ -87,7 +88,7 @@ def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
         connections=tuple(conns),
         experiment=Experiment(0.0, opts.stop_s, opts.step_s, opts.algorithm, opts.extrapolate,
                               opts.decimation, tolerance=opts.tolerance, isolate=opts.isolate,
-                              step_timeout_s=opts.step_timeout_s),
+                              step_timeout_s=opts.step_timeout_s, engine=opts.engine),
         record=tuple(record),
         events=(Event("gust", {"start_s": opts.gust_at_s, "duration_s": opts.gust_duration_s,
                                "force_n": opts.gust_n}),) if opts.gust_n else (),

@@ -58,6 +58,8 @@ def _experiment_overrides(exp, args):
         changes["decimation"] = args.decimation
     if args.isolate is not None:
         changes["isolate"] = args.isolate
+    if args.engine is not None:
+        changes["engine"] = args.engine
     if args.step_timeout is not None:
         changes["step_timeout_s"] = parse_quantity(args.step_timeout, "s", "--step-timeout")
     return dataclasses.replace(exp, **changes)
@@ -117,6 +119,7 @@ def cmd_run(args) -> int:
         opts = _run_options(args)
         exp = spec.experiment
         opts = dataclasses.replace(opts, decimation=exp.decimation, isolate=exp.isolate,
+                                   engine=exp.engine,
                                    step_timeout_s=exp.step_timeout_s, tolerance=exp.tolerance)
         bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
                                args.units_row)
@@ -271,6 +274,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--isolate", choices=("auto", "always", "never"), default=None,
                    help="run FMUs in worker processes of their own: auto = the FMUs we did not "
                         "build (default, or the system file's)")
+    p.add_argument("--engine", choices=("auto", "core", "python"), default=None,
+                   help="the stepping loop: the compiled core where it can run the system "
+                        "(auto, default), core (a notice says why not where it cannot), or "
+                        "the Python loop")
     p.add_argument("--step-timeout", default=None, metavar="SECONDS",
                    help="deadline of every FMU call, 60 s if not given (an isolated FMU's "
                    "worker is killed; an FMU in this process is left stuck and the run ends "

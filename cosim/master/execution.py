@@ -37,6 +37,7 @@ class RunResult:
     notices: list = field(default_factory=list)
     steps_done: int = 0
     solver_stats: dict = field(default_factory=dict)   # instance -> Model Exchange counts
+    engine: str = "python"       # the stepping loop that ran: "core" (compiled) or "python"
 
 
 class Execution:
@@ -70,6 +71,7 @@ class Execution:
         self.slave_factory = slave_factory or remote_factory(exp.isolate, exp.step_timeout_s)
         self.extra_observers = list(observers)
         self._phase, self._lock = 0, threading.Lock()
+        self._core = None
         self._plan()
 
     def _plan(self) -> None:
@@ -201,13 +203,16 @@ class Execution:
 
     def beat(self) -> tuple:
         """Changes whenever a step ends or an FMU passes a phase (for the watchdog)."""
-        return self._phase, self.result.steps_done
+        core = self._core
+        return self._phase, self.result.steps_done, core.run_struct.k if core else 0
 
     def abandon(self) -> RunResult:
         """The result as recorded so far, the run left stuck in an FMU call: the observers are
         locked for good, so a call that returns late records nothing more."""
         self._lock.acquire(timeout=5.0)
         result = self.result
+        if self._core is not None:          # the rows of the core's chunk so far
+            result.recorder.add_rows(self._core.pending_rows())
         if result.status == "ok" and result.steps_done < self.n:
             result.steps_done = result.recorder.last_k
         return result
@@ -225,17 +230,12 @@ class Execution:
             with lock:
                 for ob in observers:
                     ob.sample(0, instances)
-            step, t0, h = self.algorithm.step, self.t0, self.h
-            overrides = self._overrides if self.manipulators else (lambda k: None)
             INTERRUPT["running"] += 1
-            for k in range(self.n):
-                result.steps_done = k        # the steps completed before this one
-                step(k, t0 + k * h, h, overrides(k))
-                with lock:
-                    for ob in observers:
-                        ob.sample(k + 1, instances)
-                if INTERRUPT["requested"]:   # a signal asked to stop: here, between steps
-                    raise KeyboardInterrupt
+            core = self._core_loop(instances, observers, result)
+            if core is not None:
+                self._core_steps(core, instances, observers)
+            else:
+                self._python_steps(instances, observers)
             result.steps_done = self.n
         except TerminationRequested as exc:
             result.status, result.reason = "terminated", str(exc)
@@ -258,6 +258,54 @@ class Execution:
             INTERRUPT["running"] = max(0, INTERRUPT["running"] - 1)
             self._close(instances, result)
         return result
+
+    def _python_steps(self, instances, observers) -> None:
+        result, lock = self.result, self._lock
+        step, t0, h = self.algorithm.step, self.t0, self.h
+        overrides = self._overrides if self.manipulators else (lambda k: None)
+        for k in range(self.n):
+            result.steps_done = k        # the steps completed before this one
+            step(k, t0 + k * h, h, overrides(k))
+            with lock:
+                for ob in observers:
+                    ob.sample(k + 1, instances)
+            if INTERRUPT["requested"]:   # a signal asked to stop: here, between steps
+                raise KeyboardInterrupt
+
+    def _core_loop(self, instances, observers, result):
+        """The compiled core for this run (:mod:`cosim.master.core`), or None: the Python
+        loop (``engine = "python"``, or what the core cannot run; a notice for ``core``)."""
+        engine = self.system.spec.experiment.engine
+        if engine == "python" or not self.n:
+            return None
+        from .core.loop import CoreLoop, unsupported
+        why = unsupported(self, instances, observers[1:])
+        if why is not None:
+            if engine == "core":
+                result.notices.append(f"engine core: {why}; the Python loop runs this system")
+            return None
+        self._core = CoreLoop(self, instances)
+        result.engine = "core"
+        return self._core
+
+    def _core_steps(self, core, instances, observers) -> None:
+        from .core.loop import finish_step
+        rec, rest, lock, result = observers[0], observers[1:], self._lock, self.result
+
+        def rows(block):
+            with lock:
+                rec.add_rows(block)
+
+        def chunk_done(k):
+            result.steps_done = k
+            with lock:
+                for ob in rest:
+                    ob.sample_chunk(k)
+            return INTERRUPT["requested"]
+        k = core.run(0, rows, chunk_done)
+        result.steps_done = k
+        if core.failure is not None:
+            finish_step(self, instances, k, core.failure)
 
     def _deadline_notice(self, instances) -> list:
         inner = [i.name for i in instances if not getattr(i.slave, "deadline_enforced", False)]

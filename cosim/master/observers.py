@@ -143,6 +143,22 @@ class TimeSeriesRecorder:
         elif not self._in_chunk & 63 and self.flush_interval_s is not None:
             self._spill_if_due()
 
+    def add_rows(self, rows: np.ndarray) -> None:
+        """Rows (step count k, then the columns) sampled elsewhere, e.g. by the compiled
+        stepping core (:mod:`cosim.master.core`): as if :meth:`sample` had taken each."""
+        done = 0
+        while done < len(rows):
+            take = min(len(rows) - done, self.CHUNK_ROWS - self._in_chunk)
+            self._chunk[self._in_chunk:self._in_chunk + take] = rows[done:done + take]
+            self._in_chunk += take
+            done += take
+            self.n += take
+            self.last_k = int(rows[done - 1, 0])
+            if self._in_chunk == self.CHUNK_ROWS:
+                self._spill()
+        if self.flush_interval_s is not None and self._in_chunk:
+            self._spill_if_due()
+
     def _spill_if_due(self) -> None:
         now = _monotonic()
         if self._flush_at is None:
@@ -233,6 +249,10 @@ class ProgressObserver:
     def sample(self, k: int, instances) -> None:
         if k % 256 and k != self.n_steps:
             return
+        self.sample_chunk(k)
+
+    def sample_chunk(self, k: int) -> None:
+        """After a chunk of steps ending at step ``k`` (the compiled core)."""
         now = time.perf_counter()
         if now - self.t_last >= self.interval or k == self.n_steps:
             self.t_last = now

@@ -153,6 +153,7 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
         "failed_at_s": result.failed_at_s,
         "reason": result.reason,
         "steps_done": result.steps_done,
+        "engine": getattr(result, "engine", "python"),
         "notices": result.notices,
         "configuration": config,
         "fmus": {name: {"path": str(info.path), "sha256": info.sha256, "guid": info.guid,

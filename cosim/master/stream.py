@@ -117,6 +117,9 @@ class CsvStream:
     def sample(self, k, instances) -> None:
         pass
 
+    def sample_chunk(self, k) -> None:
+        pass
+
     def _block(self, rows, strings) -> None:
         from .output import write_block
         self._guard(write_block, self, self._columns.block_columns(rows, strings))

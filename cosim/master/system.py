@@ -67,6 +67,7 @@ class Experiment:
     tolerance: float | None = None   # fmi2SetupExperiment; None: each FMU's default experiment
     isolate: str = "auto"            # always, never, auto (FMUs we did not build): remote.py
     step_timeout_s: float | None = None   # deadline of an isolated FMU's calls (default 60 s)
+    engine: str = "auto"             # auto, core (compiled stepping core), python: core/
 
 
 @dataclass(frozen=True)
@@ -182,7 +183,7 @@ def load_system(path) -> SystemSpec:
 
 def _experiment(table: dict, problems: list) -> Experiment:
     allowed = {"start_s", "stop_s", "step_s", "algorithm", "extrapolate", "decimation", "order",
-               "tolerance", "isolate", "step_timeout_s"}
+               "tolerance", "isolate", "step_timeout_s", "engine"}
     unknown = set(table) - allowed
     if unknown:
         problems.append(f"experiment: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -194,7 +195,7 @@ def _experiment(table: dict, problems: list) -> Experiment:
                           None if table.get("tolerance") is None else float(table["tolerance"]),
                           str(table.get("isolate", "auto")),
                           None if table.get("step_timeout_s") is None
-                          else float(table["step_timeout_s"]))
+                          else float(table["step_timeout_s"]), str(table.get("engine", "auto")))
     except (TypeError, ValueError) as exc:
         problems.append(f"experiment: {exc}")
         return Experiment()
@@ -225,6 +226,8 @@ def experiment_problems(exp: Experiment) -> list[str]:
         out.append(f"experiment.decimation = {exp.decimation} must be >= 1")
     if exp.isolate not in ("auto", "always", "never"):
         out.append(f"experiment.isolate = {exp.isolate!r}; use auto, always or never")
+    if exp.engine not in ("auto", "core", "python"):
+        out.append(f"experiment.engine = {exp.engine!r}; use auto, core or python")
     if exp.step_timeout_s is not None and not (math.isfinite(exp.step_timeout_s)
                                                and exp.step_timeout_s > 0):
         out.append(f"experiment.step_timeout_s = {exp.step_timeout_s!r} must be > 0")

@@ -103,6 +103,9 @@ def _stuck_call(thread) -> str | None:
     isolated FMU's (which has a deadline of its own)."""
     frame = sys._current_frames().get(thread.ident)
     while frame is not None:
+        core = frame.f_locals.get("self")
+        if hasattr(core, "stuck_call"):          # the compiled core knows its own call
+            return core.stuck_call()
         slave = _slave_of(frame.f_locals)
         if slave is not None:
             if getattr(slave, "deadline_enforced", False):

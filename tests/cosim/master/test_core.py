@@ -1,0 +1,173 @@
+"""The compiled stepping core (issue 20) against the Python loop on the same systems: the same
+CSV bytes, the same status, reason and failure time, for Gauss–Seidel and Jacobi, extrapolation,
+decimation, unit-converting links, every event kind and every FMI status path (discard,
+termination at the step end, error, fatal, a non-finite output); and the Python loop where
+the core cannot run a system, said in a notice."""
+import json
+from pathlib import Path
+
+import pytest
+
+from cosim.bus.run import run_bus
+from cosim.bus.system import RunOptions
+from cosim.master.core import library
+from cosim.master.execution import Execution
+from cosim.master.output import csv_text
+from cosim.master.system import Connection, Event, Experiment, System, SystemSpec
+
+from ..util import KV_MAP, build_c_fmu
+
+if isinstance(library(), str):
+    pytest.skip(f"no stepping core here: {library()}", allow_module_level=True)
+
+REFERENCE = Path(__file__).resolve().parents[2] / "data" / "reference_fmus" / "fmi2"
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    out = tmp_path_factory.mktemp("core_fmus")
+    return {n: build_c_fmu(out, n) for n in ("status_fmu", "feedthrough_fmu", "kv_joint")}
+
+
+def _both(make):
+    """(python result, core result) of the system ``make(engine)`` builds."""
+    results = {}
+    for engine in ("python", "core"):
+        results[engine] = Execution(make(engine)).run()
+    py, core = results["python"], results["core"]
+    assert (py.engine, core.engine) == ("python", "core"), core.notices
+    return py, core
+
+
+def _same(py, core) -> None:
+    assert (core.status, core.reason, core.failed_at_s, core.steps_done) == \
+        (py.status, py.reason, py.failed_at_s, py.steps_done)
+    assert csv_text(core) == csv_text(py)      # every recorded number, to the last digit
+
+
+def _system(components, connections=(), stop=3.0, events=(), engine="auto", **exp):
+    """In this process (``isolate = never``): the FMUs we did not build would be isolated."""
+    exp.setdefault("isolate", "never")
+    spec = SystemSpec({k: (str(v[0]), dict(v[1])) for k, v in components.items()},
+                      tuple(connections), Experiment(0.0, stop, 1e-3, engine=engine, **exp),
+                      (), tuple(events))
+    return System(spec)
+
+
+@pytest.mark.parametrize("case", [
+    dict(joint="joint_A.fmu", stop_s=8.0),
+    dict(joint="joint_B.fmu", load="full", algorithm="jacobi", extrapolate=True, decimation=7,
+         stop_s=6.0),
+    dict(joint="joint_C.fmu", speed_mps=80 / 3.6, stop_s=6.0, gust_n=5e4),
+    dict(joint="joint_linear.fmu", speed_mps=90 / 3.6, stop_s=60.0, gust_n=2e4),
+], ids=["A", "B-jacobi-extrapolate-decimation", "C-scheduled", "linear-to-jackknife"])
+def test_the_bus_gives_the_same_csv_and_sidecar_bytes(fmu_dir, tmp_path, case):
+    case = dict(case)
+    joint = fmu_dir / case.pop("joint")
+    out = {}
+    for engine in ("python", "core"):
+        opts = RunOptions(joint_fmu=str(joint), vehicle_fmu=str(fmu_dir / "vehicle.fmu"),
+                          engine=engine, **case)
+        res = run_bus(opts, tmp_path / f"{engine}.csv").result
+        out[engine] = res
+        assert res.engine == engine, res.notices
+    _same(out["python"], out["core"])
+    assert (tmp_path / "python.csv").read_bytes() == (tmp_path / "core.csv").read_bytes()
+    side = {e: json.loads((tmp_path / f"{e}.json").read_text()) for e in ("python", "core")}
+    for s in side.values():
+        for key in ("created_utc", "command", "engine", "csv"):
+            s.pop(key, None)
+        assert s["configuration"]["experiment"].pop("engine") in ("python", "core")
+    assert side["python"] == side["core"]
+
+
+def test_the_linear_joint_run_ends_at_the_jackknife_limit_in_both(fmu_dir):
+    """The case above that fails is a failure of the model, not of the core."""
+    opts = RunOptions(joint_fmu=str(fmu_dir / "joint_linear.fmu"),
+                      vehicle_fmu=str(fmu_dir / "vehicle.fmu"), speed_mps=90 / 3.6,
+                      stop_s=60.0, gust_n=2e4, engine="core")
+    res = run_bus(opts).result
+    assert res.status in ("failed", "terminated") and "jackknif" in res.reason, res.reason
+
+
+@pytest.mark.parametrize("mode", [1, 2, 3, 4], ids=["discard", "error", "fatal", "terminate"])
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_fmi_status_paths_are_the_python_loops(fmus, mode, algorithm):
+    """A status other than OK at 2 s, the failing FMU first or second in the order."""
+    def make(engine):
+        return _system({"s": (fmus["status_fmu"], {"mode": mode}),
+                        "f": (fmus["feedthrough_fmu"], {"bias": 1.0})},
+                       [Connection("s.y", "f.u", unit="deg->deg")], engine=engine,
+                       algorithm=algorithm)
+    py, core = _both(make)
+    _same(py, core)
+    assert py.status == ("terminated" if mode == 4 else "failed")
+
+
+@pytest.mark.parametrize("hook", ["fail_at_s", "nan_at_s"])
+def test_an_fmu_error_and_a_non_finite_output_fail_the_same_way(fmus, hook):
+    def make(engine):
+        return _system({"j": (fmus["kv_joint"], {hook: 1.5, "c": 2.0, "k": 30.0}),
+                        "f": (fmus["feedthrough_fmu"], {})},
+                       [Connection("f.y", "j.phi"), Connection("j.Mz", "f.u", scale=0.01)],
+                       events=[Event("sine", {"target": "f.u", "start_s": 0.1, "amplitude": 2.0,
+                                              "frequency_hz": 1.0, "cycles": 5})],
+                       engine=engine)
+    py, core = _both(make)
+    _same(py, core)
+    assert py.status == "failed" and ("nan" in py.reason or "fail_at_s" in py.reason)
+
+
+def test_every_event_kind_and_scaled_links(fmus):
+    events = [Event("pulse", {"target": "a.u", "start_s": 0.5, "duration_s": 0.25, "value": 3.0}),
+              Event("step", {"target": "b.u", "start_s": 1.0, "value": -2.0, "base": 0.5}),
+              Event("ramp", {"target": "c.u", "start_s": 0.2, "duration_s": 1.3, "value": 7.0}),
+              Event("sine", {"target": "d.u", "start_s": 0.3, "amplitude": 1.5,
+                             "frequency_hz": 2.0, "cycles": 3}),
+              Event("set", {"target": "a.u", "time_s": 1.7, "value": 0.25})]   # after the pulse: wins
+
+    def make(engine):
+        comps = {n: (fmus["feedthrough_fmu"], {"bias": 0.1 * i}) for i, n in enumerate("abcde")}
+        conns = [Connection("a.y", "e.u", scale=0.5, offset=1.0, extrapolate=True),
+                 Connection("c.y", "b.u"), Connection("d.y", "c.u", unit="deg->rad")]
+        return _system(comps, conns, stop=2.5, events=events, engine=engine)
+    py, core = _both(make)
+    _same(py, core)
+
+
+def test_reference_fmus_run_on_the_core_as_in_python():
+    def make(engine):
+        return _system({"v": (REFERENCE / "VanDerPol.fmu", {"mu": 2.0}),
+                        "d": (REFERENCE / "Dahlquist.fmu", {})}, stop=5.0, engine=engine)
+    py, core = _both(make)
+    _same(py, core)
+
+
+def test_what_the_core_cannot_run_runs_in_python_with_a_notice(fmus):
+    """The Feedthrough reference FMU has Integer, Boolean and String variables."""
+    res = Execution(_system({"f": (REFERENCE / "Feedthrough.fmu", {})}, stop=0.1,
+                            engine="core")).run()
+    assert res.status == "ok" and res.engine == "python"
+    assert any(n.startswith("engine core: f connects or records variables that are not Real")
+               for n in res.notices), res.notices
+    auto = Execution(_system({"f": (REFERENCE / "Feedthrough.fmu", {})}, stop=0.1)).run()
+    assert auto.engine == "python" and not [n for n in auto.notices if "engine" in n]
+    # an isolated FMU: its calls cross a pipe, the core cannot call them
+    iso = Execution(_system({"j": (fmus["kv_joint"], {})}, stop=0.1, engine="core",
+                            isolate="always")).run()
+    assert iso.engine == "python" and any("not an FMI 2.0 co-simulation FMU in this process"
+                                          in n for n in iso.notices), iso.notices
+
+
+def test_kv_map_joint_on_the_bus(kv_fmu, fmu_dir, tmp_path):
+    """A supplier-like C joint through a joint map (scale and sign on every link)."""
+    out = {}
+    for engine in ("python", "core"):
+        opts = RunOptions(joint_fmu=str(kv_fmu), vehicle_fmu=str(fmu_dir / "vehicle.fmu"),
+                          joint_map=KV_MAP, engine=engine, stop_s=5.0, isolate="never",
+                          params=("joint.c=8000", "joint.k=2e4"))
+        out[engine] = run_bus(opts, tmp_path / f"{engine}.csv").result
+    assert out["core"].engine == "core", out["core"].notices
+    _same(out["python"], out["core"])
+    assert (tmp_path / "python.csv").read_bytes() == (tmp_path / "core.csv").read_bytes()
+
