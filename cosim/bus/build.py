@@ -21,6 +21,7 @@ from vehicle_model import interface as vehicle
 from ..master.errors import ConfigError, OutputError
 from ..master.output import atomic_path, ensure_dir
 from . import native, native_models
+from .defaults import BACKENDS  # noqa: F401 (re-exported)
 
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "designs")
 
@@ -103,9 +104,6 @@ def _build(script_text: str, module: str, package: str, out_path: Path, extra=()
         except OSError as exc:
             raise OutputError(f"cannot write {out_path}: {exc}") from None
     return out_path
-
-
-BACKENDS = ("native", "pythonfmu")
 
 
 def _design(design):

@@ -14,8 +14,7 @@ from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, VEHICLE, VEHICL
     bind_joint, parse_joint_map
 from .scenario import GUST_AT_S, GUST_DURATION_S, GUST_FORCE_N
 
-DEFAULT_JOINT_FMU = "fmus/joint_A.fmu"
-DEFAULT_VEHICLE_FMU = "fmus/vehicle.fmu"
+from .defaults import DEFAULT_JOINT_FMU, DEFAULT_VEHICLE_FMU  # noqa: F401 (re-exported)
 
 
 @dataclass(frozen=True)

@@ -4,18 +4,13 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..analysis.cases import build_case
-from ..analysis.linearize import DEFAULT_AMPS_DEG, DEFAULT_FREQS_HZ, linearize_fmu, \
-    plot as plot_linearization
-from ..analysis.mapjob import MapRequest, ck_from_fmu, ck_from_json, stability_map
-from ..analysis.stability import critical_speed
-from ..bus.jointdrive import JointSpec
-from ..master.output import atomic_write_text
 from ..master.units import parse_quantity
 from .common import EXIT_OK, Progress, check_distinct_outputs, info, note, parse_floats
 
 
 def cmd_critical_speed(args) -> int:
+    from ..analysis.cases import build_case
+    from ..analysis.stability import critical_speed
     case = build_case(args.load, args.c, args.k, args.set)
     c3 = None if args.c3 is None else parse_quantity(args.c3, "N/rad", "--c3")
     v_max = parse_quantity(args.v_max, "km/h", "--v-max")
@@ -32,6 +27,9 @@ def cmd_critical_speed(args) -> int:
 
 
 def cmd_linearize(args) -> int:
+    from ..analysis.linearize import DEFAULT_AMPS_DEG, DEFAULT_FREQS_HZ, linearize_fmu, plot as plot_linearization
+    from ..bus.jointdrive import JointSpec
+    from ..master.output import atomic_write_text
     check_distinct_outputs({"--json": args.json, "--plot": args.plot})
     speed = parse_quantity(args.speed_kmh, "km/h", "--speed-kmh")
     freqs = parse_floats(args.freq, "Hz", "--freq") if args.freq else DEFAULT_FREQS_HZ
@@ -56,6 +54,8 @@ def cmd_linearize(args) -> int:
 
 
 def cmd_map(args) -> int:
+    from ..analysis.mapjob import MapRequest, ck_from_fmu, ck_from_json, stability_map
+    from ..bus.jointdrive import JointSpec
     check_distinct_outputs({"--csv": args.csv, "--plot": args.plot})
     c, k, source = args.c, args.k, ""
     if args.from_json:

@@ -14,7 +14,6 @@ from ..master import pythonfmu
 from ..master.errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
     UnsupportedFmuError
 from . import analysis_cmds, bus_cmds, postcritical_cmd, study_cmds
-from ..master import execution, fmu, modelinfo
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, PROGRESS, info, \
     print_fmu_log
 
@@ -57,6 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _interrupt(signum, frame):
     """Ctrl-C / SIGTERM: a running co-simulation stops after its current step; anything else
     is interrupted at once."""
+    from ..master import execution
     if execution.INTERRUPT["running"]:
         execution.INTERRUPT["requested"] = True
         return
@@ -66,6 +66,7 @@ def _interrupt(signum, frame):
 def main(argv=None) -> int:
     """Run one command; return its exit code (errors are reported on stderr)."""
     args = build_parser().parse_args(argv)
+    from ..master import execution, fmu, modelinfo      # after --help: it needs none of them
     PROGRESS["on"] = not args.quiet
     signal.signal(signal.SIGTERM, _interrupt)      # SIGTERM ends a command like Ctrl-C
     signal.signal(signal.SIGINT, _interrupt)       # also when started ignoring it

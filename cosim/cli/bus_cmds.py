@@ -6,20 +6,8 @@ import json
 import math
 from pathlib import Path
 
-from ..analysis.characteristic import characteristic, plot as plot_characteristic, write_csv
-from ..bus.build import BACKENDS, build_all
-from ..bus.jointdrive import JointSpec
-from ..analysis.busrun import run_with_verdict
-from ..bus.run import run_system, system_from_file, validate
-from ..bus.system import DEFAULT_JOINT_FMU, DEFAULT_VEHICLE_FMU, RunOptions, default_system
 from ..master.errors import FmuFileError
-from ..master.fmu import load_model_info
-from ..master.observers import ProgressObserver
-from ..master.output import check_outputs
-from ..master.ssp import EVENTS_ANNOTATION, export_ssp
-from ..master.system import System, n_steps
 from ..master.units import parse_quantity
-from ..studies.demo import run_demo
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, Progress, \
     check_distinct_outputs, info, note, parse_floats, progress_bar
 
@@ -28,6 +16,7 @@ JOINT_MAP_HELP = "rename joint variables: theta_rad=phi,theta_dot_radps=phidot,t
 
 def cmd_demo(args) -> int:
     """Main job: build the FMUs, co-simulate the default bus, write traces, plots, a map."""
+    from ..studies.demo import run_demo
     res = run_demo(args.fmus, args.out, built=lambda p: info(f"  built {p}"),
                    progress=progress_bar)
     print(f"{len(res.fmus)} FMUs in {args.fmus}")
@@ -43,6 +32,7 @@ def cmd_demo(args) -> int:
 
 
 def cmd_build(args) -> int:
+    from ..bus.build import build_all
     paths = build_all(args.out, args.design or None, progress=lambda p: info(f"  built {p}"),
                       backend=args.backend, fmi_version=args.fmi_version)
     print(f"{len(paths)} FMUs in {args.out}")
@@ -65,12 +55,13 @@ def _experiment_overrides(exp, args):
     return dataclasses.replace(exp, **changes)
 
 
-def _plot_title(args, opts: RunOptions) -> str:
+def _plot_title(args, opts) -> str:
     return (f"{Path(opts.joint_fmu).name}, load {opts.load}, {opts.speed_mps * 3.6:g} km/h, "
             f"gust {opts.gust_n:g} N at {opts.gust_at_s:g} s")
 
 
-def _run_options(args) -> RunOptions:
+def _run_options(args):
+    from ..bus.system import RunOptions
     return RunOptions(
         joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=args.load,
         speed_mps=parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6,
@@ -82,6 +73,13 @@ def _run_options(args) -> RunOptions:
 
 
 def cmd_run(args) -> int:
+    from ..analysis.busrun import run_with_verdict
+    from ..bus.run import run_system, system_from_file, validate
+    from ..bus.system import default_system
+    from ..master.observers import ProgressObserver
+    from ..master.output import check_outputs
+    from ..master.ssp import EVENTS_ANNOTATION, export_ssp
+    from ..master.system import System, n_steps
     notices = []
     if args.system:
         spec = system_from_file(args.system, parse_quantity(args.step, "s", "--step"))
@@ -162,6 +160,7 @@ def _inspect_data(fmu) -> dict:
 def cmd_inspect(args) -> int:
     """Everything the FMU's files say; validation problems are warnings (the variables are
     still listed), what the master cannot run at all is an error (exit 2)."""
+    from ..master.fmu import load_model_info
     try:
         fmu = load_model_info(args.fmu, accept_problems=True)
     except FmuFileError as exc:
@@ -196,6 +195,8 @@ def cmd_inspect(args) -> int:
 
 
 def cmd_characteristic(args) -> int:
+    from ..analysis.characteristic import characteristic, plot as plot_characteristic, write_csv
+    from ..bus.jointdrive import JointSpec
     check_distinct_outputs({"--csv": args.csv, "--plot": args.plot})
     rates = parse_floats(args.s, "rad/s", "--s")
     theta_max = math.radians(parse_quantity(args.theta_max_deg, "deg", "--theta-max-deg"))
@@ -220,6 +221,7 @@ def cmd_characteristic(args) -> int:
 
 
 def add_parsers(sub) -> None:
+    from ..bus.defaults import BACKENDS, DEFAULT_JOINT_FMU, DEFAULT_VEHICLE_FMU
     p = sub.add_parser("demo", help="main job: FMUs, default co-simulation, CSV, plots, stability map")
     p.add_argument("--out", default="out", help="output folder (default out/)")
     p.add_argument("--fmus", default="fmus", help="where to build the FMUs (default fmus/)")
@@ -274,10 +276,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--isolate", choices=("auto", "always", "never"), default=None,
                    help="run FMUs in worker processes of their own: auto = the FMUs we did not "
                         "build (default, or the system file's)")
-    p.add_argument("--engine", choices=("auto", "core", "python"), default=None,
-                   help="the stepping loop: the compiled core where it can run the system "
-                        "(auto, default), core (a notice says why not where it cannot), or "
-                        "the Python loop")
+    p.add_argument("--engine", choices=("auto", "core", "python"), default=None, help="stepping "
+                   "loop: the compiled core where it can run the system (auto, default; core: "
+                   "a notice says why not), or the Python loop")
     p.add_argument("--step-timeout", default=None, metavar="SECONDS",
                    help="deadline of every FMU call, 60 s if not given (an isolated FMU's "
                    "worker is killed; an FMU in this process is left stuck and the run ends "

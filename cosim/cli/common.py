@@ -27,9 +27,12 @@ class Progress:
     """
 
     def __init__(self, desc: str, total: float, unit: str = "it"):
+        if not (PROGRESS["on"] and sys.stderr.isatty()):
+            self.bar = _NoBar(total)           # (tqdm not even imported: a faster start)
+            return
         from tqdm import tqdm
         self.bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False,
-                        disable=not (PROGRESS["on"] and sys.stderr.isatty()), dynamic_ncols=True)
+                        dynamic_ncols=True)
 
     def __call__(self, done, total=None, failed=None) -> None:
         if total is not None and total != self.bar.total:   # e.g. a resumed sweep: what is left
@@ -45,6 +48,22 @@ class Progress:
 
     def close(self) -> None:
         self.bar.close()
+
+
+class _NoBar:
+    """What :class:`Progress` uses of a tqdm bar, showing nothing."""
+
+    def __init__(self, total):
+        self.n, self.total = 0, total
+
+    def update(self, n) -> None:
+        self.n += n
+
+    def set_postfix(self, **kwargs) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
 
 
 def progress_bar(fraction: float, elapsed: float) -> None:

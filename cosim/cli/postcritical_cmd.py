@@ -5,19 +5,16 @@ import json
 import os
 from pathlib import Path
 
-import numpy as np
 
 from ..master.errors import ConfigError, CosimError
 from ..master.units import parse_quantity, parse_range
-from ..studies.compare_cases import Joint
-from ..studies.engine import Engine
-from ..studies.postcritical import PostcriticalStudy, run_postcritical
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
     interrupted_study, parse_floats
 
 
 def _speeds(text: str) -> tuple:
     """``start:stop:count`` or ``v1,v2,...`` [km/h]."""
+    import numpy as np
     if ":" in text:
         start, stop, count = parse_range(text, "km/h", "--speeds-kmh")
         return tuple(float(v) for v in np.linspace(start, stop, count))
@@ -25,6 +22,9 @@ def _speeds(text: str) -> tuple:
 
 
 def cmd_postcritical(args) -> int:
+    from ..studies.compare_cases import Joint
+    from ..studies.engine import Engine
+    from ..studies.postcritical import PostcriticalStudy, run_postcritical
     params = tuple(p[len("joint."):] if p.startswith("joint.") else p for p in args.param)
     joint = Joint(args.label or Path(args.joint).stem, args.joint, args.joint_map, params)
     try:                           # binds the joint map, types the parameters; nothing starts

@@ -4,20 +4,13 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..master.output import atomic_write_text
 from ..master.units import parse_quantity
-from ..studies.claims import evaluate_claims, format_claims
-from ..studies.compare import run_compare
-from ..studies.compare_cases import CompareStudy, make_joints, outcome
-from ..studies.provenance import torque_warnings
-from ..studies.manoeuvres import run_all
-from ..studies.paper import make_figures
-from ..bus.system import bus_fmu_info
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
     interrupted_study, parse_floats
 
 
 def cmd_paper_figures(args) -> int:
+    from ..studies.paper import make_figures
     bar = Progress("paper figures", 22, "panel")
     paths = make_figures(args.out, progress=lambda name: bar(bar.bar.n + 1))
     bar.close()
@@ -26,6 +19,8 @@ def cmd_paper_figures(args) -> int:
 
 
 def cmd_paper_claims(args) -> int:
+    from ..master.output import atomic_write_text
+    from ..studies.claims import evaluate_claims, format_claims
     text = format_claims(evaluate_claims())
     print(text)
     if args.out:
@@ -34,12 +29,17 @@ def cmd_paper_claims(args) -> int:
 
 
 def cmd_paper_manoeuvres(args) -> int:
+    from ..studies.manoeuvres import run_all
     rows = run_all(args.fmus, args.out, args.jobs, progress=Progress("manoeuvres", 3, "case"))
     print((Path(args.out) / "verdicts.txt").read_text(), end="")
     return EXIT_OK if all(r["status"] == "ok" for r in rows) else EXIT_MODEL
 
 
 def cmd_compare(args) -> int:
+    from ..bus.system import bus_fmu_info
+    from ..studies.compare import run_compare
+    from ..studies.compare_cases import CompareStudy, make_joints, outcome
+    from ..studies.provenance import torque_warnings
     joints = make_joints(args.fmus, args.joint_map_for, args.param + args.param_for, args.label)
     study = CompareStudy(joints, tuple(x.strip() for x in args.loads.split(",") if x.strip()),
                          tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),

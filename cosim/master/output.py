@@ -110,7 +110,13 @@ def write_block(fh, cols) -> None:
     integers (object columns of Python ints) written exactly."""
     import numpy as np
     if all(np.asarray(c).dtype.kind not in "OUS" for c in cols):
-        np.savetxt(fh, np.column_stack(cols), fmt="%.12g", delimiter=",")
+        from .core import format_rows
+        rows = np.column_stack(cols)
+        text = format_rows(rows)              # the compiled core: the same text, faster
+        if text is None:
+            np.savetxt(fh, rows, fmt="%.12g", delimiter=",")
+        else:
+            fh.write(text)
         return
     for row in zip(*cols):
         fh.write(",".join(_field(v) for v in row) + "\n")

@@ -182,3 +182,80 @@ long core_steps(core_run *r, long k0, long k1, double *rows, long *n_rows) {
 }
 
 int core_max_instances(void) { return 64; }
+
+/* ---- CSV rows: %.12g, byte for byte what Python's '%.12g' % v writes (numpy.savetxt) ----
+ * The 12 significant digits come from one long double product a * 10^(11 - e) (64-bit
+ * mantissa: its error is below 1e-7 of the last digit); where that product lies within 1e-6 of
+ * a rounding tie the value goes to snprintf, which rounds exactly like Python. */
+#include <stdio.h>
+#include <string.h>
+
+static long double P10[700];          /* 10^(k - 350), from powl once */
+static int p10_ready = 0;
+
+static void p10_init(void) {
+    for (int k = 0; k < 700; k++) P10[k] = powl(10.0L, (long double)(k - 350));
+    p10_ready = 1;
+}
+
+static char *put_g12(char *p, double v) {
+    if (isnan(v)) { memcpy(p, "nan", 3); return p + 3; }
+    if (isinf(v)) { if (v < 0) *p++ = '-'; memcpy(p, "inf", 3); return p + 3; }
+    if (v == 0.0) { if (signbit(v)) *p++ = '-'; *p++ = '0'; return p; }
+    double a = fabs(v);
+    int e2;
+    frexp(a, &e2);                            /* a in [2^(e2-1), 2^e2): e is within one */
+    int e = (int)floor((e2 - 1) * 0.30102999566398120);
+    unsigned long long m = 0;
+    for (int tries = 0; tries < 4; tries++) {
+        long double x = (long double)a * P10[11 - e + 350];
+        if (x >= 1e13L || x < 1e10L) { e += x >= 1e13L ? 1 : -1; continue; }
+        unsigned long long fl = (unsigned long long)x;        /* x > 0: truncation = floor */
+        long double frac = x - (long double)fl;
+        if (fabsl(frac - 0.5L) < 1e-6L) return p + sprintf(p, "%.12g", v);
+        m = fl + (frac > 0.5L);
+        if (m >= 1000000000000ULL) { if (m == 1000000000000ULL) { m = 100000000000ULL; e++; break; } e++; continue; }
+        if (m < 100000000000ULL) { e--; continue; }
+        break;
+    }
+    if (m < 100000000000ULL || m >= 1000000000000ULL) return p + sprintf(p, "%.12g", v);
+    char d[12];
+    for (int i = 11; i >= 0; i--) { d[i] = (char)('0' + m % 10); m /= 10; }
+    int n = 12;
+    while (n > 1 && d[n - 1] == '0') n--;        /* %g drops trailing zeros */
+    if (v < 0) *p++ = '-';
+    if (e >= -4 && e < 12) {
+        if (e >= 0) {
+            int whole = e + 1;
+            memcpy(p, d, (size_t)whole); p += whole;
+            if (n > whole) { *p++ = '.'; memcpy(p, d + whole, (size_t)(n - whole)); p += n - whole; }
+        } else {
+            *p++ = '0'; *p++ = '.';
+            for (int i = 0; i < -e - 1; i++) *p++ = '0';
+            memcpy(p, d, (size_t)n); p += n;
+        }
+        return p;
+    }
+    *p++ = d[0];
+    if (n > 1) { *p++ = '.'; memcpy(p, d + 1, (size_t)(n - 1)); p += n - 1; }
+    *p++ = 'e'; *p++ = e < 0 ? '-' : '+';
+    int x = e < 0 ? -e : e;
+    if (x >= 100) { *p++ = (char)('0' + x / 100); x %= 100; *p++ = (char)('0' + x / 10); *p++ = (char)('0' + x % 10); }
+    else { *p++ = (char)('0' + x / 10); *p++ = (char)('0' + x % 10); }
+    return p;
+}
+
+/* Rows of a C-contiguous rows x cols array as CSV text; the length, or -1 if ``cap`` is short
+ * (32 bytes a field are always enough). */
+long core_format_rows(const double *a, long rows, long cols, char *out, long cap) {
+    char *p = out;
+    if (cap < rows * cols * 32) return -1;
+    if (!p10_ready) p10_init();
+    for (long i = 0; i < rows; i++) {
+        for (long j = 0; j < cols; j++) {
+            p = put_g12(p, a[i * cols + j]);
+            *p++ = j + 1 < cols ? ',' : '\n';
+        }
+    }
+    return (long)(p - out);
+}

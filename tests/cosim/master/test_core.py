@@ -171,3 +171,30 @@ def test_kv_map_joint_on_the_bus(kv_fmu, fmu_dir, tmp_path):
     _same(out["python"], out["core"])
     assert (tmp_path / "python.csv").read_bytes() == (tmp_path / "core.csv").read_bytes()
 
+
+
+def test_csv_rows_are_numpy_savetxts_text():
+    """The core's %.12g against numpy.savetxt (Python's correctly rounded formatting) on
+    300 000 values of every magnitude, the specials and values at rounding ties."""
+    import io
+
+    import numpy as np
+
+    from cosim.master.core import format_rows
+    rng = np.random.default_rng(20)
+    special = [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -1e-310,
+               1.7976931348623157e308, 0.5, 2.5, 1e-5, 1e-4, 9.99999999999e-5, 1e11, 1e12,
+               999999999999.5, 99999999999.95, 123456789012.5, 0.1234567890125, 1e16, 1 / 3,
+               -2 / 3, 1234567890123456789.0, 0.30000000000000004, 100.0, -7.0, 65536.0]
+    values = np.concatenate([
+        rng.standard_normal(200_000) * 10.0 ** rng.integers(-320, 308, 200_000),
+        # short decimals (a trace's parameters and times): many trailing zeros to drop
+        np.round(rng.standard_normal(100_000) * 1e8) / 10.0 ** rng.integers(0, 12, 100_000),
+        special])
+    rows = values[: len(values) // 7 * 7].reshape(-1, 7)
+    ref = io.StringIO()
+    np.savetxt(ref, rows, fmt="%.12g", delimiter=",")
+    assert format_rows(rows) == ref.getvalue()
+    tail = io.StringIO()
+    np.savetxt(tail, np.array(special).reshape(-1, 1), fmt="%.12g")
+    assert format_rows(np.array(special).reshape(-1, 1)) == tail.getvalue()
