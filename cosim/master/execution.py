@@ -302,7 +302,7 @@ class Execution:
                 for ob in rest:
                     ob.sample_chunk(k)
             return INTERRUPT["requested"]
-        k = core.run(0, rows, chunk_done)
+        k = core.run(0, rows, chunk_done, rec.fill_step)
         result.steps_done = k
         if core.failure is not None:
             finish_step(self, instances, k, core.failure)

@@ -143,6 +143,13 @@ class TimeSeriesRecorder:
         elif not self._in_chunk & 63 and self.flush_interval_s is not None:
             self._spill_if_due()
 
+    def fill_step(self, k: int) -> int:
+        """The step after which the chunk being filled is full, stepping on from step ``k``
+        (a stepping core ends its chunks there, so rows reach the sinks and the spool where
+        they would one step at a time)."""
+        d, left = self.decimation, self.CHUNK_ROWS - self._in_chunk
+        return min(self.n_steps, (k // d + left) * d)
+
     def add_rows(self, rows: np.ndarray) -> None:
         """Rows (step count k, then the columns) sampled elsewhere, e.g. by the compiled
         stepping core (:mod:`cosim.master.core`): as if :meth:`sample` had taken each."""

@@ -259,3 +259,25 @@ long core_format_rows(const double *a, long rows, long cols, char *out, long cap
     }
     return (long)(p - out);
 }
+
+/* ---- one FMU driven alone (a joint's identification and trim): n steps of given inputs ----
+ * Step k: set inputs[k], doStep(times[k], dt), get outputs[k]; stops at the first status other
+ * than OK/Warning (*why: 1 set, 2 step, 3 get; *status) or non-finite output (*why = 4). */
+long core_drive(core_inst *in, long n, const double *inputs, const double *times, double dt,
+                double *outputs, int *why, int *status) {
+    *why = 0;
+    for (long k = 0; k < n; k++) {
+        int s = in->n_in ? in->set_real(in->comp, in->in_vr, (size_t)in->n_in,
+                                        inputs + k * in->n_in) : 0;
+        if (s > 1) { *why = 1; *status = s; return k; }
+        s = in->do_step(in->comp, times[k], dt, 1);
+        if (s > 1) { *why = 2; *status = s; return k; }
+        double *y = outputs + k * in->n_out;
+        s = in->n_out ? in->get_real(in->comp, in->out_vr, (size_t)in->n_out, y) : 0;
+        if (s > 1) { *why = 3; *status = s; return k; }
+        for (int j = 0; j < in->n_out; j++) {
+            if (!isfinite(y[j])) { *why = 4; return k + 1; }
+        }
+    }
+    return n;
+}

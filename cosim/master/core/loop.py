@@ -140,17 +140,17 @@ class CoreLoop:
                      len(outs), len(ins), ctypes.addressof(vrs[0]), ctypes.addressof(vrs[1]),
                      *[ctypes.cast(b, _D) for b in bufs])
 
-    def run(self, k0: int, on_rows, chunk_done) -> int:
+    def run(self, k0: int, on_rows, chunk_done, limit=None) -> int:
         """Steps from ``k0`` to the end in chunks; ``on_rows(rows)`` with each chunk's
         recorded rows, ``chunk_done(k)`` after it (True: stop, KeyboardInterrupt); returns
         the step at which the core stopped (the end, or the step a failure interrupted: then
-        :attr:`failure` is set)."""
+        :attr:`failure` is set). ``limit(k)``: the step a chunk from ``k`` may not pass."""
         r, n, k, chunk = self.run_struct, self.ex.n, k0, 256
         rows = self._rows = np.empty((4096, self.width))
         got = self._got = c_long(0)
         self.failure = None
         while k < n:
-            k1 = min(n, k + chunk)
+            k1 = min(n, k + chunk, limit(k) if limit else n)
             values = self._events(k, k1)
             r.over_values = values.ctypes.data_as(_D) if values is not None else None
             t_start = time.perf_counter()
