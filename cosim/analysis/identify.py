@@ -53,17 +53,23 @@ def identify(driver, frequency_hz: float, amplitude_rad: float | None = None,
     n_total = n_settle + int(round(fit_periods / frequency_hz / dt))
     if not driver.started:
         driver.start(0.0, speed_mps)
-    rows = []
-    for k in range(n_total):
-        t = k * dt       # phase time of the sinusoid, from the start of this experiment
-        out = driver.step(amp * math.sin(w * t), amp * w * math.cos(w * t), speed_mps, dt)
-        if k >= n_settle:
-            te = (k + 1) * dt
-            rows.append((amp * math.sin(w * te), amp * w * math.cos(w * te), out["torque_nm"]))
-    data = np.array(rows)
+    # phase time of the sinusoid, from the start of this experiment (math.sin: the same
+    # numbers whichever way the driver steps)
+    ts = [k * dt for k in range(n_total + 1)]
+    theta = [amp * math.sin(w * t) for t in ts]
+    rate = [amp * w * math.cos(w * t) for t in ts]
+    torque = _torques(driver, theta[:-1], rate[:-1], speed_mps, dt)
+    data = np.column_stack([theta[n_settle + 1:], rate[n_settle + 1:], torque[n_settle:]])
     design = np.column_stack([data[:, 0], data[:, 1], np.ones(len(data))])
     coef, *_ = np.linalg.lstsq(design, data[:, 2], rcond=None)
     resid = data[:, 2] - design @ coef
     spread = np.std(data[:, 2]) or 1.0
     return Identification(frequency_hz, amp, float(coef[0]), float(coef[1]), float(coef[2]),
                           float(np.sqrt(np.mean(resid ** 2)) / spread))
+
+
+def _torques(driver, theta, rate, speed_mps: float, dt: float) -> np.ndarray:
+    """The torque after each step (a driver's ``step_many`` where it has one)."""
+    if hasattr(driver, "step_many"):
+        return driver.step_many(theta, rate, [speed_mps] * len(theta), dt)["torque_nm"]
+    return np.array([driver.step(a, b, speed_mps, dt)["torque_nm"] for a, b in zip(theta, rate)])

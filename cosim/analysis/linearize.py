@@ -51,8 +51,13 @@ def settle(driver, speed_mps: float, step_s: float = 1e-3, tol_per_s: float = 1e
     t, settled, rates = 0.0, False, {}
     while t < max_time_s:
         before = dict(out)
-        for _ in range(n_win):
-            out = driver.step(0.0, 0.0, speed_mps, step_s)
+        if hasattr(driver, "step_many"):
+            zeros = [0.0] * n_win
+            out = {k: float(v[-1]) for k, v in
+                   driver.step_many(zeros, zeros, [speed_mps] * n_win, step_s).items()}
+        else:
+            for _ in range(n_win):
+                out = driver.step(0.0, 0.0, speed_mps, step_s)
         t += n_win * step_s
         rates = {k: abs(out[k] - before[k]) / (n_win * step_s) for k in out}
         if all(rates[k] <= tol_per_s * max(1.0, abs(out[k])) for k in out):

@@ -63,6 +63,9 @@ class JointDriver:
         self._write = self.slave.real_writer([p.value_reference for p in self._in])
         self._read = self.slave.real_reader([p.value_reference for p in self._out])
         self._do_step = self.slave.stepper()
+        from ..master.core.drive import drive_for
+        self._drive = drive_for(self.slave, [p.value_reference for p in self._in],
+                                [p.value_reference for p in self._out])
         order = REQUIRED_INPUTS + OPTIONAL_INPUTS       # the argument order of step()
         self._in_scale = [(order.index(p.standard), 1.0 / p.scale) for p in self._in]
         self._out_scale = [(p.standard, p.scale) for p in self._out]
@@ -125,6 +128,53 @@ class JointDriver:
         if not all(math.isfinite(v) for v in out.values()):
             raise ModelError(f"{self.info.path.name}: non-finite output at t = {self.time:.6g} s: {out}")
         return out
+
+    def step_many(self, theta_rad, theta_dot_radps, speed_mps, dt: float) -> dict:
+        """:meth:`step` for each element of the input sequences (one value each step): the
+        outputs of every step as arrays, the same numbers (the compiled core where the FMU
+        runs in this process, else one :meth:`step` after the other)."""
+        import numpy as np
+        n = len(theta_rad)
+        if self._drive is None or not n:
+            rows = [self.step(a, b, c, dt) for a, b, c in zip(theta_rad, theta_dot_radps,
+                                                               speed_mps)]
+            return {name: np.array([r[name] for r in rows]) for name, _ in self._out_scale}
+        args = (np.asarray(theta_rad, float), np.asarray(theta_dot_radps, float),
+                np.asarray(speed_mps, float))
+        inputs = np.column_stack([args[i] * inv for i, inv in self._in_scale])
+        t_base, s0 = (self.time, 0) if dt != self._dt else (self._t_base, self._steps)
+        times = t_base + np.arange(s0, s0 + n) * dt
+        times[0] = self.time
+        raw, done, why, status = self._drive.run(inputs, times, dt)
+        steps = done if why != 3 else done + 1       # a failed get follows a finished step
+        if steps:
+            self._t_base, self._dt, self._steps = t_base, dt, s0 + steps
+            self.time = self._t_base + self._steps * dt
+        out = {name: raw[:, j] * scale for j, (name, scale) in enumerate(self._out_scale)}
+        bad = ~np.isfinite(np.column_stack(list(out.values()))).all(axis=1) if out else []
+        if not why and np.any(bad):     # finite from the FMU, not once scaled: as step() says
+            row = int(np.argmax(bad))
+            self.time = self._t_base + (s0 + row + 1) * dt
+            raise ModelError(f"{self.info.path.name}: non-finite output at t = {self.time:.6g} "
+                             f"s: { {k: float(v[row]) for k, v in out.items()} }")
+        if why:
+            self._raise(why, status, dt, {k: float(v[-1]) for k, v in out.items()} if done
+                        else {})
+        return out
+
+    def _raise(self, why: int, status: int, dt: float, last: dict) -> None:
+        """What :meth:`step` raises where the core stopped."""
+        from ..master.slavebase import STATUS
+        if why in (1, 3):
+            self.slave._note_status(status)
+            raise self.slave._error("fmi2SetReal" if why == 1 else "fmi2GetReal",
+                                    STATUS.get(status, status))
+        if why == 2:
+            word = self.slave._step_status(status, self.time, dt)    # raises on error, fatal
+            raise ModelError(f"{self.info.path.name}: doStep at t = {self.time:.6g} s returned "
+                             f"{word}; FMU log: {self.slave.log_tail()}")
+        raise ModelError(f"{self.info.path.name}: non-finite output at t = {self.time:.6g} s: "
+                         f"{last}")
 
     def close(self) -> None:
         if self.slave is not None:

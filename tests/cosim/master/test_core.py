@@ -198,3 +198,33 @@ def test_csv_rows_are_numpy_savetxts_text():
     tail = io.StringIO()
     np.savetxt(tail, np.array(special).reshape(-1, 1), fmt="%.12g")
     assert format_rows(np.array(special).reshape(-1, 1)) == tail.getvalue()
+
+
+@pytest.mark.parametrize("hook", ["", "fail_at_s=0.4", "nan_at_s=0.4"])
+def test_a_joint_driven_alone_gives_the_python_steps_numbers_and_errors(kv_fmu, hook):
+    """JointDriver.step_many (the core's C loop) against one step() after the other."""
+    import math
+
+    from cosim.bus.interface import parse_joint_map
+    from cosim.bus.jointdrive import JointDriver
+    from cosim.master.errors import ModelError
+    params = {"c": 40.0, "k": 900.0} | ({hook.split("=")[0]: float(hook.split("=")[1])}
+                                         if hook else {})
+    theta = [0.01 * math.sin(0.02 * k) for k in range(700)]
+    rate = [0.2 * math.cos(0.02 * k) for k in range(700)]
+    got = {}
+    for how in ("python", "core"):
+        drv = JointDriver(kv_fmu, parse_joint_map(KV_MAP), dict(params))
+        drv.start()
+        assert drv._drive is not None            # the FMU runs in this process: the core
+        if how == "python":
+            drv._drive = None                    # step_many falls back to step() each step
+        try:
+            out = drv.step_many(theta, rate, [3.0] * len(theta), 1e-3)
+            got[how] = (out["torque_nm"].tolist(), drv.time)
+        except ModelError as exc:
+            got[how] = ("error", str(exc), drv.time)
+        finally:
+            drv.close()
+    assert got["core"] == got["python"]
+    assert (got["core"][0] == "error") == bool(hook)
