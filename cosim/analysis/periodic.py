@@ -30,7 +30,7 @@ from scipy.optimize import brentq
 from ..bus.interface import JOINT, VEHICLE, VEHICLE_GUST_INPUT, VEHICLE_THETA
 from ..bus.scenario import GUST_DURATION_S
 from ..bus.system import RunOptions, default_system
-from ..master.errors import ModelError, TerminationRequested
+from ..master.errors import ModelError
 from ..master.session import Session
 from ..master.system import System
 
@@ -134,39 +134,65 @@ class Shooter:
         h = s.step_s
         pulse = int(round(GUST_DURATION_S / h))
         s.set(VEHICLE_GUST_INPUT, float(gust_n))
-        times, rates, peaks = [], [], []
-        peak, th_prev, t_end = 0.0, self._theta(), s.time_s + max_periods * period_guess_s
-        end = "died out"
+        follow = _Follow(self._theta(), s.time_s + max_periods * period_guess_s, crossings, h)
+        n_max, done = int(max_periods * period_guess_s / h), 0
         try:
-            for _ in range(int(max_periods * period_guess_s / h)):
-                if s.k - self._k_trim == pulse:
+            while done < n_max and follow.end is None:
+                on = pulse - (s.k - self._k_trim)
+                if on == 0:
                     s.set(VEHICLE_GUST_INPUT, 0.0)
-                s.advance(1)
-                th = self._theta()
-                peak = max(peak, abs(th))
-                if abs(th) > ESCAPE_RAD:
-                    end = "escaped"
-                    break
-                if th_prev < 0.0 <= th:                     # upward through the section
-                    frac = -th_prev / (th - th_prev)
-                    times.append(s.time_s - h + frac * h)
-                    rates.append(self._rate())
-                    if len(times) > 1:
-                        peaks.append(peak)
-                    peak = 0.0
-                    if len(times) >= crossings:
-                        end = "crossings"
+                n = min(n_max - done, on if on > 0 else FOLLOW_CHUNK)
+                rows, error = s.advance_recorded(n, (VEHICLE_THETA, f"{VEHICLE}.theta_dot_radps"))
+                t0 = s.execution.t0
+                for k, th, rate in rows:               # the steps one by one, as they came
+                    done += 1
+                    if follow.step(th, rate, t0 + int(k) * h):
                         break
-                    if rates[-1] < MIN_RATE_RADPS:
-                        break
-                th_prev = th
-                if s.time_s > t_end:
-                    break
-        except (ModelError, TerminationRequested):        # the vehicle jackknifed
-            end = "escaped"
+                if error is not None and follow.end is None:
+                    follow.end = "escaped"             # the vehicle jackknifed
         finally:
             s.set(VEHICLE_GUST_INPUT, 0.0)
-        return Kick(float(gust_n), tuple(times), tuple(rates), tuple(peaks), end)
+        return Kick(float(gust_n), tuple(follow.times), tuple(follow.rates),
+                    tuple(follow.peaks), follow.end or "died out")
+
+
+#: steps advanced at a time while a kick is followed (a few past its end are not looked at)
+FOLLOW_CHUNK = 1024
+
+
+class _Follow:
+    """The return map's samples from θ after each step: crossings of θ = 0 upwards (times,
+    rates), the cycle peaks between them, and why the following ended (``end``)."""
+
+    def __init__(self, th_prev: float, t_end: float, crossings: int, h: float):
+        self.th_prev, self.t_end, self.crossings, self.h = th_prev, t_end, crossings, h
+        self.times, self.rates, self.peaks = [], [], []
+        self.peak, self.end = 0.0, None
+
+    def step(self, th: float, rate: float, time_s: float) -> bool:
+        """One step's θ and rate at its end ``time_s``; True: stop following."""
+        self.peak = max(self.peak, abs(th))
+        if abs(th) > ESCAPE_RAD:
+            self.end = "escaped"
+            return True
+        if self.th_prev < 0.0 <= th:                     # upward through the section
+            frac = -self.th_prev / (th - self.th_prev)
+            self.times.append(time_s - self.h + frac * self.h)
+            self.rates.append(rate)
+            if len(self.times) > 1:
+                self.peaks.append(self.peak)
+            self.peak = 0.0
+            if len(self.times) >= self.crossings:
+                self.end = "crossings"
+                return True
+            if self.rates[-1] < MIN_RATE_RADPS:
+                self.end = "died out"
+                return True
+        self.th_prev = th
+        if time_s > self.t_end:
+            self.end = "died out"
+            return True
+        return False
 
 
 def _orbit_at(shooter: Shooter, k: Kick) -> Orbit:

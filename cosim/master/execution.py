@@ -275,7 +275,8 @@ class Execution:
     def _core_loop(self, instances, observers, result):
         """The compiled core for this run (:mod:`cosim.master.core`), or None: the Python
         loop (``engine = "python"``, or what the core cannot run; a notice for ``core``)."""
-        engine = self.system.spec.experiment.engine
+        from .core import engine as chosen
+        engine = chosen(self.system.spec.experiment.engine)
         if engine == "python" or not self.n:
             return None
         from .core.loop import CoreLoop, unsupported

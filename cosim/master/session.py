@@ -16,9 +16,14 @@ from .execution import Execution
 from .slaves import make_slave
 from .system import System, split_name
 
+#: advance() uses the compiled core from this many steps on (one step: the Python loop)
+CORE_MIN_STEPS = 16
+
 
 class Driven:
     """A manipulator whose value the caller sets (``None``: leave the input alone)."""
+
+    constant = True            # between two settings: the same value every step
 
     def __init__(self, target: str, value: float | None = None):
         self.target, self.value = target, value
@@ -98,10 +103,71 @@ class Session:
 
     def advance(self, n_steps: int = 1) -> None:
         """``n_steps`` communication steps (a model failure raises ModelError)."""
+        if n_steps >= CORE_MIN_STEPS and self._core(()) is not None:
+            _, error = self.advance_recorded(n_steps, ())
+            if error is not None:
+                raise error
+            return
         ex = self.execution
         for k in range(self.k, self.k + n_steps):
             ex.advance(k)
             self.k = k + 1
+
+    def advance_recorded(self, n_steps: int, names) -> tuple:
+        """``n_steps`` steps and the outputs ``names`` after each: (rows: steps done ×
+        (1 + len(names)), the step count then the values; the exception that ended the steps
+        early, not raised, or None). On the compiled core where it can run the system."""
+        import numpy as np
+
+        from .core.loop import finish_step
+        from .errors import ModelError, TerminationRequested
+        core = self._core(tuple(names))
+        if core is None:
+            return self._python_recorded(n_steps, names)
+        core.load()
+        blocks = []
+        k = core.run(self.k, lambda b: blocks.append(b.copy()), lambda k: False,
+                     k_end=self.k + n_steps)
+        self.k, error = k, None
+        if core.failure is not None:
+            try:
+                finish_step(self.execution, self.instances, k, core.failure)
+            except (ModelError, TerminationRequested) as exc:
+                error = exc
+        rows = np.concatenate(blocks) if blocks else np.zeros((0, 1 + len(names)))
+        return rows, error
+
+    def _python_recorded(self, n_steps: int, names) -> tuple:
+        import numpy as np
+
+        from .errors import ModelError, TerminationRequested
+        readers = [self.reader(n) for n in names]
+        rows = []
+        try:
+            for _ in range(n_steps):
+                self.execution.advance(self.k)
+                self.k += 1
+                rows.append([self.k] + [read() for read in readers])
+        except (ModelError, TerminationRequested) as exc:
+            return np.array(rows).reshape(-1, 1 + len(names)), exc
+        return np.array(rows).reshape(-1, 1 + len(names)), None
+
+    def _core(self, names: tuple):
+        """The compiled core recording ``names`` (built once per tuple), or None."""
+        cores = self.__dict__.setdefault("_cores", {})
+        if names not in cores:
+            from .core.loop import CoreLoop, unsupported
+            cores[names] = None
+            from .core import engine
+            python = engine(self.execution.system.spec.experiment.engine) == "python"
+            if not python and not unsupported(self.execution, self.instances, ()):
+                cols = []
+                for name in names:
+                    inst_name, var = split_name(name, "output")
+                    i = self._names.index(inst_name)
+                    cols.append((name, i, "out", self.instances[i].out_names.index(var)))
+                cores[names] = CoreLoop(self.execution, self.instances, cols)
+        return cores[names]
 
     @property
     def can_save(self) -> bool:
@@ -129,3 +195,4 @@ class Session:
         for inst in self.instances:
             inst.slave.close()
         self.instances = []
+        self.__dict__.pop("_cores", None)      # bound to the closed instances

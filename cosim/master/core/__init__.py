@@ -24,9 +24,20 @@ import tempfile
 from pathlib import Path
 
 SOURCE = Path(__file__).with_name("core.c")
+#: the engine of every run that leaves it at "auto": auto, core or python (benchmarks compare
+#: the two loops on whole studies; a user who suspects the core sets python)
+ENGINE_ENV = "BUSCOSIM_ENGINE"
 CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off")
 MAX_INSTANCES = 64
 _LIB: dict = {}
+
+
+def engine(requested: str = "auto") -> str:
+    """The engine to use: ``requested``, or for "auto" the environment's ``BUSCOSIM_ENGINE``."""
+    if requested != "auto":
+        return requested
+    value = os.environ.get(ENGINE_ENV, "auto").strip().lower()
+    return value if value in ("auto", "core", "python") else "auto"
 
 
 def compiler() -> str | None:

@@ -21,8 +21,9 @@ def drive_for(slave, in_refs, out_refs):
     """A :class:`Drive` of ``slave``, or None where the core cannot call it."""
     from .. import pythonfmu
     from ..fmu import Slave
+    from . import engine
     lib = library()
-    if isinstance(lib, str) or type(slave) is not Slave or \
+    if engine() == "python" or isinstance(lib, str) or type(slave) is not Slave or \
             pythonfmu.made_by_pythonfmu(slave.info.generation_tool or ""):
         return None
     return Drive(lib, slave, list(in_refs), list(out_refs))

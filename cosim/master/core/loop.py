@@ -87,6 +87,9 @@ def event_values(m, k0: int, k1: int, t0: float, h: float) -> np.ndarray:
         return np.where(ks >= step_index(m.start_s, t0, h), float(m.value), float(m.base))
     if type(m) is SetValue:
         return np.where(ks >= step_index(m.time_s, t0, h), float(m.set_to), np.nan)
+    if getattr(m, "constant", False):          # a value that does not depend on the step
+        v = m.value_at(k0, t0, h)
+        return np.full(len(ks), np.nan if v is None else float(v))
     out = [m.value_at(int(k), t0, h) for k in ks]
     return np.array([np.nan if v is None else float(v) for v in out])
 
@@ -94,7 +97,8 @@ def event_values(m, k0: int, k1: int, t0: float, h: float) -> np.ndarray:
 class CoreLoop:
     """One execution's plan in C; :meth:`run` steps chunks until the end or a failure."""
 
-    def __init__(self, execution, instances):
+    def __init__(self, execution, instances, cols=None):
+        """``cols``: (label, instance, "out" or "in", slot) recorded; default the run's."""
         self.ex, self.instances = execution, instances
         self.lib = library()
         self._keep = []
@@ -112,13 +116,14 @@ class CoreLoop:
         targets = execution._man_slots
         self.n_over = len(targets)
         last = [np.nan if v is None else float(v) for v in execution._man_last]
-        cols = execution._cols
+        cols = execution._cols if cols is None else cols
+        decimation = execution.system.spec.experiment.decimation if cols is None else 1
         r = _Run(len(instances), insts, len(links), link_arr, _ints(start), _ints(algo.order),
                  int(algo.kind == "jacobi"), self.n_over, _ints([t[0] for t in targets]),
                  _ints([t[1] for t in targets]),
                  _ints([int(t in execution._linked) for t in targets]), _doubles(last), None,
                  len(cols), _ints([c[1] for c in cols]), _ints([int(c[2] == "out") for c in cols]),
-                 _ints([c[3] for c in cols]), execution.system.spec.experiment.decimation,
+                 _ints([c[3] for c in cols]), decimation,
                  execution.n, execution.t0, execution.h, 0, -1, 0, 0, 0, 0, 0, 0)
         self._keep += [insts, link_arr, r.link_start, r.order, r.over_inst, r.over_slot,
                        r.over_linked, r.over_last, r.col_inst, r.col_out, r.col_slot]
@@ -140,12 +145,14 @@ class CoreLoop:
                      len(outs), len(ins), ctypes.addressof(vrs[0]), ctypes.addressof(vrs[1]),
                      *[ctypes.cast(b, _D) for b in bufs])
 
-    def run(self, k0: int, on_rows, chunk_done, limit=None) -> int:
+    def run(self, k0: int, on_rows, chunk_done, limit=None, k_end=None) -> int:
         """Steps from ``k0`` to the end in chunks; ``on_rows(rows)`` with each chunk's
         recorded rows, ``chunk_done(k)`` after it (True: stop, KeyboardInterrupt); returns
         the step at which the core stopped (the end, or the step a failure interrupted: then
-        :attr:`failure` is set). ``limit(k)``: the step a chunk from ``k`` may not pass."""
-        r, n, k, chunk = self.run_struct, self.ex.n, k0, 256
+        :attr:`failure` is set). ``limit(k)``: the step a chunk from ``k`` may not pass;
+        ``k_end``: the step to stop at (default: the experiment's end)."""
+        r, k, chunk = self.run_struct, k0, 256
+        n = self.ex.n if k_end is None else k_end
         rows = self._rows = np.empty((4096, self.width))
         got = self._got = c_long(0)
         self.failure = None
@@ -183,6 +190,19 @@ class CoreLoop:
         ex = self.ex
         return np.ascontiguousarray(np.column_stack(
             [event_values(m, k0, k1, ex.t0, ex.h) for m in ex.manipulators]), dtype=np.float64)
+
+    def load(self) -> None:
+        """The Python instances' values (and the events' last values) into the core: after
+        a restored snapshot or steps of the Python loop."""
+        r = self.run_struct
+        for i, inst in enumerate(self.instances):
+            c = r.inst[i]
+            for j in range(c.n_out):
+                c.out[j], c.prev[j] = inst.out_values[j], inst.out_prev[j]
+            for j in range(c.n_in):
+                c.inp[j] = inst.in_values[j]
+        for j, v in enumerate(self.ex._man_last):
+            r.over_last[j] = math.nan if v is None else float(v)
 
     def sync(self) -> None:
         """The core's values into the Python instances (and the events' last values)."""

@@ -228,3 +228,20 @@ def test_a_joint_driven_alone_gives_the_python_steps_numbers_and_errors(kv_fmu, 
             drv.close()
     assert got["core"] == got["python"]
     assert (got["core"][0] == "error") == bool(hook)
+
+
+def test_a_session_on_the_core_kicks_like_the_python_loop(fmu_dir):
+    """postcritical's shooting (a Session saved, restored, advanced in chunks) against the
+    Python loop, step by step: the same crossings, rates and peaks, to the last bit."""
+    from cosim.analysis.periodic import Shooter
+    got = {}
+    for engine in ("python", "core"):
+        opts = RunOptions(joint_fmu=str(fmu_dir / "joint_linear.fmu"),
+                          vehicle_fmu=str(fmu_dir / "vehicle.fmu"), speed_mps=70 / 3.6,
+                          params=("joint.c_nms_per_rad=3e4",), engine=engine)
+        with Shooter(opts) as sh:
+            got[engine] = [sh.kick(g) for g in (300.0, 3e4, 4e5)]
+            cores = sh.session.__dict__.get("_cores", {})
+            assert any(c is not None for c in cores.values()) == (engine == "core")
+    assert got["core"] == got["python"]
+    assert {k.end for k in got["core"]} >= {"crossings"}
