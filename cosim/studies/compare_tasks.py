@@ -104,7 +104,7 @@ def gust_task(payload: dict) -> dict:
     path = Path(tmp) / Path(payload["trace_name"]).name if remote else Path(payload["trace"])
     try:
         res = run_bus(opts, path).result
-        out = _gust_metrics(res)
+        out = gust_metrics(res)
         if remote:
             name = payload["trace_name"]
             out.update(csv=name, files=[], files_out={
@@ -118,7 +118,7 @@ def gust_task(payload: dict) -> dict:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _gust_metrics(res) -> dict:
+def gust_metrics(res) -> dict:
     """Metrics, verdict and a decimated θ(t) of a gust run's result."""
     data = res.recorder.as_dict()
     t, th = data["time_s"], data[VEHICLE_THETA]

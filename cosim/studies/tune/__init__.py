@@ -40,7 +40,12 @@ def run_tune(spec: TuneSpec, out_dir, engine: Engine = Engine(), progress=None,
              check: bool = True) -> TuneResult:
     """Search, then write every output; the outputs are written also after Ctrl-C (then of
     the trials finished so far, without the check run)."""
+    from dataclasses import replace
+
+    from ...master.isolation import needs_fresh_process
     out = ensure_dir(out_dir)
+    if needs_fresh_process([spec.joint_fmu, spec.vehicle_fmu]):   # PythonFMU: a process each
+        engine = replace(engine, isolate=True)
     write_inputs(study_inputs([Joint("start", spec.joint_fmu, spec.joint_map, spec.fixed)],
                               spec.vehicle_fmu), out)
     workers = engine.workers or _cores()

@@ -34,6 +34,7 @@ from ...master.errors import ConfigError, CosimError
 from ...master.fmu import load_model_info
 from ...master.system import read_toml
 from ...master.units import parse_quantity
+from .design import design_fmu, keep_built
 from .trial import metric_key
 
 
@@ -264,35 +265,6 @@ def _tune_table(data: dict, base: Path, problems: list) -> dict:
             "joint": str(paths.get("joint", "")), "design": str(paths.get("design", ""))}
 
 
-def _design_fmu(design: str, fmu_dir, problems: list) -> tuple[str, dict]:
-    """The FMU of a design file (built into ``fmu_dir`` unless built from the same file
-    before) and its design paths (:func:`cosim.bus.native_models.design_paths`)."""
-    import hashlib
-
-    from joint_model.design import DesignError, load_design
-
-    from ...bus.build import build_joint
-    from ...bus.native_models import c_identifier, design_paths
-    try:
-        d = load_design(design)
-    except DesignError as exc:
-        problems.append(f"tune.design: {exc}")
-        return "", {}
-    folder = Path(fmu_dir)
-    target = folder / f"joint_{c_identifier(d.name)}.fmu"
-    stamp = target.with_suffix(".design-sha256")
-    sha = hashlib.sha256(Path(design).read_bytes()).hexdigest()
-    if not (target.is_file() and stamp.is_file() and stamp.read_text().strip() == sha):
-        try:
-            built = build_joint(design, folder)
-        except CosimError as exc:
-            problems.append(f"tune.design: {exc}")
-            return "", {}
-        stamp.write_text(sha + "\n")
-        target = built
-    return str(target), design_paths(d)
-
-
 def _parameters(data: dict, info, paths: dict | None, problems: list) -> tuple:
     free_raw, fixed_raw = dict(data.get("free", {})), dict(data.get("fixed", {}))
     if not free_raw:
@@ -313,6 +285,20 @@ def _parameters(data: dict, info, paths: dict | None, problems: list) -> tuple:
             free += [f] if f else []
     fixed = tuple(f"{n}={v}" for n, v in fixed_raw.items())
     return tuple(free), fixed
+
+
+#: what a run metric needs of the joint FMU: an output whose name ends so
+NEEDS_OUTPUT = {"peak_pressure_bar": ("p_x_pa", "p_y_pa"),
+                "energy_dissipated_j": ("energy_dissipated_j",)}
+
+
+def _check_outputs(info, metrics, problems: list) -> None:
+    outs = [n for n, v in info.variables.items() if v.causality == "output"]
+    for metric in sorted(metrics & set(NEEDS_OUTPUT)):
+        if not any(n.endswith(NEEDS_OUTPUT[metric]) for n in outs):
+            problems.append(f"{metric}: {info.path.name} has no output named *"
+                            + " or *".join(NEEDS_OUTPUT[metric])
+                            + f"; its outputs: {', '.join(outs)}")
 
 
 def _objective(data: dict, problems: list) -> tuple[str, float | None]:
@@ -338,7 +324,7 @@ def load_tune(path, fmu_dir) -> TuneSpec:
     t = _tune_table(data, path.parent, problems)
     joint, paths = t["joint"], None
     if t["design"]:
-        joint, paths = _design_fmu(t["design"], fmu_dir, problems)
+        joint, paths = design_fmu(t["design"], fmu_dir, problems)
     info = None
     if joint:
         try:
@@ -353,6 +339,9 @@ def load_tune(path, fmu_dir) -> TuneSpec:
             problems.append(f"tune.joint {joint}: {exc}".replace("--joint-map", "tune.joint_map"))
     requirements = [r for name, raw in dict(data.get("require", {})).items()
                     for r in _requirement(name, raw, problems)]
+    if info is not None:
+        _check_outputs(info, {r.metric for r in requirements}
+                       | {str(dict(data.get("minimize", {})).get("objective", ""))}, problems)
     if not requirements:
         problems.append("require: give at least one requirement, e.g. v_crit_kmh = \">= 80\"")
     objective, at = _objective(data, problems)
@@ -361,7 +350,9 @@ def load_tune(path, fmu_dir) -> TuneSpec:
     except CosimError as exc:
         problems.append(f"tune.vehicle_fmu: {exc}")
     if problems:
+        keep_built(joint, None)               # a design's FMU built for nothing: removed
         raise ConfigError(f"{path}: " + "; ".join(dict.fromkeys(problems)))
+    joint = keep_built(joint, fmu_dir)
     return TuneSpec(str(path), joint, t["vehicle"], t["loads"], free, tuple(requirements),
                     objective, at, fixed, t["joint_map"], t["trials"], t["seed"], t["gust_n"],
                     t["stop_s"], t["design"])

@@ -12,21 +12,17 @@ What a trial computes is what its metrics need (:data:`.spec.METRICS`):
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ...analysis.basin import safe_gust
 from ...analysis.periodic import Shooter, find_orbits, gust_grid
-from ...analysis.verdict import verdict
-from ...bus.interface import VEHICLE_THETA
 from ...bus.jointdrive import JointSpec
 from ...bus.run import run_bus
-from ...bus.scenario import GUST_AT_S, verdict_start_s
+from ...bus.scenario import GUST_AT_S
 from ...bus.system import RunOptions
 from ..compare import map_rows
 from ..compare_cases import ID_SPEED_KMH
-from ..compare_tasks import identify_joint
+from ..compare_tasks import gust_metrics, identify_joint
 from ..postcritical import GRID
 
 #: speeds [km/h] at which a speed-scheduled valve's c, k are identified for its critical speed
@@ -74,32 +70,22 @@ def _identified(spec: JointSpec, loads_f: list, values: dict) -> None:
 
 
 def _gust(payload: dict, spec: JointSpec, load: str, v_kmh: float, notes: list) -> dict:
+    """The run metrics of a gust run, as ``compare`` computes them, and the peak pressure."""
     opts = RunOptions(joint_fmu=spec.fmu, vehicle_fmu=payload["vehicle_fmu"],
                       joint_map=spec.joint_map, load=load, speed_mps=v_kmh / 3.6,
                       stop_s=payload["stop_s"], gust_n=payload["gust_n"], gust_at_s=GUST_AT_S,
                       params=spec.run_params())
     res = run_bus(opts).result
-    names = ("peak_pressure_bar", "energy_dissipated_j", "peak_torque_nm", "peak_theta_deg",
-             "growth_rate_per_s")
+    m = gust_metrics(res)
+    pressures = [v for k, v in res.recorder.as_dict().items() if k.endswith(("p_x_pa", "p_y_pa"))]
+    got = {"peak_pressure_bar": max(float(np.max(x)) for x in pressures) / 1e5
+           if pressures else None, "energy_dissipated_j": m["energy_j"],
+           "peak_torque_nm": m["peak_torque_nm"], "peak_theta_deg": m["peak_theta_deg"],
+           "growth_rate_per_s": m["growth_rate_per_s"]}
     if res.status not in ("ok", "terminated"):
         notes.append(f"gust run, {load}, {v_kmh:g} km/h: {res.status}: {res.reason}")
-        return {metric_key(n, v_kmh): None for n in names}
-    data = res.recorder.as_dict()
-    t, th = data["time_s"], data[VEHICLE_THETA]
-    after = t >= GUST_AT_S
-    p = [data[k] for k in data if k.endswith(("p_x_pa", "p_y_pa"))]
-    torque = [data[k] for k in data if k.endswith("torque_nm")]
-    energy = [data[k] for k in data if k.endswith("energy_dissipated_j")]
-    v = verdict(t, th, verdict_start_s(GUST_AT_S))
-    got = {"peak_pressure_bar": max(float(np.max(x)) for x in p) / 1e5 if p else None,
-           "energy_dissipated_j": float(energy[0][-1]) if energy else None,
-           "peak_torque_nm": float(np.max(np.abs(torque[0]))) if torque else None,
-           "peak_theta_deg": math.degrees(float(np.max(np.abs(th[after])))) if after.any()
-           else 0.0,
-           "growth_rate_per_s": v.growth_rate_per_s if v else None}
-    for n, x in got.items():
-        if x is None:
-            notes.append(f"gust run, {load}, {v_kmh:g} km/h: the FMU has no output for {n}")
+        if "jackknif" not in (res.reason or ""):        # no value from a failed run
+            got = dict.fromkeys(got)
     return {metric_key(n, v_kmh): x for n, x in got.items()}
 
 

@@ -212,3 +212,22 @@ def test_a_design_file_is_tuned_into_a_design_file_build_accepts(fmu_dir, tmp_pa
     built = cli("build", "--design", out / "best_design.toml", "--out", tmp_path / "built")
     assert built.returncode == 0, built.stderr
     assert (tmp_path / "built" / "joint_valve.fmu").is_file()
+
+
+def test_a_bad_tune_file_of_a_design_leaves_nothing_behind(fmu_dir, tmp_path):
+    """The design's FMU is built to check the names, but kept only once the file is valid."""
+    from joint_model.design import DESIGN_DIR
+    (tmp_path / "valve.toml").write_text((DESIGN_DIR / "A.toml").read_text())
+    spec = tmp_path / "t.toml"
+    spec.write_text(f'[tune]\ndesign = "valve.toml"\nvehicle_fmu = "{fmu_dir / "vehicle.fmu"}"\n'
+                    '[free]\n"friction_scale" = [0, 1]\n'
+                    '[require]\npeak_pressure_bar = { at_kmh = 50, max = "90 bar" }\n'
+                    'v_crit_kmh = ">= 50"\n[minimize]\nobjective = "comfort"\n')
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = dict(tagged_env(str(tmp_path)), TMPDIR=str(tmp))
+    r = cli("tune", spec, "--out", tmp_path / "out", env=env)
+    assert r.returncode == 2, r.stderr
+    assert "free/fixed.friction_scale: not a value of the design file" in r.stderr
+    assert "minimize.objective = 'comfort'" in r.stderr
+    assert not (tmp_path / "out").exists() and not list(tmp.glob("buscosim_tune_fmu_*"))

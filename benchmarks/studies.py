@@ -1,0 +1,66 @@
+"""The studies on the compiled core and on the Python loop, side by side (issue 20).
+
+Each command in a fresh process, wall time on this machine's cores (2 workers here), with
+``BUSCOSIM_ENGINE=core`` (the default where the core runs a system) and ``=python``:
+
+- ``buscosim postcritical --joint fmus/joint_A.fmu`` with its defaults (41 + 6 speeds);
+- ``buscosim compare`` of the six joint FMUs in fmus/ with its defaults (96 cases).
+
+Prints ``postcritical_s:`` (goal <= 40), ``compare_s:`` (goal <= 15) and the Python-loop
+figures ``postcritical_python_s:``, ``compare_python_s:``; the two engines' result tables are
+compared (``same_results:``). Needs the FMUs (``buscosim build``); takes about 10 minutes.
+"""
+import csv
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+JOINTS = ("joint_A", "joint_B", "joint_Bhi", "joint_C", "joint_D", "joint_linear")
+
+
+def _timed(args, engine: str) -> float:
+    env = dict(os.environ, BUSCOSIM_ENGINE=engine)
+    t = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "cosim.cli", *map(str, args), "--quiet"],
+                       env=env, capture_output=True, text=True)
+    if r.returncode not in (0, 3):
+        sys.exit(f"{args[0]} ({engine}) failed: {r.stderr[-2000:]}")
+    return time.perf_counter() - t
+
+
+def _table(path: Path, drop=("wall_s", "worker", "csv")) -> list:
+    return [{k: v for k, v in row.items() if k not in drop} for row in csv.DictReader(path.open())]
+
+
+def main():
+    fmus = ROOT / "fmus"
+    missing = [j for j in JOINTS if not (fmus / f"{j}.fmu").is_file()]
+    if missing:
+        sys.exit(f"studies: build the FMUs first (buscosim build); missing {missing}")
+    out, same = {}, True
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for engine in ("core", "python"):
+            out[f"postcritical_{engine}"] = _timed(
+                ["postcritical", "--joint", fmus / "joint_A.fmu", "--vehicle",
+                 fmus / "vehicle.fmu", "--out", tmp / f"post_{engine}"], engine)
+            out[f"compare_{engine}"] = _timed(
+                ["compare", *[fmus / f"{j}.fmu" for j in JOINTS], "--vehicle",
+                 fmus / "vehicle.fmu", "--out", tmp / f"cmp_{engine}"], engine)
+        for name in ("post_{}/branches.csv", "post_{}/safe_gust.csv", "cmp_{}/summary.csv"):
+            a, b = (_table(tmp / name.format(e)) for e in ("core", "python"))
+            same &= a == b
+    print(f"fresh processes, {os.cpu_count()} cores, wall time")
+    print(f"postcritical_s: {out['postcritical_core']:.1f}")
+    print(f"postcritical_python_s: {out['postcritical_python']:.1f}")
+    print(f"compare_s: {out['compare_core']:.1f}")
+    print(f"compare_python_s: {out['compare_python']:.1f}")
+    print(f"same_results: {same}")
+
+
+if __name__ == "__main__":
+    main()
