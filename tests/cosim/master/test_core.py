@@ -245,3 +245,13 @@ def test_a_session_on_the_core_kicks_like_the_python_loop(fmu_dir):
             assert any(c is not None for c in cores.values()) == (engine == "core")
     assert got["core"] == got["python"]
     assert {k.end for k in got["core"]} >= {"crossings"}
+
+
+def test_an_unknown_engine_is_a_configuration_error(fmus, tmp_path):
+    from ..util import cli
+    sysfile = tmp_path / "s.toml"
+    sysfile.write_text(f'[experiment]\nstop_s = 0.1\nengine = "fast"\n'
+                       f'[components.f]\nfmu = "{fmus["feedthrough_fmu"]}"\n')
+    r = cli("run", "--system", sysfile, "--out", tmp_path / "s.csv", "--quiet")
+    assert r.returncode == 2 and "experiment.engine = 'fast'; use auto, core or python" in r.stderr
+    assert not (tmp_path / "s.csv").exists()
