@@ -1,9 +1,11 @@
 """Master overhead: two tiny C FMUs (mass + spring-damper in a loop), 10 s at 1 ms.
 
-Run side by side in one process: our master (cosim.master.execution) and fmpy.ssp.simulate_ssp
-on the same system exported as SSP, and libcosim (libcosimpy, when installed) on that SSP
-file, which also checks that our export runs in another master with the same result. Prints µs/step of
-each; last line ``speedup_vs_simulate_ssp: <ratio>``. Needs a C compiler.
+Run side by side in one process: our master (cosim.master.execution) on the compiled core and
+on the Python loop, fmpy.ssp.simulate_ssp on the same system exported as SSP, and libcosim
+(libcosimpy, when installed) on that SSP file, which also checks that our export runs in
+another master with the same result. Prints µs/step of each, ``speedup_vs_simulate_ssp:``,
+``speedup_vs_libcosim:`` (when installed), then the default bus against a plain C loop
+(:mod:`core_vs_c_loop`: ``us_per_step_core:``, ``ratio_to_c_loop:``). Needs a C compiler.
 """
 import dataclasses
 import shutil
@@ -72,19 +74,26 @@ def main():
                           Experiment(0.0, 10.0, 1e-3, "jacobi", isolate="never"),
                           record=("mass.x",))
         system = System(spec)
+        python = System(dataclasses.replace(spec, experiment=dataclasses.replace(
+            spec.experiment, engine="python")))
         isolated = System(dataclasses.replace(spec, experiment=dataclasses.replace(
             spec.experiment, isolate="always", stop_s=1.0)))
         ssp = export_ssp(system, Path(tmp) / "loop.ssp")
         n = 10_000
-        ours = theirs = float("inf")
+        ours = theirs = ours_py = float("inf")
         for _ in range(3):            # interleaved repeats, best of each (shared, noisy machine)
             t = time.perf_counter()
             res = Execution(system).run()
             ours = min(ours, (time.perf_counter() - t) / n * 1e6)
             t = time.perf_counter()
+            Execution(python).run()
+            ours_py = min(ours_py, (time.perf_counter() - t) / n * 1e6)
+            t = time.perf_counter()
             ref = simulate_ssp(str(ssp), stop_time=10.0, step_size=1e-3)
             theirs = min(theirs, (time.perf_counter() - t) / len(ref) * 1e6)
-        print(f"our master:           {ours:7.2f} us/step ({res.steps_done} steps, status {res.status})")
+        print(f"our master (core):    {ours:7.2f} us/step ({res.steps_done} steps, status "
+              f"{res.status}, engine {res.engine})")
+        print(f"our master (Python):  {ours_py:7.2f} us/step")
         print(f"fmpy simulate_ssp:    {theirs:7.2f} us/step ({len(ref)} steps: time accumulated)")
         t = time.perf_counter()
         iso = Execution(isolated).run()
@@ -99,6 +108,11 @@ def main():
             print(f"libcosim (our SSP):   {lc[0]:7.2f} us/step, x(10 s) = {lc[1]:.15g} "
                   f"(ours {x_ours:.15g}, rel. diff {abs(lc[1] / x_ours - 1):.1e})")
         print(f"speedup_vs_simulate_ssp: {theirs / ours:.2f}")
+        if lc is not None:
+            print(f"speedup_vs_libcosim: {lc[0] / ours:.2f}")
+    sys.path.insert(0, str(HERE))
+    import core_vs_c_loop
+    core_vs_c_loop.main()
 
 
 def libcosim_us_per_step(ssp: Path, unpack: Path, n: int):

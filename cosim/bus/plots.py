@@ -66,10 +66,11 @@ def mark_without_value(ax, points) -> None:
                     label=f"{word} ({len(xs)})")
 
 
-def save_figure(fig, path) -> None:
-    """Write ``fig`` to ``path`` atomically, legends outside the axes included."""
+def save_figure(fig, path, tight: bool = True) -> None:
+    """Write ``fig`` to ``path`` atomically, legends outside the axes included (``tight``;
+    a figure of many panels laid out by hand saves without: the tight box costs a drawing)."""
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", bbox_inches="tight")
+        fig.savefig(tmp, format="png", bbox_inches="tight" if tight else None)
 
 
 def _find(data: dict, key: str):

@@ -29,8 +29,12 @@ def overlays(rows, loads, speeds, out: Path) -> dict:
                       and r["design"] == d and "_trace" in r), None)
             if r is not None:
                 ax.plot(*r["_trace"], lw=0.9, color=f"C{j}")
-            ax.set_title(f"{d}, {v:g} km/h" + (f": {outcome(r)}" if r else ""), fontsize=7)
+            # y given: matplotlib skips placing each title above its neighbours' tick labels,
+            # which took most of the drawing time of these figures (seconds)
+            ax.set_title(f"{d}, {v:g} km/h" + (f": {outcome(r)}" if r else ""), fontsize=7,
+                         y=1.0, pad=3)
             ax.tick_params(labelsize=6)
+            ax.locator_params(axis="y", nbins=4)
             ax.grid(alpha=0.3)
             if j == 0:
                 ax.set_ylabel("θ [deg]", fontsize=7)
@@ -41,7 +45,7 @@ def overlays(rows, loads, speeds, out: Path) -> dict:
         fig.subplots_adjust(left=0.6 / fig.get_figwidth() + 0.02, right=0.99, bottom=0.08,
                             top=1 - 0.6 / fig.get_figheight(), wspace=0.35, hspace=0.45)
         name = f"overlay_{load}.png"
-        save_figure(fig, out / name)
+        save_figure(fig, out / name, tight=False)
         plt.close(fig)
         figures[load] = name
         lines = ["time_s," + ",".join(f"{r['design']}@{r['speed_kmh']:g}kmh.theta_deg"
