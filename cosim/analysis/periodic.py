@@ -143,11 +143,7 @@ class Shooter:
                     s.set(VEHICLE_GUST_INPUT, 0.0)
                 n = min(n_max - done, on if on > 0 else FOLLOW_CHUNK)
                 rows, error = s.advance_recorded(n, (VEHICLE_THETA, f"{VEHICLE}.theta_dot_radps"))
-                t0 = s.execution.t0
-                for k, th, rate in rows:               # the steps one by one, as they came
-                    done += 1
-                    if follow.step(th, rate, t0 + int(k) * h):
-                        break
+                done += follow.feed(rows, s.execution.t0)
                 if error is not None and follow.end is None:
                     follow.end = "escaped"             # the vehicle jackknifed
         finally:
@@ -169,27 +165,53 @@ class _Follow:
         self.times, self.rates, self.peaks = [], [], []
         self.peak, self.end = 0.0, None
 
-    def step(self, th: float, rate: float, time_s: float) -> bool:
-        """One step's θ and rate at its end ``time_s``; True: stop following."""
-        self.peak = max(self.peak, abs(th))
-        if abs(th) > ESCAPE_RAD:
-            self.end = "escaped"
-            return True
-        if self.th_prev < 0.0 <= th:                     # upward through the section
-            frac = -self.th_prev / (th - self.th_prev)
-            self.times.append(time_s - self.h + frac * self.h)
-            self.rates.append(rate)
-            if len(self.times) > 1:
-                self.peaks.append(self.peak)
-            self.peak = 0.0
-            if len(self.times) >= self.crossings:
-                self.end = "crossings"
-                return True
-            if self.rates[-1] < MIN_RATE_RADPS:
+    def feed(self, rows, t0: float) -> int:
+        """Steps (k, θ, rate after step k) in order, as if followed one by one: crossings,
+        peaks, escape and the time limit; returns how many rows were used (all, or up to
+        the one that ended the following)."""
+        k, th, rate = rows[:, 0], rows[:, 1], rows[:, 2]
+        n = len(th)
+        if not n:
+            return 0
+        prev = np.concatenate(([self.th_prev], th[:-1]))
+        absth = np.abs(th)
+        events = set(np.nonzero((prev < 0.0) & (th >= 0.0))[0].tolist())
+        escape = np.nonzero(absth > ESCAPE_RAD)[0]
+        late = np.nonzero(t0 + k * self.h > self.t_end)[0]
+        stops = {int(escape[0]): "escaped"} if escape.size else {}
+        if late.size and (not stops or late[0] < next(iter(stops))):
+            stops.setdefault(int(late[0]), "late")
+        start = 0
+        for j in sorted(events | set(stops)):
+            if stops.get(j) == "escaped":
+                self.end = "escaped"
+                return j + 1
+            if j in events:
+                self.peak = max(self.peak, float(absth[start:j + 1].max()))
+                if self._crossing(float(prev[j]), float(th[j]), float(rate[j]),
+                                  t0 + int(k[j]) * self.h):
+                    return j + 1
+                start = j + 1
+            if stops.get(j) == "late":
                 self.end = "died out"
-                return True
-        self.th_prev = th
-        if time_s > self.t_end:
+                return j + 1
+        if start < n:
+            self.peak = max(self.peak, float(absth[start:].max()))
+        self.th_prev = float(th[-1])
+        return n
+
+    def _crossing(self, th_prev: float, th: float, rate: float, time_s: float) -> bool:
+        """An upward crossing of θ = 0 in the step ending at ``time_s``; True: stop."""
+        frac = -th_prev / (th - th_prev)
+        self.times.append(time_s - self.h + frac * self.h)
+        self.rates.append(rate)
+        if len(self.times) > 1:
+            self.peaks.append(self.peak)
+        self.peak = 0.0
+        if len(self.times) >= self.crossings:
+            self.end = "crossings"
+            return True
+        if self.rates[-1] < MIN_RATE_RADPS:
             self.end = "died out"
             return True
         return False
