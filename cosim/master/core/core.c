@@ -184,17 +184,25 @@ long core_steps(core_run *r, long k0, long k1, double *rows, long *n_rows) {
 int core_max_instances(void) { return 64; }
 
 /* ---- CSV rows: %.12g, byte for byte what Python's '%.12g' % v writes (numpy.savetxt) ----
- * The 12 significant digits come from one long double product a * 10^(11 - e) (64-bit
- * mantissa: its error is below 1e-7 of the last digit); where that product lies within 1e-6 of
- * a rounding tie the value goes to snprintf, which rounds exactly like Python. */
+ * The 12 significant digits come from one double product x = a * 10^(11 - e), the power
+ * correctly rounded (strtod): for x in [1e11, 1e12) its error is below 2.3e-4 (two roundings
+ * of 2^-53 relative). Where x lies within 1e-3 of a rounding tie, or the power would leave
+ * the double range, the value goes to snprintf, which rounds exactly like Python. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
-static long double P10[700];          /* 10^(k - 350), from powl once */
+static double P10[601];               /* 10^(k - 300) */
+static char DIGITS2[201];             /* "000102...99" */
 static int p10_ready = 0;
 
 static void p10_init(void) {
-    for (int k = 0; k < 700; k++) P10[k] = powl(10.0L, (long double)(k - 350));
+    char text[16];
+    for (int k = 0; k <= 600; k++) {
+        snprintf(text, sizeof text, "1e%d", k - 300);
+        P10[k] = strtod(text, NULL);
+    }
+    for (int k = 0; k < 100; k++) { DIGITS2[2 * k] = (char)('0' + k / 10); DIGITS2[2 * k + 1] = (char)('0' + k % 10); }
     p10_ready = 1;
 }
 
@@ -207,20 +215,24 @@ static char *put_g12(char *p, double v) {
     frexp(a, &e2);                            /* a in [2^(e2-1), 2^e2): e is within one */
     int e = (int)floor((e2 - 1) * 0.30102999566398120);
     unsigned long long m = 0;
-    for (int tries = 0; tries < 4; tries++) {
-        long double x = (long double)a * P10[11 - e + 350];
-        if (x >= 1e13L || x < 1e10L) { e += x >= 1e13L ? 1 : -1; continue; }
-        unsigned long long fl = (unsigned long long)x;        /* x > 0: truncation = floor */
-        long double frac = x - (long double)fl;
-        if (fabsl(frac - 0.5L) < 1e-6L) return p + sprintf(p, "%.12g", v);
-        m = fl + (frac > 0.5L);
-        if (m >= 1000000000000ULL) { if (m == 1000000000000ULL) { m = 100000000000ULL; e++; break; } e++; continue; }
-        if (m < 100000000000ULL) { e--; continue; }
-        break;
+    int ok = 0;
+    for (int tries = 0; tries < 4 && !ok; tries++) {
+        int q = 11 - e + 300;
+        if (q < 0 || q > 600) break;
+        double x = a * P10[q];
+        if (x >= 1e12) { e++; continue; }
+        if (x < 1e11) { e--; continue; }
+        double fl = floor(x), frac = x - fl;
+        if (fabs(frac - 0.5) < 1e-3) break;
+        m = (unsigned long long)fl + (frac > 0.5);
+        if (m == 1000000000000ULL) { m = 100000000000ULL; e++; }
+        ok = 1;
     }
-    if (m < 100000000000ULL || m >= 1000000000000ULL) return p + sprintf(p, "%.12g", v);
+    if (!ok) return p + sprintf(p, "%.12g", v);
     char d[12];
-    for (int i = 11; i >= 0; i--) { d[i] = (char)('0' + m % 10); m /= 10; }
+    unsigned hi = (unsigned)(m / 1000000ULL), lo = (unsigned)(m % 1000000ULL);
+    for (int i = 10; i >= 6; i -= 2) { memcpy(d + i, DIGITS2 + 2 * (lo % 100), 2); lo /= 100; }
+    for (int i = 4; i >= 0; i -= 2) { memcpy(d + i, DIGITS2 + 2 * (hi % 100), 2); hi /= 100; }
     int n = 12;
     while (n > 1 && d[n - 1] == '0') n--;        /* %g drops trailing zeros */
     if (v < 0) *p++ = '-';

@@ -116,8 +116,8 @@ class CoreLoop:
         targets = execution._man_slots
         self.n_over = len(targets)
         last = [np.nan if v is None else float(v) for v in execution._man_last]
-        cols = execution._cols if cols is None else cols
         decimation = execution.system.spec.experiment.decimation if cols is None else 1
+        cols = execution._cols if cols is None else cols
         r = _Run(len(instances), insts, len(links), link_arr, _ints(start), _ints(algo.order),
                  int(algo.kind == "jacobi"), self.n_over, _ints([t[0] for t in targets]),
                  _ints([t[1] for t in targets]),
