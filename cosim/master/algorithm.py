@@ -132,27 +132,33 @@ class FixedStepAlgorithm:
             stepped.add(i)
         raise exc
 
+    def jacobi_steps(self, t: float, h: float, first: int = 0, status: str | None = None) -> None:
+        """Jacobi: step the instances from position ``first`` of the order (``status``: what
+        the one at ``first`` already returned), then read every output. An instance that
+        asks to end at the step end lets the others complete the step first."""
+        ended = None
+        for n, inst in enumerate(self._ordered[first:]):
+            st = status if n == 0 and status is not None else inst.step(t, h)
+            if st != "ok":
+                try:
+                    self._fail(inst, st, t, h)
+                except TerminationRequested as exc:
+                    if not self._ended_at_step_end(exc, t, h):
+                        raise
+                    ended = ended or exc
+        for inst in self._ordered:
+            inst.read_outputs(t + h)
+        if ended is not None:
+            ended.step_complete = True
+            raise ended
+
     def step(self, k: int, t: float, h: float, overrides: dict) -> None:
         """Advance every instance from t = t0 + k h to t + h."""
         self.k = k
         if self.kind == "jacobi":
             for i in self.order:
                 self._set_inputs(i, overrides, ())
-            ended = None
-            for inst in self._ordered:
-                status = inst.step(t, h)
-                if status != "ok":
-                    try:
-                        self._fail(inst, status, t, h)
-                    except TerminationRequested as exc:
-                        if not self._ended_at_step_end(exc, t, h):
-                            raise
-                        ended = ended or exc
-            for inst in self._ordered:
-                inst.read_outputs(t + h)
-            if ended is not None:
-                ended.step_complete = True
-                raise ended
+            self.jacobi_steps(t, h)
             return
         stepped: set = set()
         for n, i in enumerate(self.order):

@@ -251,30 +251,10 @@ def finish_step(ex, instances, k: int, failure) -> None:
             overrides.setdefault(ti, {})[ts] = float(row[j])
     st = inst.slave._step_status(status, t, h)      # raises on error and fatal
     if algo.kind == "jacobi":
-        _finish_jacobi(algo, pos, st, t, h)
+        algo.jacobi_steps(t, h, pos, st)
         return
     try:
         algo._fail(inst, st, t, h)
     except TerminationRequested as exc:
         algo._finish_step(exc, i, algo.order[pos + 1:], t, h, overrides or None,
                           set(algo.order[:pos]))
-
-
-def _finish_jacobi(algo, pos: int, status: str, t: float, h: float) -> None:
-    from ..errors import TerminationRequested
-    ordered = [algo.instances[i] for i in algo.order]
-    ended = None
-    for n, inst in enumerate(ordered[pos:]):
-        st = status if n == 0 else inst.step(t, h)
-        if st != "ok":
-            try:
-                algo._fail(inst, st, t, h)
-            except TerminationRequested as exc:
-                if not algo._ended_at_step_end(exc, t, h):
-                    raise
-                ended = ended or exc
-    for inst in ordered:
-        inst.read_outputs(t + h)
-    if ended is not None:
-        ended.step_complete = True
-        raise ended
