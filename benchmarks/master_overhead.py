@@ -99,7 +99,8 @@ def main():
         iso = Execution(isolated).run()
         iso_us = (time.perf_counter() - t) / iso.steps_done * 1e6
         print(f"our master, both FMUs isolated (--isolate always): {iso_us:7.2f} us/step "
-              f"({iso_us / ours:.1f}x in-process: one pipe round trip per FMU and step)")
+              f"({iso_us / ours_py:.1f}x the in-process Python loop: one pipe round trip per "
+              "FMU and step)")
         lc = libcosim_us_per_step(ssp, Path(tmp) / "ssp", n)
         x_ours = res.recorder.column("mass.x")[-1]
         if lc is None:
