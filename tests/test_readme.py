@@ -47,5 +47,5 @@ def test_the_readme_tune_file_is_valid_as_written(fmu_dir, tmp_path):
     spec = load_tune(tmp_path / "tune.toml", tmp_path / "out")
     assert [f.name for f in spec.free] == ["laminar1_damping_nms_per_rad",
                                            "accumulator_Z_precharge_pressure_bar"]
-    assert {r.metric for r in spec.requirements} == {"v_crit_kmh", "safe_gust_n"}
+    assert [r.describe() for r in spec.requirements] == ["v_crit_kmh >= 60 km/h"]
     assert spec.free[0].log and spec.free[0].high == 8e4 and spec.loads == ("empty", "full")
