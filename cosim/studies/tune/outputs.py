@@ -76,7 +76,23 @@ def spread(ev: Evaluator, best: Trial) -> dict:
             and ev.objective(t.record) <= b + NEAR_BEST * abs(b)]
     return {"trials": len(near), "within": NEAR_BEST,
             "ranges": {f.name: [min(t.values[f.name] for t in near),
-                                max(t.values[f.name] for t in near)] for f in ev.spec.free}}
+                                max(t.values[f.name] for t in near)] for f in ev.spec.free},
+            "influence": influence(ev)}
+
+
+def influence(ev: Evaluator) -> dict:
+    """|Spearman ρ| of each free parameter with the objective over the feasible trials (None
+    with fewer than 4): near 0, the objective hardly depends on the parameter there."""
+    from scipy.stats import spearmanr
+    ok = [t for t in ev.trials if ev.feasible(t.record)
+          and math.isfinite(ev.objective(t.record))]
+    out = {}
+    for f in ev.spec.free:
+        xs = [t.values[f.name] for t in ok]
+        rho = spearmanr(xs, [ev.objective(t.record) for t in ok]).statistic \
+            if len(ok) >= 4 and len(set(xs)) > 1 else None
+        out[f.name] = None if rho is None or not math.isfinite(rho) else abs(float(rho))
+    return out
 
 
 def summary(ev: Evaluator, best: Trial, feasible: bool) -> dict:

@@ -146,8 +146,13 @@ def _found(ev: Evaluator, best: Trial | None, feasible: bool) -> list[str]:
         ranges = "; ".join(f"`{n}` {lo:.4g} … {hi:.4g}" for n, (lo, hi) in sp["ranges"].items())
         lines += [f"**How sure:** {sp['trials']} feasible trial(s) lie within "
                   f"{sp['within']:.0%} of the best objective; their values span {ranges}. "
-                  "A narrow span means the optimum is well placed; a wide one, that the "
-                  "objective is flat there (any value in it does about as well).", ""]
+                  "A narrow span of a parameter the objective depends on means its optimum is "
+                  "well placed; a wide one, that the objective is flat there."]
+        flat = [n for n, rho in sp["influence"].items() if rho is not None and rho < 0.3]
+        lines += [f"The objective hardly depends on {', '.join(f'`{n}`' for n in flat)} "
+                  "(rank correlation |ρ| < 0.3 over the feasible trials): within the "
+                  "requirements, any value of it in its bounds does about as well, whatever "
+                  "span the search left." if flat else "", ""]
         active = [r.describe() for r in spec.requirements
                   if min(-r.margin(_value(vals.get(ld, {}), r.key)) for ld in spec.loads) < 0.01]
         if active:

@@ -125,6 +125,10 @@ def test_two_hydraulic_parameters_make_an_infeasible_start_design_feasible(fmu_d
         assert best["requirements"][0]["per_load"][load]["value"] >= 60 * (1 - 1e-6)
     feasible = [float(r["objective"]) for r in rows if r["feasible"] == "True"]
     assert best["objective"]["value"] == min(feasible)
+    # how sure: c_eq follows the damping valve, not the accumulator's precharge
+    influence = best["spread"]["influence"]
+    assert influence["laminar1_damping_nms_per_rad"] > 0.9
+    assert influence["accumulator_Z_precharge_pressure_bar"] < 0.5
     # the check run: the start design and the best, compared at 40/60/80 km/h
     check = _rows(out / "check" / "summary.csv")
     assert {(r["design"], r["load"], r["speed_kmh"]) for r in check} == \
