@@ -13,7 +13,7 @@ import numpy as np
 from ...master.assign import Assignment, convert
 from ...master.fmu import load_model_info
 from ...master.output import atomic_write_text
-from .search import Evaluator, Trial, _value
+from .search import Evaluator, Trial, metric_value
 from .spec import METRICS
 
 #: trials within this share of the best objective count for the spread ("how sure")
@@ -32,9 +32,9 @@ def trial_rows(ev: Evaluator) -> list[dict]:
         row = {"trial": t.number, "phase": t.phase, **t.values}
         for r in spec.requirements:
             for load in spec.loads:
-                row[f"{r.key}[{load}]"] = _value(vals.get(load, {}), r.key)
+                row[f"{r.key}[{load}]"] = metric_value(vals.get(load, {}), r.key)
         for load in spec.loads:
-            row[f"{spec.objective_key}[{load}]"] = _value(vals.get(load, {}), spec.objective_key)
+            row[f"{spec.objective_key}[{load}]"] = metric_value(vals.get(load, {}), spec.objective_key)
         row["objective"] = ev.objective(t.record)
         row["feasible"] = ev.feasible(t.record)
         row["misses"] = "; ".join(misses(ev, t))
@@ -51,7 +51,7 @@ def misses(ev: Evaluator, t: Trial) -> list[str]:
     vals, out = t.record.get("values") or {}, []
     for r in ev.spec.requirements:
         for load in ev.spec.loads:
-            v = _value(vals.get(load, {}), r.key)
+            v = metric_value(vals.get(load, {}), r.key)
             if r.margin(v) > 1e-6:
                 shown = "no value" if v is None else f"{v:.4g}"
                 out.append(f"{r.describe()} ({load}: {shown})")
@@ -109,12 +109,12 @@ def summary(ev: Evaluator, best: Trial, feasible: bool) -> dict:
         "fixed": list(spec.fixed),
         "objective": {"name": spec.objective, "at_kmh": spec.objective_at_kmh,
                       "unit": obj.unit, "value": ev.objective(best.record),
-                      "per_load": {ld: _value(vals.get(ld, {}), spec.objective_key)
+                      "per_load": {ld: metric_value(vals.get(ld, {}), spec.objective_key)
                                    for ld in spec.loads}},
         "requirements": [{"requirement": r.describe(), "metric": r.metric, "op": r.op,
                           "limit": r.limit, "unit": METRICS[r.metric].unit, "at_kmh": r.at_kmh,
-                          "per_load": {ld: {"value": _value(vals.get(ld, {}), r.key),
-                                            "met": r.margin(_value(vals.get(ld, {}), r.key))
+                          "per_load": {ld: {"value": metric_value(vals.get(ld, {}), r.key),
+                                            "met": r.margin(metric_value(vals.get(ld, {}), r.key))
                                             <= 1e-6} for ld in spec.loads}}
                          for r in spec.requirements],
         "misses": misses(ev, best),
@@ -153,7 +153,7 @@ def influential(ev: Evaluator) -> str:
     from scipy.stats import spearmanr
     r0 = ev.spec.requirements[0]
     ok = [t for t in ev.trials if t.record.get("status") == "ok"]
-    ys = [min((_value((t.record.get("values") or {}).get(ld, {}), r0.key) or math.nan)
+    ys = [min((metric_value((t.record.get("values") or {}).get(ld, {}), r0.key) or math.nan)
               for ld in ev.spec.loads) for t in ok]
     best, score = ev.spec.free[0].name, -1.0
     for f in ev.spec.free:

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..compare_cases import CompareStudy, Joint, outcome
 from .outputs import influential, misses, spread
-from .search import Evaluator, Trial, _value, best_trial
+from .search import Evaluator, Trial, metric_value, best_trial
 from .spec import METRICS
 
 CHECK_SPEEDS_KMH = (40.0, 60.0, 80.0)
@@ -62,7 +62,7 @@ def _requirement_panel(ax2, ev: Evaluator) -> None:
     name = influential(ev)
     unit = next(f.unit for f in spec.free if f.name == name)
     for load in spec.loads:
-        pts = [(t.values[name], _value((t.record.get("values") or {}).get(load, {}), r0.key))
+        pts = [(t.values[name], metric_value((t.record.get("values") or {}).get(load, {}), r0.key))
                for t in ev.trials if t.record.get("status") == "ok"]
         pts = [(x, y) for x, y in pts if y is not None]
         ax2.scatter([x for x, _ in pts], [y for _, y in pts], s=14, label=load)
@@ -134,10 +134,10 @@ def _found(ev: Evaluator, best: Trial | None, feasible: bool) -> list[str]:
         return lines + ["No trial ran to the end; see the error column of `trials.csv`.", ""]
     vals = best.record.get("values") or {}
     head = ["requirement"] + list(spec.loads)
-    rows = [[r.describe()] + [_num(_value(vals.get(ld, {}), r.key)) for ld in spec.loads]
+    rows = [[r.describe()] + [_num(metric_value(vals.get(ld, {}), r.key)) for ld in spec.loads]
             for r in spec.requirements]
     rows.append([f"objective {spec.objective_key}"] +
-                [_num(_value(vals.get(ld, {}), spec.objective_key)) for ld in spec.loads])
+                [_num(metric_value(vals.get(ld, {}), spec.objective_key)) for ld in spec.loads])
     if feasible:
         sp = spread(ev, best)
         lines += [f"Trial {best.number} ({best.phase}) meets every requirement on every load "
@@ -154,7 +154,7 @@ def _found(ev: Evaluator, best: Trial | None, feasible: bool) -> list[str]:
                   "requirements, any value of it in its bounds does about as well, whatever "
                   "span the search left." if flat else "", ""]
         active = [r.describe() for r in spec.requirements
-                  if min(-r.margin(_value(vals.get(ld, {}), r.key)) for ld in spec.loads) < 0.01]
+                  if min(-r.margin(metric_value(vals.get(ld, {}), r.key)) for ld in spec.loads) < 0.01]
         if active:
             lines += [f"**At its limit:** {'; '.join(active)} holds with less than 1 % to "
                       "spare, as a least-objective design does. At a speed requirement's "

@@ -122,20 +122,20 @@ class Evaluator:
         out = []
         for r in self.spec.requirements:
             for load in self.spec.loads:
-                out.append(r.margin(_value(vals.get(load, {}), r.key)))
+                out.append(r.margin(metric_value(vals.get(load, {}), r.key)))
         return np.array(out)
 
     def objective(self, record: dict) -> float:
         """The objective's largest value over the loads (inf where missing)."""
         vals = record.get("values") or {}
-        got = [_value(vals.get(load, {}), self.spec.objective_key) for load in self.spec.loads]
+        got = [metric_value(vals.get(load, {}), self.spec.objective_key) for load in self.spec.loads]
         return float(max(got)) if got and None not in got else float("inf")
 
     def feasible(self, record: dict) -> bool:
         return record.get("status") == "ok" and bool(np.all(self.margins(record) <= FEASIBLE_RTOL))
 
 
-def _value(vals: dict, key: str):
+def metric_value(vals: dict, key: str):
     """A metric's value; the map's "stable up to the search limit" counts as V_MAX_KMH."""
     if key == "v_crit_kmh" and "v_crit_kmh" in vals and vals["v_crit_kmh"] is None:
         return V_MAX_KMH

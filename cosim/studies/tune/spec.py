@@ -35,7 +35,7 @@ from ...master.fmu import load_model_info
 from ...master.system import read_toml
 from ...master.units import parse_quantity
 from .design import design_fmu, keep_built
-from .trial import metric_key
+from .trial import PRESSURE_OUTPUTS, metric_key
 
 
 @dataclass(frozen=True)
@@ -288,7 +288,7 @@ def _parameters(data: dict, info, paths: dict | None, problems: list) -> tuple:
 
 
 #: what a run metric needs of the joint FMU: an output whose name ends so
-NEEDS_OUTPUT = {"peak_pressure_bar": ("p_x_pa", "p_y_pa"),
+NEEDS_OUTPUT = {"peak_pressure_bar": PRESSURE_OUTPUTS,
                 "energy_dissipated_j": ("energy_dissipated_j",)}
 
 

@@ -29,6 +29,10 @@ from ..postcritical import GRID
 SCHEDULE_SPEEDS_KMH = (20.0, ID_SPEED_KMH, 60.0, 80.0, 100.0, 120.0, 150.0)
 
 
+#: the joint outputs a gust run's pressure metric reads (names ending so)
+PRESSURE_OUTPUTS = ("p_x_pa", "p_y_pa")
+
+
 def metric_key(metric: str, at_kmh: float | None) -> str:
     """How a trial's result names a metric: ``v_crit_kmh``, ``peak_pressure_bar@60``."""
     return metric if at_kmh is None else f"{metric}@{at_kmh:g}"
@@ -77,7 +81,7 @@ def _gust(payload: dict, spec: JointSpec, load: str, v_kmh: float, notes: list) 
                       params=spec.run_params())
     res = run_bus(opts).result
     m = gust_metrics(res)
-    pressures = [v for k, v in res.recorder.as_dict().items() if k.endswith(("p_x_pa", "p_y_pa"))]
+    pressures = [v for k, v in res.recorder.as_dict().items() if k.endswith(PRESSURE_OUTPUTS)]
     got = {"peak_pressure_bar": max(float(np.max(x)) for x in pressures) / 1e5
            if pressures else None, "energy_dissipated_j": m["energy_j"],
            "peak_torque_nm": m["peak_torque_nm"], "peak_theta_deg": m["peak_theta_deg"],
