@@ -17,10 +17,16 @@ def _interrupted_while_starting(signum, frame):
     _pythonfmu.exit_process(130, hard=True)      # nothing is written yet: nothing to finish
 
 
-def install_early_handlers() -> None:
-    """SIGINT and SIGTERM end the process with 130 until the command installs its own."""
+def _interrupted_while_ending(signum, frame):
+    _sys.stderr.write("interrupted (while ending)\n")
+    _pythonfmu.exit_process(130, hard=True)      # every output is written and closed
+
+
+def install_early_handlers(ending: bool = False) -> None:
+    """SIGINT and SIGTERM end the process with 130 until the command installs its own, and
+    again once it is over (``ending``: no traceback from the last instants either)."""
     for sig in (_signal.SIGINT, _signal.SIGTERM):
-        _signal.signal(sig, _interrupted_while_starting)
+        _signal.signal(sig, _interrupted_while_ending if ending else _interrupted_while_starting)
 
 
 def entry() -> None:

@@ -13,7 +13,7 @@ from .._version import __version__
 from ..master import pythonfmu
 from ..master.errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
     UnsupportedFmuError
-from . import analysis_cmds, bus_cmds, postcritical_cmd, study_cmds
+from . import analysis_cmds, bus_cmds, install_early_handlers, postcritical_cmd, study_cmds
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, PROGRESS, info, \
     print_fmu_log
 
@@ -112,4 +112,17 @@ def entry() -> None:
     """Console entry point: :func:`main`, then the process ends through the PythonFMU rules."""
     from ..master import watchdog
     code = main()
+    install_early_handlers(ending=True)
+    _forget_handled_interrupt()
     pythonfmu.exit_process(code, hard=bool(watchdog.abandoned()))
+
+
+def _forget_handled_interrupt() -> None:
+    """Let ``python -m cosim.cli`` end with our exit code after a handled Ctrl-C/SIGTERM.
+
+    CPython marks a KeyboardInterrupt that leaves code run by a string ``exec`` (dataclasses
+    and namedtuple make their methods so) as unhandled even when a caller catches it, and
+    under ``-m`` it then ends the process by SIGINT, exit -2 whatever the code (``Py_RunMain``
+    in CPython's Modules/main.c). Every string exec clears that mark first: an empty one here.
+    """
+    exec("")

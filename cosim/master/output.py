@@ -110,8 +110,13 @@ def write_block(fh, cols) -> None:
     integers (object columns of Python ints) written exactly."""
     import numpy as np
     if all(np.asarray(c).dtype.kind not in "OUS" for c in cols):
-        from .core import format_rows
+        from .core import format_rows, format_rows_ascii
         rows = np.column_stack(cols)
+        if hasattr(fh, "write_ascii"):         # a CsvStream: the bytes go to the file as they are
+            data = format_rows_ascii(rows)
+            if data is not None:
+                fh.write_ascii(data)
+                return
         text = format_rows(rows)              # the compiled core: the same text, faster
         if text is None:
             np.savetxt(fh, rows, fmt="%.12g", delimiter=",")

@@ -38,6 +38,17 @@ def partial_pair(path, pid: int | None = None) -> tuple[Path, Path]:
 def _start_ticks(pid: int) -> str | None:
     """The process's start time in clock ticks since boot (/proc), None if it is gone; with
     the pid it names one process even after the pid is reused."""
+    if pid == os.getpid():                # read once per process: /proc is slow (ms) when busy
+        if _OWN_START.get("pid") != pid:  # (a forked child has a pid of its own)
+            _OWN_START.update(pid=pid, ticks=_read_start_ticks(pid))
+        return _OWN_START["ticks"]
+    return _read_start_ticks(pid)
+
+
+_OWN_START: dict = {}
+
+
+def _read_start_ticks(pid: int) -> str | None:
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
     except OSError:
@@ -86,7 +97,7 @@ class CsvStream:
         self.notices = remove_dead_pairs(self.path)
         self.tmp, self.side = partial_pair(self.path)
         try:
-            self._fh = open(self.tmp, "w", encoding="utf-8", newline="\n")
+            self._fh = open(self.tmp, "wb")
         except OSError as exc:
             raise OutputError(f"cannot write {self.tmp}: {exc.strerror or exc}") from None
         self._hash = hashlib.sha256()
@@ -97,10 +108,14 @@ class CsvStream:
             timespec="seconds")
 
     def write(self, text: str) -> int:
-        data = text.encode("utf-8")
+        """Write ``text`` (UTF-8; labels and quoted String fields may be any text)."""
+        return self.write_ascii(text.encode("utf-8"))
+
+    def write_ascii(self, data: bytes) -> int:
+        """Write encoded rows (the core's formatting) as they are."""
         self._hash.update(data)
         self._bytes += len(data)
-        return self._fh.write(text)
+        return self._fh.write(data)
 
     def attach_recorder(self, rec) -> None:
         from .observers import Columns

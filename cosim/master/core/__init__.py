@@ -94,6 +94,12 @@ def _compile(cc: str, path: Path) -> None:
 def format_rows(array) -> str | None:
     """The rows of a 2-D float array as CSV text, ``%.12g`` joined by commas (what
     ``numpy.savetxt(fmt="%.12g", delimiter=",")`` writes, 5-10x faster); None without the core."""
+    data = format_rows_ascii(array)
+    return None if data is None else data.decode("ascii")
+
+
+def format_rows_ascii(array) -> bytes | None:
+    """:func:`format_rows` as the ASCII bytes, for a binary file (no decode, no encode)."""
     import numpy as np
     lib = library()
     if isinstance(lib, str):
@@ -103,4 +109,4 @@ def format_rows(array) -> str | None:
     cap = rows * cols * 32 + 1
     buf = np.empty(cap, dtype=np.uint8)        # not zeroed (create_string_buffer would be)
     n = lib.core_format_rows(a.ctypes.data, rows, cols, buf.ctypes.data, cap)
-    return buf[:n].tobytes().decode("ascii")
+    return buf[:n].tobytes()

@@ -217,7 +217,14 @@ def test_a_signal_in_the_first_instants_is_exit_130_never_a_traceback(fmu_dir, t
     time.sleep(delay_s)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:                   # the run was over before the signal came
+    assert "Traceback" not in err, err
+    if proc.returncode in (0, -sig):
+        # the run was over before the signal came; -sig: it came while the interpreter was
+        # ending (Python restores the default action of signals last, after every output
+        # is closed; a shell shows 128 + sig, the same as our 130 for SIGINT). Either way
+        # the run's pair is complete.
+        side, rows = _valid_pair(tmp_path / "out" / "e.csv")
+        assert side["status"] == "ok" and rows["time_s"].iloc[-1] == pytest.approx(5.0)
         return
     assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
     left = sorted(p.name for p in (tmp_path / "out").iterdir())
