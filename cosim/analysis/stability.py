@@ -236,9 +236,14 @@ def critical_speed_scheduled(params, speeds_kmh, c_values, k_values, v_max_kmh: 
         return eigenvalues(case, v)
 
     grid = np.arange(1.0, v_max_kmh + dv_kmh / 2, dv_kmh)
-    unstable = next((i for i, v in enumerate(grid) if lead(v)[0].real > 0), None)
-    if unstable is None:
+    # the scan's eigenvalues in one stack (the same LAPACK calls as lead(v) at each v)
+    A = stiffness_matrix(params, grid * KMH, np.interp(grid, sv, cv), np.interp(grid, sv, kv),
+                         np.full_like(grid, params.C3))
+    scan = np.linalg.eigvals(np.linalg.solve(mass_matrix(params), A)).real.max(axis=-1)
+    hits = np.nonzero(scan > 0)[0]
+    if hits.size == 0:
         return CriticalSpeed(None, "none", None, np.array([]))
+    unstable = int(hits[0])
     lo, hi = (grid[unstable - 1], grid[unstable]) if unstable else (grid[0], grid[0])
     while hi - lo > 1e-4:
         mid = 0.5 * (lo + hi)

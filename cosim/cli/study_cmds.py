@@ -5,6 +5,7 @@ import os
 from pathlib import Path
 
 from ..master.units import parse_quantity
+from ..studies.defaults import TRACE_DECIMATION
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
     interrupted_study, parse_floats
 
@@ -44,7 +45,7 @@ def cmd_compare(args) -> int:
     study = CompareStudy(joints, tuple(x.strip() for x in args.loads.split(",") if x.strip()),
                          tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
-                         args.jobs, args.postcritical, args.scheduler)
+                         args.jobs, args.postcritical, args.scheduler, args.decimation)
     bus_fmu_info(study.vehicle_fmu, "--vehicle")      # every input and output checked first
     check_output_folder(args.out)
     counts: dict = {}
@@ -182,6 +183,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--speeds-kmh", default="30,40,50,60,80", help="speeds [km/h], comma-separated")
     p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")
     p.add_argument("--stop-time", default="30", help="co-simulated time per case [s]")
+    p.add_argument("--decimation", type=int, default=TRACE_DECIMATION, metavar="N",
+                   help="record every N-th 1 ms step of each gust run (and the last): its "
+                        "trace, and the metrics judged from it; 1: every step (10 times the "
+                        "bytes, about 1 GB for the six FMUs of the README)")
     p.add_argument("--jobs", type=int, default=None, help="local Dask worker processes "
                    "(default: the cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",

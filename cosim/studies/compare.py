@@ -56,11 +56,14 @@ def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
                 payload = {"analysis": "compare-gust", "joint": joint, "load": load,
                            "speed_kmh": float(v), "vehicle_fmu": study.vehicle_fmu,
                            "vehicle_sha": shas[study.vehicle_fmu], "stop_s": study.stop_s,
+                           "decimation": study.decimation,
                            **({"trace_name": f"traces/{trace.name}"} if study.scheduler
                               else {"trace": str(trace)})}
                 key = task_key(dict(ident, analysis=payload["analysis"], load=load,
                                     speed_kmh=float(v), vehicle=shas[study.vehicle_fmu],
-                                    stop_s=study.stop_s, trace=trace.name))
+                                    stop_s=study.stop_s, trace=trace.name,
+                                    **({"decimation": study.decimation}
+                                       if study.decimation != 1 else {})))
                 gusts.append(Task(key, payload, fmus))
     return ids, gusts
 

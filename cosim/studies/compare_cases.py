@@ -14,13 +14,15 @@ from ..bus.scenario import GUST_AT_S, verdict_start_s
 from ..bus.system import DEFAULT_VEHICLE_FMU
 from ..master.assign import parse_assignment
 from ..master.errors import ConfigError, CosimError
+from .defaults import TRACE_DECIMATION
 
 ID_SPEED_KMH = 40.0
 SCHEDULE_RTOL = 0.01        # |ΔK(jω)| / |K(jω)| that marks a speed-scheduled joint
 SWEEP_AMPS_DEG = (1.0, 5.0)  # amplitude sweep beyond the 0.1° of the equivalent c, k
 MIN_STOP_S = GUST_AT_S + 13.0
 
-__all__ = ["GUST_AT_S", "ID_SPEED_KMH", "SCHEDULE_RTOL", "SWEEP_AMPS_DEG", "Joint",
+__all__ = ["GUST_AT_S", "ID_SPEED_KMH", "SCHEDULE_RTOL", "SWEEP_AMPS_DEG", "TRACE_DECIMATION",
+           "Joint",
            "CompareStudy", "make_joints", "outcome"]
 
 
@@ -50,6 +52,7 @@ class CompareStudy:
     jobs: int | None = None
     postcritical: bool = False     # add limit cycles and safe gusts (cosim.studies.compare_post)
     scheduler: str | None = None   # a Dask cluster's address (else local workers)
+    decimation: int = TRACE_DECIMATION    # the metrics are those of the trace as written
 
     def __post_init__(self):
         problems = []
@@ -58,6 +61,10 @@ class CompareStudy:
             problems.append(f"--loads: unknown {bad}; valid: {sorted(LOAD_CASES)}")
         if not self.speeds_kmh or not all(v > 0 for v in self.speeds_kmh):
             problems.append(f"--speeds-kmh {list(self.speeds_kmh)}: give speeds > 0 km/h")
+        if isinstance(self.decimation, bool) or not isinstance(self.decimation, int) \
+                or self.decimation < 1:
+            problems.append(f"--decimation {self.decimation!r}: give an integer >= 1 "
+                            "(1: every step)")
         if not self.stop_s > verdict_start_s():
             problems.append(f"--stop-time {self.stop_s:g} s: the verdict uses θ after "
                             f"{verdict_start_s():g} s (gust at {GUST_AT_S:g} s + 3 s); use ≥ "

@@ -10,10 +10,12 @@ from ..bus.scenario import verdict_start_s
 from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
 from ..bus.plots import legend_outside, mark_without_value, save_figure
 from ..master.output import atomic_write_text
+from .panels import Panel, draw_grid
 
 def overlays(rows, loads, speeds, out: Path) -> dict:
     """θ(t) per load: one panel per speed (rows) and design (columns), each with its own
-    y-scale, so that a slow growth is not flattened by a large response next to it."""
+    y-scale, so that a slow growth is not flattened by a large response next to it; the
+    same series in ``overlay_<load>.csv``."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -21,42 +23,39 @@ def overlays(rows, loads, speeds, out: Path) -> dict:
     figures = {}
     designs = list(dict.fromkeys(r["design"] for r in rows))
     for load in loads:
-        fig, axes = plt.subplots(len(speeds), len(designs), figsize=(2.6 * len(designs) + 1,
-                                 1.9 * len(speeds) + 0.8), sharex=True, dpi=90, squeeze=False)
-        for (i, v), (j, d) in ((a, b) for a in enumerate(speeds) for b in enumerate(designs)):
-            ax = axes[i, j]
-            r = next((r for r in rows if r["load"] == load and r["speed_kmh"] == float(v)
-                      and r["design"] == d and "_trace" in r), None)
-            if r is not None:
-                ax.plot(*r["_trace"], lw=0.9, color=f"C{j}")
-            # y given: matplotlib skips placing each title above its neighbours' tick labels,
-            # which took most of the drawing time of these figures (seconds)
-            ax.set_title(f"{d}, {v:g} km/h" + (f": {outcome(r)}" if r else ""), fontsize=7,
-                         y=1.0, pad=3)
-            ax.tick_params(labelsize=6)
-            ax.locator_params(axis="y", nbins=4)
-            ax.grid(alpha=0.3)
-            if j == 0:
-                ax.set_ylabel("θ [deg]", fontsize=7)
-        for ax in axes[-1]:
-            ax.set_xlabel("time [s]", fontsize=7)
-        fig.suptitle(f"gust response θ(t), load {load} (each panel its own θ scale)", fontsize=10)
-        # fixed margins: tight_layout measures every one of the panels' texts (seconds)
-        fig.subplots_adjust(left=0.6 / fig.get_figwidth() + 0.02, right=0.99, bottom=0.08,
-                            top=1 - 0.6 / fig.get_figheight(), wspace=0.35, hspace=0.45)
+        grid = []
+        for v in speeds:
+            grid.append([])
+            for j, d in enumerate(designs):
+                r = next((r for r in rows if r["load"] == load and r["speed_kmh"] == float(v)
+                          and r["design"] == d and "_trace" in r), None)
+                title = f"{d}, {v:g} km/h" + (f": {outcome(r)}" if r else "")
+                grid[-1].append(Panel(title, *r["_trace"], color=f"C{j}") if r else
+                                Panel(title))
+        fig = plt.figure(figsize=(2.6 * len(designs) + 1, 1.9 * len(speeds) + 0.8), dpi=90)
+        draw_grid(fig, grid, "time [s]", "θ [deg]",
+                  f"gust response θ(t), load {load} (each panel its own θ scale)")
         name = f"overlay_{load}.png"
         save_figure(fig, out / name, tight=False)
         plt.close(fig)
         figures[load] = name
-        lines = ["time_s," + ",".join(f"{r['design']}@{r['speed_kmh']:g}kmh.theta_deg"
-                                      for r in rows if r["load"] == load and "_trace" in r)]
-        series = [r["_trace"] for r in rows if r["load"] == load and "_trace" in r]
-        if series:
-            for i, t in enumerate(series[0][0]):
-                lines.append(f"{t:.6g}," + ",".join(f"{s[1][i]:.8g}" if i < len(s[1]) else ""
-                                                    for s in series))
-        atomic_write_text(out / f"overlay_{load}.csv", "\n".join(lines) + "\n")
+        _overlay_csv([r for r in rows if r["load"] == load and "_trace" in r],
+                     out / f"overlay_{load}.csv")
     return figures
+
+
+def _overlay_csv(mine, path: Path) -> None:
+    """time_s (of the first series) and each series' θ [deg]; a shorter series (a run that
+    stopped) leaves its cells empty."""
+    lines = ["time_s," + ",".join(f"{r['design']}@{r['speed_kmh']:g}kmh.theta_deg"
+                                  for r in mine)]
+    if mine:
+        cols = [[f"{t:.6g}" for t in mine[0]["_trace"][0]]]
+        cols += [[f"{x:.8g}" for x in r["_trace"][1]] for r in mine]
+        n = len(cols[0])
+        cols = [c[:n] + [""] * (n - len(c)) for c in cols]
+        lines += [",".join(cells) for cells in zip(*cols)]
+    atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 def growth_plot(rows, joints, loads, out: Path) -> str:

@@ -98,7 +98,8 @@ def gust_task(payload: dict) -> dict:
     spec = _spec(j)
     opts = RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
                       joint_map=j["joint_map"], load=load, speed_mps=v_kmh / 3.6,
-                      stop_s=payload["stop_s"], gust_at_s=GUST_AT_S, params=spec.run_params())
+                      stop_s=payload["stop_s"], gust_at_s=GUST_AT_S, params=spec.run_params(),
+                      decimation=payload.get("decimation", 1))
     remote = "trace" not in payload        # on a cluster: the trace goes back through Dask
     tmp = tempfile.mkdtemp(prefix="buscosim_trace_") if remote else None
     path = Path(tmp) / Path(payload["trace_name"]).name if remote else Path(payload["trace"])
@@ -119,9 +120,11 @@ def gust_task(payload: dict) -> dict:
 
 
 def gust_metrics(res) -> dict:
-    """Metrics, verdict and a decimated θ(t) of a gust run's result."""
+    """Metrics and verdict of a gust run's result (of the rows it recorded), and θ(t) at
+    about 100 Hz for the overlays."""
     data = res.recorder.as_dict()
     t, th = data["time_s"], data[VEHICLE_THETA]
+    every = max(1, round(0.01 / (t[1] - t[0]))) if len(t) > 1 else 1
     torque = next(v for k, v in data.items() if k.startswith(f"{JOINT}."))
     energy = [v for k, v in data.items() if k.endswith("energy_dissipated_j")]
     after = t >= GUST_AT_S
@@ -142,5 +145,5 @@ def gust_metrics(res) -> dict:
             "frequency_hz": v and v.frequency_hz, "settling_time_s": settle_s,
             "peak_torque_nm": float(np.max(np.abs(torque))),
             "energy_j": float(energy[0][-1]) if energy else None,
-            "time_s": t[:: 10].tolist(), "theta_deg": np.degrees(th[:: 10]).tolist()}
+            "time_s": t[::every].tolist(), "theta_deg": np.degrees(th[::every]).tolist()}
 

@@ -72,6 +72,26 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
     assert again.returncode == 0 and "6 of 6 cases done before" in again.stderr, again.stderr
     assert {p.name: p.stat().st_mtime_ns for p in (out / "points").iterdir()} == before
     assert (out / "summary.csv").read_text() == summary
+    # the traces are every 10th step (100 Hz) and the last; --decimation 1 recomputes the
+    # gust cases (not the identifications) at every step, with the same metrics
+    import pandas as pd
+    t = pd.read_csv(out / "traces" / "s1_joint_empty_30.csv")["time_s"].to_numpy()
+    assert len(t) == 2001 and t[-1] == pytest.approx(20.0) and t[1] == pytest.approx(0.01)
+    full = cli("compare", tmp_path / "s1" / "joint.fmu", tmp_path / "s2" / "joint.fmu",
+               "--vehicle", fmu_dir / "vehicle.fmu", "--loads", "empty", "--speeds-kmh",
+               "30,60", "--stop-time", "20", "--param", "s2/joint.temperature_c=60 degC",
+               "--decimation", "1", "--out", out)
+    assert full.returncode == 0 and "2 of 6 cases done before" in full.stderr, full.stderr
+    assert len(pd.read_csv(out / "traces" / "s1_joint_empty_30.csv")) == 20001
+    fine = list(csv.DictReader((out / "summary.csv").open()))
+    for a, b in zip(rows, fine):
+        assert a["verdict"] == b["verdict"] and a["c_eq_nms_per_rad"] == b["c_eq_nms_per_rad"]
+        # a peak sampled at 100 Hz: within 1e-3 of the 1 kHz one (measured: 1e-5 and less)
+        assert float(a["peak_theta_deg"]) == pytest.approx(float(b["peak_theta_deg"]), rel=1e-3)
+        assert float(a["peak_torque_nm"]) == pytest.approx(float(b["peak_torque_nm"]), rel=1e-3)
+    bad = cli("compare", tmp_path / "s1" / "joint.fmu", "--decimation", "0", "--out",
+              tmp_path / "bad")
+    assert bad.returncode == 2 and "--decimation 0" in bad.stderr and not (tmp_path / "bad").exists()
 
 
 def test_a_gust_case_that_fails_is_no_verdict(fmu_dir, kv_fmu, tmp_path):
