@@ -76,8 +76,8 @@ def main():
         system = System(spec)
         python = System(dataclasses.replace(spec, experiment=dataclasses.replace(
             spec.experiment, engine="python")))
-        isolated = System(dataclasses.replace(spec, experiment=dataclasses.replace(
-            spec.experiment, isolate="always", stop_s=1.0)))
+        isolated = {stop: System(dataclasses.replace(spec, experiment=dataclasses.replace(
+            spec.experiment, isolate="always", stop_s=stop))) for stop in (0.5, 2.0)}
         ssp = export_ssp(system, Path(tmp) / "loop.ssp")
         n = 10_000
         ours = theirs = ours_py = float("inf")
@@ -95,12 +95,18 @@ def main():
               f"{res.status}, engine {res.engine})")
         print(f"our master (Python):  {ours_py:7.2f} us/step")
         print(f"fmpy simulate_ssp:    {theirs:7.2f} us/step ({len(ref)} steps: time accumulated)")
-        t = time.perf_counter()
-        iso = Execution(isolated).run()
-        iso_us = (time.perf_counter() - t) / iso.steps_done * 1e6
+        # the workers' start-up (two processes, ~0.3 s) is not a step's cost: the extra
+        # time of 1500 more steps is
+        wall, steps = {}, {}
+        for stop, sys_ in isolated.items():
+            t = time.perf_counter()
+            steps[stop] = Execution(sys_).run().steps_done
+            wall[stop] = time.perf_counter() - t
+        iso_us = (wall[2.0] - wall[0.5]) / (steps[2.0] - steps[0.5]) * 1e6
+        start_s = wall[0.5] - steps[0.5] * iso_us * 1e-6
         print(f"our master, both FMUs isolated (--isolate always): {iso_us:7.2f} us/step "
               f"({iso_us / ours_py:.1f}x the in-process Python loop: one pipe round trip per "
-              "FMU and step)")
+              f"FMU and step; start-up of the two workers {start_s:.2f} s)")
         lc = libcosim_us_per_step(ssp, Path(tmp) / "ssp", n)
         x_ours = res.recorder.column("mass.x")[-1]
         if lc is None:

@@ -23,7 +23,6 @@ def test_each_series_is_drawn_inside_its_own_panel_on_its_own_scale():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.collections import LineCollection
     t = np.linspace(0, 30, 301)
     grid = [[Panel("a", t, 0.04 * np.sin(t)), Panel("b", t, 3.0 * np.sin(t), "C1")],
             [Panel("c (no data)"), Panel("d", t, np.where(t > 20, np.nan, 1e-3 * t))]]
