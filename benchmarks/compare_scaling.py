@@ -17,7 +17,7 @@ from pathlib import Path
 
 from cosim.bus.build import build_all
 from cosim.studies.compare import run_compare
-from cosim.studies.compare_cases import CompareStudy, make_joints
+from cosim.studies.compare.cases import CompareStudy, make_joints
 
 SPEEDS = (30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0)
 ROUNDS = 2

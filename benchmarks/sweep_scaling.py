@@ -12,7 +12,7 @@ from pathlib import Path
 
 from cosim.bus.build import build_all
 from cosim.studies.sweep import Engine, run_sweep
-from cosim.studies.sweep_file import load_sweep
+from cosim.studies.sweep.file import load_sweep
 
 STOP_S = 120.0
 

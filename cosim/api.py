@@ -14,7 +14,7 @@ from .bus.run import RunOutcome, run_bus as _run_bus, run_system, system_from_fi
 from .bus.system import RunOptions
 from .master.system import System
 from .studies.compare import run_compare
-from .studies.compare_cases import CompareStudy, make_joints
+from .studies.compare.cases import CompareStudy, make_joints
 
 
 def run_system_file(path, csv_path=None, plot_path=None) -> RunOutcome:

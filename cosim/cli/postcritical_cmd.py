@@ -22,7 +22,7 @@ def _speeds(text: str) -> tuple:
 
 
 def cmd_postcritical(args) -> int:
-    from ..studies.compare_cases import Joint
+    from ..studies.compare.cases import Joint
     from ..studies.engine import Engine
     from ..studies.postcritical import PostcriticalStudy, run_postcritical
     params = tuple(p[len("joint."):] if p.startswith("joint.") else p for p in args.param)

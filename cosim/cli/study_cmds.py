@@ -39,7 +39,7 @@ def cmd_paper_manoeuvres(args) -> int:
 def cmd_compare(args) -> int:
     from ..bus.system import bus_fmu_info
     from ..studies.compare import run_compare
-    from ..studies.compare_cases import CompareStudy, make_joints, outcome
+    from ..studies.compare.cases import CompareStudy, make_joints, outcome
     from ..studies.provenance import torque_warnings
     joints = make_joints(args.fmus, args.joint_map_for, args.param + args.param_for, args.label)
     study = CompareStudy(joints, tuple(x.strip() for x in args.loads.split(",") if x.strip()),
@@ -77,7 +77,7 @@ def cmd_compare(args) -> int:
 
 def cmd_sweep(args) -> int:
     from ..studies.sweep import Engine, run_sweep
-    from ..studies.sweep_file import load_sweep
+    from ..studies.sweep.file import load_sweep
     spec = load_sweep(args.sweep_file)
     timeout = None if args.point_timeout is None else \
         parse_quantity(args.point_timeout, "s", "--point-timeout")

@@ -1,6 +1,6 @@
 """The task engine of sweeps and comparisons: keyed tasks on Dask, one atomic result file each.
 
-A task is a JSON payload (``payload["analysis"]`` names what :func:`.sweep_point.evaluate`
+A task is a JSON payload (``payload["analysis"]`` names what :func:`.point.evaluate`
 runs) with a key that hashes everything its result depends on. Its result is the atomic
 file ``points/<key>.json``; a rerun skips every task with a valid file (and the files its
 record lists under ``"files"``) and computes the rest. Tasks run on a
@@ -25,7 +25,7 @@ from pathlib import Path
 
 from .._version import __version__
 from ..master.output import atomic_write_text, ensure_dir
-from .sweep_point import evaluate
+from .point import evaluate
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ class Engine:
 class Task:
     """One unit of work: its key, its payload and the FMUs (path -> sha256) to ship.
 
-    Shipped FMUs reach :func:`.sweep_point.evaluate` as ``payload["fmu_paths"]`` (sha256 ->
+    Shipped FMUs reach :func:`.point.evaluate` as ``payload["fmu_paths"]`` (sha256 ->
     local path); tasks without ``fmus`` use the paths in their payload (a shared filesystem).
     """
 
@@ -118,7 +118,7 @@ def _scratch_root() -> Path:
 
 def _run_isolated(payload: dict, timeout_s: float | None) -> dict:
     t0 = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "cosim.studies.sweep_point"],
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.studies.point"],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
     try:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..compare_cases import CompareStudy, Joint, outcome
+from ..compare.cases import CompareStudy, Joint, outcome
 from .outputs import influential, misses, spread
 from .search import Evaluator, Trial, metric_value, best_trial
 from .spec import METRICS

@@ -22,7 +22,7 @@ import numpy as np
 
 from ...master.fmu import load_model_info
 from ..engine import Engine, Pool, Task, read_record, run_tasks, task_key
-from ..compare_cases import ID_SPEED_KMH
+from ..compare.cases import ID_SPEED_KMH
 from .spec import METRICS, V_MAX_KMH, TuneSpec
 
 #: a requirement is met within this relative tolerance (the constrained solver's last digits)

@@ -4,7 +4,7 @@ per load out (a task of the sweep engine, ``analysis = "tune-trial"``).
 What a trial computes is what its metrics need (:data:`.spec.METRICS`):
 
 - ``id``: the equivalent c, k at the critical-mode frequency of each load, identified at
-  :data:`~cosim.studies.compare_cases.ID_SPEED_KMH` as ``compare`` does, and the map's critical
+  :data:`~cosim.studies.compare.cases.ID_SPEED_KMH` as ``compare`` does, and the map's critical
   speed from them (from c, k per speed for a speed-scheduled valve);
 - ``gust``: a gust co-simulation per load at each speed asked for: peak line pressure,
   dissipated energy, peak torque and angle, growth rate;
@@ -21,8 +21,8 @@ from ...bus.run import run_bus
 from ...bus.scenario import GUST_AT_S
 from ...bus.system import RunOptions
 from ..compare import map_rows
-from ..compare_cases import ID_SPEED_KMH
-from ..compare_tasks import gust_metrics, identify_joint
+from ..compare.cases import ID_SPEED_KMH
+from ..compare.tasks import gust_metrics, identify_joint
 from ..postcritical import GRID
 
 #: speeds [km/h] at which a speed-scheduled valve's c, k are identified for its critical speed

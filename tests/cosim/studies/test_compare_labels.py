@@ -4,7 +4,7 @@ import shutil
 
 import pytest
 
-from cosim.studies.compare_cases import make_joints, unique_labels
+from cosim.studies.compare.cases import make_joints, unique_labels
 
 from ..util import cli
 
@@ -97,8 +97,8 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
 def test_a_gust_case_that_fails_is_no_verdict(fmu_dir, kv_fmu, tmp_path):
     """A joint that fails at 2 s (before the verdict window): the case is 'failed' with the
     reason and no growth rate, never 'stable, σ = 0' (issue 21, item 9)."""
-    from cosim.studies.compare_cases import make_joints, outcome
-    from cosim.studies.compare_tasks import gust_task, joint_payload
+    from cosim.studies.compare.cases import make_joints, outcome
+    from cosim.studies.compare.tasks import gust_task, joint_payload
     from tests.cosim.util import KV_MAP
     [joint] = make_joints([str(kv_fmu)], [f"kv_joint={KV_MAP}"],
                           ["kv_joint.c=5e3", "kv_joint.k=2e4", "kv_joint.fail_at_s=2"])
@@ -138,7 +138,7 @@ def test_every_problem_of_a_comparison_names_the_supplier_and_this_commands_opti
     """Three suppliers' joint.fmu: a typo in one's parameter and another without our names are
     both reported at once, each with its label, path and the option of `compare` (issue 24)."""
     from cosim.master.errors import ConfigError
-    from cosim.studies.compare_cases import make_joints
+    from cosim.studies.compare.cases import make_joints
     for sup, src in (("s1", fmu_dir / "joint_A.fmu"), ("s2", fmu_dir / "joint_D.fmu"),
                      ("s3", kv_fmu)):
         (tmp_path / sup).mkdir()

@@ -88,7 +88,7 @@ def test_compare_report(fmu_dir, tmp_path, kv_fmu):
 
 
 def test_report_cells_keep_the_verdict_of_runs_that_ended_the_model_validity():
-    from cosim.studies.compare_report import _agreement, _cell
+    from cosim.studies.compare.report import _agreement, _cell
     rows = [dict(design="X", load="empty", speed_kmh=80.0, v_crit_kmh=47.2, kind="hopf",
                  status="failed", failed_at_s=25.4, verdict="oscillatory", growth_rate_per_s=0.32,
                  error="vehicle: doStep returned discard; FMU log: [error] doStep at t = 25.4 s "
@@ -105,7 +105,7 @@ def test_report_cells_keep_the_verdict_of_runs_that_ended_the_model_validity():
 
 
 def test_reduction_verdict_flags_kind_and_growth_changes():
-    from cosim.studies.compare_report import _reduction_verdict
+    from cosim.studies.compare.report import _reduction_verdict
     assert _reduction_verdict(-0.1 + 1j, -0.1005 + 1j) == "adequate"
     assert "kind" in _reduction_verdict(0.003 + 0.01j, 0.006 + 0j)
     assert _reduction_verdict(-0.05 + 1j, -0.1 + 1j) == "**differs**"
@@ -119,9 +119,9 @@ def test_coupled_match_is_never_a_structural_zero():
 
 
 def test_speed_scheduled_joint_is_detected_and_identified_per_speed(fmu_dir):
-    from cosim.studies.compare_tasks import identify_task
-    from cosim.studies.compare_cases import Joint
-    from cosim.studies.compare_tasks import joint_payload
+    from cosim.studies.compare.tasks import identify_task
+    from cosim.studies.compare.cases import Joint
+    from cosim.studies.compare.tasks import joint_payload
     per_speed = [["empty", 30.0, 0.18], ["empty", 80.0, 0.17]]
     c_res, a_res = (identify_task({"joint": joint_payload(Joint(n, str(fmu_dir / f"{n}.fmu"))),
                                    "loads_f": [["empty", 0.18]], "per_speed": per_speed})
@@ -134,8 +134,8 @@ def test_speed_scheduled_joint_is_detected_and_identified_per_speed(fmu_dir):
 
 
 def test_amplitude_section_handles_zero_small_signal_values():
-    from cosim.studies.compare_cases import Joint
-    from cosim.studies.compare_report import _amplitude_section
+    from cosim.studies.compare.cases import Joint
+    from cosim.studies.compare.report import _amplitude_section
     idents = [{"amplitude": [(0.1, 0.0, 0.0), (1.0, 0.0, 0.0), (5.0, 0.0, 0.0)]},
               {"amplitude": [(0.1, 1e4, 2e4), (1.0, 9e3, 2e4), (5.0, 5e3, 1e4)]},
               {"status": "failed", "error": "identification failed"}]

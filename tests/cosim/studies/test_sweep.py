@@ -228,7 +228,7 @@ def test_a_driver_killed_while_a_point_hangs_leaves_no_process_and_no_folder(fmu
     deadline = time.time() + 120                   # until the healthy point is done
     while time.time() < deadline and not list((tmp_path / "out" / "points").glob("[!.]*.json")):
         time.sleep(0.1)
-    assert tagged_processes(str(tmp_path), "cosim.studies.sweep_point"), "no hanging point"
+    assert tagged_processes(str(tmp_path), "cosim.studies.point"), "no hanging point"
     proc.kill()
     proc.wait()
     deadline = time.time() + 60

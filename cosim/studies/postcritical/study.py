@@ -3,7 +3,7 @@
 Per design × load: the Hopf point of the (c, k)-reduced model (V_crit from Routh–Hurwitz
 with the joint's equivalent c, k identified at the critical speed, the first Lyapunov
 coefficient of the nonlinear vehicle with the chosen tyre); per speed, a task of the
-sweep engine (:mod:`.engine`, resumable): the periodic orbits of the co-simulated bus
+sweep engine (:mod:`cosim.studies.engine`, resumable): the periodic orbits of the co-simulated bus
 (:mod:`cosim.analysis.periodic`) and the largest safe gust (:mod:`cosim.analysis.basin`).
 Speeds just below and above V_crit are added to resolve the branch where it starts.
 """
@@ -15,18 +15,18 @@ from pathlib import Path
 
 from vehicle_model.params import LOAD_CASES, TYRES
 
-from ..analysis.basin import safe_gust
-from ..analysis.cases import build_case
-from ..analysis.linearize import linearize_fmu
-from ..analysis.lyapunov import hopf_point
-from ..analysis.periodic import Shooter, find_orbits, gust_grid
-from ..bus.system import DEFAULT_VEHICLE_FMU, RunOptions
-from ..master.errors import ConfigError
-from ..master.fmu import load_model_info
-from ..master.output import ensure_dir
-from .compare_cases import Joint
-from .compare_tasks import joint_payload
-from .engine import Engine, Task, read_record, run_tasks, task_key
+from ...analysis.basin import safe_gust
+from ...analysis.cases import build_case
+from ...analysis.linearize import linearize_fmu
+from ...analysis.lyapunov import hopf_point
+from ...analysis.periodic import Shooter, find_orbits, gust_grid
+from ...bus.system import DEFAULT_VEHICLE_FMU, RunOptions
+from ...master.errors import ConfigError
+from ...master.fmu import load_model_info
+from ...master.output import ensure_dir
+from ..compare.cases import Joint
+from ..compare.tasks import joint_payload
+from ..engine import Engine, Task, read_record, run_tasks, task_key
 
 #: offsets from V_crit [km/h] added to the speeds: the branch near its start
 NEAR_HOPF_KMH = (0.1, 0.3, 1.0)
@@ -159,7 +159,7 @@ def study_speeds(study: PostcriticalStudy, hopf: dict) -> list[float]:
 def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(),
                      progress=None) -> dict:
     """Hopf point, then every speed on the engine; write the result files into ``out_dir``."""
-    from .postcritical_report import write_outputs
+    from .report import write_outputs
     out = ensure_dir(out_dir)
     hopf = hopf_of(study)
     shas = {p: load_model_info(p).sha256 for p in (study.joint.fmu, study.vehicle_fmu)}

@@ -1,6 +1,6 @@
 """The cases of a joint comparison: the joints (checked), loads, speeds, constants, outcomes.
 
-Shared by :mod:`cosim.studies.compare` (runs) and :mod:`cosim.studies.compare_report`.
+Shared by :mod:`cosim.studies.compare` (runs) and :mod:`cosim.studies.compare.report`.
 """
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ from pathlib import Path
 
 from vehicle_model.params import LOAD_CASES
 
-from ..bus.jointdrive import JointSpec
-from ..bus.scenario import GUST_AT_S, verdict_start_s
-from ..bus.system import DEFAULT_VEHICLE_FMU
-from ..master.assign import parse_assignment
-from ..master.errors import ConfigError, CosimError
-from .defaults import TRACE_DECIMATION
+from ...bus.jointdrive import JointSpec
+from ...bus.scenario import GUST_AT_S, verdict_start_s
+from ...bus.system import DEFAULT_VEHICLE_FMU
+from ...master.assign import parse_assignment
+from ...master.errors import ConfigError, CosimError
+from ..defaults import TRACE_DECIMATION
 
 ID_SPEED_KMH = 40.0
 SCHEDULE_RTOL = 0.01        # |ΔK(jω)| / |K(jω)| that marks a speed-scheduled joint
@@ -50,7 +50,7 @@ class CompareStudy:
     vehicle_fmu: str = DEFAULT_VEHICLE_FMU
     stop_s: float = 30.0
     jobs: int | None = None
-    postcritical: bool = False     # add limit cycles and safe gusts (cosim.studies.compare_post)
+    postcritical: bool = False     # add limit cycles and safe gusts (cosim.studies.compare.post)
     scheduler: str | None = None   # a Dask cluster's address (else local workers)
     decimation: int = TRACE_DECIMATION    # the metrics are those of the trace as written
 

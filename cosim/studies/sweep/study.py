@@ -7,24 +7,24 @@ analysis and the version): a rerun skips every valid point file and computes the
 ``results.csv`` / ``results.json`` and a plot are rewritten from the point files at the end,
 also after an interrupt. A point that fails, whose worker dies (a crashing FMU), or that runs
 past ``point_timeout`` (then each point runs in a child process on its worker) is recorded
-``failed`` with the reason; the others go on. The engine is :mod:`.engine`.
+``failed`` with the reason; the others go on. The engine is :mod:`cosim.studies.engine`.
 """
 from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
 
-from ..master.isolation import needs_fresh_process
-from ..master.output import ensure_dir
-from .engine import Engine, Task, run_tasks
-from .sweep_file import SweepSpec, point_key, sha256_of
-from .sweep_results import write_results
+from ...master.isolation import needs_fresh_process
+from ...master.output import ensure_dir
+from ..engine import Engine, Task, run_tasks
+from .file import SweepSpec, point_key, sha256_of
+from .results import write_results
 
 __all__ = ["Engine", "run_sweep", "sweep_tasks"]
 
 
 def sweep_tasks(spec: SweepSpec) -> list[Task]:
-    """The tasks of a sweep: one per point, keyed by :func:`.sweep_file.point_key`."""
+    """The tasks of a sweep: one per point, keyed by :func:`.file.point_key`."""
     shas = {p: sha256_of(p) for p in {pt["joint"] for pt in spec.points}}
     if spec.analysis == "gust":
         shas[spec.vehicle_fmu] = sha256_of(spec.vehicle_fmu)

@@ -1,6 +1,7 @@
-"""One sweep point: its analysis on local FMU files (run on a Dask worker, or in a child process).
+"""One task of the engine (a sweep point, a compare case, …): its analysis on local FMU files
+(run on a Dask worker, or in a child process).
 
-``python -m cosim.studies.sweep_point`` reads ``{"payload": …}`` JSON on stdin and writes the
+``python -m cosim.studies.point`` reads ``{"payload": …}`` JSON on stdin and writes the
 result JSON on stdout: the isolated form used with ``--point-timeout`` (a crash or a hang of an
 FMU then costs that point only).
 """
@@ -14,10 +15,10 @@ import time
 
 
 #: the tasks of the studies that run on the engine: analysis -> "module:function"
-TASKS = {"compare-identify": ".compare_tasks:identify_task",
-         "compare-gust": ".compare_tasks:gust_task",
-         "postcritical-speed": ".postcritical:speed_task",
-         "postcritical-fold": ".postcritical:fold_task",
+TASKS = {"compare-identify": ".compare.tasks:identify_task",
+         "compare-gust": ".compare.tasks:gust_task",
+         "postcritical-speed": ".postcritical.study:speed_task",
+         "postcritical-fold": ".postcritical.study:fold_task",
          "tune-trial": ".tune.trial:trial_task"}
 
 

@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.periodic import ESCAPE_RAD
-from ..bus.scenario import GUST_FORCE_N as PAPER_GUST_N
-from ..bus.plots import legend_outside, save_figure
-from .provenance import inputs_section, study_inputs, write_inputs
-from ..master.output import atomic_write_text
-from .report_html import html_report
+from ...analysis.periodic import ESCAPE_RAD
+from ...bus.scenario import GUST_FORCE_N as PAPER_GUST_N
+from ...bus.plots import legend_outside, save_figure
+from ..provenance import inputs_section, study_inputs, write_inputs
+from ...master.output import atomic_write_text
+from ..report_html import html_report
 
 BRANCH_COLUMNS = ("design", "load", "speed_kmh", "amplitude_deg", "period_s", "floquet_max",
                   "stable", "kick_gust_n")
@@ -196,5 +196,5 @@ def _safe_gusts(bx, safe) -> None:
 
 
 def _report(study, s: dict, branches, safe) -> str:
-    from .postcritical_words import report_lines
+    from .words import report_lines
     return "\n".join(report_lines(study, s, branches, safe)) + "\n"

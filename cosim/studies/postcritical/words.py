@@ -1,7 +1,7 @@
 """``report.md`` of ``buscosim postcritical``: what the diagram means for the design, in words."""
 from __future__ import annotations
 
-from ..bus.scenario import GUST_FORCE_N as PAPER_GUST_N
+from ...bus.scenario import GUST_FORCE_N as PAPER_GUST_N
 
 
 

@@ -4,7 +4,7 @@ Per design × load: the equivalent (c, k) at the critical-mode frequency and the
 critical speed of the map with them. Per design × load × speed: a gust
 co-simulation with peak |θ|, verdict (growth rate or settling time), peak joint
 torque and dissipated energy. The cases are tasks of the sweep engine
-(:mod:`.compare_tasks`, :mod:`.engine`): ``jobs`` local Dask workers, each finished
+(:mod:`.tasks`, :mod:`cosim.studies.engine`): ``jobs`` local Dask workers, each finished
 case kept in ``points/`` (a rerun resumes); a failing case is reported in the table and
 does not stop the others.
 """
@@ -14,18 +14,18 @@ import csv
 import io
 from pathlib import Path
 
-from ..analysis.cases import build_case
-from ..analysis.linearize import critical_mode_frequency
-from ..analysis.stability import critical_speed, critical_speed_scheduled
-from ..master.fmu import load_model_info
-from ..master.isolation import needs_fresh_process
-from ..master.output import atomic_write_text, ensure_dir
-from .compare_cases import ID_SPEED_KMH, CompareStudy, file_label, outcome
-from .compare_report import growth_plot, overlays, report
-from .provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
-from .compare_tasks import joint_payload
-from .engine import Engine, Task, read_record, run_tasks, task_key
-from .report_html import html_report
+from ...analysis.cases import build_case
+from ...analysis.linearize import critical_mode_frequency
+from ...analysis.stability import critical_speed, critical_speed_scheduled
+from ...master.fmu import load_model_info
+from ...master.isolation import needs_fresh_process
+from ...master.output import atomic_write_text, ensure_dir
+from .cases import ID_SPEED_KMH, CompareStudy, file_label, outcome
+from .report import growth_plot, overlays, report
+from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
+from .tasks import joint_payload
+from ..engine import Engine, Task, read_record, run_tasks, task_key
+from ..report_html import html_report
 
 
 def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
@@ -72,7 +72,7 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
                 counts: dict | None = None) -> list[dict]:
     """Run every case of ``study`` not done before; write summary.csv, plots and the report.
 
-    The cases are tasks of the sweep engine (:mod:`.engine`) on ``study.jobs`` local
+    The cases are tasks of the sweep engine (:mod:`cosim.studies.engine`) on ``study.jobs`` local
     workers; each finished case is a file in ``out_dir/points``, so running the same
     comparison again computes only what is missing (``fresh``: everything).
     ``progress(done, total, failed)`` is called after each computed case; ``counts`` (a dict), if
@@ -114,7 +114,7 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     figures["_growth"] = growth_plot(rows, study.joints, study.loads, out)
     report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md", ids)
     if study.postcritical:
-        from .compare_post import run_section
+        from .post import run_section
         extra = run_section(study, rows, out, engine, progress)
         atomic_write_text(out / "report.md", (out / "report.md").read_text() + "\n"
                           + "\n".join(extra) + "\n")

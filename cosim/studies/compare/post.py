@@ -2,7 +2,7 @@
 
 Per design × load: the Hopf kind from the first Lyapunov coefficient with the design's
 equivalent c, k (linear tyres), and per requested speed the periodic orbits and the largest
-safe gust of the co-simulated bus (:func:`.postcritical.speed_task`, tasks of the same engine,
+safe gust of the co-simulated bus (:func:`cosim.studies.postcritical.study.speed_task`, tasks of the same engine,
 resumable). Written to ``postcritical.csv`` and as a report section.
 """
 from __future__ import annotations
@@ -10,12 +10,12 @@ from __future__ import annotations
 import csv
 import io
 
-from ..analysis.cases import build_case
-from ..analysis.lyapunov import hopf_point
-from ..master.fmu import load_model_info
-from ..master.output import atomic_write_text
-from .engine import read_record, run_tasks
-from .postcritical import GRID, speed_task_for
+from ...analysis.cases import build_case
+from ...analysis.lyapunov import hopf_point
+from ...master.fmu import load_model_info
+from ...master.output import atomic_write_text
+from ..engine import read_record, run_tasks
+from ..postcritical import GRID, speed_task_for
 
 COLUMNS = ("design", "load", "speed_kmh", "v_crit_kmh", "kind", "lyapunov_1", "max_safe_gust_n",
            "cycles_deg", "cycles_stable", "status")

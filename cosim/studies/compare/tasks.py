@@ -1,4 +1,4 @@
-"""The tasks of a joint comparison, run by the sweep engine (:mod:`.engine`).
+"""The tasks of a joint comparison, run by the sweep engine (:mod:`cosim.studies.engine`).
 
 Two kinds, each a JSON payload in and a JSON result out (a task's result is one point
 file, so a rerun of ``buscosim compare`` skips every finished case):
@@ -17,20 +17,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.identify import identify
-from ..analysis.linearize import back_to_trim, settle
-from ..analysis.verdict import verdict
-from ..bus.interface import JOINT, VEHICLE_THETA
-from ..bus.jointdrive import JointSpec
-from ..bus.run import run_bus
-from ..bus.scenario import verdict_start_s
-from ..bus.system import RunOptions
-from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG
-from .engine import pack_file
+from ...analysis.identify import identify
+from ...analysis.linearize import back_to_trim, settle
+from ...analysis.verdict import verdict
+from ...bus.interface import JOINT, VEHICLE_THETA
+from ...bus.jointdrive import JointSpec
+from ...bus.run import run_bus
+from ...bus.scenario import verdict_start_s
+from ...bus.system import RunOptions
+from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG
+from ..engine import pack_file
 
 
 def joint_payload(joint) -> dict:
-    """A :class:`.compare_cases.Joint` as JSON."""
+    """A :class:`.cases.Joint` as JSON."""
     return {"name": joint.name, "fmu": joint.fmu, "joint_map": joint.joint_map,
             "params": list(joint.params)}
 

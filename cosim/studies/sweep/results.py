@@ -6,8 +6,8 @@ import io
 import json
 from pathlib import Path
 
-from ..bus.plots import legend_outside, mark_without_value, save_figure
-from ..master.output import atomic_write_text
+from ...bus.plots import legend_outside, mark_without_value, save_figure
+from ...master.output import atomic_write_text
 
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequency_hz",
                   "c_nms_per_rad",
@@ -16,11 +16,11 @@ RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequ
 
 def collect(spec, out: Path) -> list[dict]:
     """One row per point of ``spec`` that has a point file, in the sweep's order."""
-    from .sweep_file import point_key, sha256_of
+    from .file import point_key, sha256_of
     shas = {p: sha256_of(p) for p in {pt["joint"] for pt in spec.points}}
     if spec.analysis == "gust":
         shas[spec.vehicle_fmu] = sha256_of(spec.vehicle_fmu)
-    from .compare_cases import unique_labels
+    from ..compare.cases import unique_labels
     joints = sorted({pt["joint"] for pt in spec.points})
     labels = dict(zip(joints, unique_labels(joints)))
     rows = []
@@ -50,7 +50,7 @@ def write_results(spec, out: Path) -> list[dict]:
         w.writerow({k: "" if r.get(k) is None else r.get(k) for k in cols})
     atomic_write_text(out / "results.csv", buf.getvalue())
     atomic_write_text(out / "results.json", json.dumps(rows, indent=1, default=str) + "\n")
-    from .provenance import fmu_record, invocation
+    from ..provenance import fmu_record, invocation
     fmus = sorted({pt["joint"] for pt in spec.points}) + (
         [spec.vehicle_fmu] if spec.analysis == "gust" else [])
     atomic_write_text(out / "inputs.json", json.dumps(

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..bus.scenario import verdict_start_s
-from .compare_cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
-from ..bus.plots import legend_outside, mark_without_value, save_figure
-from ..master.output import atomic_write_text
-from .panels import Panel, draw_grid
+from ...bus.scenario import verdict_start_s
+from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
+from ...bus.plots import legend_outside, mark_without_value, save_figure
+from ...master.output import atomic_write_text
+from ..panels import Panel, draw_grid
 
 def overlays(rows, loads, speeds, out: Path) -> dict:
     """θ(t) per load: one panel per speed (rows) and design (columns), each with its own
@@ -122,7 +122,7 @@ def _coupled_section(joints, loads, speeds) -> list[str]:
     from joint_model import shipped_designs
     from vehicle_model.params import load_case
 
-    from ..analysis.coupled import compare
+    from ...analysis.coupled import compare
     ours = [(j, j.name.removeprefix("joint_")) for j in joints
             if j.name.removeprefix("joint_") in shipped_designs()]
     if not ours:
