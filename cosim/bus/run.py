@@ -14,6 +14,7 @@ from .._version import __version__
 from ..master.execution import Execution, RunResult
 from ..master.remote import DEFAULT_TIMEOUT_S
 from ..master.assign import variable_unit
+from ..master.columnar import is_parquet
 from ..master.output import TraceTable, spec_as_dict, write_results
 from ..master.stream import CsvStream
 from ..master.ssp import import_ssp
@@ -94,7 +95,7 @@ def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot
     ``plot_title`` defaults to the CSV name and the run's status. ``notices``
     (e.g. of the joint binding) are kept with the run's own.
     """
-    stream = CsvStream(csv_path) if csv_path is not None else None
+    stream = CsvStream(csv_path) if csv_path is not None and not is_parquet(csv_path) else None
     try:                          # the CSV is written while the run records (fast Ctrl-C)
         outcome = execute(system, list(observers) + ([stream] if stream else []),
                           list(notices) + (stream.notices if stream else []))
@@ -130,7 +131,8 @@ def execute_bus(opts: RunOptions, csv_path=None, observers=(), units_row: bool =
     spec, notices = default_system(opts)
     system = System(spec)
     table, derived = bus_table(system, opts, units_row)
-    stream = CsvStream(csv_path, table.units, units_row, derived) if csv_path else None
+    stream = CsvStream(csv_path, table.units, units_row, derived) \
+        if csv_path and not is_parquet(csv_path) else None
     try:
         outcome = execute(system, list(observers) + ([stream] if stream else []),
                           list(notices) + (stream.notices if stream else []))

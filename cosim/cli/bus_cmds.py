@@ -271,7 +271,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
                    help="master algorithm (README: Time, samples and coupling delay)")
     p.add_argument("--extrapolate", action="store_true", help="first-order input extrapolation")
-    p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name .json)")
+    p.add_argument("--out", default="traces.csv",
+                   help="CSV traces (sidecar: same name .json); a .parquet name writes Parquet "
+                        "(float64 columns as recorded, at the end of the run; needs pyarrow)")
     p.add_argument("--plot", help="PNG of the main traces")
     p.add_argument("--isolate", choices=("auto", "always", "never"), default=None,
                    help="run FMUs in worker processes of their own: auto = the FMUs we did not "

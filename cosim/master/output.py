@@ -16,6 +16,7 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .columnar import is_parquet, require_pyarrow, write_parquet
 from .errors import OutputError
 
 
@@ -87,20 +88,24 @@ class TraceTable:
     extra: dict = field(default_factory=dict)
 
 
-def write_csv(fh, result, table: TraceTable | None = None, chunk_rows: int = 20000) -> None:
-    """Write the CSV to the text file ``fh`` in chunks of rows (memory stays bounded)."""
+def column_chunks(result, table: TraceTable | None = None, chunk_rows: int = 20000):
+    """The trace's labels and its columns in blocks of rows (memory stays bounded)."""
     import numpy as np
     data = table.columns if table and table.columns is not None else result.recorder.as_dict()
     labels = list(data)
+    if hasattr(data, "blocks"):                # the recorder's spool, chunk by chunk
+        return labels, data.blocks()
+    n = len(data["time_s"])
+    return labels, ([np.asarray(data[k][s:s + chunk_rows]) for k in labels]
+                    for s in range(0, n, chunk_rows))
+
+
+def write_csv(fh, result, table: TraceTable | None = None, chunk_rows: int = 20000) -> None:
+    """Write the CSV to the text file ``fh`` in chunks of rows (memory stays bounded)."""
+    labels, chunks = column_chunks(result, table, chunk_rows)
     fh.write(",".join(labels) + "\n")
     if table and table.units_row:
         fh.write(",".join(table.units.get(k, "") for k in labels) + "\n")
-    if hasattr(data, "blocks"):                # the recorder's spool, chunk by chunk
-        chunks = data.blocks()
-    else:
-        n = len(data["time_s"])
-        chunks = ([np.asarray(data[k][s:s + chunk_rows]) for k in labels]
-                  for s in range(0, n, chunk_rows))
     for cols in chunks:
         write_block(fh, cols)
 
@@ -221,14 +226,27 @@ def write_results(result, system, csv_path, config: dict, versions: dict | None 
             stream.discard()
         return side
     with atomic_path(csv_path, defer=True) as tmp_csv, atomic_path(side, defer=True) as tmp_side:
-        with open(tmp_csv, "w", encoding="utf-8", newline="\n") as fh:
-            hashing = _Hashing(fh)
-            write_csv(hashing, result, table)
-            meta["csv_sha256"] = hashing.hexdigest()
+        if is_parquet(csv_path):
+            write_parquet(tmp_csv, *column_chunks(result, table), table.units if table else {})
+            meta["parquet_sha256"] = _file_sha256(tmp_csv)
+        else:
+            with open(tmp_csv, "w", encoding="utf-8", newline="\n") as fh:
+                hashing = _Hashing(fh)
+                write_csv(hashing, result, table)
+                meta["csv_sha256"] = hashing.hexdigest()
         with open(tmp_side, "w", encoding="utf-8", newline="\n") as fh:
             fh.write(json.dumps(meta, indent=2, default=str) + "\n")
         _replace_pair(tmp_csv, csv_path, tmp_side, side)
     return side
+
+
+def _file_sha256(path) -> str:
+    import hashlib
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 class _Hashing:
@@ -317,6 +335,7 @@ def check_outputs(system, csv_path, plot_path=None, extra_inputs=()) -> None:
         if path:
             check_writable(path, what)
             check_not_input(path, inputs, what)
+    require_pyarrow(csv_path)
     if csv_path:
         exp = system.spec.experiment
         check_fits(csv_path, n_steps(exp) // exp.decimation + 2, len(system.recorded()) + 4)
