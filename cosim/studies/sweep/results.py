@@ -39,6 +39,23 @@ def collect(spec, out: Path) -> list[dict]:
     return rows
 
 
+def _write_parquet(rows, cols, path: Path) -> None:
+    """``results.parquet`` (typed columns, for sweeps of many points) where pyarrow is
+    installed (``buscosim[parquet]``); the CSV and JSON hold the same rows."""
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return
+    import pandas as pd
+    from ...master.output import atomic_path
+    frame = pd.DataFrame([{k: r.get(k) for k in cols} for r in rows], columns=cols)
+    for k in cols:        # a parameter column may mix numbers and texts ("60 degC")
+        if frame[k].dtype == object and frame[k].map(type).nunique() > 1:
+            frame[k] = frame[k].map(lambda v: None if v is None else str(v))
+    with atomic_path(path) as tmp:
+        frame.to_parquet(tmp, index=False)
+
+
 def write_results(spec, out: Path) -> list[dict]:
     rows = collect(spec, out)
     params = sorted({k for r in rows for k in r if k.startswith("joint.")})
@@ -50,6 +67,7 @@ def write_results(spec, out: Path) -> list[dict]:
         w.writerow({k: "" if r.get(k) is None else r.get(k) for k in cols})
     atomic_write_text(out / "results.csv", buf.getvalue())
     atomic_write_text(out / "results.json", json.dumps(rows, indent=1, default=str) + "\n")
+    _write_parquet(rows, cols, out / "results.parquet")
     from ..provenance import fmu_record, invocation
     fmus = sorted({pt["joint"] for pt in spec.points}) + (
         [spec.vehicle_fmu] if spec.analysis == "gust" else [])

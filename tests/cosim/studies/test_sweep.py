@@ -1,4 +1,5 @@
 """`buscosim sweep` on a real Dask LocalCluster of 2 worker processes (issue 13)."""
+import importlib.util
 import json
 import os
 import signal
@@ -6,6 +7,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -32,6 +34,12 @@ speed_kmh = [40, 60]
     assert r.returncode == 0, r.stderr
     res = pd.read_csv(tmp_path / "out" / "results.csv")
     assert len(res) == 8 and set(res["status"]) == {"ok"} and res["worker"].nunique() == 2
+    if importlib.util.find_spec("pyarrow"):      # the same rows, typed (buscosim[parquet])
+        typed = pd.read_parquet(tmp_path / "out" / "results.parquet")
+        assert list(typed.columns) == list(res.columns) and len(typed) == 8
+        assert typed["sigma_per_s"].dtype == float
+        # the CSV holds repr() of each float; pandas' parser may differ in the last bit
+        assert np.allclose(typed["sigma_per_s"], res["sigma_per_s"], rtol=1e-12, atol=0)
     # one point against `buscosim run` of the same case: the same verdict numbers
     one = cli("run", "--quiet", "--joint", fmu_dir / "joint_A.fmu", "--vehicle",
               fmu_dir / "vehicle.fmu", "--speed-kmh", "60", "--stop-time", "20",
