@@ -271,9 +271,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
                    help="master algorithm (README: Time, samples and coupling delay)")
     p.add_argument("--extrapolate", action="store_true", help="first-order input extrapolation")
-    p.add_argument("--out", default="traces.csv",
-                   help="CSV traces (sidecar: same name .json); a .parquet name writes Parquet "
-                        "(float64 columns as recorded, at the end of the run; needs pyarrow)")
+    p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name "
+                   ".json); a .parquet name writes Parquet (needs pyarrow)")
     p.add_argument("--plot", help="PNG of the main traces")
     p.add_argument("--isolate", choices=("auto", "always", "never"), default=None,
                    help="run FMUs in worker processes of their own: auto = the FMUs we did not "
@@ -281,10 +280,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--engine", choices=("auto", "core", "python"), default=None, help="stepping "
                    "loop: the compiled core where it can run the system (auto, default; core: "
                    "a notice says why not), or the Python loop")
-    p.add_argument("--step-timeout", default=None, metavar="SECONDS",
-                   help="deadline of every FMU call, 60 s if not given (an isolated FMU's "
-                   "worker is killed; an FMU in this process is left stuck and the run ends "
-                   "with its trace)")
+    p.add_argument("--step-timeout", default=None, metavar="SECONDS", help="deadline of "
+                   "every FMU call, 60 s if not given (an isolated FMU's worker is killed; an "
+                   "FMU in this process is left stuck and the run ends with its trace)")
     p.add_argument("--decimation", type=int, default=None,
                    help="record every N-th step (and the last); default: every step")
     p.add_argument("--units-row", action="store_true",
