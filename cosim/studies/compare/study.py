@@ -89,14 +89,30 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     if counts is not None:
         counts.update(done)
     ids = [_record(out, t) for t in id_tasks]
-    shas = {j["path"]: j["sha256"] for j in inputs["joints"]}
-    gusts = iter(_record(out, t) for t in gust_tasks)
-    rows = []
+    rows = _rows(study, out, ids, [_record(out, t) for t in gust_tasks],
+                 {j["path"]: j["sha256"] for j in inputs["joints"]})
+    _write_summary(rows, out / "summary.csv")
+    figures = overlays(rows, study.loads, study.speeds_kmh, out)
+    figures["_growth"] = growth_plot(rows, study.joints, study.loads, out)
+    report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md", ids)
+    extra = []
+    if study.postcritical:
+        from .post import run_section
+        extra = run_section(study, rows, out, engine, progress)
+    _finish_report(out / "report.md", extra, rows, study.decimation, inputs)
+    html_report(out / "report.md", out / "report.html")
+    return rows
+
+
+def _rows(study: CompareStudy, out: Path, ids: list, gusts: list, shas: dict) -> list[dict]:
+    """One row per joint × load × speed: the map's c, k, V_crit and the gust case's metrics
+    (``gusts``: the records in joint, load, speed order)."""
+    gusts, rows = iter(gusts), []
     for j, ident in zip(study.joints, ids):
         for load in study.loads:
             by_speed = map_rows(ident, load, study.speeds_kmh)
             for v in study.speeds_kmh:
-                g = next(gusts)                 # gust tasks are in joint, load, speed order
+                g = next(gusts)
                 row = dict(by_speed[float(v)], design=j.name, load=load, speed_kmh=float(v),
                            fmu=j.fmu, fmu_sha256=shas[j.fmu], joint_map=j.joint_map,
                            params=" ".join(j.params))
@@ -105,26 +121,23 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
                 else:
                     row.update({k2: g.get(k2) for k2 in _GUST_KEYS}, status=g["run_status"])
                     row["_trace"] = (g["time_s"], g["theta_deg"])
+                    if row.get("csv"):
+                        row["csv"] = relative(row["csv"], out)
                 rows.append(row)
-    for row in rows:
-        if row.get("csv"):
-            row["csv"] = relative(row["csv"], out)
-    _write_summary(rows, out / "summary.csv")
-    figures = overlays(rows, study.loads, study.speeds_kmh, out)
-    figures["_growth"] = growth_plot(rows, study.joints, study.loads, out)
-    report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md", ids)
-    if study.postcritical:
-        from .post import run_section
-        extra = run_section(study, rows, out, engine, progress)
-        atomic_write_text(out / "report.md", (out / "report.md").read_text() + "\n"
-                          + "\n".join(extra) + "\n")
-    # a joint that resists nothing (or drives) is said first, before any map from it
-    title, rest = (out / "report.md").read_text().split("\n", 1)
-    warned = "".join(f"\n**Check the joint map:** {w}\n" for w in torque_warnings(rows))
-    atomic_write_text(out / "report.md", title + "\n" + warned + rest + "\n"
-                      + "\n".join(inputs_section(inputs)) + "\n")
-    html_report(out / "report.md", out / "report.html")
     return rows
+
+
+def _finish_report(path: Path, extra: list, rows: list, decimation: int, inputs: dict) -> None:
+    """The report's last parts: a joint that resists nothing (or drives) said first, before
+    any map from it; the post-critical section (``extra``); the traces' resolution; inputs."""
+    title, rest = path.read_text().split("\n", 1)
+    warned = "".join(f"\n**Check the joint map:** {w}\n" for w in torque_warnings(rows))
+    every = "every step" if decimation == 1 else f"every {decimation}th step and the last"
+    atomic_write_text(path, title + "\n" + warned + rest + "\n"
+                      + "".join(line + "\n" for line in extra)
+                      + f"\nThe gust runs step 1 ms; their traces and the metrics judged on "
+                        f"them hold {every} (--decimation).\n\n"
+                      + "\n".join(inputs_section(inputs)) + "\n")
 
 
 def _record(out: Path, task: Task) -> dict:
