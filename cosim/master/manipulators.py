@@ -22,7 +22,7 @@ def step_index(time_s: float, t0: float, h: float) -> int:
 
 
 @functools.lru_cache(maxsize=256)
-def _window(start_s: float, duration_s: float, t0: float, h: float) -> tuple[int, int]:
+def step_window(start_s: float, duration_s: float, t0: float, h: float) -> tuple[int, int]:
     """[k0, k1): the steps of a window of ``duration_s`` from ``start_s`` (at least one)."""
     k0 = step_index(start_s, t0, h)
     return k0, k0 + max(1, int(round(duration_s / h)))
@@ -39,7 +39,7 @@ class Pulse:
     base: float = 0.0
 
     def value_at(self, k: int, t0: float, h: float):
-        k0, k1 = _window(self.start_s, self.duration_s, t0, h)
+        k0, k1 = step_window(self.start_s, self.duration_s, t0, h)
         return self.value if k0 <= k < k1 else self.base
 
 

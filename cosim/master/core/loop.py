@@ -14,7 +14,7 @@ from ctypes import POINTER, Structure, c_double, c_int, c_long, c_void_p
 
 import numpy as np
 
-from ..manipulators import Pulse, SetValue, StepChange, _window, step_index
+from ..manipulators import Pulse, SetValue, StepChange, step_window, step_index
 from . import MAX_INSTANCES, library
 
 _D = POINTER(c_double)
@@ -81,7 +81,7 @@ def event_values(m, k0: int, k1: int, t0: float, h: float) -> np.ndarray:
     kinds whose value is a step index comparison (bit-identical), else one call a step."""
     ks = np.arange(k0, k1)
     if type(m) is Pulse:
-        a, b = _window(m.start_s, m.duration_s, t0, h)
+        a, b = step_window(m.start_s, m.duration_s, t0, h)
         return np.where((ks >= a) & (ks < b), float(m.value), float(m.base))
     if type(m) is StepChange:
         return np.where(ks >= step_index(m.start_s, t0, h), float(m.value), float(m.base))
