@@ -1,6 +1,7 @@
 """Unsafe or unsupported FMU archives are refused with a typed error naming file and reason."""
 import stat
 import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -111,3 +112,31 @@ def test_invalid_model_description_lists_problems(tmp_path):
                                        ("binaries/linux64/kv_joint.so", b"\x7fELF")])
     with pytest.raises(FmuFileError, match="InitialUnknowns"):
         load_model_info(p)
+
+
+def test_the_extractions_of_a_killed_process_are_removed_even_before_it_is_reaped(
+        tmp_path, monkeypatch):
+    """A killed worker not yet reaped by its parent is a zombie: it has ended and will never
+    remove its extracted FMUs, so the next process to extract one removes them; a running
+    process's folders stay."""
+    import os
+    import signal
+    import tempfile
+    import time
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    pid = os.fork()
+    if pid == 0:                       # the child waits to be killed
+        time.sleep(60)
+        os._exit(0)
+    try:
+        os.kill(pid, signal.SIGKILL)
+        deadline = time.monotonic() + 10
+        while fmu_mod._running(pid) and time.monotonic() < deadline:   # dies, stays unreaped
+            time.sleep(0.01)
+        assert Path(f"/proc/{pid}").exists() and not fmu_mod._running(pid)
+        (tmp_path / f"buscosim_fmu_{pid}_abc").mkdir()
+        (tmp_path / f"buscosim_fmu_{os.getppid()}_def").mkdir()      # a running process
+        fmu_mod._remove_stale_extractions()
+        assert sorted(p.name for p in tmp_path.iterdir()) == [f"buscosim_fmu_{os.getppid()}_def"]
+    finally:
+        os.waitpid(pid, 0)
