@@ -19,8 +19,8 @@ WHY = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal", 4: "non-finite"}
 
 def drive_for(slave, in_refs, out_refs):
     """A :class:`Drive` of ``slave``, or None where the core cannot call it."""
-    from .. import pythonfmu
-    from ..fmu import Slave
+    from cosim.master import pythonfmu
+    from cosim.master.fmu import Slave
     from . import engine
     lib = library()
     if engine() == "python" or isinstance(lib, str) or type(slave) is not Slave or \

@@ -14,7 +14,7 @@ from ctypes import POINTER, Structure, c_double, c_int, c_long, c_void_p
 
 import numpy as np
 
-from ..manipulators import Pulse, SetValue, StepChange, step_window, step_index
+from cosim.master.manipulators import Pulse, SetValue, StepChange, step_window, step_index
 from . import MAX_INSTANCES, library
 
 _D = POINTER(c_double)
@@ -47,8 +47,8 @@ class _Run(Structure):
 
 def unsupported(execution, instances, observers) -> str | None:
     """Why the core cannot run this execution, or None."""
-    from ..fmu import Slave
-    from .. import pythonfmu
+    from cosim.master.fmu import Slave
+    from cosim.master import pythonfmu
     if isinstance(library(), str):
         return library()
     if len(instances) > MAX_INSTANCES:
@@ -221,7 +221,7 @@ class CoreLoop:
         at, call = r.at, r.call
         if at < 0 or not call:
             return None
-        from ..slavebase import call_name, step_name
+        from cosim.master.slavebase import call_name, step_name
         inst = self.instances[at]
         t = self.ex.t0 + r.k * self.ex.h
         text = (f"{step_name(inst.info)}(t = {t:.6g} s, h = {self.ex.h:.3g} s)" if call == 2
@@ -232,8 +232,8 @@ class CoreLoop:
 def finish_step(ex, instances, k: int, failure) -> None:
     """Step ``k``, where the core stopped, finished by the master's own rules: raises what
     the Python loop raises there (ModelError, TerminationRequested …)."""
-    from ..errors import TerminationRequested
-    from ..slavebase import STATUS
+    from cosim.master.errors import TerminationRequested
+    from cosim.master.slavebase import STATUS
     why, i, pos, status, _slot, row = failure
     algo = ex.algorithm
     algo.k = k
