@@ -156,13 +156,47 @@ def _client(engine: Engine, scratch: Path):
     if engine.scheduler:
         return Client(engine.scheduler, timeout=30), None
     try:
-        cluster = LocalCluster(n_workers=engine.workers or os.cpu_count() or 1,
-                               threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=50, local_directory=str(scratch))
+        cluster = _deaf_to_ctrl_c(lambda: LocalCluster(
+            n_workers=engine.workers or os.cpu_count() or 1, threads_per_worker=1,
+            processes=True, dashboard_address=None, silence_logs=50,
+            local_directory=str(scratch)))
     except BaseException:            # Ctrl-C while the workers start: end them, quietly
         _end_half_started_clusters()
         raise
     return Client(cluster), cluster
+
+
+def _deaf_to_ctrl_c(start):
+    """``start()`` in a thread that blocks SIGINT; its result.
+
+    Ctrl-C on a terminal signals the whole process group, Dask's worker processes too: each
+    printed a KeyboardInterrupt traceback, died, and its nanny started a new one that the
+    driver's close then had to wait for (30 s measured on a busy CI machine). The cluster's
+    event-loop thread is created by this thread and inherits its signal mask, so do the
+    threads that spawn the workers, and the workers (a blocked signal stays blocked across
+    fork and exec): they never see Ctrl-C, and the driver alone ends them. The calling thread
+    keeps taking Ctrl-C while the workers start.
+    """
+    import threading
+    from multiprocessing import resource_tracker
+    box: dict = {}
+
+    def run() -> None:
+        # the first spawn starts multiprocessing's resource tracker, which unblocks SIGINT
+        # in the spawning thread (SIG_UNBLOCK, not the mask it found): started here first
+        resource_tracker.ensure_running()
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            box["result"] = start()
+        except BaseException as exc:        # handed to the caller
+            box["error"] = exc
+
+    thread = threading.Thread(target=run, name="buscosim cluster start", daemon=True)
+    thread.start()
+    thread.join()
+    if "error" in box:
+        raise box["error"]
+    return box["result"]
 
 
 def _end_half_started_clusters() -> None:

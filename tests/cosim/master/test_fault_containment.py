@@ -103,8 +103,10 @@ def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tm
     t0 = time.monotonic()
     proc.send_signal(sig)
     proc.wait(timeout=30)
-    # the CSV is written while the run records: only the last chunk is left (measured 0.1 s)
-    assert time.monotonic() - t0 < 2
+    # the CSV is written while the run records: only the last chunk is left (measured 0.1 s
+    # idle; the bound leaves room for a busy machine under coverage; an interrupt that waited
+    # for the run's end is caught by the status and failed_at_s below)
+    assert time.monotonic() - t0 < 5
     assert proc.returncode == 130
     side = json.loads(out.with_suffix(".json").read_text())
     assert side["status"] == "interrupted" and 0 < side["failed_at_s"] < 600
@@ -200,7 +202,7 @@ def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=30)
-    assert time.monotonic() - t0 < 2 and proc.returncode == 130
+    assert time.monotonic() - t0 < 5 and proc.returncode == 130     # (see above)
     assert json.loads(out.with_suffix(".json").read_text())["status"] == "interrupted"
 
 

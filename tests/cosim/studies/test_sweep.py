@@ -112,10 +112,16 @@ def test_ctrl_c_keeps_finished_points_writes_results_and_leaves_no_process(fmu_d
     family = _descendants(proc.pid)
     assert family                                   # the cluster's processes
     os.killpg(proc.pid, signal.SIGINT)              # Ctrl-C on a terminal: the whole group
-    t0 = time.time()
-    _, err = proc.communicate(timeout=60)
+    started, deadline = set(), time.time() + 60     # (a hang guard, not a speed goal)
+    while proc.poll() is None and time.time() < deadline:
+        started |= _descendants(proc.pid) - family
+        time.sleep(0.05)
+    _, err = proc.communicate(timeout=5)
     assert proc.returncode == 130, err
-    assert time.time() - t0 < 30
+    # the workers never see Ctrl-C, the driver ends them: no worker dies of it, prints a
+    # traceback or is started again by its nanny (which the driver's close then waited for)
+    assert not started, f"processes started after Ctrl-C: {started}"
+    assert b"Traceback" not in err and b"KeyboardInterrupt" not in err, err.decode()
     done = list((out / "points").glob("[!.]*.json"))
     assert 3 <= len(done) < 12
     res = pd.read_csv(out / "results.csv")          # rewritten after the interrupt
