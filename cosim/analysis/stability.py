@@ -195,21 +195,27 @@ def critical_speed(case: MapCase, c3_n_per_rad: float | None = None, v_max_kmh: 
     return CriticalSpeed(float(v_crit), KIND_NAMES[kind], freq, eigenvalues(case, v_crit, c3))
 
 
-def eigenvalues(case: MapCase, v_kmh: float, c3_n_per_rad: float | None = None) -> np.ndarray:
-    """Eigenvalues [1/s] of the linear model, sorted by decreasing real part."""
+def eigenvalues(case: MapCase, v_kmh, c3_n_per_rad=None) -> np.ndarray:
+    """Eigenvalues [1/s] of the linear model, sorted by decreasing real part.
+
+    ``v_kmh`` and ``c3_n_per_rad`` (default: the case's C3) broadcast together; the result
+    has their shape plus an axis of the 4 eigenvalues.
+    """
     c3 = case.params.C3 if c3_n_per_rad is None else c3_n_per_rad
-    A = stiffness_matrix(case.params, v_kmh * KMH, case.c, case.k, c3)
+    A = stiffness_matrix(case.params, np.asarray(v_kmh, float) * KMH, case.c, case.k,
+                         np.asarray(c3, float))
     ev = np.linalg.eigvals(np.linalg.solve(mass_matrix(case.params), A))
-    return ev[np.argsort(-ev.real, kind="stable")]
+    return np.take_along_axis(ev, np.argsort(-ev.real, axis=-1, kind="stable"), axis=-1)
 
 
-def classify_by_eigenvalues(case: MapCase, v_kmh: float, c3_n_per_rad: float) -> int:
-    """Reference classification from eigenvalues (slow; for tests and benchmarks)."""
+def classify_by_eigenvalues(case: MapCase, v_kmh, c3_n_per_rad):
+    """Reference classification from eigenvalues (for tests and benchmarks): the kind per
+    point of ``v_kmh`` × ``c3_n_per_rad`` broadcast together (an int for scalars)."""
     ev = eigenvalues(case, v_kmh, c3_n_per_rad)
-    if ev.real.max() < 0:
-        return STABLE
-    n_real_unstable = np.sum((np.abs(ev.imag) < 1e-9 * (1 + np.abs(ev))) & (ev.real > 0))
-    return DIVERGENCE if n_real_unstable % 2 == 1 else HOPF
+    real_unstable = (np.abs(ev.imag) < 1e-9 * (1 + np.abs(ev))) & (ev.real > 0)
+    kind = np.where(real_unstable.sum(axis=-1) % 2 == 1, DIVERGENCE, HOPF)
+    kind = np.where(ev.real.max(axis=-1) < 0, STABLE, kind).astype(np.int8)
+    return int(kind) if kind.ndim == 0 else kind
 
 
 def critical_speed_scheduled(params, speeds_kmh, c_values, k_values, v_max_kmh: float = 300.0,

@@ -37,18 +37,23 @@ def _random_points(n, seed):
                                         ("empty", 1e4, 4e4)])
 def test_routh_hurwitz_agrees_with_eigenvalues(load, c, k):
     case = MapCase(load_case(load), c, k)
-    v, c3 = _random_points(10_000, 7)     # 10 000 random points: 5 s a case on the dev VM
+    v, c3 = _random_points(10_000, 7)
     kinds = classify(coefficients(case, v, c3))
     # away from the boundary: leading real part at least 1e-3 1/s from zero
-    agree = checked = 0
-    for vi, ci, ki in zip(v, c3, kinds):
-        ev = eigenvalues(case, vi, ci)
-        if abs(ev.real.max()) < 1e-3:
-            continue
-        checked += 1
-        agree += ki == classify_by_eigenvalues(case, vi, ci)
-    assert checked > 8_000
-    assert agree == checked
+    away = np.abs(eigenvalues(case, v, c3)[:, 0].real) >= 1e-3
+    assert away.sum() > 8_000
+    np.testing.assert_array_equal(kinds[away], classify_by_eigenvalues(case, v, c3)[away])
+
+
+def test_the_eigenvalue_reference_is_the_same_point_by_point_and_in_a_stack():
+    case = MapCase(load_case("empty"), 1e4, 4e4)
+    v, c3 = _random_points(200, 3)
+    stack, kinds = eigenvalues(case, v, c3), classify_by_eigenvalues(case, v, c3)
+    assert set(kinds.tolist()) == {STABLE, HOPF, DIVERGENCE}
+    for i in range(len(v)):       # LAPACK on one matrix or a stack: the same to rounding
+        np.testing.assert_allclose(stack[i], eigenvalues(case, v[i], c3[i]), rtol=1e-12,
+                                   atol=1e-12 * np.abs(stack[i]).max())
+        assert kinds[i] == classify_by_eigenvalues(case, v[i], c3[i])
 
 
 def test_classes_present_and_consistent():

@@ -134,25 +134,6 @@ def test_ctrl_c_keeps_finished_points_writes_results_and_leaves_no_process(fmu_d
     assert r.returncode == 0 and f"{len(done)} already done" in r.stdout, r.stderr
 
 
-def test_a_crashing_fmu_fails_its_point_and_the_others_complete(fmu_dir, kv_fmu, tmp_path):
-    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
-stop_s = 12.0
-joint_map = "{KV_MAP}"
-[axes]
-joint = ["{kv_fmu}"]
-speed_kmh = [30, 40]
-"joint.crash_at_s" = [1e300, 6.0]
-''')
-    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2")
-    assert r.returncode == 3, r.stderr                  # failed points: exit 3
-    res = pd.read_csv(tmp_path / "out" / "results.csv")
-    crashed = res[res["joint.crash_at_s"] == 6.0]
-    assert len(res) == 4 and set(crashed["status"]) == {"failed"}
-    # the third-party FMU runs isolated (--isolate auto): its crash costs the point only
-    assert crashed["error"].str.contains("crashed with signal 11").all()
-    assert set(res[res["joint.crash_at_s"] != 6.0]["status"]) == {"ok"}
-
-
 def _kv_sweep(tmp_path, fmu_dir, kv_fmu, more: str = ""):
     """Gust points of the test FMU kv_joint: one healthy, one that hangs at 2 s (+ ``more``)."""
     return _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
@@ -167,13 +148,17 @@ joint = ["{kv_fmu}"]
 def test_point_timeout_and_crash_in_an_isolated_point(fmu_dir, kv_fmu, tmp_path):
     sw = _kv_sweep(tmp_path, fmu_dir, kv_fmu, '"joint.crash_at_s" = [1e300, 3.0]\n')
     r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2", "--point-timeout", "8")
-    assert r.returncode == 3, r.stderr
+    assert r.returncode == 3, r.stderr                  # failed points: exit 3
     res = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert len(res) == 4
     by = {(h, c): row for (h, c), row in zip(zip(res["joint.hang_at_s"], res["joint.crash_at_s"]),
                                              res.to_dict("records"))}
-    assert by[(1e300, 1e300)]["status"] == "ok"
+    assert by[(1e300, 1e300)]["status"] == "ok"         # the others complete
+    assert by[(2.0, 1e300)]["status"] == "failed"
     assert "timed out after 8 s" in by[(2.0, 1e300)]["error"]
-    assert "signal 11" in by[(1e300, 3.0)]["error"]
+    # the third-party FMU's crash costs its point only, named
+    assert by[(1e300, 3.0)]["status"] == "failed"
+    assert "crashed with signal 11" in by[(1e300, 3.0)]["error"]
 
 
 def test_invalid_sweep_files_report_everything_before_running(fmu_dir, tmp_path):
