@@ -31,6 +31,16 @@ def kv_fmu(tmp_path_factory):
 _EXIT = {}
 
 
+def pytest_configure(config):
+    """``-n`` without ``--dist``: work stealing, not xdist's default ``load``. The long
+    end-to-end tests (clusters, hangs waited out) otherwise pile up on one worker at the
+    end: the fast set took 162-176 s with ``load`` and 137-141 s with ``worksteal``,
+    measured one after the other on the 2-core dev VM (2026-12-18)."""
+    explicit = any(a == "--dist" or a.startswith("--dist=") for a in config.invocation_params.args)
+    if getattr(config.option, "dist", "no") == "load" and not explicit:
+        config.option.dist = "worksteal"
+
+
 def pytest_sessionfinish(session, exitstatus):
     _EXIT["status"] = int(exitstatus)
 
