@@ -14,6 +14,7 @@ from pathlib import Path, PurePosixPath
 
 from . import pythonfmu
 from .errors import FmuFileError
+from .procstat import running
 
 MAX_ENTRIES = 20_000
 MAX_TOTAL_BYTES = 1 << 30
@@ -107,18 +108,8 @@ def _remove_stale_extractions() -> None:
     import os
     for folder in Path(tempfile.gettempdir()).glob("buscosim_fmu_*_*"):
         pid = folder.name.split("_")[2]
-        if pid.isdigit() and int(pid) != os.getpid() and not _running(int(pid)):
+        if pid.isdigit() and int(pid) != os.getpid() and not running(int(pid)):
             remove_extractions(int(pid))
-
-
-def _running(pid: int) -> bool:
-    """Whether process ``pid`` still runs: a zombie (killed, not yet reaped by its parent)
-    has ended and will never remove its folders."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
 def remove_extractions(pid: int | None = None) -> None:

@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from .errors import OutputError
+from .procstat import start_ticks
 
 #: wall time between forced flushes of the rows recorded so far, and between syncs
 FLUSH_INTERVAL_S = 0.5
@@ -33,27 +34,6 @@ def partial_pair(path, pid: int | None = None) -> tuple[Path, Path]:
     path = Path(path)
     stem = f"{path.stem}.partial-{os.getpid() if pid is None else pid}"
     return path.with_name(stem + (path.suffix or ".csv")), path.with_name(stem + ".json")
-
-
-def _start_ticks(pid: int) -> str | None:
-    """The process's start time in clock ticks since boot (/proc), None if it is gone; with
-    the pid it names one process even after the pid is reused."""
-    if pid == os.getpid():                # read once per process: /proc is slow (ms) when busy
-        if _OWN_START.get("pid") != pid:  # (a forked child has a pid of its own)
-            _OWN_START.update(pid=pid, ticks=_read_start_ticks(pid))
-        return _OWN_START["ticks"]
-    return _read_start_ticks(pid)
-
-
-_OWN_START: dict = {}
-
-
-def _read_start_ticks(pid: int) -> str | None:
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return None
-    return stat.rsplit(")", 1)[1].split()[19]
 
 
 def remove_dead_pairs(path) -> list[str]:
@@ -71,8 +51,8 @@ def remove_dead_pairs(path) -> list[str]:
             meta = json.loads(side.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             meta = {}
-        if int(pid) == os.getpid() or (_start_ticks(int(pid)) is not None
-                                       and _start_ticks(int(pid)) == meta.get("process_start")):
+        if int(pid) == os.getpid() or (start_ticks(int(pid)) is not None
+                                       and start_ticks(int(pid)) == meta.get("process_start")):
             continue                     # a run still going (a concurrent run to this name)
         csv, _ = partial_pair(path, int(pid))
         for p in (csv, side, side.with_name(f".{side.name}.tmp")):
@@ -164,7 +144,7 @@ class CsvStream:
                 "note": "written while the run went on; if the run is over, it died (killed "
                         "or crashed) after the rows counted here",
                 "final_csv": self.path.name, "pid": os.getpid(),
-                "process_start": _start_ticks(os.getpid()), "started_utc": self._started,
+                "process_start": start_ticks(os.getpid()), "started_utc": self._started,
                 "rows": self._rows, "csv_bytes": self._bytes, "csv_sha256":
                 self._hash.hexdigest(),
                 "last_time_s": None if self._last_k is None else rec.t0 + self._last_k * rec.h}

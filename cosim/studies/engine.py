@@ -25,6 +25,7 @@ from pathlib import Path
 
 from .._version import __version__
 from ..master.output import atomic_write_text, ensure_dir
+from ..master.procstat import running
 from .point import evaluate
 
 
@@ -111,7 +112,7 @@ def _scratch_root() -> Path:
     import shutil
     for old in Path(tempfile.gettempdir()).glob("buscosim_sweep_*_*"):
         pid = old.name.split("_")[2]
-        if pid.isdigit() and not Path(f"/proc/{pid}").exists():
+        if pid.isdigit() and not running(int(pid)):        # (a zombie has ended)
             shutil.rmtree(old, ignore_errors=True)
     return Path(tempfile.mkdtemp(prefix=f"buscosim_sweep_{os.getpid()}_"))
 

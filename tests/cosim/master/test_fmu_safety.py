@@ -8,6 +8,7 @@ import pytest
 from cosim.master import archive as fmu_mod
 from cosim.master.errors import FmuFileError, UnsupportedFmuError
 from cosim.master.fmu import load_model_info
+from cosim.master.procstat import running
 
 from ..util import DATA
 
@@ -131,9 +132,9 @@ def test_the_extractions_of_a_killed_process_are_removed_even_before_it_is_reape
     try:
         os.kill(pid, signal.SIGKILL)
         deadline = time.monotonic() + 10
-        while fmu_mod._running(pid) and time.monotonic() < deadline:   # dies, stays unreaped
+        while running(pid) and time.monotonic() < deadline:   # dies, stays unreaped
             time.sleep(0.01)
-        assert Path(f"/proc/{pid}").exists() and not fmu_mod._running(pid)
+        assert Path(f"/proc/{pid}").exists() and not running(pid)
         (tmp_path / f"buscosim_fmu_{pid}_abc").mkdir()
         (tmp_path / f"buscosim_fmu_{os.getppid()}_def").mkdir()      # a running process
         fmu_mod._remove_stale_extractions()
