@@ -88,7 +88,7 @@ def c_loop_source(ex, instances, n: int) -> str:
                if (v := inst.info.variables[var]).type == "Real"} for inst in instances]
     links = [(src, s, i, d, sc, off) for i in range(len(instances))
              for _, s, d, sc, off, _, src in algo.plan[i]]
-    (m,), ((ev_inst, ev_slot),) = ex.manipulators, ex._man_slots
+    (m,), ((ev_inst, ev_slot),) = ex.manipulators, ex.event_slots
     k0, k1 = _window(m.start_s, m.duration_s, ex.t0, ex.h)
     tables = [_arr("unsigned", "OUT_VR", outs), _arr("unsigned", "IN_VR", ins),
               _arr("double", "OUT", [[0.0] * len(o) for o in outs]),

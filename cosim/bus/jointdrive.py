@@ -166,11 +166,11 @@ class JointDriver:
         """What :meth:`step` raises where the core stopped."""
         from ..master.slavebase import STATUS
         if why in (1, 3):
-            self.slave._note_status(status)
-            raise self.slave._error("fmi2SetReal" if why == 1 else "fmi2GetReal",
-                                    STATUS.get(status, status))
+            self.slave.note_status(status)
+            raise self.slave.call_error("fmi2SetReal" if why == 1 else "fmi2GetReal",
+                                        STATUS.get(status, status))
         if why == 2:
-            word = self.slave._step_status(status, self.time, dt)    # raises on error, fatal
+            word = self.slave.step_status(status, self.time, dt)    # raises on error, fatal
             raise ModelError(f"{self.info.path.name}: doStep at t = {self.time:.6g} s returned "
                              f"{word}; FMU log: {self.slave.log_tail()}")
         raise ModelError(f"{self.info.path.name}: non-finite output at t = {self.time:.6g} s: "

@@ -88,7 +88,7 @@ class FixedStepAlgorithm:
         self.k = k
 
     @staticmethod
-    def _fail(inst: Instance, status: str, t: float, h: float):
+    def end_on_discard(inst: Instance, status: str, t: float, h: float):
         """A discard: a termination request ends the run cleanly, anything else fails it."""
         tail = getattr(inst.slave, "log_tail", None)
         log = tail() if tail else " | ".join(getattr(inst.slave, "log", [])[-3:])
@@ -110,11 +110,11 @@ class FixedStepAlgorithm:
         inst = self.instances[i]
         status = inst.step(t, h)
         if status != "ok":
-            self._fail(inst, status, t, h)
+            self.end_on_discard(inst, status, t, h)
         inst.read_outputs(t + h)
 
-    def _finish_step(self, exc: TerminationRequested, i: int, rest, t: float, h: float,
-                     overrides, stepped: set):
+    def finish_after_termination(self, exc: TerminationRequested, i: int, rest, t: float,
+                                 h: float, overrides, stepped: set):
         """Instance ``i`` asked to end the run. At the step end, the other instances complete
         the step so that the sample at t + h is whole (fmpy records it too); then the run ends."""
         stepped.add(i)
@@ -141,7 +141,7 @@ class FixedStepAlgorithm:
             st = status if n == 0 and status is not None else inst.step(t, h)
             if st != "ok":
                 try:
-                    self._fail(inst, st, t, h)
+                    self.end_on_discard(inst, st, t, h)
                 except TerminationRequested as exc:
                     if not self._ended_at_step_end(exc, t, h):
                         raise
@@ -166,5 +166,6 @@ class FixedStepAlgorithm:
             try:
                 self._advance(i, t, h)
             except TerminationRequested as exc:
-                self._finish_step(exc, i, self.order[n + 1:], t, h, overrides, stepped)
+                self.finish_after_termination(exc, i, self.order[n + 1:], t, h, overrides,
+                                              stepped)
             stepped.add(i)

@@ -58,6 +58,18 @@ class Execution:
         ``(info, name) -> slave``; default: in-process or out-of-process per the
         experiment's ``isolate`` (:func:`cosim.master.remote.slave_factory`); tests pass
         a MockSlave factory.
+
+    Attributes
+    ----------
+    recorded_columns : list
+        Per recorded variable: (name, instance index, "out" or "in", slot, recorded as text).
+    event_slots : list
+        Per manipulator: the (instance index, input slot) it drives.
+    linked_inputs : set
+        The (instance index, input slot) that a connection writes (after :meth:`start`).
+    event_last : list
+        The value each manipulator last imposed, None before its first (after :meth:`start`):
+        the stepping core and a session's snapshots carry it on.
     """
 
     def __init__(self, system: System, manipulators=(), observers=(), slave_factory=None,
@@ -94,7 +106,7 @@ class Execution:
             links.append(Link(names.index(si), slot(outs, si, sv), names.index(ti),
                               slot(ins, ti, tv), scale if numeric else None, offset,
                               extrapolate and family == "Real"))
-        self._man_slots = []
+        self.event_slots = []
         for m in self.manipulators:
             inst, var = split_name(m.target, "event target")
             if inst not in sysm.infos or var not in sysm.infos[inst].variables:
@@ -110,7 +122,7 @@ class Execution:
             if FAMILY[v.type] not in ("Real", "Integer"):
                 raise ConfigError(f"event target {m.target!r} is a {v.type}; events set "
                                   "numbers (Real or Integer inputs)")
-            self._man_slots.append((names.index(inst), slot(ins, inst, var)))
+            self.event_slots.append((names.index(inst), slot(ins, inst, var)))
         cols = []
         for ref in sysm.recorded():
             inst, var = split_name(ref, "record")
@@ -118,7 +130,7 @@ class Execution:
             table, kind = (outs, "out") if v.causality != "input" else (ins, "in")
             cols.append((ref, names.index(inst), kind, slot(table, inst, var),
                          v.type in TEXT or v.fmi_type in WIDE_INTEGERS))
-        self._outs, self._ins, self._links, self._cols = outs, ins, links, cols
+        self._outs, self._ins, self._links, self.recorded_columns = outs, ins, links, cols
         order = sysm.gauss_seidel_order()
         self._order = [names.index(n) for n in order]
 
@@ -173,8 +185,8 @@ class Execution:
         self._instantiate(instances)
         self.algorithm.setup(instances, self._links, self._order)
         notices = self._initialize(instances)
-        self._man_last = [None] * len(self.manipulators)
-        self._linked = {(ln.dst, ln.dst_slot) for ln in self._links}
+        self.event_last = [None] * len(self.manipulators)
+        self.linked_inputs = {(ln.dst, ln.dst_slot) for ln in self._links}
         return notices
 
     def advance(self, k: int) -> None:
@@ -189,8 +201,8 @@ class Execution:
         in-process FMU call that does not return within ``watch_s``, or a signal while one
         is stuck, ends the run with what was recorded (``result.reason`` says which call).
         """
-        rec = TimeSeriesRecorder(self._cols, self.n, self.system.spec.experiment.decimation,
-                                 self.t0, self.h)
+        rec = TimeSeriesRecorder(self.recorded_columns, self.n,
+                                 self.system.spec.experiment.decimation, self.t0, self.h)
         driven = {m.target for m in self.manipulators}
         notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
         notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]
@@ -338,8 +350,8 @@ class Execution:
         """The values the manipulators impose on [t_k, t_k+1], or None. An input that no
         connection writes keeps its value between steps: only a change is passed on."""
         out = None
-        last, linked, t0, h = self._man_last, self._linked, self.t0, self.h
-        for j, (m, target) in enumerate(zip(self.manipulators, self._man_slots)):
+        last, linked, t0, h = self.event_last, self.linked_inputs, self.t0, self.h
+        for j, (m, target) in enumerate(zip(self.manipulators, self.event_slots)):
             value = m.value_at(k, t0, h)
             if value is None or (value == last[j] and target not in linked):
                 continue

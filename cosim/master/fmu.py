@@ -8,6 +8,7 @@ that speak FMI's camelCase.
 from __future__ import annotations
 
 import ctypes
+from typing import NamedTuple
 
 from . import pythonfmu
 from .archive import extracted
@@ -16,6 +17,14 @@ from .modelinfo import ModelInfo, Variable, load_model_info   # noqa: F401 (re-e
 from .slavebase import LOG_SINK, STATUS, SlaveBase, claim_instance, log_tail  # noqa: F401
 
 _STATUS = STATUS
+
+
+class NativeFunctions(NamedTuple):
+    """C addresses of an FMI 2.0 CS instance: its ``fmi2Component`` and three functions."""
+    component: int
+    do_step: int
+    get_real: int
+    set_real: int
 
 
 class Fmi2Access(SlaveBase):
@@ -85,8 +94,8 @@ class Fmi2Access(SlaveBase):
     def real_writer(self, refs):
         """A fast ``write(values)`` for fixed value references (master hot path)."""
         vrs, n, vtype, _ = self._refs(refs)
-        buf, func, comp, err = vtype(), self._c_set, self._c_component, self._error
-        note = self._note_status
+        buf, func, comp, err = vtype(), self._c_set, self._c_component, self.call_error
+        note = self.note_status
 
         def write(values):
             buf[:] = values
@@ -99,8 +108,8 @@ class Fmi2Access(SlaveBase):
     def real_reader(self, refs):
         """A fast ``read() -> list`` for fixed value references (master hot path)."""
         vrs, n, _, out = self._refs(refs)
-        func, comp, err = self._c_get, self._c_component, self._error
-        note = self._note_status
+        func, comp, err = self._c_get, self._c_component, self.call_error
+        note = self.note_status
 
         def read():
             status = func(comp, vrs, n, out)
@@ -178,20 +187,30 @@ class Slave(Fmi2Access):
 
         A failed step is reported, never called again (FMI 2.0.2 §4.2.2: no retry).
         """
-        func, comp, status_of = self._c_step, self._c_component, self._step_status
+        func, comp, status_of = self._c_step, self._c_component, self.step_status
 
         def step(t, h):
             status = func(comp, t, h, 1)
             return "ok" if status <= 1 else status_of(status, t, h)
         return step
 
-    def _step_status(self, status: int, t: float, h: float) -> str:
-        self._note_status(status)
+    def step_status(self, status: int, t: float, h: float) -> str:
+        """What fmi2DoStep's ``status`` (not OK or Warning) means: 'discard', or the
+        ModelError of an error or fatal raised (with the status noted)."""
+        self.note_status(status)
         if status == 2:
             return "discard"
-        raise self._error(f"fmi2DoStep(t = {t:.6g} s, h = {h:.3g} s) returned "
-                          f"{_STATUS.get(status, status)} (reported by the FMU; not retried)",
-                          _STATUS.get(status, status))
+        raise self.call_error(f"fmi2DoStep(t = {t:.6g} s, h = {h:.3g} s) returned "
+                              f"{_STATUS.get(status, status)} (reported by the FMU; not "
+                              "retried)", _STATUS.get(status, status))
+
+    def native_functions(self) -> "NativeFunctions":
+        """The instance's component and its fmi2DoStep, fmi2GetReal, fmi2SetReal as C
+        addresses, for the stepping core (:mod:`cosim.master.core`); valid while it lives."""
+        def addr(f):
+            return ctypes.cast(f, ctypes.c_void_p).value
+        return NativeFunctions(self._c_component.value, addr(self._c_step), addr(self._c_get),
+                               addr(self._c_set))
 
     def do_step(self, t: float, h: float, rewind_possible: bool = False) -> str:
         """Advance from ``t`` by ``h``; return 'ok' or 'discard', raise on error/fatal.
@@ -200,7 +219,7 @@ class Slave(Fmi2Access):
         (noSetFMUStatePriorToCurrentPoint = false).
         """
         status = self._c_step(self._c_component, t, h, 0 if rewind_possible else 1)
-        return "ok" if status <= 1 else self._step_status(status, t, h)
+        return "ok" if status <= 1 else self.step_status(status, t, h)
 
     def get_state(self):
         return self._call("getFMUState")

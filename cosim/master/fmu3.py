@@ -125,8 +125,8 @@ class Fmi3Access(SlaveBase):
         def read():
             status = func(inst, vrs, size, out, size)
             if status > 1:
-                self._note_status(status)
-                raise self._error("fmi3GetFloat64", STATUS.get(status, status))
+                self.note_status(status)
+                raise self.call_error("fmi3GetFloat64", STATUS.get(status, status))
             return out[:]
         return read
 
@@ -142,8 +142,8 @@ class Fmi3Access(SlaveBase):
             buf[:] = values
             status = func(inst, vrs, size, buf, size)
             if status > 1:
-                self._note_status(status)
-                raise self._error("fmi3SetFloat64", STATUS.get(status, status))
+                self.note_status(status)
+                raise self.call_error("fmi3SetFloat64", STATUS.get(status, status))
         return write
 
     def get_real(self, refs) -> list:
@@ -247,17 +247,18 @@ class Slave3(Fmi3Access):
         return self.stepper()(t, h)
 
     def _step_status(self, status, t, h, terminate, early, last) -> str:
-        self._note_status(status)
+        self.note_status(status)
         if status > 2:
-            raise self._error(f"fmi3DoStep(t = {t:.6g} s, h = {h:.3g} s) returned "
-                              f"{STATUS.get(status, status)} (reported by the FMU; not retried)",
-                              STATUS.get(status, status))
+            raise self.call_error(f"fmi3DoStep(t = {t:.6g} s, h = {h:.3g} s) returned "
+                                  f"{STATUS.get(status, status)} (reported by the FMU; not "
+                                  "retried)", STATUS.get(status, status))
         if terminate:
             self._terminate, self._last_time = True, last
             return "terminate"
         if early:
-            raise self._error(f"fmi3DoStep(t = {t:.6g} s, h = {h:.3g} s)", "the FMU returned "
-                              f"early at t = {last:.6g} s although early return was not allowed")
+            raise self.call_error(f"fmi3DoStep(t = {t:.6g} s, h = {h:.3g} s)",
+                                  f"the FMU returned early at t = {last:.6g} s although early "
+                                  "return was not allowed")
         return "discard"
 
     def terminated(self) -> bool:

@@ -77,6 +77,16 @@ class Instance:
         self._read = self._read_real if self._out.only_real else self._read_mixed
         self._write = self._write_real if self._in.only_real else self._write_mixed
 
+    @property
+    def only_real(self) -> bool:
+        """Whether every output read and input written is a Real."""
+        return self._out.only_real and self._in.only_real
+
+    def real_refs(self) -> tuple[list, list]:
+        """Value references of the Real outputs and the Real inputs, in slot order."""
+        return (self._out.groups.get("Real", ([], []))[1],
+                self._in.groups.get("Real", ([], []))[1])
+
     def _read_mixed(self) -> list:
         values = list(self.out_values)
         for slot, v in zip(self._real_out_slots, self._read_real()):

@@ -85,7 +85,7 @@ class ModelExchangeBase:
         def call(*args):
             status = func(comp, *args)
             if status > 1 and self._failed is None:
-                self._note_status(status)
+                self.note_status(status)
                 self._failed = (name, status)
             return status
         return call
@@ -136,8 +136,8 @@ class ModelExchangeBase:
         if self._failed is not None:
             name, status = self._failed
             self._failed = None
-            raise self._error(f"{name} during the CVODE integration to t = {self.time:.6g} s",
-                              STATUS.get(status, status))
+            raise self.call_error(f"{name} during the CVODE integration to t = "
+                                  f"{self.time:.6g} s", STATUS.get(status, status))
 
     # ------------------------------------------------------------------ events
     def _event_iteration(self) -> None:
@@ -228,9 +228,9 @@ class ModelExchangeBase:
             while not self._terminate and not _close(self.time, t_end):
                 self._integrate_to(t_end)
         except RuntimeError as exc:             # CVODE's failure (fmpy raises RuntimeError)
-            self._note_status(3)
-            raise self._error(f"Model Exchange step (CVODE) from t = {self.time:.6g} s", exc) \
-                from None
+            self.note_status(3)
+            raise self.call_error(f"Model Exchange step (CVODE) from t = {self.time:.6g} s",
+                                  exc) from None
         return "terminate" if self._terminate else "ok"
 
     def _integrate_to(self, t_end: float) -> None:

@@ -181,14 +181,14 @@ class Session:
         states = tuple(inst.slave.get_state() for inst in self.instances)
         values = tuple((list(i.in_values), list(i.out_values), list(i.out_prev))
                        for i in self.instances)
-        return Snapshot(self.k, states, values, tuple(self.execution._man_last))
+        return Snapshot(self.k, states, values, tuple(self.execution.event_last))
 
     def restore(self, snap: Snapshot) -> None:
         """Back to a saved state (driven inputs keep the values set since)."""
         for inst, state, (ins, outs, prev) in zip(self.instances, snap.fmu_states, snap.values):
             inst.slave.set_state(state)
             inst.in_values[:], inst.out_values, inst.out_prev = ins, list(outs), list(prev)
-        self.execution._man_last[:] = snap.man_last
+        self.execution.event_last[:] = snap.man_last
         self.k = snap.k
 
     def close(self) -> None:

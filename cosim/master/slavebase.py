@@ -76,7 +76,9 @@ class SlaveBase:
         if LOG_SINK:
             LOG_SINK[0](self.name, STATUS.get(status, status), text)
 
-    def _error(self, what: str, exc) -> ModelError:
+    def call_error(self, what: str, exc) -> ModelError:
+        """The ModelError of a failed call ``what`` (e.g. ``fmi2GetReal``): the instance,
+        its file, the reason and the FMU's last log messages."""
         tail = self.log_tail(5)
         return ModelError(f"{self.name} ({self.info.path.name}): {what} failed: {exc}"
                           + (f"; FMU log: {tail}" if tail else ""))
@@ -89,11 +91,11 @@ class SlaveBase:
         try:
             return getattr(self._fmu, method)(*args, **kwargs)
         except Exception as exc:
-            self._note_status(getattr(exc, "status", 3))
-            raise self._error(f"{self.version_prefix}{method[:1].upper()}{method[1:]}",
-                              exc) from None
+            self.note_status(getattr(exc, "status", 3))
+            raise self.call_error(f"{self.version_prefix}{method[:1].upper()}{method[1:]}",
+                                  exc) from None
 
-    def _note_status(self, status: int) -> None:
+    def note_status(self, status: int) -> None:
         """Remember the worst status: after error only freeing, after fatal nothing is allowed."""
         rank = {2: "discard", 3: "error", 4: "fatal"}
         order = ("ok", "discard", "error", "fatal")

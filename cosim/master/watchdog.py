@@ -121,7 +121,7 @@ def _is_slave(obj) -> bool:
 
 def _slave_of(local: dict):
     """The slave a frame works for: its ``self``, or the owner of a bound method it holds
-    (the hot-path closures keep ``self._step_status`` and the like, not ``self``)."""
+    (the hot-path closures keep ``self.step_status`` and the like, not ``self``)."""
     if _is_slave(local.get("self")):
         return local["self"]
     for value in local.values():

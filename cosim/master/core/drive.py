@@ -37,11 +37,7 @@ class Drive:
         lib.core_drive.restype = ctypes.c_long
         self._vrs = [(ctypes.c_uint * max(1, len(out_refs)))(*out_refs),
                      (ctypes.c_uint * max(1, len(in_refs)))(*in_refs)]
-
-        def addr(f):
-            return ctypes.cast(f, ctypes.c_void_p).value
-        self._inst = _Inst(slave._c_component.value, addr(slave._c_step), addr(slave._c_get),
-                           addr(slave._c_set), len(out_refs), len(in_refs),
+        self._inst = _Inst(*slave.native_functions(), len(out_refs), len(in_refs),
                            ctypes.addressof(self._vrs[0]), ctypes.addressof(self._vrs[1]),
                            None, None, None, None)
         self.n_in, self.n_out = len(in_refs), len(out_refs)

@@ -58,9 +58,9 @@ def unsupported(execution, instances, observers) -> str | None:
             return f"{inst.name} is not an FMI 2.0 co-simulation FMU in this process"
         if pythonfmu.made_by_pythonfmu(inst.info.generation_tool or ""):
             return f"{inst.name} is a PythonFMU FMU"
-        if not (inst._out.only_real and inst._in.only_real):
+        if not inst.only_real:
             return f"{inst.name} connects or records variables that are not Real"
-    if any(c[4] for c in execution._cols):
+    if any(c[4] for c in execution.recorded_columns):
         return "a recorded variable is a String or a 64-bit integer"
     bad = [type(ob).__name__ for ob in observers if not hasattr(ob, "sample_chunk")]
     if bad:
@@ -113,15 +113,15 @@ class CoreLoop:
                                    offset))
             start.append(len(links))
         link_arr = (_Link * max(1, len(links)))(*links)
-        targets = execution._man_slots
+        targets = execution.event_slots
         self.n_over = len(targets)
-        last = [np.nan if v is None else float(v) for v in execution._man_last]
+        last = [np.nan if v is None else float(v) for v in execution.event_last]
         decimation = execution.system.spec.experiment.decimation if cols is None else 1
-        cols = execution._cols if cols is None else cols
+        cols = execution.recorded_columns if cols is None else cols
         r = _Run(len(instances), insts, len(links), link_arr, _ints(start), _ints(algo.order),
                  int(algo.kind == "jacobi"), self.n_over, _ints([t[0] for t in targets]),
                  _ints([t[1] for t in targets]),
-                 _ints([int(t in execution._linked) for t in targets]), _doubles(last), None,
+                 _ints([int(t in execution.linked_inputs) for t in targets]), _doubles(last), None,
                  len(cols), _ints([c[1] for c in cols]), _ints([int(c[2] == "out") for c in cols]),
                  _ints([c[3] for c in cols]), decimation,
                  execution.n, execution.t0, execution.h, 0, -1, 0, 0, 0, 0, 0, 0)
@@ -131,18 +131,13 @@ class CoreLoop:
         self.width = len(cols) + 1
 
     def _inst(self, inst) -> _Inst:
-        s = inst.slave
-        outs = inst._out.groups.get("Real", ([], []))[1]
-        ins = inst._in.groups.get("Real", ([], []))[1]
+        outs, ins = inst.real_refs()
         bufs = [_doubles(inst.out_values), _doubles(inst.out_prev), _doubles(inst.in_values),
                 _doubles(inst.out_values)]
         vrs = [(ctypes.c_uint * max(1, len(outs)))(*outs), (ctypes.c_uint * max(1, len(ins)))(*ins)]
         self._keep += bufs + vrs
-
-        def addr(f):
-            return ctypes.cast(f, c_void_p).value
-        return _Inst(s._c_component.value, addr(s._c_step), addr(s._c_get), addr(s._c_set),
-                     len(outs), len(ins), ctypes.addressof(vrs[0]), ctypes.addressof(vrs[1]),
+        return _Inst(*inst.slave.native_functions(), len(outs), len(ins),
+                     ctypes.addressof(vrs[0]), ctypes.addressof(vrs[1]),
                      *[ctypes.cast(b, _D) for b in bufs])
 
     def run(self, k0: int, on_rows, chunk_done, limit=None, k_end=None) -> int:
@@ -201,7 +196,7 @@ class CoreLoop:
                 c.out[j], c.prev[j] = inst.out_values[j], inst.out_prev[j]
             for j in range(c.n_in):
                 c.inp[j] = inst.in_values[j]
-        for j, v in enumerate(self.ex._man_last):
+        for j, v in enumerate(self.ex.event_last):
             r.over_last[j] = math.nan if v is None else float(v)
 
     def sync(self) -> None:
@@ -212,7 +207,7 @@ class CoreLoop:
             inst.out_values = [c.out[j] for j in range(c.n_out)]
             inst.out_prev = [c.prev[j] for j in range(c.n_out)]
             inst.in_values = [c.inp[j] for j in range(c.n_in)]
-        self.ex._man_last = [None if math.isnan(r.over_last[j]) else r.over_last[j]
+        self.ex.event_last = [None if math.isnan(r.over_last[j]) else r.over_last[j]
                              for j in range(self.n_over)]
 
     def stuck_call(self) -> str | None:
@@ -239,22 +234,22 @@ def finish_step(ex, instances, k: int, failure) -> None:
     algo.k = k
     t, h, inst = ex.t0 + k * ex.h, ex.h, instances[i]
     if why in (1, 3):                        # as the prebound reader and writer raise
-        inst.slave._note_status(status)
-        raise inst.slave._error("fmi2SetReal" if why == 1 else "fmi2GetReal",
-                                STATUS.get(status, status))
+        inst.slave.note_status(status)
+        raise inst.slave.call_error("fmi2SetReal" if why == 1 else "fmi2GetReal",
+                                    STATUS.get(status, status))
     if why == 4:                             # read again: the Python check names the output
         inst.read_outputs(t + h)
         raise AssertionError("the core saw a non-finite output that Python does not")
     overrides: dict = {}
-    for j, (ti, ts) in enumerate(ex._man_slots):
+    for j, (ti, ts) in enumerate(ex.event_slots):
         if row is not None and not math.isnan(row[j]):
             overrides.setdefault(ti, {})[ts] = float(row[j])
-    st = inst.slave._step_status(status, t, h)      # raises on error and fatal
+    st = inst.slave.step_status(status, t, h)      # raises on error and fatal
     if algo.kind == "jacobi":
         algo.jacobi_steps(t, h, pos, st)
         return
     try:
-        algo._fail(inst, st, t, h)
+        algo.end_on_discard(inst, st, t, h)
     except TerminationRequested as exc:
-        algo._finish_step(exc, i, algo.order[pos + 1:], t, h, overrides or None,
-                          set(algo.order[:pos]))
+        algo.finish_after_termination(exc, i, algo.order[pos + 1:], t, h, overrides or None,
+                                      set(algo.order[:pos]))
