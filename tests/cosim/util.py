@@ -75,3 +75,11 @@ def rewrite_fmu(src, dst, change):
             if new is not None:
                 zout.writestr(info.filename, new)
     return dst
+
+
+def deadline_s(baseline_s: float, waited_s: float = 0.0, factor: float = 3.0) -> float:
+    """A deadline relative to a baseline measured in the same test, not absolute seconds
+    (a busy machine slows both alike): what the product waits on purpose (``waited_s``: a
+    step timeout, a grace) plus ``factor`` times the baseline (the same process's start-up
+    to its readiness, or a healthy run of the same command), at least 1 s."""
+    return waited_s + max(1.0, factor * baseline_s)

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, tagged_env, tagged_processes
+from ..util import KV_MAP, deadline_s, tagged_env, tagged_processes
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
 
@@ -159,6 +159,7 @@ def test_a_signal_while_an_in_process_fmu_hangs_is_exit_130_with_the_trace(
         fmu_dir, kv_fmu, tmp_path, sig):
     (tmp_path / "out").mkdir()
     out = tmp_path / "out" / "i.csv"
+    started = time.monotonic()
     proc = subprocess.Popen(_args(fmu_dir, kv_fmu, out, *KV, "--param", "joint.hang_at_s=1",
                                   "--isolate", "never", "--stop-time", 60),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
@@ -168,7 +169,8 @@ def test_a_signal_while_an_in_process_fmu_hangs_is_exit_130_with_the_trace(
     proc.send_signal(sig)
     rest = proc.communicate(timeout=60)[1]
     assert proc.returncode == 130, rest
-    assert time.monotonic() - t0 < 10          # the grace is 0.5 s (measured 0.6 s)
+    # the grace is 0.5 s (measured 0.6 s in all); the rest within the start-up's time
+    assert time.monotonic() - t0 < deadline_s(t0 - started, waited_s=0.5)
     side, rows = _valid_pair(out)
     assert side["status"] == "interrupted" and "fmi2DoStep(t = 1 s" in side["reason"]
     assert rows["time_s"].iloc[-1] == pytest.approx(1.0, abs=1e-9)

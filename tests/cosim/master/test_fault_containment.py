@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, cli, rewrite_fmu, tagged_env, tagged_processes
+from ..util import KV_MAP, cli, deadline_s, rewrite_fmu, tagged_env, tagged_processes
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
 
@@ -32,10 +32,13 @@ def _workers_left(tmp_path) -> int:
     ("crash_at_s", "the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(t = 2 s")])
 def test_a_hanging_or_crashing_third_party_fmu_fails_the_run_not_the_master(
         fmu_dir, kv_fmu, tmp_path, hook, words):
-    t0 = time.monotonic()
+    t0 = time.monotonic()                       # the baseline: the same run, healthy
+    ok = _run(fmu_dir, kv_fmu, tmp_path / "ok.csv", *KV, "--step-timeout", "3")
+    t1 = time.monotonic()
+    assert ok.returncode == 0, ok.stderr
     r = _run(fmu_dir, kv_fmu, tmp_path / "f.csv", *KV, "--param", f"joint.{hook}=2",
              "--step-timeout", "3")
-    assert time.monotonic() - t0 < 30
+    assert time.monotonic() - t1 < deadline_s(t1 - t0, waited_s=3.0)
     assert r.returncode == 3 and words in r.stderr, r.stderr
     side = json.loads((tmp_path / "f.json").read_text())
     assert side["status"] == "failed" and side["failed_at_s"] == pytest.approx(2.0)
@@ -97,16 +100,17 @@ def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tm
     else:
         what = ["--vehicle", str(fmu_dir / "vehicle.fmu"), "--joint", str(fmu_dir / "joint_A.fmu"),
                 "--stop-time", "600"]
+    started = time.monotonic()
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", *what,
                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     _wait_until_recording(proc, tmp_path, "s")
     t0 = time.monotonic()
     proc.send_signal(sig)
-    proc.wait(timeout=30)
-    # the CSV is written while the run records: only the last chunk is left (measured 0.1 s
-    # idle; the bound leaves room for a busy machine under coverage; an interrupt that waited
-    # for the run's end is caught by the status and failed_at_s below)
-    assert time.monotonic() - t0 < 5
+    proc.wait(timeout=60)
+    # the CSV is written while the run records: only the last chunk is left (0.1 s measured
+    # idle), well within the time the process took to start and record 8192 rows (an
+    # interrupt that waited for the run's end is caught by the status and failed_at_s below)
+    assert time.monotonic() - t0 < deadline_s(t0 - started)
     assert proc.returncode == 130
     side = json.loads(out.with_suffix(".json").read_text())
     assert side["status"] == "interrupted" and 0 < side["failed_at_s"] < 600
@@ -127,9 +131,13 @@ def test_output_paths_are_refused_before_simulating(fmu_dir, tmp_path):
 
 
 def test_a_run_too_large_for_the_disk_is_refused_at_once(fmu_dir, tmp_path):
-    t0 = time.monotonic()
+    t0 = time.monotonic()              # the baseline: the same command, checked, not run
+    dry = _run(fmu_dir, fmu_dir / "joint_A.fmu", tmp_path / "x.csv", "--stop-time", "1e9",
+               "--dry-run")
+    t1 = time.monotonic()
+    assert dry.returncode == 0, dry.stderr
     r = _run(fmu_dir, fmu_dir / "joint_A.fmu", tmp_path / "x.csv", "--stop-time", "1e9")
-    assert time.monotonic() - t0 < 5 and r.returncode == 2
+    assert time.monotonic() - t1 < deadline_s(t1 - t0) and r.returncode == 2
     assert "the run would write about" in r.stderr and "--decimation" in r.stderr
     for bad in ("inf", "1e-300"):
         option = "--stop-time" if bad == "inf" else "--step"
@@ -194,6 +202,7 @@ def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
     from cosim.bus.build import build_all
     build_all(tmp_path / "py", backend="pythonfmu")
     out = tmp_path / "p.csv"
+    started = time.monotonic()
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "--quiet", "--vehicle",
                              str(tmp_path / "py" / "vehicle.fmu"), "--joint",
                              str(tmp_path / "py" / "joint_A.fmu"), "--stop-time", "600",
@@ -201,8 +210,9 @@ def test_ctrl_c_with_pythonfmu_fmus_is_an_interrupt_not_a_fatal_fmu(tmp_path):
     _wait_until_recording(proc, tmp_path, "p", rows=4096)
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
-    proc.wait(timeout=30)
-    assert time.monotonic() - t0 < 5 and proc.returncode == 130     # (see above)
+    proc.wait(timeout=60)
+    assert time.monotonic() - t0 < deadline_s(t0 - started)          # (see above)
+    assert proc.returncode == 130
     assert json.loads(out.with_suffix(".json").read_text())["status"] == "interrupted"
 
 
