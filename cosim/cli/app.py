@@ -55,12 +55,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _interrupt(signum, frame):
     """Ctrl-C / SIGTERM: a running co-simulation stops after its current step; anything else
-    is interrupted at once."""
+    is interrupted at once.
+
+    The request is noted first: a KeyboardInterrupt raised while Python runs a weakref
+    callback or a ``__del__`` (an import's module-lock callback, measured once in CI) is
+    swallowed by the interpreter, and the noted request then stops the next run at its
+    first step and the command with exit 130 (:func:`_unraisable` keeps it quiet)."""
     from ..master import execution
-    if execution.INTERRUPT["running"]:
-        execution.INTERRUPT["requested"] = True
+    execution.INTERRUPT["requested"] = True
+    if not execution.INTERRUPT["running"]:
+        raise KeyboardInterrupt
+
+
+def _unraisable(unraisable) -> None:
+    """``sys.unraisablehook``: a swallowed KeyboardInterrupt of :func:`_interrupt` is
+    carried by the noted request, not printed as a traceback; anything else as Python does."""
+    if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
         return
-    raise KeyboardInterrupt
+    sys.__unraisablehook__(unraisable)
 
 
 def main(argv=None) -> int:
@@ -68,8 +80,10 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from ..master import execution, fmu, modelinfo      # after --help: it needs none of them
     PROGRESS["on"] = not args.quiet
+    execution.INTERRUPT["requested"] = False       # (main may be called again in a process)
     signal.signal(signal.SIGTERM, _interrupt)      # SIGTERM ends a command like Ctrl-C
     signal.signal(signal.SIGINT, _interrupt)       # also when started ignoring it
+    sys.unraisablehook = _unraisable
     if args.verbose:
         fmu.LOG_SINK[:] = [print_fmu_log]
     if args.accept_problems:              # also for the workers this command starts
@@ -77,8 +91,8 @@ def main(argv=None) -> int:
         os.environ[modelinfo.ACCEPT_ENV] = "1"
     try:
         rc = args.func(args)
-        if execution.INTERRUPT["requested"]:       # a run stopped early: the command too
-            info("interrupted")
+        if execution.INTERRUPT["requested"] and rc != EXIT_INTERRUPTED:   # (130: said already)
+            info("interrupted")                    # a run stopped early: the command too
             return EXIT_INTERRUPTED
         return rc
     except KeyboardInterrupt:

@@ -131,6 +131,7 @@ def cmd_run(args) -> int:
     if words:
         print(f"verdict: {words}")
     if result.status == "interrupted":
+        info("interrupted")
         return EXIT_INTERRUPTED
     if result.status == "terminated":
         info(f"terminated by the FMU at t = {result.failed_at_s:.6g} s: {result.reason}")

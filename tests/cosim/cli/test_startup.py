@@ -30,3 +30,55 @@ def test_python_m_ends_with_our_code_after_a_handled_interrupt(tmp_path):
     r = subprocess.run([sys.executable, "-m", "interrupted_main"], cwd=tmp_path,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 130, (r.returncode, r.stderr)
+
+
+_SWALLOWED = """
+import argparse, os, signal, sys, weakref
+from cosim.cli import app
+parse = app.build_parser
+
+
+class Thing:
+    pass
+
+
+def in_a_weakref_callback(ref):      # our handler runs here; Python swallows what it raises
+    os.kill(os.getpid(), signal.SIGINT)
+    for _ in range(1000):
+        pass
+
+
+def build_parser():
+    parser = parse()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    run = sub.choices["run"].get_default("func")
+
+    def func(args):                   # after main() installed its handlers, before the run
+        thing = Thing()
+        ref = weakref.ref(thing, in_a_weakref_callback)
+        del thing
+        return run(args)
+    sub.choices["run"].set_defaults(func=func)
+    return parser
+
+
+app.build_parser = build_parser
+sys.exit(app.main(sys.argv[1:]))
+"""
+
+
+def test_an_interrupt_python_swallows_still_stops_the_run_quietly(fmu_dir, tmp_path):
+    """A KeyboardInterrupt raised while Python runs a weakref callback or a __del__ is
+    ignored by the interpreter ("Exception ignored in ..."; CI once hit an import's
+    module-lock callback): the noted request stops the run at its first step, exit 130."""
+    out = tmp_path / "s.csv"
+    r = subprocess.run([sys.executable, "-c", _SWALLOWED, "run", "--quiet", "--vehicle",
+                        str(fmu_dir / "vehicle.fmu"), "--joint", str(fmu_dir / "joint_A.fmu"),
+                        "--stop-time", "600", "--out", str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 130, r.stderr
+    assert "Traceback" not in r.stderr and "Exception ignored" not in r.stderr, r.stderr
+    assert r.stderr.count("interrupted") == 1, r.stderr
+    import json
+    side = json.loads(out.with_suffix(".json").read_text())
+    assert side["status"] == "interrupted" and side["failed_at_s"] < 10    # of 600 s
