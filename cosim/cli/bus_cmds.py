@@ -22,12 +22,11 @@ def cmd_demo(args) -> int:
     print(f"{len(res.fmus)} FMUs in {args.fmus}")
     if res.status != "ok":
         info(f"co-simulation: {res.reason}")
-    f = res.files
-    print(f"co-simulation {res.status}: {f['traces.csv']}, {f['traces.png']}")
+    print(f"co-simulation {res.status}: {res.files['traces.csv']}, {res.files['traces.png']}")
     if res.verdict:
         print(f"verdict: {res.verdict}")
-    print(f"stability map {f['stability_map.png']}, thresholds {f['stability_thresholds.csv']}, "
-          f"claims {f['paper_claims.txt']}")
+    print(f"stability map {res.files['stability_map.png']}, thresholds "
+          f"{res.files['stability_thresholds.csv']}, claims {res.files['paper_claims.txt']}")
     return EXIT_OK if res.status == "ok" else EXIT_MODEL
 
 
