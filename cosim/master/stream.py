@@ -51,8 +51,8 @@ def remove_dead_pairs(path) -> list[str]:
             meta = json.loads(side.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             meta = {}
-        if int(pid) == os.getpid() or (start_ticks(int(pid)) is not None
-                                       and start_ticks(int(pid)) == meta.get("process_start")):
+        ticks = None if int(pid) == os.getpid() else start_ticks(int(pid))
+        if int(pid) == os.getpid() or (ticks is not None and ticks == meta.get("process_start")):
             continue                     # a run still going (a concurrent run to this name)
         csv, _ = partial_pair(path, int(pid))
         for p in (csv, side, side.with_name(f".{side.name}.tmp")):

@@ -12,7 +12,7 @@ import ctypes
 import numpy as np
 
 from . import library
-from .loop import _Inst
+from .loop import inst_record
 
 WHY = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal", 4: "non-finite"}
 
@@ -35,11 +35,8 @@ class Drive:
     def __init__(self, lib, slave, in_refs, out_refs):
         self.lib = lib
         lib.core_drive.restype = ctypes.c_long
-        self._vrs = [(ctypes.c_uint * max(1, len(out_refs)))(*out_refs),
-                     (ctypes.c_uint * max(1, len(in_refs)))(*in_refs)]
-        self._inst = _Inst(*slave.native_functions(), len(out_refs), len(in_refs),
-                           ctypes.addressof(self._vrs[0]), ctypes.addressof(self._vrs[1]),
-                           None, None, None, None)
+        self._keep: list = []
+        self._inst = inst_record(slave, out_refs, in_refs, self._keep)
         self.n_in, self.n_out = len(in_refs), len(out_refs)
 
     def run(self, inputs: np.ndarray, times: np.ndarray, dt: float):

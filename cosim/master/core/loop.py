@@ -45,6 +45,16 @@ class _Run(Structure):
                 ("fail_status", c_int), ("fail_slot", c_int)]
 
 
+def inst_record(slave, out_refs, in_refs, keep: list, bufs=(None,) * 4) -> _Inst:
+    """The core's record of ``slave``: its C functions, the value references of its Real
+    outputs and inputs (kept alive in ``keep``) and ``bufs`` (out, prev, inp, scratch)."""
+    vrs = [(ctypes.c_uint * max(1, len(out_refs)))(*out_refs),
+           (ctypes.c_uint * max(1, len(in_refs)))(*in_refs)]
+    keep += vrs
+    return _Inst(*slave.native_functions(), len(out_refs), len(in_refs),
+                 ctypes.addressof(vrs[0]), ctypes.addressof(vrs[1]), *bufs)
+
+
 def unsupported(execution, instances, observers) -> str | None:
     """Why the core cannot run this execution, or None."""
     from cosim.master.fmu import Slave
@@ -131,14 +141,11 @@ class CoreLoop:
         self.width = len(cols) + 1
 
     def _inst(self, inst) -> _Inst:
-        outs, ins = inst.real_refs()
         bufs = [_doubles(inst.out_values), _doubles(inst.out_prev), _doubles(inst.in_values),
                 _doubles(inst.out_values)]
-        vrs = [(ctypes.c_uint * max(1, len(outs)))(*outs), (ctypes.c_uint * max(1, len(ins)))(*ins)]
-        self._keep += bufs + vrs
-        return _Inst(*inst.slave.native_functions(), len(outs), len(ins),
-                     ctypes.addressof(vrs[0]), ctypes.addressof(vrs[1]),
-                     *[ctypes.cast(b, _D) for b in bufs])
+        self._keep += bufs
+        return inst_record(inst.slave, *inst.real_refs(), self._keep,
+                           [ctypes.cast(b, _D) for b in bufs])
 
     def run(self, k0: int, on_rows, chunk_done, limit=None, k_end=None) -> int:
         """Steps from ``k0`` to the end in chunks; ``on_rows(rows)`` with each chunk's
