@@ -79,8 +79,8 @@ def _arr(ctype: str, name: str, rows) -> str:
 
 def c_loop_source(ex, instances, n: int) -> str:
     """The plain C loop of an execution's plan (its instances started, for the vrs)."""
-    from cosim.master.archive import extracted
-    from cosim.master.manipulators import _window
+    from cosim.master.model.archive import extracted
+    from cosim.master.execution.manipulators import _window
     algo, infos = ex.algorithm, [inst.info for inst in instances]
     outs = [inst._out.groups.get("Real", ([], []))[1] for inst in instances]
     ins = [inst._in.groups.get("Real", ([], []))[1] for inst in instances]
@@ -118,7 +118,7 @@ def c_loop_source(ex, instances, n: int) -> str:
 
 def _timed_loops() -> list:
     """CPU seconds of each step loop of our master (core or Python), start-up excluded."""
-    from cosim.master.execution import Execution
+    from cosim.master.execution.execution import Execution
     spent: list = []
     for name in ("_core_steps", "_python_steps"):
         inner = getattr(Execution, name)
@@ -137,9 +137,9 @@ def main():
     from cosim.bus.build import build_joint, build_vehicle
     from cosim.bus.run import BUS_EVENTS
     from cosim.bus.system import RunOptions, default_system
-    from cosim.master.core import compiler
-    from cosim.master.execution import Execution
-    from cosim.master.system import System
+    from cosim.master.execution.core import compiler
+    from cosim.master.execution.execution import Execution
+    from cosim.master.system.spec import System
     cc = compiler()
     if cc is None:
         sys.exit("core_vs_c_loop: needs a C compiler")

@@ -14,7 +14,7 @@ ROWS, COLS, ROUNDS = 60_001, 27, 5
 
 
 def main():
-    from cosim.master.core import format_rows_ascii
+    from cosim.master.execution.core import format_rows_ascii
     rng = np.random.default_rng(20)
     values = rng.standard_normal((ROWS, COLS)) * 10.0 ** rng.integers(-8, 8, (ROWS, COLS))
     values[:, 0] = np.arange(ROWS) * 1e-3                  # time_s

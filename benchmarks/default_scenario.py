@@ -20,8 +20,8 @@ def main():
     from cosim.bus.build import build_joint, build_vehicle
     from cosim.bus.scenario import BUS_EVENTS
     from cosim.bus.system import RunOptions, default_system
-    from cosim.master.execution import Execution
-    from cosim.master.system import System
+    from cosim.master.execution.execution import Execution
+    from cosim.master.system.spec import System
     with tempfile.TemporaryDirectory() as tmp:
         joint, vehicle = build_joint("A", tmp), build_vehicle(tmp)
         run_s = {"core": float("inf"), "python": float("inf")}

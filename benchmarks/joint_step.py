@@ -13,8 +13,9 @@ import tempfile
 import time
 
 from cosim.bus.build import build_all
-from cosim.master.fmu import Slave, load_model_info
-from cosim.master.isolation import run_cases
+from cosim.master.slaves.fmi2 import Slave
+from cosim.master.model.info import load_model_info
+from cosim.master.execution.case_pool import run_cases
 from joint_model import HydraulicJoint, shipped_designs
 
 N_STEPS = 3000

@@ -22,7 +22,7 @@ def _one(fmu):
 
 def main(out_dir="fmus"):
     from cosim.bus.build import build_all
-    from cosim.master.isolation import run_cases
+    from cosim.master.execution.case_pool import run_cases
     from joint_model import shipped_designs
     build_all(out_dir)
     names = shipped_designs() + ["linear"]

@@ -1,6 +1,6 @@
 """Master overhead: two tiny C FMUs (mass + spring-damper in a loop), 10 s at 1 ms.
 
-Run side by side in one process: our master (cosim.master.execution) on the compiled core and
+Run side by side in one process: our master (cosim.master.execution.execution) on the compiled core and
 on the Python loop, fmpy.ssp.simulate_ssp on the same system exported as SSP, and libcosim
 (libcosimpy, when installed) on that SSP file, which also checks that our export runs in
 another master with the same result. Prints µs/step of each, ``speedup_vs_simulate_ssp:``,
@@ -63,9 +63,9 @@ def build(out: Path) -> dict:
 def main():
     from fmpy.ssp.simulation import simulate_ssp
 
-    from cosim.master.execution import Execution
-    from cosim.master.ssp import export_ssp
-    from cosim.master.system import Connection, Experiment, System, SystemSpec
+    from cosim.master.execution.execution import Execution
+    from cosim.master.system.ssp import export_ssp
+    from cosim.master.system.spec import Connection, Experiment, System, SystemSpec
     with tempfile.TemporaryDirectory() as tmp:
         fmus = build(Path(tmp))
         spec = SystemSpec({"mass": (str(fmus["mass"]), {}), "spring": (str(fmus["spring"]), {})},

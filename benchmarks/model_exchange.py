@@ -1,4 +1,4 @@
-"""Model Exchange: our CVODE wrapper (cosim.master.me) against fmpy's own ME loop.
+"""Model Exchange: our CVODE wrapper (cosim.master.slaves.model_exchange) against fmpy's own ME loop.
 
 The Modelica Reference FMU VanDerPol (FMI 2.0 and 3.0 builds, tests/data/reference_fmus),
 run as Model Exchange for 100 s with 10 ms output/communication intervals at relative
@@ -21,8 +21,8 @@ STOP, H, TOL, ROUNDS = 100.0, 0.01, 1e-6, 5
 
 
 def ours(fmu: Path):
-    from cosim.master.execution import Execution
-    from cosim.master.system import Experiment, System, SystemSpec
+    from cosim.master.execution.execution import Execution
+    from cosim.master.system.spec import Experiment, System, SystemSpec
     spec = SystemSpec({"m": (str(fmu), {})}, (), Experiment(0.0, STOP, H, tolerance=TOL,
                                                             isolate="never"),
                       interfaces={"m": "model-exchange"})

@@ -24,9 +24,9 @@ def main() -> None:
     from cosim.bus.build import build_all
     from cosim.bus.scenario import BUS_EVENTS
     from cosim.bus.system import RunOptions, default_system
-    from cosim.master.execution import Execution
-    from cosim.master.stream import CsvStream
-    from cosim.master.system import System
+    from cosim.master.execution.execution import Execution
+    from cosim.master.results.csv_stream import CsvStream
+    from cosim.master.system.spec import System
     with tempfile.TemporaryDirectory() as tmp:
         build_all(Path(tmp) / "fmus")
         opts = RunOptions(joint_fmu=f"{tmp}/fmus/joint_A.fmu", vehicle_fmu=f"{tmp}/fmus/vehicle.fmu",

@@ -12,7 +12,7 @@ from .analysis.stability import CriticalSpeed, critical_speed as _critical_speed
 from .bus.jointdrive import JointSpec
 from .bus.run import RunOutcome, run_bus as _run_bus, run_system, system_from_file
 from .bus.system import RunOptions
-from .master.system import System
+from .master import System
 from .studies.compare import run_compare
 from .studies.compare.cases import CompareStudy, make_joints
 

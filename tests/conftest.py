@@ -1,9 +1,9 @@
 """Shared fixtures: the FMUs are built once per test session into a temporary folder.
 
 PythonFMU 0.7.0 binaries can be instantiated only once per process and corrupt the
-memory of the process that loads them (see cosim.master.pythonfmu), so every test
+memory of the process that loads them (see cosim.master.model.pythonfmu_rules), so every test
 that instantiates one of them does it in a fresh process (the CLI in a subprocess,
-or cosim.master.isolation.run_cases).
+or cosim.master.execution.case_pool.run_cases).
 """
 import os
 import signal
@@ -46,9 +46,9 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 def pytest_unconfigure(config):
-    """End the test process through the PythonFMU rules (cosim.master.pythonfmu.exit_process);
+    """End the test process through the PythonFMU rules (cosim.master.model.pythonfmu_rules.exit_process);
     the summary has been printed already."""
-    from cosim.master import pythonfmu
+    from cosim.master.model import pythonfmu_rules as pythonfmu
     if pythonfmu.loaded() and "status" in _EXIT:
         pythonfmu.exit_process(_EXIT["status"])
 

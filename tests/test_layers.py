@@ -1,4 +1,4 @@
-"""The architecture holds: what may import what, no import cycles, module sizes (README "Architecture").
+"""The architecture holds: what may import what (layers, the master's rooms), no cycles, sizes.
 
 Imports are read from the source (every ``import`` and ``from`` statement,
 function-local ones included), so a forbidden import fails here even if it
@@ -83,6 +83,56 @@ def test_master_imports_nothing_outside_the_master():
             assert not outside, f"{module} imports {outside}"
 
 
+#: the master's rooms -> the rooms each may import (besides itself); "base" is the
+#: master's top-level modules (errors, files, procstat); the package's __init__ is the
+#: public API and may import every room
+MASTER_ROOMS = {
+    "base": set(),
+    "model": {"base"},
+    "slaves": {"base", "model"},
+    "system": {"base", "model"},
+    "execution": {"base", "model", "slaves", "system"},
+    "results": {"base", "model", "system", "execution"},
+}
+
+
+def _room(module: str) -> str:
+    parts = module.split(".")
+    return parts[2] if len(parts) > 3 or (len(parts) == 3 and parts[2] in MASTER_ROOMS) \
+        else "base"
+
+
+@pytest.mark.parametrize("module", sorted(m for m in GRAPH
+                                          if m.startswith("cosim.master.")))
+def test_master_rooms_follow_their_arrows(module):
+    room = _room(module)
+    assert room in MASTER_ROOMS, f"{module} is in a room the arrows do not name"
+    bad = sorted(d for d in GRAPH[module] if d.startswith("cosim.master.")
+                 and _room(d) != room and _room(d) not in MASTER_ROOMS[room])
+    assert not bad, f"{module} (room {room}) imports {bad}"
+
+
+def test_other_layers_use_only_the_masters_public_api():
+    import cosim.master as master
+    for name, path in _modules():
+        if name.startswith("cosim.master") or not name.startswith("cosim"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                mod = node.module or ""
+                if node.level:
+                    mod = ".".join(name.split(".")[: -node.level + (path.name == "__init__.py")]
+                                   + [mod])
+                if mod.startswith("cosim.master."):
+                    pytest.fail(f"{name} imports {mod}: import from cosim.master instead")
+                if mod == "cosim.master":
+                    missing = [a.name for a in node.names if a.name not in master.__all__]
+                    assert not missing, f"{name} imports {missing}, not in cosim.master.__all__"
+            elif isinstance(node, ast.Import):
+                bad = [a.name for a in node.names if a.name.startswith("cosim.master.")]
+                assert not bad, f"{name} imports {bad}: import from cosim.master instead"
+
+
 def test_no_import_cycles():
     state, stack = {}, []
 
@@ -113,9 +163,9 @@ def test_module_sizes(name, path):
 
 
 def test_pythonfmu_is_handled_in_one_module():
-    """Only cosim.master.pythonfmu looks at the generation tool or ends a process hard."""
+    """Only cosim.master.model.pythonfmu_rules looks at the generation tool or ends a process hard."""
     for name, path in _modules():
-        if name == "cosim.master.pythonfmu":
+        if name == "cosim.master.model.pythonfmu_rules":
             continue
         text = path.read_text(encoding="utf-8")
         assert 'startswith("PythonFMU")' not in text, name

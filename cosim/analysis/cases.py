@@ -18,10 +18,9 @@ import difflib
 
 from vehicle_model import params as vp
 
-from ..master.assign import split_assignment
-from ..master.errors import ConfigError
+from ..master import ConfigError, split_assignment
 from .stability import MapCase
-from ..master.units import parse_change, parse_quantity
+from ..master import parse_change, parse_quantity
 
 _FIELD_UNITS = {
     "m_F": "kg", "m_R": "kg", "J_F": "kg*m^2", "J_R": "kg*m^2",

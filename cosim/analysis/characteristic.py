@@ -11,9 +11,9 @@ import math
 
 import numpy as np
 
-from ..master.errors import ConfigError
+from ..master import ConfigError
 from ..bus.plots import legend_outside, save_figure
-from ..master.output import atomic_write_text
+from ..master import atomic_write_text
 
 CSV_HEADER = "s_radps,theta_rad,torque_nm"
 
@@ -74,7 +74,7 @@ def ramps(fmu, joint_map: str, rates_radps, theta_max_rad: float, step_s: float 
     Shows the small-angle behaviour (slope k of mode 2, plateau of mode 1)
     without the history of a large cycle; every ramp starts from a fresh trim.
     """
-    from ..master.isolation import needs_fresh_process, run_cases
+    from ..master import needs_fresh_process, run_cases
     rates = [float(r) for r in rates_radps]
     if not rates or min(rates) <= 0 or not 0 < theta_max_rad < math.pi / 2:
         raise ConfigError(f"need rates > 0 and 0 < theta_max < 90 deg, got s = {rates}")

@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..master.errors import ConfigError
+from ..master import ConfigError
 
 
 class Identification(NamedTuple):

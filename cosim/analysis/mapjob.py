@@ -5,8 +5,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..master.errors import ConfigError
-from ..master.units import parse_range
+from ..master import ConfigError, parse_range
 from .cases import build_case, family
 from .linearize import linearize_fmu
 from .maps import Family, MapGrid, MapResult, compute, plot, write_csv

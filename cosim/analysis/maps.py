@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..bus.plots import legend_outside, save_figure
-from ..master.output import atomic_write_text
+from ..master import atomic_write_text
 from .stability import DIVERGENCE, HOPF, KIND_NAMES, MapCase, classify_grid, thresholds
 
 C3_TABLE1 = 152e3

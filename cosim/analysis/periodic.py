@@ -13,7 +13,7 @@ difference), the other multipliers those of well-damped modes (≪ 1, not comput
 crossing rate θ' would serve near the Hopf point too, but at large amplitude it can fall
 while the amplitude grows.)
 
-Every evaluation is the co-simulation itself (:class:`cosim.master.session.Session`: the
+Every evaluation is the co-simulation itself (:class:`cosim.master.execution.session.Session`: the
 same connections, coupling and step as ``buscosim run``), so what it finds is the limit
 cycle of the co-simulated bus. Assumptions: straight running, held speed, a one-dimensional
 return map (the least-damped mode dominates after a period).
@@ -30,9 +30,7 @@ from scipy.optimize import brentq
 from ..bus.interface import JOINT, VEHICLE, VEHICLE_GUST_INPUT, VEHICLE_THETA
 from ..bus.scenario import GUST_DURATION_S
 from ..bus.system import RunOptions, default_system
-from ..master.errors import ModelError
-from ..master.session import Session
-from ..master.system import System
+from ..master import ModelError, Session, System
 
 #: |θ| beyond which a motion has escaped, 5° below the vehicle FMU's jackknife limit (60°),
 #: so that cycles of up to ≈ 45° are still resolved [rad]

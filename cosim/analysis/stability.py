@@ -25,7 +25,7 @@ import numpy as np
 from vehicle_model.linear import mass_matrix, stiffness_matrix
 from vehicle_model.params import VehicleParams
 
-from ..master.errors import ConfigError
+from ..master import ConfigError
 
 KMH = 1 / 3.6
 STABLE, HOPF, DIVERGENCE = 0, 1, 2

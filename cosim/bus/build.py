@@ -18,8 +18,7 @@ from pathlib import Path
 from joint_model.design import DesignError, load_design, shipped_designs
 from vehicle_model import interface as vehicle
 
-from ..master.errors import ConfigError, OutputError
-from ..master.output import atomic_path, ensure_dir
+from ..master import ConfigError, OutputError, atomic_path, ensure_dir
 from . import native, native_models
 from .defaults import BACKENDS  # noqa: F401 (re-exported)
 

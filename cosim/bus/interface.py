@@ -15,8 +15,7 @@ from dataclasses import dataclass
 
 from vehicle_model import interface as vehicle
 
-from ..master.errors import ConfigError, SystemStructureError
-from ..master.fmu import ModelInfo
+from ..master import ConfigError, ModelInfo, SystemStructureError
 
 VEHICLE = "vehicle"        # instance names of the bus system
 JOINT = "joint"

@@ -7,10 +7,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..master.assign import name_problems, typed_values
-from ..master.errors import ModelError, SystemStructureError
-from ..master.fmu import ModelInfo, load_model_info, start_value_setter
-from ..master.slaves import make_slave
+from ..master import (
+    ModelError, ModelInfo, SystemStructureError, load_model_info, make_slave, name_problems,
+    start_value_setter, typed_values)
 from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, REQUIRED_INPUTS, \
     REQUIRED_OUTPUTS, bind_joint, parse_joint_map
 
@@ -63,7 +62,7 @@ class JointDriver:
         self._write = self.slave.real_writer([p.value_reference for p in self._in])
         self._read = self.slave.real_reader([p.value_reference for p in self._out])
         self._do_step = self.slave.stepper()
-        from ..master.core.drive import drive_for
+        from ..master import drive_for
         self._drive = drive_for(self.slave, [p.value_reference for p in self._in],
                                 [p.value_reference for p in self._out])
         order = REQUIRED_INPUTS + OPTIONAL_INPUTS       # the argument order of step()
@@ -164,7 +163,7 @@ class JointDriver:
 
     def _raise(self, why: int, status: int, dt: float, last: dict) -> None:
         """What :meth:`step` raises where the core stopped."""
-        from ..master.slavebase import STATUS
+        from ..master import STATUS
         if why in (1, 3):
             self.slave.note_status(status)
             raise self.slave.call_error("fmi2SetReal" if why == 1 else "fmi2GetReal",
@@ -193,7 +192,7 @@ class JointSpec:
     """A joint FMU as a user names it: path, joint map and parameter assignments.
 
     ``params`` are ``NAME=VALUE`` (or ``joint.NAME=VALUE``) texts, values with
-    optional units (:mod:`cosim.master.assign`); ``option`` names their source
+    optional units (:mod:`cosim.master.system.assignments`); ``option`` names their source
     in error messages.
     """
 

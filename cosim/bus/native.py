@@ -20,10 +20,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..master.assign import variable_unit
-from ..master.errors import ConfigError, OutputError
-from ..master.output import atomic_path
-from ..master.units import unit_definition
+from ..master import ConfigError, OutputError, atomic_path, unit_definition, variable_unit
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"
 #: per FMI version: the shell, the standard's headers (from fmpy), the platform folder
@@ -44,7 +41,7 @@ class NativeVar:
     start: object = 0.0
     description: str = ""
     variability: str = ""              # default: fixed for parameters, continuous otherwise
-    unit: str = ""                     # default: from the name's suffix (cosim.master.assign)
+    unit: str = ""                     # default: from the name's suffix (cosim.master.system.assignments)
 
 
 @dataclass(frozen=True)

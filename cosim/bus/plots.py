@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..master.output import atomic_path
+from ..master import atomic_path
 from .interface import JOINT, VEHICLE
 
 

@@ -11,14 +11,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._version import __version__
-from ..master.execution import Execution, RunResult
-from ..master.remote import DEFAULT_TIMEOUT_S
-from ..master.assign import variable_unit
-from ..master.columnar import is_parquet
-from ..master.output import TraceTable, spec_as_dict, write_results
-from ..master.stream import CsvStream
-from ..master.ssp import import_ssp
-from ..master.system import System, SystemSpec, load_system
+from ..master import (
+    CsvStream, DEFAULT_TIMEOUT_S, Execution, RunResult, System, SystemSpec, TraceTable,
+    import_ssp, is_parquet, load_system, spec_as_dict, variable_unit, write_results)
 from .plots import TracePlot
 from .scenario import BUS_EVENTS
 from .interface import JOINT, STANDARD_COLUMNS, standard_columns

@@ -1,13 +1,12 @@
 """The bus scenario: the paper's wind gust (eq. 15), steering events and their constants.
 
-Every bus event is a generic manipulator of :mod:`cosim.master.manipulators`
+Every bus event is a generic manipulator of :mod:`cosim.master.execution.manipulators`
 on a vehicle input; :data:`BUS_EVENTS` adds them to the generic event types of
 system files.
 """
 from __future__ import annotations
 
-from ..master.errors import ConfigError
-from ..master.manipulators import GENERIC_EVENTS, Pulse, Sine, StepChange
+from ..master import ConfigError, GENERIC_EVENTS, Pulse, Sine, StepChange
 from .interface import VEHICLE_GUST_INPUT, VEHICLE_STEER_INPUT
 
 GUST_AT_S = 5.0             # gust start of the default run and of every study [s]

@@ -6,10 +6,8 @@ from pathlib import Path
 
 from vehicle_model import interface as vehicle
 
-from ..master.assign import typed_values
-from ..master.errors import FmuFileError
-from ..master.fmu import load_model_info
-from ..master.system import Connection, Event, Experiment, SystemSpec
+from ..master import (
+    Connection, Event, Experiment, FmuFileError, SystemSpec, load_model_info, typed_values)
 from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, VEHICLE, VEHICLE_RECORD, \
     bind_joint, parse_joint_map
 from .scenario import GUST_AT_S, GUST_DURATION_S, GUST_FORCE_N
@@ -22,7 +20,7 @@ class RunOptions:
     """Options of a bus run (``buscosim run`` without ``--system``), SI units.
 
     ``params`` are ``INSTANCE.NAME=VALUE`` texts (instances ``vehicle``, ``joint``;
-    values with optional units, see :mod:`cosim.master.assign`).
+    values with optional units, see :mod:`cosim.master.system.assignments`).
     """
 
     joint_fmu: str = DEFAULT_JOINT_FMU
@@ -66,7 +64,7 @@ def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
     joint_info = bus_fmu_info(opts.joint_fmu, "--joint")
     vehicle_info = bus_fmu_info(opts.vehicle_fmu, "--vehicle")
     ports, notices = bind_joint(joint_info, parse_joint_map(opts.joint_map))
-    # the joint builds its own path from θ_k, s_k: never extrapolate those (cosim.master.algorithm)
+    # the joint builds its own path from θ_k, s_k: never extrapolate those (cosim.master.execution.algorithm)
     conns = [Connection(f"{VEHICLE}.{std}", f"{JOINT}.{ports[std].variable}", 1.0 / ports[std].scale,
                         extrapolate=False)
              for std in ("theta_rad", "theta_dot_radps") + OPTIONAL_INPUTS if std in ports]

@@ -7,19 +7,19 @@ of a command ends it with exit 130 and a word, never a traceback.
 import signal as _signal
 import sys as _sys
 
-from ..master import pythonfmu as _pythonfmu      # light (os, sys, gc): ends the process
+from ..master import exit_process as _exit_process   # light (os, sys, gc): ends the process
 
 __all__ = ["build_parser", "entry", "main"]
 
 
 def _interrupted_while_starting(signum, frame):
     _sys.stderr.write("interrupted (while starting)\n")
-    _pythonfmu.exit_process(130, hard=True)      # nothing is written yet: nothing to finish
+    _exit_process(130, hard=True)      # nothing is written yet: nothing to finish
 
 
 def _interrupted_while_ending(signum, frame):
     _sys.stderr.write("interrupted (while ending)\n")
-    _pythonfmu.exit_process(130, hard=True)      # every output is written and closed
+    _exit_process(130, hard=True)      # every output is written and closed
 
 
 def install_early_handlers(ending: bool = False) -> None:

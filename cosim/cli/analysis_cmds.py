@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..master.units import parse_quantity
+from ..master import parse_quantity
 from .common import EXIT_OK, Progress, check_distinct_outputs, info, note, parse_floats
 
 
@@ -29,7 +29,7 @@ def cmd_critical_speed(args) -> int:
 def cmd_linearize(args) -> int:
     from ..analysis.linearize import DEFAULT_AMPS_DEG, DEFAULT_FREQS_HZ, linearize_fmu, plot as plot_linearization
     from ..bus.jointdrive import JointSpec
-    from ..master.output import atomic_write_text
+    from ..master import atomic_write_text
     check_distinct_outputs({"--json": args.json, "--plot": args.plot})
     speed = parse_quantity(args.speed_kmh, "km/h", "--speed-kmh")
     freqs = parse_floats(args.freq, "Hz", "--freq") if args.freq else DEFAULT_FREQS_HZ

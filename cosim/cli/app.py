@@ -10,9 +10,8 @@ import signal
 import sys
 
 from .._version import __version__
-from ..master import pythonfmu
-from ..master.errors import ConfigError, CosimError, FmuFileError, ModelError, OutputError, \
-    UnsupportedFmuError
+from ..master import (
+    ConfigError, CosimError, FmuFileError, ModelError, OutputError, UnsupportedFmuError)
 from . import analysis_cmds, bus_cmds, install_early_handlers, postcritical_cmd, study_cmds
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, PROGRESS, info, \
     print_fmu_log
@@ -61,9 +60,9 @@ def _interrupt(signum, frame):
     callback or a ``__del__`` (an import's module-lock callback, measured once in CI) is
     swallowed by the interpreter, and the noted request then stops the next run at its
     first step and the command with exit 130 (:func:`_unraisable` keeps it quiet)."""
-    from ..master import execution
-    execution.INTERRUPT["requested"] = True
-    if not execution.INTERRUPT["running"]:
+    from ..master import INTERRUPT
+    INTERRUPT["requested"] = True
+    if not INTERRUPT["running"]:
         raise KeyboardInterrupt
 
 
@@ -78,20 +77,20 @@ def _unraisable(unraisable) -> None:
 def main(argv=None) -> int:
     """Run one command; return its exit code (errors are reported on stderr)."""
     args = build_parser().parse_args(argv)
-    from ..master import execution, fmu, modelinfo      # after --help: it needs none of them
+    from ..master import ACCEPT_ENV, INTERRUPT, LOG_SINK   # after --help: it needs none
     PROGRESS["on"] = not args.quiet
-    execution.INTERRUPT["requested"] = False       # (main may be called again in a process)
+    INTERRUPT["requested"] = False       # (main may be called again in a process)
     signal.signal(signal.SIGTERM, _interrupt)      # SIGTERM ends a command like Ctrl-C
     signal.signal(signal.SIGINT, _interrupt)       # also when started ignoring it
     sys.unraisablehook = _unraisable
     if args.verbose:
-        fmu.LOG_SINK[:] = [print_fmu_log]
+        LOG_SINK[:] = [print_fmu_log]
     if args.accept_problems:              # also for the workers this command starts
         import os
-        os.environ[modelinfo.ACCEPT_ENV] = "1"
+        os.environ[ACCEPT_ENV] = "1"
     try:
         rc = args.func(args)
-        if execution.INTERRUPT["requested"] and rc != EXIT_INTERRUPTED:   # (130: said already)
+        if INTERRUPT["requested"] and rc != EXIT_INTERRUPTED:   # (130: said already)
             info("interrupted")                    # a run stopped early: the command too
             return EXIT_INTERRUPTED
         return rc
@@ -124,11 +123,11 @@ def main(argv=None) -> int:
 
 def entry() -> None:
     """Console entry point: :func:`main`, then the process ends through the PythonFMU rules."""
-    from ..master import watchdog
+    from ..master import abandoned_calls, exit_process
     code = main()
     install_early_handlers(ending=True)
     _forget_handled_interrupt()
-    pythonfmu.exit_process(code, hard=bool(watchdog.abandoned()))
+    exit_process(code, hard=bool(abandoned_calls()))
 
 
 def _forget_handled_interrupt() -> None:

@@ -6,8 +6,7 @@ import json
 import math
 from pathlib import Path
 
-from ..master.errors import FmuFileError
-from ..master.units import parse_quantity
+from ..master import FmuFileError, parse_quantity
 from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, Progress, \
     check_distinct_outputs, info, note, parse_floats, progress_bar
 
@@ -75,10 +74,8 @@ def cmd_run(args) -> int:
     from ..analysis.busrun import run_with_verdict
     from ..bus.run import run_system, system_from_file, validate
     from ..bus.system import default_system
-    from ..master.observers import ProgressObserver
-    from ..master.output import check_outputs
-    from ..master.ssp import EVENTS_ANNOTATION, export_ssp
-    from ..master.system import System, n_steps
+    from ..master import (
+        EVENTS_ANNOTATION, ProgressObserver, System, check_outputs, export_ssp, n_steps)
     notices = []
     if args.system:
         spec = system_from_file(args.system, parse_quantity(args.step, "s", "--step"))
@@ -160,7 +157,7 @@ def _inspect_data(fmu) -> dict:
 def cmd_inspect(args) -> int:
     """Everything the FMU's files say; validation problems are warnings (the variables are
     still listed), what the master cannot run at all is an error (exit 2)."""
-    from ..master.fmu import load_model_info
+    from ..master import load_model_info
     try:
         fmu = load_model_info(args.fmu, accept_problems=True)
     except FmuFileError as exc:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from ..master.units import parse_quantity
+from ..master import parse_quantity
 
 PROGRESS = {"on": True}       # set by the command line: --quiet, or not a terminal
 
@@ -88,7 +88,7 @@ def check_distinct_outputs(outputs: dict) -> None:
     a run's sidecar counts as ``--out``'s), before anything runs (ConfigError)."""
     from pathlib import Path
 
-    from ..master.errors import ConfigError
+    from ..master import ConfigError
     seen: dict = {}
     problems = []
     for option, path in outputs.items():
@@ -109,7 +109,7 @@ def check_output_folder(path, option: str = "--out") -> None:
     import os
     from pathlib import Path
 
-    from ..master.errors import ConfigError
+    from ..master import ConfigError
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise ConfigError(f"{option} {p}: is a file, not a folder; give a folder name")

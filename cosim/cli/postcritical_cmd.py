@@ -6,8 +6,7 @@ import os
 from pathlib import Path
 
 
-from ..master.errors import ConfigError, CosimError
-from ..master.units import parse_quantity, parse_range
+from ..master import ConfigError, CosimError, parse_quantity, parse_range
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
     interrupted_study, parse_floats
 

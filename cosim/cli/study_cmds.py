@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..master.units import parse_quantity
+from ..master import parse_quantity
 from ..studies.defaults import TRACE_DECIMATION
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
     interrupted_study, parse_floats
@@ -20,7 +20,7 @@ def cmd_paper_figures(args) -> int:
 
 
 def cmd_paper_claims(args) -> int:
-    from ..master.output import atomic_write_text
+    from ..master import atomic_write_text
     from ..studies.claims import evaluate_claims, format_claims
     text = format_claims(evaluate_claims())
     print(text)

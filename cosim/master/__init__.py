@@ -1,7 +1,118 @@
-"""A general FMI 2.0 co-simulation master (it knows no bus and imports nothing else of cosim).
+"""A general FMI co-simulation master: it knows no bus and imports nothing else of cosim.
 
-Safe loading and model info (:mod:`.fmu`), the slave, system spec and validation
-(:mod:`.system`), SSP (:mod:`.ssp`), algorithms, execution, observers, generic
-manipulators, parameter assignments and units, process isolation, atomic
-outputs, errors, and the PythonFMU specifics (:mod:`.pythonfmu`).
+FMI 2.0 and 3.0, Co-Simulation and Model Exchange, in this process or isolated in worker
+processes. The master is a house of rooms over a small base; an arrow means "may import":
+
+==============  ====================================================  ====================
+room            what it holds                                         imports
+==============  ====================================================  ====================
+(base)          :mod:`.errors`, :mod:`.files` (atomic writes),        nothing of ours
+                :mod:`.procstat` (what /proc says of a process)
+``model/``      one FMU file before any instance: the archive, its    base
+                model info, units, type families, PythonFMU's rules
+``slaves/``     one FMU instance each: FMI 2.0, FMI 3.0, Model        model, base
+                Exchange, the isolated slave and its worker, one
+                factory
+``system/``     what is connected: the system spec, connections,      model, base
+                parameter assignments, SSP import and export
+``execution/``  running a system: execution, algorithm, instances,    slaves, system,
+                manipulators, observers, session, watchdog, the       model, base
+                compiled stepping core, the pool of case processes
+``results/``    the files a run writes: CSV pair, CSV stream, Parquet execution, system,
+                                                                      model, base
+==============  ====================================================  ====================
+
+Other layers import only the names below (``from cosim.master import Execution``), which
+are loaded on first use so that ``import cosim.master`` stays light (the CLI imports it
+before its signal handlers are in place). ``tests/cosim/master/test_public_api.py`` freezes
+the list; ``tests/test_layers.py`` holds the arrows.
 """
+from __future__ import annotations
+
+import importlib
+
+#: public name -> (module below cosim.master, attribute there)
+_EXPORTS = {
+    # base
+    **{name: ("errors", name) for name in (
+        "CosimError", "ConfigError", "FmuFileError", "UnsupportedFmuError",
+        "SystemStructureError", "ModelError", "OutputError", "TerminationRequested")},
+    "atomic_path": ("files", "atomic_path"),
+    "atomic_write_text": ("files", "atomic_write_text"),
+    "ensure_dir": ("files", "ensure_dir"),
+    "running": ("procstat", "running"),
+    # model
+    "ModelInfo": ("model.info", "ModelInfo"),
+    "Variable": ("model.info", "Variable"),
+    "load_model_info": ("model.info", "load_model_info"),
+    "ACCEPT_ENV": ("model.info", "ACCEPT_ENV"),
+    "parse_quantity": ("model.units", "parse_quantity"),
+    "parse_change": ("model.units", "parse_change"),
+    "parse_range": ("model.units", "parse_range"),
+    "unit_definition": ("model.units", "unit_definition"),
+    "exit_process": ("model.pythonfmu_rules", "exit_process"),
+    # slaves
+    "STATUS": ("slaves.base", "STATUS"),
+    "LOG_SINK": ("slaves.base", "LOG_SINK"),
+    "make_slave": ("slaves.factory", "make_slave"),
+    "slave_factory": ("slaves.factory", "slave_factory"),
+    "start_value_setter": ("slaves.fmi2", "start_value_setter"),
+    "DEFAULT_TIMEOUT_S": ("slaves.isolated", "DEFAULT_TIMEOUT_S"),
+    # system
+    "Connection": ("system.spec", "Connection"),
+    "Event": ("system.spec", "Event"),
+    "Experiment": ("system.spec", "Experiment"),
+    "SystemSpec": ("system.spec", "SystemSpec"),
+    "System": ("system.spec", "System"),
+    "load_system": ("system.spec", "load_system"),
+    "read_toml": ("system.spec", "read_toml"),
+    "n_steps": ("system.spec", "n_steps"),
+    "Assignment": ("system.assignments", "Assignment"),
+    "convert": ("system.assignments", "convert"),
+    "name_problems": ("system.assignments", "name_problems"),
+    "parse_assignment": ("system.assignments", "parse_assignment"),
+    "split_assignment": ("system.assignments", "split_assignment"),
+    "typed_values": ("system.assignments", "typed_values"),
+    "variable_unit": ("system.assignments", "variable_unit"),
+    "import_ssp": ("system.ssp", "import_ssp"),
+    "export_ssp": ("system.ssp", "export_ssp"),
+    "EVENTS_ANNOTATION": ("system.ssp", "EVENTS_ANNOTATION"),
+    # execution
+    "Execution": ("execution.execution", "Execution"),
+    "RunResult": ("execution.execution", "RunResult"),
+    "INTERRUPT": ("execution.execution", "INTERRUPT"),
+    "Session": ("execution.session", "Session"),
+    "GENERIC_EVENTS": ("execution.manipulators", "GENERIC_EVENTS"),
+    "Pulse": ("execution.manipulators", "Pulse"),
+    "Sine": ("execution.manipulators", "Sine"),
+    "StepChange": ("execution.manipulators", "StepChange"),
+    "ProgressObserver": ("execution.observers", "ProgressObserver"),
+    "abandoned_calls": ("execution.watchdog", "abandoned"),
+    "drive_for": ("execution.core.drive", "drive_for"),
+    "needs_fresh_process": ("execution.case_pool", "needs_fresh_process"),
+    "run_cases": ("execution.case_pool", "run_cases"),
+    # results
+    "TraceTable": ("results.trace", "TraceTable"),
+    "write_results": ("results.trace", "write_results"),
+    "check_outputs": ("results.trace", "check_outputs"),
+    "spec_as_dict": ("results.trace", "spec_as_dict"),
+    "invocation": ("results.trace", "invocation"),
+    "CsvStream": ("results.csv_stream", "CsvStream"),
+    "is_parquet": ("results.parquet", "is_parquet"),
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    try:
+        module, attr = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f"module 'cosim.master' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), attr)
+    globals()[name] = value          # loaded once
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

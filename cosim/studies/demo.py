@@ -10,9 +10,8 @@ from ..bus.build import build_all
 from ..analysis.busrun import run_with_verdict
 from ..bus.scenario import GUST_AT_S, GUST_FORCE_N
 from ..bus.system import RunOptions
-from ..master.isolation import needs_fresh_process, run_cases
-from ..master.observers import ProgressObserver
-from ..master.output import atomic_write_text, ensure_dir
+from ..master import (
+    ProgressObserver, atomic_write_text, ensure_dir, needs_fresh_process, run_cases)
 from .claims import evaluate_claims, format_claims
 
 DEMO_STOP_S = RunOptions().stop_s          # the same run as `buscosim run`
@@ -31,7 +30,7 @@ class DemoResult:
 
 
 def _cosimulation(job) -> tuple[str, str, str]:
-    """The default run (in a child process for PythonFMU FMUs, see cosim.master.pythonfmu)."""
+    """The default run (in a child process for PythonFMU FMUs, see cosim.master.model.pythonfmu_rules)."""
     fmus, out, progress = job
     opts = RunOptions(joint_fmu=f"{fmus}/joint_A.fmu", vehicle_fmu=f"{fmus}/vehicle.fmu",
                       stop_s=DEMO_STOP_S)

@@ -24,8 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._version import __version__
-from ..master.output import atomic_write_text, ensure_dir
-from ..master.procstat import running
+from ..master import atomic_write_text, ensure_dir, running
 from .point import evaluate
 
 
@@ -343,7 +342,7 @@ def _write_files(res: dict, root: Path) -> dict:
     import zlib
     if not res.get("files_out"):
         return res
-    from ..master.output import atomic_path
+    from ..master import atomic_path
     res = dict(res)
     written = []
     for name, text in res.pop("files_out").items():

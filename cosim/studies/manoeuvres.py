@@ -16,9 +16,7 @@ from ..bus.plots import TracePlot
 from ..bus.run import run_bus
 from ..bus.scenario import GUST_AT_S, GUST_DURATION_S, GUST_FORCE_N, verdict_start_s
 from ..bus.system import RunOptions
-from ..master.isolation import needs_fresh_process, run_cases
-from ..master.output import atomic_write_text, ensure_dir
-from ..master.units import parse_quantity
+from ..master import atomic_write_text, ensure_dir, needs_fresh_process, parse_quantity, run_cases
 from .claims import MANOEUVRES, manoeuvre_verdict
 
 STOP_S = 35.0

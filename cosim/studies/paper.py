@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..analysis.cases import build_case, family
 from ..analysis.maps import Family, MapGrid, compute, plot, write_csv
-from ..master.output import ensure_dir
+from ..master import ensure_dir
 
 C_LOW = 1e4
 C_HIGH = 1e5

@@ -108,8 +108,8 @@ def main() -> None:
     result = evaluate(payload)
     sys.stdout.write(json.dumps(result, default=lambda x: None if x != x else x))
     sys.stdout.flush()
-    from ..master import pythonfmu
-    pythonfmu.exit_process(0)
+    from ..master import exit_process
+    exit_process(0)
 
 
 if __name__ == "__main__":

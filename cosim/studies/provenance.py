@@ -10,9 +10,7 @@ import os
 from pathlib import Path
 
 from .._version import __version__
-from ..master.fmu import load_model_info
-from ..master.output import atomic_write_text
-from ..master.output import invocation as master_invocation
+from ..master import atomic_write_text, invocation as master_invocation, load_model_info
 
 #: |c| [N m s/rad] and |k| [N m/rad] below which an identified joint resists nothing: far
 #: below any articulation damper (the paper's designs: c of 10^4 N m s/rad and more)

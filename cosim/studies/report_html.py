@@ -5,7 +5,7 @@ import base64
 import re
 from pathlib import Path
 
-from ..master.output import atomic_write_text
+from ..master import atomic_write_text
 
 _STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4;color:#222}
 table{border-collapse:collapse;font-size:0.9em}td,th{border:1px solid #bbb;padding:3px 6px}

@@ -1,4 +1,4 @@
-"""Jobs that instantiate FMUs, run by the tests in fresh processes (cosim.master.isolation).
+"""Jobs that instantiate FMUs, run by the tests in fresh processes (cosim.master.execution.case_pool).
 
 PythonFMU 0.7.0 binaries corrupt the memory of the process that instantiates them
 (late segfaults in unrelated code), so the pytest process itself never does.

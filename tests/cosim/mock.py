@@ -2,7 +2,7 @@
 import math
 from pathlib import Path
 
-from cosim.master.fmu import ModelInfo, Variable
+from cosim.master.model.info import ModelInfo, Variable
 
 
 def make_info(name, inputs=(), outputs=(), parameters=(), no_feedthrough=()):

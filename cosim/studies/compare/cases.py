@@ -12,8 +12,7 @@ from vehicle_model.params import LOAD_CASES
 from ...bus.jointdrive import JointSpec
 from ...bus.scenario import GUST_AT_S, verdict_start_s
 from ...bus.system import DEFAULT_VEHICLE_FMU
-from ...master.assign import parse_assignment
-from ...master.errors import ConfigError, CosimError
+from ...master import ConfigError, CosimError, parse_assignment
 from ..defaults import TRACE_DECIMATION
 
 ID_SPEED_KMH = 40.0

@@ -12,8 +12,7 @@ import io
 
 from ...analysis.cases import build_case
 from ...analysis.lyapunov import hopf_point
-from ...master.fmu import load_model_info
-from ...master.output import atomic_write_text
+from ...master import atomic_write_text, load_model_info
 from ..engine import read_record, run_tasks
 from ..postcritical import GRID, speed_task_for
 

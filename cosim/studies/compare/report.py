@@ -9,7 +9,7 @@ from pathlib import Path
 from ...bus.scenario import verdict_start_s
 from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
 from ...bus.plots import legend_outside, mark_without_value, save_figure
-from ...master.output import atomic_write_text
+from ...master import atomic_write_text
 from ..panels import Panel, draw_grid
 
 def overlays(rows, loads, speeds, out: Path) -> dict:

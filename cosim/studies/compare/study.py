@@ -17,9 +17,7 @@ from pathlib import Path
 from ...analysis.cases import build_case
 from ...analysis.linearize import critical_mode_frequency
 from ...analysis.stability import critical_speed, critical_speed_scheduled
-from ...master.fmu import load_model_info
-from ...master.isolation import needs_fresh_process
-from ...master.output import atomic_write_text, ensure_dir
+from ...master import atomic_write_text, ensure_dir, load_model_info, needs_fresh_process
 from .cases import ID_SPEED_KMH, CompareStudy, file_label, outcome
 from .report import growth_plot, overlays, report
 from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs

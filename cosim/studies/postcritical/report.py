@@ -19,7 +19,7 @@ from ...analysis.periodic import ESCAPE_RAD
 from ...bus.scenario import GUST_FORCE_N as PAPER_GUST_N
 from ...bus.plots import legend_outside, save_figure
 from ..provenance import inputs_section, study_inputs, write_inputs
-from ...master.output import atomic_write_text
+from ...master import atomic_write_text
 from ..report_html import html_report
 
 BRANCH_COLUMNS = ("design", "load", "speed_kmh", "amplitude_deg", "period_s", "floquet_max",

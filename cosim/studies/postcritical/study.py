@@ -21,9 +21,7 @@ from ...analysis.linearize import linearize_fmu
 from ...analysis.lyapunov import hopf_point
 from ...analysis.periodic import Shooter, find_orbits, gust_grid
 from ...bus.system import DEFAULT_VEHICLE_FMU, RunOptions
-from ...master.errors import ConfigError
-from ...master.fmu import load_model_info
-from ...master.output import ensure_dir
+from ...master import ConfigError, ensure_dir, load_model_info
 from ..compare.cases import Joint
 from ..compare.tasks import joint_payload
 from ..engine import Engine, Task, read_record, run_tasks, task_key

@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from ...bus.plots import legend_outside, mark_without_value, save_figure
-from ...master.output import atomic_write_text
+from ...master import atomic_write_text
 
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequency_hz",
                   "c_nms_per_rad",
@@ -47,7 +47,7 @@ def _write_parquet(rows, cols, path: Path) -> None:
     except ImportError:
         return
     import pandas as pd
-    from ...master.output import atomic_path
+    from ...master import atomic_path
     frame = pd.DataFrame([{k: r.get(k) for k in cols} for r in rows], columns=cols)
     for k in cols:        # a parameter column may mix numbers and texts ("60 degC")
         if frame[k].dtype == object and frame[k].map(type).nunique() > 1:

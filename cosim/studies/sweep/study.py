@@ -14,8 +14,7 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-from ...master.isolation import needs_fresh_process
-from ...master.output import ensure_dir
+from ...master import ensure_dir, needs_fresh_process
 from ..engine import Engine, Task, run_tasks
 from .file import SweepSpec, point_key, sha256_of
 from .results import write_results

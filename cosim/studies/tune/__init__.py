@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ...master.output import atomic_write_text, ensure_dir
+from ...master import atomic_write_text, ensure_dir
 from ..compare.cases import Joint
 from ..engine import Engine, Pool
 from ..provenance import inputs_section, study_inputs, write_inputs
@@ -42,7 +42,7 @@ def run_tune(spec: TuneSpec, out_dir, engine: Engine = Engine(), progress=None,
     the trials finished so far, without the check run)."""
     from dataclasses import replace
 
-    from ...master.isolation import needs_fresh_process
+    from ...master import needs_fresh_process
     out = ensure_dir(out_dir)
     if needs_fresh_process([spec.joint_fmu, spec.vehicle_fmu]):   # PythonFMU: a process each
         engine = replace(engine, isolate=True)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ...master.errors import CosimError
+from ...master import CosimError
 
 
 def design_fmu(design: str, fmu_dir, problems: list) -> tuple[str, dict]:

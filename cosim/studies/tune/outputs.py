@@ -10,9 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...master.assign import Assignment, convert
-from ...master.fmu import load_model_info
-from ...master.output import atomic_write_text
+from ...master import Assignment, atomic_write_text, convert, load_model_info
 from .search import Evaluator, Trial, metric_value
 from .spec import METRICS
 

@@ -29,11 +29,9 @@ from vehicle_model.params import LOAD_CASES
 from ...bus.jointdrive import JointSpec
 from ...bus.scenario import GUST_FORCE_N
 from ...bus.system import DEFAULT_VEHICLE_FMU, bus_fmu_info
-from ...master.assign import Assignment, convert, name_problems, variable_unit
-from ...master.errors import ConfigError, CosimError
-from ...master.fmu import load_model_info
-from ...master.system import read_toml
-from ...master.units import parse_quantity
+from ...master import (
+    Assignment, ConfigError, CosimError, convert, load_model_info, name_problems, parse_quantity,
+    read_toml, variable_unit)
 from .design import design_fmu, keep_built
 from .trial import PRESSURE_OUTPUTS, metric_key
 

@@ -5,7 +5,7 @@ import pytest
 
 from cosim.analysis.cases import apply_value, build_case, family
 from cosim.master.errors import ConfigError
-from cosim.master.units import parse_quantity, parse_range
+from cosim.master.model.units import parse_quantity, parse_range
 
 
 def test_stiffness_units():

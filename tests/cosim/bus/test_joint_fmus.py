@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from cosim.master.isolation import run_cases
+from cosim.master.execution.case_pool import run_cases
 from joint_model import Circuit, Settings, load_design, shipped_designs
 from joint_model.smallsignal import dynamic_stiffness
 

@@ -15,7 +15,8 @@ import pytest
 
 from cosim.bus.build import build_joint
 from cosim.bus.jointdrive import JointDriver
-from cosim.master.fmu import Slave, load_model_info
+from cosim.master.slaves.fmi2 import Slave
+from cosim.master.model.info import load_model_info
 from joint_model import HydraulicJoint, LinearJoint, Settings, load_design, shipped_designs
 from joint_model.design import DESIGN_DIR, design_from_dict
 from vehicle_model import load_case
@@ -159,7 +160,7 @@ def test_c_vehicle_reproduces_the_python_vehicle_over_a_gust_and_a_lane_change(f
     slave.setup(0.0)
     start_value = {"load_case": "full", "speed0_mps": 50 / 3.6, "tyre": tyre, "mu": mu}
     for name, value in start_value.items():
-        from cosim.master.fmu import start_value_setter
+        from cosim.master.slaves.fmi2 import start_value_setter
         start_value_setter(slave, info.variables[name], value)
     slave.enter_initialization()
     slave.exit_initialization()
@@ -316,7 +317,7 @@ def test_building_a_design_twice_gives_the_same_fmu_identity(fmu_dir, tmp_path):
 def test_identified_c_and_k_equal_those_of_the_pythonfmu_fmus(fmu_dir, tmp_path):
     """Issue 9: c, k of every design through the native FMU equal the PythonFMU FMU's (0.1 %)."""
     from cosim.bus.build import build_all
-    from cosim.master.isolation import run_cases
+    from cosim.master.execution.case_pool import run_cases
 
     from ..fmujobs import identify_design
     py_dir = tmp_path / "py"
@@ -337,7 +338,7 @@ def test_identified_c_and_k_equal_those_of_the_pythonfmu_fmus(fmu_dir, tmp_path)
 def test_design_paths_name_every_design_parameter_of_the_fmu(fmu_dir, design):
     """`buscosim tune` writes tuned FMU parameters back into a design file by these paths."""
     from cosim.bus.native_models import design_paths
-    from cosim.master.fmu import load_model_info
+    from cosim.master.model.info import load_model_info
     d = load_design(design)
     info = load_model_info(fmu_dir / f"joint_{design}.fmu")
     params = {n for n, v in info.variables.items() if v.causality == "parameter"}

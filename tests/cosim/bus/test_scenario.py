@@ -4,8 +4,8 @@ import pytest
 from cosim.bus.scenario import BUS_EVENTS, gust, gust_from_params, lane_change, steer_sine, \
     steer_step, verdict_start_s
 from cosim.master.errors import ConfigError
-from cosim.master.manipulators import Pulse, Sine, StepChange, from_event
-from cosim.master.system import Event
+from cosim.master.execution.manipulators import Pulse, Sine, StepChange, from_event
+from cosim.master.system.spec import Event
 
 
 def test_gust_targets_the_vehicle_and_follows_eq15():

@@ -7,9 +7,9 @@ import pandas as pd
 import pytest
 
 from cosim.master.errors import SystemStructureError
-from cosim.master.execution import Execution
-from cosim.master.system import Connection, Experiment, System, SystemSpec
-from cosim.master.units import unit_conversion
+from cosim.master.execution.execution import Execution
+from cosim.master.system.spec import Connection, Experiment, System, SystemSpec
+from cosim.master.model.units import unit_conversion
 
 from ..util import build_c_fmu, cli
 
@@ -130,7 +130,7 @@ def test_a_session_saves_and_restores_a_model_exchange_joint(fmu_dir, supplier):
     snapshot are equal bit for bit, and both equal the first pass to the solver's tolerance."""
     from cosim.bus.interface import VEHICLE_GUST_INPUT, VEHICLE_THETA
     from cosim.bus.system import RunOptions, default_system
-    from cosim.master.session import Session
+    from cosim.master.execution.session import Session
     opts = RunOptions(joint_fmu=str(supplier["me_joint"]), vehicle_fmu=str(fmu_dir / "vehicle.fmu"),
                       speed_mps=50 / 3.6, gust_n=0.0, tolerance=1e-8, params=(
                           "joint.c=5e3", "joint.k=2e4", "joint.tau=1e-3"))

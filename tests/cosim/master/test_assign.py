@@ -3,10 +3,10 @@ import math
 
 import pytest
 
-from cosim.master.assign import convert, name_problems, parse_assignment, typed_values, \
-    variable_unit
+from cosim.master.system.assignments import (
+    convert, name_problems, parse_assignment, typed_values, variable_unit)
 from cosim.master.errors import ConfigError
-from cosim.master.fmu import Variable
+from cosim.master.model.info import Variable
 
 from ..mock import make_info
 

@@ -10,10 +10,10 @@ import pytest
 
 from cosim.bus.run import run_bus
 from cosim.bus.system import RunOptions
-from cosim.master.core import library
-from cosim.master.execution import Execution
-from cosim.master.output import csv_text
-from cosim.master.system import Connection, Event, Experiment, System, SystemSpec
+from cosim.master.execution.core import library
+from cosim.master.execution.execution import Execution
+from cosim.master.results.trace import csv_text
+from cosim.master.system.spec import Connection, Event, Experiment, System, SystemSpec
 
 from ..util import KV_MAP, build_c_fmu
 
@@ -180,7 +180,7 @@ def test_csv_rows_are_numpy_savetxts_text():
 
     import numpy as np
 
-    from cosim.master.core import format_rows
+    from cosim.master.execution.core import format_rows
     rng = np.random.default_rng(20)
     special = [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 5e-324, -1e-310,
                1.7976931348623157e308, 0.5, 2.5, 1e-5, 1e-4, 9.99999999999e-5, 1e11, 1e12,

@@ -141,7 +141,7 @@ def test_a_killed_master_leaves_a_valid_partial_trace_and_its_worker_ends(
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             env=_env(tmp_path))
     _wait_line(proc.stderr, "kv_joint: hanging in fmi2DoStep")
-    workers = tagged_processes(str(tmp_path), "cosim.master.slave_worker")
+    workers = tagged_processes(str(tmp_path), "cosim.master.slaves.isolated_worker")
     assert len(workers) == 2                        # the vehicle's and the joint's
     proc.kill()
     proc.wait()

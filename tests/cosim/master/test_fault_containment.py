@@ -24,7 +24,7 @@ def _run(fmu_dir, joint, out, *extra):
 
 def _workers_left(tmp_path) -> int:
     """Slave workers left by the runs of this test (tagged with its folder's name)."""
-    return len(tagged_processes(str(tmp_path), "cosim.master.slave_worker"))
+    return len(tagged_processes(str(tmp_path), "cosim.master.slaves.isolated_worker"))
 
 
 @pytest.mark.parametrize("hook, words", [
@@ -175,7 +175,7 @@ def test_a_full_disk_keeps_the_previous_pair_and_leaves_no_temporary_file(tmp_pa
 
     import numpy as np
 
-    from cosim.master import output
+    from cosim.master.results import trace as output
     from cosim.master.errors import OutputError
     csv_path = tmp_path / "t.csv"
     csv_path.write_text("old csv\n")
@@ -247,7 +247,7 @@ def test_an_fmu_that_needs_its_tool_is_noted_and_a_refusal_names_the_tool(fmu_di
     refuses to instantiate (here: its GUID), the error asks whether the tool is installed."""
     import re
     from cosim.bus.system import RunOptions, default_system
-    from cosim.master.system import System
+    from cosim.master.system.spec import System
 
     def needs_tool(name, data, guid=False):
         if name != "modelDescription.xml":

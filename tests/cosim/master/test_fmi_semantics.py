@@ -10,10 +10,10 @@ import pandas as pd
 import pytest
 
 from cosim.master.errors import ConfigError, SystemStructureError
-from cosim.master.execution import Execution
-from cosim.master.fmu import Slave
-from cosim.master.ssp import export_ssp
-from cosim.master.system import Connection, Event, Experiment, System, SystemSpec
+from cosim.master.execution.execution import Execution
+from cosim.master.slaves.fmi2 import Slave
+from cosim.master.system.ssp import export_ssp
+from cosim.master.system.spec import Connection, Event, Experiment, System, SystemSpec
 
 from ..util import build_c_fmu, cli
 
@@ -53,7 +53,7 @@ def test_integer_enumeration_boolean_outputs_with_the_default_record_list_equal_
 
 
 def test_strings_are_recorded_when_named_as_quoted_csv_fields(fmus, tmp_path):
-    from cosim.master.output import csv_text
+    from cosim.master.results.trace import csv_text
     system = _system({"t": (fmus["types_fmu"], {"label": 'x,"y"'})},
                      record=("t.label_out", "t.count"))
     res = Execution(system).run()
@@ -261,7 +261,7 @@ def test_a_unit_of_the_same_quantity_is_converted_with_a_notice(fmus):
 
 
 def _deg_rad():
-    from cosim.master.units import unit_conversion
+    from cosim.master.model.units import unit_conversion
     return unit_conversion("deg->rad")
 
 

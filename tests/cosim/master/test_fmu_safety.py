@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from cosim.master import archive as fmu_mod
+from cosim.master.model import archive as fmu_mod
 from cosim.master.errors import FmuFileError, UnsupportedFmuError
-from cosim.master.fmu import load_model_info
+from cosim.master.model.info import load_model_info
 from cosim.master.procstat import running
 
 from ..util import DATA

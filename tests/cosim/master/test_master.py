@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from cosim.master.errors import ConfigError, SystemStructureError
-from cosim.master.execution import Execution
-from cosim.master.manipulators import Pulse, Ramp, SetValue, Sine, StepChange, from_event
-from cosim.master.system import Connection, Experiment, System, SystemSpec
+from cosim.master.execution.execution import Execution
+from cosim.master.execution.manipulators import Pulse, Ramp, SetValue, Sine, StepChange, from_event
+from cosim.master.system.spec import Connection, Experiment, System, SystemSpec
 
 from ..mock import MockSlave, counter_model, make_info, ramp_model, sink_model
 
@@ -134,7 +134,7 @@ def test_decimation_keeps_first_and_last():
 
 
 def test_generic_manipulators_and_set_value():
-    from cosim.master.system import Event
+    from cosim.master.system.spec import Event
     h = 1e-2
     step = StepChange("v.u", start_s=0.5, value=0.02)
     assert [step.value_at(k, 0.0, h) for k in (49, 50, 51)] == [0.0, 0.02, 0.02]

@@ -188,7 +188,7 @@ def test_clocks_and_fmi1_are_refused_with_the_reason(tmp_path):
     """A clocked FMI 3.0 FMU names the clocks and why; FMI 1.0 names the versions we run."""
     import zipfile
     from cosim.master.errors import UnsupportedFmuError
-    from cosim.master.fmu import load_model_info
+    from cosim.master.model.info import load_model_info
     src = REF / "fmi3" / "Stair.fmu"
     with zipfile.ZipFile(src) as zf:
         entries = {n: zf.read(n) for n in zf.namelist()}

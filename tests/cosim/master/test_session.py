@@ -4,8 +4,8 @@ import pytest
 from cosim.bus.interface import VEHICLE_GUST_INPUT, VEHICLE_THETA
 from cosim.bus.system import RunOptions, default_system
 from cosim.master.errors import ConfigError, UnsupportedFmuError
-from cosim.master.session import Session
-from cosim.master.system import System
+from cosim.master.execution.session import Session
+from cosim.master.system.spec import System
 
 from ..util import KV_MAP
 

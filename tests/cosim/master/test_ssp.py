@@ -9,9 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cosim.master.execution import Execution
-from cosim.master.ssp import export_ssp, import_ssp
-from cosim.master.system import Connection, Experiment, System, SystemSpec
+from cosim.master.execution.execution import Execution
+from cosim.master.system.ssp import export_ssp, import_ssp
+from cosim.master.system.spec import Connection, Experiment, System, SystemSpec
 
 from ..util import cli
 

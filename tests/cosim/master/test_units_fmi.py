@@ -5,10 +5,10 @@ import zipfile
 
 import pytest
 
-from cosim.master.assign import Assignment, convert
+from cosim.master.system.assignments import Assignment, convert
 from cosim.master.errors import ConfigError, FmuFileError
-from cosim.master.fmu import Variable, load_model_info
-from cosim.master.units import UnitDef, conversion, parse_quantity, parse_unit
+from cosim.master.model.info import Variable, load_model_info
+from cosim.master.model.units import UnitDef, conversion, parse_quantity, parse_unit
 
 from ..util import DATA, build_c_fmu, cli
 

@@ -1,0 +1,263 @@
+"""The Python side of the stepping core: the run's plan as C structures, chunks of steps.
+
+:class:`CoreLoop` is built from an :class:`~cosim.master.execution.execution.Execution` after start-up
+(instances initialized, the recorder's first row taken) and runs steps in chunks; at the
+first step the core does not finish (a status other than OK/Warning, a non-finite output) it
+hands the instances' state back to the Python objects and says where it stopped.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import time
+from ctypes import POINTER, Structure, c_double, c_int, c_long, c_void_p
+
+import numpy as np
+
+from cosim.master.execution.manipulators import (
+    Pulse, SetValue, StepChange, step_window, step_index)
+from cosim.master.execution.core import MAX_INSTANCES, library
+
+_D = POINTER(c_double)
+_I = POINTER(c_int)
+CALLS = {1: "SetReal", 2: "DoStep", 3: "GetReal"}
+
+
+class _Inst(Structure):
+    _fields_ = [("comp", c_void_p), ("do_step", c_void_p), ("get_real", c_void_p),
+                ("set_real", c_void_p), ("n_out", c_int), ("n_in", c_int),
+                ("out_vr", c_void_p), ("in_vr", c_void_p),
+                ("out", _D), ("prev", _D), ("inp", _D), ("scratch", _D)]
+
+
+class _Link(Structure):
+    _fields_ = [("src", c_int), ("src_slot", c_int), ("dst", c_int), ("dst_slot", c_int),
+                ("extrapolate", c_int), ("scale", c_double), ("offset", c_double)]
+
+
+class _Run(Structure):
+    _fields_ = [("n_inst", c_int), ("inst", POINTER(_Inst)), ("n_links", c_int),
+                ("links", POINTER(_Link)), ("link_start", _I), ("order", _I), ("jacobi", c_int),
+                ("n_over", c_int), ("over_inst", _I), ("over_slot", _I), ("over_linked", _I),
+                ("over_last", _D), ("over_values", _D), ("n_cols", c_int), ("col_inst", _I),
+                ("col_out", _I), ("col_slot", _I), ("decimation", c_long), ("n_steps", c_long),
+                ("t0", c_double), ("h", c_double), ("k", c_long), ("at", c_int), ("call", c_int),
+                ("why", c_int), ("fail_inst", c_int), ("fail_pos", c_int),
+                ("fail_status", c_int), ("fail_slot", c_int)]
+
+
+def inst_record(slave, out_refs, in_refs, keep: list, bufs=(None,) * 4) -> _Inst:
+    """The core's record of ``slave``: its C functions, the value references of its Real
+    outputs and inputs (kept alive in ``keep``) and ``bufs`` (out, prev, inp, scratch)."""
+    vrs = [(ctypes.c_uint * max(1, len(out_refs)))(*out_refs),
+           (ctypes.c_uint * max(1, len(in_refs)))(*in_refs)]
+    keep += vrs
+    return _Inst(*slave.native_functions(), len(out_refs), len(in_refs),
+                 ctypes.addressof(vrs[0]), ctypes.addressof(vrs[1]), *bufs)
+
+
+def unsupported(execution, instances, observers) -> str | None:
+    """Why the core cannot run this execution, or None."""
+    from cosim.master.slaves.fmi2 import Slave
+    from cosim.master.model import pythonfmu_rules as pythonfmu
+    if isinstance(library(), str):
+        return library()
+    if len(instances) > MAX_INSTANCES:
+        return f"more than {MAX_INSTANCES} instances"
+    for inst in instances:
+        if type(inst.slave) is not Slave:
+            return f"{inst.name} is not an FMI 2.0 co-simulation FMU in this process"
+        if pythonfmu.made_by_pythonfmu(inst.info.generation_tool or ""):
+            return f"{inst.name} is a PythonFMU FMU"
+        if not inst.only_real:
+            return f"{inst.name} connects or records variables that are not Real"
+    if any(c[4] for c in execution.recorded_columns):
+        return "a recorded variable is a String or a 64-bit integer"
+    bad = [type(ob).__name__ for ob in observers if not hasattr(ob, "sample_chunk")]
+    if bad:
+        return f"observers that look at every step: {', '.join(bad)}"
+    return None
+
+
+def _ints(values):
+    return (c_int * max(1, len(values)))(*values)
+
+
+def _doubles(values):
+    return (c_double * max(1, len(values)))(*values)
+
+
+def event_values(m, k0: int, k1: int, t0: float, h: float) -> np.ndarray:
+    """``m.value_at(k, t0, h)`` for k in [k0, k1), NaN for None; vectorized for the
+    kinds whose value is a step index comparison (bit-identical), else one call a step."""
+    ks = np.arange(k0, k1)
+    if type(m) is Pulse:
+        a, b = step_window(m.start_s, m.duration_s, t0, h)
+        return np.where((ks >= a) & (ks < b), float(m.value), float(m.base))
+    if type(m) is StepChange:
+        return np.where(ks >= step_index(m.start_s, t0, h), float(m.value), float(m.base))
+    if type(m) is SetValue:
+        return np.where(ks >= step_index(m.time_s, t0, h), float(m.set_to), np.nan)
+    if getattr(m, "constant", False):          # a value that does not depend on the step
+        v = m.value_at(k0, t0, h)
+        return np.full(len(ks), np.nan if v is None else float(v))
+    out = [m.value_at(int(k), t0, h) for k in ks]
+    return np.array([np.nan if v is None else float(v) for v in out])
+
+
+class CoreLoop:
+    """One execution's plan in C; :meth:`run` steps chunks until the end or a failure."""
+
+    def __init__(self, execution, instances, cols=None):
+        """``cols``: (label, instance, "out" or "in", slot) recorded; default the run's."""
+        self.ex, self.instances = execution, instances
+        self.lib = library()
+        self._keep = []
+        algo = execution.algorithm
+        insts = (_Inst * len(instances))()
+        for i, inst in enumerate(instances):
+            insts[i] = self._inst(inst)
+        links, start = [], [0]
+        for i in range(len(instances)):
+            for _src, s_slot, d_slot, scale, offset, extrapolate, src in algo.plan[i]:
+                links.append(_Link(src, s_slot, i, d_slot, int(bool(extrapolate)), scale,
+                                   offset))
+            start.append(len(links))
+        link_arr = (_Link * max(1, len(links)))(*links)
+        targets = execution.event_slots
+        self.n_over = len(targets)
+        last = [np.nan if v is None else float(v) for v in execution.event_last]
+        decimation = execution.system.spec.experiment.decimation if cols is None else 1
+        cols = execution.recorded_columns if cols is None else cols
+        r = _Run(len(instances), insts, len(links), link_arr, _ints(start), _ints(algo.order),
+                 int(algo.kind == "jacobi"), self.n_over, _ints([t[0] for t in targets]),
+                 _ints([t[1] for t in targets]),
+                 _ints([int(t in execution.linked_inputs) for t in targets]), _doubles(last), None,
+                 len(cols), _ints([c[1] for c in cols]), _ints([int(c[2] == "out") for c in cols]),
+                 _ints([c[3] for c in cols]), decimation,
+                 execution.n, execution.t0, execution.h, 0, -1, 0, 0, 0, 0, 0, 0)
+        self._keep += [insts, link_arr, r.link_start, r.order, r.over_inst, r.over_slot,
+                       r.over_linked, r.over_last, r.col_inst, r.col_out, r.col_slot]
+        self.run_struct = r
+        self.width = len(cols) + 1
+
+    def _inst(self, inst) -> _Inst:
+        bufs = [_doubles(inst.out_values), _doubles(inst.out_prev), _doubles(inst.in_values),
+                _doubles(inst.out_values)]
+        self._keep += bufs
+        return inst_record(inst.slave, *inst.real_refs(), self._keep,
+                           [ctypes.cast(b, _D) for b in bufs])
+
+    def run(self, k0: int, on_rows, chunk_done, limit=None, k_end=None) -> int:
+        """Steps from ``k0`` to the end in chunks; ``on_rows(rows)`` with each chunk's
+        recorded rows, ``chunk_done(k)`` after it (True: stop, KeyboardInterrupt); returns
+        the step at which the core stopped (the end, or the step a failure interrupted: then
+        :attr:`failure` is set). ``limit(k)``: the step a chunk from ``k`` may not pass;
+        ``k_end``: the step to stop at (default: the experiment's end)."""
+        r, k, chunk = self.run_struct, k0, 256
+        n = self.ex.n if k_end is None else k_end
+        rows = self._rows = np.empty((4096, self.width))
+        got = self._got = c_long(0)
+        self.failure = None
+        while k < n:
+            k1 = min(n, k + chunk, limit(k) if limit else n)
+            values = self._events(k, k1)
+            r.over_values = values.ctypes.data_as(_D) if values is not None else None
+            t_start = time.perf_counter()
+            done = self.lib.core_steps(ctypes.byref(r), k, k1, rows.ctypes.data, ctypes.byref(got))
+            if got.value:
+                on_rows(rows[:got.value])
+                got.value = 0
+            if done < k1 - k:
+                self.failure = (r.why, r.fail_inst, r.fail_pos, r.fail_status, r.fail_slot,
+                                values[done] if values is not None else None)
+                self.sync()
+                return k + done
+            k = k1
+            if chunk_done(k):
+                self.sync()
+                raise KeyboardInterrupt
+            if time.perf_counter() - t_start < 0.02 and chunk < 4096:
+                chunk *= 2                   # short chunks at first: Ctrl-C and beats stay quick
+        self.sync()
+        return n
+
+    def pending_rows(self) -> np.ndarray:
+        """The rows the core recorded in the chunk it is in (a run abandoned in an FMU call)."""
+        got = getattr(self, "_got", None)
+        return self._rows[:got.value].copy() if got is not None else np.zeros((0, self.width))
+
+    def _events(self, k0: int, k1: int):
+        if not self.n_over:
+            return None
+        ex = self.ex
+        return np.ascontiguousarray(np.column_stack(
+            [event_values(m, k0, k1, ex.t0, ex.h) for m in ex.manipulators]), dtype=np.float64)
+
+    def load(self) -> None:
+        """The Python instances' values (and the events' last values) into the core: after
+        a restored snapshot or steps of the Python loop."""
+        r = self.run_struct
+        for i, inst in enumerate(self.instances):
+            c = r.inst[i]
+            for j in range(c.n_out):
+                c.out[j], c.prev[j] = inst.out_values[j], inst.out_prev[j]
+            for j in range(c.n_in):
+                c.inp[j] = inst.in_values[j]
+        for j, v in enumerate(self.ex.event_last):
+            r.over_last[j] = math.nan if v is None else float(v)
+
+    def sync(self) -> None:
+        """The core's values into the Python instances (and the events' last values)."""
+        r = self.run_struct
+        for i, inst in enumerate(self.instances):
+            c = r.inst[i]
+            inst.out_values = [c.out[j] for j in range(c.n_out)]
+            inst.out_prev = [c.prev[j] for j in range(c.n_out)]
+            inst.in_values = [c.inp[j] for j in range(c.n_in)]
+        self.ex.event_last = [None if math.isnan(r.over_last[j]) else r.over_last[j]
+                             for j in range(self.n_over)]
+
+    def stuck_call(self) -> str | None:
+        """The FMU call the core is in (for the watchdog), or None."""
+        r = self.run_struct
+        at, call = r.at, r.call
+        if at < 0 or not call:
+            return None
+        from cosim.master.slaves.base import call_name, step_name
+        inst = self.instances[at]
+        t = self.ex.t0 + r.k * self.ex.h
+        text = (f"{step_name(inst.info)}(t = {t:.6g} s, h = {self.ex.h:.3g} s)" if call == 2
+                else call_name(inst.info, CALLS[call]))
+        return f"{inst.name} ({inst.info.path.name}): {text}"
+
+
+def finish_step(ex, instances, k: int, failure) -> None:
+    """Step ``k``, where the core stopped, finished by the master's own rules: raises what
+    the Python loop raises there (ModelError, TerminationRequested …)."""
+    from cosim.master.errors import TerminationRequested
+    from cosim.master.slaves.base import STATUS
+    why, i, pos, status, _slot, row = failure
+    algo = ex.algorithm
+    algo.k = k
+    t, h, inst = ex.t0 + k * ex.h, ex.h, instances[i]
+    if why in (1, 3):                        # as the prebound reader and writer raise
+        inst.slave.note_status(status)
+        raise inst.slave.call_error("fmi2SetReal" if why == 1 else "fmi2GetReal",
+                                    STATUS.get(status, status))
+    if why == 4:                             # read again: the Python check names the output
+        inst.read_outputs(t + h)
+        raise AssertionError("the core saw a non-finite output that Python does not")
+    overrides: dict = {}
+    for j, (ti, ts) in enumerate(ex.event_slots):
+        if row is not None and not math.isnan(row[j]):
+            overrides.setdefault(ti, {})[ts] = float(row[j])
+    st = inst.slave.step_status(status, t, h)      # raises on error and fatal
+    if algo.kind == "jacobi":
+        algo.jacobi_steps(t, h, pos, st)
+        return
+    try:
+        algo.end_on_discard(inst, st, t, h)
+    except TerminationRequested as exc:
+        algo.finish_after_termination(exc, i, algo.order[pos + 1:], t, h, overrides or None,
+                                      set(algo.order[:pos]))

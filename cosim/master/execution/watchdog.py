@@ -1,0 +1,149 @@
+"""Deadlines and signals for FMUs that run in this process.
+
+An FMU function runs in the thread that calls it, and nothing can stop it from outside. So
+a watched run goes in a thread of its own and the calling (main) thread watches it. ctypes
+releases the GIL during every FMU call, so the main thread goes on running Python — signal
+handlers included — while a call is stuck:
+
+- the run's *beat* (:meth:`cosim.master.execution.execution.Execution.beat`) changes whenever a step
+  ends or an FMU passes a phase (instantiation, initialization, termination); when it has
+  not changed for ``timeout_s``, the run is abandoned with status ``failed`` and the stuck
+  call named ("joint (kv.fmu): fmi2DoStep(t = 2 s, h = 0.001 s) did not return within 3 s
+  (in process: the FMU was not stopped)");
+- after a signal (Ctrl-C, SIGTERM) the run stops at the next step boundary as always; when
+  no step ends within :data:`SIGNAL_GRACE_S`, it is abandoned with status ``interrupted``.
+
+An abandoned run returns what was recorded up to the last completed step, so the caller
+writes the trace and its sidecar as for any failed run. The stuck thread stays (the FMU can
+be neither stopped nor freed): :func:`abandoned` tells the command line to end the process
+hard once the outputs are written. Isolated FMUs (:mod:`cosim.master.slaves.isolated`) keep their own
+per-call deadline, which kills their worker; the watchdog leaves them to it.
+"""
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+from cosim.master.slaves.base import call_name, step_name
+
+#: after a signal, how long a stuck step may go on before the run is abandoned
+SIGNAL_GRACE_S = 0.5
+_POLL_S = 0.05
+_ABANDONED: list = []
+
+
+def abandoned() -> list:
+    """Descriptions of the calls this process left stuck (empty: none; exit normally)."""
+    return list(_ABANDONED)
+
+
+def watch(execution, timeout_s: float, interrupt: dict):
+    """Run ``execution`` (its ``_run_steps``) in a thread; return its RunResult, or the
+    abandoned one (see the module's text). ``interrupt``: the master's signal flags."""
+    box: dict = {}
+    done = threading.Event()
+
+    def target():
+        try:
+            box["result"] = execution._run_steps()
+        except BaseException as exc:            # re-raised in the caller's thread
+            box["error"] = exc
+        finally:
+            done.set()
+    thread = threading.Thread(target=target, name="buscosim-run", daemon=True)
+    thread.start()
+    beat, since, signalled = execution.beat(), time.monotonic(), None
+    while not _wait(done, interrupt):
+        if interrupt["requested"] and signalled is None:
+            signalled = time.monotonic()
+        now, current = time.monotonic(), execution.beat()
+        if current != beat:
+            beat, since = current, now
+            continue
+        stuck = _stuck_call(thread)
+        if stuck is None:                       # not in an FMU call (or an isolated one)
+            since = now
+            continue
+        if signalled is not None and now - max(signalled, since) >= SIGNAL_GRACE_S:
+            return _abandon(execution, "interrupted", f"interrupted by the user while {stuck} "
+                            "did not return (in process: the FMU was not stopped)")
+        if now - since >= timeout_s:
+            return _abandon(execution, "failed", f"{stuck} did not return within "
+                            f"{timeout_s:g} s (in process: the FMU was not stopped; "
+                            "--step-timeout; --isolate always can kill a hung FMU)")
+    if "error" in box:
+        raise box["error"]
+    return box["result"]
+
+
+def _wait(done: threading.Event, interrupt: dict) -> bool:
+    """Wait a poll period; a KeyboardInterrupt here (a signal outside the step loop) asks the
+    run to stop like the handler does during stepping."""
+    try:
+        return done.wait(_POLL_S)
+    except KeyboardInterrupt:
+        interrupt["requested"] = True
+        return done.is_set()
+
+
+def _abandon(execution, status: str, reason: str):
+    result = execution.abandon()
+    if result.status in ("ok", "terminated") and status == "failed" and \
+            result.steps_done == execution.n:
+        reason += "; every step had completed and is in the trace"
+    result.status, result.reason = status, reason
+    result.failed_at_s = execution.t0 + result.steps_done * execution.h
+    _ABANDONED.append(reason)
+    return result
+
+
+def _stuck_call(thread) -> str | None:
+    """The FMU call the thread is in, named for a message; None if it is in none, or in an
+    isolated FMU's (which has a deadline of its own)."""
+    frame = sys._current_frames().get(thread.ident)
+    while frame is not None:
+        core = frame.f_locals.get("self")
+        if hasattr(core, "stuck_call"):          # the compiled core knows its own call
+            return core.stuck_call()
+        slave = _slave_of(frame.f_locals)
+        if slave is not None:
+            if getattr(slave, "deadline_enforced", False):
+                return None
+            return f"{slave.name} ({slave.info.path.name}): {_call_text(frame, slave.info)}"
+        frame = frame.f_back
+    return None
+
+
+def _is_slave(obj) -> bool:
+    return hasattr(obj, "info") and hasattr(obj, "log_tail")
+
+
+def _slave_of(local: dict):
+    """The slave a frame works for: its ``self``, or the owner of a bound method it holds
+    (the hot-path closures keep ``self.step_status`` and the like, not ``self``)."""
+    if _is_slave(local.get("self")):
+        return local["self"]
+    for value in local.values():
+        owner = getattr(value, "__self__", None)
+        if _is_slave(owner):
+            return owner
+    return None
+
+
+_CALLS = {"_instantiate": "Instantiate", "write": "SetReal", "read": "GetReal",
+          "close": "Terminate", "_free": "FreeInstance"}
+
+
+def _call_text(frame, info) -> str:
+    name, local = frame.f_code.co_name, frame.f_locals
+    if name in ("step", "do_step", "_step_events") and "t" in local:
+        h = local.get("h")
+        return f"{step_name(info)}(t = {local['t']:.6g} s" + \
+            (f", h = {h:.3g} s)" if isinstance(h, float) else ")")
+    if name == "_call" and isinstance(local.get("method"), str):
+        method = local["method"]
+        return call_name(info, method[:1].upper() + method[1:])
+    if name in _CALLS:
+        return call_name(info, _CALLS[name])
+    return f"an FMU call (in {name})"

@@ -1,0 +1,136 @@
+"""What every in-process slave shares: the FMU log, status bookkeeping and error messages.
+
+The FMI 2.0 and 3.0 status codes are the same numbers (ok 0, warning 1, discard 2,
+error 3, fatal 4); ``health`` keeps the worst one seen, which decides what may still
+be called (FMI 2.0.2 §2.1.3, FMI 3.0 §2.2.4): after error only freeing, after fatal
+nothing.
+"""
+from __future__ import annotations
+
+from cosim.master.errors import ConfigError, ModelError, UnsupportedFmuError
+from cosim.master.model import pythonfmu_rules as pythonfmu
+
+STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+#: [callable(instance, status, message)] that also receives every FMU log message (--verbose)
+LOG_SINK: list = []
+_INSTANTIATED: set = set()
+
+
+def log_tail(log, n: int = 3) -> str:
+    """The last ``n`` distinct messages of ``log``, oldest first, joined by `` | ``."""
+    tail: list[str] = []
+    for msg in reversed(log):
+        if msg not in tail:
+            tail.insert(0, msg)
+            if len(tail) == n:
+                break
+    return " | ".join(tail)
+
+
+def step_name(info) -> str:
+    """The call a step is, for messages: fmi2DoStep, fmi3DoStep or the Model Exchange step."""
+    if getattr(info, "interface", "co-simulation") == "model-exchange":
+        return "Model Exchange step (CVODE)"
+    return "fmi3DoStep" if getattr(info, "fmi_version", "2.0").startswith("3") else "fmi2DoStep"
+
+
+#: FMI 2.0 names of the calls a slave makes, as FMI 3.0 calls them (families for types)
+_FMI3_CALLS = {"SetupExperiment": "EnterInitializationMode", "GetReal": "GetFloat64",
+               "SetReal": "SetFloat64", "GetInteger": "GetInt*", "SetInteger": "SetInt*",
+               "GetBooleanStatus": "DoStep (terminateSimulation)",
+               "GetRealStatus": "DoStep (lastSuccessfulTime)"}
+
+
+def call_name(info, call: str) -> str:
+    """``fmi2GetReal`` or ``fmi3GetFloat64``: the name of ``call`` in the FMU's version."""
+    if getattr(info, "fmi_version", "2.0").startswith("3"):
+        return "fmi3" + _FMI3_CALLS.get(call, call)
+    return "fmi2" + call
+
+
+def claim_instance(info) -> None:
+    """Refuse a second instance of an FMU that allows one per process; prepare the process."""
+    key = (info.model_identifier, info.sha256)
+    if info.once_per_process and key in _INSTANTIATED:
+        raise UnsupportedFmuError(
+            f"{info.path}: this FMU can be instantiated only once per process "
+            f"({'PythonFMU' if info.made_by_pythonfmu else 'canBeInstantiatedOnlyOncePerProcess'}"
+            "); run it in a new process")
+    _INSTANTIATED.add(key)
+    pythonfmu.before_instantiate(info)
+
+
+class SlaveBase:
+    """Log and status handling of one FMU instance (``self._fmu`` is fmpy's object)."""
+
+    version_prefix = "fmi2"
+
+    def _init_log(self, info, instance_name: str) -> None:
+        self.info, self.name = info, instance_name
+        self.log: list[str] = []
+        self.health = "ok"           # worst status seen: ok, discard, error, fatal
+
+    def _log_message(self, status: int, text: str) -> None:
+        self.log.append(f"[{STATUS.get(status, status)}] {text}")
+        del self.log[:-200]
+        if LOG_SINK:
+            LOG_SINK[0](self.name, STATUS.get(status, status), text)
+
+    def call_error(self, what: str, exc) -> ModelError:
+        """The ModelError of a failed call ``what`` (e.g. ``fmi2GetReal``): the instance,
+        its file, the reason and the FMU's last log messages."""
+        tail = self.log_tail(5)
+        return ModelError(f"{self.name} ({self.info.path.name}): {what} failed: {exc}"
+                          + (f"; FMU log: {tail}" if tail else ""))
+
+    def log_tail(self, n: int = 3) -> str:
+        """The last ``n`` distinct FMU log messages, oldest first, joined by `` | ``."""
+        return log_tail(self.log, n)
+
+    def _call(self, method: str, *args, **kwargs):
+        try:
+            return getattr(self._fmu, method)(*args, **kwargs)
+        except Exception as exc:
+            self.note_status(getattr(exc, "status", 3))
+            raise self.call_error(f"{self.version_prefix}{method[:1].upper()}{method[1:]}",
+                                  exc) from None
+
+    def note_status(self, status: int) -> None:
+        """Remember the worst status: after error only freeing, after fatal nothing is allowed."""
+        rank = {2: "discard", 3: "error", 4: "fatal"}
+        order = ("ok", "discard", "error", "fatal")
+        if status in rank and order.index(rank[status]) > order.index(self.health):
+            self.health = rank[status]
+
+    def _exit_initialization(self) -> None:
+        """Leave initialization; an FMU that refuses here rejects its start values (ConfigError)."""
+        try:
+            self._call("exitInitializationMode")
+        except ModelError as exc:
+            raise ConfigError(f"{exc} -- check the start values and parameters given to "
+                              f"{self.name}") from None
+
+    def close(self) -> None:
+        """Terminate and free the instance as its state allows (FMI 2.0.2 §4.2.4, FMI 3.0
+        §2.3.4): after fatal nothing more is called; after error the instance is freed without
+        terminating; otherwise terminated, then freed. Errors are logged, not raised."""
+        if getattr(self, "_instantiated", False):
+            self._instantiated = False
+            if self.health == "fatal":
+                return
+            try:
+                if self.health != "error":
+                    self._fmu.terminate()
+            except Exception as exc:   # an instance that failed may refuse to terminate
+                self.log.append(f"[close] terminate: {exc}")
+            self._free()
+
+    def stats(self) -> dict:
+        """Solver statistics of the instance (Model Exchange); empty for co-simulation."""
+        return {}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,33 @@
+"""The one factory of slaves: the in-process slave an FMU needs (FMI 2.0 or 3.0, co-simulation
+or Model Exchange), or the isolated one that runs it in a worker process."""
+from __future__ import annotations
+
+from .fmi2 import Slave
+from .fmi3 import Slave3
+from .model_exchange import ModelExchangeSlave
+from cosim.master.model.info import ModelInfo
+from .isolated import DEFAULT_TIMEOUT_S, RemoteSlave
+
+
+def make_slave(info: ModelInfo, instance_name: str):
+    """The in-process slave an FMU needs: FMI 2.0 or 3.0, co-simulation or Model Exchange."""
+    if info.interface == "model-exchange":
+        return ModelExchangeSlave(info, instance_name)
+    if info.fmi_version.startswith("3"):
+        return Slave3(info, instance_name)
+    return Slave(info, instance_name)
+
+
+def slave_factory(isolate: str = "never", timeout_s: float | None = None):
+    """``(info, name) -> slave``: in-process, or out-of-process per ``isolate``.
+
+    ``always`` / ``never``; ``auto`` isolates FMUs we did not build (neither our native nor
+    PythonFMU FMUs): a supplier's crash must not cost the run.
+    """
+    def make(info, name):
+        ours = info.generation_tool.startswith("buscosim") or info.made_by_pythonfmu
+        if isolate == "always" or (isolate == "auto" and not ours):
+            return RemoteSlave(info, name, timeout_s if timeout_s is not None
+                               else DEFAULT_TIMEOUT_S)
+        return make_slave(info, name)
+    return make

@@ -1,0 +1,364 @@
+"""System description: components (FMUs), connections, experiment, recording and events.
+
+A system is read from TOML (see README "System files"), or built in code, and
+validated completely before anything is instantiated: every problem is
+collected and reported at once (unknown variables with close matches,
+causality, types, fan-in, step and stop times). Unconnected inputs keep their
+start values; that is reported as a notice, not an error.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .connections import connection_problems, unit_link
+from cosim.master.errors import ConfigError, SystemStructureError, UnsupportedFmuError
+from cosim.master.model.info import INTERFACES, ModelInfo, load_model_info
+from cosim.master.model.units import unit_conversion
+
+ALGORITHMS = ("gauss-seidel", "jacobi")
+MAX_STEPS = 2 ** 53                # t_k = t0 + k h needs k exact in a float
+
+
+@dataclass(frozen=True)
+class Connection:
+    """``target = source × scale + offset`` (unit conversion and sign are explicit).
+
+    ``unit = "deg->rad"`` sets scale and offset from the unit parser; ``convert``
+    allows Real ↔ Integer (rounded to the nearest integer); ``explicit`` says that
+    scale/offset were given on purpose (a unit mismatch is then accepted).
+    """
+
+    source: str          # "instance.variable" (an output)
+    target: str          # "instance.variable" (an input)
+    scale: float = 1.0
+    offset: float = 0.0
+    extrapolate: bool | None = None   # None: the experiment's setting
+    unit: str | None = None
+    convert: bool = False
+    explicit: bool = False
+
+    def __post_init__(self):
+        if self.scale != 1.0 or self.offset != 0.0:
+            object.__setattr__(self, "explicit", True)
+
+
+@dataclass(frozen=True)
+class Event:
+    """A scenario event (manipulator): ``kind`` and its parameters (see cosim.master.execution.manipulators)."""
+
+    kind: str
+    params: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Experiment:
+    start_s: float = 0.0
+    stop_s: float = 10.0
+    step_s: float = 1e-3
+    algorithm: str = "gauss-seidel"
+    extrapolate: bool = False
+    decimation: int = 1
+    order: tuple = ()            # Gauss–Seidel order override (instance names)
+    tolerance: float | None = None   # fmi2SetupExperiment; None: each FMU's default experiment
+    isolate: str = "auto"            # always, never, auto (FMUs we did not build): remote.py
+    step_timeout_s: float | None = None   # deadline of an isolated FMU's calls (default 60 s)
+    engine: str = "auto"             # auto, core (compiled stepping core), python: core/
+
+
+@dataclass(frozen=True)
+class SystemSpec:
+    """Everything needed to run a co-simulation; paths are absolute or relative to ``base``."""
+
+    components: dict             # name -> (fmu path, {start values})
+    connections: tuple = ()
+    experiment: Experiment = Experiment()
+    record: tuple = ()           # "inst.var"; empty = every output of every instance
+    events: tuple = ()
+    base: Path = Path(".")
+    interfaces: dict = field(default_factory=dict)   # name -> co-simulation | model-exchange
+    accept_problems: frozenset = frozenset()         # names whose validation problems are accepted
+
+
+def split_name(text: str, what: str) -> tuple[str, str]:
+    """``"vehicle.theta_rad"`` → ("vehicle", "theta_rad")."""
+    inst, sep, var = str(text).strip().partition(".")
+    if not sep or not inst or not var:
+        raise ConfigError(f"{what} {text!r}: expected INSTANCE.VARIABLE")
+    return inst, var
+
+
+def _parse_connection(item, i: int, problems: list):
+    if isinstance(item, str):
+        src, sep, dst = item.partition("->")
+        if not sep:
+            problems.append(f"connections[{i}] {item!r}: expected 'a.x -> b.y'")
+            return None
+        return Connection(src.strip().strip('"'), dst.strip().strip('"'))
+    if isinstance(item, dict):
+        keys = {"from", "to", "scale", "offset", "extrapolate", "unit", "convert"}
+        unknown = set(item) - keys
+        if unknown or "from" not in item or "to" not in item:
+            problems.append(f"connections[{i}]: needs 'from' and 'to' (optional scale, offset, "
+                            f"unit, convert, extrapolate); unknown keys {sorted(unknown)}")
+            return None
+        try:
+            extra = item.get("extrapolate")
+            scale, offset = float(item.get("scale", 1.0)), float(item.get("offset", 0.0))
+            if "unit" in item:
+                scale, offset = unit_conversion(str(item["unit"]))
+            return Connection(item["from"], item["to"], scale, offset,
+                              None if extra is None else bool(extra), item.get("unit"),
+                              bool(item.get("convert", False)),
+                              bool({"scale", "offset", "unit"} & set(item)))
+        except ConfigError as exc:
+            problems.append(f"connections[{i}]: {exc}")
+            return None
+        except (TypeError, ValueError):
+            problems.append(f"connections[{i}]: scale and offset must be numbers")
+            return None
+    problems.append(f"connections[{i}]: expected a string or a table")
+    return None
+
+
+def read_toml(path) -> dict:
+    """A TOML file as a dict; ConfigError naming the file if it cannot be read or parsed."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); TOML files "
+                          "are UTF-8 -- save it as UTF-8") from None
+
+
+def load_system(path) -> SystemSpec:
+    """Read a system TOML file (syntax checks; :class:`System` does the semantic ones)."""
+    path = Path(path)
+    data = read_toml(path)
+    problems = []
+    unknown = set(data) - {"experiment", "components", "connections", "events", "record"}
+    if unknown:
+        problems.append(f"unknown top-level keys {sorted(unknown)}; allowed: experiment, "
+                        "components, connections, events, record")
+    comps, interfaces, accepted = {}, {}, set()
+    for name, comp in (data.get("components") or {}).items():
+        if not isinstance(comp, dict) or "fmu" not in comp:
+            problems.append(f"components.{name}: needs fmu = \"path.fmu\"")
+            continue
+        extra = set(comp) - {"fmu", "start", "interface", "accept_problems"}
+        if extra:
+            problems.append(f"components.{name}: unknown keys {sorted(extra)}; allowed: fmu, "
+                            "start, interface, accept_problems")
+        if not isinstance(comp.get("accept_problems", False), bool):
+            problems.append(f"components.{name}.accept_problems: true or false")
+        elif comp.get("accept_problems"):
+            accepted.add(name)
+        if "interface" in comp:
+            if comp["interface"] not in INTERFACES:
+                problems.append(f"components.{name}.interface = {comp['interface']!r}; use "
+                                f"{' or '.join(INTERFACES)}")
+            else:
+                interfaces[name] = comp["interface"]
+        comps[name] = (comp["fmu"], dict(comp.get("start", {})))
+    if not comps:
+        problems.append("no [components.NAME] with an fmu")
+    conns = tuple(c for i, item in enumerate(data.get("connections", []))
+                  if (c := _parse_connection(item, i, problems)) is not None)
+    exp = _experiment(data.get("experiment", {}), problems)
+    events = tuple(Event(str(e.get("type", "")), {k: v for k, v in e.items() if k != "type"})
+                   for e in data.get("events", []) if isinstance(e, dict))
+    if problems:
+        raise ConfigError(f"{path}: " + "; ".join(problems))
+    return SystemSpec(comps, conns, exp, tuple(data.get("record", ())), events, path.parent,
+                      interfaces, frozenset(accepted))
+
+
+def _experiment(table: dict, problems: list) -> Experiment:
+    allowed = {"start_s", "stop_s", "step_s", "algorithm", "extrapolate", "decimation", "order",
+               "tolerance", "isolate", "step_timeout_s", "engine"}
+    unknown = set(table) - allowed
+    if unknown:
+        problems.append(f"experiment: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
+    try:
+        return Experiment(float(table.get("start_s", 0.0)), float(table.get("stop_s", 10.0)),
+                          float(table.get("step_s", 1e-3)), str(table.get("algorithm", "gauss-seidel")),
+                          bool(table.get("extrapolate", False)), int(table.get("decimation", 1)),
+                          tuple(table.get("order", ())),
+                          None if table.get("tolerance") is None else float(table["tolerance"]),
+                          str(table.get("isolate", "auto")),
+                          None if table.get("step_timeout_s") is None
+                          else float(table["step_timeout_s"]), str(table.get("engine", "auto")))
+    except (TypeError, ValueError) as exc:
+        problems.append(f"experiment: {exc}")
+        return Experiment()
+
+
+def experiment_problems(exp: Experiment) -> list[str]:
+    """Step/stop/algorithm checks; the number of steps must be an integer."""
+    out = []
+    if exp.algorithm not in ALGORITHMS:
+        out.append(f"experiment.algorithm = {exp.algorithm!r}; allowed: {', '.join(ALGORITHMS)}")
+    if not (math.isfinite(exp.step_s) and exp.step_s > 0):
+        out.append(f"experiment.step_s = {exp.step_s!r} must be > 0")
+    if not (math.isfinite(exp.start_s) and math.isfinite(exp.stop_s)):
+        out.append(f"experiment start_s = {exp.start_s!r}, stop_s = {exp.stop_s!r} must be finite")
+        return out
+    if exp.step_s > 0 and (exp.stop_s - exp.start_s) / exp.step_s > MAX_STEPS:
+        out.append(f"(stop_s - start_s) / step_s = {(exp.stop_s - exp.start_s) / exp.step_s:.3g} "
+                   f"steps: more than 2^53 steps cannot be counted exactly")
+        return out
+    if not exp.stop_s > exp.start_s:
+        out.append(f"experiment.stop_s = {exp.stop_s!r} must be > start_s = {exp.start_s!r}")
+    elif exp.step_s > 0:
+        n = (exp.stop_s - exp.start_s) / exp.step_s
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            out.append(f"stop_s - start_s = {exp.stop_s - exp.start_s!r} s is not a multiple of "
+                       f"step_s = {exp.step_s!r} s ({n:.6g} steps)")
+    if exp.decimation < 1:
+        out.append(f"experiment.decimation = {exp.decimation} must be >= 1")
+    if exp.isolate not in ("auto", "always", "never"):
+        out.append(f"experiment.isolate = {exp.isolate!r}; use auto, always or never")
+    if exp.engine not in ("auto", "core", "python"):
+        out.append(f"experiment.engine = {exp.engine!r}; use auto, core or python")
+    if exp.step_timeout_s is not None and not (math.isfinite(exp.step_timeout_s)
+                                               and exp.step_timeout_s > 0):
+        out.append(f"experiment.step_timeout_s = {exp.step_timeout_s!r} must be > 0")
+    if exp.tolerance is not None and not (math.isfinite(exp.tolerance) and exp.tolerance > 0):
+        out.append(f"experiment.tolerance = {exp.tolerance!r} must be > 0")
+    return out
+
+
+def n_steps(exp: Experiment) -> int:
+    return int(round((exp.stop_s - exp.start_s) / exp.step_s))
+
+
+@dataclass
+class System:
+    """A validated system: model infos loaded, names resolved, notices collected."""
+
+    spec: SystemSpec
+    infos: dict = field(default_factory=dict)          # instance -> ModelInfo
+    notices: list = field(default_factory=list)
+    unit_links: dict = field(default_factory=dict)     # (source, target) -> (scale, offset)
+
+    def __post_init__(self):
+        problems = experiment_problems(self.spec.experiment)
+        unloadable = []
+        for name, (fmu, _) in self.spec.components.items():
+            if name in self.infos:          # given by the caller (tests, SSP import)
+                continue
+            path = Path(fmu)
+            if not path.is_absolute():
+                path = self.spec.base / path
+            try:
+                self.infos[name] = load_model_info(
+                    path, self.spec.interfaces.get(name),
+                    True if name in self.spec.accept_problems else None)
+            except UnsupportedFmuError as exc:     # every component's reasons at once
+                unloadable.append(f"components.{name}: {exc}")
+        if unloadable:
+            raise SystemStructureError("invalid system: " + "; ".join(problems + unloadable))
+        problems += self._start_value_problems()
+        problems += connection_problems(self)
+        problems += self._name_problems(self.spec.record, "record", None)
+        if problems:
+            raise SystemStructureError("invalid system: " + "; ".join(problems))
+        self.unit_links = {}                 # (source, target) -> (scale, offset)
+        for c in self.spec.connections:
+            link = unit_link(c, self._lookup(c.source, "")[1], self._lookup(c.target, "")[1])
+            if link is not None:
+                self.unit_links[(c.source, c.target)] = link[:2]
+                self.notices.append(link[2])
+        connected = {c.target for c in self.spec.connections}
+        for inst, info in self.infos.items():
+            for problem in info.problems:
+                self.notices.append(f"{inst} ({info.path.name}): model description problem "
+                                    f"accepted: {problem}")
+            if info.capabilities.get("needsExecutionTool"):
+                self.notices.append(f"{inst} ({info.path.name}) declares needsExecutionTool: "
+                                    f"{info.generation_tool or 'the tool that exported it'} "
+                                    "must be installed (and licensed) on this machine and on "
+                                    "every sweep worker")
+            starts = self.spec.components[inst][1]
+            for v in info.variables.values():
+                if v.causality == "input" and f"{inst}.{v.name}" not in connected:
+                    given = starts.get(v.name, v.start)
+                    self.notices.append(f"{inst}.{v.name} is not connected: start value "
+                                        f"{given} is used")
+
+    def _lookup(self, ref: str, what: str) -> tuple[str | None, object]:
+        try:
+            inst, var = split_name(ref, what)
+        except ConfigError as exc:
+            return str(exc), None
+        if inst not in self.infos:
+            close = difflib.get_close_matches(inst, list(self.infos), n=3)
+            return (f"{what} {ref!r}: no instance {inst!r}"
+                    + (f" (did you mean {', '.join(close)}?)" if close else "")), None
+        info: ModelInfo = self.infos[inst]
+        if var not in info.variables:
+            close = difflib.get_close_matches(var, list(info.variables), n=3)
+            return (f"{what} {ref!r}: {info.path.name} has no variable {var!r}"
+                    + (f" (did you mean {', '.join(close)}?)" if close else "")), None
+        return None, info.variables[var]
+
+    def _name_problems(self, refs, what, causality):
+        out = []
+        for ref in refs:
+            err, v = self._lookup(ref, what)
+            if err:
+                out.append(err)
+            elif causality and v.causality not in causality:
+                out.append(f"{what} {ref!r} is a {v.causality}, needs {' or '.join(causality)}")
+        return out
+
+    def _start_value_problems(self):
+        out = []
+        for inst, (_, starts) in self.spec.components.items():
+            for name in starts:
+                err, v = self._lookup(f"{inst}.{name}", f"components.{inst}.start")
+                if err:
+                    out.append(err)
+                elif v.causality not in ("parameter", "input") or v.variability == "constant":
+                    out.append(f"components.{inst}.start.{name}: a {v.variability} "
+                               f"{v.causality} cannot be set")
+        return out
+
+    def recorded(self) -> list[str]:
+        """Recorded variables: the spec's list, or every output that is not a String."""
+        if self.spec.record:
+            return list(self.spec.record)
+        return [f"{inst}.{v.name}" for inst, info in self.infos.items()
+                for v in info.variables.values() if v.causality == "output" and v.type not in ("String", "Binary")]
+
+    def gauss_seidel_order(self) -> list[str]:
+        """Instance order: the spec's, else a topological sort of the connection graph.
+
+        Edges from outputs that declare no dependency on inputs (states, no direct
+        feedthrough) do not constrain the order: their value at t_k is already
+        final, so the consumers of such outputs are stepped first and receive
+        them at the start of their step. Remaining cycles keep file order.
+        """
+        names = list(self.infos)
+        if self.spec.experiment.order:
+            return list(self.spec.experiment.order)
+        after = {n: set() for n in names}     # n must run after the instances in after[n]
+        for c in self.spec.connections:
+            si, sv = split_name(c.source, "source")
+            ti, _ = split_name(c.target, "target")
+            if si != ti and not self.infos[si].variables[sv].no_feedthrough:
+                after[ti].add(si)
+        order, placed = [], set()
+        while len(order) < len(names):
+            ready = [n for n in names if n not in placed and after[n] <= placed]
+            pick = ready[0] if ready else next(n for n in names if n not in placed)
+            order.append(pick)
+            placed.add(pick)
+        return order

@@ -1,0 +1,54 @@
+"""cosim.master's public API: the names other layers may import, loaded on first use.
+
+The list is frozen here on purpose: a name added to or removed from the API is a
+decision, made in this file and in ``cosim/master/__init__.py`` together.
+"""
+import subprocess
+import sys
+
+import pytest
+
+import cosim.master as master
+
+API = {
+    "ACCEPT_ENV", "Assignment", "ConfigError", "Connection", "CosimError", "CsvStream",
+    "DEFAULT_TIMEOUT_S", "EVENTS_ANNOTATION", "Event", "Execution", "Experiment",
+    "FmuFileError", "GENERIC_EVENTS", "INTERRUPT", "LOG_SINK", "ModelError", "ModelInfo",
+    "OutputError", "ProgressObserver", "Pulse", "RunResult", "STATUS", "Session", "Sine",
+    "StepChange", "System", "SystemSpec", "SystemStructureError", "TerminationRequested",
+    "TraceTable", "UnsupportedFmuError", "Variable", "abandoned_calls", "atomic_path",
+    "atomic_write_text", "check_outputs", "convert", "drive_for", "ensure_dir",
+    "exit_process", "export_ssp", "import_ssp", "invocation", "is_parquet",
+    "load_model_info", "load_system", "make_slave", "n_steps", "name_problems",
+    "needs_fresh_process", "parse_assignment", "parse_change", "parse_quantity",
+    "parse_range", "read_toml", "run_cases", "running", "slave_factory", "spec_as_dict",
+    "split_assignment", "start_value_setter", "typed_values", "unit_definition",
+    "variable_unit", "write_results",
+}
+
+
+def test_the_public_names_are_the_frozen_list():
+    assert set(master.__all__) == API
+
+
+@pytest.mark.parametrize("name", sorted(API))
+def test_every_public_name_resolves(name):
+    value = getattr(master, name)
+    assert value is not None
+    assert name in dir(master)
+
+
+def test_an_unknown_name_is_an_attribute_error_naming_it():
+    with pytest.raises(AttributeError, match="'no_such_name'"):
+        master.no_such_name            # noqa: B018
+    with pytest.raises(ImportError):
+        exec("from cosim.master import no_such_name", {})
+
+
+def test_importing_the_master_loads_no_room():
+    """``import cosim.master`` stays light: the CLI imports it before its signal handlers."""
+    code = ("import sys, cosim.master; "
+            "print(sorted(m for m in sys.modules if m.startswith('cosim.master.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]"
