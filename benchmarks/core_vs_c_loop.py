@@ -80,7 +80,7 @@ def _arr(ctype: str, name: str, rows) -> str:
 def c_loop_source(ex, instances, n: int) -> str:
     """The plain C loop of an execution's plan (its instances started, for the vrs)."""
     from cosim.master.model.archive import extracted
-    from cosim.master.execution.manipulators import _window
+    from cosim.master.execution.manipulators import step_window
     algo, infos = ex.algorithm, [inst.info for inst in instances]
     outs = [inst._out.groups.get("Real", ([], []))[1] for inst in instances]
     ins = [inst._in.groups.get("Real", ([], []))[1] for inst in instances]
@@ -89,7 +89,7 @@ def c_loop_source(ex, instances, n: int) -> str:
     links = [(src, s, i, d, sc, off) for i in range(len(instances))
              for _, s, d, sc, off, _, src in algo.plan[i]]
     (m,), ((ev_inst, ev_slot),) = ex.manipulators, ex.event_slots
-    k0, k1 = _window(m.start_s, m.duration_s, ex.t0, ex.h)
+    k0, k1 = step_window(m.start_s, m.duration_s, ex.t0, ex.h)
     tables = [_arr("unsigned", "OUT_VR", outs), _arr("unsigned", "IN_VR", ins),
               _arr("double", "OUT", [[0.0] * len(o) for o in outs]),
               _arr("double", "IN", [list(inst.in_values) for inst in instances]),

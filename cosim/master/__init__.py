@@ -10,9 +10,10 @@ room            what it holds                                         imports
                 :mod:`.procstat` (what /proc says of a process)
 ``model/``      one FMU file before any instance: the archive, its    base
                 model info, units, type families, PythonFMU's rules
-``slaves/``     one FMU instance each: FMI 2.0, FMI 3.0, Model        model, base
-                Exchange, the isolated slave and its worker, one
-                factory
+``slaves/``     one FMU instance behind one contract                  model, base
+                (:class:`.slaves.contract.Slave`): FMI 2.0, FMI 3.0,
+                Model Exchange, the isolated slave and its worker,
+                one factory
 ``system/``     what is connected: the system spec, connections,      model, base
                 parameter assignments, SSP import and export
 ``execution/``  running a system: execution, algorithm, instances,    slaves, system,
@@ -52,6 +53,8 @@ _EXPORTS = {
     "unit_definition": ("model.units", "unit_definition"),
     "exit_process": ("model.pythonfmu_rules", "exit_process"),
     # slaves
+    "Slave": ("slaves.contract", "Slave"),
+    "STEP_RESULTS": ("slaves.contract", "STEP_RESULTS"),
     "STATUS": ("slaves.base", "STATUS"),
     "LOG_SINK": ("slaves.base", "LOG_SINK"),
     "make_slave": ("slaves.factory", "make_slave"),
@@ -86,6 +89,7 @@ _EXPORTS = {
     "Pulse": ("execution.manipulators", "Pulse"),
     "Sine": ("execution.manipulators", "Sine"),
     "StepChange": ("execution.manipulators", "StepChange"),
+    "Observer": ("execution.observers", "Observer"),
     "ProgressObserver": ("execution.observers", "ProgressObserver"),
     "abandoned_calls": ("execution.watchdog", "abandoned"),
     "drive_for": ("execution.core.drive", "drive_for"),

@@ -88,12 +88,11 @@ class FixedStepAlgorithm:
         self.k = k
 
     @staticmethod
-    def end_on_discard(inst: Instance, status: str, t: float, h: float):
-        """A discard: a termination request ends the run cleanly, anything else fails it."""
-        tail = getattr(inst.slave, "log_tail", None)
-        log = tail() if tail else " | ".join(getattr(inst.slave, "log", [])[-3:])
-        terminated = getattr(inst.slave, "terminated", None)
-        if terminated is not None and terminated():
+    def end_on_status(inst: Instance, status: str, t: float, h: float):
+        """A step that did not return 'ok': 'terminate' (the FMU asks to end) ends the run
+        cleanly, a discard fails it (:mod:`cosim.master.slaves.contract`)."""
+        log = inst.slave.log_tail()
+        if status == "terminate":
             last = inst.slave.last_successful_time()
             raise TerminationRequested(inst.name, t if last is None else last, log)
         raise ModelError(f"{inst.name}: {step_name(inst.info)}(t = {t:.6g} s, h = {h:.3g} s) "
@@ -110,7 +109,7 @@ class FixedStepAlgorithm:
         inst = self.instances[i]
         status = inst.step(t, h)
         if status != "ok":
-            self.end_on_discard(inst, status, t, h)
+            self.end_on_status(inst, status, t, h)
         inst.read_outputs(t + h)
 
     def finish_after_termination(self, exc: TerminationRequested, i: int, rest, t: float,
@@ -141,7 +140,7 @@ class FixedStepAlgorithm:
             st = status if n == 0 and status is not None else inst.step(t, h)
             if st != "ok":
                 try:
-                    self.end_on_discard(inst, st, t, h)
+                    self.end_on_status(inst, st, t, h)
                 except TerminationRequested as exc:
                     if not self._ended_at_step_end(exc, t, h):
                         raise

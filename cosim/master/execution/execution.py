@@ -54,7 +54,8 @@ class Execution:
         Event type -> factory for the system's events (default: the generic
         kinds of :mod:`cosim.master.execution.manipulators`).
     observers : list
-        Extra observers (``sample(k, instances)``); a recorder is always present.
+        Extra observers (:class:`cosim.master.execution.observers.Observer`); a recorder is
+        always present.
     slave_factory : callable
         ``(info, name) -> slave``; default: in-process or out-of-process per the
         experiment's ``isolate`` (:func:`cosim.master.slaves.isolated.slave_factory`); tests pass
@@ -214,6 +215,10 @@ class Execution:
         from .watchdog import watch
         return watch(self, watch_s, INTERRUPT)
 
+    def core_in_use(self):
+        """The compiled core stepping this run (:mod:`.core.loop`), or None."""
+        return self._core
+
     def beat(self) -> tuple:
         """Changes whenever a step ends or an FMU passes a phase (for the watchdog)."""
         core = self._core
@@ -234,8 +239,7 @@ class Execution:
         result, rec = self.result, self.result.recorder
         observers = [rec] + self.extra_observers
         for ob in self.extra_observers:      # e.g. a CSV stream that formats what is spooled
-            if hasattr(ob, "attach_recorder"):
-                ob.attach_recorder(rec)
+            ob.attach_recorder(rec)
         instances: list = []
         lock = self._lock
         try:
@@ -286,21 +290,18 @@ class Execution:
                 raise KeyboardInterrupt
 
     def _core_loop(self, instances, observers, result):
-        """The compiled core for this run (:mod:`cosim.master.execution.core`), or None: the Python
-        loop (``engine = "python"``, or what the core cannot run; a notice for ``core``)."""
-        from .core import engine as chosen
-        engine = chosen(self.system.spec.experiment.engine)
-        if engine == "python" or not self.n:
+        """The compiled core for this run, or None: the Python loop
+        (:func:`cosim.master.execution.core.loop.step_loop` decides, with its notice)."""
+        if not self.n:
             return None
-        from cosim.master.execution.core.loop import CoreLoop, unsupported
-        why = unsupported(self, instances, observers[1:])
-        if why is not None:
-            if engine == "core":
-                result.notices.append(f"engine core: {why}; the Python loop runs this system")
-            return None
-        self._core = CoreLoop(self, instances)
-        result.engine = "core"
-        return self._core
+        from .core.loop import step_loop
+        core, notice = step_loop(self, instances, observers[1:])
+        if notice is not None:
+            result.notices.append(notice)
+        if core is not None:
+            self._core = core
+            result.engine = "core"
+        return core
 
     def _core_steps(self, core, instances, observers) -> None:
         from cosim.master.execution.core.loop import finish_step
@@ -322,7 +323,7 @@ class Execution:
             finish_step(self, instances, k, core.failure)
 
     def _deadline_notice(self, instances) -> list:
-        inner = [i.name for i in instances if not getattr(i.slave, "deadline_enforced", False)]
+        inner = [i.name for i in instances if not i.slave.deadline_enforced]
         if self.system.spec.experiment.step_timeout_s is None or not inner:
             return []
         return [f"--step-timeout with FMUs in this process ({', '.join(inner)}): a call that "
@@ -340,7 +341,7 @@ class Execution:
                 except Exception as exc:      # statistics are a report, never a failure
                     result.solver_stats[inst.name] = {"unavailable": str(exc)}
             inst.slave.close()
-            error = getattr(inst.slave, "close_error", None)
+            error = inst.slave.close_error
             if error and result.status == "ok":
                 result.status, result.failed_at_s = "failed", self.t0 + result.steps_done * self.h
                 result.reason = error + ("; every step had completed and is in the trace"

@@ -1,7 +1,8 @@
 """The runtime data of one FMU instance: typed slots of the outputs read and the inputs written.
 
 Every FMI 2.0 type is read and written with its own function, keyed by (type, value
-reference): Real through the prebound fast path of :class:`cosim.master.slaves.fmi2.Slave`,
+reference): Real through the slave's prebound reader and writer
+(:class:`cosim.master.slaves.contract.Slave`),
 Integer and Enumeration, Boolean and String through theirs. Slot values are Python
 numbers (Boolean as 0/1 in arithmetic) or strings.
 """
@@ -33,7 +34,7 @@ class Instance:
 
     name: str
     info: object
-    slave: object
+    slave: object                 # a cosim.master.slaves.contract.Slave
     out_names: list = field(default_factory=list)
     in_names: list = field(default_factory=list)
 
@@ -45,16 +46,12 @@ class Instance:
         self.in_values = [typed_start(v) for v in in_vars]
         self._out, self._in = _Typed(out_vars), _Typed(in_vars)
         slave = self.slave
-        self.step = getattr(slave, "stepper", lambda: slave.do_step)()
+        self.step = slave.stepper()
         real_out = self._out.groups.get("Real", ([], []))
         real_in = self._in.groups.get("Real", ([], []))
         self._real_out_slots, self._real_in_slots = real_out[0], real_in[0]
-        if hasattr(slave, "real_reader"):      # prebound ctypes calls (cosim.master.slaves.fmi2.Slave)
-            self._read_real = slave.real_reader(real_out[1]) if real_out[1] else list
-            self._write_real = slave.real_writer(real_in[1]) if real_in[1] else (lambda v: None)
-        else:
-            self._read_real = lambda: slave.get_real(real_out[1]) if real_out[1] else []
-            self._write_real = lambda v: slave.set_real(real_in[1], v) if real_in[1] else None
+        self._read_real = slave.real_reader(real_out[1]) if real_out[1] else list
+        self._write_real = slave.real_writer(real_in[1]) if real_in[1] else (lambda v: None)
         self._read = self._read_real if self._out.only_real else self._read_mixed
         self._write = self._write_real if self._in.only_real else self._write_mixed
 
@@ -76,8 +73,7 @@ class Instance:
             if fam == "Real":
                 continue
             got = {"Integer": self.slave.get_integer, "Boolean": self.slave.get_boolean,
-                   "String": self.slave.get_string,
-                   "Binary": getattr(self.slave, "get_binary", None)}[fam](vrs)
+                   "String": self.slave.get_string, "Binary": self.slave.get_binary}[fam](vrs)
             conv = {"Integer": int, "Boolean": lambda b: int(bool(b)), "String": str,
                     "Binary": str}[fam]
             for slot, v in zip(slots, got):

@@ -1,4 +1,5 @@
-"""Observers: a time-series recorder into preallocated numpy buffers, and progress reports."""
+"""Observers: the contract of an extra observer, a time-series recorder into preallocated
+numpy buffers, and progress reports."""
 from __future__ import annotations
 
 import time
@@ -246,8 +247,33 @@ class TimeSeriesRecorder:
         self._file.close()
 
 
-class ProgressObserver:
+class Observer:
+    """What an extra observer of an :class:`~cosim.master.execution.execution.Execution` is.
+
+    Call order: :meth:`attach_recorder` once before step 0; then :meth:`sample` at step 0
+    and after every step of the Python loop, or — when ``samples_in_chunks`` is True and the
+    compiled core runs — :meth:`sample_chunk` after each chunk of steps. An observer that
+    must see every step leaves ``samples_in_chunks`` False: the run then takes the Python
+    loop (the core's reason says so).
+    """
+
+    #: True: the observer can be told about chunks of steps (the core may run)
+    samples_in_chunks = False
+
+    def attach_recorder(self, rec) -> None:
+        """The run's recorder (:class:`TimeSeriesRecorder`), before step 0."""
+
+    def sample(self, k: int, instances) -> None:
+        """Step ``k`` is done (0: after initialization)."""
+
+    def sample_chunk(self, k: int) -> None:
+        """Steps up to ``k`` are done (the compiled core)."""
+
+
+class ProgressObserver(Observer):
     """Calls ``report(fraction, elapsed_s)`` at most every ``interval_s`` of wall time."""
+
+    samples_in_chunks = True
 
     def __init__(self, report, n_steps: int, interval_s: float = 1.0):
         self.report, self.n_steps, self.interval = report, n_steps, interval_s

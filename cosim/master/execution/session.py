@@ -156,17 +156,13 @@ class Session:
         """The compiled core recording ``names`` (built once per tuple), or None."""
         cores = self.__dict__.setdefault("_cores", {})
         if names not in cores:
-            from cosim.master.execution.core.loop import CoreLoop, unsupported
-            cores[names] = None
-            from .core import engine
-            python = engine(self.execution.system.spec.experiment.engine) == "python"
-            if not python and not unsupported(self.execution, self.instances, ()):
-                cols = []
-                for name in names:
-                    inst_name, var = split_name(name, "output")
-                    i = self._names.index(inst_name)
-                    cols.append((name, i, "out", self.instances[i].out_names.index(var)))
-                cores[names] = CoreLoop(self.execution, self.instances, cols)
+            from .core.loop import step_loop
+            cols = []
+            for name in names:
+                inst_name, var = split_name(name, "output")
+                i = self._names.index(inst_name)
+                cols.append((name, i, "out", self.instances[i].out_names.index(var)))
+            cores[names] = step_loop(self.execution, self.instances, (), cols)[0]
         return cores[names]
 
     @property

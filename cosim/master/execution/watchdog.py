@@ -21,11 +21,10 @@ per-call deadline, which kills their worker; the watchdog leaves them to it.
 """
 from __future__ import annotations
 
-import sys
 import threading
 import time
 
-from cosim.master.slaves.base import call_name, step_name
+from cosim.master.slaves.base import slaves_of_thread
 
 #: after a signal, how long a stuck step may go on before the run is abandoned
 SIGNAL_GRACE_S = 0.5
@@ -61,7 +60,7 @@ def watch(execution, timeout_s: float, interrupt: dict):
         if current != beat:
             beat, since = current, now
             continue
-        stuck = _stuck_call(thread)
+        stuck = _stuck_call(execution, thread)
         if stuck is None:                       # not in an FMU call (or an isolated one)
             since = now
             continue
@@ -98,52 +97,17 @@ def _abandon(execution, status: str, reason: str):
     return result
 
 
-def _stuck_call(thread) -> str | None:
-    """The FMU call the thread is in, named for a message; None if it is in none, or in an
-    isolated FMU's (which has a deadline of its own)."""
-    frame = sys._current_frames().get(thread.ident)
-    while frame is not None:
-        core = frame.f_locals.get("self")
-        if hasattr(core, "stuck_call"):          # the compiled core knows its own call
-            return core.stuck_call()
-        slave = _slave_of(frame.f_locals)
-        if slave is not None:
-            if getattr(slave, "deadline_enforced", False):
-                return None
-            return f"{slave.name} ({slave.info.path.name}): {_call_text(frame, slave.info)}"
-        frame = frame.f_back
+def _stuck_call(execution, thread) -> str | None:
+    """The FMU call the run's thread is in, named for a message; None if it is in none, or
+    in an isolated FMU's (which has a deadline of its own). The compiled core knows its own
+    call; otherwise each slave made in that thread says what it is calling
+    (:meth:`cosim.master.slaves.contract.Slave.call_in_progress`)."""
+    core = execution.core_in_use()
+    text = core.stuck_call() if core is not None else None
+    if text is not None:
+        return text
+    for slave in slaves_of_thread(thread.ident):
+        text = slave.call_in_progress()
+        if text is not None:
+            return None if slave.deadline_enforced else text
     return None
-
-
-def _is_slave(obj) -> bool:
-    return hasattr(obj, "info") and hasattr(obj, "log_tail")
-
-
-def _slave_of(local: dict):
-    """The slave a frame works for: its ``self``, or the owner of a bound method it holds
-    (the hot-path closures keep ``self.step_status`` and the like, not ``self``)."""
-    if _is_slave(local.get("self")):
-        return local["self"]
-    for value in local.values():
-        owner = getattr(value, "__self__", None)
-        if _is_slave(owner):
-            return owner
-    return None
-
-
-_CALLS = {"_instantiate": "Instantiate", "write": "SetReal", "read": "GetReal",
-          "close": "Terminate", "_free": "FreeInstance"}
-
-
-def _call_text(frame, info) -> str:
-    name, local = frame.f_code.co_name, frame.f_locals
-    if name in ("step", "do_step", "_step_events") and "t" in local:
-        h = local.get("h")
-        return f"{step_name(info)}(t = {local['t']:.6g} s" + \
-            (f", h = {h:.3g} s)" if isinstance(h, float) else ")")
-    if name == "_call" and isinstance(local.get("method"), str):
-        method = local["method"]
-        return call_name(info, method[:1].upper() + method[1:])
-    if name in _CALLS:
-        return call_name(info, _CALLS[name])
-    return f"an FMU call (in {name})"

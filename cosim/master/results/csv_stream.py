@@ -24,6 +24,7 @@ from pathlib import Path
 
 from cosim.master.errors import OutputError
 from cosim.master.procstat import start_ticks
+from cosim.master.execution.observers import Observer
 
 #: wall time between forced flushes of the rows recorded so far, and between syncs
 FLUSH_INTERVAL_S = 0.5
@@ -64,12 +65,14 @@ def remove_dead_pairs(path) -> list[str]:
     return notices
 
 
-class CsvStream:
+class CsvStream(Observer):
     """An observer that writes the CSV while the run records (see the module's text).
 
     ``derived``: label -> (recorded label, scale), as :meth:`Columns.with_derived`.
     ``notices``: what the stream found (partial pairs of dead runs it removed).
     """
+
+    samples_in_chunks = True
 
     def __init__(self, path, units: dict | None = None, units_row: bool = False,
                  derived: dict | None = None):

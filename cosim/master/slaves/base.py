@@ -7,6 +7,9 @@ nothing.
 """
 from __future__ import annotations
 
+import threading
+import weakref
+
 from cosim.master.errors import ConfigError, ModelError, UnsupportedFmuError
 from cosim.master.model import pythonfmu_rules as pythonfmu
 
@@ -14,6 +17,23 @@ STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pendi
 #: [callable(instance, status, message)] that also receives every FMU log message (--verbose)
 LOG_SINK: list = []
 _INSTANTIATED: set = set()
+#: what ``_in_call[0]`` holds during a step (the other calls hold their FMI 2.0 name)
+STEP = "DoStep"
+#: thread ident -> weak references to the slaves made in that thread (for the watchdog)
+_BY_THREAD: dict = {}
+
+
+def register(slave) -> None:
+    """Note ``slave`` as made in this thread: :func:`slaves_of_thread` finds it, also while
+    its constructor is still in ``fmi2Instantiate``."""
+    refs = [r for r in _BY_THREAD.get(threading.get_ident(), ()) if r() is not None]
+    refs.append(weakref.ref(slave))
+    _BY_THREAD[threading.get_ident()] = refs
+
+
+def slaves_of_thread(ident: int) -> list:
+    """The live slaves made in thread ``ident``, oldest first."""
+    return [s for s in (r() for r in list(_BY_THREAD.get(ident, ()))) if s is not None]
 
 
 def log_tail(log, n: int = 3) -> str:
@@ -29,9 +49,9 @@ def log_tail(log, n: int = 3) -> str:
 
 def step_name(info) -> str:
     """The call a step is, for messages: fmi2DoStep, fmi3DoStep or the Model Exchange step."""
-    if getattr(info, "interface", "co-simulation") == "model-exchange":
+    if info.interface == "model-exchange":
         return "Model Exchange step (CVODE)"
-    return "fmi3DoStep" if getattr(info, "fmi_version", "2.0").startswith("3") else "fmi2DoStep"
+    return "fmi3DoStep" if info.fmi_version.startswith("3") else "fmi2DoStep"
 
 
 #: FMI 2.0 names of the calls a slave makes, as FMI 3.0 calls them (families for types)
@@ -43,7 +63,7 @@ _FMI3_CALLS = {"SetupExperiment": "EnterInitializationMode", "GetReal": "GetFloa
 
 def call_name(info, call: str) -> str:
     """``fmi2GetReal`` or ``fmi3GetFloat64``: the name of ``call`` in the FMU's version."""
-    if getattr(info, "fmi_version", "2.0").startswith("3"):
+    if info.fmi_version.startswith("3"):
         return "fmi3" + _FMI3_CALLS.get(call, call)
     return "fmi2" + call
 
@@ -61,14 +81,45 @@ def claim_instance(info) -> None:
 
 
 class SlaveBase:
-    """Log and status handling of one FMU instance (``self._fmu`` is fmpy's object)."""
+    """Log, status and call bookkeeping of one in-process FMU instance (``self._fmu`` is
+    fmpy's object): the parts of :class:`cosim.master.slaves.contract.Slave` they share."""
 
     version_prefix = "fmi2"
+    #: in process, nothing stops a call that does not return (the watchdog names it)
+    deadline_enforced = False
 
     def _init_log(self, info, instance_name: str) -> None:
         self.info, self.name = info, instance_name
         self.log: list[str] = []
         self.health = "ok"           # worst status seen: ok, discard, error, fatal
+        self.close_error = None
+        self._instantiated = False
+        self._in_call = [None, 0.0, 0.0]   # [call or None, t, h]: see call_in_progress
+        register(self)
+
+    def call_in_progress(self) -> str | None:
+        """The FMU call running now (``joint (x.fmu): fmi2DoStep(t = 2 s, h = 0.001 s)``),
+        or None: every call sets ``_in_call`` before it and clears it after."""
+        call, t, h = self._in_call
+        if call is None:
+            return None
+        text = (f"{step_name(self.info)}(t = {t:.6g} s, h = {h:.3g} s)" if call == STEP
+                else call_name(self.info, call))
+        return f"{self.name} ({self.info.path.name}): {text}"
+
+    def native_functions(self):
+        """None: the stepping core calls FMI 2.0 CS instances only (see :mod:`.fmi2`)."""
+        return None
+
+    def last_successful_time(self) -> float | None:
+        return None
+
+    def get_binary(self, refs) -> list:
+        raise UnsupportedFmuError(f"{self.name} ({self.info.path.name}): FMI "
+                                  f"{self.info.fmi_version} has no Binary variables")
+
+    def set_binary(self, refs, values) -> None:
+        self.get_binary(refs)
 
     def _log_message(self, status: int, text: str) -> None:
         self.log.append(f"[{STATUS.get(status, status)}] {text}")
@@ -76,11 +127,11 @@ class SlaveBase:
         if LOG_SINK:
             LOG_SINK[0](self.name, STATUS.get(status, status), text)
 
-    def call_error(self, what: str, exc) -> ModelError:
+    def call_error(self, what: str, reason) -> ModelError:
         """The ModelError of a failed call ``what`` (e.g. ``fmi2GetReal``): the instance,
         its file, the reason and the FMU's last log messages."""
         tail = self.log_tail(5)
-        return ModelError(f"{self.name} ({self.info.path.name}): {what} failed: {exc}"
+        return ModelError(f"{self.name} ({self.info.path.name}): {what} failed: {reason}"
                           + (f"; FMU log: {tail}" if tail else ""))
 
     def log_tail(self, n: int = 3) -> str:
@@ -88,12 +139,15 @@ class SlaveBase:
         return log_tail(self.log, n)
 
     def _call(self, method: str, *args, **kwargs):
+        call = method[:1].upper() + method[1:]
+        self._in_call[0] = call
         try:
             return getattr(self._fmu, method)(*args, **kwargs)
         except Exception as exc:
             self.note_status(getattr(exc, "status", 3))
-            raise self.call_error(f"{self.version_prefix}{method[:1].upper()}{method[1:]}",
-                                  exc) from None
+            raise self.call_error(f"{self.version_prefix}{call}", exc) from None
+        finally:
+            self._in_call[0] = None
 
     def note_status(self, status: int) -> None:
         """Remember the worst status: after error only freeing, after fatal nothing is allowed."""
@@ -114,16 +168,19 @@ class SlaveBase:
         """Terminate and free the instance as its state allows (FMI 2.0.2 §4.2.4, FMI 3.0
         §2.3.4): after fatal nothing more is called; after error the instance is freed without
         terminating; otherwise terminated, then freed. Errors are logged, not raised."""
-        if getattr(self, "_instantiated", False):
+        if self._instantiated:
             self._instantiated = False
             if self.health == "fatal":
                 return
             try:
                 if self.health != "error":
+                    self._in_call[0] = "Terminate"
                     self._fmu.terminate()
             except Exception as exc:   # an instance that failed may refuse to terminate
                 self.log.append(f"[close] terminate: {exc}")
+            self._in_call[0] = "FreeInstance"
             self._free()
+            self._in_call[0] = None
 
     def stats(self) -> dict:
         """Solver statistics of the instance (Model Exchange); empty for co-simulation."""

@@ -8,23 +8,15 @@ that speak FMI's camelCase.
 from __future__ import annotations
 
 import ctypes
-from typing import NamedTuple
 
 from cosim.master.model import pythonfmu_rules as pythonfmu
 from cosim.master.model.archive import extracted
 from cosim.master.errors import FmuFileError, ModelError
 from cosim.master.model.info import ModelInfo, Variable
-from .base import STATUS, SlaveBase, claim_instance
+from .base import STATUS, STEP, SlaveBase, claim_instance
+from .contract import NativeFunctions
 
 _STATUS = STATUS
-
-
-class NativeFunctions(NamedTuple):
-    """C addresses of an FMI 2.0 CS instance: its ``fmi2Component`` and three functions."""
-    component: int
-    do_step: int
-    get_real: int
-    set_real: int
 
 
 class Fmi2Access(SlaveBase):
@@ -36,12 +28,15 @@ class Fmi2Access(SlaveBase):
         from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
         info = self.info
         claim_instance(info)
+        self._in_call[0] = "Instantiate"      # loading the library runs the FMU's code too
         try:
             self._fmu = fmpy_class(guid=info.guid, unzipDirectory=unzip_dir or extracted(info),
                                    modelIdentifier=info.model_identifier, instanceName=self.name)
         except Exception as exc:                # not a loadable library for this platform
             raise FmuFileError(f"{info.path}: cannot load binaries/linux64/"
                                f"{info.model_identifier}.so ({exc})") from None
+        finally:
+            self._in_call[0] = None
 
         def logger(env, name, status, category, message):
             self._log_message(status, message.decode("utf-8", "replace") if message else "")
@@ -95,11 +90,13 @@ class Fmi2Access(SlaveBase):
         """A fast ``write(values)`` for fixed value references (master hot path)."""
         vrs, n, vtype, _ = self._refs(refs)
         buf, func, comp, err = vtype(), self._c_set, self._c_component, self.call_error
-        note = self.note_status
+        note, cur = self.note_status, self._in_call
 
         def write(values):
             buf[:] = values
+            cur[0] = "SetReal"
             status = func(comp, vrs, n, buf)
+            cur[0] = None
             if status > 1:
                 note(status)
                 raise err("fmi2SetReal", _STATUS.get(status, status))
@@ -109,10 +106,12 @@ class Fmi2Access(SlaveBase):
         """A fast ``read() -> list`` for fixed value references (master hot path)."""
         vrs, n, _, out = self._refs(refs)
         func, comp, err = self._c_get, self._c_component, self.call_error
-        note = self.note_status
+        note, cur = self.note_status, self._in_call
 
         def read():
+            cur[0] = "GetReal"
             status = func(comp, vrs, n, out)
+            cur[0] = None
             if status > 1:
                 note(status)
                 raise err("fmi2GetReal", _STATUS.get(status, status))
@@ -136,6 +135,7 @@ class Fmi2Access(SlaveBase):
 
 
     def _free(self) -> None:
+        """fmi2FreeInstance, unless PythonFMU's rules forbid it."""
         # the library is never unloaded (fmpy keeps it); see cosim.master.model.pythonfmu_rules
         if pythonfmu.may_free_instance(self.info):
             self._fmu.fmi2FreeInstance(self._fmu.component)
@@ -145,8 +145,9 @@ class Slave(Fmi2Access):
     """One FMU instance (FMI 2.0 CS) driven through fmpy, with its log collected.
 
     Errors: a call returning error/fatal raises :class:`ModelError` carrying
-    the last log messages; ``do_step`` returns the status name instead of
-    raising on discard so that the caller decides (FMI 2.0.2 §4.2.2).
+    the last log messages; ``do_step`` returns a step result instead of raising
+    on discard so that the caller decides (FMI 2.0.2 §4.2.2); see
+    :mod:`cosim.master.slaves.contract`.
     """
 
     def __init__(self, info: ModelInfo, instance_name: str, unzip_dir: str | None = None):
@@ -162,19 +163,25 @@ class Slave(Fmi2Access):
         self._call("setupExperiment", tolerance=tolerance, startTime=start_time,
                    stopTime=stop_time)
 
-    def terminated(self) -> bool:
+    def _terminated(self) -> bool:
         """fmi2GetBooleanStatus(fmi2Terminated) after a discard; False if the FMU cannot say."""
+        self._in_call[0] = "GetBooleanStatus"
         try:
             return bool(self._fmu.getBooleanStatus(3))
         except Exception:
             return False
+        finally:
+            self._in_call[0] = None
 
     def last_successful_time(self):
         """fmi2GetRealStatus(fmi2LastSuccessfulTime), or None."""
+        self._in_call[0] = "GetRealStatus"
         try:
             return float(self._fmu.getRealStatus(2))
         except Exception:
             return None
+        finally:
+            self._in_call[0] = None
 
     def enter_initialization(self) -> None:
         self._call("enterInitializationMode")
@@ -188,38 +195,41 @@ class Slave(Fmi2Access):
         A failed step is reported, never called again (FMI 2.0.2 §4.2.2: no retry).
         """
         func, comp, status_of = self._c_step, self._c_component, self.step_status
+        cur = self._in_call
 
         def step(t, h):
+            cur[1], cur[2], cur[0] = t, h, STEP
             status = func(comp, t, h, 1)
+            cur[0] = None
             return "ok" if status <= 1 else status_of(status, t, h)
         return step
 
     def step_status(self, status: int, t: float, h: float) -> str:
-        """What fmi2DoStep's ``status`` (not OK or Warning) means: 'discard', or the
-        ModelError of an error or fatal raised (with the status noted)."""
+        """What fmi2DoStep's ``status`` (not OK or Warning) means: 'terminate' (a discard with
+        fmi2Terminated), 'discard', or the ModelError of an error or fatal raised (with the
+        status noted)."""
         self.note_status(status)
         if status == 2:
-            return "discard"
+            return "terminate" if self._terminated() else "discard"
         raise self.call_error(f"fmi2DoStep(t = {t:.6g} s, h = {h:.3g} s) returned "
                               f"{_STATUS.get(status, status)} (reported by the FMU; not "
                               "retried)", _STATUS.get(status, status))
 
-    def native_functions(self) -> "NativeFunctions":
+    def native_functions(self) -> NativeFunctions | None:
         """The instance's component and its fmi2DoStep, fmi2GetReal, fmi2SetReal as C
-        addresses, for the stepping core (:mod:`cosim.master.execution.core`); valid while it lives."""
+        addresses, for the stepping core (:mod:`cosim.master.execution.core`); valid while it
+        lives. None for a PythonFMU FMU (its calls need the interpreter's rules)."""
+        if pythonfmu.made_by_pythonfmu(self.info.generation_tool or ""):
+            return None
+
         def addr(f):
             return ctypes.cast(f, ctypes.c_void_p).value
         return NativeFunctions(self._c_component.value, addr(self._c_step), addr(self._c_get),
                                addr(self._c_set))
 
-    def do_step(self, t: float, h: float, rewind_possible: bool = False) -> str:
-        """Advance from ``t`` by ``h``; return 'ok' or 'discard', raise on error/fatal.
-
-        ``rewind_possible`` tells the FMU that a state before ``t`` may be restored
-        (noSetFMUStatePriorToCurrentPoint = false).
-        """
-        status = self._c_step(self._c_component, t, h, 0 if rewind_possible else 1)
-        return "ok" if status <= 1 else self.step_status(status, t, h)
+    def do_step(self, t: float, h: float) -> str:
+        """Advance from ``t`` by ``h``: 'ok', 'discard' or 'terminate'; raise on error/fatal."""
+        return self.stepper()(t, h)
 
     def get_state(self):
         return self._call("getFMUState")
@@ -232,7 +242,6 @@ def start_value_setter(slave, var: Variable, value) -> None:
     """Set a parameter or start value of the right FMI type."""
     setter = {"Real": slave.set_real, "Integer": slave.set_integer,
               "Enumeration": slave.set_integer, "Boolean": slave.set_boolean,
-              "String": slave.set_string,
-              "Binary": getattr(slave, "set_binary", None)}[var.type]
+              "String": slave.set_string, "Binary": slave.set_binary}[var.type]
     setter([var.ref], [value])
 

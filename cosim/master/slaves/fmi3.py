@@ -16,7 +16,7 @@ import ctypes
 
 from cosim.master.model.archive import extracted
 from cosim.master.errors import FmuFileError, ModelError
-from .base import STATUS, SlaveBase, claim_instance
+from .base import STATUS, STEP, SlaveBase, claim_instance
 
 _CALL_TYPE = {"Enumeration": "Int64"}
 
@@ -121,9 +121,12 @@ class Fmi3Access(SlaveBase):
         n = len(refs)
         vrs, out = (ctypes.c_uint * n)(*refs), (ctypes.c_double * n)()
         func, inst, size = self._c_get, self._c_instance, ctypes.c_size_t(n)
+        cur = self._in_call
 
         def read():
+            cur[0] = "GetReal"
             status = func(inst, vrs, size, out, size)
+            cur[0] = None
             if status > 1:
                 self.note_status(status)
                 raise self.call_error("fmi3GetFloat64", STATUS.get(status, status))
@@ -137,10 +140,13 @@ class Fmi3Access(SlaveBase):
         n = len(refs)
         vrs, buf = (ctypes.c_uint * n)(*refs), (ctypes.c_double * n)()
         func, inst, size = self._c_set, self._c_instance, ctypes.c_size_t(n)
+        cur = self._in_call
 
         def write(values):
             buf[:] = values
+            cur[0] = "SetReal"
             status = func(inst, vrs, size, buf, size)
+            cur[0] = None
             if status > 1:
                 self.note_status(status)
                 raise self.call_error("fmi3SetFloat64", STATUS.get(status, status))
@@ -171,6 +177,7 @@ class Fmi3Access(SlaveBase):
         """Load the library and instantiate (a refusal is an FMU error, exit 2)."""
         claim_instance(self.info)
         info = self.info
+        self._in_call[0] = "Instantiate"      # loading the library runs the FMU's code too
         try:
             self._fmu = fmpy_class(guid=info.guid, unzipDirectory=extracted(info),
                                    modelIdentifier=info.model_identifier,
@@ -178,6 +185,8 @@ class Fmi3Access(SlaveBase):
         except Exception as exc:
             raise FmuFileError(f"{info.path}: cannot load binaries/x86_64-linux/"
                                f"{info.model_identifier}.so ({exc})") from None
+        finally:
+            self._in_call[0] = None
 
         def logger(env, status, category, message):
             self._log_message(status, message.decode("utf-8", "replace") if message else "")
@@ -208,7 +217,7 @@ class Fmi3Access(SlaveBase):
 
 
 class Slave3(Fmi3Access):
-    """One FMI 3.0 co-simulation instance, the :class:`cosim.master.slaves.fmi2.Slave` interface.
+    """One FMI 3.0 co-simulation instance (:class:`cosim.master.slaves.contract.Slave`).
 
     Instantiated without event mode and without early return (FMI 3.0 §4.1.2: the FMU
     handles its events inside fmi3DoStep); ``terminateSimulation`` ends the run at
@@ -235,16 +244,24 @@ class Slave3(Fmi3Access):
         func, inst = self._c_step, self._c_instance
         event, term, early, last = self._flags
         refs = tuple(ctypes.byref(x) for x in self._flags)
+        cur = self._in_call
 
         def step(t, h):
+            cur[1], cur[2], cur[0] = t, h, STEP
             status = func(inst, t, h, True, *refs)
+            cur[0] = None
             if status <= 1 and not term.value and not early.value:
                 return "ok"
             return self._step_status(status, t, h, term.value, early.value, last.value)
         return step
 
-    def do_step(self, t: float, h: float, rewind_possible: bool = False) -> str:
+    def do_step(self, t: float, h: float) -> str:
         return self.stepper()(t, h)
+
+    def step_status(self, status: int, t: float, h: float) -> str:
+        """A raw fmi3DoStep status (discard or worse) with the flags of that call."""
+        event, term, early, last = self._flags
+        return self._step_status(status, t, h, term.value, early.value, last.value)
 
     def _step_status(self, status, t, h, terminate, early, last) -> str:
         self.note_status(status)
@@ -260,9 +277,6 @@ class Slave3(Fmi3Access):
                                   f"the FMU returned early at t = {last:.6g} s although early "
                                   "return was not allowed")
         return "discard"
-
-    def terminated(self) -> bool:
-        return self._terminate
 
     def last_successful_time(self):
         return self._last_time

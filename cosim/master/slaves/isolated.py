@@ -18,7 +18,7 @@ import subprocess
 import sys
 import time
 
-from cosim.master.errors import ConfigError, FmuFileError, ModelError
+from cosim.master.errors import ConfigError, FmuFileError, ModelError, UnsupportedFmuError
 from .base import call_name, step_name
 
 _HEADER = struct.Struct("<I")
@@ -97,7 +97,7 @@ class FmuOutput:
 
 
 class RemoteSlave:
-    """The :class:`cosim.master.slaves.fmi2.Slave` interface, the FMU running in a worker process.
+    """A :class:`cosim.master.slaves.contract.Slave` whose FMU runs in a worker process.
 
     Parameters
     ----------
@@ -111,11 +111,14 @@ class RemoteSlave:
     deadline_enforced = True
 
     def __init__(self, info, instance_name: str, timeout_s: float | None = 60.0):
+        from .base import register
         self.info, self.name, self.timeout_s = info, instance_name, timeout_s
         self.log: list[str] = []
         self.health = "ok"
         self.close_error = None
         self.time = None
+        self._current = None               # the request waiting for its reply: its "what"
+        register(self)
         self._pending: dict = {}           # vr -> value written since the last call
         self._reader_vrs: tuple = ()
         self._outputs = None               # outputs that came back with the last step
@@ -165,6 +168,7 @@ class RemoteSlave:
         if self.health == "fatal":
             raise ModelError(f"{self.name} ({self.info.path.name}): {what}: the worker is gone")
         pending, self._pending = self._pending, {}
+        self._current = what
         try:
             send(self._send_fh, (op, args, pending))
             deadline = None if self.timeout_s is None else time.monotonic() + self.timeout_s
@@ -188,6 +192,8 @@ class RemoteSlave:
             raise ModelError(f"{self.name} ({self.info.path.name}): the FMU crashed with {how} in "
                              f"{what}{self._at(what)}; its worker process is gone"
                              + self._said()) from None
+        finally:
+            self._current = None
         kind, value, new_log, health = reply
         self._output.drain()
         if new_log:
@@ -219,6 +225,33 @@ class RemoteSlave:
     def log_tail(self, n: int = 3) -> str:
         from .base import log_tail
         return log_tail(self.log, n)
+
+    def call_in_progress(self) -> str | None:
+        """The request waiting for the worker (its own deadline covers it)."""
+        what = self._current
+        return None if what is None else f"{self.name} ({self.info.path.name}): {what}"
+
+    def native_functions(self):
+        """None: the FMU's functions live in another process."""
+        return None
+
+    def note_status(self, status: int) -> None:
+        """The worker keeps the FMU's health and sends it with every reply."""
+
+    def call_error(self, what: str, reason) -> ModelError:
+        return ModelError(f"{self.name} ({self.info.path.name}): {what} failed: {reason}"
+                          + self._said())
+
+    def step_status(self, status: int, t: float, h: float) -> str:
+        """Never reached: the stepping core does not call isolated FMUs."""
+        raise self.call_error(f"{step_name(self.info)}(t = {t:.6g} s)", status)
+
+    def get_state(self):
+        raise UnsupportedFmuError(f"{self.name} ({self.info.path.name}): the state of an "
+                                  "isolated FMU is not saved (it lives in its worker)")
+
+    def set_state(self, state) -> None:
+        self.get_state()
 
     def setup(self, start_time, stop_time=None, tolerance=None) -> None:
         self._request("setup", start_time, stop_time, tolerance,
@@ -257,7 +290,7 @@ class RemoteSlave:
             return status
         return step
 
-    def do_step(self, t, h, rewind_possible=False) -> str:
+    def do_step(self, t, h) -> str:
         return self.stepper()(t, h)
 
     def get_real(self, refs):
@@ -295,12 +328,6 @@ class RemoteSlave:
 
     def set_string(self, refs, values) -> None:
         self._request("set_string", tuple(refs), list(values), what=self._name("SetString"))
-
-    def terminated(self) -> bool:
-        try:
-            return bool(self._request("terminated", what=self._name("GetBooleanStatus")))
-        except ModelError:
-            return False
 
     def last_successful_time(self):
         try:

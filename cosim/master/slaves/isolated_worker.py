@@ -33,11 +33,19 @@ def _handle(slave, op, args, pending):
             _HOT[reader] = slave.real_reader(reader)
         status = _HOT["step"](t, h)
         return status, (_HOT[reader]() if reader and status == "ok" else None)
-    if op == "terminated":
-        return slave.terminated()
-    if op == "last_successful_time":
-        return slave.last_successful_time()
-    return getattr(slave, op)(*args)
+    return _requests(slave)[op](*args)
+
+
+def _requests(slave) -> dict:
+    """The requests a worker answers besides "step": the slave's own calls by name."""
+    return {"setup": slave.setup, "enter_initialization": slave.enter_initialization,
+            "exit_initialization": slave.exit_initialization,
+            "last_successful_time": slave.last_successful_time, "stats": slave.stats,
+            "close": slave.close, "get_real": slave.get_real, "set_real": slave.set_real,
+            "get_integer": slave.get_integer, "set_integer": slave.set_integer,
+            "get_boolean": slave.get_boolean, "set_boolean": slave.set_boolean,
+            "get_string": slave.get_string, "set_string": slave.set_string,
+            "get_binary": slave.get_binary, "set_binary": slave.set_binary}
 
 
 def _die_with_parent(parent: int, requests: int) -> None:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import ctypes
 
 from cosim.master.errors import ModelError
-from .base import STATUS
+from .base import STATUS, STEP
 from .fmi2 import Fmi2Access
 from .fmi3 import Fmi3Access
 
@@ -213,10 +213,22 @@ class ModelExchangeBase:
     def stepper(self):
         return self.do_step
 
-    def do_step(self, t: float, h: float, rewind_possible: bool = False) -> str:
+    def do_step(self, t: float, h: float) -> str:
         """Integrate from ``t`` to ``t + h``: 'ok', or 'terminate' (the FMU asked to end)."""
         if self._terminate:
             return "terminate"
+        cur = self._in_call
+        cur[1], cur[2], cur[0] = t, h, STEP
+        try:
+            return self._step(t, h)
+        finally:
+            cur[0] = None
+
+    def step_status(self, status: int, t: float, h: float) -> str:
+        """Never reached: the stepping core does not run Model Exchange (see contract)."""
+        raise self.call_error(f"Model Exchange step (t = {t:.6g} s)", STATUS.get(status, status))
+
+    def _step(self, t: float, h: float) -> str:
         if self._queued:
             self._counts["events_input"] += 1
             self._handle_event(apply_queued=True)
@@ -256,9 +268,6 @@ class ModelExchangeBase:
             for kind, hit in (("state", state_event), ("time", time_event), ("step", step_event)):
                 self._counts[f"events_{kind}"] += bool(hit)
             self._handle_event()
-
-    def terminated(self) -> bool:
-        return self._terminate
 
     def last_successful_time(self):
         return self._last_time

@@ -121,6 +121,9 @@ class CountingSlave(Slave):
             return inner(t, h)
         return step
 
+    def native_functions(self):
+        return None          # its step is Python's: the core cannot call it directly
+
 
 @pytest.mark.parametrize("mode, word", [(1, "discard"), (2, "error"), (3, "fatal")])
 def test_one_time_failure_ends_the_run_failed_without_retry(fmus, mode, word):

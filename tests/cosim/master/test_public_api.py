@@ -14,7 +14,7 @@ API = {
     "ACCEPT_ENV", "Assignment", "ConfigError", "Connection", "CosimError", "CsvStream",
     "DEFAULT_TIMEOUT_S", "EVENTS_ANNOTATION", "Event", "Execution", "Experiment",
     "FmuFileError", "GENERIC_EVENTS", "INTERRUPT", "LOG_SINK", "ModelError", "ModelInfo",
-    "OutputError", "ProgressObserver", "Pulse", "RunResult", "STATUS", "Session", "Sine",
+    "Observer", "OutputError", "ProgressObserver", "Pulse", "RunResult", "STATUS", "STEP_RESULTS", "Session", "Sine", "Slave",
     "StepChange", "System", "SystemSpec", "SystemStructureError", "TerminationRequested",
     "TraceTable", "UnsupportedFmuError", "Variable", "abandoned_calls", "atomic_path",
     "atomic_write_text", "check_outputs", "convert", "drive_for", "ensure_dir",

@@ -19,12 +19,9 @@ WHY = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal", 4: "non-finite"}
 
 def drive_for(slave, in_refs, out_refs):
     """A :class:`Drive` of ``slave``, or None where the core cannot call it."""
-    from cosim.master.model import pythonfmu_rules as pythonfmu
-    from cosim.master.slaves.fmi2 import Slave
     from cosim.master.execution.core import engine
     lib = library()
-    if engine() == "python" or isinstance(lib, str) or type(slave) is not Slave or \
-            pythonfmu.made_by_pythonfmu(slave.info.generation_tool or ""):
+    if engine() == "python" or isinstance(lib, str) or slave.native_functions() is None:
         return None
     return Drive(lib, slave, list(in_refs), list(out_refs))
 

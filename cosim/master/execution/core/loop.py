@@ -58,25 +58,40 @@ def inst_record(slave, out_refs, in_refs, keep: list, bufs=(None,) * 4) -> _Inst
 
 def unsupported(execution, instances, observers) -> str | None:
     """Why the core cannot run this execution, or None."""
-    from cosim.master.slaves.fmi2 import Slave
     from cosim.master.model import pythonfmu_rules as pythonfmu
     if isinstance(library(), str):
         return library()
     if len(instances) > MAX_INSTANCES:
         return f"more than {MAX_INSTANCES} instances"
     for inst in instances:
-        if type(inst.slave) is not Slave:
-            return f"{inst.name} is not an FMI 2.0 co-simulation FMU in this process"
         if pythonfmu.made_by_pythonfmu(inst.info.generation_tool or ""):
             return f"{inst.name} is a PythonFMU FMU"
+        if inst.slave.native_functions() is None:
+            return f"{inst.name} is not an FMI 2.0 co-simulation FMU in this process"
         if not inst.only_real:
             return f"{inst.name} connects or records variables that are not Real"
     if any(c[4] for c in execution.recorded_columns):
         return "a recorded variable is a String or a 64-bit integer"
-    bad = [type(ob).__name__ for ob in observers if not hasattr(ob, "sample_chunk")]
+    bad = [type(ob).__name__ for ob in observers if not ob.samples_in_chunks]
     if bad:
         return f"observers that look at every step: {', '.join(bad)}"
     return None
+
+
+def step_loop(execution, instances, observers=(), cols=None):
+    """The one choice of stepping loop, for runs and sessions alike: ``(CoreLoop, None)``
+    where the compiled core runs ``execution``, else ``(None, notice)``; the notice says why
+    when the experiment asked for ``engine = "core"`` (None for auto and python).
+    ``cols``: what the core records (default the run's columns)."""
+    from cosim.master.execution.core import engine as chosen
+    engine = chosen(execution.system.spec.experiment.engine)
+    if engine == "python":
+        return None, None
+    why = unsupported(execution, instances, observers)
+    if why is not None:
+        return None, (f"engine core: {why}; the Python loop runs this system"
+                      if engine == "core" else None)
+    return CoreLoop(execution, instances, cols), None
 
 
 def _ints(values):
@@ -257,7 +272,7 @@ def finish_step(ex, instances, k: int, failure) -> None:
         algo.jacobi_steps(t, h, pos, st)
         return
     try:
-        algo.end_on_discard(inst, st, t, h)
+        algo.end_on_status(inst, st, t, h)
     except TerminationRequested as exc:
         algo.finish_after_termination(exc, i, algo.order[pos + 1:], t, h, overrides or None,
                                       set(algo.order[:pos]))
