@@ -15,12 +15,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from _bench import size
 from cosim.bus.build import build_all
 from cosim.studies.compare import run_compare
 from cosim.studies.compare.cases import CompareStudy, make_joints
 
-SPEEDS = (30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0)
-ROUNDS = 2
+SPEEDS = size((30.0, 35.0, 40.0, 45.0, 50.0, 55.0, 60.0, 65.0), (40.0,))
+ROUNDS = size(2, 1)
+STOP_S, START_STOP_S = size(30.0, 18.0), size(12.0, 18.0)   # 18 s: the shortest verdict
 
 
 def _time(study, out: Path) -> tuple[float, float]:
@@ -38,14 +40,14 @@ def main() -> None:
         fmus = Path(tmp) / "fmus"
         build_all(fmus)
         joints = make_joints([str(fmus / "joint_A.fmu"), str(fmus / "joint_D.fmu")])
-        one = CompareStudy(joints[:1], ("full",), (40.0,), str(fmus / "vehicle.fmu"), 12.0, 2)
+        one = CompareStudy(joints[:1], ("full",), (40.0,), str(fmus / "vehicle.fmu"), START_STOP_S, 2)
         wall, cases = _time(one, Path(tmp) / "start")
         startup = wall - cases / 2               # two cases on two workers, side by side
         runs: dict = {1: [], 2: []}
         for _ in range(ROUNDS):               # alternating: a busy moment hits both alike
             for workers in (1, 2):
                 study = CompareStudy(joints, ("full",), SPEEDS, str(fmus / "vehicle.fmu"),
-                                     30.0, workers)
+                                     STOP_S, workers)
                 runs[workers].append(_time(study, Path(tmp) / f"w{workers}"))
         runs = {w: min(r) for w, r in runs.items()}       # the least disturbed round
     n_cases = len(joints) * (1 + len(SPEEDS))

@@ -14,7 +14,9 @@ import tempfile
 import time
 from pathlib import Path
 
-STOP_S, ROUNDS = 30.0, 5
+from _bench import size
+
+STOP_S, ROUNDS = size(30.0, 0.5), size(5, 1)
 
 _C = r"""
 #include <dlfcn.h>

@@ -10,7 +10,9 @@ import time
 
 import numpy as np
 
-ROWS, COLS, ROUNDS = 60_001, 27, 5
+from _bench import size
+
+ROWS, COLS, ROUNDS = size(60_001, 2001), 27, size(5, 1)
 
 
 def main():

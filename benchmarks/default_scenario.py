@@ -13,7 +13,9 @@ import tempfile
 import time
 from pathlib import Path
 
-STOP_S, COMMAND_STOP_S, ROUNDS = 30.0, 60.0, 3
+from _bench import size
+
+STOP_S, COMMAND_STOP_S, ROUNDS = size(30.0, 0.5), size(60.0, 0.5), size(3, 1)
 
 
 def main():

@@ -12,13 +12,14 @@ import sys
 import tempfile
 import time
 
+from _bench import size
 from cosim.bus.build import build_all
 from cosim.master.slaves.fmi2 import Slave
 from cosim.master.model.info import load_model_info
 from cosim.master.execution.case_pool import run_cases
 from joint_model import HydraulicJoint, shipped_designs
 
-N_STEPS = 3000
+N_STEPS = size(3000, 300)
 DT = 1e-3
 AMP, W = math.radians(2.0), 2 * math.pi
 INPUTS = ("theta_rad", "theta_dot_radps", "speed_mps")
@@ -69,7 +70,7 @@ def main():
         build_all(nat)
         build_all(py, backend="pythonfmu")
         native, python = [float("inf")] * len(names), [float("inf")] * len(names)
-        for _ in range(2):        # interleaved repeats, best of each (as master_overhead)
+        for _ in range(size(2, 1)):        # interleaved repeats, best of each (as master_overhead)
             native = [min(a, fmu_us(f"{nat}/joint_{n}.fmu")) for a, n in zip(native, names)]
             python = [min(a, b) for a, b in zip(python, run_cases(
                 fmu_us, [f"{py}/joint_{n}.fmu" for n in names], jobs=1))]

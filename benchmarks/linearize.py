@@ -7,12 +7,14 @@ Last line: ``worst_seconds_per_frequency: <n>``.
 import sys
 import time
 
+from _bench import size
+
 
 def _one(fmu):
     from cosim.analysis.identify import identify
     from cosim.bus.jointdrive import JointDriver
     from cosim.analysis.linearize import settle
-    f = float(sys.argv[2]) if len(sys.argv) > 2 else 0.185
+    f = float(sys.argv[2]) if len(sys.argv) > 2 else size(0.185, 2.0)
     with JointDriver(fmu) as drv:
         settle(drv, 40 / 3.6)
         t = time.perf_counter()
@@ -25,7 +27,7 @@ def main(out_dir="fmus"):
     from cosim.master.execution.case_pool import run_cases
     from joint_model import shipped_designs
     build_all(out_dir)
-    names = shipped_designs() + ["linear"]
+    names = size(shipped_designs() + ["linear"], ["linear"])
     results = run_cases(_one, [f"{out_dir}/joint_{n}.fmu" for n in names], jobs=1)
     worst = 0.0
     for name, res in zip(names, results):

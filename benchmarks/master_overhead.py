@@ -17,6 +17,12 @@ import zipfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from _bench import size  # noqa: E402
+
+STOP_S, ROUNDS = size(10.0, 0.5), size(3, 1)
+#: two stop times of the isolated runs: the difference of their steps prices a step
+ISOLATED_STOPS_S = size((0.5, 2.0), (0.1, 0.3))
 _MD = """<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{{{guid}}}" generationTool="buscosim benchmark">
   <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true"/>
@@ -71,17 +77,17 @@ def main():
         spec = SystemSpec({"mass": (str(fmus["mass"]), {}), "spring": (str(fmus["spring"]), {})},
                           (Connection("mass.x", "spring.x"), Connection("mass.v", "spring.v"),
                            Connection("spring.F", "mass.F")),
-                          Experiment(0.0, 10.0, 1e-3, "jacobi", isolate="never"),
+                          Experiment(0.0, STOP_S, 1e-3, "jacobi", isolate="never"),
                           record=("mass.x",))
         system = System(spec)
         python = System(dataclasses.replace(spec, experiment=dataclasses.replace(
             spec.experiment, engine="python")))
         isolated = {stop: System(dataclasses.replace(spec, experiment=dataclasses.replace(
-            spec.experiment, isolate="always", stop_s=stop))) for stop in (0.5, 2.0)}
+            spec.experiment, isolate="always", stop_s=stop))) for stop in ISOLATED_STOPS_S}
         ssp = export_ssp(system, Path(tmp) / "loop.ssp")
-        n = 10_000
+        n = int(round(STOP_S / 1e-3))
         ours = theirs = ours_py = float("inf")
-        for _ in range(3):            # interleaved repeats, best of each (shared, noisy machine)
+        for _ in range(ROUNDS):            # interleaved repeats, best of each (shared, noisy machine)
             t = time.perf_counter()
             res = Execution(system).run()
             ours = min(ours, (time.perf_counter() - t) / n * 1e6)
@@ -89,7 +95,7 @@ def main():
             Execution(python).run()
             ours_py = min(ours_py, (time.perf_counter() - t) / n * 1e6)
             t = time.perf_counter()
-            ref = simulate_ssp(str(ssp), stop_time=10.0, step_size=1e-3)
+            ref = simulate_ssp(str(ssp), stop_time=STOP_S, step_size=1e-3)
             theirs = min(theirs, (time.perf_counter() - t) / len(ref) * 1e6)
         print(f"our master (core):    {ours:7.2f} us/step ({res.steps_done} steps, status "
               f"{res.status}, engine {res.engine})")
@@ -102,8 +108,9 @@ def main():
             t = time.perf_counter()
             steps[stop] = Execution(sys_).run().steps_done
             wall[stop] = time.perf_counter() - t
-        iso_us = (wall[2.0] - wall[0.5]) / (steps[2.0] - steps[0.5]) * 1e6
-        start_s = wall[0.5] - steps[0.5] * iso_us * 1e-6
+        short, long = ISOLATED_STOPS_S
+        iso_us = (wall[long] - wall[short]) / (steps[long] - steps[short]) * 1e6
+        start_s = wall[short] - steps[short] * iso_us * 1e-6
         print(f"our master, both FMUs isolated (--isolate always): {iso_us:7.2f} us/step "
               f"({iso_us / ours_py:.1f}x the in-process Python loop: one pipe round trip per "
               f"FMU and step; start-up of the two workers {start_s:.2f} s)")

@@ -17,7 +17,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 REF = ROOT / "tests" / "data" / "reference_fmus"
-STOP, H, TOL, ROUNDS = 100.0, 0.01, 1e-6, 5
+from _bench import size  # noqa: E402
+
+STOP, H, TOL, ROUNDS = size(100.0, 2.0), 0.01, 1e-6, size(5, 1)
 
 
 def ours(fmu: Path):

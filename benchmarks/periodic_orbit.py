@@ -11,6 +11,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from _bench import size
 from cosim.analysis.cases import build_case
 from cosim.analysis.periodic import Shooter, find_orbits, gust_grid
 from cosim.analysis.stability import critical_speed
@@ -18,6 +19,10 @@ from cosim.bus.build import build_all
 from cosim.bus.system import RunOptions
 from cosim.studies.compare.cases import Joint
 from cosim.studies.postcritical import GRID, PostcriticalStudy, hopf_of
+
+
+#: the kicks of a quick run (gust_grid's low, high, count)
+QUICK_GRID = (2, 1e4, 1e5)
 
 
 class Counting(Shooter):
@@ -35,7 +40,7 @@ def _one(fmus: Path, joint: str, params: tuple, v_kmh: float) -> float:
     t0 = time.perf_counter()
     with Counting(opts) as sh:
         t1 = time.perf_counter()
-        orbits, _ = find_orbits(sh, gust_grid(*GRID))
+        orbits, _ = find_orbits(sh, gust_grid(*size(GRID, QUICK_GRID)))
     t2 = time.perf_counter()
     found = ", ".join(f"{o.amplitude_deg:.3g} deg, T = {o.period_s:.4g} s, multiplier "
                       f"{o.floquet:.4g}" for o in orbits) or "none"
@@ -51,9 +56,10 @@ def main():
         vc_lin = critical_speed(build_case("empty", 5000, 20000)).v_crit_kmh
         lin = ("joint.c_nms_per_rad=5000", "joint.k_nm_per_rad=20000", "vehicle.tyre=magic")
         times = [_one(fmus, "joint_linear.fmu", lin, vc_lin - 0.3)]
-        hopf = hopf_of(PostcriticalStudy(Joint("joint_A", str(fmus / "joint_A.fmu")),
-                                         vehicle_fmu=str(fmus / "vehicle.fmu")))
-        times.append(_one(fmus, "joint_A.fmu", (), hopf["v_crit_kmh"] - 0.3))
+        if not size(False, True):              # quick: the linear joint only
+            hopf = hopf_of(PostcriticalStudy(Joint("joint_A", str(fmus / "joint_A.fmu")),
+                                             vehicle_fmu=str(fmus / "vehicle.fmu")))
+            times.append(_one(fmus, "joint_A.fmu", (), hopf["v_crit_kmh"] - 0.3))
     print(f"worst_orbit_s: {max(times):.2f}")
     return 0
 

@@ -9,8 +9,10 @@ import numpy as np
 from cosim.analysis.stability import MapCase, classify_by_eigenvalues, classify_grid
 from vehicle_model import load_case
 
+from _bench import size
 
-def main(n=1000, n_naive=5000, repeats=3):
+
+def main(n=size(1000, 40), n_naive=size(5000, 40), repeats=size(3, 1)):
     case = MapCase(load_case("empty"), 1e4, 3e4)
     v = np.linspace(1, 150, n)
     c3 = np.linspace(50e3, 300e3, n)

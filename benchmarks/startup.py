@@ -3,7 +3,7 @@
 Each in a fresh process, wall time, the median of 7 alternating rounds (a shared, noisy
 machine). The one-step run (the default bus, 1 ms, CSV and sidecar written) bounds from above
 the time to the first step: it also writes its outputs and exits. Prints ``help_s:`` (goal
-<= 0.3) and ``first_step_s:`` (goal <= 0.8). Uses the FMUs in fmus/ (``buscosim build``).
+<= 0.3) and ``first_step_s:`` (goal <= 0.8). Uses the FMUs in fmus/ (``buscosim build``), or builds them into a temporary folder.
 """
 import statistics
 import subprocess
@@ -12,8 +12,9 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-ROUNDS = 7
+from _bench import fmu_folder, size
+
+ROUNDS = size(7, 1)
 
 
 def _wall(cmd) -> float:
@@ -23,11 +24,9 @@ def _wall(cmd) -> float:
 
 
 def main():
-    fmus = ROOT / "fmus"
-    if not (fmus / "joint_A.fmu").is_file():
-        sys.exit("startup: build the FMUs first (buscosim build)")
     cli = [sys.executable, "-m", "cosim.cli"]
     with tempfile.TemporaryDirectory() as tmp:
+        fmus = fmu_folder(tmp)
         run = cli + ["run", "--quiet", "--joint", str(fmus / "joint_A.fmu"), "--vehicle",
                      str(fmus / "vehicle.fmu"), "--stop-time", "0.001", "--gust-n", "0",
                      "--out", str(Path(tmp) / "one.csv")]

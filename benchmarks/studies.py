@@ -18,8 +18,13 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-JOINTS = ("joint_A", "joint_B", "joint_Bhi", "joint_C", "joint_D", "joint_linear")
+from _bench import fmu_folder, size
+
+JOINTS = size(("joint_A", "joint_B", "joint_Bhi", "joint_C", "joint_D", "joint_linear"),
+              ("joint_A", "joint_linear"))
+#: the studies' own sizes in quick mode (default: theirs)
+POST_QUICK = size((), ("--speeds-kmh", "40,60", "--gusts-n", "1e4:1e5:2"))
+COMPARE_QUICK = size((), ("--speeds-kmh", "40", "--loads", "empty", "--stop-time", "18"))
 
 
 def _timed(args, engine: str) -> float:
@@ -37,20 +42,17 @@ def _table(path: Path, drop=("wall_s", "worker", "csv")) -> list:
 
 
 def main():
-    fmus = ROOT / "fmus"
-    missing = [j for j in JOINTS if not (fmus / f"{j}.fmu").is_file()]
-    if missing:
-        sys.exit(f"studies: build the FMUs first (buscosim build); missing {missing}")
     out, same = {}, True
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        fmus = fmu_folder(tmp)
         for engine in ("core", "python"):
             out[f"postcritical_{engine}"] = _timed(
                 ["postcritical", "--joint", fmus / "joint_A.fmu", "--vehicle",
-                 fmus / "vehicle.fmu", "--out", tmp / f"post_{engine}"], engine)
+                 fmus / "vehicle.fmu", "--out", tmp / f"post_{engine}", *POST_QUICK], engine)
             out[f"compare_{engine}"] = _timed(
                 ["compare", *[fmus / f"{j}.fmu" for j in JOINTS], "--vehicle",
-                 fmus / "vehicle.fmu", "--out", tmp / f"cmp_{engine}"], engine)
+                 fmus / "vehicle.fmu", "--out", tmp / f"cmp_{engine}", *COMPARE_QUICK], engine)
         for name in ("post_{}/branches.csv", "post_{}/safe_gust.csv", "cmp_{}/summary.csv"):
             a, b = (_table(tmp / name.format(e)) for e in ("core", "python"))
             same &= a == b

@@ -10,11 +10,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from _bench import size
 from cosim.bus.build import build_all
 from cosim.studies.sweep import Engine, run_sweep
 from cosim.studies.sweep.file import load_sweep
 
-STOP_S = 120.0
+STOP_S = size(120.0, 2.0)
+NOOP_SPEEDS, GUST_SPEEDS = size(100, 4), size(8, 1)
 
 
 def _sweep(tmp, fmus, analysis, n_speeds, joints=("A", "B")):
@@ -41,9 +43,9 @@ def main():
         build_all(fmus)
         startup = min(_time(_sweep(tmp, fmus, "noop", 1, ("A",)), Path(tmp) / "s", w)
                       for w in (2, 2))
-        noop = _sweep(tmp, fmus, "noop", 100)                 # 200 points
+        noop = _sweep(tmp, fmus, "noop", NOOP_SPEEDS)         # 2 joints x speeds
         t_noop = _time(noop, Path(tmp) / "n", 2)
-        gust = _sweep(tmp, fmus, "gust", 8)                    # 16 points
+        gust = _sweep(tmp, fmus, "gust", GUST_SPEEDS)
         t1 = _time(gust, Path(tmp) / "g1", 1) - startup
         t2 = _time(gust, Path(tmp) / "g2", 2) - startup
     overhead = (t_noop - startup) / len(noop.points) * 1e3

@@ -16,8 +16,10 @@ import tempfile
 import time
 from pathlib import Path
 
-ROUNDS = 5
-STOP_S = 30.0
+from _bench import size
+
+ROUNDS = size(5, 1)
+STOP_S = size(30.0, 0.5)
 
 
 def main() -> None:

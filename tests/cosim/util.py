@@ -1,4 +1,5 @@
 """Helpers: run the CLI in a fresh process (PythonFMU FMUs can be instantiated once per process)."""
+import math
 import os
 import shutil
 import subprocess
@@ -75,6 +76,18 @@ def rewrite_fmu(src, dst, change):
             if new is not None:
                 zout.writestr(info.filename, new)
     return dst
+
+
+#: a product timeout that only a hang reaches (a guard, never what a test measures)
+HANG_ONLY_S = 600
+
+
+def timeout_for(baseline_s: float, floor_s: int = 2) -> int:
+    """A product timeout (``--step-timeout``, ``--point-timeout``) for a test, in whole
+    seconds: twice the wall time of the healthy baseline measured in the same test (which
+    bounds any one call or point of it), at least ``floor_s``. A busy machine slows the
+    baseline too, so a healthy call never reaches it; only a hang does."""
+    return max(floor_s, math.ceil(2.0 * baseline_s))
 
 
 def deadline_s(baseline_s: float, waited_s: float = 0.0, factor: float = 3.0) -> float:

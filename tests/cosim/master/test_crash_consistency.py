@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, deadline_s, tagged_env, tagged_processes
+from ..util import KV_MAP, deadline_s, tagged_env, tagged_processes, timeout_for
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
 
@@ -75,14 +75,14 @@ def _wait_line(stream, words: str, timeout_s: float = 120) -> None:
 
 @pytest.mark.parametrize("fault, isolate, words, last_t", [
     (("--param", "joint.hang_at_s=2"), "never",
-     "joint (kv_joint.fmu): fmi2DoStep(t = 2 s, h = 0.001 s) did not return within 2 s (in "
+     "joint (kv_joint.fmu): fmi2DoStep(t = 2 s, h = 0.001 s) did not return within {} s (in "
      "process: the FMU was not stopped", 2.0),
     (("--param", "joint.hang_in_terminate=1"), "never",
-     "fmi2Terminate did not return within 2 s (in process", 5.0),
-    ((), "never", "fmi2Instantiate did not return within 2 s (in process", None),
+     "fmi2Terminate did not return within {} s (in process", 5.0),
+    ((), "never", "fmi2Instantiate did not return within {} s (in process", None),
     (("--param", "joint.hang_in_terminate=1"), "always",
-     "fmi2Terminate/fmi2FreeInstance at t = 4.999 s did not return within 2 s", 5.0),
-    ((), "always", "fmi2Instantiate did not return within 2 s", None)],
+     "fmi2Terminate/fmi2FreeInstance at t = 4.999 s did not return within {} s", 5.0),
+    ((), "always", "fmi2Instantiate did not return within {} s", None)],
     ids=["dostep-in-process", "terminate-in-process", "instantiate-in-process",
          "terminate-isolated", "instantiate-isolated"])
 def test_a_call_that_never_returns_ends_the_run_with_its_trace(
@@ -93,12 +93,14 @@ def test_a_call_that_never_returns_ends_the_run_with_its_trace(
     base, base_s = _run(fmu_dir, kv_fmu, tmp_path / "out" / "base.csv", *KV, "--stop-time", 5,
                         "--isolate", isolate, env=_env(tmp_path))
     assert base.returncode == 0, base.stderr
+    timeout = timeout_for(base_s)         # the healthy run bounds any one of its calls
+    words = words.format(timeout)
     r, took_s = _run(fmu_dir, kv_fmu, out, *KV, *fault, "--stop-time", 5, "--isolate", isolate,
-                     "--step-timeout", 2, env=_env(tmp_path, **hang_in_instantiate))
+                     "--step-timeout", timeout, env=_env(tmp_path, **hang_in_instantiate))
     assert r.returncode == 3 and words in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
-    # the deadline plus the run itself (measured: 2.5-3 s over the baseline; bound 10 s)
-    assert took_s < base_s + 2 + 10
+    # the deadline plus the run itself (measured: 2.5-3 s over the baseline idle)
+    assert took_s < deadline_s(base_s, waited_s=timeout)
     side, rows = _valid_pair(out)
     assert side["status"] == "failed" and words in side["reason"]
     if last_t is None:
@@ -242,12 +244,15 @@ def test_an_isolated_fmu_flooding_stdout_runs_and_its_last_lines_name_the_failur
     master waits (never a blocked worker), kept as the FMU log's last 200 lines."""
     (tmp_path / "out").mkdir()
     out = tmp_path / "out" / "p.csv"
-    r, _ = _run(fmu_dir, kv_fmu, out, *KV, "--param", "joint.print_per_step=100", "--param",
-                fault, "--isolate", "always", "--stop-time", 5, "--step-timeout", 5,
-                env=_env(tmp_path))
+    flood = (*KV, "--param", "joint.print_per_step=100", "--isolate", "always")
+    base, base_s = _run(fmu_dir, kv_fmu, tmp_path / "out" / "b.csv", *flood, "--stop-time", 1,
+                        env=_env(tmp_path))      # the baseline: a healthy second of the flood
+    assert base.returncode == 0, base.stderr[-2000:]
+    r, _ = _run(fmu_dir, kv_fmu, out, *flood, "--param", fault, "--stop-time", 5,
+                "--step-timeout", timeout_for(base_s, floor_s=5), env=_env(tmp_path))
     assert r.returncode == 3 and words in r.stderr, r.stderr[-2000:]
     # without --verbose only the failure message's tail of the log (3 entries, twice)
     assert (r.stderr + r.stdout).count("of a chatty FMU's log") <= 6
     side, rows = _valid_pair(out)
     assert side["status"] == "failed" and rows["time_s"].iloc[-1] == pytest.approx(3.0)
-    _nothing_left(tmp_path, ["p.csv", "p.json"])
+    _nothing_left(tmp_path, ["b.csv", "b.json", "p.csv", "p.json"])

@@ -12,7 +12,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, cli, deadline_s, rewrite_fmu, tagged_env, tagged_processes
+from ..util import (HANG_ONLY_S, KV_MAP, cli, deadline_s, rewrite_fmu, tagged_env,
+                    tagged_processes, timeout_for)
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
 
@@ -28,17 +29,19 @@ def _workers_left(tmp_path) -> int:
 
 
 @pytest.mark.parametrize("hook, words", [
-    ("hang_at_s", "did not return within 3 s (the FMU hangs"),
+    ("hang_at_s", "did not return within {} s (the FMU hangs"),
     ("crash_at_s", "the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(t = 2 s")])
 def test_a_hanging_or_crashing_third_party_fmu_fails_the_run_not_the_master(
         fmu_dir, kv_fmu, tmp_path, hook, words):
     t0 = time.monotonic()                       # the baseline: the same run, healthy
-    ok = _run(fmu_dir, kv_fmu, tmp_path / "ok.csv", *KV, "--step-timeout", "3")
+    ok = _run(fmu_dir, kv_fmu, tmp_path / "ok.csv", *KV)
     t1 = time.monotonic()
     assert ok.returncode == 0, ok.stderr
+    timeout = timeout_for(t1 - t0, floor_s=3)   # the healthy run bounds any one of its calls
+    words = words.format(timeout)
     r = _run(fmu_dir, kv_fmu, tmp_path / "f.csv", *KV, "--param", f"joint.{hook}=2",
-             "--step-timeout", "3")
-    assert time.monotonic() - t1 < deadline_s(t1 - t0, waited_s=3.0)
+             "--step-timeout", str(timeout))
+    assert time.monotonic() - t1 < deadline_s(t1 - t0, waited_s=timeout)
     assert r.returncode == 3 and words in r.stderr, r.stderr
     side = json.loads((tmp_path / "f.json").read_text())
     assert side["status"] == "failed" and side["failed_at_s"] == pytest.approx(2.0)
@@ -279,7 +282,7 @@ def test_an_isolated_fmu_that_prints_to_stdout_does_not_disturb_the_run(tmp_path
         sysfile.write_text(f'[experiment]\nstop_s = 0.05\nstep_s = 0.01\nisolate = "{mode}"\n'
                            f'[components.c]\nfmu = "{fmu}"\nstart = {{ u = 1.5 }}\n')
         r = cli("run", "--system", sysfile, "--quiet", verbose, "--out",
-                tmp_path / f"{mode}{verbose}.csv", "--step-timeout", "10",
+                tmp_path / f"{mode}{verbose}.csv", "--step-timeout", str(HANG_ONLY_S),
                 env=tagged_env(str(tmp_path)))
         assert r.returncode == 0, r.stderr
         results[mode, verbose] = (pd.read_csv(tmp_path / f"{mode}{verbose}.csv"), r)

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, cli, tagged_env, tagged_processes
+from ..util import HANG_ONLY_S, KV_MAP, cli, tagged_env, tagged_processes, timeout_for
 
 pytest.importorskip("distributed")
 
@@ -126,10 +126,19 @@ def test_ctrl_c_keeps_finished_points_writes_results_and_leaves_no_process(fmu_d
     assert 3 <= len(done) < 12
     res = pd.read_csv(out / "results.csv")          # rewritten after the interrupt
     assert len(res) == len(done) and set(res["status"]) == {"ok"}
-    time.sleep(1.0)
-    alive = [p for p in family if os.path.exists(f"/proc/{p}")
-             and open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
-    assert not alive, f"processes left after Ctrl-C: {alive}"
+    def alive():
+        out = []
+        for p in family:
+            try:
+                if open(f"/proc/{p}/stat").read().rsplit(")", 1)[1].split()[0] != "Z":
+                    out.append(p)
+            except OSError:                      # gone
+                pass
+        return out
+    guard = time.monotonic() + 60                # the driver's exit may outrun its workers'
+    while alive() and time.monotonic() < guard:  # (a hang guard, not a speed goal)
+        time.sleep(0.05)
+    assert not alive(), f"processes left after Ctrl-C: {alive()}"
     r = cli("sweep", sw, "--out", out, "--workers", "2")
     assert r.returncode == 0 and f"{len(done)} already done" in r.stdout, r.stderr
 
@@ -146,8 +155,14 @@ joint = ["{kv_fmu}"]
 
 
 def test_point_timeout_and_crash_in_an_isolated_point(fmu_dir, kv_fmu, tmp_path):
+    t0 = time.monotonic()        # the baseline: the healthy point's run as a command of its own
+    base = cli("run", "--quiet", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", kv_fmu,
+               "--joint-map", KV_MAP, "--stop-time", "12", "--out", tmp_path / "base.csv")
+    assert base.returncode == 0, base.stderr
+    timeout = timeout_for(time.monotonic() - t0, floor_s=8)
     sw = _kv_sweep(tmp_path, fmu_dir, kv_fmu, '"joint.crash_at_s" = [1e300, 3.0]\n')
-    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2", "--point-timeout", "8")
+    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2", "--point-timeout",
+            str(timeout))
     assert r.returncode == 3, r.stderr                  # failed points: exit 3
     res = pd.read_csv(tmp_path / "out" / "results.csv")
     assert len(res) == 4
@@ -155,7 +170,7 @@ def test_point_timeout_and_crash_in_an_isolated_point(fmu_dir, kv_fmu, tmp_path)
                                              res.to_dict("records"))}
     assert by[(1e300, 1e300)]["status"] == "ok"         # the others complete
     assert by[(2.0, 1e300)]["status"] == "failed"
-    assert "timed out after 8 s" in by[(2.0, 1e300)]["error"]
+    assert f"timed out after {timeout} s" in by[(2.0, 1e300)]["error"]
     # the third-party FMU's crash costs its point only, named
     assert by[(1e300, 3.0)]["status"] == "failed"
     assert "crashed with signal 11" in by[(1e300, 3.0)]["error"]
@@ -222,7 +237,7 @@ def test_a_driver_killed_while_a_point_hangs_leaves_no_process_and_no_folder(fmu
     env = {**tagged_env(str(tmp_path)), "TMPDIR": str(tmp_path / "tmp")}
     sw = _kv_sweep(tmp_path, fmu_dir, kv_fmu)
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "sweep", str(sw), "--out",
-                             str(tmp_path / "out"), "--workers", "2", "--point-timeout", "600"],
+                             str(tmp_path / "out"), "--workers", "2", "--point-timeout", str(HANG_ONLY_S)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     deadline = time.time() + 120                   # until the healthy point is done
     while time.time() < deadline and not list((tmp_path / "out" / "points").glob("[!.]*.json")):
