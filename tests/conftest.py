@@ -63,10 +63,9 @@ def _dask(args, folder, env, log=None):
                             start_new_session=True)
 
 
-@pytest.fixture
-def cluster(tmp_path):
+def _cluster(tmp_path, worker_env=None):
     """(address, worker processes); the scheduler's readiness is its "Scheduler at" line, the
-    workers' is the scheduler counting them."""
+    workers' is the scheduler counting them. ``worker_env``: more environment of the workers."""
     from tests.cosim.util import tagged_env
     env = tagged_env(str(tmp_path))
     sched = _dask(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard"],
@@ -81,17 +80,42 @@ def cluster(tmp_path):
     threading.Thread(target=sched.stderr.read, daemon=True).start()
     logs = [open(tmp_path / f"{name}.log", "w") for name in ("w1", "w2")]
     workers = [_dask(["worker", addr, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
-                      "--local-directory", str(tmp_path / name)], tmp_path / name, env, log)
+                      "--local-directory", str(tmp_path / name)], tmp_path / name,
+                     {**env, **(worker_env or {})}, log)
                for name, log in zip(("w1", "w2"), logs)]
     from distributed import Client
-    with Client(addr, timeout=60) as client:
-        client.wait_for_workers(2, timeout=120)
-    yield addr, workers
-    for proc in [sched, *workers]:
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        proc.wait()
-    for log in logs:
-        log.close()
+    try:
+        with Client(addr, timeout=60) as client:
+            client.wait_for_workers(2, timeout=120)
+        yield addr, workers
+    finally:
+        for proc in [sched, *workers]:
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            proc.wait()
+        for log in logs:
+            log.close()
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """A Dask cluster of separate processes: a scheduler and two workers, each in a folder
+    of its own (see :func:`_cluster`)."""
+    yield from _cluster(tmp_path)
+
+
+@pytest.fixture
+def blind_cluster(tmp_path):
+    """A cluster whose workers cannot see the folder ``tmp_path / "driver"``: every open or
+    stat of a path under it fails there as if the file did not exist (tests/data/
+    blind_worker/sitecustomize.py), as on a cluster that shares no file system with the
+    driver. Yields (address, workers, the hidden folder)."""
+    from tests.cosim.util import DATA
+    hidden = tmp_path / "driver"
+    hidden.mkdir()
+    path = os.pathsep.join([str(DATA / "blind_worker"), os.environ.get("PYTHONPATH", "")])
+    for addr, workers in _cluster(tmp_path, {"PYTHONPATH": path.rstrip(os.pathsep),
+                                             "BUSCOSIM_TEST_HIDDEN": str(hidden)}):
+        yield addr, workers, hidden

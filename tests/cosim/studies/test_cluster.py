@@ -3,6 +3,7 @@
 traces come back through Dask (the gust tasks name no path of the driver's)."""
 import csv
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -62,3 +63,37 @@ def test_a_worker_killed_mid_run_is_survived(cluster, fmu_dir, tmp_path):
     rows = _rows(out / "summary.csv")
     assert len(rows) == 4 and {r["status"] for r in rows} == {"ok"}
     assert tagged_processes(str(tmp_path), "cosim.studies") == []
+
+
+@pytest.mark.slow
+def test_workers_that_cannot_see_the_drivers_files_run_every_study(blind_cluster, fmu_dir,
+                                                                   tmp_path):
+    """On a real cluster the workers share no folder with the driver: compare, postcritical
+    and tune must run from the FMU copies shipped with the tasks, never the driver's paths."""
+    from distributed import Client
+    addr, _, driver = blind_cluster
+    for name in ("joint_linear.fmu", "vehicle.fmu"):
+        shutil.copy(fmu_dir / name, driver / name)
+    joint, vehicle = driver / "joint_linear.fmu", driver / "vehicle.fmu"
+    with Client(addr) as client:                       # the harness hides them indeed
+        assert client.submit(os.path.exists, str(joint), pure=False).result() is False
+    lin = ("--param", "joint.c_nms_per_rad=5000", "--param", "joint.k_nm_per_rad=20000")
+    r = cli("compare", joint, "--vehicle", vehicle, "--loads", "empty", "--speeds-kmh", "40",
+            "--stop-time", "18", *[a.replace("joint.", "joint_linear.") for a in lin],
+            "--scheduler", addr, "--out", tmp_path / "cmp", env=tagged_env(str(tmp_path)))
+    assert r.returncode == 0, r.stderr
+    assert {row["status"] for row in _rows(tmp_path / "cmp" / "summary.csv")} == {"ok"}
+    r = cli("postcritical", "--joint", joint, "--vehicle", vehicle, *lin, "--speeds-kmh",
+            "40,60", "--gusts-n", "1e4:1e5:2", "--scheduler", addr, "--out", tmp_path / "post",
+            env=tagged_env(str(tmp_path)))
+    assert r.returncode == 0, r.stderr
+    tune = tmp_path / "t.toml"
+    tune.write_text(f'[tune]\njoint = "{joint}"\nvehicle_fmu = "{vehicle}"\nloads = ["empty"]\n'
+                    'trials = 8\n[free]\n"c_nms_per_rad" = [1e3, 1e5, "log"]\n[fixed]\n'
+                    '"k_nm_per_rad" = 0\n[require]\nv_crit_kmh = ">= 40"\n'
+                    '[minimize]\nobjective = "c_eq_nms_per_rad"\n')
+    r = cli("tune", tune, "--scheduler", addr, "--out", tmp_path / "tune",
+            env=tagged_env(str(tmp_path)))
+    assert r.returncode in (0, 3), r.stderr            # 3: no feasible design in 8 trials
+    rows = _rows(tmp_path / "tune" / "trials.csv")
+    assert rows and all(row["status"] == "ok" for row in rows), rows

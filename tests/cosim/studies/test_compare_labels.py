@@ -1,5 +1,7 @@
 """Two suppliers' files with the same name are two labelled designs (issue 12)."""
 import csv
+import hashlib
+import json
 import shutil
 
 import pytest
@@ -41,12 +43,14 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
     traces = sorted(p.name for p in (out / "traces").glob("*.csv"))
     assert traces == ["s1_joint_empty_30.csv", "s1_joint_empty_60.csv",
                       "s2_joint_empty_30.csv", "s2_joint_empty_60.csv"]
+    for name in traces:                              # each sidecar hashes its CSV's bytes
+        trace = out / "traces" / name
+        meta = json.loads(trace.with_suffix(".json").read_text())
+        assert meta["csv_sha256"] == hashlib.sha256(trace.read_bytes()).hexdigest(), name
     report = (out / "report.md").read_text()
     assert "## s1/joint" in report and "## s2/joint" in report
     # traceable: each row's FMU as given and its sha256, traces relative to the folder, the
     # inputs in the report and in inputs.json with the command and date (issue 24, item 4)
-    import hashlib
-    import json
     sha = {s: hashlib.sha256((tmp_path / s / "joint.fmu").read_bytes()).hexdigest()
            for s in ("s1", "s2")}
     assert [(r["fmu"], r["fmu_sha256"], r["csv"]) for r in rows][:1] == \

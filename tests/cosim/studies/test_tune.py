@@ -235,3 +235,31 @@ def test_a_bad_tune_file_of_a_design_leaves_nothing_behind(fmu_dir, tmp_path):
     assert "free/fixed.friction_scale: not a value of the design file" in r.stderr
     assert "minimize.objective = 'comfort'" in r.stderr
     assert not (tmp_path / "out").exists() and not list(tmp.glob("buscosim_tune_fmu_*"))
+
+
+def test_a_maximum_requirement_that_binds_decides_feasibility(fmu_dir, tmp_path):
+    """A '<=' requirement's shortfall has the sign of value - limit: 120 bar misses
+    'peak_pressure_bar <= 90 bar' by (120 - 90) / 90, 80 bar meets it (a '>=' one the
+    other way round); the evaluator calls a trial feasible only if both are met."""
+    from cosim.studies.tune.search import Evaluator
+    from cosim.studies.tune.spec import load_tune
+    path = _tune_file(tmp_path / "t.toml", fmu_dir,
+                      '"laminar1_damping_nms_per_rad" = ["2e3 N*m*s/rad", "8e4 N*m*s/rad"]',
+                      'peak_pressure_bar = { at_kmh = 60, max = "90 bar" }\n'
+                      'v_crit_kmh = ">= 40"', joint="joint_A.fmu")
+    spec = load_tune(path, fmu_dir)
+    ev = Evaluator(spec, points=None, pool=None, engine=None)
+
+    def record(peak_bar, v_crit_kmh):
+        return {"status": "ok", "values": {"empty": {"peak_pressure_bar@60": peak_bar,
+                                                     "v_crit_kmh": v_crit_kmh}}}
+    by_metric = {r.metric: r for r in spec.requirements}
+    assert by_metric["peak_pressure_bar"].op == "<=" and by_metric["v_crit_kmh"].op == ">="
+    # one subtraction and one division in doubles: 1e-12 relative
+    assert by_metric["peak_pressure_bar"].margin(120.0) == pytest.approx(30 / 90, rel=1e-12)
+    assert by_metric["peak_pressure_bar"].margin(80.0) == pytest.approx(-10 / 90, rel=1e-12)
+    assert by_metric["v_crit_kmh"].margin(30.0) == pytest.approx(10 / 40, rel=1e-12)
+    assert ev.feasible(record(80.0, 50.0))
+    assert not ev.feasible(record(120.0, 50.0))           # an over-pressure design
+    assert not ev.feasible(record(80.0, 30.0))
+    assert not ev.feasible({"status": "failed", "values": {}})
