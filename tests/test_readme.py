@@ -1,10 +1,13 @@
-"""The README's Python example runs as written (in a fresh process, in a folder with fmus/)."""
+"""The README and docs/: the Python example runs as written (in a fresh process, in a folder
+with fmus/), every command is listed, every document is reachable and every link resolves."""
 import re
 import subprocess
 import sys
 from pathlib import Path
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+DOCS = ROOT / "docs"
 
 
 def _python_example() -> str:
@@ -41,7 +44,7 @@ def test_readme_lists_every_command():
 
 def test_the_readme_tune_file_is_valid_as_written(fmu_dir, tmp_path):
     from cosim.studies.tune import load_tune
-    section = README.read_text(encoding="utf-8").split("## Tuning a valve", 1)[1]
+    section = (DOCS / "tune.md").read_text(encoding="utf-8").split("# Tuning a valve", 1)[1]
     (tmp_path / "fmus").symlink_to(fmu_dir, target_is_directory=True)
     (tmp_path / "tune.toml").write_text(re.search(r"```toml\n(.*?)```", section, re.S).group(1))
     spec = load_tune(tmp_path / "tune.toml", tmp_path / "out")
@@ -49,3 +52,29 @@ def test_the_readme_tune_file_is_valid_as_written(fmu_dir, tmp_path):
                                            "accumulator_Z_precharge_pressure_bar"]
     assert [r.describe() for r in spec.requirements] == ["v_crit_kmh >= 60 km/h"]
     assert spec.free[0].log and spec.free[0].high == 8e4 and spec.loads == ("empty", "full")
+
+
+def test_the_readme_is_short_and_every_document_is_reachable_from_it():
+    text = README.read_text(encoding="utf-8")
+    assert len(text.splitlines()) <= 200, "README over 200 lines: move the detail to docs/"
+    linked = set(re.findall(r"\]\(([^)#]+)", text))
+    docs = {f"docs/{p.name}" for p in DOCS.glob("*.md")}
+    assert docs, "no docs/"
+    assert not docs - linked, f"documents the README does not link: {sorted(docs - linked)}"
+    assert {"benchmarks/README.md", "tests/README.md"} <= linked
+
+
+def test_every_relative_link_of_the_readme_and_the_docs_resolves():
+    for page in [README, ROOT / "benchmarks" / "README.md", *sorted(DOCS.glob("*.md"))]:
+        for target in re.findall(r"\]\(([^)#\s]+)", page.read_text(encoding="utf-8")):
+            if "://" in target:
+                continue
+            assert (page.parent / target).exists(), f"{page.relative_to(ROOT)}: {target}"
+
+
+def test_the_command_reference_names_every_command_and_its_options():
+    from cosim.cli import build_parser
+    text = (DOCS / "commands.md").read_text(encoding="utf-8")
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    missing = [name for name in sub.choices if f"buscosim {name}" not in text]
+    assert not missing, f"commands not in docs/commands.md: {missing}"

@@ -266,7 +266,7 @@ def add_parsers(sub) -> None:
                    help="start value/parameter with optional unit, e.g. joint.c_nms_per_rad=5e3 "
                         "or 'joint.temperature_c=80 degC'; repeatable")
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
-                   help="master algorithm (README: Time, samples and coupling delay)")
+                   help="master algorithm (docs/system-files.md: Time, samples and coupling delay)")
     p.add_argument("--extrapolate", action="store_true", help="first-order input extrapolation")
     p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name "
                    ".json); a .parquet name writes Parquet (needs pyarrow)")

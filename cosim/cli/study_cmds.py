@@ -135,7 +135,7 @@ def cmd_tune(args) -> int:
 def add_parsers(sub) -> None:
     p = sub.add_parser("tune", help="find valve settings that meet stability requirements "
                        "with the least objective (Dask, resumable)")
-    p.add_argument("tune_file", help="tune TOML (README: Tuning a valve)")
+    p.add_argument("tune_file", help="tune TOML (docs/tune.md)")
     p.add_argument("--out", required=True, help="output folder (best.json, trials.csv, "
                    "tune.png, report.md/html, check/, points/)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes "
@@ -148,7 +148,7 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_tune)
 
     p = sub.add_parser("sweep", help="run a sweep file on Dask (local workers or a cluster)")
-    p.add_argument("sweep_file", help="sweep TOML (README: Sweeps)")
+    p.add_argument("sweep_file", help="sweep TOML (docs/sweeps.md)")
     p.add_argument("--out", required=True, help="output folder (points/, results.csv/json/png)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes "
                    "(default: the cores)")
@@ -186,7 +186,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--decimation", type=int, default=TRACE_DECIMATION, metavar="N",
                    help="record every N-th 1 ms step of each gust run (and the last): its "
                         "trace, and the metrics judged from it; 1: every step (10 times the "
-                        "bytes, about 1 GB for the six FMUs of the README)")
+                        "bytes, about 1 GB for our six joint FMUs)")
     p.add_argument("--jobs", type=int, default=None, help="local Dask worker processes "
                    "(default: the cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",

@@ -1,6 +1,6 @@
 """System description: components (FMUs), connections, experiment, recording and events.
 
-A system is read from TOML (see README "System files"), or built in code, and
+A system is read from TOML (see docs/system-files.md), or built in code, and
 validated completely before anything is instantiated: every problem is
 collected and reported at once (unknown variables with close matches,
 causality, types, fan-in, step and stop times). Unconnected inputs keep their

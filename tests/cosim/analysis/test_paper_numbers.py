@@ -46,7 +46,7 @@ def test_critical_speed_is_pinned_and_matches_an_eigenvalue_root(name, load, c, 
     lead = _lead(load_case(load), c, k_si)
     assert lead(v_pin - 1) < 0 < lead(v_pin + 1)          # stable below, unstable above
     v_ref = brentq(lead, v_pin - 1, v_pin + 1, xtol=1e-6)
-    # the scan refines by bisection to far below 0.01 km/h (README "Model notes")
+    # the scan refines by bisection to far below 0.01 km/h (docs/model-notes.md)
     assert res.v_crit_kmh == pytest.approx(v_ref, abs=1e-3)
     ev = np.linalg.eigvals(linear_model(load_case(load), v_ref / 3.6, c, k_si).state_matrix())
     crossing = ev[np.argmax(ev.real)]

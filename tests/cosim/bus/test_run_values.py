@@ -38,7 +38,7 @@ def runs(fmu_dir, tmp_path_factory):
 
 
 def test_sample_times_are_t0_plus_k_h_exactly(runs):
-    """README "Time, samples": t_k = t0 + k·h from the integer step count, written %.12g."""
+    """docs/system-files.md "Time, samples": t_k = t0 + k·h from the integer step count, written %.12g."""
     t = runs["hold"]["time_s"].to_numpy()
     k = np.arange(len(t))
     assert len(t) == 6001

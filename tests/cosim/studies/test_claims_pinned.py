@@ -2,7 +2,7 @@
 
 A changed verdict fails here: explain it in the commit that changes the pin. The numbers
 behind each verdict are in buscosim paper-claims; the contradicted ones are discussed in
-the README ("Model notes") and come from the corrected eq. 13 (total mass m in row 1).
+docs/model-notes.md and come from the corrected eq. 13 (total mass m in row 1).
 """
 
 from cosim.studies.claims import evaluate_claims, format_claims
