@@ -10,11 +10,8 @@ import signal
 import sys
 
 from .._version import __version__
-from ..master import (
-    ConfigError, CosimError, FmuFileError, ModelError, OutputError, UnsupportedFmuError)
 from . import analysis_cmds, bus_cmds, install_early_handlers, postcritical_cmd, study_cmds
-from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OUTPUT, PROGRESS, info, \
-    print_fmu_log
+from .common import EXIT_INTERRUPTED, PROGRESS, exit_code_of, info, print_fmu_log
 
 DESCRIPTION = ("Stability analysis and FMI 2.0/3.0 co-simulation (Co-Simulation and Model "
                "Exchange FMUs) of pusher articulated buses with hydraulic articulation joints.")
@@ -88,37 +85,11 @@ def main(argv=None) -> int:
     if args.accept_problems:              # also for the workers this command starts
         import os
         os.environ[ACCEPT_ENV] = "1"
-    try:
-        rc = args.func(args)
-        if INTERRUPT["requested"] and rc != EXIT_INTERRUPTED:   # (130: said already)
-            info("interrupted")                    # a run stopped early: the command too
-            return EXIT_INTERRUPTED
-        return rc
-    except KeyboardInterrupt:
-        info("interrupted")
+    rc = exit_code_of(lambda: args.func(args))
+    if INTERRUPT["requested"] and rc != EXIT_INTERRUPTED:   # (130: said already)
+        info("interrupted")                    # a run stopped early: the command too
         return EXIT_INTERRUPTED
-    except BrokenPipeError:           # stdout closed by the reader (`| head`): nothing to say
-        import os
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return EXIT_OUTPUT
-    except (ConfigError, FmuFileError, UnsupportedFmuError) as exc:
-        info(f"error: {exc}")
-        return EXIT_CONFIG
-    except ModelError as exc:
-        info(f"model error: {exc}")
-        return EXIT_MODEL
-    except OutputError as exc:
-        info(f"output error: {exc}")
-        return EXIT_OUTPUT
-    except CosimError as exc:
-        info(f"error: {exc}")
-        return EXIT_CONFIG
-    except Exception:                 # a bug of ours: say so, with the traceback to report
-        import traceback
-        traceback.print_exc()
-        info("internal error: this is a bug in buscosim; please report it with the traceback "
-             "above (files already written are complete)")
-        return 1
+    return rc
 
 
 def entry() -> None:

@@ -1,14 +1,13 @@
 """Commands of the bus and the master: demo, build, run, inspect, characteristic."""
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
-from pathlib import Path
 
 from ..master import FmuFileError, parse_quantity
-from .common import EXIT_CONFIG, EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, Progress, \
-    check_distinct_outputs, info, note, parse_floats, progress_bar
+from .common import EXIT_CONFIG, EXIT_MODEL, EXIT_OK, Progress, check_distinct_outputs, info, \
+    note, parse_floats, progress_bar
+from .run_cmd import cmd_run
 
 JOINT_MAP_HELP = "rename joint variables: theta_rad=phi,theta_dot_radps=phidot,torque_nm=Mz*-1"
 
@@ -34,107 +33,6 @@ def cmd_build(args) -> int:
     paths = build_all(args.out, args.design or None, progress=lambda p: info(f"  built {p}"),
                       backend=args.backend, fmi_version=args.fmi_version)
     print(f"{len(paths)} FMUs in {args.out}")
-    return EXIT_OK
-
-
-def _experiment_overrides(exp, args):
-    """The experiment with what the command line says instead of the system file."""
-    changes = {}
-    if args.tolerance is not None:
-        changes["tolerance"] = parse_quantity(args.tolerance, "", "--tolerance")
-    if args.decimation is not None:
-        changes["decimation"] = args.decimation
-    if args.isolate is not None:
-        changes["isolate"] = args.isolate
-    if args.engine is not None:
-        changes["engine"] = args.engine
-    if args.step_timeout is not None:
-        changes["step_timeout_s"] = parse_quantity(args.step_timeout, "s", "--step-timeout")
-    return dataclasses.replace(exp, **changes)
-
-
-def _plot_title(args, opts) -> str:
-    return (f"{Path(opts.joint_fmu).name}, load {opts.load}, {opts.speed_mps * 3.6:g} km/h, "
-            f"gust {opts.gust_n:g} N at {opts.gust_at_s:g} s")
-
-
-def _run_options(args):
-    from ..bus.system import RunOptions
-    return RunOptions(
-        joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=args.load,
-        speed_mps=parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6,
-        stop_s=parse_quantity(args.stop_time, "s", "--stop-time"),
-        step_s=parse_quantity(args.step, "s", "--step"),
-        gust_n=parse_quantity(args.gust_n, "N", "--gust-n"),
-        gust_at_s=parse_quantity(args.gust_at, "s", "--gust-at"),
-        params=tuple(args.param), algorithm=args.algorithm, extrapolate=args.extrapolate)
-
-
-def cmd_run(args) -> int:
-    from ..analysis.busrun import run_with_verdict
-    from ..bus.run import run_system, system_from_file, validate
-    from ..bus.system import default_system
-    from ..master import (
-        EVENTS_ANNOTATION, ProgressObserver, System, check_outputs, export_ssp, n_steps)
-    notices = []
-    if args.system:
-        spec = system_from_file(args.system, parse_quantity(args.step, "s", "--step"))
-    else:
-        spec, notices = default_system(_run_options(args))
-    spec = dataclasses.replace(spec, experiment=_experiment_overrides(spec.experiment, args))
-    system = System(spec)
-    validate(system)
-    check_distinct_outputs({"--out": args.out, "--out's sidecar": Path(args.out).with_suffix(
-        ".json"), "--plot": args.plot, "--export-ssp": args.export_ssp,
-        "--system": args.system})
-    if args.export_ssp:
-        export_ssp(system, args.export_ssp)
-        print(f"system written to {args.export_ssp}")
-        if spec.events:
-            note(f"{len(spec.events)} scenario event(s) ("
-                 + ", ".join(sorted({e.kind for e in spec.events})) + f") written as the SSP "
-                 f"annotation {EVENTS_ANNOTATION}: buscosim reads them back, other tools "
-                 "(libcosim, OMSimulator, fmpy) skip them")
-    if args.dry_run:
-        for text in system.notices:          # unit conversions, unconnected inputs, tools
-            note(text)
-        kinds = ", ".join(f"{n}: {i.kind}" for n, i in system.infos.items())
-        if not args.export_ssp:
-            print(f"system valid: {len(system.infos)} instances ({kinds}), "
-                  f"{len(spec.connections)} connections")
-        return EXIT_OK
-    check_outputs(system, args.out, args.plot, [args.system] if args.system else [])
-    bar = Progress("co-simulation", 100.0, "%")
-    observers = [ProgressObserver(bar.fraction, n_steps(spec.experiment), 0.5)]
-    words = None
-    if args.system:
-        run = run_system(system, args.out, observers, args.plot, notices=notices)
-    else:
-        opts = _run_options(args)
-        exp = spec.experiment
-        opts = dataclasses.replace(opts, decimation=exp.decimation, isolate=exp.isolate,
-                                   engine=exp.engine,
-                                   step_timeout_s=exp.step_timeout_s, tolerance=exp.tolerance)
-        bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
-                               args.units_row)
-        run, words = bus.outcome, bus.sentence
-    bar.close()
-    for text in run.notices:
-        note(text)
-    result = run.result
-    print(f"{result.status}: {result.steps_done} steps, traces {args.out}, sidecar {run.sidecar_path}"
-          + (f", plot {args.plot}" if args.plot else ""))
-    if words:
-        print(f"verdict: {words}")
-    if result.status == "interrupted":
-        info("interrupted")
-        return EXIT_INTERRUPTED
-    if result.status == "terminated":
-        info(f"terminated by the FMU at t = {result.failed_at_s:.6g} s: {result.reason}")
-        return EXIT_OK
-    if result.status != "ok":
-        info(f"model error at t = {result.failed_at_s:.6g} s: {result.reason}")
-        return EXIT_MODEL
     return EXIT_OK
 
 

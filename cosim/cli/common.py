@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import sys
 
-from ..master import parse_quantity
+from ..master import (
+    ConfigError, CosimError, FmuFileError, ModelError, OutputError, UnsupportedFmuError,
+    parse_quantity)
 
 PROGRESS = {"on": True}       # set by the command line: --quiet, or not a terminal
 
@@ -126,3 +128,34 @@ def interrupted_study(out, total: int, what: str = "cases") -> int:
     info(f"interrupted: {min(done, total)} of {total} {what} finished and kept in {points}; "
          "run the same command again to resume")
     return EXIT_INTERRUPTED
+
+
+def exit_code_of(func) -> int:
+    """``func()``'s exit code, errors reported on stderr and mapped to theirs."""
+    try:
+        return func()
+    except KeyboardInterrupt:
+        info("interrupted")
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:           # stdout closed by the reader (`| head`): nothing to say
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OUTPUT
+    except (ConfigError, FmuFileError, UnsupportedFmuError) as exc:
+        info(f"error: {exc}")
+        return EXIT_CONFIG
+    except ModelError as exc:
+        info(f"model error: {exc}")
+        return EXIT_MODEL
+    except OutputError as exc:
+        info(f"output error: {exc}")
+        return EXIT_OUTPUT
+    except CosimError as exc:
+        info(f"error: {exc}")
+        return EXIT_CONFIG
+    except Exception:                 # a bug of ours: say so, with the traceback to report
+        import traceback
+        traceback.print_exc()
+        info("internal error: this is a bug in buscosim; please report it with the traceback "
+             "above (files already written are complete)")
+        return 1

@@ -94,6 +94,8 @@ _EXPORTS = {
     "abandoned_calls": ("execution.watchdog", "abandoned"),
     "drive_for": ("execution.core.drive", "drive_for"),
     "needs_fresh_process": ("execution.case_pool", "needs_fresh_process"),
+    "ChildEnd": ("execution.supervisor", "ChildEnd"),
+    "run_in_child": ("execution.supervisor", "run_in_child"),
     "run_cases": ("execution.case_pool", "run_cases"),
     # results
     "TraceTable": ("results.trace", "TraceTable"),
@@ -103,6 +105,7 @@ _EXPORTS = {
     "invocation": ("results.trace", "invocation"),
     "CsvStream": ("results.csv_stream", "CsvStream"),
     "is_parquet": ("results.parquet", "is_parquet"),
+    "finish_dead_pair": ("results.dead_run", "finish_dead_pair"),
 }
 
 __all__ = sorted(_EXPORTS)

@@ -323,8 +323,10 @@ class Execution:
             finish_step(self, instances, k, core.failure)
 
     def _deadline_notice(self, instances) -> list:
+        from cosim.master.arena import supervised
         inner = [i.name for i in instances if not i.slave.deadline_enforced]
-        if self.system.spec.experiment.step_timeout_s is None or not inner:
+        if self.system.spec.experiment.step_timeout_s is None or not inner or \
+                supervised():          # a supervised run's process ends with a hang
             return []
         return [f"--step-timeout with FMUs in this process ({', '.join(inner)}): a call that "
                 "does not return in time ends the run with its trace (exit 3), but the FMU can "

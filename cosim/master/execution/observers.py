@@ -168,6 +168,9 @@ class TimeSeriesRecorder:
             self._spill_if_due()
 
     def _spill_if_due(self) -> None:
+        if self.flush_interval_s == 0:       # every chunk (a supervised run's stream)
+            self._spill()
+            return
         now = _monotonic()
         if self._flush_at is None:
             self._flush_at = now + self.flush_interval_s

@@ -66,14 +66,27 @@ def watch(execution, timeout_s: float, interrupt: dict):
             continue
         if signalled is not None and now - max(signalled, since) >= SIGNAL_GRACE_S:
             return _abandon(execution, "interrupted", f"interrupted by the user while {stuck} "
-                            "did not return (in process: the FMU was not stopped)")
+                            f"did not return {_what_becomes_of_it()}")
         if now - since >= timeout_s:
-            return _abandon(execution, "failed", f"{stuck} did not return within "
-                            f"{timeout_s:g} s (in process: the FMU was not stopped; "
-                            "--step-timeout; --isolate always can kill a hung FMU)")
+            return _abandon(execution, "failed", _timeout_reason(stuck, timeout_s))
     if "error" in box:
         raise box["error"]
     return box["result"]
+
+
+def _what_becomes_of_it() -> str:
+    from cosim.master.arena import supervised
+    return ("(the run's process ends with it)" if supervised()
+            else "(in process: the FMU was not stopped)")
+
+
+def _timeout_reason(stuck: str, timeout_s: float) -> str:
+    from cosim.master.arena import supervised
+    if supervised():          # the run's own process: it ends, and the FMU with it
+        return (f"{stuck} did not return within {timeout_s:g} s (the FMU hangs; "
+                "--step-timeout); the run's process ends with it")
+    return (f"{stuck} did not return within {timeout_s:g} s (in process: the FMU was not "
+            "stopped; --step-timeout; --isolate always can kill a hung FMU)")
 
 
 def _wait(done: threading.Event, interrupt: dict) -> bool:

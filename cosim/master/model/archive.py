@@ -122,6 +122,15 @@ def remove_extractions(pid: int | None = None) -> None:
         shutil.rmtree(folder, ignore_errors=True)
 
 
+def forget_inherited_extractions() -> None:
+    """In a forked child: the parent's extracted FMUs are the parent's; this process neither
+    uses nor removes them (their finalizers detached), it extracts its own."""
+    for tmp in _UNZIPPED.values():
+        tmp._finalizer.detach()
+    _UNZIPPED.clear()
+    pythonfmu.forget_hard_exit_cleanups()
+
+
 def extracted(info) -> str:
     """Folder with the extracted FMU, one per FMU content for the whole process.
 

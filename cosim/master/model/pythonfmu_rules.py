@@ -23,6 +23,11 @@ def on_hard_exit(func) -> None:
     _cleanups.append(func)
 
 
+def forget_hard_exit_cleanups() -> None:
+    """Drop the cleanups registered so far (a forked child: they are its parent's)."""
+    _cleanups.clear()
+
+
 def made_by_pythonfmu(generation_tool: str) -> bool:
     """True if ``generationTool`` of a model description names PythonFMU."""
     return (generation_tool or "").startswith(_TOOL_PREFIX)

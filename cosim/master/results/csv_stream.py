@@ -22,6 +22,7 @@ import os
 import time
 from pathlib import Path
 
+from cosim.master.arena import publish_csv_plan, supervised
 from cosim.master.errors import OutputError
 from cosim.master.procstat import start_ticks
 from cosim.master.execution.observers import Observer
@@ -109,8 +110,18 @@ class CsvStream(Observer):
             self._guard(self.write, ",".join(self._units.get(k, "") for k in labels) + "\n")
         rec.sinks.append(self._block)
         rec.flush_interval_s = FLUSH_INTERVAL_S
+        if supervised():        # every chunk to the file; the parent can finish the rest
+            rec.flush_interval_s = 0.0
+            publish_csv_plan(self._plan(rec))
         self._rec = rec
         self._guard(self._sync)
+
+    def _plan(self, rec) -> list:
+        """The CSV's columns as (source in the core's rows, scale) (cosim.master.arena)."""
+        where = {"time_s": (-1, 1.0), **{lab: (j + 1, 1.0) for j, lab in enumerate(rec.labels)}}
+        for lab, (src, scale) in self._derived.items():
+            where[lab] = (where[src][0], where[src][1] * scale)
+        return [where[lab] for lab in self._columns]
 
     def sample(self, k, instances) -> None:
         pass

@@ -12,13 +12,12 @@ import weakref
 
 from cosim.master.errors import ConfigError, ModelError, UnsupportedFmuError
 from cosim.master.model import pythonfmu_rules as pythonfmu
+from .calls import CALLS, CODE, OTHER_CODE, STEP_CODE, code_of, new_record
 
 STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 #: [callable(instance, status, message)] that also receives every FMU log message (--verbose)
 LOG_SINK: list = []
 _INSTANTIATED: set = set()
-#: what ``_in_call[0]`` holds during a step (the other calls hold their FMI 2.0 name)
-STEP = "DoStep"
 #: thread ident -> weak references to the slaves made in that thread (for the watchdog)
 _BY_THREAD: dict = {}
 
@@ -68,6 +67,15 @@ def call_name(info, call: str) -> str:
     return "fmi2" + call
 
 
+def describe_call(name: str, info, code: int, t: float, h: float) -> str | None:
+    """``joint (x.fmu): fmi2DoStep(t = 2 s, h = 0.001 s)`` for a call record, None for none."""
+    if not code:
+        return None
+    text = (f"{step_name(info)}(t = {t:.6g} s, h = {h:.3g} s)" if code == STEP_CODE
+            else call_name(info, CALLS[code]) if code != OTHER_CODE else "an FMU call")
+    return f"{name} ({info.path.name}): {text}"
+
+
 def claim_instance(info) -> None:
     """Refuse a second instance of an FMU that allows one per process; prepare the process."""
     key = (info.model_identifier, info.sha256)
@@ -94,18 +102,14 @@ class SlaveBase:
         self.health = "ok"           # worst status seen: ok, discard, error, fatal
         self.close_error = None
         self._instantiated = False
-        self._in_call = [None, 0.0, 0.0]   # [call or None, t, h]: see call_in_progress
+        self._in_call = new_record(instance_name)   # the call in progress (cosim.master.slaves.calls)
         register(self)
 
     def call_in_progress(self) -> str | None:
         """The FMU call running now (``joint (x.fmu): fmi2DoStep(t = 2 s, h = 0.001 s)``),
         or None: every call sets ``_in_call`` before it and clears it after."""
-        call, t, h = self._in_call
-        if call is None:
-            return None
-        text = (f"{step_name(self.info)}(t = {t:.6g} s, h = {h:.3g} s)" if call == STEP
-                else call_name(self.info, call))
-        return f"{self.name} ({self.info.path.name}): {text}"
+        rec = self._in_call
+        return describe_call(self.name, self.info, rec.call, rec.t, rec.h)
 
     def native_functions(self):
         """None: the stepping core calls FMI 2.0 CS instances only (see :mod:`.fmi2`)."""
@@ -140,14 +144,14 @@ class SlaveBase:
 
     def _call(self, method: str, *args, **kwargs):
         call = method[:1].upper() + method[1:]
-        self._in_call[0] = call
+        self._in_call.call = code_of(call)
         try:
             return getattr(self._fmu, method)(*args, **kwargs)
         except Exception as exc:
             self.note_status(getattr(exc, "status", 3))
             raise self.call_error(f"{self.version_prefix}{call}", exc) from None
         finally:
-            self._in_call[0] = None
+            self._in_call.call = 0
 
     def note_status(self, status: int) -> None:
         """Remember the worst status: after error only freeing, after fatal nothing is allowed."""
@@ -174,13 +178,13 @@ class SlaveBase:
                 return
             try:
                 if self.health != "error":
-                    self._in_call[0] = "Terminate"
+                    self._in_call.call = CODE["Terminate"]
                     self._fmu.terminate()
             except Exception as exc:   # an instance that failed may refuse to terminate
                 self.log.append(f"[close] terminate: {exc}")
-            self._in_call[0] = "FreeInstance"
+            self._in_call.call = CODE["FreeInstance"]
             self._free()
-            self._in_call[0] = None
+            self._in_call.call = 0
 
     def stats(self) -> dict:
         """Solver statistics of the instance (Model Exchange); empty for co-simulation."""

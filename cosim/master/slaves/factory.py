@@ -22,11 +22,15 @@ def slave_factory(isolate: str = "never", timeout_s: float | None = None):
     """``(info, name) -> slave``: in-process, or out-of-process per ``isolate``.
 
     ``always`` / ``never``; ``auto`` isolates FMUs we did not build (neither our native nor
-    PythonFMU FMUs): a supplier's crash must not cost the run.
+    PythonFMU FMUs) — a supplier's crash must not cost the run — unless this process is a
+    supervised run's own (:mod:`cosim.master.execution.supervisor`): then the process is the
+    isolation, and every FMU runs in it (on the stepping core).
     """
+    from cosim.master.arena import supervised
+
     def make(info, name):
         ours = info.generation_tool.startswith("buscosim") or info.made_by_pythonfmu
-        if isolate == "always" or (isolate == "auto" and not ours):
+        if isolate == "always" or (isolate == "auto" and not ours and not supervised()):
             return RemoteSlave(info, name, timeout_s if timeout_s is not None
                                else DEFAULT_TIMEOUT_S)
         return make_slave(info, name)

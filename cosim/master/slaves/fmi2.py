@@ -13,8 +13,11 @@ from cosim.master.model import pythonfmu_rules as pythonfmu
 from cosim.master.model.archive import extracted
 from cosim.master.errors import FmuFileError, ModelError
 from cosim.master.model.info import ModelInfo, Variable
-from .base import STATUS, STEP, SlaveBase, claim_instance
+from .base import STATUS, SlaveBase, claim_instance
+from .calls import CODE, STEP_CODE
 from .contract import NativeFunctions
+
+SETREAL, GETREAL = CODE["SetReal"], CODE["GetReal"]
 
 _STATUS = STATUS
 
@@ -28,7 +31,7 @@ class Fmi2Access(SlaveBase):
         from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
         info = self.info
         claim_instance(info)
-        self._in_call[0] = "Instantiate"      # loading the library runs the FMU's code too
+        self._in_call.call = CODE["Instantiate"]      # loading the library runs the FMU's code too
         try:
             self._fmu = fmpy_class(guid=info.guid, unzipDirectory=unzip_dir or extracted(info),
                                    modelIdentifier=info.model_identifier, instanceName=self.name)
@@ -36,7 +39,7 @@ class Fmi2Access(SlaveBase):
             raise FmuFileError(f"{info.path}: cannot load binaries/linux64/"
                                f"{info.model_identifier}.so ({exc})") from None
         finally:
-            self._in_call[0] = None
+            self._in_call.call = 0
 
         def logger(env, name, status, category, message):
             self._log_message(status, message.decode("utf-8", "replace") if message else "")
@@ -94,9 +97,9 @@ class Fmi2Access(SlaveBase):
 
         def write(values):
             buf[:] = values
-            cur[0] = "SetReal"
+            cur.call = SETREAL
             status = func(comp, vrs, n, buf)
-            cur[0] = None
+            cur.call = 0
             if status > 1:
                 note(status)
                 raise err("fmi2SetReal", _STATUS.get(status, status))
@@ -109,9 +112,9 @@ class Fmi2Access(SlaveBase):
         note, cur = self.note_status, self._in_call
 
         def read():
-            cur[0] = "GetReal"
+            cur.call = GETREAL
             status = func(comp, vrs, n, out)
-            cur[0] = None
+            cur.call = 0
             if status > 1:
                 note(status)
                 raise err("fmi2GetReal", _STATUS.get(status, status))
@@ -165,23 +168,23 @@ class Slave(Fmi2Access):
 
     def _terminated(self) -> bool:
         """fmi2GetBooleanStatus(fmi2Terminated) after a discard; False if the FMU cannot say."""
-        self._in_call[0] = "GetBooleanStatus"
+        self._in_call.call = CODE["GetBooleanStatus"]
         try:
             return bool(self._fmu.getBooleanStatus(3))
         except Exception:
             return False
         finally:
-            self._in_call[0] = None
+            self._in_call.call = 0
 
     def last_successful_time(self):
         """fmi2GetRealStatus(fmi2LastSuccessfulTime), or None."""
-        self._in_call[0] = "GetRealStatus"
+        self._in_call.call = CODE["GetRealStatus"]
         try:
             return float(self._fmu.getRealStatus(2))
         except Exception:
             return None
         finally:
-            self._in_call[0] = None
+            self._in_call.call = 0
 
     def enter_initialization(self) -> None:
         self._call("enterInitializationMode")
@@ -198,9 +201,9 @@ class Slave(Fmi2Access):
         cur = self._in_call
 
         def step(t, h):
-            cur[1], cur[2], cur[0] = t, h, STEP
+            cur.t, cur.h, cur.call = t, h, STEP_CODE
             status = func(comp, t, h, 1)
-            cur[0] = None
+            cur.call = 0
             return "ok" if status <= 1 else status_of(status, t, h)
         return step
 

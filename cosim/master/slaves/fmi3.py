@@ -16,7 +16,10 @@ import ctypes
 
 from cosim.master.model.archive import extracted
 from cosim.master.errors import FmuFileError, ModelError
-from .base import STATUS, STEP, SlaveBase, claim_instance
+from .base import STATUS, SlaveBase, claim_instance
+from .calls import CODE, STEP_CODE
+
+SETREAL, GETREAL = CODE["SetReal"], CODE["GetReal"]
 
 _CALL_TYPE = {"Enumeration": "Int64"}
 
@@ -124,9 +127,9 @@ class Fmi3Access(SlaveBase):
         cur = self._in_call
 
         def read():
-            cur[0] = "GetReal"
+            cur.call = GETREAL
             status = func(inst, vrs, size, out, size)
-            cur[0] = None
+            cur.call = 0
             if status > 1:
                 self.note_status(status)
                 raise self.call_error("fmi3GetFloat64", STATUS.get(status, status))
@@ -144,9 +147,9 @@ class Fmi3Access(SlaveBase):
 
         def write(values):
             buf[:] = values
-            cur[0] = "SetReal"
+            cur.call = SETREAL
             status = func(inst, vrs, size, buf, size)
-            cur[0] = None
+            cur.call = 0
             if status > 1:
                 self.note_status(status)
                 raise self.call_error("fmi3SetFloat64", STATUS.get(status, status))
@@ -177,7 +180,7 @@ class Fmi3Access(SlaveBase):
         """Load the library and instantiate (a refusal is an FMU error, exit 2)."""
         claim_instance(self.info)
         info = self.info
-        self._in_call[0] = "Instantiate"      # loading the library runs the FMU's code too
+        self._in_call.call = CODE["Instantiate"]      # loading the library runs the FMU's code too
         try:
             self._fmu = fmpy_class(guid=info.guid, unzipDirectory=extracted(info),
                                    modelIdentifier=info.model_identifier,
@@ -186,7 +189,7 @@ class Fmi3Access(SlaveBase):
             raise FmuFileError(f"{info.path}: cannot load binaries/x86_64-linux/"
                                f"{info.model_identifier}.so ({exc})") from None
         finally:
-            self._in_call[0] = None
+            self._in_call.call = 0
 
         def logger(env, status, category, message):
             self._log_message(status, message.decode("utf-8", "replace") if message else "")
@@ -247,9 +250,9 @@ class Slave3(Fmi3Access):
         cur = self._in_call
 
         def step(t, h):
-            cur[1], cur[2], cur[0] = t, h, STEP
+            cur.t, cur.h, cur.call = t, h, STEP_CODE
             status = func(inst, t, h, True, *refs)
-            cur[0] = None
+            cur.call = 0
             if status <= 1 and not term.value and not early.value:
                 return "ok"
             return self._step_status(status, t, h, term.value, early.value, last.value)

@@ -21,7 +21,8 @@ from __future__ import annotations
 import ctypes
 
 from cosim.master.errors import ModelError
-from .base import STATUS, STEP
+from .base import STATUS
+from .calls import STEP_CODE
 from .fmi2 import Fmi2Access
 from .fmi3 import Fmi3Access
 
@@ -218,11 +219,11 @@ class ModelExchangeBase:
         if self._terminate:
             return "terminate"
         cur = self._in_call
-        cur[1], cur[2], cur[0] = t, h, STEP
+        cur.t, cur.h, cur.call = t, h, STEP_CODE
         try:
             return self._step(t, h)
         finally:
-            cur[0] = None
+            cur.call = 0
 
     def step_status(self, status: int, t: float, h: float) -> str:
         """Never reached: the stepping core does not run Model Exchange (see contract)."""

@@ -111,6 +111,30 @@ def test_a_call_that_never_returns_ends_the_run_with_its_trace(
     _nothing_left(tmp_path, ["base.csv", "base.json", "h.csv", "h.json"])
 
 
+def test_a_segfault_in_a_supervised_run_is_exit_3_with_the_call_and_the_whole_trace(
+        fmu_dir, kv_fmu, tmp_path):
+    """--isolate auto (the default): the run goes whole in a supervised process, the
+    third-party FMU in it on the core; a segfault in the 2001st fmi2DoStep is exit 3 naming
+    the call, and the pair holds every step up to it — byte for byte the trace of the same
+    run stopped at 2 s — with nothing left in TMPDIR."""
+    (tmp_path / "out").mkdir()
+    ref, _ = _run(fmu_dir, kv_fmu, tmp_path / "out" / "ref.csv", *KV, "--stop-time", 2,
+                  env=_env(tmp_path))
+    assert ref.returncode == 0, ref.stderr
+    assert _valid_pair(tmp_path / "out" / "ref.csv")[0]["engine"] == "core"
+    out = tmp_path / "out" / "s.csv"
+    r, _ = _run(fmu_dir, kv_fmu, out, *KV, "--param", "joint.crash_at_s=2", "--stop-time", 30,
+                env=_env(tmp_path))
+    assert r.returncode == 3, r.stderr
+    assert "joint (kv_joint.fmu): the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(" \
+           "t = 2 s, h = 0.001 s)" in r.stderr
+    side, rows = _valid_pair(out)
+    assert side["status"] == "failed" and side["failed_at_s"] == pytest.approx(2.0, abs=1e-9)
+    assert out.read_bytes() == (tmp_path / "out" / "ref.csv").read_bytes()
+    assert side["rows"] == len(rows) == 2001
+    _nothing_left(tmp_path, ["ref.csv", "ref.json", "s.csv", "s.json"])
+
+
 def test_an_in_process_segfault_leaves_a_readable_trace_the_next_run_replaces(
         fmu_dir, kv_fmu, tmp_path):
     (tmp_path / "out").mkdir()

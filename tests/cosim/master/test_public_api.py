@@ -11,17 +11,17 @@ import pytest
 import cosim.master as master
 
 API = {
-    "ACCEPT_ENV", "Assignment", "ConfigError", "Connection", "CosimError", "CsvStream",
+    "ACCEPT_ENV", "Assignment", "ChildEnd", "ConfigError", "Connection", "CosimError", "CsvStream",
     "DEFAULT_TIMEOUT_S", "EVENTS_ANNOTATION", "Event", "Execution", "Experiment",
     "FmuFileError", "GENERIC_EVENTS", "INTERRUPT", "LOG_SINK", "ModelError", "ModelInfo",
     "Observer", "OutputError", "ProgressObserver", "Pulse", "RunResult", "STATUS", "STEP_RESULTS", "Session", "Sine", "Slave",
     "StepChange", "System", "SystemSpec", "SystemStructureError", "TerminationRequested",
     "TraceTable", "UnsupportedFmuError", "Variable", "abandoned_calls", "atomic_path",
     "atomic_write_text", "check_outputs", "convert", "drive_for", "ensure_dir",
-    "exit_process", "export_ssp", "import_ssp", "invocation", "is_parquet",
+    "exit_process", "export_ssp", "finish_dead_pair", "import_ssp", "invocation", "is_parquet",
     "load_model_info", "load_system", "make_slave", "n_steps", "name_problems",
     "needs_fresh_process", "parse_assignment", "parse_change", "parse_quantity",
-    "parse_range", "read_toml", "run_cases", "running", "slave_factory", "spec_as_dict",
+    "parse_range", "read_toml", "run_cases", "run_in_child", "running", "slave_factory", "spec_as_dict",
     "split_assignment", "start_value_setter", "typed_values", "unit_definition",
     "variable_unit", "write_results",
 }

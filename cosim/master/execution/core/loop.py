@@ -17,6 +17,7 @@ import numpy as np
 from cosim.master.execution.manipulators import (
     Pulse, SetValue, StepChange, step_window, step_index)
 from cosim.master.execution.core import MAX_INSTANCES, library
+from cosim.master.arena import CORE_AT, claim, core_rows
 
 _D = POINTER(c_double)
 _I = POINTER(c_int)
@@ -153,6 +154,11 @@ class CoreLoop:
                  execution.n, execution.t0, execution.h, 0, -1, 0, 0, 0, 0, 0, 0)
         self._keep += [insts, link_arr, r.link_start, r.order, r.over_inst, r.over_slot,
                        r.over_linked, r.over_last, r.col_inst, r.col_out, r.col_slot]
+        shared = claim(_Run, CORE_AT)     # a supervised run: where its parent can read it
+        if shared is not None:
+            ctypes.memmove(ctypes.addressof(shared), ctypes.addressof(r), ctypes.sizeof(_Run))
+            self._keep.append(r)           # it keeps the arrays its pointers point to
+            r = shared
         self.run_struct = r
         self.width = len(cols) + 1
 
@@ -171,8 +177,9 @@ class CoreLoop:
         ``k_end``: the step to stop at (default: the experiment's end)."""
         r, k, chunk = self.run_struct, k0, 256
         n = self.ex.n if k_end is None else k_end
-        rows = self._rows = np.empty((4096, self.width))
-        got = self._got = c_long(0)
+        shared = core_rows(self.width)       # a supervised run: where its parent can read them
+        rows, got = shared if shared is not None else (np.empty((4096, self.width)), c_long(0))
+        self._rows, self._got = rows, got
         self.failure = None
         while k < n:
             k1 = min(n, k + chunk, limit(k) if limit else n)
@@ -235,16 +242,26 @@ class CoreLoop:
 
     def stuck_call(self) -> str | None:
         """The FMU call the core is in (for the watchdog), or None."""
-        r = self.run_struct
-        at, call = r.at, r.call
-        if at < 0 or not call:
-            return None
-        from cosim.master.slaves.base import call_name, step_name
-        inst = self.instances[at]
-        t = self.ex.t0 + r.k * self.ex.h
-        text = (f"{step_name(inst.info)}(t = {t:.6g} s, h = {self.ex.h:.3g} s)" if call == 2
-                else call_name(inst.info, CALLS[call]))
-        return f"{inst.name} ({inst.info.path.name}): {text}"
+        return core_call(self.run_struct, [(i.name, i.info) for i in self.instances],
+                         self.ex.t0, self.ex.h)
+
+
+def core_call(r, named_infos, t0: float, h: float) -> str | None:
+    """The FMU call of the core's run record ``r`` (``named_infos``: (name, info) per
+    instance), named for a message, or None when it is in none."""
+    at, call = r.at, r.call
+    if at < 0 or not call or at >= len(named_infos):
+        return None
+    from cosim.master.slaves.base import call_name, step_name
+    name, info = named_infos[at]
+    text = (f"{step_name(info)}(t = {t0 + r.k * h:.6g} s, h = {h:.3g} s)" if call == 2
+            else call_name(info, CALLS[call]))
+    return f"{name} ({info.path.name}): {text}"
+
+
+def core_call_in(buf, named_infos, t0: float, h: float) -> str | None:
+    """:func:`core_call` of the run record a supervised child left in the arena ``buf``."""
+    return core_call(_Run.from_buffer_copy(buf, CORE_AT), named_infos, t0, h)
 
 
 def finish_step(ex, instances, k: int, failure) -> None:

@@ -1,0 +1,168 @@
+"""``buscosim run``: the run and its report, in a supervised process with ``--isolate auto``
+(cosim.master.execution.supervisor) — and what the parent says and writes when the run's
+process died."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from ..master import parse_quantity
+from .common import EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, Progress, check_distinct_outputs, \
+    info, note
+
+
+def _experiment_overrides(exp, args):
+    """The experiment with what the command line says instead of the system file."""
+    changes = {}
+    if args.tolerance is not None:
+        changes["tolerance"] = parse_quantity(args.tolerance, "", "--tolerance")
+    if args.decimation is not None:
+        changes["decimation"] = args.decimation
+    if args.isolate is not None:
+        changes["isolate"] = args.isolate
+    if args.engine is not None:
+        changes["engine"] = args.engine
+    if args.step_timeout is not None:
+        changes["step_timeout_s"] = parse_quantity(args.step_timeout, "s", "--step-timeout")
+    return dataclasses.replace(exp, **changes)
+
+
+def _plot_title(args, opts) -> str:
+    return (f"{Path(opts.joint_fmu).name}, load {opts.load}, {opts.speed_mps * 3.6:g} km/h, "
+            f"gust {opts.gust_n:g} N at {opts.gust_at_s:g} s")
+
+
+def _run_options(args):
+    from ..bus.system import RunOptions
+    return RunOptions(
+        joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=args.load,
+        speed_mps=parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6,
+        stop_s=parse_quantity(args.stop_time, "s", "--stop-time"),
+        step_s=parse_quantity(args.step, "s", "--step"),
+        gust_n=parse_quantity(args.gust_n, "N", "--gust-n"),
+        gust_at_s=parse_quantity(args.gust_at, "s", "--gust-at"),
+        params=tuple(args.param), algorithm=args.algorithm, extrapolate=args.extrapolate)
+
+
+def cmd_run(args) -> int:
+    from ..bus.run import system_from_file, validate
+    from ..bus.system import default_system
+    from ..master import EVENTS_ANNOTATION, System, check_outputs, export_ssp
+    notices = []
+    if args.system:
+        spec = system_from_file(args.system, parse_quantity(args.step, "s", "--step"))
+    else:
+        spec, notices = default_system(_run_options(args))
+    spec = dataclasses.replace(spec, experiment=_experiment_overrides(spec.experiment, args))
+    system = System(spec)
+    validate(system)
+    check_distinct_outputs({"--out": args.out, "--out's sidecar": Path(args.out).with_suffix(
+        ".json"), "--plot": args.plot, "--export-ssp": args.export_ssp,
+        "--system": args.system})
+    if args.export_ssp:
+        export_ssp(system, args.export_ssp)
+        print(f"system written to {args.export_ssp}")
+        if spec.events:
+            note(f"{len(spec.events)} scenario event(s) ("
+                 + ", ".join(sorted({e.kind for e in spec.events})) + f") written as the SSP "
+                 f"annotation {EVENTS_ANNOTATION}: buscosim reads them back, other tools "
+                 "(libcosim, OMSimulator, fmpy) skip them")
+    if args.dry_run:
+        for text in system.notices:          # unit conversions, unconnected inputs, tools
+            note(text)
+        kinds = ", ".join(f"{n}: {i.kind}" for n, i in system.infos.items())
+        if not args.export_ssp:
+            print(f"system valid: {len(system.infos)} instances ({kinds}), "
+                  f"{len(spec.connections)} connections")
+        return EXIT_OK
+    check_outputs(system, args.out, args.plot, [args.system] if args.system else [])
+    if spec.experiment.isolate == "auto":        # the whole run in a supervised process
+        return run_supervised(args.out, system, lambda: _run(args, spec, system, notices))
+    return _run(args, spec, system, notices)
+
+
+def _run(args, spec, system, notices) -> int:
+    """The run of ``buscosim run`` and its report: the exit code."""
+    from ..analysis.busrun import run_with_verdict
+    from ..bus.run import run_system
+    from ..master import ProgressObserver, n_steps
+    bar = Progress("co-simulation", 100.0, "%")
+    observers = [ProgressObserver(bar.fraction, n_steps(spec.experiment), 0.5)]
+    words = None
+    if args.system:
+        run = run_system(system, args.out, observers, args.plot, notices=notices)
+    else:
+        opts = _run_options(args)
+        exp = spec.experiment
+        opts = dataclasses.replace(opts, decimation=exp.decimation, isolate=exp.isolate,
+                                   engine=exp.engine,
+                                   step_timeout_s=exp.step_timeout_s, tolerance=exp.tolerance)
+        bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
+                               args.units_row)
+        run, words = bus.outcome, bus.sentence
+    bar.close()
+    for text in run.notices:
+        note(text)
+    result = run.result
+    print(f"{result.status}: {result.steps_done} steps, traces {args.out}, sidecar {run.sidecar_path}"
+          + (f", plot {args.plot}" if args.plot else ""))
+    if words:
+        print(f"verdict: {words}")
+    if result.status == "interrupted":
+        info("interrupted")
+        return EXIT_INTERRUPTED
+    if result.status == "terminated":
+        info(f"terminated by the FMU at t = {result.failed_at_s:.6g} s: {result.reason}")
+        return EXIT_OK
+    if result.status != "ok":
+        info(f"model error at t = {result.failed_at_s:.6g} s: {result.reason}")
+        return EXIT_MODEL
+    return EXIT_OK
+
+
+def run_supervised(out, system, run_here) -> int:
+    """``run_here()`` (the run and its report: an exit code) in a child process; its exit
+    code, or — when it died — the partial pair finished, the reason said, exit 3 (130 if it
+    was killed after a signal)."""
+    from ..master import INTERRUPT, RunResult, finish_dead_pair, run_in_child, spec_as_dict
+    from ..bus.run import versions
+    exp = system.spec.experiment
+    end = run_in_child(lambda: _child(run_here), list(system.infos.items()), exp.start_s,
+                       exp.step_s)
+    if end.exit_code is not None and not end.killed_by_us:
+        return end.exit_code
+    if end.killed_by_us:
+        status, code = "interrupted", EXIT_INTERRUPTED
+        reason = ("interrupted by the user; the run's process did not end in time after the "
+                  "signal and was killed")
+    else:
+        status, code = "failed", EXIT_MODEL
+        reason = _crash_reason(end, system)
+    result = RunResult(status, None, reason=reason, engine="core")
+    side, rows = finish_dead_pair(out, end.pid, result, system, spec_as_dict(system.spec),
+                                  versions(), end.arena)
+    kept = (f"traces {out} ({rows} rows, up to t = {result.failed_at_s:.6g} s), sidecar {side}"
+            if side is not None else "no trace: the run died before its first row")
+    print(f"{status}: {kept}")
+    INTERRUPT["requested"] = INTERRUPT["requested"] or status == "interrupted"
+    info(f"model error: {reason}" if code == EXIT_MODEL else "interrupted")
+    return code
+
+
+def _crash_reason(end, system) -> str:
+    how = end.signal_text()
+    if end.call is not None:
+        return f"{end.call.replace(': ', f': the FMU crashed with {how} in ', 1)}; the run's " \
+               "process is gone"
+    return (f"the run's process died by {how} outside any FMU call; " +
+            ", ".join(f"{n} ({i.path.name})" for n, i in system.infos.items()))
+
+
+def _child(run_here) -> int:
+    from ..master import INTERRUPT
+    from .common import exit_code_of
+    rc = exit_code_of(run_here)
+    if INTERRUPT["requested"] and rc != EXIT_INTERRUPTED:
+        info("interrupted")
+        return EXIT_INTERRUPTED
+    return rc

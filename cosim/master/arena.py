@@ -1,0 +1,103 @@
+"""The post-mortem arena: memory a supervised run's process shares with its parent.
+
+An anonymous shared mapping made before the fork (:mod:`cosim.master.execution.supervisor`).
+The child keeps there what its parent needs when it dies by a signal:
+
+- the slaves' call records (which FMU call each instance is in: :mod:`.slaves.calls`);
+- the stepping core's run record (the instance, call and step it is in);
+- the rows the core has recorded in the chunk it is stepping, and how many;
+- how the CSV being written makes its columns of those rows (:func:`publish_csv_plan`),
+
+so that the parent names the call the run died in and finishes the trace to its last
+completed step. Nothing of ours is imported here; a process without an arena allocates
+the same objects in its own memory.
+"""
+from __future__ import annotations
+
+import ctypes
+import mmap
+
+RECORDS_AT, RECORD_BYTES, MAX_RECORDS = 64, 32, 256
+CORE_AT = RECORDS_AT + MAX_RECORDS * RECORD_BYTES          # the core's run record
+PLAN_AT = CORE_AT + 4096                                   # the CSV's column plan
+MAX_PLAN = 1024
+ROWS_AT = PLAN_AT + 16 + MAX_PLAN * 16                     # the core's rows of a chunk
+ARENA_BYTES = ROWS_AT + 16 * 1024 * 1024                   # pages are used only if touched
+
+_ARENA: dict = {"buf": None, "names": (), "claimed": set()}
+
+
+def new_arena() -> mmap.mmap:
+    """An anonymous mapping, shared with the processes forked after it is made."""
+    return mmap.mmap(-1, ARENA_BYTES)
+
+
+def share(buf, names) -> None:
+    """From now on this process keeps its post-mortem state in ``buf``; ``names``: the
+    instance names of the run (slot i of the call records: ``names[i]``)."""
+    _ARENA.update(buf=buf, names=tuple(names), claimed=set())
+
+
+def supervised() -> bool:
+    """True in a supervised run's own process."""
+    return _ARENA["buf"] is not None
+
+
+def record_at(name: str):
+    """(buffer, offset) of the call record of instance ``name``, or None."""
+    buf, names = _ARENA["buf"], _ARENA["names"]
+    if buf is None or name not in names or names.index(name) >= MAX_RECORDS:
+        return None
+    return buf, RECORDS_AT + names.index(name) * RECORD_BYTES
+
+
+def claim(ctype, at: int, size: int | None = None):
+    """``ctype`` placed at offset ``at`` of the arena, once per offset; else None."""
+    buf = _ARENA["buf"]
+    if buf is None or at in _ARENA["claimed"] or (size or ctypes.sizeof(ctype)) > \
+            ARENA_BYTES - at:
+        return None
+    _ARENA["claimed"].add(at)
+    return ctype.from_buffer(buf, at)
+
+
+def core_rows(width: int):
+    """(rows array of 4096 x ``width`` doubles, its count: a c_long) in the arena, or None."""
+    import numpy as np
+    count = claim(ctypes.c_long, ROWS_AT - 16)
+    if count is None:
+        return None
+    if 4096 * width * 8 > ARENA_BYTES - ROWS_AT:
+        return None
+    rows = np.frombuffer(_ARENA["buf"], dtype=np.float64, count=4096 * width,
+                         offset=ROWS_AT).reshape(4096, width)
+    ctypes.c_long.from_buffer(_ARENA["buf"], ROWS_AT - 8).value = width
+    return rows, count
+
+
+def publish_csv_plan(columns) -> None:
+    """The CSV's columns as (source, scale) pairs: source -1 is the time t0 + k h, source j
+    >= 1 is column j of the core's rows (k first), times scale."""
+    buf = _ARENA["buf"]
+    if buf is None or len(columns) > MAX_PLAN:
+        return
+    ctypes.c_long.from_buffer(buf, PLAN_AT).value = len(columns)
+    for i, (src, scale) in enumerate(columns):
+        ctypes.c_long.from_buffer(buf, PLAN_AT + 16 + 16 * i).value = src
+        ctypes.c_double.from_buffer(buf, PLAN_AT + 24 + 16 * i).value = scale
+
+
+def rows_left(buf):
+    """(CSV plan, rows of the core's chunk in progress) a dead child left, or None."""
+    import numpy as np
+    n_plan = ctypes.c_long.from_buffer_copy(buf, PLAN_AT).value
+    count = ctypes.c_long.from_buffer_copy(buf, ROWS_AT - 16).value
+    width = ctypes.c_long.from_buffer_copy(buf, ROWS_AT - 8).value
+    if not n_plan or not count or not width:
+        return None
+    plan = [(ctypes.c_long.from_buffer_copy(buf, PLAN_AT + 16 + 16 * i).value,
+             ctypes.c_double.from_buffer_copy(buf, PLAN_AT + 24 + 16 * i).value)
+            for i in range(n_plan)]
+    rows = np.frombuffer(buf, dtype=np.float64, count=count * width,
+                         offset=ROWS_AT).reshape(count, width).copy()
+    return plan, rows

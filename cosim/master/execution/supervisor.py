@@ -1,0 +1,139 @@
+"""A whole run in a supervised child process: every FMU in that process, on the stepping core.
+
+Isolation at the level of a run, not of an FMU call. The parent forks once after it has
+validated the system; the child makes the FMUs, steps them (on the compiled core where it can
+run the system) and writes every output itself, with the in-process watchdog for hangs and
+signals as any in-process run. The parent only waits:
+
+- the child ends with an exit code: that is the command's;
+- the child dies by a signal (an FMU's segfault, an abort): the parent reads in the shared
+  *arena* (:mod:`cosim.master.slaves.calls`) which FMU call it died in — the core's run record
+  or the slaves' call records — for :class:`ChildEnd`; the caller turns the child's partial
+  pair into a finished one (:func:`cosim.master.results.csv_stream.finish_dead_pair`);
+- a signal to the parent (Ctrl-C, SIGTERM) is passed on to the child, which stops at its next
+  step boundary and writes its outputs; a child that has not ended :data:`KILL_GRACE_S` after
+  that is killed (its partial pair is then finished as ``interrupted``).
+
+Whatever way the child ends, its extracted FMUs are removed at once. The cost is one fork
+(a few ms): every run of ``--isolate auto`` goes this way, our own FMUs too.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+#: after passing a signal on, how long the child may take to write its outputs and end
+KILL_GRACE_S = 30.0
+
+
+@dataclass(frozen=True)
+class ChildEnd:
+    """How a supervised child ended: ``exit_code`` (it exited) or ``signal`` (it was killed),
+    ``call``: the FMU call it died in (None: in none, or not known), ``killed_by_us``: the
+    parent killed it after a signal (it did not end within the grace)."""
+
+    pid: int
+    exit_code: int | None
+    signal: int | None
+    call: str | None = None
+    killed_by_us: bool = False
+    arena: object = None
+
+    def signal_text(self) -> str:
+        """``signal 11 (SIGSEGV)``."""
+        try:
+            name = signal.Signals(self.signal).name
+        except ValueError:
+            name = "unknown"
+        return f"signal {self.signal} ({name})"
+
+
+def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> ChildEnd:
+    """Run ``child()`` (returning an exit code) in a forked process and supervise it.
+
+    ``named_infos``: (instance name, model info) of the system's instances;
+    ``t0``, ``h``: the experiment's, to name a step the child died in. The arena stays with
+    the returned :class:`ChildEnd` (its ``arena``) for the rows the child left.
+    """
+    from cosim.master.model.archive import remove_extractions
+    from cosim.master.arena import new_arena
+    arena = new_arena()
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()                     # nothing buffered is written twice
+    pid = os.fork()
+    if pid == 0:                           # the child: never returns
+        _child_main(child, arena, [name for name, _ in named_infos])
+    try:
+        status, killed = _wait(pid)
+    finally:
+        remove_extractions(pid)
+    if os.WIFEXITED(status):
+        return ChildEnd(pid, os.WEXITSTATUS(status), None, killed_by_us=killed, arena=arena)
+    sig = os.WTERMSIG(status)
+    return ChildEnd(pid, None, sig, _call_of(arena, named_infos, t0, h), killed, arena)
+
+
+def _child_main(child, arena, names) -> None:
+    from cosim.master.model.archive import forget_inherited_extractions
+    from cosim.master.model.pythonfmu_rules import exit_process
+    from cosim.master.arena import share
+    code = 1
+    try:
+        forget_inherited_extractions()
+        share(arena, names)
+        code = child()
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    except BaseException:                  # the child function maps errors to codes itself
+        import traceback
+        traceback.print_exc()
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        exit_process(code, hard=True)
+
+
+def _wait(pid: int) -> tuple[int, bool]:
+    """The child's wait status; a signal here (KeyboardInterrupt from the CLI's handler) is
+    passed on as SIGTERM, then the child is killed if it does not end within the grace."""
+    deadline, killed = None, False
+    while True:
+        try:
+            if deadline is None:
+                return os.waitpid(pid, 0)[1], killed
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                return status, killed
+            if time.monotonic() > deadline:
+                os.kill(pid, signal.SIGKILL)
+                killed, deadline = True, None
+                continue
+            time.sleep(0.02)
+        except KeyboardInterrupt:
+            try:
+                os.kill(pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+            if deadline is None and not killed:
+                deadline = time.monotonic() + KILL_GRACE_S
+
+
+def _call_of(arena, named_infos, t0: float, h: float) -> str | None:
+    from cosim.master.execution.core.loop import core_call_in
+    from cosim.master.slaves.base import describe_call
+    from cosim.master.slaves.calls import records_of
+    text = core_call_in(arena, named_infos, t0, h)
+    if text is not None:
+        return text
+    for (name, info), (code, t, step) in zip(named_infos, records_of(arena, len(named_infos))):
+        text = describe_call(name, info, code, t, step)
+        if text is not None:
+            return text
+    return None
