@@ -170,8 +170,9 @@ def add_parsers(sub) -> None:
                    ".json); a .parquet name writes Parquet (needs pyarrow)")
     p.add_argument("--plot", help="PNG of the main traces")
     p.add_argument("--isolate", choices=("auto", "always", "never"), default=None,
-                   help="run FMUs in worker processes of their own: auto = the FMUs we did not "
-                        "build (default, or the system file's)")
+                   help="auto (default, or the system file's): the whole run in a supervised "
+                        "process, every FMU in it on the core; always: each FMU in a worker "
+                        "process of its own; never: in this process, unsupervised")
     p.add_argument("--engine", choices=("auto", "core", "python"), default=None, help="stepping "
                    "loop: the compiled core where it can run the system (auto, default; core: "
                    "a notice says why not), or the Python loop")

@@ -22,15 +22,29 @@ TASKS = {"compare-identify": ".compare.tasks:identify_task",
          "tune-trial": ".tune.trial:trial_task"}
 
 
-def evaluate(payload: dict) -> dict:
-    """The analysis of one point; ``payload`` has the point, options and local FMU paths."""
-    t0 = time.perf_counter()
+def resolved(payload: dict) -> dict:
+    """``payload`` with its FMUs' paths those of the copies shipped with it (if any)."""
     paths = payload.get("fmu_paths") or {}
     payload = dict(payload, joint_fmu=paths.get(payload.get("joint_sha"), payload.get("joint_fmu")),
                    vehicle_fmu=paths.get(payload.get("vehicle_sha"), payload.get("vehicle_fmu")))
     joint = payload.get("joint")
     if isinstance(joint, dict) and joint.get("sha256") in paths:   # the studies' joint
         payload["joint"] = dict(joint, fmu=paths[joint["sha256"]])
+    return payload
+
+
+def fmu_files(payload: dict) -> list[str]:
+    """The FMU files a (resolved) payload runs: its joint's and its vehicle's."""
+    joint = payload.get("joint")
+    found = [payload.get("joint_fmu"), payload.get("vehicle_fmu"),
+             joint.get("fmu") if isinstance(joint, dict) else None]
+    return [str(p) for p in dict.fromkeys(found) if p]
+
+
+def evaluate(payload: dict) -> dict:
+    """The analysis of one point; ``payload`` has the point, options and local FMU paths."""
+    t0 = time.perf_counter()
+    payload = resolved(payload)
     analysis = payload["analysis"]
     out = {"status": "ok", "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:

@@ -33,12 +33,17 @@ STEP_RESULTS = ("ok", "discard", "terminate")
 
 
 class NativeFunctions(NamedTuple):
-    """C addresses of an FMI 2.0 CS instance: its ``fmi2Component`` and three functions,
-    for the stepping core (:mod:`cosim.master.execution.core`); valid while it lives."""
+    """C addresses of a CS instance for the stepping core (:mod:`cosim.master.execution.core`),
+    valid while it lives: its component and its DoStep, Get/SetReal (FMI 3.0: Float64)
+    functions; ``version`` 2 or 3; FMI 3.0: the addresses of the flags fmi3DoStep writes
+    (eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime), which the
+    slave itself reads when the core hands a step back."""
     component: int
     do_step: int
     get_real: int
     set_real: int
+    version: int = 2
+    flags: tuple = (None, None, None, None)
 
 
 class Slave(Protocol):
@@ -119,7 +124,7 @@ class Slave(Protocol):
     # -- the stepping core
     def native_functions(self) -> NativeFunctions | None:
         """The C functions the stepping core calls, or None where it cannot call this slave
-        directly (not an FMI 2.0 CS instance in this process)."""
+        directly (not a CS instance in this process with scalar Float64 variables only)."""
 
     def close(self) -> None:
         """Terminate and free as ``health`` allows; never raises (see ``close_error``)."""

@@ -261,6 +261,21 @@ class Slave3(Fmi3Access):
     def do_step(self, t: float, h: float) -> str:
         return self.stepper()(t, h)
 
+    def native_functions(self):
+        """fmi3DoStep and fmi3Get/SetFloat64 for the stepping core, with the addresses of
+        this slave's own step flags; None if the FMU has a Real that is not a scalar Float64
+        (Float32, arrays: the core moves doubles only)."""
+        from .contract import NativeFunctions
+        if any(v.fmi_type in ("Float32", "Float64") and (v.fmi_type != "Float64" or v.size != 1)
+               for v in self.info.variables.values()):
+            return None
+
+        def addr(x):
+            return ctypes.cast(x, ctypes.c_void_p).value
+        return NativeFunctions(self._c_instance.value, addr(self._c_step), addr(self._c_get),
+                               addr(self._c_set), 3,
+                               tuple(ctypes.addressof(f) for f in self._flags))
+
     def step_status(self, status: int, t: float, h: float) -> str:
         """A raw fmi3DoStep status (discard or worse) with the flags of that call."""
         event, term, early, last = self._flags

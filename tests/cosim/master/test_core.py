@@ -143,6 +143,32 @@ def test_reference_fmus_run_on_the_core_as_in_python():
     _same(py, core)
 
 
+def test_fmi3_reference_fmus_run_on_the_core_as_in_python():
+    """FMI 3.0 on the core (issue 31): fmi3DoStep and fmi3Get/SetFloat64 with their own
+    signatures; every recorded number equal to the Python loop's."""
+    fmi3 = REFERENCE.parent / "fmi3"
+
+    def make(engine):
+        return _system({"v": (fmi3 / "VanDerPol.fmu", {"mu": 2.0}),
+                        "d": (fmi3 / "Dahlquist.fmu", {})}, stop=5.0, engine=engine)
+    py, core = _both(make)
+    _same(py, core)
+
+
+def test_the_bus_of_our_fmi3_build_runs_on_the_core_as_in_python(tmp_path_factory):
+    from cosim.bus.build import build_joint, build_vehicle
+    out = tmp_path_factory.mktemp("fmi3_core")
+    joint, vehicle = build_joint("A", out, fmi_version="3"), build_vehicle(out, fmi_version="3")
+    results = {}
+    for engine in ("python", "core"):
+        opts = RunOptions(joint_fmu=str(joint), vehicle_fmu=str(vehicle), engine=engine,
+                          stop_s=8.0, isolate="never")
+        results[engine] = run_bus(opts, out / f"{engine}.csv").result
+    assert results["core"].engine == "core", results["core"].notices
+    _same(results["python"], results["core"])
+    assert (out / "python.csv").read_bytes() == (out / "core.csv").read_bytes()
+
+
 def test_what_the_core_cannot_run_runs_in_python_with_a_notice(fmus):
     """The Feedthrough reference FMU has Integer, Boolean and String variables."""
     res = Execution(_system({"f": (REFERENCE / "Feedthrough.fmu", {})}, stop=0.1,
@@ -155,7 +181,7 @@ def test_what_the_core_cannot_run_runs_in_python_with_a_notice(fmus):
     # an isolated FMU: its calls cross a pipe, the core cannot call them
     iso = Execution(_system({"j": (fmus["kv_joint"], {})}, stop=0.1, engine="core",
                             isolate="always")).run()
-    assert iso.engine == "python" and any("not an FMI 2.0 co-simulation FMU in this process"
+    assert iso.engine == "python" and any("is not a co-simulation FMU in this process"
                                           in n for n in iso.notices), iso.notices
 
 

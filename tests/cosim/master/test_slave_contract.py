@@ -62,7 +62,7 @@ def test_the_call_order_steps_with_the_one_vocabulary(slave):
     kind, s = slave
     ref = s.info.variables["x"].value_reference
     assert s.deadline_enforced is (kind == "isolated")
-    assert (s.native_functions() is not None) is (kind == "fmi2-cs")
+    assert (s.native_functions() is not None) is (kind in ("fmi2-cs", "fmi3-cs"))
     s.setup(0.0, 2.0, None)
     s.enter_initialization()
     s.exit_initialization()

@@ -259,3 +259,29 @@ joint = ["{fmu_dir / 'joint_B.fmu'}"]
                        env=env, timeout=300)
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "tmp").iterdir()) == []
+
+
+def test_a_suppliers_fmu_crashing_in_a_sweep_fails_its_point_named_and_leaves_nothing(
+        fmu_dir, kv_fmu, tmp_path):
+    """Without --point-timeout a third-party FMU's case runs in a forked child of its worker,
+    every FMU in it on the core: its segfault fails that point with the call named, the
+    other point completes, nothing is left in TMPDIR (issue 31)."""
+    (tmp_path / "tmp").mkdir()
+    env = {**tagged_env(str(tmp_path)), "TMPDIR": str(tmp_path / "tmp")}
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_s = 12.0
+joint_map = "{KV_MAP}"
+[axes]
+joint = ["{kv_fmu}"]
+"joint.crash_at_s" = [1e300, 3.0]
+''')
+    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2", env=env)
+    assert r.returncode == 3, r.stderr
+    res = pd.read_csv(tmp_path / "out" / "results.csv")
+    by = dict(zip(res["joint.crash_at_s"], res.to_dict("records")))
+    assert by[1e300]["status"] == "ok"
+    assert by[3.0]["status"] == "failed"
+    assert "joint (kv_joint.fmu): the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(" \
+           "t = 3 s" in by[3.0]["error"], by[3.0]["error"]
+    assert list((tmp_path / "tmp").glob("buscosim_fmu_*")) == []
+    assert tagged_processes(str(tmp_path), "cosim") == []

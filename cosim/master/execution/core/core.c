@@ -1,5 +1,5 @@
 /* The compiled stepping core of the master: fixed-step Gauss-Seidel or Jacobi over FMI 2.0
- * co-simulation instances whose variables are all Real, the connection plan (scale, offset,
+ * and FMI 3.0 co-simulation instances whose variables are all Real (FMI 3.0: scalar Float64), the connection plan (scale, offset,
  * first-order extrapolation), the scenario events (values per step, given per chunk) and the
  * recorder's rows. It computes exactly what cosim/master/execution/algorithm.py does, operation for
  * operation (built with -ffp-contract=off: y * scale + offset is two roundings, as in Python),
@@ -7,11 +7,16 @@
  * plain (a status other than OK/Warning, a non-finite output): Python then finishes that step
  * with the master's own rules, so messages and FMI status semantics stay in one place. */
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
 
 typedef int (*do_step_t)(void *, double, double, int);
 typedef int (*get_real_t)(void *, const unsigned *, size_t, double *);
 typedef int (*set_real_t)(void *, const unsigned *, size_t, const double *);
+/* FMI 3.0: fmi3DoStep with its out flags, fmi3Get/SetFloat64 with nValues */
+typedef int (*do_step3_t)(void *, double, double, bool, bool *, bool *, bool *, double *);
+typedef int (*get3_t)(void *, const unsigned *, size_t, double *, size_t);
+typedef int (*set3_t)(void *, const unsigned *, size_t, const double *, size_t);
 
 typedef struct {
     void *comp;
@@ -21,7 +26,34 @@ typedef struct {
     int n_out, n_in;
     const unsigned *out_vr, *in_vr;
     double *out, *prev, *in, *scratch;  /* scratch: the outputs being read (n_out) */
+    int version;                        /* 2 or 3 */
+    bool *event, *terminate, *early;    /* FMI 3.0: fmi3DoStep's flags (the slave's own) */
+    double *last_time;
 } core_inst;
+
+/* One FMI call of an instance in its version's signature. A step that returns OK or
+ * Warning but asks to terminate (or returned early) is not plain: *flagged is set and
+ * Python's rules finish it (the slave reads the same flags). */
+static int call_step(core_inst *in, double t, double h, int *flagged) {
+    *flagged = 0;
+    if (in->version != 3) return in->do_step(in->comp, t, h, 1);
+    int s = ((do_step3_t)(void *)in->do_step)(in->comp, t, h, true, in->event, in->terminate,
+                                               in->early, in->last_time);
+    if (s <= 1 && (*in->terminate || *in->early)) *flagged = 1;
+    return s;
+}
+
+static int call_set(core_inst *in, const double *values) {
+    if (in->version != 3) return in->set_real(in->comp, in->in_vr, (size_t)in->n_in, values);
+    return ((set3_t)(void *)in->set_real)(in->comp, in->in_vr, (size_t)in->n_in, values,
+                                          (size_t)in->n_in);
+}
+
+static int call_get(core_inst *in, double *values) {
+    if (in->version != 3) return in->get_real(in->comp, in->out_vr, (size_t)in->n_out, values);
+    return ((get3_t)(void *)in->get_real)(in->comp, in->out_vr, (size_t)in->n_out, values,
+                                          (size_t)in->n_out);
+}
 
 typedef struct {
     int src, src_slot, dst, dst_slot, extrapolate;
@@ -89,7 +121,7 @@ static int write_inputs(core_run *r, int i) {
     core_inst *in = &r->inst[i];
     if (!in->n_in) return 0;
     r->at = i; r->call = 1;
-    int s = in->set_real(in->comp, in->in_vr, (size_t)in->n_in, in->in);
+    int s = call_set(in, in->in);
     r->at = -1; r->call = 0;
     if (s > 1) { r->why = 1; r->fail_inst = i; r->fail_status = s; return 1; }
     return 0;
@@ -98,9 +130,10 @@ static int write_inputs(core_run *r, int i) {
 static int step_one(core_run *r, int i, double t) {
     core_inst *in = &r->inst[i];
     r->at = i; r->call = 2;
-    int s = in->do_step(in->comp, t, r->h, 1);
+    int flagged;
+    int s = call_step(in, t, r->h, &flagged);
     r->at = -1; r->call = 0;
-    if (s > 1) { r->why = 2; r->fail_inst = i; r->fail_status = s; return 1; }
+    if (s > 1 || flagged) { r->why = 2; r->fail_inst = i; r->fail_status = s; return 1; }
     return 0;
 }
 
@@ -108,7 +141,7 @@ static int read_outputs(core_run *r, int i) {
     core_inst *in = &r->inst[i];
     if (in->n_out) {
         r->at = i; r->call = 3;
-        int s = in->get_real(in->comp, in->out_vr, (size_t)in->n_out, in->scratch);
+        int s = call_get(in, in->scratch);
         r->at = -1; r->call = 0;
         if (s > 1) { r->why = 3; r->fail_inst = i; r->fail_status = s; return 1; }
         double sum = 0.0;                   /* Python's sum(): left to right */
@@ -279,13 +312,13 @@ long core_drive(core_inst *in, long n, const double *inputs, const double *times
                 double *outputs, int *why, int *status) {
     *why = 0;
     for (long k = 0; k < n; k++) {
-        int s = in->n_in ? in->set_real(in->comp, in->in_vr, (size_t)in->n_in,
-                                        inputs + k * in->n_in) : 0;
+        int s = in->n_in ? call_set(in, inputs + k * in->n_in) : 0;
         if (s > 1) { *why = 1; *status = s; return k; }
-        s = in->do_step(in->comp, times[k], dt, 1);
-        if (s > 1) { *why = 2; *status = s; return k; }
+        int flagged;
+        s = call_step(in, times[k], dt, &flagged);
+        if (s > 1 || flagged) { *why = 2; *status = s; return k; }
         double *y = outputs + k * in->n_out;
-        s = in->n_out ? in->get_real(in->comp, in->out_vr, (size_t)in->n_out, y) : 0;
+        s = in->n_out ? call_get(in, y) : 0;
         if (s > 1) { *why = 3; *status = s; return k; }
         for (int j = 0; j < in->n_out; j++) {
             if (!isfinite(y[j])) { *why = 4; return k + 1; }

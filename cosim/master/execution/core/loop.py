@@ -28,7 +28,9 @@ class _Inst(Structure):
     _fields_ = [("comp", c_void_p), ("do_step", c_void_p), ("get_real", c_void_p),
                 ("set_real", c_void_p), ("n_out", c_int), ("n_in", c_int),
                 ("out_vr", c_void_p), ("in_vr", c_void_p),
-                ("out", _D), ("prev", _D), ("inp", _D), ("scratch", _D)]
+                ("out", _D), ("prev", _D), ("inp", _D), ("scratch", _D),
+                ("version", c_int), ("event", c_void_p), ("terminate", c_void_p),
+                ("early", c_void_p), ("last_time", c_void_p)]
 
 
 class _Link(Structure):
@@ -53,8 +55,10 @@ def inst_record(slave, out_refs, in_refs, keep: list, bufs=(None,) * 4) -> _Inst
     vrs = [(ctypes.c_uint * max(1, len(out_refs)))(*out_refs),
            (ctypes.c_uint * max(1, len(in_refs)))(*in_refs)]
     keep += vrs
-    return _Inst(*slave.native_functions(), len(out_refs), len(in_refs),
-                 ctypes.addressof(vrs[0]), ctypes.addressof(vrs[1]), *bufs)
+    nf = slave.native_functions()
+    return _Inst(nf.component, nf.do_step, nf.get_real, nf.set_real, len(out_refs),
+                 len(in_refs), ctypes.addressof(vrs[0]), ctypes.addressof(vrs[1]), *bufs,
+                 nf.version, *nf.flags)
 
 
 def unsupported(execution, instances, observers) -> str | None:
@@ -68,7 +72,8 @@ def unsupported(execution, instances, observers) -> str | None:
         if pythonfmu.made_by_pythonfmu(inst.info.generation_tool or ""):
             return f"{inst.name} is a PythonFMU FMU"
         if inst.slave.native_functions() is None:
-            return f"{inst.name} is not an FMI 2.0 co-simulation FMU in this process"
+            return (f"{inst.name} is not a co-simulation FMU in this process with scalar "
+                    "Float64 variables only (FMI 2.0 Real, FMI 3.0 Float64)")
         if not inst.only_real:
             return f"{inst.name} connects or records variables that are not Real"
     if any(c[4] for c in execution.recorded_columns):
@@ -275,7 +280,8 @@ def finish_step(ex, instances, k: int, failure) -> None:
     t, h, inst = ex.t0 + k * ex.h, ex.h, instances[i]
     if why in (1, 3):                        # as the prebound reader and writer raise
         inst.slave.note_status(status)
-        raise inst.slave.call_error("fmi2SetReal" if why == 1 else "fmi2GetReal",
+        from cosim.master.slaves.base import call_name
+        raise inst.slave.call_error(call_name(inst.info, "SetReal" if why == 1 else "GetReal"),
                                     STATUS.get(status, status))
     if why == 4:                             # read again: the Python check names the output
         inst.read_outputs(t + h)
