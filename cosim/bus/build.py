@@ -1,4 +1,4 @@
-"""Building our FMUs: native (C, the default, :mod:`cosim.bus.native`) or with PythonFMU.
+"""Building our FMUs: native (C, the default, :mod:`cosim.bus.native_build`) or with PythonFMU.
 
 A PythonFMU FMU embeds its physics package (``joint_model`` or ``vehicle_model``)
 and, for a design, the design file as ``resources/design.toml``. pythonfmu writes
@@ -19,7 +19,7 @@ from joint_model.design import DesignError, load_design, shipped_designs
 from vehicle_model import interface as vehicle
 
 from ..master import ConfigError, OutputError, atomic_path, ensure_dir
-from . import native, native_models
+from . import native_build as native, native_models
 from .defaults import BACKENDS  # noqa: F401 (re-exported)
 
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "designs")

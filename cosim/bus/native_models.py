@@ -11,7 +11,7 @@ import re
 from vehicle_model import interface as vehicle
 from vehicle_model import params as vp
 
-from .native import NativeModel, NativeVar
+from .native_build import NativeModel, NativeVar
 
 JOINT_IO = (
     NativeVar("theta_rad", causality="input", description="articulation angle [rad], CCW positive"),

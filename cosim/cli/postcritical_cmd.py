@@ -22,7 +22,7 @@ def _speeds(text: str) -> tuple:
 
 def cmd_postcritical(args) -> int:
     from ..studies.compare.cases import Joint
-    from ..studies.engine import Engine
+    from ..studies.taskpool import Engine
     from ..studies.postcritical import PostcriticalStudy, run_postcritical
     params = tuple(p[len("joint."):] if p.startswith("joint.") else p for p in args.param)
     joint = Joint(args.label or Path(args.joint).stem, args.joint, args.joint_map, params)

@@ -83,7 +83,7 @@ def cmd_run(args) -> int:
 
 def _run(args, spec, system, notices) -> int:
     """The run of ``buscosim run`` and its report: the exit code."""
-    from ..analysis.busrun import run_with_verdict
+    from ..analysis.verdict_run import run_with_verdict
     from ..bus.run import run_system
     from ..master import ProgressObserver, n_steps
     bar = Progress("co-simulation", 100.0, "%")

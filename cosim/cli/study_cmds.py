@@ -99,7 +99,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_tune(args) -> int:
     from ..studies.tune import load_tune, run_tune
-    from ..studies.engine import Engine
+    from ..studies.taskpool import Engine
     check_output_folder(args.out)
     spec = load_tune(args.tune_file, Path(args.out) / "fmu")
     engine = Engine(args.workers, args.scheduler, fresh=args.fresh)

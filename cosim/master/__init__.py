@@ -46,6 +46,7 @@ _EXPORTS = {
     "ModelInfo": ("model.info", "ModelInfo"),
     "Variable": ("model.info", "Variable"),
     "load_model_info": ("model.info", "load_model_info"),
+    "extracted": ("model.archive", "extracted"),
     "ACCEPT_ENV": ("model.info", "ACCEPT_ENV"),
     "parse_quantity": ("model.units", "parse_quantity"),
     "parse_change": ("model.units", "parse_change"),

@@ -7,7 +7,7 @@ from pathlib import Path
 from ..analysis.cases import build_case, family
 from ..analysis.maps import Family, MapGrid, compute, plot, write_csv
 from ..bus.build import build_all
-from ..analysis.busrun import run_with_verdict
+from ..analysis.verdict_run import run_with_verdict
 from ..bus.scenario import GUST_AT_S, GUST_FORCE_N
 from ..bus.system import RunOptions
 from ..master import (

@@ -14,23 +14,29 @@ import tempfile
 import time
 
 from ..bus.interface import JOINT, VEHICLE
-from ..master import load_model_info, run_in_child
+from ..master import extracted, load_model_info, run_in_child
 from .point import evaluate, fmu_files, resolved
 
-_THIRD_PARTY: dict = {}
+_INFOS: dict = {}
+
+
+def _info(path):
+    """The model info of ``path``, read once per worker (None if it cannot be read: the case
+    itself then says what is wrong)."""
+    if path not in _INFOS:
+        try:
+            _INFOS[path] = load_model_info(path, accept_problems=True)
+        except Exception:
+            _INFOS[path] = None
+    return _INFOS[path]
 
 
 def needs_fork(payload: dict) -> bool:
     """True if the case runs an FMU we did not build (``--isolate auto``'s rule)."""
     for path in fmu_files(resolved(payload)):
-        if path not in _THIRD_PARTY:
-            try:
-                info = load_model_info(path, accept_problems=True)
-            except Exception:                   # the case itself will say what is wrong
-                return False
-            _THIRD_PARTY[path] = not (info.generation_tool.startswith("buscosim")
-                                      or info.made_by_pythonfmu)
-        if _THIRD_PARTY[path]:
+        info = _info(path)
+        if info is not None and not (info.generation_tool.startswith("buscosim")
+                                     or info.made_by_pythonfmu):
             return True
     return False
 
@@ -46,7 +52,10 @@ def run_forked(payload: dict) -> dict:
             with open(out, "wb") as fh:
                 pickle.dump(result, fh)
             return 0
-        end = run_in_child(child, _named_infos(payload), 0.0, _step_s(payload))
+        named = _named_infos(payload)
+        for _, info in named:                  # once in the worker, not in every child
+            extracted(info)
+        end = run_in_child(child, named, 0.0, _step_s(payload))
         if end.exit_code == 0:
             with open(out, "rb") as fh:
                 return pickle.load(fh)
@@ -66,13 +75,7 @@ def _named_infos(payload: dict) -> list:
     joint = p.get("joint")
     files = {VEHICLE: p.get("vehicle_fmu"),
              JOINT: joint.get("fmu") if isinstance(joint, dict) else p.get("joint_fmu")}
-    out = []
-    for name, path in files.items():
-        try:
-            out.append((name, load_model_info(path, accept_problems=True)))
-        except Exception:
-            pass
-    return out
+    return [(name, _info(path)) for name, path in files.items() if path and _info(path)]
 
 
 def _step_s(payload: dict) -> float:

@@ -68,7 +68,7 @@ def _params(p: dict) -> tuple:
 
 
 def _gust(payload, opts, p) -> dict:
-    from ..analysis.busrun import run_with_verdict
+    from ..analysis.verdict_run import run_with_verdict
     from ..bus.system import RunOptions
     ro = RunOptions(joint_fmu=payload["joint_fmu"], vehicle_fmu=payload["vehicle_fmu"],
                     joint_map=payload["joint_map"], load=p["load"],

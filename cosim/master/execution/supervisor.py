@@ -78,12 +78,12 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> 
 
 
 def _child_main(child, arena, names) -> None:
-    from cosim.master.model.archive import forget_inherited_extractions
+    from cosim.master.model.archive import adopt_inherited_extractions
     from cosim.master.model.pythonfmu_rules import exit_process
     from cosim.master.arena import share
     code = 1
     try:
-        forget_inherited_extractions()
+        adopt_inherited_extractions()
         share(arena, names)
         code = child()
     except SystemExit as exc:

@@ -122,12 +122,13 @@ def remove_extractions(pid: int | None = None) -> None:
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def forget_inherited_extractions() -> None:
-    """In a forked child: the parent's extracted FMUs are the parent's; this process neither
-    uses nor removes them (their finalizers detached), it extracts its own."""
+def adopt_inherited_extractions() -> None:
+    """In a forked child: the FMUs its parent extracted are used as they are (no unzip per
+    child), but they stay the parent's to remove — their finalizers (TemporaryDirectory's
+    ``_finalizer``) and hard-exit cleanups are detached here; what the child extracts
+    itself is named after it and removed by the parent when it ends."""
     for tmp in _UNZIPPED.values():
         tmp._finalizer.detach()
-    _UNZIPPED.clear()
     pythonfmu.forget_hard_exit_cleanups()
 
 

@@ -13,7 +13,7 @@ import io
 from ...analysis.cases import build_case
 from ...analysis.lyapunov import hopf_point
 from ...master import atomic_write_text, load_model_info
-from ..engine import read_record, run_tasks
+from ..taskpool import read_record, run_tasks
 from ..postcritical import GRID, speed_task_for
 
 COLUMNS = ("design", "load", "speed_kmh", "v_crit_kmh", "kind", "lyapunov_1", "max_safe_gust_n",

@@ -4,7 +4,7 @@ Per design × load: the equivalent (c, k) at the critical-mode frequency and the
 critical speed of the map with them. Per design × load × speed: a gust
 co-simulation with peak |θ|, verdict (growth rate or settling time), peak joint
 torque and dissipated energy. The cases are tasks of the sweep engine
-(:mod:`.tasks`, :mod:`cosim.studies.engine`): ``jobs`` local Dask workers, each finished
+(:mod:`.tasks`, :mod:`cosim.studies.taskpool`): ``jobs`` local Dask workers, each finished
 case kept in ``points/`` (a rerun resumes); a failing case is reported in the table and
 does not stop the others.
 """
@@ -22,7 +22,7 @@ from .cases import ID_SPEED_KMH, CompareStudy, file_label, outcome
 from .report import growth_plot, overlays, report
 from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
 from .tasks import joint_payload
-from ..engine import Engine, Task, read_record, run_tasks, task_key
+from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 from ..report_html import html_report
 
 
@@ -70,7 +70,7 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
                 counts: dict | None = None) -> list[dict]:
     """Run every case of ``study`` not done before; write summary.csv, plots and the report.
 
-    The cases are tasks of the sweep engine (:mod:`cosim.studies.engine`) on ``study.jobs`` local
+    The cases are tasks of the sweep engine (:mod:`cosim.studies.taskpool`) on ``study.jobs`` local
     workers; each finished case is a file in ``out_dir/points``, so running the same
     comparison again computes only what is missing (``fresh``: everything).
     ``progress(done, total, failed)`` is called after each computed case; ``counts`` (a dict), if

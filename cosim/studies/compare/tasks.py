@@ -1,4 +1,4 @@
-"""The tasks of a joint comparison, run by the sweep engine (:mod:`cosim.studies.engine`).
+"""The tasks of a joint comparison, run by the sweep engine (:mod:`cosim.studies.taskpool`).
 
 Two kinds, each a JSON payload in and a JSON result out (a task's result is one point
 file, so a rerun of ``buscosim compare`` skips every finished case):
@@ -26,7 +26,7 @@ from ...bus.run import run_bus
 from ...bus.scenario import verdict_start_s
 from ...bus.system import RunOptions
 from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG
-from ..engine import pack_file
+from ..taskpool import pack_file
 
 
 def joint_payload(joint) -> dict:

@@ -3,7 +3,7 @@
 Per design × load: the Hopf point of the (c, k)-reduced model (V_crit from Routh–Hurwitz
 with the joint's equivalent c, k identified at the critical speed, the first Lyapunov
 coefficient of the nonlinear vehicle with the chosen tyre); per speed, a task of the
-sweep engine (:mod:`cosim.studies.engine`, resumable): the periodic orbits of the co-simulated bus
+sweep engine (:mod:`cosim.studies.taskpool`, resumable): the periodic orbits of the co-simulated bus
 (:mod:`cosim.analysis.periodic`) and the largest safe gust (:mod:`cosim.analysis.basin`).
 Speeds just below and above V_crit are added to resolve the branch where it starts.
 """
@@ -24,7 +24,7 @@ from ...bus.system import DEFAULT_VEHICLE_FMU, RunOptions
 from ...master import ConfigError, ensure_dir, load_model_info
 from ..compare.cases import Joint
 from ..compare.tasks import joint_payload
-from ..engine import Engine, Task, read_record, run_tasks, task_key
+from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 
 #: offsets from V_crit [km/h] added to the speeds: the branch near its start
 NEAR_HOPF_KMH = (0.1, 0.3, 1.0)

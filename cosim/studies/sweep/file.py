@@ -29,7 +29,7 @@ from vehicle_model.params import LOAD_CASES
 from ...bus.jointdrive import JointSpec
 from ...bus.system import DEFAULT_VEHICLE_FMU
 from ...master import ConfigError, CosimError, load_model_info, read_toml
-from ..engine import task_key
+from ..taskpool import task_key
 
 ANALYSES = {"gust": {"stop_s": 30.0, "gust_n": 1000.0, "gust_at_s": 5.0, "step_s": 1e-3},
             "linearize": {"amp_deg": 0.1},

@@ -7,7 +7,7 @@ analysis and the version): a rerun skips every valid point file and computes the
 ``results.csv`` / ``results.json`` and a plot are rewritten from the point files at the end,
 also after an interrupt. A point that fails, whose worker dies (a crashing FMU), or that runs
 past ``point_timeout`` (then each point runs in a child process on its worker) is recorded
-``failed`` with the reason; the others go on. The engine is :mod:`cosim.studies.engine`.
+``failed`` with the reason; the others go on. The engine is :mod:`cosim.studies.taskpool`.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ...master import ensure_dir, needs_fresh_process
-from ..engine import Engine, Task, run_tasks
+from ..taskpool import Engine, Task, run_tasks
 from .file import SweepSpec, point_key, sha256_of
 from .results import write_results
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ...master import atomic_write_text, ensure_dir
 from ..compare.cases import Joint
-from ..engine import Engine, Pool
+from ..taskpool import Engine, Pool
 from ..provenance import inputs_section, study_inputs, write_inputs
 from ..report_html import html_report
 from .outputs import summary, trial_rows, write_design, write_json, write_trials

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...master import load_model_info
-from ..engine import Engine, Pool, Task, read_record, run_tasks, task_key
+from ..taskpool import Engine, Pool, Task, read_record, run_tasks, task_key
 from ..compare.cases import ID_SPEED_KMH
 from .spec import METRICS, V_MAX_KMH, TuneSpec
 
