@@ -232,7 +232,7 @@ def model_description3(model: NativeModel, guid: str) -> bytes:
 def _guid(model: NativeModel, fmi_version: str = "2") -> str:
     h = hashlib.sha256()
     shell = VERSIONS[fmi_version][0]
-    for name in (shell, "model.h", "shell_common.h", model.model_c, model.model_h, *model.extra_sources):
+    for name in (shell, "model.h", "shell_core.h", model.model_c, model.model_h, *model.extra_sources):
         h.update((NATIVE_DIR / name).read_bytes())
     h.update(repr((model.identifier, model.variables, model.config)).encode())
     return "{" + str(uuid.UUID(h.hexdigest()[:32])) + "}"
@@ -250,7 +250,7 @@ def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
     with tempfile.TemporaryDirectory(prefix="buscosim_native_") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
-        for name in (shell, "model.h", "shell_common.h", model.model_c, model.model_h, *model.extra_sources):
+        for name in (shell, "model.h", "shell_core.h", model.model_c, model.model_h, *model.extra_sources):
             shutil.copy(NATIVE_DIR / name, src / name)
         for header in headers:
             shutil.copy(_fmi_headers() / header, src / header)

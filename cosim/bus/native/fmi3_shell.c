@@ -7,68 +7,38 @@
  * no clocks (FMI 3.0 §4); the state machine of §4.2 for every call; get/set/serialize FMU
  * state (a copy of the instance's Values); the instantiation token is checked.
  */
-#include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
 #include "fmi3Functions.h"
-#include "model.h"
-#include "shell_common.h"
+#include "shell_core.h"
 
 #define INT_VR0 N_REAL_VARS
 #define STRING_VR0 (N_REAL_VARS + N_INT_VARS)
 #define TIME_VR (N_REAL_VARS + N_INT_VARS + N_STRING_VARS)   /* the independent variable */
 
 typedef struct {
-    Values v;
-    Values start;            /* start values, for fmi3Reset */
-    Phase phase;
+    Shell s;                 /* first: the core works on &Instance */
     fmi3LogMessageCallback log;
     fmi3InstanceEnvironment env;
-    char name[128];
-    int logging;
-    int dirty;               /* inputs or parameters set since the outputs were computed */
-    double time;
 } Instance;
 
-static void logf_(Instance *c, fmi3Status st, const char *cat, const char *fmt, ...) {
-    char buf[MSG_LEN + 128];
-    va_list ap;
-    if (!c->log) return;
-    if (st == fmi3OK && !c->logging) return;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
-    c->log(c->env, st, cat, buf);
+static void emit(Shell *s, int status, const char *cat, const char *message) {
+    Instance *c = (Instance *)s;
+    c->log(c->env, (fmi3Status)status, cat, message);
 }
 
-static fmi3Status fail(Instance *c, const char *fn, const char *why) {
-    logf_(c, fmi3Error, "logStatusError", "%s: %s", fn, why);
-    c->phase = ST_ERROR;
-    return fmi3Error;
-}
-
-static int allowed(Instance *c, const char *fn, unsigned mask) {
-    if (!c) return 0;
-    if (mask & (1u << c->phase)) return 1;
-    logf_(c, fmi3Error, "logStatusError", "%s: illegal call in state %d (FMI 3.0 4.2)",
-          fn, (int)c->phase);
-    c->phase = ST_ERROR;
-    return 0;
-}
-
+#define S(inst) ((Shell *)(inst))
 #define UNUSED(x) (void)(x)
+
+static fmi3Status fail(fmi3Instance inst, const char *fn, const char *why) {
+    return (fmi3Status)shell_fail(S(inst), fn, why);
+}
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance inst, fmi3Boolean on, size_t n,
                                const fmi3String cats[]) {
-    Instance *c = inst;
     UNUSED(n); UNUSED(cats);
-    if (!allowed(c, "fmi3SetDebugLogging", ANY)) return fmi3Error;
-    c->logging = on ? 1 : 0;
+    if (!shell_allowed(S(inst), "fmi3SetDebugLogging", ANY)) return fmi3Error;
+    S(inst)->logging = on ? 1 : 0;
     return fmi3OK;
 }
 
@@ -105,12 +75,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
     if (!c) return NULL;
     c->log = log;
     c->env = env;
-    snprintf(c->name, sizeof c->name, "%s", name ? name : "?");
-    c->logging = logging ? 1 : 0;
-    set_start(&c->v);
-    c->start = c->v;
-    c->phase = ST_INSTANTIATED;
-    c->dirty = 1;
+    shell_init(&c->s, name, logging, emit, "FMI 3.0 4.2");
     return c;
 }
 
@@ -128,21 +93,16 @@ void fmi3FreeInstance(fmi3Instance inst) { free(inst); }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance inst, fmi3Boolean tol_on, fmi3Float64 tol,
                                        fmi3Float64 t0, fmi3Boolean stop_on, fmi3Float64 stop) {
-    Instance *c = inst;
     UNUSED(tol_on); UNUSED(tol); UNUSED(stop_on); UNUSED(stop);
-    if (!allowed(c, "fmi3EnterInitializationMode", M(ST_INSTANTIATED))) return fmi3Error;
-    c->time = t0;
-    c->phase = ST_INIT;
+    if (!shell_allowed(S(inst), "fmi3EnterInitializationMode", M(ST_INSTANTIATED)))
+        return fmi3Error;
+    S(inst)->time = t0;
+    S(inst)->phase = ST_INIT;
     return fmi3OK;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance inst) {
-    Instance *c = inst;
-    char msg[MSG_LEN] = "";
-    if (!allowed(c, "fmi3ExitInitializationMode", M(ST_INIT))) return fmi3Error;
-    if (model_initialize(&c->v, msg)) return fail(c, "initialization failed", msg);
-    c->phase = ST_STEP;
-    return fmi3OK;
+    return (fmi3Status)shell_exit_init(S(inst), "fmi3ExitInitializationMode");
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance inst) {
@@ -150,137 +110,57 @@ fmi3Status fmi3EnterEventMode(fmi3Instance inst) {
 }
 
 fmi3Status fmi3Terminate(fmi3Instance inst) {
-    Instance *c = inst;
-    if (!allowed(c, "fmi3Terminate", M(ST_STEP) | M(ST_ERROR))) return fmi3Error;
-    c->phase = ST_TERMINATED;
-    return fmi3OK;
+    return (fmi3Status)shell_terminate(S(inst), "fmi3Terminate");
 }
 
 fmi3Status fmi3Reset(fmi3Instance inst) {
-    Instance *c = inst;
-    if (!allowed(c, "fmi3Reset", ANY)) return fmi3Error;
-    c->v = c->start;
-    c->phase = ST_INSTANTIATED;
-    c->dirty = 1;
-    return fmi3OK;
+    return (fmi3Status)shell_reset(S(inst), "fmi3Reset");
 }
 
 /* ------------------------------------------------------------------ get / set */
-/* in initialization mode the outputs follow the inputs and parameters set so far */
-static void refresh(Instance *c) {
-    char msg[MSG_LEN] = "";
-    if (c->phase != ST_INIT || !c->dirty) return;
-    if (model_initialize(&c->v, msg) == 0) c->dirty = 0;
-}
-
-/* the slot of vr in a table of n variables that starts at value reference base, or -1 */
-static int slot(Instance *c, const char *fn, fmi3ValueReference vr, int base, int n) {
-    if ((int)vr >= base && (int)vr < base + n) return (int)vr - base;
-    logf_(c, fmi3Error, "logStatusError", "%s: unknown value reference %u", fn, vr);
-    c->phase = ST_ERROR;
-    return -1;
-}
-
-static int settable(Instance *c, const char *fn, char causality, fmi3ValueReference vr) {
-    const char *why = not_settable(causality, c->phase);
-    if (!why) return 1;
-    logf_(c, fmi3Error, "logStatusError", "%s: value reference %u (%s) cannot be set now",
-          fn, vr, why);
-    c->phase = ST_ERROR;
-    return 0;
-}
-
-static int counts(Instance *c, const char *fn, size_t nvr, size_t nvalues) {
+/* this FMU has no arrays: one value per value reference */
+static int counts(fmi3Instance inst, const char *fn, size_t nvr, size_t nvalues) {
     if (nvr == nvalues) return 1;
-    fail(c, fn, "nValues differs from nValueReferences (this FMU has no arrays)");
+    fail(inst, fn, "nValues differs from nValueReferences (this FMU has no arrays)");
     return 0;
 }
 
 fmi3Status fmi3GetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Float64 values[], size_t nvalues) {
-    Instance *c = inst;
-    if (!allowed(c, "fmi3GetFloat64", GETTERS) || !counts(c, "fmi3GetFloat64", nvr, nvalues))
-        return fmi3Error;
-    refresh(c);
-    for (size_t k = 0; k < nvr; k++) {
-        if (vr[k] == TIME_VR) { values[k] = c->time; continue; }
-        int s = slot(c, "fmi3GetFloat64", vr[k], 0, N_REAL_VARS);
-        if (s < 0) return fmi3Error;
-        values[k] = c->v.r[s];
-    }
-    return fmi3OK;
+    if (!counts(inst, "fmi3GetFloat64", nvr, nvalues)) return fmi3Error;
+    return (fmi3Status)shell_get_reals(S(inst), "fmi3GetFloat64", vr, nvr, values, 0, TIME_VR);
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Float64 values[], size_t nvalues) {
-    Instance *c = inst;
-    if (!allowed(c, "fmi3SetFloat64", SETTERS) || !counts(c, "fmi3SetFloat64", nvr, nvalues))
-        return fmi3Error;
-    c->dirty = 1;
-    for (size_t k = 0; k < nvr; k++) {
-        int s = slot(c, "fmi3SetFloat64", vr[k], 0, N_REAL_VARS);
-        if (s < 0 || !settable(c, "fmi3SetFloat64", REAL_CAUSALITY[s], vr[k])) return fmi3Error;
-        c->v.r[s] = values[k];
-    }
-    return fmi3OK;
+    if (!counts(inst, "fmi3SetFloat64", nvr, nvalues)) return fmi3Error;
+    return (fmi3Status)shell_set_reals(S(inst), "fmi3SetFloat64", vr, nvr, values, 0);
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                         fmi3Int32 values[], size_t nvalues) {
-    Instance *c = inst;
-    if (!allowed(c, "fmi3GetInt32", GETTERS) || !counts(c, "fmi3GetInt32", nvr, nvalues))
-        return fmi3Error;
-    refresh(c);
-    for (size_t k = 0; k < nvr; k++) {
-        int s = slot(c, "fmi3GetInt32", vr[k], INT_VR0, N_INT_VARS);
-        if (s < 0) return fmi3Error;
-        values[k] = c->v.i[s];
-    }
-    return fmi3OK;
+    if (!counts(inst, "fmi3GetInt32", nvr, nvalues)) return fmi3Error;
+    return (fmi3Status)shell_get_ints(S(inst), "fmi3GetInt32", vr, nvr, values, INT_VR0);
 }
 
 fmi3Status fmi3SetInt32(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                         const fmi3Int32 values[], size_t nvalues) {
-    Instance *c = inst;
-    if (!allowed(c, "fmi3SetInt32", SETTERS) || !counts(c, "fmi3SetInt32", nvr, nvalues))
-        return fmi3Error;
-    c->dirty = 1;
-    for (size_t k = 0; k < nvr; k++) {
-        int s = slot(c, "fmi3SetInt32", vr[k], INT_VR0, N_INT_VARS);
-        if (s < 0 || !settable(c, "fmi3SetInt32", INT_CAUSALITY[s], vr[k])) return fmi3Error;
-        c->v.i[s] = values[k];
-    }
-    return fmi3OK;
+    if (!counts(inst, "fmi3SetInt32", nvr, nvalues)) return fmi3Error;
+    return (fmi3Status)shell_set_ints(S(inst), "fmi3SetInt32", vr, nvr, values, INT_VR0);
 }
 
 fmi3Status fmi3GetString(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                          fmi3String values[], size_t nvalues) {
-    Instance *c = inst;
-    if (!allowed(c, "fmi3GetString", GETTERS) || !counts(c, "fmi3GetString", nvr, nvalues))
-        return fmi3Error;
-    refresh(c);
-    for (size_t k = 0; k < nvr; k++) {
-        int s = slot(c, "fmi3GetString", vr[k], STRING_VR0, N_STRING_VARS);
-        if (s < 0) return fmi3Error;
-        values[k] = c->v.s[s];
-    }
-    return fmi3OK;
+    if (!counts(inst, "fmi3GetString", nvr, nvalues)) return fmi3Error;
+    return (fmi3Status)shell_get_strings(S(inst), "fmi3GetString", vr, nvr, values,
+                                         STRING_VR0);
 }
 
 fmi3Status fmi3SetString(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                          const fmi3String values[], size_t nvalues) {
-    Instance *c = inst;
-    if (!allowed(c, "fmi3SetString", SETTERS) || !counts(c, "fmi3SetString", nvr, nvalues))
-        return fmi3Error;
-    c->dirty = 1;
-    for (size_t k = 0; k < nvr; k++) {
-        int s = slot(c, "fmi3SetString", vr[k], STRING_VR0, N_STRING_VARS);
-        if (s < 0 || !settable(c, "fmi3SetString", STRING_CAUSALITY[s], vr[k])) return fmi3Error;
-        if (!values[k] || strlen(values[k]) >= STRING_LEN)
-            return fail(c, "fmi3SetString", "string missing or too long");
-        snprintf(c->v.s[s], STRING_LEN, "%s", values[k]);
-    }
-    return fmi3OK;
+    if (!counts(inst, "fmi3SetString", nvr, nvalues)) return fmi3Error;
+    return (fmi3Status)shell_set_strings(S(inst), "fmi3SetString", vr, nvr, values,
+                                         STRING_VR0);
 }
 
 /* the types this FMU has no variables of: any value reference is unknown */
@@ -288,7 +168,7 @@ fmi3Status fmi3SetString(fmi3Instance inst, const fmi3ValueReference vr[], size_
     fmi3Status fn(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,        \
                   CONST T values[], size_t nvalues) {                                  \
         UNUSED(vr); UNUSED(values); UNUSED(nvalues);                                   \
-        return nvr ? fail(inst, #fn, "this FMU has no variables of this type") : fmi3OK; \
+        return (fmi3Status)shell_none(S(inst), #fn, nvr);                              \
     }
 NO_VARIABLES(fmi3GetFloat32, fmi3Float32, )
 NO_VARIABLES(fmi3GetInt8, fmi3Int8, )
@@ -347,33 +227,21 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance inst, fmi3ValueReference dep
 }
 
 /* ------------------------------------------------------------------ FMU state */
+#define SERIAL_TAG 0x42555333u   /* "BUS3" */
+
 fmi3Status fmi3GetFMUState(fmi3Instance inst, fmi3FMUState *state) {
-    Instance *c = inst;
-    if (!allowed(c, "fmi3GetFMUState", ANY & ~M(ST_ERROR))) return fmi3Error;
-    if (!*state) *state = malloc(sizeof(Instance));
-    if (!*state) return fail(c, "fmi3GetFMUState", "out of memory");
-    memcpy(*state, c, sizeof(Instance));
-    return fmi3OK;
+    return (fmi3Status)shell_get_state(S(inst), "fmi3GetFMUState", state, sizeof(Instance));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance inst, fmi3FMUState state) {
-    Instance *c = inst;
-    const Instance *s = state;
-    if (!allowed(c, "fmi3SetFMUState", ANY & ~M(ST_ERROR))) return fmi3Error;
-    if (!s) return fail(c, "fmi3SetFMUState", "no state given");
-    c->v = s->v;
-    c->phase = s->phase;
-    c->time = s->time;
-    return fmi3OK;
+    return (fmi3Status)shell_set_state(S(inst), "fmi3SetFMUState", state);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance inst, fmi3FMUState *state) {
     UNUSED(inst);
-    if (state && *state) { free(*state); *state = NULL; }
+    shell_free_state(state);
     return fmi3OK;
 }
-
-#define SERIAL_TAG 0x42555333u   /* "BUS3" */
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance inst, fmi3FMUState state, size_t *size) {
     UNUSED(inst); UNUSED(state);
@@ -383,25 +251,14 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance inst, fmi3FMUState state, siz
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance inst, fmi3FMUState state, fmi3Byte out[],
                                  size_t size) {
-    unsigned tag = SERIAL_TAG;
-    if (!state || size < sizeof tag + sizeof(Instance))
-        return fail(inst, "fmi3SerializeFMUState", "buffer too small");
-    memcpy(out, &tag, sizeof tag);
-    memcpy(out + sizeof tag, state, sizeof(Instance));
-    return fmi3OK;
+    return (fmi3Status)shell_serialize(S(inst), "fmi3SerializeFMUState", state, SERIAL_TAG,
+                                       out, size, sizeof(Instance));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance inst, const fmi3Byte in[], size_t size,
                                    fmi3FMUState *state) {
-    unsigned tag;
-    if (size != sizeof tag + sizeof(Instance))
-        return fail(inst, "fmi3DeserializeFMUState", "size does not match this FMU");
-    memcpy(&tag, in, sizeof tag);
-    if (tag != SERIAL_TAG) return fail(inst, "fmi3DeserializeFMUState", "not a state of this FMU");
-    if (!*state) *state = malloc(sizeof(Instance));
-    if (!*state) return fail(inst, "fmi3DeserializeFMUState", "out of memory");
-    memcpy(*state, in + sizeof tag, sizeof(Instance));
-    return fmi3OK;
+    return (fmi3Status)shell_deserialize(S(inst), "fmi3DeserializeFMUState", in, size,
+                                         SERIAL_TAG, state, sizeof(Instance));
 }
 
 /* ------------------------------------------------------------------ not provided */
@@ -484,28 +341,18 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance inst, const fmi3ValueReference 
     return fail(inst, "fmi3GetOutputDerivatives", "maxOutputDerivativeOrder is 0");
 }
 
+/* discard (FMI 3.0 4.2.1): lastSuccessfulTime stays at t; an end of the simulation the
+ * model asks for is terminateSimulation */
 fmi3Status fmi3DoStep(fmi3Instance inst, fmi3Float64 t, fmi3Float64 h, fmi3Boolean no_prior,
                       fmi3Boolean *event, fmi3Boolean *terminate, fmi3Boolean *early,
                       fmi3Float64 *last) {
-    Instance *c = inst;
-    char msg[MSG_LEN] = "";
     UNUSED(no_prior);
-    if (!allowed(c, "fmi3DoStep", M(ST_STEP))) return fmi3Error;
     *event = fmi3False;
     *early = fmi3False;
     *terminate = fmi3False;
-    *last = c->time;
-    if (!(h > 0) || !isfinite(t)) return fail(c, "fmi3DoStep", "step size must be > 0");
-    int rc = model_step(&c->v, t, h, msg);
-    if (rc) {
-        /* discard (FMI 3.0 4.2.1): the step was not completed, lastSuccessfulTime stays at
-         * t; rc 2: the model asks to end the simulation (terminateSimulation) */
-        *terminate = rc == 2 ? fmi3True : fmi3False;
-        logf_(c, fmi3Discard, "logStatusDiscard", "fmi3DoStep: %s at t = %.6g s: %s",
-              rc == 2 ? "end of the simulation requested" : "doStep failed", t, msg);
-        return fmi3Discard;
-    }
-    c->time = t + h;
-    *last = c->time;
-    return fmi3OK;
+    if (inst) *last = S(inst)->time;
+    int st = shell_step(S(inst), "fmi3DoStep", t, h);
+    if (st == SH_DISCARD) *terminate = S(inst)->terminated ? fmi3True : fmi3False;
+    if (st == SH_OK) *last = S(inst)->time;
+    return (fmi3Status)st;
 }

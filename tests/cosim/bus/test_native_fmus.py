@@ -134,8 +134,8 @@ def _random_design(rng: random.Random, base: str):
 def test_random_designs_inside_the_schema_agree(tmp_path, seed, base):
     design = _random_design(random.Random(seed), base)
     import dataclasses
-    from cosim.bus import native, native_models
-    fmu = native.build(native_models.hydraulic_joint(design), tmp_path / "rnd.fmu")
+    from cosim.bus import native_build, native_models
+    fmu = native_build.build(native_models.hydraulic_joint(design), tmp_path / "rnd.fmu")
     for thetas, rates in (_sine(1.0, math.radians(1.0), 1500), _triangle(math.radians(50), 0.6, 1)):
         _compare_joint(fmu, HydraulicJoint(dataclasses.replace(design)), thetas, rates)
 
