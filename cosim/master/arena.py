@@ -39,7 +39,8 @@ def share(buf, names) -> None:
 
 
 def supervised() -> bool:
-    """True in a supervised run's own process."""
+    """True in a supervised run's own process: its FMUs run in it, on the stepping core
+    (the process is the isolation)."""
     return _ARENA["buf"] is not None
 
 

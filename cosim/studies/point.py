@@ -116,10 +116,91 @@ def _die_with_parent() -> None:
         pass
 
 
+# ---------------------------------------------------------------- a supplier's case, forked
+# A case of an FMU we did not build runs in a supervised fork (cosim.master's run_in_child),
+# every FMU in it on the stepping core: its crash or hang fails that case -- "joint (x.fmu):
+# the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(t = 2 s, h = 0.001 s)" -- never the
+# worker, the point process or the study, for the cost of a fork instead of one pipe round
+# trip per FMU call. Our own FMUs run where the case runs.
+_INFOS: dict = {}
+
+
+def _info(path):
+    """The model info of ``path``, read once per worker (None if it cannot be read: the case
+    itself then says what is wrong)."""
+    from ..master import load_model_info
+    if path not in _INFOS:
+        try:
+            _INFOS[path] = load_model_info(path, accept_problems=True)
+        except Exception:
+            _INFOS[path] = None
+    return _INFOS[path]
+
+
+def needs_fork(payload: dict) -> bool:
+    """True if the case runs an FMU we did not build (``--isolate auto``'s rule)."""
+    for path in fmu_files(resolved(payload)):
+        info = _info(path)
+        if info is not None and not (info.generation_tool.startswith("buscosim")
+                                     or info.made_by_pythonfmu):
+            return True
+    return False
+
+
+def run_forked(payload: dict) -> dict:
+    """:func:`evaluate` of ``payload`` in a supervised child; its result, or the failure."""
+    import pickle
+    import tempfile
+
+    from ..master import extracted, run_in_child
+    t0 = time.perf_counter()
+    # named like an extraction folder of this process: removed by the next process if this
+    # one is killed (cosim.master's stale-extraction rule)
+    folder = tempfile.mkdtemp(prefix=f"buscosim_fmu_{os.getpid()}_case_")
+    out = os.path.join(folder, "result.pickle")
+    try:
+        def child() -> int:
+            result = evaluate(payload)
+            with open(out, "wb") as fh:
+                pickle.dump(result, fh)
+            return 0
+        named = _named_infos(payload)
+        for _, info in named:                  # once in the worker, not in every child
+            extracted(info)
+        end = run_in_child(child, named, 0.0, _step_s(payload))
+        if end.exit_code == 0:
+            with open(out, "rb") as fh:
+                return pickle.load(fh)
+        if end.signal is not None:
+            where = (end.call.replace(": ", f": the FMU crashed with {end.signal_text()} in ", 1)
+                     if end.call else f"the case's process died by {end.signal_text()}")
+            error = f"{where}; the case's process is gone"
+        else:
+            error = f"the case's process ended with exit code {end.exit_code}"
+        return {"status": "failed", "error": error, "wall_s": time.perf_counter() - t0}
+    finally:
+        import shutil
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _named_infos(payload: dict) -> list:
+    from ..bus.interface import JOINT, VEHICLE
+    p = resolved(payload)
+    joint = p.get("joint")
+    files = {VEHICLE: p.get("vehicle_fmu"),
+             JOINT: joint.get("fmu") if isinstance(joint, dict) else p.get("joint_fmu")}
+    return [(name, _info(path)) for name, path in files.items() if path and _info(path)]
+
+
+def _step_s(payload: dict) -> float:
+    options = payload.get("options") or {}
+    return float(options.get("step_s") or 1e-3)
+
+
 def main() -> None:
     _die_with_parent()
     payload = json.loads(sys.stdin.read())
-    result = evaluate(payload)
+    result = run_forked(payload) if needs_fork(payload) else evaluate(payload)
     sys.stdout.write(json.dumps(result, default=lambda x: None if x != x else x))
     sys.stdout.flush()
     from ..master import exit_process

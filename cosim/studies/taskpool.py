@@ -95,7 +95,7 @@ def run_point(payload: dict, blobs: dict, timeout_s: float | None, isolate: bool
         paths = {sha: _materialize(sha, blob, scratch) for sha, blob in blobs.items()}
         payload = dict(payload, fmu_paths=paths)
     if timeout_s is None and not isolate:
-        from .forked import needs_fork, run_forked
+        from .point import needs_fork, run_forked
         return run_forked(payload) if needs_fork(payload) else evaluate(payload)
     return _run_isolated(payload, timeout_s)
 
