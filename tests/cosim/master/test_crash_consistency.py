@@ -242,7 +242,7 @@ def test_a_signal_in_the_first_instants_is_exit_130_never_a_traceback(fmu_dir, t
     deadline = time.monotonic() + 60
     while not _catches_sigterm(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.002)
-    time.sleep(delay_s)
+    time.sleep(delay_s)        # deliberate: the moment after readiness under test
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert "Traceback" not in err, err

@@ -127,7 +127,7 @@ def test_the_extractions_of_a_killed_process_are_removed_even_before_it_is_reape
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     pid = os.fork()
     if pid == 0:                       # the child waits to be killed
-        time.sleep(60)
+        time.sleep(60)         # deliberate: the forked child waits to be killed
         os._exit(0)
     try:
         os.kill(pid, signal.SIGKILL)
