@@ -102,6 +102,7 @@ _EXPORTS = {
     "TraceTable": ("results.trace", "TraceTable"),
     "write_results": ("results.trace", "write_results"),
     "check_outputs": ("results.trace", "check_outputs"),
+    "csv_row": ("results.trace", "csv_row"),
     "spec_as_dict": ("results.trace", "spec_as_dict"),
     "invocation": ("results.trace", "invocation"),
     "CsvStream": ("results.csv_stream", "CsvStream"),

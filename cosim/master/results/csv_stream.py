@@ -105,9 +105,10 @@ class CsvStream(Observer):
         from cosim.master.execution.observers import Columns
         self._columns = Columns(rec, self._derived)
         labels = list(self._columns)
-        self._guard(self.write, ",".join(labels) + "\n")
+        from .trace import csv_row
+        self._guard(self.write, csv_row(labels))
         if self._units_row:
-            self._guard(self.write, ",".join(self._units.get(k, "") for k in labels) + "\n")
+            self._guard(self.write, csv_row(self._units.get(k, "") for k in labels))
         rec.sinks.append(self._block)
         rec.flush_interval_s = FLUSH_INTERVAL_S
         if supervised():        # every chunk to the file; the parent can finish the rest

@@ -51,9 +51,9 @@ def column_chunks(result, table: TraceTable | None = None, chunk_rows: int = 200
 def write_csv(fh, result, table: TraceTable | None = None, chunk_rows: int = 20000) -> None:
     """Write the CSV to the text file ``fh`` in chunks of rows (memory stays bounded)."""
     labels, chunks = column_chunks(result, table, chunk_rows)
-    fh.write(",".join(labels) + "\n")
+    fh.write(csv_row(labels))
     if table and table.units_row:
-        fh.write(",".join(table.units.get(k, "") for k in labels) + "\n")
+        fh.write(csv_row(table.units.get(k, "") for k in labels))
     for cols in chunks:
         write_block(fh, cols)
 
@@ -78,6 +78,16 @@ def write_block(fh, cols) -> None:
         return
     for row in zip(*cols):
         fh.write(",".join(_field(v) for v in row) + "\n")
+
+
+def csv_row(fields) -> str:
+    """One CSV line (RFC 4180): a field holding ``,``, ``"`` or a line break is quoted, its
+    quotes doubled (FMI 2.0 matrix names such as ``A[1,1]``); the others as they are."""
+    out = []
+    for f in fields:
+        f = str(f)
+        out.append('"' + f.replace('"', '""') + '"' if any(c in f for c in ',"\r\n') else f)
+    return ",".join(out) + "\n"
 
 
 def _field(v) -> str:

@@ -9,7 +9,7 @@ from pathlib import Path
 from ...bus.scenario import verdict_start_s
 from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
 from ...bus.plots import legend_outside, mark_without_value, save_figure
-from ...master import atomic_write_text
+from ...master import atomic_write_text, csv_row
 from ..panels import Panel, draw_grid
 
 def overlays(rows, loads, speeds, out: Path) -> dict:
@@ -47,8 +47,8 @@ def overlays(rows, loads, speeds, out: Path) -> dict:
 def _overlay_csv(mine, path: Path) -> None:
     """time_s (of the first series) and each series' θ [deg]; a shorter series (a run that
     stopped) leaves its cells empty."""
-    lines = ["time_s," + ",".join(f"{r['design']}@{r['speed_kmh']:g}kmh.theta_deg"
-                                  for r in mine)]
+    lines = [csv_row(["time_s"] + [f"{r['design']}@{r['speed_kmh']:g}kmh.theta_deg"
+                                   for r in mine]).rstrip("\n")]
     if mine:
         cols = [[f"{t:.6g}" for t in mine[0]["_trace"][0]]]
         cols += [[f"{x:.8g}" for x in r["_trace"][1]] for r in mine]

@@ -313,3 +313,25 @@ def test_an_fmu_without_outputs_runs(fmus):
         "target": "s.u_rad", "time_s": 0.005, "value": 1.0}),))
     res = Execution(system).run()
     assert res.status == "ok" and list(res.recorder.as_dict()) == ["time_s"]
+
+
+# ---------------------------------------------------------------- CSV (RFC 4180)
+@pytest.mark.parametrize("engine", ["core", "python"])
+def test_csv_headers_quote_names_with_commas_and_quotes(tmp_path, engine):
+    """FMI 2.0 matrix names (``A[1,1]``, ``der(x[2,3])``) and a name with ``"`` and ``,``:
+    the header quotes them, so pandas and the csv module read every column back by name."""
+    import csv
+    fmu = build_c_fmu(tmp_path, "matrix_names_fmu")
+    sysfile = tmp_path / "s.toml"
+    sysfile.write_text('record = ["m.A[1,1]", "m.der(x[2,3])"]\n'
+                       f'[experiment]\nstop_s = 0.01\nstep_s = 0.001\nengine = "{engine}"\n'
+                       f'[components.m]\nfmu = "{fmu}"\n'
+                       'start = { "A[1,1]" = 1.5, "say \\"hi\\", ok" = 0.25 }\n')
+    r = cli("run", "--system", sysfile, "--quiet", "--out", tmp_path / "m.csv")
+    assert r.returncode == 0, r.stderr
+    df = pd.read_csv(tmp_path / "m.csv")
+    assert list(df.columns) == ["time_s", "m.A[1,1]", "m.der(x[2,3])"]
+    assert df["m.der(x[2,3])"].iloc[-1] == 2 * 1.5 + 0.25        # exact in binary
+    with open(tmp_path / "m.csv", newline="") as fh:
+        header = next(csv.reader(fh))
+    assert header == list(df.columns)

@@ -17,7 +17,7 @@ API = {
     "Observer", "OutputError", "ProgressObserver", "Pulse", "RunResult", "STATUS", "STEP_RESULTS", "Session", "Sine", "Slave",
     "StepChange", "System", "SystemSpec", "SystemStructureError", "TerminationRequested",
     "TraceTable", "UnsupportedFmuError", "Variable", "abandoned_calls", "atomic_path",
-    "atomic_write_text", "check_outputs", "convert", "drive_for", "ensure_dir",
+    "atomic_write_text", "check_outputs", "convert", "csv_row", "drive_for", "ensure_dir",
     "exit_process", "export_ssp", "extracted", "finish_dead_pair", "import_ssp", "invocation", "is_parquet",
     "load_model_info", "load_system", "make_slave", "n_steps", "name_problems",
     "needs_fresh_process", "parse_assignment", "parse_change", "parse_quantity",
