@@ -238,6 +238,15 @@ def _guid(model: NativeModel, fmi_version: str = "2") -> str:
     return "{" + str(uuid.UUID(h.hexdigest()[:32])) + "}"
 
 
+def _entry(zf, name: str, data, executable: bool = False) -> None:
+    """An archive entry with a fixed date and mode: the same inputs give the same FMU bytes
+    (sha256), so resumable studies recognise a rebuilt FMU as the same."""
+    info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = (0o755 if executable else 0o644) << 16
+    zf.writestr(info, data)
+
+
 def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
     """Compile ``model`` into the FMU ``out_path`` (written atomically) as an FMI 2.0 or 3.0
     (``fmi_version`` "2" or "3") co-simulation FMU; return its path."""
@@ -256,9 +265,10 @@ def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
             shutil.copy(_fmi_headers() / header, src / header)
         (src / "config.h").write_text(config_header(model, guid), encoding="utf-8")
         lib = Path(tmp) / f"{model.identifier}.so"
-        cmd = [cc, *_CFLAGS, f"-I{src}", "-o", str(lib), str(src / shell),
-               str(src / model.model_c), "-lm"]
-        res = subprocess.run(cmd, capture_output=True, text=True)
+        # relative source names, compiled in the sources folder: the library holds no
+        # temporary path, so that two builds are byte for byte the same
+        cmd = [cc, *_CFLAGS, "-I.", "-o", str(lib), shell, model.model_c, "-lm"]
+        res = subprocess.run(cmd, capture_output=True, text=True, cwd=src)
         if res.returncode != 0:
             raise ConfigError(f"compiling {model.identifier} failed ({' '.join(cmd[:1])}):\n"
                               f"{res.stderr.strip()[:2000]}")
@@ -266,12 +276,13 @@ def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
             with atomic_path(out_path) as tmp_fmu:
                 with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zf:
                     describe = model_description if fmi_version == "2" else model_description3
-                    zf.writestr("modelDescription.xml", describe(model, guid))
-                    zf.write(lib, f"binaries/{platform}/{model.identifier}.so")
+                    _entry(zf, "modelDescription.xml", describe(model, guid))
+                    _entry(zf, f"binaries/{platform}/{model.identifier}.so", lib.read_bytes(),
+                           executable=True)
                     for p in sorted(src.iterdir()):
-                        zf.write(p, f"sources/{p.name}")
+                        _entry(zf, f"sources/{p.name}", p.read_bytes())
                     for name, data in model.resources:
-                        zf.writestr(f"resources/{name}", data)
+                        _entry(zf, f"resources/{name}", data)
         except OSError as exc:
             raise OutputError(f"cannot write {out_path}: {exc}") from None
     return out_path

@@ -356,3 +356,13 @@ def test_design_paths_name_every_design_parameter_of_the_fmu(fmu_dir, design):
                 break
         if node is not None:
             assert float(node) == pytest.approx(float(info.variables[name].start), rel=1e-12), name
+
+
+@pytest.mark.parametrize("fmi_version", ["2", "3"])
+def test_two_builds_are_byte_for_byte_the_same(tmp_path, fmi_version):
+    """Same sources, same FMU bytes (fixed archive dates and modes, no temporary path in the
+    library): a rebuilt FMU keeps its sha256, so resumable studies keep their results."""
+    from cosim.bus.build import build_linear_joint
+    a = build_linear_joint(tmp_path / "a", fmi_version=fmi_version).read_bytes()
+    b = build_linear_joint(tmp_path / "b", fmi_version=fmi_version).read_bytes()
+    assert a == b
