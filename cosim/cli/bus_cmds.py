@@ -156,15 +156,18 @@ def add_parsers(sub) -> None:
     p.add_argument("--joint-map", default="", help=JOINT_MAP_HELP)
     p.add_argument("--load", default="empty", help="load case of the vehicle")
     p.add_argument("--speed-kmh", default="40", help="speed [km/h]")
-    p.add_argument("--stop-time", default="60", help="stop time [s]")
-    p.add_argument("--step", default="1e-3", help="communication step [s]")
+    p.add_argument("--stop-time", default=None, help="stop time [s] (default: 60; with "
+                   "--system: the file's, which this replaces with a notice)")
+    p.add_argument("--step", default=None, help="communication step [s] (default: 1e-3; with "
+                   "--system: the file's, which this replaces with a notice)")
     p.add_argument("--gust-n", default="1000", help="lateral gust force on the trailer [N] (0: none)")
     p.add_argument("--gust-at", default="5", help="gust start [s] (lasts 0.2 s)")
     p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                    help="start value/parameter with optional unit, e.g. joint.c_nms_per_rad=5e3 "
                         "or 'joint.temperature_c=80 degC'; repeatable")
-    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
-                   help="master algorithm (docs/system-files.md: Time, samples and coupling delay)")
+    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default=None,
+                   help="master algorithm (default: gauss-seidel; with --system: the file's; "
+                        "docs/system-files.md: Time, samples and coupling delay)")
     p.add_argument("--extrapolate", action="store_true", help="first-order input extrapolation")
     p.add_argument("--out", default="traces.csv", help="CSV traces (sidecar: same name "
                    ".json); a .parquet name writes Parquet (needs pyarrow)")

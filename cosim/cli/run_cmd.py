@@ -27,6 +27,30 @@ def _experiment_overrides(exp, args):
     return dataclasses.replace(exp, **changes)
 
 
+def _file_overrides(spec, args):
+    """A system file's experiment with the --stop-time, --step, --algorithm and --extrapolate
+    given on the command line instead, each said in a notice (never ignored)."""
+    exp, notices, changes = spec.experiment, [], {}
+    ssp = str(args.system).lower().endswith(".ssp")       # its step is --step already
+    for option, field, text in (("--stop-time", "stop_s", args.stop_time),
+                                ("--step", "step_s", None if ssp else args.step)):
+        if text is None:
+            continue
+        value = parse_quantity(text, "s", option)
+        if value != getattr(exp, field):
+            changes[field] = value
+            notices.append(f"{option} {value:g} s replaces the system file's {field} = "
+                           f"{getattr(exp, field):g} s")
+    if args.algorithm is not None and args.algorithm != exp.algorithm:
+        changes["algorithm"] = args.algorithm
+        notices.append(f"--algorithm {args.algorithm} replaces the system file's "
+                       f"algorithm = {exp.algorithm}")
+    if args.extrapolate and not exp.extrapolate:
+        changes["extrapolate"] = True
+        notices.append("--extrapolate replaces the system file's extrapolate = false")
+    return dataclasses.replace(spec, experiment=dataclasses.replace(exp, **changes)), notices
+
+
 def _plot_title(args, opts) -> str:
     return (f"{Path(opts.joint_fmu).name}, load {opts.load}, {opts.speed_mps * 3.6:g} km/h, "
             f"gust {opts.gust_n:g} N at {opts.gust_at_s:g} s")
@@ -37,11 +61,12 @@ def _run_options(args):
     return RunOptions(
         joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=args.load,
         speed_mps=parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6,
-        stop_s=parse_quantity(args.stop_time, "s", "--stop-time"),
-        step_s=parse_quantity(args.step, "s", "--step"),
+        stop_s=parse_quantity(args.stop_time or "60", "s", "--stop-time"),
+        step_s=parse_quantity(args.step or "1e-3", "s", "--step"),
         gust_n=parse_quantity(args.gust_n, "N", "--gust-n"),
         gust_at_s=parse_quantity(args.gust_at, "s", "--gust-at"),
-        params=tuple(args.param), algorithm=args.algorithm, extrapolate=args.extrapolate)
+        params=tuple(args.param), algorithm=args.algorithm or "gauss-seidel",
+        extrapolate=args.extrapolate)
 
 
 def cmd_run(args) -> int:
@@ -50,7 +75,8 @@ def cmd_run(args) -> int:
     from ..master import EVENTS_ANNOTATION, System, check_outputs, export_ssp
     notices = []
     if args.system:
-        spec = system_from_file(args.system, parse_quantity(args.step, "s", "--step"))
+        spec = system_from_file(args.system, parse_quantity(args.step or "1e-3", "s", "--step"))
+        spec, notices = _file_overrides(spec, args)
     else:
         spec, notices = default_system(_run_options(args))
     spec = dataclasses.replace(spec, experiment=_experiment_overrides(spec.experiment, args))

@@ -335,3 +335,23 @@ def test_csv_headers_quote_names_with_commas_and_quotes(tmp_path, engine):
     with open(tmp_path / "m.csv", newline="") as fh:
         header = next(csv.reader(fh))
     assert header == list(df.columns)
+
+
+def test_command_options_replace_a_system_files_experiment_with_a_notice(fmus, tmp_path):
+    """--stop-time, --step and --algorithm given with --system are applied, each said in a
+    notice and the sidecar, never ignored (issue 32, item 4)."""
+    sysfile = tmp_path / "s.toml"
+    sysfile.write_text(f'[experiment]\nstop_s = 1.0\nstep_s = 0.01\n'
+                       f'[components.f]\nfmu = "{fmus["feedthrough_fmu"]}"\n')
+    r = cli("run", "--system", sysfile, "--out", tmp_path / "o.csv", "--stop-time", "0.5",
+            "--step", "0.02", "--algorithm", "jacobi")
+    assert r.returncode == 0, r.stderr
+    for words in ("--stop-time 0.5 s replaces the system file's stop_s = 1 s",
+                  "--step 0.02 s replaces the system file's step_s = 0.01 s",
+                  "--algorithm jacobi replaces the system file's algorithm = gauss-seidel"):
+        assert words in r.stderr, r.stderr
+    side = json.loads((tmp_path / "o.json").read_text())
+    exp = side["configuration"]["experiment"]
+    assert (exp["stop_s"], exp["step_s"], exp["algorithm"]) == (0.5, 0.02, "jacobi")
+    assert pd.read_csv(tmp_path / "o.csv")["time_s"].iloc[-1] == pytest.approx(0.5, abs=1e-12)
+    assert len(pd.read_csv(tmp_path / "o.csv")) == 26              # 0, 0.02 … 0.5
