@@ -103,7 +103,8 @@ def cmd_run(args) -> int:
         return EXIT_OK
     check_outputs(system, args.out, args.plot, [args.system] if args.system else [])
     if spec.experiment.isolate == "auto":        # the whole run in a supervised process
-        return run_supervised(args.out, system, lambda: _run(args, spec, system, notices))
+        return run_supervised(args.out, system, lambda: _run(args, spec, system, notices),
+                              args.plot)
     return _run(args, spec, system, notices)
 
 
@@ -146,10 +147,10 @@ def _run(args, spec, system, notices) -> int:
     return EXIT_OK
 
 
-def run_supervised(out, system, run_here) -> int:
+def run_supervised(out, system, run_here, plot=None) -> int:
     """``run_here()`` (the run and its report: an exit code) in a child process; its exit
-    code, or — when it died — the partial pair finished, the reason said, exit 3 (130 if it
-    was killed after a signal)."""
+    code, or — when it died — the partial pair finished (and ``plot`` drawn from it), the
+    reason said, exit 3 (130 if it was killed after a signal)."""
     from ..master import INTERRUPT, RunResult, finish_dead_pair, run_in_child, spec_as_dict
     from ..bus.run import versions
     exp = system.spec.experiment
@@ -169,10 +170,22 @@ def run_supervised(out, system, run_here) -> int:
                                   versions(), end.arena)
     kept = (f"traces {out} ({rows} rows, up to t = {result.failed_at_s:.6g} s), sidecar {side}"
             if side is not None else "no trace: the run died before its first row")
+    if side is not None and plot:
+        _plot_from_csv(out, plot, f"{Path(out).name}: status {status}")
+        kept += f", plot {plot}"
     print(f"{status}: {kept}")
     INTERRUPT["requested"] = INTERRUPT["requested"] or status == "interrupted"
     info(f"model error: {reason}" if code == EXIT_MODEL else "interrupted")
     return code
+
+
+def _plot_from_csv(csv_path, plot, title) -> None:
+    """The run's plot, drawn from the trace its dead process left."""
+    import pandas as pd
+
+    from ..bus.plots import TracePlot
+    frame = pd.read_csv(csv_path)
+    TracePlot({"run": {k: frame[k].to_numpy() for k in frame.columns}}).save(plot, title)
 
 
 def _crash_reason(end, system) -> str:

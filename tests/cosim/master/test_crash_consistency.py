@@ -124,15 +124,16 @@ def test_a_segfault_in_a_supervised_run_is_exit_3_with_the_call_and_the_whole_tr
     assert _valid_pair(tmp_path / "out" / "ref.csv")[0]["engine"] == "core"
     out = tmp_path / "out" / "s.csv"
     r, _ = _run(fmu_dir, kv_fmu, out, *KV, "--param", "joint.crash_at_s=2", "--stop-time", 30,
-                env=_env(tmp_path))
+                "--plot", tmp_path / "out" / "s.png", env=_env(tmp_path))
     assert r.returncode == 3, r.stderr
+    assert (tmp_path / "out" / "s.png").stat().st_size > 0      # drawn from the kept trace
     assert "joint (kv_joint.fmu): the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(" \
            "t = 2 s, h = 0.001 s)" in r.stderr
     side, rows = _valid_pair(out)
     assert side["status"] == "failed" and side["failed_at_s"] == pytest.approx(2.0, abs=1e-9)
     assert out.read_bytes() == (tmp_path / "out" / "ref.csv").read_bytes()
     assert side["rows"] == len(rows) == 2001
-    _nothing_left(tmp_path, ["ref.csv", "ref.json", "s.csv", "s.json"])
+    _nothing_left(tmp_path, ["ref.csv", "ref.json", "s.csv", "s.json", "s.png"])
 
 
 def test_an_in_process_segfault_leaves_a_readable_trace_the_next_run_replaces(
