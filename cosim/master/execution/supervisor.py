@@ -64,8 +64,10 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> 
     arena = new_arena()
     for stream in (sys.stdout, sys.stderr):
         stream.flush()                     # nothing buffered is written twice
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:                           # the child: never returns
+        _die_with(parent)
         _child_main(child, arena, [name for name, _ in named_infos])
     try:
         status, killed = _wait(pid)
@@ -75,6 +77,19 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> 
         return ChildEnd(pid, os.WEXITSTATUS(status), None, killed_by_us=killed, arena=arena)
     sig = os.WTERMSIG(status)
     return ChildEnd(pid, None, sig, _call_of(arena, named_infos, t0, h), killed, arena)
+
+
+def _die_with(parent: int) -> None:
+    """The child ends (SIGKILL) when its parent does, however the parent ends: a hung FMU
+    in an orphaned child would otherwise run on until its own step timeout (Linux
+    ``prctl(PR_SET_PDEATHSIG)``; a parent already gone is noticed right after)."""
+    import ctypes
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):        # not Linux: the parent's own rules stay
+        pass
+    if os.getppid() != parent:
+        os._exit(1)
 
 
 def _child_main(child, arena, names) -> None:
