@@ -67,8 +67,8 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> 
     parent = os.getpid()
     pid = os.fork()
     if pid == 0:                           # the child: never returns
-        _die_with(parent)
-        _child_main(child, arena, [name for name, _ in named_infos])
+        _die_with_parent()
+        _child_main(child, arena, [name for name, _ in named_infos], parent)
     try:
         status, killed = _wait(pid)
     finally:
@@ -79,26 +79,26 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> 
     return ChildEnd(pid, None, sig, _call_of(arena, named_infos, t0, h), killed, arena)
 
 
-def _die_with(parent: int) -> None:
+def _die_with_parent() -> None:
     """The child ends (SIGKILL) when its parent does, however the parent ends: a hung FMU
     in an orphaned child would otherwise run on until its own step timeout (Linux
-    ``prctl(PR_SET_PDEATHSIG)``; a parent already gone is noticed right after)."""
+    ``prctl(PR_SET_PDEATHSIG)``; a parent already gone is noticed in :func:`_child_main`)."""
     import ctypes
     try:
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
     except (OSError, AttributeError):        # not Linux: the parent's own rules stay
         pass
-    if os.getppid() != parent:
-        os._exit(1)
 
 
-def _child_main(child, arena, names) -> None:
+def _child_main(child, arena, names, parent: int) -> None:
     from cosim.master.model.archive import adopt_inherited_extractions
     from cosim.master.model.pythonfmu_rules import exit_process
     from cosim.master.arena import share
     code = 1
     try:
         adopt_inherited_extractions()
+        if os.getppid() != parent:         # gone before the death signal was asked for
+            exit_process(1, hard=True)
         share(arena, names)
         code = child()
     except SystemExit as exc:
