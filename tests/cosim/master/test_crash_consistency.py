@@ -263,6 +263,7 @@ def test_a_signal_in_the_first_instants_is_exit_130_never_a_traceback(fmu_dir, t
 @pytest.mark.parametrize("fault, words", [
     ("joint.fail_at_s=3", "[error] kv_joint: failure requested by fail_at_s"),
     ("joint.hang_at_s=3", "[stdout] kv_joint: hanging in fmi2DoStep at t = 3 s")])
+@pytest.mark.slow
 def test_an_isolated_fmu_flooding_stdout_runs_and_its_last_lines_name_the_failure(
         fmu_dir, kv_fmu, tmp_path, fault, words):
     """100 lines per step (300 000 lines, 17 MB) from an isolated FMU: drained while the

@@ -20,6 +20,7 @@ def _rows(path):
     return list(csv.DictReader(path.open()))
 
 
+@pytest.mark.slow
 def test_compare_on_a_cluster_equals_the_local_run(cluster, fmu_dir, tmp_path):
     addr, _ = cluster
     common = (fmu_dir / "joint_A.fmu", fmu_dir / "joint_D.fmu", "--vehicle",

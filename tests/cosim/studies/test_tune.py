@@ -64,6 +64,7 @@ def _wait_for_points(proc, points, n, timeout_s=300):
     raise AssertionError(f"fewer than {n} trials after {timeout_s} s")
 
 
+@pytest.mark.slow
 def test_linear_joint_finds_the_damping_of_the_required_speed_and_resumes(fmu_dir, tmp_path):
     v_req = 60.0
     spec = _tune_file(tmp_path / "t.toml", fmu_dir,
@@ -189,6 +190,7 @@ def test_every_problem_of_a_tune_file_is_reported_before_anything_runs(fmu_dir, 
     assert not out.exists()            # nothing ran, nothing was written
 
 
+@pytest.mark.slow
 def test_a_design_file_is_tuned_into_a_design_file_build_accepts(fmu_dir, tmp_path):
     from joint_model.design import DESIGN_DIR, load_design
     design = tmp_path / "valve.toml"
