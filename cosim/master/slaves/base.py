@@ -10,7 +10,7 @@ from __future__ import annotations
 import threading
 import weakref
 
-from cosim.master.errors import ConfigError, ModelError, UnsupportedFmuError
+from cosim.master.errors import ConfigError, FmuFileError, ModelError, UnsupportedFmuError
 from cosim.master.model import pythonfmu_rules as pythonfmu
 from .calls import CALLS, CODE, OTHER_CODE, STEP_CODE, code_of, new_record
 
@@ -141,6 +141,36 @@ class SlaveBase:
     def log_tail(self, n: int = 3) -> str:
         """The last ``n`` distinct FMU log messages, oldest first, joined by `` | ``."""
         return log_tail(self.log, n)
+
+    def _load_library(self, fmpy_class, unzip_dir: str | None = None):
+        """fmpy's object for this instance (its library loaded: that runs the FMU's code
+        too, so it is a call in progress); a library this platform cannot load is an FMU
+        error naming its file (exit 2)."""
+        from cosim.master.model.archive import extracted
+        from cosim.master.model.info import PLATFORM_DIRS
+        info = self.info
+        claim_instance(info)
+        self._in_call.call = CODE["Instantiate"]
+        try:
+            return fmpy_class(guid=info.guid, unzipDirectory=unzip_dir or extracted(info),
+                              modelIdentifier=info.model_identifier, instanceName=self.name)
+        except Exception as exc:                # not a loadable library for this platform
+            raise FmuFileError(f"{info.path}: cannot load binaries/"
+                               f"{PLATFORM_DIRS.get(info.fmi_version, 'linux64')}/"
+                               f"{info.model_identifier}.so ({exc})") from None
+        finally:
+            self._in_call.call = 0
+
+    def _status_query(self, call: str, read, default):
+        """``read()`` (an fmi2Get*Status of the FMU) as the call in progress ``call``;
+        ``default`` if the FMU cannot say."""
+        self._in_call.call = CODE[call]
+        try:
+            return read()
+        except Exception:
+            return default
+        finally:
+            self._in_call.call = 0
 
     def _call(self, method: str, *args, **kwargs):
         call = method[:1].upper() + method[1:]

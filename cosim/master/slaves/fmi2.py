@@ -10,10 +10,9 @@ from __future__ import annotations
 import ctypes
 
 from cosim.master.model import pythonfmu_rules as pythonfmu
-from cosim.master.model.archive import extracted
 from cosim.master.errors import FmuFileError, ModelError
 from cosim.master.model.info import ModelInfo, Variable
-from .base import STATUS, SlaveBase, claim_instance
+from .base import STATUS, SlaveBase
 from .calls import CODE, STEP_CODE
 from .contract import NativeFunctions
 
@@ -30,16 +29,7 @@ class Fmi2Access(SlaveBase):
         error (exit 2) that names the tool when the FMU needs one."""
         from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, defaultCallbacks
         info = self.info
-        claim_instance(info)
-        self._in_call.call = CODE["Instantiate"]      # loading the library runs the FMU's code too
-        try:
-            self._fmu = fmpy_class(guid=info.guid, unzipDirectory=unzip_dir or extracted(info),
-                                   modelIdentifier=info.model_identifier, instanceName=self.name)
-        except Exception as exc:                # not a loadable library for this platform
-            raise FmuFileError(f"{info.path}: cannot load binaries/linux64/"
-                               f"{info.model_identifier}.so ({exc})") from None
-        finally:
-            self._in_call.call = 0
+        self._fmu = self._load_library(fmpy_class, unzip_dir)
 
         def logger(env, name, status, category, message):
             self._log_message(status, message.decode("utf-8", "replace") if message else "")
@@ -168,23 +158,13 @@ class Slave(Fmi2Access):
 
     def _terminated(self) -> bool:
         """fmi2GetBooleanStatus(fmi2Terminated) after a discard; False if the FMU cannot say."""
-        self._in_call.call = CODE["GetBooleanStatus"]
-        try:
-            return bool(self._fmu.getBooleanStatus(3))
-        except Exception:
-            return False
-        finally:
-            self._in_call.call = 0
+        return self._status_query("GetBooleanStatus",
+                                  lambda: bool(self._fmu.getBooleanStatus(3)), False)
 
     def last_successful_time(self):
         """fmi2GetRealStatus(fmi2LastSuccessfulTime), or None."""
-        self._in_call.call = CODE["GetRealStatus"]
-        try:
-            return float(self._fmu.getRealStatus(2))
-        except Exception:
-            return None
-        finally:
-            self._in_call.call = 0
+        return self._status_query("GetRealStatus",
+                                  lambda: float(self._fmu.getRealStatus(2)), None)
 
     def enter_initialization(self) -> None:
         self._call("enterInitializationMode")

@@ -14,9 +14,8 @@ from __future__ import annotations
 
 import ctypes
 
-from cosim.master.model.archive import extracted
 from cosim.master.errors import FmuFileError, ModelError
-from .base import STATUS, SlaveBase, claim_instance
+from .base import STATUS, SlaveBase
 from .calls import CODE, STEP_CODE
 
 SETREAL, GETREAL = CODE["SetReal"], CODE["GetReal"]
@@ -178,18 +177,7 @@ class Fmi3Access(SlaveBase):
 
     def _instantiate(self, fmpy_class, **kwargs) -> None:
         """Load the library and instantiate (a refusal is an FMU error, exit 2)."""
-        claim_instance(self.info)
-        info = self.info
-        self._in_call.call = CODE["Instantiate"]      # loading the library runs the FMU's code too
-        try:
-            self._fmu = fmpy_class(guid=info.guid, unzipDirectory=extracted(info),
-                                   modelIdentifier=info.model_identifier,
-                                   instanceName=self.name)
-        except Exception as exc:
-            raise FmuFileError(f"{info.path}: cannot load binaries/x86_64-linux/"
-                               f"{info.model_identifier}.so ({exc})") from None
-        finally:
-            self._in_call.call = 0
+        self._fmu = self._load_library(fmpy_class)
 
         def logger(env, status, category, message):
             self._log_message(status, message.decode("utf-8", "replace") if message else "")
