@@ -106,6 +106,18 @@ def build_case(load: str, c, k, sets=()) -> MapCase:
     return case
 
 
+def identified_case(load: str, c_nms_per_rad: float, k_nm_per_rad: float) -> MapCase:
+    """Map case of a load with a joint's identified c, k, taken as they are: a negative c or k
+    (a joint that drives, e.g. a torque of the wrong sign) is a well-defined linear system
+    whose map shows what that joint does; :mod:`cosim.bus.conventions` says what it means.
+    Only user input (:func:`build_case`) is held to c >= 0."""
+    try:
+        params = vp.load_case(load)
+    except ValueError as exc:
+        raise ConfigError(f"--load: {exc}") from None
+    return MapCase(params, float(c_nms_per_rad), float(k_nm_per_rad))
+
+
 def family(case: MapCase, spec: str) -> tuple[str, list[tuple[str, MapCase]]]:
     """``"C1=-20%,0%,20%"`` → (``"C1"``, [(``"-20%"``, case), …])."""
     name, values = split_assignment(spec, "--vary")

@@ -5,8 +5,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..master import ConfigError, parse_range
-from .cases import build_case, family
+from ..master import ConfigError, parse_range, split_assignment
+from .cases import apply_value, build_case, family, identified_case
 from .linearize import linearize_fmu
 from .maps import Family, MapGrid, MapResult, compute, plot, write_csv
 
@@ -24,6 +24,8 @@ class MapRequest:
     vary: tuple = ()
     v0: str = "0:150:301"
     c3: str = "50e3:300e3:251"
+    #: c, k identified from an FMU (taken as they are, a negative one included), not typed
+    identified: bool = False
 
 
 @dataclass(frozen=True)
@@ -56,9 +58,17 @@ def ck_from_fmu(joint, load: str, speed_kmh: float = MAP_ID_SPEED_KMH) -> tuple[
         f"c, k identified from {joint.fmu} at {eq.frequency_hz:.3g} Hz, {speed_kmh:g} km/h")
 
 
+def _identified_base(req: MapRequest):
+    case = identified_case(req.load, req.c, req.k)
+    for item in req.sets:
+        case = apply_value(case, *split_assignment(item))
+    return case
+
+
 def stability_map(req: MapRequest, csv_path=None, plot_path=None, source: str = "") -> MapOutput:
     """Compute the families of ``req`` (one 'base' family without ``vary``); write CSV and plot."""
-    base = build_case(req.load, req.c, req.k, req.sets)
+    base = build_case(req.load, req.c, req.k, req.sets) if not req.identified else \
+        _identified_base(req)
     grid = MapGrid.from_ranges(parse_range(req.v0, "km/h", "--v0"),
                                parse_range(req.c3, "N/rad", "--c3"))
     families = [Family(*family(base, spec)) for spec in req.vary] or \

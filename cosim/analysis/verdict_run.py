@@ -12,7 +12,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from ..bus.interface import VEHICLE_THETA
+from ..bus.conventions import JointProblem, fit_c_k, joint_problem
+from ..bus.interface import JOINT_TORQUE, VEHICLE_THETA, VEHICLE_THETA_DOT
 from ..bus.run import RunOutcome, execute_bus
 from ..bus.scenario import VERDICT_DELAY_S, verdict_start_s
 from ..bus.system import RunOptions
@@ -29,6 +30,8 @@ class BusRun:
     verdict: Verdict | None
     word: str                  # stable, unstable, jackknifed, undetermined, failed
     sentence: str
+    #: what the trace says of the joint's conventions (a torque that drives, none at all)
+    joint_check: JointProblem | None = None
 
 
 def judge(outcome: RunOutcome, opts: RunOptions) -> tuple[Verdict | None, str, str]:
@@ -43,12 +46,29 @@ def judge(outcome: RunOutcome, opts: RunOptions) -> tuple[Verdict | None, str, s
     return v, word, sentence
 
 
+def check_joint(outcome: RunOutcome, opts: RunOptions) -> JointProblem | None:
+    """The joint's convention problem from c, k fitted on the trace after the gust
+    (M ≈ c θ̇ + k θ; None where nothing moved or the run failed)."""
+    if outcome.result.status not in ("ok", "terminated") or not opts.gust_n:
+        return None
+    data = outcome.data()
+    if JOINT_TORQUE not in data:
+        return None
+    t = data["time_s"]
+    after = t >= opts.gust_at_s
+    c, k = fit_c_k(data[VEHICLE_THETA][after], data[VEHICLE_THETA_DOT][after],
+                   data[JOINT_TORQUE][after])
+    return joint_problem(Path(opts.joint_fmu).name, c, k, opts.joint_map, opts.joint_map_option)
+
+
 def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=None,
                      plot_title=None, units_row: bool = False) -> BusRun:
     """Co-simulate the default bus, judge θ(t), write CSV + sidecar (with the verdict) and plot."""
     outcome = execute_bus(opts, csv_path, observers, units_row)
     v, word, sentence = judge(outcome, opts)
-    outcome.table = dataclasses.replace(outcome.table, extra={"verdict": {
+    check = check_joint(outcome, opts)
+    outcome.table = dataclasses.replace(outcome.table, extra={"joint_check": (
+        check.text if check and check.warning else None), "verdict": {
         "word": word, "sentence": sentence, "mode": v.mode if v else None,
         "marginal": v.marginal if v else None,
         "growth_rate_per_s": v.growth_rate_per_s if v else None,
@@ -56,4 +76,4 @@ def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=No
     if csv_path is not None:         # the plot says the verdict too
         title = f"{plot_title or Path(csv_path).name}\nverdict: {sentence}"
         outcome.write(csv_path, plot_path, title)
-    return BusRun(outcome, v, word, sentence)
+    return BusRun(outcome, v, word, sentence, check)

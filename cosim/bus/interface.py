@@ -22,6 +22,8 @@ JOINT = "joint"
 VEHICLE_GUST_INPUT = f"{VEHICLE}.{vehicle.GUST_INPUT}"
 VEHICLE_STEER_INPUT = f"{VEHICLE}.{vehicle.STEER_INPUT}"
 VEHICLE_THETA = f"{VEHICLE}.{vehicle.THETA_OUTPUT}"
+VEHICLE_THETA_DOT = f"{VEHICLE}.{vehicle.THETA_DOT_OUTPUT}"
+JOINT_TORQUE = f"{JOINT}.torque_nm"     # the recorded torque after the joint map
 #: what a bus run records of the vehicle: every output, then the gust input
 VEHICLE_RECORD = tuple(name for name, _ in vehicle.OUTPUTS) + (vehicle.GUST_INPUT,)
 

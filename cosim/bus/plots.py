@@ -6,39 +6,72 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..master import atomic_path
-from .interface import JOINT, VEHICLE
+from .interface import JOINT_TORQUE, VEHICLE, VEHICLE_THETA
 
 
 MAX_POINTS = 20000
 
 
+#: the bus panels: column, axis label, conversion from the column's SI unit
+BUS_PANELS = ((VEHICLE_THETA, "θ [deg]", np.degrees),
+              (f"{VEHICLE}.yaw_rate_radps", "yaw rate [deg/s]", np.degrees),
+              (f"{VEHICLE}.ay_trailer_mps2", "a_y trailer [m/s²]", None),
+              (JOINT_TORQUE, "joint torque [kN m]", lambda x: x / 1e3))
+#: the most panels of a system that is not the bus (its first recorded columns)
+MAX_OTHER_PANELS = 6
+
+
 @dataclass
 class TracePlot:
-    """A figure of the main traces of one or more runs (label -> recorder dict)."""
+    """A figure of the main traces of one or more runs (label -> recorder dict).
+
+    The bus panels draw the standard quantities: the joint torque is ``joint.torque_nm``
+    after the joint map (resisting positive), its source named on the axis (``sources``:
+    column -> text, as in the sidecar). A system without the bus's columns gets a panel per
+    recorded column (the first :data:`MAX_OTHER_PANELS`), said in the title.
+    """
 
     runs: dict = field(default_factory=dict)
+    sources: dict = field(default_factory=dict)
+
+    def panels(self) -> tuple[list, str]:
+        """The panels to draw and a note for the title ('' for the bus)."""
+        columns = [k for data in self.runs.values() for k in data if k != "time_s"]
+        if any(key in columns for key, _, _ in BUS_PANELS):
+            out = []
+            for key, ylabel, fn in BUS_PANELS:
+                source = self.sources.get(key, "")
+                if key == JOINT_TORQUE and source and source != f"FMU variable {key}":
+                    ylabel += f"\n= {source}"
+                out.append((key, ylabel, fn))
+            return out, ""
+        names = list(dict.fromkeys(columns))
+        shown = names[:MAX_OTHER_PANELS]
+        note = ("" if len(names) <= MAX_OTHER_PANELS else
+                f" (the first {len(shown)} of {len(names)} recorded columns)")
+        return [(k, k, None) for k in shown], note
 
     def save(self, path, title: str) -> None:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        panels = ((f"{VEHICLE}.theta_rad", "θ [deg]", np.degrees),
-                  (f"{VEHICLE}.yaw_rate_radps", "yaw rate [deg/s]", np.degrees),
-                  (f"{VEHICLE}.ay_trailer_mps2", "a_y trailer [m/s²]", None),
-                  ("joint_torque", "joint torque [kN m]", lambda x: x / 1e3))
-        fig, axes = plt.subplots(len(panels), 1, figsize=(9, 9), sharex=True, dpi=100)
+        panels, note = self.panels()
+        if not panels:
+            panels, note = [("time_s", "time [s]", None)], " (no recorded variable to draw)"
+        fig, axes = plt.subplots(len(panels), 1, figsize=(9, 2.25 * len(panels) or 2.25),
+                                 sharex=True, dpi=100, squeeze=False)
+        axes = axes[:, 0]
         for label, data in self.runs.items():
             for ax, (key, ylabel, fn) in zip(axes, panels):
-                col = _find(data, key)
-                if col is None:
+                if key not in data:
                     continue
-                t, y = data["time_s"], data[col]
+                t, y = data["time_s"], data[key]
                 stride = max(1, len(t) // MAX_POINTS)   # a screen shows no more; memory stays small
                 t, y = t[::stride], y[::stride]
                 ax.plot(t, y if fn is None else fn(y), label=label, lw=1)
-                ax.set_ylabel(ylabel)
+                ax.set_ylabel(ylabel, fontsize=9)
                 ax.grid(alpha=0.3)
-        axes[0].set_title(title, fontsize=10)
+        axes[0].set_title(title + note, fontsize=10)
         axes[-1].set_xlabel("time [s]")
         if len(self.runs) > 1:
             legend_outside(axes[0])
@@ -71,11 +104,3 @@ def save_figure(fig, path, tight: bool = True) -> None:
     a figure of many panels laid out by hand saves without: the tight box costs a drawing)."""
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", bbox_inches="tight" if tight else None)
-
-
-def _find(data: dict, key: str):
-    if key in data:
-        return key
-    if key == "joint_torque":
-        return next((k for k in data if k.startswith(f"{JOINT}.")), None)
-    return None

@@ -54,7 +54,8 @@ class RunOutcome:
                                           stream)
         if plot_path is not None:
             title = plot_title or f"{Path(csv_path).name}: status {self.status}"
-            TracePlot({"run": self.data()}).save(plot_path, title)
+            sources = self.table.sources if self.table is not None else {}
+            TracePlot({"run": self.data()}, sources).save(plot_path, title)
         return self.sidecar_path
 
 

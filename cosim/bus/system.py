@@ -26,6 +26,8 @@ class RunOptions:
     joint_fmu: str = DEFAULT_JOINT_FMU
     vehicle_fmu: str = DEFAULT_VEHICLE_FMU
     joint_map: str = ""
+    #: where the user wrote the map, for the messages that say how to fix it
+    joint_map_option: str = "--joint-map"
     load: str = "empty"
     speed_mps: float = 40 / 3.6
     stop_s: float = 60.0

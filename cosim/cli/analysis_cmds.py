@@ -44,10 +44,12 @@ def cmd_linearize(args) -> int:
     lin = res.linearization
     data = lin.as_json(str(args.fmu))
     data.update(load=args.load, speed_kmh=speed, critical_mode_hz=res.critical_mode_hz)
+    eq = lin.equivalent()
+    check = _warn_convention(args.fmu, eq.c_nms_per_rad, eq.k_nm_per_rad, args.joint_map)
+    data["joint_check"] = check.text if check and check.warning else None
     atomic_write_text(args.json, json.dumps(data, indent=2) + "\n")
     if args.plot:
         plot_linearization(lin, args.plot, f"{args.fmu} ({args.load}, {speed:g} km/h)")
-    eq = lin.equivalent()
     print(f"equivalent at {eq.frequency_hz:.3g} Hz: c = {eq.c_nms_per_rad:.5g} N m s/rad, "
           f"k = {eq.k_nm_per_rad:.5g} N m/rad (trim settled: {lin.trim.settled}) -> {args.json}")
     return EXIT_OK
@@ -67,11 +69,22 @@ def cmd_map(args) -> int:
         bar(1, 1)
     if source:
         info(f"{source}: c = {float(c):.5g}, k = {float(k):.5g}")
-    req = MapRequest(args.load, c, k, tuple(args.set), tuple(args.vary), args.v0, args.c3)
+        _warn_convention(args.fmu or args.from_json, c, k, args.joint_map if args.fmu else "")
+    req = MapRequest(args.load, c, k, tuple(args.set), tuple(args.vary), args.v0, args.c3,
+                     identified=bool(source))
     res = stability_map(req, args.csv, args.plot, source)
     print(f"{res.n_points} threshold points" + (f" -> {args.csv}" if args.csv else "")
           + (f", plot {args.plot}" if args.plot else ""))
     return EXIT_OK
+
+
+def _warn_convention(label, c, k, joint_map: str):
+    """Say a joint's convention problem (:mod:`cosim.bus.conventions`) on stderr; return it."""
+    from ..bus.conventions import joint_problem
+    found = joint_problem(str(label), c, k, joint_map, "--joint-map")
+    if found:
+        info(("warning: " if found.warning else "note: ") + found.text)
+    return found
 
 
 def _add_case_options(p: argparse.ArgumentParser) -> None:

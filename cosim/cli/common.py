@@ -120,6 +120,23 @@ def check_output_folder(path, option: str = "--out") -> None:
         raise ConfigError(f"{option} {p}: folder {existing} is not writable")
 
 
+def add_scheduler_timeout(p) -> None:
+    """``--scheduler-timeout`` beside a command's ``--scheduler``."""
+    p.add_argument("--scheduler-timeout", default="10", metavar="SECONDS",
+                   help="give up on an unreachable --scheduler after this long (default 10 s)")
+
+
+def reach_scheduler(args) -> None:
+    """Reach ``--scheduler`` once before any case is planned: ConfigError (exit 2) naming the
+    address and the fix when it cannot be reached."""
+    if args.scheduler:
+        from ..master import parse_quantity
+        from ..studies.scheduler import check_scheduler
+        timeout = parse_quantity(args.scheduler_timeout, "s", "--scheduler-timeout")
+        info(f"reaching the Dask scheduler at {args.scheduler} (up to {timeout:g} s)")
+        check_scheduler(args.scheduler, timeout)
+
+
 def interrupted_study(out, total: int, what: str = "cases") -> int:
     """Ctrl-C of a study: one line with what is kept and how to resume; exit 130."""
     from pathlib import Path

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..master import ConfigError, CosimError, parse_quantity, parse_range
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
-    interrupted_study, parse_floats
+    add_scheduler_timeout, interrupted_study, parse_floats, reach_scheduler
 
 
 def _speeds(text: str) -> tuple:
@@ -38,6 +38,7 @@ def cmd_postcritical(args) -> int:
                               parse_quantity(args.mu, "1", "--mu"), args.vehicle,
                               (count, low, high))
     check_output_folder(args.out)
+    reach_scheduler(args)
     bar = Progress("postcritical", len(study.speeds_kmh), "speed")
     try:
         info(f"{joint.name}, {study.load}, {study.tyre} tyres: Hopf point, then "
@@ -87,6 +88,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the speeds on an existing Dask cluster, e.g. tcp://host:8786 "
                         "(FMUs travel through Dask: no shared folder needed)")
+    add_scheduler_timeout(p)
     p.add_argument("--fresh", action="store_true", help="recompute every speed")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_postcritical)

@@ -4,6 +4,7 @@ process died."""
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 from ..master import parse_quantity
@@ -52,8 +53,12 @@ def _file_overrides(spec, args):
 
 
 def _plot_title(args, opts) -> str:
+    """The joint FMU, its map and parameters, the load case, speed and gust."""
+    given = [f"map {opts.joint_map}"] if opts.joint_map else []
+    given += list(opts.params)
     return (f"{Path(opts.joint_fmu).name}, load {opts.load}, {opts.speed_mps * 3.6:g} km/h, "
-            f"gust {opts.gust_n:g} N at {opts.gust_at_s:g} s")
+            f"gust {opts.gust_n:g} N at {opts.gust_at_s:g} s"
+            + ("\n" + "; ".join(given) if given else ""))
 
 
 def _run_options(args):
@@ -127,6 +132,8 @@ def _run(args, spec, system, notices) -> int:
         bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
                                args.units_row)
         run, words = bus.outcome, bus.sentence
+        if bus.joint_check:
+            info(("warning: " if bus.joint_check.warning else "note: ") + bus.joint_check.text)
     bar.close()
     for text in run.notices:
         note(text)
@@ -185,7 +192,12 @@ def _plot_from_csv(csv_path, plot, title) -> None:
 
     from ..bus.plots import TracePlot
     frame = pd.read_csv(csv_path)
-    TracePlot({"run": {k: frame[k].to_numpy() for k in frame.columns}}).save(plot, title)
+    try:                               # the columns' sources, as the sidecar has them
+        columns = json.loads(Path(csv_path).with_suffix(".json").read_text())["columns"]
+        sources = {k: v.get("source", "") for k, v in columns.items()}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        sources = {}
+    TracePlot({"run": {k: frame[k].to_numpy() for k in frame.columns}}, sources).save(plot, title)
 
 
 def _crash_reason(end, system) -> str:

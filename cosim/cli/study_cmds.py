@@ -7,7 +7,7 @@ from pathlib import Path
 from ..master import parse_quantity
 from ..studies.defaults import TRACE_DECIMATION
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
-    interrupted_study, parse_floats
+    add_scheduler_timeout, interrupted_study, parse_floats, reach_scheduler
 
 
 def cmd_paper_figures(args) -> int:
@@ -48,6 +48,7 @@ def cmd_compare(args) -> int:
                          args.jobs, args.postcritical, args.scheduler, args.decimation)
     bus_fmu_info(study.vehicle_fmu, "--vehicle")      # every input and output checked first
     check_output_folder(args.out)
+    reach_scheduler(args)
     counts: dict = {}
     bar = Progress("compare", study.n_cases, "case")
     try:                      # (a signal may arrive while the first line is being written)
@@ -62,8 +63,8 @@ def cmd_compare(args) -> int:
     if counts.get("skipped"):
         info(f"{counts['skipped']} of {counts['points']} cases done before (kept in "
              f"{Path(args.out) / 'points'}; --fresh recomputes them)")
-    for text in torque_warnings(rows):
-        info(f"warning: {text}")
+    for found in torque_warnings(rows):
+        info(("warning: " if found.warning else "note: ") + found.text)
     ended = [r for r in rows if r.get("status") in ("failed", "terminated") and outcome(r) == "unstable"]
     errors = [r for r in rows if outcome(r) == "failed" or r.get("kind") == "error"]
     for r in errors:
@@ -83,6 +84,7 @@ def cmd_sweep(args) -> int:
         parse_quantity(args.point_timeout, "s", "--point-timeout")
     engine = Engine(args.workers, args.scheduler, timeout, args.fresh)
     check_output_folder(args.out)
+    reach_scheduler(args)
     bar = Progress("sweep", len(spec.points), "point")
     try:
         info(f"{len(spec.points)} points ({spec.analysis}) on "
@@ -102,6 +104,7 @@ def cmd_tune(args) -> int:
     from ..studies.taskpool import Engine
     check_output_folder(args.out)
     spec = load_tune(args.tune_file, Path(args.out) / "fmu")
+    reach_scheduler(args)
     engine = Engine(args.workers, args.scheduler, fresh=args.fresh)
     bar = Progress("tune", spec.trials, "trial")
     try:
@@ -142,6 +145,7 @@ def add_parsers(sub) -> None:
                    "(default: the cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="an existing Dask scheduler, e.g. tcp://host:8786 (instead of local)")
+    add_scheduler_timeout(p)
     p.add_argument("--fresh", action="store_true", help="recompute every trial")
     p.add_argument("--no-check", action="store_true",
                    help="skip the check run (compare of the best against the start design)")
@@ -154,6 +158,7 @@ def add_parsers(sub) -> None:
                    "(default: the cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="an existing Dask scheduler, e.g. tcp://host:8786 (instead of local)")
+    add_scheduler_timeout(p)
     p.add_argument("--point-timeout", default=None, metavar="SECONDS",
                    help="each point in a child process, failed after this many seconds")
     p.add_argument("--fresh", action="store_true", help="recompute every point")
@@ -192,6 +197,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the cases on an existing Dask cluster, e.g. tcp://host:8786 "
                         "(FMUs and traces travel through Dask: no shared folder needed)")
+    add_scheduler_timeout(p)
     p.add_argument("--postcritical", action="store_true", help="add the post-critical "
                    "section: Hopf kind, limit cycles and the safe gust per design, load and "
                    "speed (about 10 s per speed and core)")

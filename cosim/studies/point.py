@@ -12,6 +12,7 @@ import os
 import socket
 import sys
 import time
+from pathlib import Path
 
 
 #: the tasks of the studies that run on the engine: analysis -> "module:function"
@@ -39,6 +40,10 @@ def fmu_files(payload: dict) -> list[str]:
     found = [payload.get("joint_fmu"), payload.get("vehicle_fmu"),
              joint.get("fmu") if isinstance(joint, dict) else None]
     return [str(p) for p in dict.fromkeys(found) if p]
+
+
+#: where a sweep's joint map is written (said by the convention checks)
+SWEEP_MAP_OPTION = "the sweep file's joint_map"
 
 
 def evaluate(payload: dict) -> dict:
@@ -71,7 +76,8 @@ def _gust(payload, opts, p) -> dict:
     from ..analysis.verdict_run import run_with_verdict
     from ..bus.system import RunOptions
     ro = RunOptions(joint_fmu=payload["joint_fmu"], vehicle_fmu=payload["vehicle_fmu"],
-                    joint_map=payload["joint_map"], load=p["load"],
+                    joint_map=payload["joint_map"], joint_map_option=SWEEP_MAP_OPTION,
+                    load=p["load"],
                     speed_mps=p["speed_kmh"] / 3.6, stop_s=opts["stop_s"], step_s=opts["step_s"],
                     gust_n=opts["gust_n"], gust_at_s=opts["gust_at_s"],
                     params=tuple(f"joint.{a}" for a in _params(p)))
@@ -81,23 +87,30 @@ def _gust(payload, opts, p) -> dict:
            "mode": v.mode if v else None, "marginal": v.marginal if v else None,
            "sigma_per_s": v.growth_rate_per_s if v else None,
            "frequency_hz": v.frequency_hz if v else None}
+    if run.joint_check and run.joint_check.warning:
+        res["joint_check"] = run.joint_check.text
     if run.word == "failed":
         res.update(status="failed", error=run.sentence)
     return res
 
 
 def _linearize(payload, opts, p, with_vcrit: bool) -> dict:
-    from ..analysis.cases import build_case
+    from ..analysis.cases import identified_case
     from ..analysis.linearize import linearize_fmu
     from ..analysis.stability import critical_speed
+    from ..bus.conventions import joint_problem
     from ..bus.jointdrive import JointSpec
     joint = JointSpec(payload["joint_fmu"], payload["joint_map"], _params(p))
     lin = linearize_fmu(joint, p["load"], p["speed_kmh"], (0.05, 2.0), [opts["amp_deg"]])
     eq = lin.linearization.equivalent()
     res = {"c_nms_per_rad": eq.c_nms_per_rad, "k_nm_per_rad": eq.k_nm_per_rad,
            "f_eq_hz": eq.frequency_hz}
+    check = joint_problem(Path(payload["joint_fmu"]).name, eq.c_nms_per_rad, eq.k_nm_per_rad,
+                          payload["joint_map"], SWEEP_MAP_OPTION)
+    if check and check.warning:
+        res["joint_check"] = check.text
     if with_vcrit:
-        cs = critical_speed(build_case(p["load"], eq.c_nms_per_rad, eq.k_nm_per_rad),
+        cs = critical_speed(identified_case(p["load"], eq.c_nms_per_rad, eq.k_nm_per_rad),
                             v_max_kmh=opts["v_max_kmh"])
         res.update(v_crit_kmh=cs.v_crit_kmh, kind=cs.kind,
                    word="stable" if cs.v_crit_kmh is None or p["speed_kmh"] < cs.v_crit_kmh

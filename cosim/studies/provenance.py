@@ -10,11 +10,9 @@ import os
 from pathlib import Path
 
 from .._version import __version__
+from ..bus.conventions import JointProblem, joint_problem
 from ..master import atomic_write_text, invocation as master_invocation, load_model_info
 
-#: |c| [N m s/rad] and |k| [N m/rad] below which an identified joint resists nothing: far
-#: below any articulation damper (the paper's designs: c of 10^4 N m s/rad and more)
-NO_TORQUE_C, NO_TORQUE_K = 10.0, 100.0
 
 
 def fmu_record(path) -> dict:
@@ -52,21 +50,6 @@ def relative(path, out) -> str:
         return str(path)
 
 
-def torque_problem(label: str, c, k) -> str | None:
-    """A joint that resists nothing, or drives: said before any map is drawn from it."""
-    if c is None or k is None:
-        return None
-    if abs(c) < NO_TORQUE_C and abs(k) < NO_TORQUE_K:
-        return (f"{label}: identified c = {c:.3g} N m s/rad, k = {k:.3g} N m/rad: the joint "
-                f"produces no resisting torque; check --joint-map-for {label} (a scale the "
-                "wrong way round, e.g. phi*57.3 for phi*0.01745?)")
-    if c < 0 or k < 0:
-        return (f"{label}: identified c = {c:.3g} N m s/rad, k = {k:.3g} N m/rad: the torque "
-                "has the sign of a driving joint; check the torque's sign in --joint-map-for "
-                f"{label} (torque_nm=NAME*-1 for an FMU reporting the torque on the trailer)")
-    return None
-
-
 def inputs_section(inputs: dict) -> list[str]:
     """The report's "Inputs" section (markdown lines)."""
     lines = ["## Inputs", "", "| design | FMU | sha256 | GUID / token | tool | joint map | "
@@ -83,14 +66,16 @@ def inputs_section(inputs: dict) -> list[str]:
                     ""]
 
 
-def torque_warnings(rows) -> list[str]:
-    """:func:`torque_problem` of each design (its first identified load) in summary rows."""
+def torque_warnings(rows) -> list[JointProblem]:
+    """The convention problem of each design in summary rows (its first identified load),
+    each naming ``--joint-map-for LABEL``."""
     seen, out = set(), []
     for r in rows:
         if r["design"] in seen or r.get("c_eq_nms_per_rad") is None:
             continue
         seen.add(r["design"])
-        text = torque_problem(r["design"], r["c_eq_nms_per_rad"], r["k_eq_nm_per_rad"])
-        if text:
-            out.append(text)
+        found = joint_problem(r["design"], r["c_eq_nms_per_rad"], r["k_eq_nm_per_rad"],
+                              r.get("joint_map") or "", f"--joint-map-for {r['design']}")
+        if found:
+            out.append(found)
     return out

@@ -29,3 +29,14 @@ def html_report(md_path, html_path, title: str = "Joint comparison") -> Path:
                                  f"<title>{title}</title><style>{_STYLE}</style></head>"
                                  f"<body>\n{body}\n</body></html>\n")
     return Path(html_path)
+
+
+# a map item or an option's value (torque_nm=Mz*-1, phi*57.3): code, so that its '*' is not
+# Markdown's emphasis
+_CODE_TOKEN = re.compile(r"(?<![`\w*])([\w./-]*(?:[=*][\w./+-]+)+)")
+
+
+def md_text(text: str) -> str:
+    """Plain text (a warning, a hint) for a Markdown report: map items and ``NAME*SCALE``
+    terms set as code."""
+    return _CODE_TOKEN.sub(r"`\1`", text)

@@ -26,6 +26,7 @@ from pathlib import Path
 from .._version import __version__
 from ..master import atomic_write_text, ensure_dir, running
 from .point import evaluate
+from .scheduler import connect_scheduler
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,8 @@ class Engine:
     point_timeout_s: float | None = None
     fresh: bool = False
     isolate: bool = False
+    #: how long to try to reach ``scheduler`` before giving up (--scheduler-timeout) [s]
+    scheduler_timeout_s: float = 10.0
 
 
 @dataclass(frozen=True)
@@ -155,7 +158,7 @@ def _client(engine: Engine, scratch: Path):
                      # at its end (not a dask-scratch-space/ left in the temp folder)
                      "temporary-directory": str(scratch)})
     if engine.scheduler:
-        return Client(engine.scheduler, timeout=30), None
+        return connect_scheduler(engine.scheduler, engine.scheduler_timeout_s), None
     try:
         cluster = _deaf_to_ctrl_c(lambda: LocalCluster(
             n_workers=engine.workers or os.cpu_count() or 1, threads_per_worker=1,

@@ -37,8 +37,10 @@ class Columns(Mapping):
         if label not in self._labels:
             raise KeyError(label)
         if label in self._derived:
+            # a derived column may replace its recorded source of the same label (a joint
+            # map's scale on a variable that already has the standard name)
             src, scale = self._derived[label]
-            return self[src] * scale
+            return (self._rec.column(src) if src == label else self[src]) * scale
         return self._rec.column(label)
 
     def with_derived(self, derived: dict) -> "Columns":

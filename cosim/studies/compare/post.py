@@ -10,7 +10,7 @@ from __future__ import annotations
 import csv
 import io
 
-from ...analysis.cases import build_case
+from ...analysis.cases import identified_case
 from ...analysis.lyapunov import hopf_point
 from ...master import atomic_write_text, load_model_info
 from ..taskpool import read_record, run_tasks
@@ -29,8 +29,8 @@ def run_section(study, rows, out, engine, progress=None) -> list[str]:
         for load in study.loads:
             r = next(x for x in rows if x["design"] == j.name and x["load"] == load)
             if r.get("c_eq_nms_per_rad") is not None:
-                hopf[(j.name, load)] = hopf_point(build_case(load, r["c_eq_nms_per_rad"],
-                                                             r["k_eq_nm_per_rad"]))
+                hopf[(j.name, load)] = hopf_point(identified_case(
+                    load, r["c_eq_nms_per_rad"], r["k_eq_nm_per_rad"]))
             for v in study.speeds_kmh:
                 tasks.append(((j.name, load, float(v)), speed_task_for(
                     j, study.vehicle_fmu, load, v, ("vehicle.tyre=linear",), GRID, shas)))

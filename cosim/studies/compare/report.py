@@ -253,7 +253,9 @@ def _summary(rows, joints, loads, key_speeds) -> list[str]:
             vc = ("none ≤ 300 km/h" if r.get("kind") == "none" else "—"
                   if r.get("v_crit_kmh") is None else f"{r['v_crit_kmh']:.1f} km/h {r['kind']}")
             cells.append(vc + ": " + " / ".join(_mark(rows, j.name, load, v) for v in key_speeds))
-        lines.append(f"| {j.name} | " + " | ".join(cells) + " |")
+        flagged = any(r.get("joint_check") for r in rows if r["design"] == j.name)
+        lines.append(f"| {j.name}" + (" ⚠ check the joint map (first lines)" if flagged else "")
+                     + " | " + " | ".join(cells) + " |")
     return lines + [""]
 
 

@@ -14,7 +14,8 @@ import csv
 import io
 from pathlib import Path
 
-from ...analysis.cases import build_case
+from ...analysis.cases import build_case, identified_case
+from ...bus.conventions import joint_problem
 from ...analysis.linearize import critical_mode_frequency
 from ...analysis.stability import critical_speed, critical_speed_scheduled
 from ...master import atomic_write_text, ensure_dir, load_model_info, needs_fresh_process
@@ -23,7 +24,7 @@ from .report import growth_plot, overlays, report
 from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
 from .tasks import joint_payload
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
-from ..report_html import html_report
+from ..report_html import html_report, md_text
 
 
 def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
@@ -107,13 +108,14 @@ def _rows(study: CompareStudy, out: Path, ids: list, gusts: list, shas: dict) ->
     (``gusts``: the records in joint, load, speed order)."""
     gusts, rows = iter(gusts), []
     for j, ident in zip(study.joints, ids):
+        check = _joint_check(j, ident, study.loads[0])
         for load in study.loads:
             by_speed = map_rows(ident, load, study.speeds_kmh)
             for v in study.speeds_kmh:
                 g = next(gusts)
                 row = dict(by_speed[float(v)], design=j.name, load=load, speed_kmh=float(v),
                            fmu=j.fmu, fmu_sha256=shas[j.fmu], joint_map=j.joint_map,
-                           params=" ".join(j.params))
+                           params=" ".join(j.params), joint_check=check)
                 if g.get("status") != "ok":
                     row.update(status="error", error=g.get("error"))
                 else:
@@ -125,14 +127,25 @@ def _rows(study: CompareStudy, out: Path, ids: list, gusts: list, shas: dict) ->
     return rows
 
 
+def _joint_check(joint, ident, load: str) -> str:
+    """The convention warning of a joint (its first load's identification), '' if none."""
+    if ident.get("status") != "ok":
+        return ""
+    c, k, _ = ident["id"][load]
+    found = joint_problem(joint.name, c, k, joint.joint_map, f"--joint-map-for {joint.name}")
+    return found.text if found and found.warning else ""
+
+
 def _finish_report(path: Path, extra: list, rows: list, decimation: int, inputs: dict) -> None:
     """The report's last parts: a joint that resists nothing (or drives) said first, before
     any map from it; the post-critical section (``extra``); the traces' resolution; inputs."""
     title, rest = path.read_text().split("\n", 1)
-    warned = "".join(f"\n**Check the joint map:** {w}\n" for w in torque_warnings(rows))
+    found = torque_warnings(rows)
+    warned = "".join(f"\n**Check the joint map:** {md_text(w.text)}\n" for w in found if w.warning)
+    noted = "".join(f"Note: {md_text(w.text)}\n\n" for w in found if not w.warning)
     every = "every step" if decimation == 1 else f"every {decimation}th step and the last"
     atomic_write_text(path, title + "\n" + warned + rest + "\n"
-                      + "".join(line + "\n" for line in extra)
+                      + "".join(line + "\n" for line in extra) + ("\n" + noted if noted else "")
                       + f"\nThe gust runs step 1 ms; their traces and the metrics judged on "
                         f"them hold {every} (--decimation).\n\n"
                       + "\n".join(inputs_section(inputs)) + "\n")
@@ -158,7 +171,7 @@ def map_rows(ident, load: str, speeds_kmh) -> dict:
     c, k, f = ident["id"][load]
     sched = ident.get("scheduled")
     if not sched:
-        cs = critical_speed(build_case(load, c, k))
+        cs = critical_speed(identified_case(load, c, k))
         row = dict(c_eq_nms_per_rad=c, k_eq_nm_per_rad=k, f_eq_hz=f, v_crit_kmh=cs.v_crit_kmh,
                    kind=cs.kind, scheduled=False)
         return {v: dict(row) for v in speeds}
@@ -175,7 +188,7 @@ COLUMNS = ("design", "fmu", "fmu_sha256", "joint_map", "params", "load", "speed_
            "scheduled", "v_crit_kmh", "kind", "verdict", "mode", "marginal", "status",
            "failed_at_s",
            "peak_theta_deg", "growth_rate_per_s", "frequency_hz", "settling_time_s",
-           "peak_torque_nm", "energy_j", "error", "id_error", "csv")
+           "peak_torque_nm", "energy_j", "joint_check", "error", "id_error", "csv")
 
 
 def _write_summary(rows, path) -> None:

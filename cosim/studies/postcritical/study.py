@@ -16,7 +16,7 @@ from pathlib import Path
 from vehicle_model.params import LOAD_CASES, TYRES
 
 from ...analysis.basin import safe_gust
-from ...analysis.cases import build_case
+from ...analysis.cases import identified_case
 from ...analysis.linearize import linearize_fmu
 from ...analysis.lyapunov import hopf_point
 from ...analysis.periodic import Shooter, find_orbits, gust_grid
@@ -71,7 +71,7 @@ def hopf_of(study: PostcriticalStudy) -> dict:
     for _ in range(2):
         lin = linearize_fmu(study.joint.spec, study.load, v_id, (0.05, 2.0), [0.1])
         eq = lin.linearization.equivalent()
-        case = build_case(study.load, eq.c_nms_per_rad, eq.k_nm_per_rad)
+        case = identified_case(study.load, eq.c_nms_per_rad, eq.k_nm_per_rad)
         case = dataclasses.replace(case, params=case.params.replace(tyre=study.tyre, mu=study.mu))
         hp = hopf_point(case)
         out = {"c_nms_per_rad": eq.c_nms_per_rad, "k_nm_per_rad": eq.k_nm_per_rad,

@@ -11,7 +11,8 @@ from ...master import atomic_write_text
 
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequency_hz",
                   "c_nms_per_rad",
-                  "k_nm_per_rad", "v_crit_kmh", "kind", "wall_s", "worker", "error", "key")
+                  "k_nm_per_rad", "v_crit_kmh", "kind", "wall_s", "worker", "joint_check",
+                  "error", "key")
 
 
 def collect(spec, out: Path) -> list[dict]:

@@ -16,11 +16,12 @@ ones in ``points/`` (resume after Ctrl-C).
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
-from ...master import load_model_info
+from ...master import ConfigError, load_model_info
 from ..taskpool import Engine, Pool, Task, read_record, run_tasks, task_key
 from ..compare.cases import ID_SPEED_KMH
 from .spec import METRICS, V_MAX_KMH, TuneSpec
@@ -29,6 +30,10 @@ from .spec import METRICS, V_MAX_KMH, TuneSpec
 FEASIBLE_RTOL = 1e-6
 #: share of the budget for differential evolution; the rest polishes the best trial
 EXPLORE_SHARE = 0.6
+#: the search gives up when this many first trials (or more) all failed with one
+#: configuration error: the rest of the budget would fail the same way
+GIVE_UP_AFTER = 5
+_CONFIG_ERRORS = ("ConfigError", "SystemStructureError", "UnsupportedFmuError", "FmuFileError")
 
 
 @dataclass(frozen=True)
@@ -99,7 +104,23 @@ class Evaluator:
             if t.key not in self._by_key:
                 self._add(Trial(len(self.trials), phase, v, t.key,
                                 {"status": "failed", "error": "no result"}, tuple(map(float, u))))
+        self._give_up_if_hopeless()
         return [self._by_key[t.key].record for t in tasks]
+
+    def _give_up_if_hopeless(self) -> None:
+        """ConfigError when every trial so far (at least GIVE_UP_AFTER) failed with the same
+        configuration error (numbers aside: each trial's values differ)."""
+        if len(self.trials) < GIVE_UP_AFTER:
+            return
+        errors = {re.sub(r"[-+]?\d[\d.]*(e[-+]?\d+)?", "#", str(t.record.get("error")))
+                  for t in self.trials if t.record.get("status") == "failed"}
+        first = self.trials[0].record
+        if len(errors) == 1 and len(self.trials) == sum(
+                t.record.get("status") == "failed" for t in self.trials) and \
+                str(first.get("error", "")).startswith(_CONFIG_ERRORS):
+            raise ConfigError(f"tune stopped after {len(self.trials)} trials: every one failed "
+                              f"with the same configuration error, as the rest of the budget "
+                              f"would: {first['error']}")
 
     def _register(self, values, tasks, rows) -> None:
         for v, t, u in zip(values, tasks, rows):

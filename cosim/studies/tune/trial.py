@@ -12,10 +12,13 @@ What a trial computes is what its metrics need (:data:`.spec.METRICS`):
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from ...analysis.basin import safe_gust
 from ...analysis.periodic import Shooter, find_orbits, gust_grid
+from ...bus.conventions import joint_problem
 from ...bus.jointdrive import JointSpec
 from ...bus.run import run_bus
 from ...bus.scenario import GUST_AT_S
@@ -52,6 +55,11 @@ def trial_task(payload: dict) -> dict:
     notes: list = []
     if payload.get("identify", True):
         _identified(spec, payload["loads_f"], values)
+        first = values[loads[0]]
+        check = joint_problem(Path(spec.fmu).name, first["c_eq_nms_per_rad"],
+                              first["k_eq_nm_per_rad"], spec.joint_map, "tune.joint_map")
+        if check and check.warning:
+            notes.append(check.text)
     for v in payload.get("gust_kmh", ()):
         for load in loads:
             values[load].update(_gust(payload, spec, load, v, notes))

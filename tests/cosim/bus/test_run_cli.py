@@ -165,3 +165,22 @@ def test_demo_main_job_writes_everything(tmp_path):
     # the verdict in the sidecar and on stdout, the same words (the plot's title has them too)
     assert side["verdict"]["word"] in ("stable", "unstable")
     assert f"verdict: {side['verdict']['sentence']}" in r.stdout
+
+
+def test_the_plot_draws_the_mapped_torque_named_by_its_source_and_other_systems_columns():
+    """The torque panel once drew the first joint.* column (a supplier's raw Mz, or a
+    pressure as kN m), and a non-bus system got four empty bus panels."""
+    import numpy as np
+
+    from cosim.bus.plots import MAX_OTHER_PANELS, TracePlot
+    t = np.linspace(0, 1, 5)
+    bus = {"time_s": t, "joint.Mz": -t, "vehicle.theta_rad": t, "joint.torque_nm": t}
+    panels, note = TracePlot({"run": bus}, {"joint.torque_nm": "joint.Mz x -1 (joint map)"}
+                             ).panels()
+    torque = [p for p in panels if p[0] == "joint.torque_nm"]
+    assert note == "" and len(panels) == 4 and torque
+    assert torque[0][1] == "joint torque [kN m]\n= joint.Mz x -1 (joint map)"
+    other = {"time_s": t, **{f"plant.x{i}": t for i in range(MAX_OTHER_PANELS + 2)}}
+    panels, note = TracePlot({"run": other}).panels()
+    assert [p[0] for p in panels] == [f"plant.x{i}" for i in range(MAX_OTHER_PANELS)]
+    assert note == f" (the first {MAX_OTHER_PANELS} of {MAX_OTHER_PANELS + 2} recorded columns)"

@@ -98,3 +98,40 @@ def test_workers_that_cannot_see_the_drivers_files_run_every_study(blind_cluster
     assert r.returncode in (0, 3), r.stderr            # 3: no feasible design in 8 trials
     rows = _rows(tmp_path / "tune" / "trials.csv")
     assert rows and all(row["status"] == "ok" for row in rows), rows
+
+
+def _unused_port() -> int:
+    """A port of this machine nobody listens on (bound, then released)."""
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow            # four commands of ≈ 2 s each
+def test_an_unreachable_scheduler_is_a_configuration_error_before_any_case(fmu_dir, tmp_path):
+    """A typo or a cluster not up yet: once a 30 s wait, Dask's traceback, "internal error"
+    and exit 1 in compare, sweep, tune and postcritical; now exit 2 naming the address and
+    the fix after --scheduler-timeout, and no output folder."""
+    address = f"tcp://127.0.0.1:{_unused_port()}"
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f'[sweep]\nvehicle_fmu = "{fmu_dir / "vehicle.fmu"}"\nanalysis = "linearize"'
+                     f'\n[axes]\njoint = ["{fmu_dir / "joint_A.fmu"}"]\n')
+    tune = tmp_path / "t.toml"
+    tune.write_text(f'[tune]\njoint = "{fmu_dir / "joint_linear.fmu"}"\nvehicle_fmu = '
+                    f'"{fmu_dir / "vehicle.fmu"}"\nloads = ["empty"]\ntrials = 8\n[free]\n'
+                    'c_nms_per_rad = [1e3, 1e5]\n[require]\nv_crit_kmh = ">= 60"\n'
+                    '[minimize]\nobjective = "c_eq_nms_per_rad"\n')
+    commands = {"compare": ["compare", fmu_dir / "joint_A.fmu", "--vehicle",
+                            fmu_dir / "vehicle.fmu"],
+                "sweep": ["sweep", sweep], "tune": ["tune", tune],
+                "postcritical": ["postcritical", "--joint", fmu_dir / "joint_A.fmu",
+                                 "--vehicle", fmu_dir / "vehicle.fmu"]}
+    for name, args in commands.items():
+        out = tmp_path / f"out_{name}"
+        r = cli(*args, "--out", out, "--scheduler", address, "--scheduler-timeout", "1")
+        assert r.returncode == 2, (name, r.stderr)
+        assert f"error: --scheduler {address}: cannot reach the Dask scheduler within 1 s" \
+            in r.stderr and "dask scheduler" in r.stderr, (name, r.stderr)
+        assert "Traceback" not in r.stderr and "internal error" not in r.stderr, name
+        assert not out.exists() or not any(out.iterdir()), name

@@ -160,14 +160,19 @@ def test_every_problem_of_a_comparison_names_the_supplier_and_this_commands_opti
 
 def test_a_joint_that_resists_nothing_or_drives_is_flagged():
     """A joint map written the wrong way round (phi*57.3) identifies c, k ≈ 0; a flipped torque
-    sign identifies c, k < 0: both said before any map is trusted (issue 24, item 4)."""
+    sign identifies c, k < 0: both said before any map is trusted (issue 24, item 4); an
+    unmapped joint resisting nothing (joint_linear's c = k = 0) is a note, not an alarm."""
     from cosim.studies.provenance import torque_warnings
     rows = [{"design": "s1/joint", "c_eq_nms_per_rad": 11285.0, "k_eq_nm_per_rad": 7.4},
-            {"design": "s3/joint", "c_eq_nms_per_rad": 1.52, "k_eq_nm_per_rad": 6.09},
-            {"design": "s3/joint", "c_eq_nms_per_rad": 1.52, "k_eq_nm_per_rad": 6.09},
-            {"design": "s4/joint", "c_eq_nms_per_rad": -5000.0, "k_eq_nm_per_rad": -2e4}]
+            {"design": "s3/joint", "c_eq_nms_per_rad": 1.52, "k_eq_nm_per_rad": 6.09,
+             "joint_map": "theta_rad=phi*57.3"},
+            {"design": "s3/joint", "c_eq_nms_per_rad": 1.52, "k_eq_nm_per_rad": 6.09,
+             "joint_map": "theta_rad=phi*57.3"},
+            {"design": "s4/joint", "c_eq_nms_per_rad": -5000.0, "k_eq_nm_per_rad": -2e4},
+            {"design": "joint_linear", "c_eq_nms_per_rad": 0.0, "k_eq_nm_per_rad": 0.0}]
     found = torque_warnings(rows)
-    assert len(found) == 2                        # one per design; design A's k ≈ 0 is fine
-    assert found[0].startswith("s3/joint: identified c = 1.52") and \
-        "no resisting torque; check --joint-map-for s3/joint" in found[0]
-    assert "the sign of a driving joint" in found[1] and "s4/joint" in found[1]
+    assert len(found) == 3                        # one per design; design A's k ≈ 0 is fine
+    assert found[0].text.startswith("s3/joint: identified c = 1.52") and found[0].warning \
+        and "--joint-map-for s3/joint" in found[0].text and "phi*0.01745" in found[0].text
+    assert found[1].kind == "drives" and "--joint-map-for s4/joint" in found[1].text
+    assert found[2].kind == "no torque" and not found[2].warning

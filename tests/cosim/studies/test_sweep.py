@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ..util import HANG_ONLY_S, KV_MAP, cli, tagged_env, tagged_processes, timeout_for
+from ..util import HANG_ONLY_S, KV_MAP, build_c_fmu, cli, tagged_env, tagged_processes, timeout_for
 
 pytest.importorskip("distributed")
 
@@ -285,3 +285,21 @@ joint = ["{kv_fmu}"]
            "t = 3 s" in by[3.0]["error"], by[3.0]["error"]
     assert list((tmp_path / "tmp").glob("buscosim_fmu_*")) == []
     assert tagged_processes(str(tmp_path), "cosim") == []
+
+
+def test_a_sweep_point_of_a_driving_joint_carries_the_same_sentence(fmu_dir, tmp_path):
+    """A flipped torque in the sweep file's joint map: each point is computed (once: a
+    ConfigError 'c = … must be >= 0') and says what is wrong, naming the file's key."""
+    modelica = build_c_fmu(tmp_path, "modelica_joint")
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "critical-speed"
+joint_map = "torque_nm=torque_nm*-1"
+[axes]
+joint = ["{modelica}"]
+"joint.c" = [5000]
+"joint.k" = [20000]
+''')
+    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "1")
+    assert r.returncode == 0, r.stderr
+    row = pd.read_csv(tmp_path / "out" / "results.csv").iloc[0]
+    assert row["status"] == "ok" and row["c_nms_per_rad"] < 0 and row["v_crit_kmh"] > 0
+    assert "drop the *-1 of torque_nm in the sweep file's joint_map" in row["joint_check"]

@@ -265,3 +265,25 @@ def test_a_maximum_requirement_that_binds_decides_feasibility(fmu_dir, tmp_path)
     assert not ev.feasible(record(120.0, 50.0))           # an over-pressure design
     assert not ev.feasible(record(80.0, 30.0))
     assert not ev.feasible({"status": "failed", "values": {}})
+
+
+def test_tune_gives_up_when_every_first_trial_fails_with_one_configuration_error():
+    """A budget spent on trials that all fail the same way (each with its own numbers) ends
+    after GIVE_UP_AFTER trials, naming the error; a mix of failures, or a model error, goes on."""
+    from cosim.master.errors import ConfigError
+    from cosim.studies.tune.search import GIVE_UP_AFTER, Evaluator, Trial
+    ev = Evaluator.__new__(Evaluator)
+
+    def trials(errors):
+        ev.trials = [Trial(i, "evolve", {}, str(i), {"status": "failed", "error": e}, (0.5,))
+                     for i, e in enumerate(errors)]
+    trials([f"ConfigError: c={-1000.5 - i}: must be >= 0" for i in range(GIVE_UP_AFTER - 1)])
+    ev._give_up_if_hopeless()                              # too few to judge
+    trials([f"ConfigError: c={-1000.5 - i}: must be >= 0" for i in range(GIVE_UP_AFTER)])
+    with pytest.raises(ConfigError, match=f"tune stopped after {GIVE_UP_AFTER} trials: every "
+                       "one failed with the same configuration error.*c=-1000.5"):
+        ev._give_up_if_hopeless()
+    trials(["ModelError: diverged"] * GIVE_UP_AFTER)
+    ev._give_up_if_hopeless()
+    trials(["ConfigError: a"] * (GIVE_UP_AFTER - 1) + ["ConfigError: b"])
+    ev._give_up_if_hopeless()
