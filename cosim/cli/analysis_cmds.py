@@ -2,9 +2,8 @@
 from __future__ import annotations
 
 import argparse
-import json
 
-from ..master import parse_quantity
+from ..master import json_text, parse_quantity
 from .common import EXIT_OK, Progress, check_distinct_outputs, info, note, parse_floats
 
 
@@ -18,7 +17,7 @@ def cmd_critical_speed(args) -> int:
     data = {"v_crit_kmh": res.v_crit_kmh, "kind": res.kind, "frequency_hz": res.frequency_hz,
             "eigenvalues": [[float(e.real), float(e.imag)] for e in res.eigenvalues]}
     if args.json:
-        print(json.dumps(data))
+        print(json_text(data))
     elif res.v_crit_kmh is None:
         print(f"stable up to {v_max:g} km/h")
     else:
@@ -47,7 +46,7 @@ def cmd_linearize(args) -> int:
     eq = lin.equivalent()
     check = _warn_convention(args.fmu, eq.c_nms_per_rad, eq.k_nm_per_rad, args.joint_map)
     data["joint_check"] = check.text if check and check.warning else None
-    atomic_write_text(args.json, json.dumps(data, indent=2) + "\n")
+    atomic_write_text(args.json, json_text(data, indent=2) + "\n")
     if args.plot:
         plot_linearization(lin, args.plot, f"{args.fmu} ({args.load}, {speed:g} km/h)")
     print(f"equivalent at {eq.frequency_hz:.3g} Hz: c = {eq.c_nms_per_rad:.5g} N m s/rad, "

@@ -1,10 +1,9 @@
 """Commands of the bus and the master: demo, build, run, inspect, characteristic."""
 from __future__ import annotations
 
-import json
 import math
 
-from ..master import FmuFileError, parse_quantity
+from ..master import FmuFileError, json_text, parse_quantity
 from .common import EXIT_CONFIG, EXIT_MODEL, EXIT_OK, Progress, check_distinct_outputs, info, \
     note, parse_floats, progress_bar
 from .run_cmd import cmd_run
@@ -59,11 +58,10 @@ def cmd_inspect(args) -> int:
     try:
         fmu = load_model_info(args.fmu, accept_problems=True)
     except FmuFileError as exc:
-        print(json.dumps({"problems": [str(exc)]}) if args.json else f"cannot read: {exc}")
+        print(json_text({"problems": [str(exc)]}) if args.json else f"cannot read: {exc}")
         return EXIT_CONFIG
     if args.json:
-        print(json.dumps({**_inspect_data(fmu), "problems": list(fmu.problems)}, indent=2,
-                         default=str))
+        print(json_text({**_inspect_data(fmu), "problems": list(fmu.problems)}, indent=2))
         return EXIT_OK
     for problem in fmu.problems:
         note(f"{fmu.path.name}: model description problem: {problem} (runs only with "

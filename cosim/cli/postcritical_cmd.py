@@ -1,12 +1,11 @@
 """``buscosim postcritical``: limit cycles, Hopf criticality and the safe gust of one joint."""
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 
-from ..master import ConfigError, CosimError, parse_quantity, parse_range
+from ..master import ConfigError, CosimError, json_text, parse_quantity, parse_range
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
     add_scheduler_timeout, interrupted_study, parse_floats, reach_scheduler
 
@@ -56,7 +55,7 @@ def cmd_postcritical(args) -> int:
         info(f"{s['counts']['skipped']} of {s['counts']['points']} speeds done before (kept in "
              f"{Path(args.out) / 'points'}; --fresh recomputes them)")
     out = Path(args.out)
-    print(json.dumps({k: s.get(k) for k in ("v_crit_kmh", "frequency_hz", "lyapunov_1", "kind",
+    print(json_text({k: s.get(k) for k in ("v_crit_kmh", "frequency_hz", "lyapunov_1", "kind",
                                             "branch_side", "amplitude_exponent")}))
     print(f"branches {out / 'branches.csv'}, safe gusts {out / 'safe_gust.csv'}, "
           f"diagram {out / 'bifurcation.png'}, report {out / 'report.md'}")

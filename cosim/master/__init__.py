@@ -41,6 +41,7 @@ _EXPORTS = {
     "atomic_path": ("files", "atomic_path"),
     "atomic_write_text": ("files", "atomic_write_text"),
     "ensure_dir": ("files", "ensure_dir"),
+    "json_text": ("files", "json_text"),
     "running": ("procstat", "running"),
     # model
     "ModelInfo": ("model.info", "ModelInfo"),

@@ -64,3 +64,20 @@ def ensure_dir(path) -> Path:
     except OSError as exc:
         raise OutputError(f"cannot create folder {p}: {exc.strerror or exc}") from None
     return p
+
+
+def json_text(obj, indent: int | None = None) -> str:
+    """``obj`` as JSON text (RFC 8259): NaN and ±inf, which JSON has no word for (browsers and
+    most languages refuse Python's ``NaN``), are written as null; other objects as ``str``."""
+    import json
+    return json.dumps(_finite(obj), indent=indent, default=str, allow_nan=False)
+
+
+def _finite(x):
+    if isinstance(x, float):
+        return x if x == x and x not in (float("inf"), float("-inf")) else None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    return x

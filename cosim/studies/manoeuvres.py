@@ -6,7 +6,6 @@ frequency) comes from the θ(t) trace, and is set beside the linear model's.
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,7 +15,8 @@ from ..bus.plots import TracePlot
 from ..bus.run import run_bus
 from ..bus.scenario import GUST_AT_S, GUST_DURATION_S, GUST_FORCE_N, verdict_start_s
 from ..bus.system import RunOptions
-from ..master import atomic_write_text, ensure_dir, needs_fresh_process, parse_quantity, run_cases
+from ..master import (atomic_write_text, ensure_dir, json_text, needs_fresh_process,
+                      parse_quantity, run_cases)
 from .claims import MANOEUVRES, manoeuvre_verdict
 
 STOP_S = 35.0
@@ -71,6 +71,6 @@ def run_all(fmu_dir, out_dir, jobs: int | None = None, progress=None) -> list[di
         lines.append(f"{case.name}: {case.text}")
         lines.append(f"    co-simulation: {res['description']}")
         lines.append(f"    linear model:  {lin}, eigenvalue {ev[0].real:+.4f} {ev[0].imag:+.4f}j 1/s")
-    atomic_write_text(out / "verdicts.json", json.dumps(rows, indent=2) + "\n")
+    atomic_write_text(out / "verdicts.json", json_text(rows, indent=2) + "\n")
     atomic_write_text(out / "verdicts.txt", "\n".join(lines) + "\n")
     return rows

@@ -5,13 +5,12 @@ trace every number to the files it was computed from.
 """
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 from .._version import __version__
 from ..bus.conventions import JointProblem, joint_problem
-from ..master import atomic_write_text, invocation as master_invocation, load_model_info
+from ..master import atomic_write_text, invocation as master_invocation, json_text, load_model_info
 
 
 
@@ -38,7 +37,7 @@ def study_inputs(joints, vehicle_fmu) -> dict:
 
 
 def write_inputs(inputs: dict, out: Path) -> None:
-    atomic_write_text(Path(out) / "inputs.json", json.dumps(inputs, indent=2) + "\n")
+    atomic_write_text(Path(out) / "inputs.json", json_text(inputs, indent=2) + "\n")
 
 
 def relative(path, out) -> str:

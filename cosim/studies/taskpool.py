@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._version import __version__
-from ..master import atomic_write_text, ensure_dir, running
+from ..master import atomic_write_text, ensure_dir, json_text, running
 from .point import evaluate
 from .scheduler import connect_scheduler
 
@@ -324,7 +324,7 @@ def _run(todo, points: Path, pool: Pool, counts: dict, progress) -> None:
             counts["computed"] += 1
             counts["failed"] += res.get("status") != "ok"
             record = {"key": task.key, **res}
-            atomic_write_text(points / f"{task.key}.json", json.dumps(record, default=str) + "\n")
+            atomic_write_text(points / f"{task.key}.json", json_text(record) + "\n")
             if progress:
                 progress(done, len(futures), counts["failed"])
     except BaseException:            # Ctrl-C: this run's tasks end, a cluster stays up

@@ -26,6 +26,7 @@ from cosim.master.arena import publish_csv_plan, supervised
 from cosim.master.errors import OutputError
 from cosim.master.procstat import start_ticks
 from cosim.master.execution.observers import Observer
+from ..files import json_text
 
 #: wall time between forced flushes of the rows recorded so far, and between syncs
 FLUSH_INTERVAL_S = 0.5
@@ -164,7 +165,7 @@ class CsvStream(Observer):
                 self._hash.hexdigest(),
                 "last_time_s": None if self._last_k is None else rec.t0 + self._last_k * rec.h}
         tmp = self.side.with_name(f".{self.side.name}.tmp")
-        tmp.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+        tmp.write_text(json_text(meta, indent=2) + "\n", encoding="utf-8")
         os.replace(tmp, self.side)
 
     def finish(self) -> str:

@@ -12,6 +12,7 @@ import hashlib
 import json
 from pathlib import Path
 
+from ..files import json_text
 from .csv_stream import partial_pair
 from .trace import _replace_pair, sidecar
 from cosim.master.files import atomic_path
@@ -60,7 +61,7 @@ def finish_dead_pair(csv_path, pid: int, result, system, config: dict,
         out["note"] += "; the bytes on disk differ from what the run wrote (a disk fault?)"
     side = csv_path.with_suffix(".json")
     with atomic_path(side, defer=True) as tmp:
-        Path(tmp).write_text(json.dumps(out, indent=2, default=str) + "\n", encoding="utf-8")
+        Path(tmp).write_text(json_text(out, indent=2) + "\n", encoding="utf-8")
         _replace_pair(tmp_csv, csv_path, tmp, side)
     tmp_side.unlink(missing_ok=True)
     tmp_side.with_name(f".{tmp_side.name}.tmp").unlink(missing_ok=True)

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import dataclasses
 import io
-import json
 import os
 import platform
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..files import json_text
 from .parquet import is_parquet, require_pyarrow, write_parquet
 from cosim.master.errors import OutputError
 from cosim.master.files import atomic_path, umask
@@ -178,7 +178,7 @@ def write_results(result, system, csv_path, config: dict, versions: dict | None 
             meta["csv_sha256"] = stream.finish()
             with atomic_path(side, defer=True) as tmp_side:
                 with open(tmp_side, "w", encoding="utf-8", newline="\n") as fh:
-                    fh.write(json.dumps(meta, indent=2, default=str) + "\n")
+                    fh.write(json_text(meta, indent=2) + "\n")
                 _replace_pair(stream.tmp, csv_path, tmp_side, side)
         finally:
             stream.discard()
@@ -193,7 +193,7 @@ def write_results(result, system, csv_path, config: dict, versions: dict | None 
                 write_csv(hashing, result, table)
                 meta["csv_sha256"] = hashing.hexdigest()
         with open(tmp_side, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(json.dumps(meta, indent=2, default=str) + "\n")
+            fh.write(json_text(meta, indent=2) + "\n")
         _replace_pair(tmp_csv, csv_path, tmp_side, side)
     return side
 

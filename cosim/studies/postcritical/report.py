@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from pathlib import Path
 
@@ -19,7 +18,7 @@ from ...analysis.periodic import ESCAPE_RAD
 from ...bus.scenario import GUST_FORCE_N as PAPER_GUST_N
 from ...bus.plots import legend_outside, save_figure
 from ..provenance import inputs_section, study_inputs, write_inputs
-from ...master import atomic_write_text
+from ...master import atomic_write_text, json_text
 from ..report_html import html_report
 
 BRANCH_COLUMNS = ("design", "load", "speed_kmh", "amplitude_deg", "period_s", "floquet_max",
@@ -86,7 +85,7 @@ def write_outputs(study, hopf: dict, results: list, out: Path, folds=()) -> dict
                    restores_state=all(x["restores_state"] for x in safe),
                    agrees_with_lyapunov=_agrees(hopf, fit), failed_speeds=failed,
                    escape_deg=math.degrees(ESCAPE_RAD))
-    atomic_write_text(out / "hopf.json", json.dumps(summary, indent=1, default=str) + "\n")
+    atomic_write_text(out / "hopf.json", json_text(summary, indent=1) + "\n")
     _plot(study, summary, branches, safe, out / "bifurcation.png", folds)
     inputs = study_inputs([study.joint], study.vehicle_fmu)
     write_inputs(inputs, out)

@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from ...bus.plots import legend_outside, mark_without_value, save_figure
-from ...master import atomic_write_text
+from ...master import atomic_write_text, json_text
 
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequency_hz",
                   "c_nms_per_rad",
@@ -67,12 +67,12 @@ def write_results(spec, out: Path) -> list[dict]:
     for r in rows:
         w.writerow({k: "" if r.get(k) is None else r.get(k) for k in cols})
     atomic_write_text(out / "results.csv", buf.getvalue())
-    atomic_write_text(out / "results.json", json.dumps(rows, indent=1, default=str) + "\n")
+    atomic_write_text(out / "results.json", json_text(rows, indent=1) + "\n")
     _write_parquet(rows, cols, out / "results.parquet")
     from ..provenance import fmu_record, invocation
     fmus = sorted({pt["joint"] for pt in spec.points}) + (
         [spec.vehicle_fmu] if spec.analysis == "gust" else [])
-    atomic_write_text(out / "inputs.json", json.dumps(
+    atomic_write_text(out / "inputs.json", json_text(
         {"sweep_file": str(spec.source), "fmus": [fmu_record(p) for p in fmus],
          **invocation()}, indent=2) + "\n")
     if rows and spec.analysis != "noop":

@@ -3,14 +3,13 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from ...master import Assignment, atomic_write_text, convert, load_model_info
+from ...master import Assignment, atomic_write_text, convert, json_text, load_model_info
 from .search import Evaluator, Trial, metric_value
 from .spec import METRICS
 
@@ -122,7 +121,7 @@ def summary(ev: Evaluator, best: Trial, feasible: bool) -> dict:
 
 
 def write_json(data: dict, path) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2, default=str) + "\n")
+    atomic_write_text(path, json_text(data, indent=2) + "\n")
 
 
 def write_design(ev: Evaluator, best: Trial, path) -> None:

@@ -161,3 +161,17 @@ def test_event_on_output_is_refused():
     system = System(spec, infos={"src": SRC, "sink": SINK})
     with pytest.raises(ConfigError, match="events can drive inputs"):
         Execution(system, [SetValue("src.y", 0.0, 1.0)], slave_factory=lambda i, n: None)
+
+
+def test_json_outputs_are_strict_json_with_null_for_nan_and_inf():
+    """Python writes NaN and Infinity, which JSON has no word for: browsers, jq and most
+    languages refuse such a file (issue 33, item 12)."""
+    import json
+
+    import numpy as np
+
+    from cosim.master import json_text
+    text = json_text({"sigma": float("nan"), "v": [1.5, float("inf"), np.float64("-inf")],
+                      "t": (1, 2), "p": __import__("pathlib").Path("/x")}, indent=1)
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(f"not JSON: {c}")) == \
+        {"sigma": None, "v": [1.5, None, None], "t": [1, 2], "p": "/x"}

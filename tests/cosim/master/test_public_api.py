@@ -19,6 +19,7 @@ API = {
     "TraceTable", "UnsupportedFmuError", "Variable", "abandoned_calls", "atomic_path",
     "atomic_write_text", "check_outputs", "convert", "csv_row", "drive_for", "ensure_dir",
     "exit_process", "export_ssp", "extracted", "finish_dead_pair", "import_ssp", "invocation", "is_parquet",
+    "json_text",
     "load_model_info", "load_system", "make_slave", "n_steps", "name_problems",
     "needs_fresh_process", "parse_assignment", "parse_change", "parse_quantity",
     "parse_range", "read_toml", "run_cases", "run_in_child", "running", "slave_factory", "spec_as_dict",
