@@ -189,6 +189,11 @@ def add_parsers(sub) -> None:
     p.add_argument("--tolerance", default=None,
                    help="relative tolerance given to every FMU (fmi2SetupExperiment); default: "
                         "the system file's [experiment] tolerance, else each FMU's default")
+    p.add_argument("--tell-stop-time", choices=("yes", "no"), default=None,
+                   help="tell the FMUs the stop time (stopTimeDefined; default no, or the "
+                        "system file's stop_time_defined): some tools' FMUs told it integrate "
+                        "straight to it in the first step; a component's own stop_time_defined "
+                        "wins)")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("inspect", help="variables, causality and validation problems of an FMU")

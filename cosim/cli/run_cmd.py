@@ -25,6 +25,8 @@ def _experiment_overrides(exp, args):
         changes["engine"] = args.engine
     if args.step_timeout is not None:
         changes["step_timeout_s"] = parse_quantity(args.step_timeout, "s", "--step-timeout")
+    if args.tell_stop_time is not None:
+        changes["stop_time_defined"] = args.tell_stop_time == "yes"
     return dataclasses.replace(exp, **changes)
 
 

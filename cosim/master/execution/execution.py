@@ -79,6 +79,12 @@ class Execution:
         self.system = system
         exp = system.spec.experiment
         self.t0, self.h, self.n = exp.start_s, exp.step_s, n_steps(exp)
+        # the step that ends the run ends on the stop time bit for bit: t0 + (n - 1) h +
+        # h_last == stop_s (exact: the two times lie within a factor 2, Sterbenz), where
+        # t0 + n h may miss it by a rounding (0.0002 + 0.0001 > 0.0003), which a strict FMU
+        # told the stop time refuses
+        self.stop_s = exp.stop_s
+        self._h_last = exp.stop_s - (self.t0 + (self.n - 1) * self.h) if self.n else self.h
         self.manipulators = list(manipulators) + [from_event(e, event_kinds)
                                                      for e in system.spec.events]
         self.algorithm = FixedStepAlgorithm(exp.algorithm)
@@ -151,7 +157,12 @@ class Execution:
         for inst in instances:
             self._phase += 1
             info = inst.info
-            inst.slave.setup(exp.start_s, exp.stop_s, exp.tolerance if exp.tolerance is not None
+            # a Model Exchange FMU integrates nothing itself: it is told the stop time that
+            # sets the master's own integrator (its maximum step), as fmpy does
+            told = self.system.spec.tells_stop_time(inst.name) or \
+                info.interface == "model-exchange"
+            inst.slave.setup(exp.start_s, exp.stop_s if told else None,
+                             exp.tolerance if exp.tolerance is not None
                              else info.default_tolerance)
             _, starts = self.system.spec.components[inst.name]
             for var, value in starts.items():
@@ -193,8 +204,12 @@ class Execution:
 
     def advance(self, k: int) -> None:
         """Step k: manipulators, then the algorithm from t0 + k h to t0 + (k + 1) h."""
-        self.algorithm.step(k, self.t0 + k * self.h, self.h,
+        self.algorithm.step(k, self.t0 + k * self.h, self.step_size(k),
                             self._overrides(k) if self.manipulators else None)
+
+    def step_size(self, k: int) -> float:
+        """The size of step k: h, and for the last step what ends it on the stop time."""
+        return self._h_last if k == self.n - 1 else self.h
 
     def run(self, watch_s: float | None = None) -> RunResult:
         """Run to the stop time; a model failure ends the run with status 'failed'.
@@ -204,7 +219,8 @@ class Execution:
         is stuck, ends the run with what was recorded (``result.reason`` says which call).
         """
         rec = TimeSeriesRecorder(self.recorded_columns, self.n,
-                                 self.system.spec.experiment.decimation, self.t0, self.h)
+                                 self.system.spec.experiment.decimation, self.t0, self.h,
+                                 stop_s=self.stop_s)
         driven = {m.target for m in self.manipulators}
         notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
         notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]
@@ -278,11 +294,11 @@ class Execution:
 
     def _python_steps(self, instances, observers) -> None:
         result, lock = self.result, self._lock
-        step, t0, h = self.algorithm.step, self.t0, self.h
+        step, t0, h, last = self.algorithm.step, self.t0, self.h, self.n - 1
         overrides = self._overrides if self.manipulators else (lambda k: None)
         for k in range(self.n):
             result.steps_done = k        # the steps completed before this one
-            step(k, t0 + k * h, h, overrides(k))
+            step(k, t0 + k * h, h if k != last else self._h_last, overrides(k))
             with lock:
                 for ob in observers:
                     ob.sample(k + 1, instances)

@@ -54,7 +54,7 @@ class Columns(Mapping):
     def block_columns(self, block, strings) -> list:
         """The columns, in order, of one chunk of rows (k, values...) of the recorder."""
         rec = self._rec
-        cols = {"time_s": rec.t0 + block[:, 0] * rec.h}
+        cols = {"time_s": rec.times(block[:, 0])}
         for j, lab in enumerate(rec.labels):
             cols[lab] = strings[j] if j in strings else block[:, j + 1]
         for lab, (src, scale) in self._derived.items():
@@ -81,12 +81,13 @@ class TimeSeriesRecorder:
     CHUNK_ROWS = 4096
 
     def __init__(self, columns, n_steps: int, decimation: int, t0: float, h: float,
-                 spool_dir=None):
+                 spool_dir=None, stop_s: float | None = None):
         import tempfile
         self.labels = [c[0] for c in columns]
         self._cols = [c[1:4] for c in columns]
         self._strings = {j: [] for j, c in enumerate(columns) if len(c) > 4 and c[4]}
         self.decimation, self.n_steps, self.t0, self.h = decimation, n_steps, t0, h
+        self.stop_s = t0 + n_steps * h if stop_s is None else stop_s
         self._width = len(columns) + 1              # column 0: the step count k
         self._chunk = np.full((self.CHUNK_ROWS, self._width), np.nan)
         self._flat = memoryview(self._chunk.reshape(-1))
@@ -228,8 +229,14 @@ class TimeSeriesRecorder:
 
     @property
     def time_s(self) -> np.ndarray:
-        """t_k = t0 + k h of each recorded row (never accumulated)."""
-        return self.t0 + self.steps * self.h
+        """t_k of each recorded row: see :meth:`times`."""
+        return self.times(self.steps)
+
+    def times(self, k) -> np.ndarray:
+        """t_k = t0 + k h of steps ``k`` (never accumulated), the last one the stop time
+        itself (t0 + n h may miss it by a rounding)."""
+        k = np.asarray(k)
+        return np.where(k == self.n_steps, self.stop_s, self.t0 + k * self.h)
 
     def column(self, label: str) -> np.ndarray:
         if label == "time_s":

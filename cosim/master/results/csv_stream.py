@@ -163,7 +163,7 @@ class CsvStream(Observer):
                 "process_start": start_ticks(os.getpid()), "started_utc": self._started,
                 "rows": self._rows, "csv_bytes": self._bytes, "csv_sha256":
                 self._hash.hexdigest(),
-                "last_time_s": None if self._last_k is None else rec.t0 + self._last_k * rec.h}
+                "last_time_s": None if self._last_k is None else float(rec.times(self._last_k))}
         tmp = self.side.with_name(f".{self.side.name}.tmp")
         tmp.write_text(json_text(meta, indent=2) + "\n", encoding="utf-8")
         os.replace(tmp, self.side)

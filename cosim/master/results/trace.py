@@ -110,7 +110,9 @@ def spec_as_dict(spec) -> dict:
                                **({"accept_problems": True} if k in spec.accept_problems
                                   else {}),
                                **({"interface": spec.interfaces[k]} if k in spec.interfaces
-                                  else {})}
+                                  else {}),
+                               **({"stop_time_defined": spec.stop_time_defined[k]}
+                                  if k in spec.stop_time_defined else {})}
                            for k, v in spec.components.items()},
             "connections": [dataclasses.asdict(c) for c in spec.connections],
             "experiment": dataclasses.asdict(spec.experiment),

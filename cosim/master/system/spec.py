@@ -67,6 +67,14 @@ class Experiment:
     isolate: str = "auto"            # always, never, auto (FMUs we did not build): remote.py
     step_timeout_s: float | None = None   # deadline of an isolated FMU's calls (default 60 s)
     engine: str = "auto"             # auto, core (compiled stepping core), python: core/
+    # Tell the FMUs the stop time (stopTimeDefined)? Not unless asked. The standard allows
+    # either (FMI 2.0.2 §2.1.6: told, an FMU may refuse a step beyond stopTime); telling it
+    # gains a well-behaved FMU nothing in co-simulation, while some tools' CS FMUs then
+    # integrate straight to the stop time in their first step (every output frozen at its
+    # first value, status OK) and strict ones refuse a last step whose t + h exceeds stopTime
+    # by rounding. libcosim leaves it undefined too; fmpy's simulate_fmu tells it. A system
+    # file's component table may override it (SystemSpec.stop_time_defined).
+    stop_time_defined: bool = False
 
 
 @dataclass(frozen=True)
@@ -81,6 +89,12 @@ class SystemSpec:
     base: Path = Path(".")
     interfaces: dict = field(default_factory=dict)   # name -> co-simulation | model-exchange
     accept_problems: frozenset = frozenset()         # names whose validation problems are accepted
+    stop_time_defined: dict = field(default_factory=dict)   # name -> bool, over the experiment's
+
+    def tells_stop_time(self, name: str) -> bool:
+        """Whether component ``name`` is told the stop time (its own setting, else the
+        experiment's)."""
+        return bool(self.stop_time_defined.get(name, self.experiment.stop_time_defined))
 
 
 def split_name(text: str, what: str) -> tuple[str, str]:
@@ -147,15 +161,20 @@ def load_system(path) -> SystemSpec:
     if unknown:
         problems.append(f"unknown top-level keys {sorted(unknown)}; allowed: experiment, "
                         "components, connections, events, record")
-    comps, interfaces, accepted = {}, {}, set()
+    comps, interfaces, accepted, told = {}, {}, set(), {}
     for name, comp in (data.get("components") or {}).items():
         if not isinstance(comp, dict) or "fmu" not in comp:
             problems.append(f"components.{name}: needs fmu = \"path.fmu\"")
             continue
-        extra = set(comp) - {"fmu", "start", "interface", "accept_problems"}
+        extra = set(comp) - {"fmu", "start", "interface", "accept_problems", "stop_time_defined"}
         if extra:
             problems.append(f"components.{name}: unknown keys {sorted(extra)}; allowed: fmu, "
-                            "start, interface, accept_problems")
+                            "start, interface, accept_problems, stop_time_defined")
+        if "stop_time_defined" in comp:
+            if isinstance(comp["stop_time_defined"], bool):
+                told[name] = comp["stop_time_defined"]
+            else:
+                problems.append(f"components.{name}.stop_time_defined: true or false")
         if not isinstance(comp.get("accept_problems", False), bool):
             problems.append(f"components.{name}.accept_problems: true or false")
         elif comp.get("accept_problems"):
@@ -177,12 +196,12 @@ def load_system(path) -> SystemSpec:
     if problems:
         raise ConfigError(f"{path}: " + "; ".join(problems))
     return SystemSpec(comps, conns, exp, tuple(data.get("record", ())), events, path.parent,
-                      interfaces, frozenset(accepted))
+                      interfaces, frozenset(accepted), told)
 
 
 def _experiment(table: dict, problems: list) -> Experiment:
     allowed = {"start_s", "stop_s", "step_s", "algorithm", "extrapolate", "decimation", "order",
-               "tolerance", "isolate", "step_timeout_s", "engine"}
+               "tolerance", "isolate", "step_timeout_s", "engine", "stop_time_defined"}
     unknown = set(table) - allowed
     if unknown:
         problems.append(f"experiment: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
@@ -194,10 +213,19 @@ def _experiment(table: dict, problems: list) -> Experiment:
                           None if table.get("tolerance") is None else float(table["tolerance"]),
                           str(table.get("isolate", "auto")),
                           None if table.get("step_timeout_s") is None
-                          else float(table["step_timeout_s"]), str(table.get("engine", "auto")))
+                          else float(table["step_timeout_s"]), str(table.get("engine", "auto")),
+                          _flag(table, "stop_time_defined", problems))
     except (TypeError, ValueError) as exc:
         problems.append(f"experiment: {exc}")
         return Experiment()
+
+
+def _flag(table: dict, key: str, problems: list) -> bool:
+    value = table.get(key, False)
+    if not isinstance(value, bool):
+        problems.append(f"experiment.{key} = {value!r}: true or false")
+        return False
+    return value
 
 
 def experiment_problems(exp: Experiment) -> list[str]:

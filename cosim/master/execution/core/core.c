@@ -82,6 +82,7 @@ typedef struct {
     volatile int call;             /* 0 none, 1 set, 2 step, 3 get */
     /* why the core stopped early: 0 chunk done, 1 set, 2 step, 3 get failed, 4 non-finite */
     int why, fail_inst, fail_pos, fail_status, fail_slot;
+    double h_last;                 /* the last step's size: t0 + (n-1) h + h_last == stop */
 } core_run;
 
 static void set_inputs(core_run *r, int i, long k, long row, const int *stepped) {
@@ -131,7 +132,7 @@ static int step_one(core_run *r, int i, double t) {
     core_inst *in = &r->inst[i];
     r->at = i; r->call = 2;
     int flagged;
-    int s = call_step(in, t, r->h, &flagged);
+    int s = call_step(in, t, r->k == r->n_steps - 1 ? r->h_last : r->h, &flagged);
     r->at = -1; r->call = 0;
     if (s > 1 || flagged) { r->why = 2; r->fail_inst = i; r->fail_status = s; return 1; }
     return 0;

@@ -46,7 +46,7 @@ class _Run(Structure):
                 ("col_out", _I), ("col_slot", _I), ("decimation", c_long), ("n_steps", c_long),
                 ("t0", c_double), ("h", c_double), ("k", c_long), ("at", c_int), ("call", c_int),
                 ("why", c_int), ("fail_inst", c_int), ("fail_pos", c_int),
-                ("fail_status", c_int), ("fail_slot", c_int)]
+                ("fail_status", c_int), ("fail_slot", c_int), ("h_last", c_double)]
 
 
 def inst_record(slave, out_refs, in_refs, keep: list, bufs=(None,) * 4) -> _Inst:
@@ -156,7 +156,8 @@ class CoreLoop:
                  _ints([int(t in execution.linked_inputs) for t in targets]), _doubles(last), None,
                  len(cols), _ints([c[1] for c in cols]), _ints([int(c[2] == "out") for c in cols]),
                  _ints([c[3] for c in cols]), decimation,
-                 execution.n, execution.t0, execution.h, 0, -1, 0, 0, 0, 0, 0, 0)
+                 execution.n, execution.t0, execution.h, 0, -1, 0, 0, 0, 0, 0, 0,
+                 execution.step_size(execution.n - 1))
         self._keep += [insts, link_arr, r.link_start, r.order, r.over_inst, r.over_slot,
                        r.over_linked, r.over_last, r.col_inst, r.col_out, r.col_slot]
         shared = claim(_Run, CORE_AT)     # a supervised run: where its parent can read it
@@ -277,7 +278,7 @@ def finish_step(ex, instances, k: int, failure) -> None:
     why, i, pos, status, _slot, row = failure
     algo = ex.algorithm
     algo.k = k
-    t, h, inst = ex.t0 + k * ex.h, ex.h, instances[i]
+    t, h, inst = ex.t0 + k * ex.h, ex.step_size(k), instances[i]
     if why in (1, 3):                        # as the prebound reader and writer raise
         inst.slave.note_status(status)
         from cosim.master.slaves.base import call_name
