@@ -88,6 +88,12 @@ def legend_outside(ax, below: bool = False, **kwargs) -> None:
     ax.legend(borderaxespad=0.0, **where, **{"fontsize": 7, **kwargs})
 
 
+def has_value(x) -> bool:
+    """Whether a result cell holds a number to plot (None and NaN, an undetermined σ, do not:
+    they are marked by :func:`mark_without_value` instead)."""
+    return x is not None and bool(np.isfinite(float(x)))
+
+
 def mark_without_value(ax, points) -> None:
     """Cases without a value, ``[(x, word)]`` with word 'failed' or 'undetermined', marked on
     the axes' lower edge (counted in the legend): shown as what they are, never left out."""

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ...bus.scenario import verdict_start_s
 from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
-from ...bus.plots import legend_outside, mark_without_value, save_figure
+from ...bus.plots import has_value, legend_outside, mark_without_value, save_figure
 from ...master import atomic_write_text, csv_row
 from ..panels import Panel, draw_grid
 
@@ -68,7 +68,7 @@ def growth_plot(rows, joints, loads, out: Path) -> str:
     for ax, load in zip(axes[0], loads):
         for j, joint in enumerate(joints):
             mine = sorted((r for r in rows if r["design"] == joint.name and r["load"] == load
-                           and r.get("growth_rate_per_s") is not None),
+                           and has_value(r.get("growth_rate_per_s"))),
                           key=lambda r: r["speed_kmh"])
             if mine:
                 ax.plot([r["speed_kmh"] for r in mine], [r["growth_rate_per_s"] for r in mine],
@@ -78,7 +78,7 @@ def growth_plot(rows, joints, loads, out: Path) -> str:
             if vc is not None:
                 ax.axvline(vc, color=f"C{j}", ls=":", lw=1)
         mark_without_value(ax, [(r["speed_kmh"], outcome(r)) for r in rows if r["load"] == load
-                                and r.get("growth_rate_per_s") is None])
+                                and not has_value(r.get("growth_rate_per_s"))])
         ax.axhline(0.0, color="k", lw=0.8)
         ax.set_title(f"load {load}", fontsize=9)
         ax.set_xlabel("speed [km/h]")

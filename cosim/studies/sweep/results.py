@@ -6,7 +6,7 @@ import io
 import json
 from pathlib import Path
 
-from ...bus.plots import legend_outside, mark_without_value, save_figure
+from ...bus.plots import has_value, legend_outside, mark_without_value, save_figure
 from ...master import atomic_write_text, json_text
 
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequency_hz",
@@ -90,7 +90,7 @@ def _plot(spec, rows, params, path) -> None:
                   "critical-speed": ("v_crit_kmh", "V_crit [km/h]")}[spec.analysis]
     series: dict = {}
     for r in rows:
-        if r.get(key) is None:
+        if not has_value(r.get(key)):
             continue
         name = ", ".join([r["joint"], r["load"]] + [f"{p.split('.', 1)[1]}={r[p]}" for p in params
                                                      if p in r])
@@ -107,7 +107,7 @@ def _plot(spec, rows, params, path) -> None:
         ax.text(0.01, 0.02, "shaded: stable (σ < 0)", transform=ax.transAxes, fontsize=7)
     mark_without_value(ax, [(r["speed_kmh"], r.get("verdict") or (
         "failed" if r.get("status") != "ok" else "undetermined"))
-        for r in rows if r.get(key) is None])
+        for r in rows if not has_value(r.get(key))])
     ax.set_xlabel("speed [km/h]")
     ax.set_ylabel(label)
     ax.set_title(f"sweep {Path(spec.source).name}: {spec.analysis}", fontsize=10)
