@@ -171,7 +171,7 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_paper_manoeuvres)
 
     p = sub.add_parser("compare", help="compare joint FMUs over loads and speeds (report)")
-    p.add_argument("fmus", nargs="+", help="joint FMUs")
+    p.add_argument("fmus", nargs="*", help="joint FMUs (or give them with --label only)")
     p.add_argument("--joint-map-for", action="append", default=[], metavar="LABEL=MAP",
                    help="joint map for the FMU labelled LABEL (its shortest unique path "
                         "suffix without .fmu, e.g. s3/joint, or --label); repeatable")
@@ -182,7 +182,9 @@ def add_parsers(sub) -> None:
                    help="the same as --param (older name)")
     p.add_argument("--label", action="append", default=[], metavar="LABEL=PATH",
                    help="name an FMU in tables, plots and file names (default: the shortest "
-                        "unique path suffix, e.g. s1/joint); repeatable")
+                        "unique path suffix, e.g. s1/joint); repeatable; one FMU under two "
+                        "labels is two designs, each with its --param LABEL.…, e.g. "
+                        "--label cold=x.fmu --label hot=x.fmu")
     p.add_argument("--loads", default="empty,full,front_empty_trailer_full",
                    help="load cases, comma-separated")
     p.add_argument("--speeds-kmh", default="30,40,50,60,80", help="speeds [km/h], comma-separated")

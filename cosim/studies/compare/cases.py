@@ -102,19 +102,24 @@ def make_joints(fmus, joint_maps=(), params=(), labels=()) -> tuple:
     runs; all problems are reported at once.
     """
     problems = []
-    given = {}
+    given: dict = {}               # path -> its labels, in the order given
     for item in labels:
         name, sep, path = item.partition("=")
         if not sep or not name.strip() or not path.strip():
             problems.append(f"--label {item!r}: expected LABEL=PATH")
         else:
-            given[str(Path(path.strip()))] = name.strip()
-    fmus = list(fmus) + [p for p in given if p not in {str(Path(f)) for f in fmus}]
-    auto = unique_labels(fmus)
-    names = [given.get(str(Path(f)), a) for f, a in zip(fmus, auto)]
+            given.setdefault(str(Path(path.strip())), []).append(name.strip())
+    paths = list(dict.fromkeys([str(Path(f)) for f in fmus] + list(given)))
+    if not paths and not problems:
+        problems.append("no joint FMU: give FMU paths (or --label LABEL=PATH)")
+    auto = unique_labels(paths)
+    # one FMU under several labels is one joint per label (cold and hot oil: --param per label)
+    named = [(n, f) for f, a in zip(paths, auto) for n in given.get(f, [a])]
+    fmus, names = [f for _, f in named], [n for n, _ in named]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
-        problems.append(f"labels {dupes} name more than one FMU; give --label LABEL=PATH")
+        problems.append(f"labels {dupes} name more than one joint; give each FMU (or each "
+                        "parameter set of one FMU) its own --label LABEL=PATH")
     maps = {}
     for item in joint_maps:
         name, sep, mapping = item.partition("=")

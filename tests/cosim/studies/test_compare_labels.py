@@ -19,9 +19,22 @@ def test_labels_are_the_shortest_unique_path_suffixes():
 
 def test_a_duplicate_label_is_an_error(fmu_dir, tmp_path):
     from cosim.master.errors import ConfigError
-    with pytest.raises(ConfigError, match="name more than one FMU"):
+    with pytest.raises(ConfigError, match="name more than one joint"):
         make_joints([str(fmu_dir / "joint_A.fmu"), str(fmu_dir / "joint_B.fmu")],
                     labels=[f"X={fmu_dir / 'joint_A.fmu'}", f"X={fmu_dir / 'joint_B.fmu'}"])
+
+
+def test_one_fmu_under_two_labels_is_two_joints_with_their_own_parameters(fmu_dir):
+    """Cold and hot oil of one supplier's FMU, compared side by side (issue 33, item 6)."""
+    fmu = str(fmu_dir / "joint_A.fmu")
+    joints = make_joints([fmu], labels=[f"cold={fmu}", f"hot={fmu}"],
+                         params=["cold.temperature_c=-20 degC", "hot.temperature_c=80 degC"])
+    assert [(j.name, j.fmu, j.params) for j in joints] == [
+        ("cold", fmu, ("temperature_c=-20 degC",)), ("hot", fmu, ("temperature_c=80 degC",))]
+    # a label given for one path and again for another is still refused, naming the label
+    from cosim.master.errors import ConfigError
+    with pytest.raises(ConfigError, match=r"labels \['cold'\]"):
+        make_joints([fmu], labels=[f"cold={fmu}", f"cold={fmu_dir / 'joint_B.fmu'}"])
 
 
 def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_path):
