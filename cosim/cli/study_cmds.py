@@ -132,6 +132,9 @@ def cmd_tune(args) -> int:
     print(f"best: trial {best.number}: {values} -> {out / 'best.json'}"
           + (f", {out / 'best_design.toml'}" if spec.design else "")
           + f"; report {out / 'report.md'}")
+    if result.kept:
+        info("no effect on the objective, so the tuned design keeps the start value: "
+             + ", ".join(f"{k} = {v:.4g}" for k, v in result.kept.items()))
     return EXIT_OK
 
 

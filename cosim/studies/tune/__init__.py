@@ -20,6 +20,7 @@ from ..report_html import html_report
 from .outputs import summary, trial_rows, write_design, write_json, write_trials
 from .report import check_study, plot, report
 from .search import Evaluator, Trial, best_trial, search
+from .sensitivity import probe
 from .spec import TuneSpec, load_tune
 
 __all__ = ["TuneResult", "load_tune", "run_tune"]
@@ -34,6 +35,7 @@ class TuneResult:
     trials: int
     computed: int
     misses: tuple = ()
+    kept: dict = None          # free parameters without effect, kept at their start: value
 
 
 def run_tune(spec: TuneSpec, out_dir, engine: Engine = Engine(), progress=None,
@@ -53,6 +55,9 @@ def run_tune(spec: TuneSpec, out_dir, engine: Engine = Engine(), progress=None,
         ev = Evaluator(spec, out / "points", pool, engine, progress)
         try:
             search(ev, workers)
+            best = best_trial(ev)
+            if best is not None and ev.feasible(best.record):
+                ev.sensitivity = probe(ev, best)
         finally:
             result = _write(ev, out, check_rows=None)
     if check and result.feasible:
@@ -78,11 +83,15 @@ def _write(ev: Evaluator, out: Path, check_rows) -> TuneResult:
         plot(ev, out / "tune.png")
     if feasible and ev.spec.design:
         write_design(ev, best, out / "best_design.toml")
+    elif feasible is False:
+        (out / "best_design.toml").unlink(missing_ok=True)
     lines = report(ev, best, feasible, check_rows, out)
     inputs = study_inputs([Joint("start", ev.spec.joint_fmu, ev.spec.joint_map, ev.spec.fixed)],
                           ev.spec.vehicle_fmu)
     atomic_write_text(out / "report.md", "\n".join(lines + [""] + inputs_section(inputs)) + "\n")
     html_report(out / "report.md", out / "report.html", title="Tuning")
     from .outputs import misses
+    settled = ev.sensitivity.settled if ev.sensitivity is not None else None
+    kept = {n: v for n, v in (settled or {}).items() if best and v != best.values[n]}
     return TuneResult(best, feasible, len(ev.trials), ev.computed,
-                      tuple(misses(ev, best)) if best and not feasible else ())
+                      tuple(misses(ev, best)) if best and not feasible else (), kept)

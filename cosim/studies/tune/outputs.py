@@ -67,29 +67,25 @@ def write_trials(rows: list[dict], path) -> None:
 
 
 def spread(ev: Evaluator, best: Trial) -> dict:
-    """The feasible trials within :data:`NEAR_BEST` of the best objective: count, ranges."""
+    """The feasible trials within :data:`NEAR_BEST` of the best objective: count, ranges, and
+    each parameter's measured effect (:mod:`.sensitivity`)."""
     b = ev.objective(best.record)
     near = [t for t in ev.trials if ev.feasible(t.record)
             and ev.objective(t.record) <= b + NEAR_BEST * abs(b)]
+    probes = ev.sensitivity.as_dict() if ev.sensitivity else {}
     return {"trials": len(near), "within": NEAR_BEST,
             "ranges": {f.name: [min(t.values[f.name] for t in near),
                                 max(t.values[f.name] for t in near)] for f in ev.spec.free},
-            "influence": influence(ev)}
+            "influence": {f.name: None if probes.get(f.name, {}).get("objective_change") is None
+                          else abs(probes[f.name]["objective_change"]) for f in ev.spec.free},
+            "probes": probes}
 
 
-def influence(ev: Evaluator) -> dict:
-    """|Spearman ρ| of each free parameter with the objective over the feasible trials (None
-    with fewer than 4): near 0, the objective hardly depends on the parameter there."""
-    from scipy.stats import spearmanr
-    ok = [t for t in ev.trials if ev.feasible(t.record)
-          and math.isfinite(ev.objective(t.record))]
-    out = {}
-    for f in ev.spec.free:
-        xs = [t.values[f.name] for t in ok]
-        rho = spearmanr(xs, [ev.objective(t.record) for t in ok]).statistic \
-            if len(ok) >= 4 and len(set(xs)) > 1 else None
-        out[f.name] = None if rho is None or not math.isfinite(rho) else abs(float(rho))
-    return out
+def design_values(ev: Evaluator, best: Trial) -> dict:
+    """The free values the tuned design gets: the best's, parameters without effect at their
+    start values when that design was checked (:class:`.sensitivity.Sensitivity`)."""
+    s = ev.sensitivity
+    return dict(s.settled) if s is not None and s.settled is not None else dict(best.values)
 
 
 def summary(ev: Evaluator, best: Trial, feasible: bool) -> dict:
@@ -100,6 +96,7 @@ def summary(ev: Evaluator, best: Trial, feasible: bool) -> dict:
     return {
         "feasible": feasible, "trial": best.number, "phase": best.phase,
         "joint_fmu": spec.joint_fmu, "design": spec.design or None, "tune_file": spec.source,
+        "design_values": design_values(ev, best) if feasible else None,
         "parameters": {f.name: {"value": best.values[f.name], "unit": f.unit,
                                 "bounds": [f.low, f.high], "log": f.log, "start": f.start}
                        for f in spec.free},
@@ -136,18 +133,38 @@ def write_design(ev: Evaluator, best: Trial, path) -> None:
     fixed = [p.split("=", 1) for p in ev.spec.fixed]
     values = {paths[n]: float(convert(Assignment("joint", n, v, "fixed"), info.variables[n]))
               for n, v in fixed}
-    values |= {paths[n]: float(v) for n, v in best.values.items()}
+    chosen = design_values(ev, best)
+    values |= {paths[n]: float(v) for n, v in chosen.items()}
     tuned = design_with(data, values)
-    tuned["description"] = (f"{data.get('description', '')} Tuned by buscosim tune "
-                            f"({Path(ev.spec.source).name}, trial {best.number}).").strip()
+    tuned["description"] = _tuned_description(ev, best, chosen, data.get("description", ""))
     text = design_to_toml(tuned)
     design_from_dict(tomllib.loads(text), str(path))        # it must build
     atomic_write_text(path, text)
 
 
+def _tuned_description(ev: Evaluator, best: Trial, chosen: dict, before: str) -> str:
+    """What the tuning changed, then the start design's own words (which describe the start
+    values, not these)."""
+    def g(x):
+        return "(none)" if x is None else f"{x:.6g}"
+    changed = [f"{f.name} {g(f.start)} -> {g(chosen[f.name])} {f.unit}".rstrip()
+               for f in ev.spec.free if f.start is None or chosen[f.name] != f.start]
+    kept = [f.name for f in ev.spec.free if f.start is not None and chosen[f.name] == f.start]
+    text = (f"Tuned by buscosim tune ({Path(ev.spec.source).name}, trial {best.number}): "
+            + ("; ".join(changed) or "no value changed"))
+    if kept:
+        text += f"; kept at the start value (no effect on the objective): {', '.join(kept)}"
+    return text + (f". Start design: {before.strip()}" if before.strip() else ".")
+
+
 def influential(ev: Evaluator) -> str:
-    """The free parameter whose rank correlation with the first requirement is the largest."""
+    """The free parameter whose move changed the objective most (the probes), else the one
+    whose rank correlation with the first requirement is the largest."""
     from scipy.stats import spearmanr
+    if ev.sensitivity is not None:
+        measured = [p for p in ev.sensitivity.probes if p.objective_change is not None]
+        if measured:
+            return max(measured, key=lambda p: abs(p.objective_change)).name
     r0 = ev.spec.requirements[0]
     ok = [t for t in ev.trials if t.record.get("status") == "ok"]
     ys = [min((metric_value((t.record.get("values") or {}).get(ld, {}), r0.key) or math.nan)

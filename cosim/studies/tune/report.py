@@ -143,16 +143,7 @@ def _found(ev: Evaluator, best: Trial | None, feasible: bool) -> list[str]:
         lines += [f"Trial {best.number} ({best.phase}) meets every requirement on every load "
                   f"with {spec.objective_key} = {_num(ev.objective(best.record))} "
                   f"{METRICS[spec.objective].unit}.", ""]
-        ranges = "; ".join(f"`{n}` {lo:.4g} … {hi:.4g}" for n, (lo, hi) in sp["ranges"].items())
-        lines += [f"**How sure:** {sp['trials']} feasible trial(s) lie within "
-                  f"{sp['within']:.0%} of the best objective; their values span {ranges}. "
-                  "A narrow span of a parameter the objective depends on means its optimum is "
-                  "well placed; a wide one, that the objective is flat there."]
-        flat = [n for n, rho in sp["influence"].items() if rho is not None and rho < 0.3]
-        lines += [f"The objective hardly depends on {', '.join(f'`{n}`' for n in flat)} "
-                  "(rank correlation |ρ| < 0.3 over the feasible trials): within the "
-                  "requirements, any value of it in its bounds does about as well, whatever "
-                  "span the search left." if flat else "", ""]
+        lines += _how_sure(ev, sp)
         active = [r.describe() for r in spec.requirements
                   if min(-r.margin(metric_value(vals.get(ld, {}), r.key)) for ld in spec.loads) < 0.01]
         if active:
@@ -166,6 +157,33 @@ def _found(ev: Evaluator, best: Trial | None, feasible: bool) -> list[str]:
                   f"{best.number}, misses: " + "; ".join(misses(ev, best)) + ". Widen the "
                   "bounds, free another parameter or relax the requirement.", ""]
     return lines + _table(head, rows) + [""]
+
+
+def _how_sure(ev: Evaluator, sp: dict) -> list[str]:
+    """The spread of the near-best trials, then what the probes measured per parameter."""
+    from .sensitivity import NO_EFFECT_RTOL
+    probes = sp["probes"]
+    none = [n for n, p in probes.items() if p["no_effect"]]
+    ranges = "; ".join(f"`{n}` {lo:.4g} … {hi:.4g}" for n, (lo, hi) in sp["ranges"].items()
+                       if n not in none)
+    lines = [f"**How sure:** {sp['trials']} feasible trial(s) lie within {sp['within']:.0%} "
+             "of the best objective" + (f"; their values span {ranges}. A narrow span of a "
+                                        "parameter the objective depends on means its "
+                                        "optimum is well placed; a wide one, that the "
+                                        "objective is flat there." if ranges else ".")]
+    moved = [f"`{n}` to {p['moved_to']:.4g}: {p['objective_change']:+.2%}"
+             for n, p in probes.items() if p["objective_change"] is not None]
+    if moved:
+        lines += [f"Each parameter moved alone from the best (to its start value, or its "
+                  f"farther bound) changes the objective by: {'; '.join(moved)}."]
+    if none:
+        kept = ev.sensitivity is not None and ev.sensitivity.settled is not None
+        lines += [f"**No effect:** {', '.join(f'`{n}`' for n in none)} — moving it changes the "
+                  f"objective by less than {NO_EFFECT_RTOL:.1%}: the requirements' motions do "
+                  "not reach it (e.g. a relief valve that never opens), so the search's value "
+                  "means nothing" + ("; the tuned design keeps its start value (checked: "
+                                     "feasible, the same objective)." if kept else ".")]
+    return lines + [""]
 
 
 def _check(rows) -> list[str]:

@@ -63,6 +63,7 @@ class Evaluator:
         self._by_key: dict = {}
         self._phase = "start"
         self.computed = 0
+        self.sensitivity = None      # the best trial's probes (.sensitivity), once measured
 
     def task(self, values: dict) -> Task:
         s = self.spec

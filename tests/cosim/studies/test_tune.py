@@ -127,9 +127,9 @@ def test_two_hydraulic_parameters_make_an_infeasible_start_design_feasible(fmu_d
     feasible = [float(r["objective"]) for r in rows if r["feasible"] == "True"]
     assert best["objective"]["value"] == min(feasible)
     # how sure: c_eq follows the damping valve, not the accumulator's precharge
-    influence = best["spread"]["influence"]
-    assert influence["laminar1_damping_nms_per_rad"] > 0.9
-    assert influence["accumulator_Z_precharge_pressure_bar"] < 0.5
+    influence = best["spread"]["influence"]     # |objective change| of the probes, relative
+    assert influence["laminar1_damping_nms_per_rad"] > 0.1      # measured 0.63
+    assert best["spread"]["probes"]["accumulator_Z_precharge_pressure_bar"]["no_effect"]
     # the check run: the start design and the best, compared at 40/60/80 km/h
     check = _rows(out / "check" / "summary.csv")
     assert {(r["design"], r["load"], r["speed_kmh"]) for r in check} == \
@@ -200,7 +200,8 @@ def test_a_design_file_is_tuned_into_a_design_file_build_accepts(fmu_dir, tmp_pa
     spec.write_text(f'[tune]\ndesign = "valve.toml"\nvehicle_fmu = "{fmu_dir / "vehicle.fmu"}"\n'
                     'loads = ["full"]\ntrials = 8\n'
                     '[free]\n"laminar1_damping_nms_per_rad" = ["2e3 N*m*s/rad", "8e4 N*m*s/rad",'
-                    ' "log"]\n[fixed]\n"temperature_c" = "293.15 K"\n'
+                    ' "log"]\n"relief1_crack_bar" = [100, 130]\n'
+                    '[fixed]\n"temperature_c" = "293.15 K"\n'
                     '[require]\nv_crit_kmh = ">= 50"\n[minimize]\nobjective = "c_eq_nms_per_rad"\n')
     out = tmp_path / "out"
     r = cli("tune", spec, "--out", out, "--workers", "2", "--no-check",
@@ -211,10 +212,21 @@ def test_a_design_file_is_tuned_into_a_design_file_build_accepts(fmu_dir, tmp_pa
     start = load_design(design)
     c_best = best["parameters"]["laminar1_damping_nms_per_rad"]["value"]
     assert tuned.laminar[0]["damping_nms_per_rad"] == c_best
+    # the relief valve never opens at the identification's 0.1°: measured without effect
+    # (issue 33, item 8), so the design keeps its start value, not the search's last digits
+    probes = best["spread"]["probes"]
+    assert probes["relief1_crack_bar"]["no_effect"] and probes["relief1_crack_bar"]["feasible"]
+    assert not probes["laminar1_damping_nms_per_rad"]["no_effect"]
+    assert best["design_values"]["relief1_crack_bar"] == start.relief[0]["crack_bar"]
+    assert "relief1_crack_bar = 120" in r.stderr and "no effect" in r.stderr
+    assert "Tuned by buscosim tune" in tuned.description
+    assert "kept at the start value (no effect on the objective): relief1_crack_bar" in \
+        tuned.description
     # the fixed value, converted to the design's unit (293.15 K = 20 degC, atol: float sum)
     assert tuned.temperature_c == pytest.approx(20.0, abs=1e-9)
     # everything else is the start design's
     assert tuned.laminar[1:] == start.laminar[1:] and tuned.relief == start.relief
+    assert "**No effect:** `relief1_crack_bar`" in (out / "report.md").read_text()
     built = cli("build", "--design", out / "best_design.toml", "--out", tmp_path / "built")
     assert built.returncode == 0, built.stderr
     assert (tmp_path / "built" / "joint_valve.fmu").is_file()
