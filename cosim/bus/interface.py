@@ -11,6 +11,7 @@ and the extra outputs are used when present. The vehicle's names come from
 from __future__ import annotations
 
 import difflib
+import math
 from dataclasses import dataclass
 
 from vehicle_model import interface as vehicle
@@ -44,24 +45,53 @@ class Port:
     scale: float = 1.0
 
 
+#: the joint map's syntax, as every message about it shows it
+JOINT_MAP_SYNTAX = ("STANDARD=NAME or STANDARD=NAME*SCALE (standard = NAME × SCALE), items "
+                    "separated by commas, e.g. theta_rad=phi*0.0174533,torque_nm=Mz*-1")
+
+
 def parse_joint_map(text: str | None) -> dict:
-    """``"theta_rad=phi,torque_nm=Mz*-1"`` → {standard: (variable, scale)}."""
-    mapping = {}
-    for item in filter(None, (x.strip() for x in (text or "").split(","))):
-        std, sep, target = item.partition("=")
-        std, target = std.strip(), target.strip()
-        if not sep or not target:
-            raise ConfigError(f"--joint-map item {item!r}: expected STANDARD=NAME or STANDARD=NAME*SCALE")
-        if std not in STANDARD:
-            raise ConfigError(f"--joint-map: unknown standard name {std!r}; valid: {', '.join(STANDARD)}")
-        name, _, scale = target.partition("*")
+    """``"theta_rad=phi,torque_nm=Mz*-1"`` → {standard: (variable, scale)}; every problem of
+    the text at once, each with the fix (:data:`JOINT_MAP_SYNTAX`)."""
+    mapping, problems = {}, []
+    if ";" in (text or ""):
+        problems.append("items are separated by ',' (not ';')")
+    for item in filter(None, (x.strip() for x in (text or "").replace(";", ",").split(","))):
+        std, sep, target = (x.strip() for x in item.partition("="))
+        if std in mapping:
+            problems.append(f"{std} is mapped twice")
         try:
-            mapping[std] = (name.strip(), float(scale) if scale else 1.0)
-        except ValueError:
-            raise ConfigError(f"--joint-map item {item!r}: scale {scale!r} is not a number") from None
-        if mapping[std][1] == 0:
-            raise ConfigError(f"--joint-map item {item!r}: scale must not be 0")
+            mapping[std] = _map_target(std, sep, target)
+        except ValueError as exc:
+            problems.append(f"item {item!r}: {exc}")
+    if problems:
+        raise ConfigError("--joint-map: " + "; ".join(problems) + f" (syntax: {JOINT_MAP_SYNTAX})")
     return mapping
+
+
+def _map_target(std: str, sep: str, target: str) -> tuple[str, float]:
+    """(variable, scale) of one ``STANDARD=NAME*SCALE`` item; ValueError says the fix."""
+    if not sep or not target:
+        raise ValueError("expected STANDARD=NAME or STANDARD=NAME*SCALE")
+    if std not in STANDARD:
+        raise ValueError(f"unknown standard name {std!r}; valid: {', '.join(STANDARD)}")
+    if "/" in target:
+        name, _, div = target.partition("/")
+        try:
+            hint = f": write {std}={name.strip()}*{1 / float(div):.6g}"
+        except (ValueError, ZeroDivisionError):
+            hint = ""
+        raise ValueError(f"a scale multiplies, it does not divide{hint}")
+    if target.startswith("-"):
+        raise ValueError(f"a sign is a scale: write {std}={target[1:].strip()}*-1")
+    name, _, scale = (x.strip() for x in target.partition("*"))
+    try:
+        value = float(scale) if scale else 1.0
+    except ValueError:
+        raise ValueError(f"scale {scale!r} is not a number") from None
+    if value == 0 or not math.isfinite(value):
+        raise ValueError("the scale must be a finite number other than 0")
+    return name, value
 
 
 def bind_joint(info: ModelInfo, joint_map: dict | None = None) -> tuple[dict, list[str]]:

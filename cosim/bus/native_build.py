@@ -42,6 +42,8 @@ class NativeVar:
     description: str = ""
     variability: str = ""              # default: fixed for parameters, continuous otherwise
     unit: str = ""                     # default: from the name's suffix (cosim.master.system.assignments)
+    min: float | None = None           # the model's validity range (a master refuses values
+    max: float | None = None           # outside it: FMI 2.0.2 §2.2.7, FMI 3.0 §2.4.7.1)
 
 
 @dataclass(frozen=True)
@@ -149,6 +151,7 @@ def model_description(model: NativeModel, guid: str) -> bytes:
                 (str(int(v.start)) if v.type == "Integer" else repr(float(v.start)))
         if v.type == "Real" and variable_unit(v):
             t["unit"] = variable_unit(v)
+        t |= _range(v)
         ET.SubElement(el, v.type, **t)
     ms = ET.SubElement(root, "ModelStructure")
     outs = ET.SubElement(ms, "Outputs")
@@ -175,6 +178,10 @@ def _unit_definitions(root, model: NativeModel) -> None:
         if offset:
             base["offset"] = repr(offset)
         ET.SubElement(el, "BaseUnit", **base)
+
+
+def _range(v: NativeVar) -> dict:
+    return {k: repr(float(x)) for k, x in (("min", v.min), ("max", v.max)) if x is not None}
 
 
 _FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "String": "String"}
@@ -211,6 +218,7 @@ def model_description3(model: NativeModel, guid: str) -> bytes:
             attrs["start"] = str(int(v.start)) if v.type == "Integer" else repr(float(v.start))
         if v.type == "Real" and variable_unit(v):
             attrs["unit"] = variable_unit(v)
+        attrs |= _range(v)
         el = ET.SubElement(mv, _FMI3_TYPE[v.type], **attrs)
         if v.type == "String" and v.causality != "output":
             ET.SubElement(el, "Start", value=str(v.start))

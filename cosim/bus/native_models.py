@@ -25,6 +25,10 @@ JOINT_IO = (
     NativeVar("energy_dissipated_j", causality="output",
               description="dissipated energy since start [J]"),
 )
+#: the oil temperatures the joint model holds for [degC]: its viscosity law (Walther, ASTM
+#: D341) and density are fitted for mineral hydraulic oil between these; a value outside is
+#: a unit slip (353 meant as K, "80 K" as degC) more often than a climate
+OIL_MIN_C, OIL_MAX_C = -40.0, 150.0
 INPUT_ORDER = NativeVar("input_order", "Integer", start=2,
                         description="input path in a step: 1 first-order hold, 2 rate "
                                     "extrapolated from the previous step")
@@ -100,11 +104,12 @@ def hydraulic_joint(design) -> NativeModel:
     vs = list(JOINT_IO)
     vrs: dict = {}
 
-    def par(name, start, desc=""):
+    def par(name, start, desc="", **limits):
         vrs[name] = sum(1 for v in vs if v.type == "Real")
-        vs.append(NativeVar(name, start=float(start), description=desc))
+        vs.append(NativeVar(name, start=float(start), description=desc, **limits))
         return vrs[name]
-    par("temperature_c", design.temperature_c, "oil temperature [degC]")
+    par("temperature_c", design.temperature_c, "oil temperature [degC]", min=OIL_MIN_C,
+        max=OIL_MAX_C)
     par("friction_scale", 1.0, "factor on seal friction (0 = off) [-]")
     par("k_mech_nm_per_rad", design.k_mech_nm_per_rad, "mechanical centring spring [N m/rad]")
     par("max_substep_s", 1e-3, "largest internal BDF2 step [s]")

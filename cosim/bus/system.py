@@ -7,7 +7,8 @@ from pathlib import Path
 from vehicle_model import interface as vehicle
 
 from ..master import (
-    Connection, Event, Experiment, FmuFileError, SystemSpec, load_model_info, typed_values)
+    ConfigError, Connection, Event, Experiment, FmuFileError, SystemSpec, load_model_info,
+    typed_values)
 from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, VEHICLE, VEHICLE_RECORD, \
     bind_joint, parse_joint_map
 from .scenario import GUST_AT_S, GUST_DURATION_S, GUST_FORCE_N
@@ -43,6 +44,14 @@ class RunOptions:
     engine: str = "auto"             # the stepping loop: auto, core (compiled), python
     step_timeout_s: float | None = None
     tolerance: float | None = None
+
+    def __post_init__(self):
+        from vehicle_model.params import LOAD_CASES
+        if self.load not in LOAD_CASES:
+            near = [c for c in LOAD_CASES if c.lower() == str(self.load).lower()]
+            raise ConfigError(f"--load {self.load!r}: no such load case"
+                              + (f" (did you mean {near[0]!r}? names are lower case)" if near
+                                 else "") + f"; valid: {', '.join(LOAD_CASES)}")
 
 
 def bus_fmu_info(path, option: str):

@@ -149,11 +149,14 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("run", help="co-simulate the bus (vehicle FMU + joint FMU) or a system file")
     p.add_argument("--system", help="system TOML or SSP file (instead of the default bus system)")
-    p.add_argument("--joint", default=DEFAULT_JOINT_FMU, help="joint FMU (any FMI 2.0 CS)")
+    p.add_argument("--joint", default=DEFAULT_JOINT_FMU, help="joint FMU (FMI 2.0 or 3.0, "
+                   "Co-Simulation or Model Exchange)")
     p.add_argument("--vehicle", default=DEFAULT_VEHICLE_FMU, help="vehicle FMU")
     p.add_argument("--joint-map", default="", help=JOINT_MAP_HELP)
-    p.add_argument("--load", default="empty", help="load case of the vehicle")
-    p.add_argument("--speed-kmh", default="40", help="speed [km/h]")
+    p.add_argument("--load", default=None, help="load case of the vehicle (default: empty; "
+                   "or --param vehicle.load_case=…, not both)")
+    p.add_argument("--speed-kmh", default=None, help="speed [km/h] (default: 40; or --param "
+                   "vehicle.speed0_mps=…, not both)")
     p.add_argument("--stop-time", default=None, help="stop time [s] (default: 60; with "
                    "--system: the file's, which this replaces with a notice)")
     p.add_argument("--step", default=None, help="communication step [s] (default: 1e-3; with "

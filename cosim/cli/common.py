@@ -154,10 +154,13 @@ def exit_code_of(func) -> int:
     except KeyboardInterrupt:
         info("interrupted")
         return EXIT_INTERRUPTED
-    except BrokenPipeError:           # stdout closed by the reader (`| head`): nothing to say
+    except BrokenPipeError:
+        # stdout closed by its reader (`inspect x.fmu | head`): the reader had what it
+        # wanted, and every file was written before (stdout only reports), so it is no
+        # failure: exit 0 as `head` users expect, nothing more printed
         import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return EXIT_OUTPUT
+        return EXIT_OK
     except (ConfigError, FmuFileError, UnsupportedFmuError) as exc:
         info(f"error: {exc}")
         return EXIT_CONFIG

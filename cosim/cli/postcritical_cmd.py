@@ -32,9 +32,13 @@ def cmd_postcritical(args) -> int:
     if not Path(args.vehicle).is_file():
         raise ConfigError(f"--vehicle {args.vehicle}: no such FMU file (build ours with "
                           "`buscosim build`)")
+    if args.mu is not None and args.tyre != "magic":
+        raise ConfigError(f"--mu {args.mu}: the friction coefficient belongs to the magic "
+                          f"tyre; with --tyre {args.tyre} it would change nothing (add --tyre "
+                          "magic)")
     low, high, count = parse_range(args.gusts_n, "N", "--gusts-n")
     study = PostcriticalStudy(joint, args.load, _speeds(args.speeds_kmh), args.tyre,
-                              parse_quantity(args.mu, "1", "--mu"), args.vehicle,
+                              parse_quantity(args.mu or "0.8", "1", "--mu"), args.vehicle,
                               (count, low, high))
     check_output_folder(args.out)
     reach_scheduler(args)
@@ -74,7 +78,8 @@ def add_parsers(sub) -> None:
                    "file stem")
     p.add_argument("--load", default="empty", help="load case")
     p.add_argument("--tyre", default="linear", choices=("linear", "magic"), help="tyre model")
-    p.add_argument("--mu", default="0.8", help="friction coefficient of the magic tyre")
+    p.add_argument("--mu", default=None, help="friction coefficient of the magic tyre "
+                   "(default 0.8; only with --tyre magic)")
     p.add_argument("--speeds-kmh", default="20:100:41", help="start:stop:count or v1,v2,... "
                    "(V_crit ± 0.1, 0.3, 1 km/h are added)")
     p.add_argument("--gusts-n", default="1e3:1.5e6:12", help="kicks of the return map and "

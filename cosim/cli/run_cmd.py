@@ -7,7 +7,7 @@ import dataclasses
 import json
 from pathlib import Path
 
-from ..master import parse_quantity
+from ..master import ConfigError, parse_quantity
 from .common import EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, Progress, check_distinct_outputs, \
     info, note
 
@@ -63,16 +63,47 @@ def _plot_title(args, opts) -> str:
             + ("\n" + "; ".join(given) if given else ""))
 
 
+#: vehicle start values that are also options of `run`: --param NAME -> (option, default)
+_OPTION_PARAMS = {"vehicle.speed0_mps": ("--speed-kmh", "40"), "vehicle.load_case": ("--load",
+                                                                                     "empty")}
+
+
+def _vehicle_options(args) -> tuple[float, str, tuple]:
+    """(speed [m/s], load case, the other --param texts): one value, one place. A --param of
+    the speed or load is taken as that option (the title, sidecar and verdict then say it);
+    given with the option as well, it is a conflict (exit 2), never silently one of them."""
+    given = {"--speed-kmh": args.speed_kmh, "--load": args.load}
+    rest, problems = [], []
+    for text in args.param:
+        ref, _, value = str(text).partition("=")
+        option = _OPTION_PARAMS.get(ref.strip(), (None,))[0]
+        if option is None:
+            rest.append(text)
+        elif given[option] is not None:
+            problems.append(f"--param {text!r} and {option} {given[option]!r} both set "
+                            f"{ref.strip()}: give one of them")
+        else:
+            given[option] = ("param", value.strip())
+    if problems:
+        raise ConfigError("; ".join(problems))
+    speed, load = given["--speed-kmh"] or "40", given["--load"] or "empty"
+    speed_mps = (parse_quantity(speed[1], "m/s", "--param vehicle.speed0_mps")
+                 if isinstance(speed, tuple) else
+                 parse_quantity(speed, "km/h", "--speed-kmh") / 3.6)
+    return speed_mps, load[1] if isinstance(load, tuple) else load, tuple(rest)
+
+
 def _run_options(args):
     from ..bus.system import RunOptions
+    speed_mps, load, params = _vehicle_options(args)
     return RunOptions(
-        joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=args.load,
-        speed_mps=parse_quantity(args.speed_kmh, "km/h", "--speed-kmh") / 3.6,
+        joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=load,
+        speed_mps=speed_mps,
         stop_s=parse_quantity(args.stop_time or "60", "s", "--stop-time"),
         step_s=parse_quantity(args.step or "1e-3", "s", "--step"),
         gust_n=parse_quantity(args.gust_n, "N", "--gust-n"),
         gust_at_s=parse_quantity(args.gust_at, "s", "--gust-at"),
-        params=tuple(args.param), algorithm=args.algorithm or "gauss-seidel",
+        params=params, algorithm=args.algorithm or "gauss-seidel",
         extrapolate=args.extrapolate)
 
 

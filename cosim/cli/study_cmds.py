@@ -45,7 +45,8 @@ def cmd_compare(args) -> int:
     study = CompareStudy(joints, tuple(x.strip() for x in args.loads.split(",") if x.strip()),
                          tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
-                         args.jobs, args.postcritical, args.scheduler, args.decimation)
+                         args.jobs, args.postcritical, args.scheduler, args.decimation,
+                         *_tyre(args))
     bus_fmu_info(study.vehicle_fmu, "--vehicle")      # every input and output checked first
     check_output_folder(args.out)
     reach_scheduler(args)
@@ -138,6 +139,20 @@ def cmd_tune(args) -> int:
     return EXIT_OK
 
 
+def _tyre(args) -> tuple[str, float]:
+    """compare's --tyre/--mu: they shape only the post-critical section, so they need it."""
+    from ..master import ConfigError
+    problems = []
+    if (args.tyre or args.mu) and not args.postcritical:
+        problems.append("--tyre/--mu set the post-critical section's tyre: add --postcritical")
+    if args.mu is not None and args.tyre != "magic":
+        problems.append(f"--mu {args.mu}: the friction coefficient belongs to the magic tyre "
+                        "(add --tyre magic)")
+    if problems:
+        raise ConfigError("; ".join(problems))
+    return args.tyre or "linear", parse_quantity(args.mu or "0.8", "1", "--mu")
+
+
 def add_parsers(sub) -> None:
     p = sub.add_parser("tune", help="find valve settings that meet stability requirements "
                        "with the least objective (Dask, resumable)")
@@ -206,6 +221,11 @@ def add_parsers(sub) -> None:
     p.add_argument("--postcritical", action="store_true", help="add the post-critical "
                    "section: Hopf kind, limit cycles and the safe gust per design, load and "
                    "speed (about 10 s per speed and core)")
+    p.add_argument("--tyre", default=None, choices=("linear", "magic"),
+                   help="tyre of the post-critical section (default linear; only with "
+                        "--postcritical)")
+    p.add_argument("--mu", default=None, help="friction coefficient of the magic tyre "
+                   "(default 0.8; only with --postcritical --tyre magic)")
     p.add_argument("--fresh", action="store_true", help="recompute every case (default: a "
                    "rerun into the same --out computes only the cases not done before)")
     p.add_argument("--out", default="out/compare", help="output folder")

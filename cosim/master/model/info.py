@@ -54,6 +54,8 @@ class Variable:
     fmi_type: str = ""              # the declared FMI type (Float32, Int8 …); "" = ``type``
     element: int | None = None      # flat index in an FMI 3.0 array, None for a scalar
     size: int = 1                   # elements of the array this variable belongs to
+    minimum: float | None = None    # the declared min/max (its own, else its type's)
+    maximum: float | None = None
 
     @property
     def ref(self):
@@ -223,6 +225,17 @@ def _starts(v, n: int) -> list:
     return parts if len(parts) == n else [v.start] * n
 
 
+def _bound(v, which: str) -> float | None:
+    """A numeric variable's declared ``min`` or ``max`` (its own, else its declared type's)."""
+    raw = getattr(v, which, None)
+    if raw is None and v.declaredType is not None:
+        raw = getattr(v.declaredType, which, None)
+    try:
+        return None if raw is None else float(raw)
+    except (TypeError, ValueError):
+        return None
+
+
 def _variables(md, state_like: set) -> dict:
     units = _unit_defs(md)
     out = {}
@@ -234,7 +247,8 @@ def _variables(md, state_like: set) -> dict:
         common = dict(description=v.description or "", unit=unit or "",
                       no_feedthrough=v.name in state_like,
                       unit_def=units.get(unit, (None, {}))[0] if unit else None,
-                      display_unit=display or "", fmi_type=v.type)
+                      display_unit=display or "", fmi_type=v.type,
+                      minimum=_bound(v, "min"), maximum=_bound(v, "max"))
         shape = tuple(v.shape or ())
         if not shape:
             out[v.name] = Variable(v.name, v.valueReference, family, v.causality,

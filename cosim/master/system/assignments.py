@@ -96,17 +96,38 @@ def convert(assignment: Assignment, var):
         value = parse_quantity(text, "", what)
         if value != int(value):
             raise ConfigError(f"{what}: {text!r} is not a whole number ({var.type})")
-        return int(value)
+        return int(_in_range(value, assignment, var, ""))
     unit = variable_unit(var)
     if unit == "degC" and var.unit_def is None:
-        return parse_temperature(text, what)
+        return _in_range(parse_temperature(text, what), assignment, var, unit)
     try:
         # the FMU's own BaseUnit definition of its unit, when it gives one
-        return parse_quantity(text, var.unit_def or unit, what, unit_name=unit)
+        value = parse_quantity(text, var.unit_def or unit, what, unit_name=unit)
     except ConfigError:
         raise
     except KeyError:        # the variable's own unit is one our parser does not know
-        return parse_quantity(text, "", what)
+        value = parse_quantity(text, "", what)
+    return _in_range(value, assignment, var, unit)
+
+
+def _in_range(value: float, assignment: Assignment, var, unit: str) -> float:
+    """``value`` if it lies in the variable's declared [min, max] (a value outside is an error
+    of the caller: FMI 2.0.2 §2.2.7, FMI 3.0 §2.4.7.1), else ConfigError naming the range."""
+    low, high = var.minimum, var.maximum
+    if (low is None or value >= low) and (high is None or value <= high):
+        return value
+    u = f" {unit}" if unit else ""
+    span = f"[{'-inf' if low is None else f'{low:g}'}, {'inf' if high is None else f'{high:g}'}]"
+    hint = ""
+    if unit == "degC" and (low is None or value - 273.15 >= low) and \
+            (high is None or value - 273.15 <= high):
+        hint = (f"; a temperature in kelvin? write {assignment.ref}='{value:g} K' "
+                f"(= {value - 273.15:g} degC)")
+    elif unit == "degC" and assignment.text.strip().endswith("K"):
+        hint = f"; did you mean '{assignment.text.strip()[:-1].strip()} degC'?"
+    raise ConfigError(f"{assignment.option} {assignment.ref}={assignment.text!r}: {value:g}{u} "
+                      f"is outside the FMU's range {span}{u} (its modelDescription's "
+                      f"min/max){hint}")
 
 
 def name_problems(info, names) -> list[str]:

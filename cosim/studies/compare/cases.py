@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from vehicle_model.params import LOAD_CASES
+from vehicle_model.params import LOAD_CASES, TYRES
 
 from ...bus.jointdrive import JointSpec
 from ...bus.scenario import GUST_AT_S, verdict_start_s
@@ -52,6 +52,8 @@ class CompareStudy:
     postcritical: bool = False     # add limit cycles and safe gusts (cosim.studies.compare.post)
     scheduler: str | None = None   # a Dask cluster's address (else local workers)
     decimation: int = TRACE_DECIMATION    # the metrics are those of the trace as written
+    tyre: str = "linear"           # the post-critical section's tyre (cycles and l1)
+    mu: float = 0.8                # its friction coefficient (magic tyre)
 
     def __post_init__(self):
         problems = []
@@ -64,6 +66,10 @@ class CompareStudy:
                 or self.decimation < 1:
             problems.append(f"--decimation {self.decimation!r}: give an integer >= 1 "
                             "(1: every step)")
+        if self.tyre not in TYRES:
+            problems.append(f"--tyre {self.tyre!r}: valid: {', '.join(TYRES)}")
+        if not self.mu > 0:
+            problems.append(f"--mu {self.mu!r}: the friction coefficient must be > 0")
         if not self.stop_s > verdict_start_s():
             problems.append(f"--stop-time {self.stop_s:g} s: the verdict uses θ after "
                             f"{verdict_start_s():g} s (gust at {GUST_AT_S:g} s + 3 s); use ≥ "
@@ -159,7 +165,7 @@ def _for_label(joint, text: str) -> str:
     """A joint's problem as `compare` says it: the label and path, and this command's options
     (``--joint-map-for LABEL=…``, ``--param LABEL.NAME=…``)."""
     text = text.replace("map it with --joint-map ", f"map it with --joint-map-for {joint.name}=")
-    text = text.replace("--joint-map item", f"--joint-map-for {joint.name} item")
+    text = text.replace("--joint-map: ", f"--joint-map-for {joint.name}: ")
     return f"{joint.name} ({joint.fmu}): {text}" + (
         f" (set it as --param {joint.name}.NAME=VALUE)" if "unknown parameter" in text else "")
 

@@ -1,8 +1,23 @@
 """``report.md`` of ``buscosim postcritical``: what the diagram means for the design, in words."""
 from __future__ import annotations
 
-from ...bus.scenario import GUST_FORCE_N as PAPER_GUST_N
+from ...bus.scenario import GUST_DURATION_S, GUST_FORCE_N as PAPER_GUST_N
 
+
+
+def safe_gust_reading() -> str:
+    """What a safe gust of hundreds of kN means: the basin's size, not a wind load."""
+    from vehicle_model.params import load_case
+    m_t = load_case("empty").m_R / 1e3
+    return ("Reading the safe gust: it measures the basin of straight running, not a wind "
+            f"load. A pulse of F for {GUST_DURATION_S:g} s gives the trailer an impulse of "
+            f"F × {GUST_DURATION_S:g} s: 300 kN is {300 * GUST_DURATION_S:g} kN s, which would "
+            f"set the empty trailer ({m_t:.3g} t) moving sideways at "
+            f"{300e3 * GUST_DURATION_S / (m_t * 1e3):.2g} m/s, far beyond a side wind's push. "
+            "A safe gust of hundreds of kN means the bus comes back from anything the road "
+            "does to it at that speed; a few kN or less, that an everyday disturbance (a kerb, "
+            "a lane change, a side wind) can start the oscillation; an unstable cycle's "
+            "amplitude is the articulation beyond which it does.")
 
 
 def _kn(force_n) -> str:
@@ -52,7 +67,7 @@ def _meaning(study, s: dict, branches, safe) -> list[str]:
         lines.append("Largest safe gust: " + ", ".join(
             ("none up to the largest tried" if x["max_safe_gust_n"] is None
              else _kn(x["max_safe_gust_n"])) + f" at {x['speed_kmh']:.4g} km/h"
-            for x in picks) + ".")
+            for x in picks) + ". " + safe_gust_reading())
     if unsafe_small:
         v_lo = min(x["speed_kmh"] for x in unsafe_small)
         lines.append(f"From {v_lo:.4g} km/h on (below V_crit), even the paper's 1 kN gust is "

@@ -242,7 +242,20 @@ def test_compare_gains_a_postcritical_section(fmu_dir, tmp_path):
     assert float(rows[45.0]["v_crit_kmh"]) == pytest.approx(vc, abs=0.05)
     assert rows[45.0]["kind"] == "subcritical" and float(rows[45.0]["max_safe_gust_n"]) > 0
     assert float(rows[55.0]["max_safe_gust_n"]) == 0.0         # above V_crit
-    assert "## Post-critical" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "## Post-critical" in report and "Reading the safe gust" in report
+    assert "Tyres: linear." in report
+
+
+def test_a_postcritical_cell_says_each_cycle_s_stability_and_the_gust_s_scale():
+    """'327 kN; cycle 24.51°' did not say the cycle bounds the basin (issue 33, item 10)."""
+    from cosim.studies.compare.post import _cell
+    row = {"status": "ok", "max_safe_gust_n": 327e3, "cycles_deg": "24.51;3.2",
+           "cycles_stable": "False;True"}
+    assert _cell(row) == ("safe gust 327 kN (×327 the paper's); unstable cycle ±24.5°; "
+                          "stable cycle ±3.2°")
+    assert _cell(dict(row, max_safe_gust_n=0.0, cycles_deg="", cycles_stable="")) == \
+        "safe gust 0 (straight running unstable)"
 
 
 @pytest.mark.slow

@@ -130,3 +130,19 @@ def test_compare_flags_the_driving_supplier_and_reports_every_other(fmu_dir, mod
     assert "`torque_nm=torque_nm`" in report[2]         # code: its '*' is no emphasis
     assert not any("Check the joint map:** joint_linear" in line for line in report)
     assert any(line.startswith("| modelica_joint ⚠ check the joint map") for line in report)
+
+
+@pytest.mark.parametrize("text, fix", [
+    ("theta_rad=phi;torque_nm=Mz", "separated by ',' (not ';')"),
+    ("theta_rad=phi/57.2958", "write theta_rad=phi*0.0174533"),
+    ("torque_nm=-Mz", "write torque_nm=Mz*-1"),
+    ("torque_nm=Mz*x", "scale 'x' is not a number"),
+    ("torque_nm=Mz,torque_nm=M", "torque_nm is mapped twice"),
+    ("torq=Mz", "unknown standard name 'torq'"),
+])
+def test_a_joint_map_mistake_is_named_with_its_fix_and_the_syntax(text, fix):
+    from cosim.bus.interface import JOINT_MAP_SYNTAX, parse_joint_map
+    from cosim.master.errors import ConfigError
+    with pytest.raises(ConfigError) as exc:
+        parse_joint_map(text)
+    assert fix in str(exc.value) and JOINT_MAP_SYNTAX in str(exc.value)

@@ -62,3 +62,20 @@ def test_typed_values_report_every_problem_at_once():
     assert "y is a" in text and "cannot be set" in text and "no instance 'k'" in text
     assert typed_values({"j": info}, ["j.u=2.5"]) == {"j": {"u": 2.5}}
     assert name_problems(info, ["u"]) == []
+
+
+def test_a_value_outside_the_declared_range_is_refused_with_the_likely_unit_slip():
+    """FMI 2.0.2 §2.2.7: a value outside min/max is an error; a degC value that fits as
+    kelvin (353) or a kelvin value meant as degC ("80 K") says what was meant."""
+    from dataclasses import replace
+    var = replace(_var("temperature_c", unit="degC"), minimum=-40.0, maximum=150.0)
+    assert convert(parse_assignment("j.temperature_c=80"), var) == 80.0
+    assert convert(parse_assignment("j.temperature_c=353.15 K"), var) == pytest.approx(80.0)
+    with pytest.raises(ConfigError, match=r"353 degC is outside the FMU's range \[-40, 150\] "
+                                          r"degC.*'353 K' \(= 79.85 degC\)"):
+        convert(parse_assignment("j.temperature_c=353"), var)
+    with pytest.raises(ConfigError, match=r"-193.15 degC .*did you mean '80 degC'"):
+        convert(parse_assignment("j.temperature_c=80 K"), var)
+    count = replace(_var("n", "Integer"), minimum=1.0, maximum=None)
+    with pytest.raises(ConfigError, match=r"outside the FMU's range \[1, inf\]"):
+        convert(parse_assignment("j.n=0"), count)
