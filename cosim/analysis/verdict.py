@@ -213,7 +213,8 @@ def run_words(status: str, reason: str, v: Verdict | None, at_s: float | None) -
 def describe(v: Verdict) -> str:
     if v.kind == "undetermined":
         return "undetermined: the window after the excitation is too short for the mode"
+    near = "; marginal" if v.marginal else ""
     if v.kind == "oscillatory" or (v.kind == "stable" and v.frequency_hz):
         return (f"{v.kind}: growth rate {v.growth_rate_per_s:+.4f} 1/s, frequency "
-                f"{v.frequency_hz:.3f} Hz")
-    return f"{v.kind}: growth rate {v.growth_rate_per_s:+.4f} 1/s"
+                f"{v.frequency_hz:.3f} Hz{near}")
+    return f"{v.kind}: growth rate {v.growth_rate_per_s:+.4f} 1/s{near}"

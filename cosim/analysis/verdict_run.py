@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 from ..bus.conventions import JointProblem, fit_c_k, joint_problem
 from ..bus.interface import JOINT_TORQUE, VEHICLE_THETA, VEHICLE_THETA_DOT
-from ..bus.run import RunOutcome, execute_bus
-from ..bus.scenario import VERDICT_DELAY_S, verdict_start_s
+from ..bus.run import RunOutcome, execute_bus, execute_system
+from ..bus.scenario import GUST_AT_S, VERDICT_DELAY_S, verdict_start_s
 from ..bus.system import RunOptions
 from .verdict import Verdict, run_words, verdict
 
@@ -36,14 +36,46 @@ class BusRun:
 
 def judge(outcome: RunOutcome, opts: RunOptions) -> tuple[Verdict | None, str, str]:
     """The verdict of a finished run of ``opts`` and its words."""
+    return _judge(outcome, opts.gust_at_s if opts.gust_n else None, opts.stop_s)
+
+
+def _judge(outcome: RunOutcome, gust_at_s: float | None, stop_s: float):
     res = outcome.result
     v = None
-    t_from = verdict_start_s(opts.gust_at_s)
-    if opts.gust_n and opts.stop_s > t_from + VERDICT_DELAY_S and res.status in ("ok", "terminated"):
+    t_from = verdict_start_s(gust_at_s or 0.0)
+    if gust_at_s is not None and stop_s > t_from + VERDICT_DELAY_S and \
+            res.status in ("ok", "terminated"):
         data = outcome.data()
         v = verdict(data["time_s"], data[VEHICLE_THETA], t_from, amplitude_limit=LINEAR_LIMIT_RAD)
     word, sentence = run_words(res.status, res.reason, v, res.failed_at_s)
     return v, word, sentence
+
+
+def _verdict_entry(v: Verdict | None, word: str, sentence: str) -> dict:
+    """The sidecar's ``verdict``: the same keys for every bus run."""
+    return {"word": word, "sentence": sentence, "mode": v.mode if v else None,
+            "marginal": v.marginal if v else None,
+            "growth_rate_per_s": v.growth_rate_per_s if v else None,
+            "frequency_hz": v.frequency_hz if v else None}
+
+
+def run_system_with_verdict(system, csv_path=None, observers=(), plot_path=None,
+                            notices=()) -> tuple[RunOutcome, str | None]:
+    """A system file's run; when it is a bus (θ of the vehicle recorded, a gust event), the
+    verdict of ``buscosim run`` in the sidecar and plot title: (outcome, sentence or None)."""
+    outcome = execute_system(system, csv_path, observers, notices)
+    gusts = [e for e in system.spec.events if e.kind == "gust"]
+    sentence = None
+    if VEHICLE_THETA in outcome.table.units and gusts:
+        gust_at_s = float(gusts[0].params.get("start_s", GUST_AT_S))
+        v, word, sentence = _judge(outcome, gust_at_s, system.spec.experiment.stop_s)
+        outcome.table = dataclasses.replace(outcome.table, extra={
+            "verdict": _verdict_entry(v, word, sentence)})
+    if csv_path is not None:
+        title = f"{Path(csv_path).name}" + (f"\nverdict: {sentence}" if sentence else
+                                            f": status {outcome.status}")
+        outcome.write(csv_path, plot_path, title)
+    return outcome, sentence
 
 
 def check_joint(outcome: RunOutcome, opts: RunOptions) -> JointProblem | None:
@@ -68,11 +100,8 @@ def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=No
     v, word, sentence = judge(outcome, opts)
     check = check_joint(outcome, opts)
     outcome.table = dataclasses.replace(outcome.table, extra={"joint_check": (
-        check.text if check and check.warning else None), "verdict": {
-        "word": word, "sentence": sentence, "mode": v.mode if v else None,
-        "marginal": v.marginal if v else None,
-        "growth_rate_per_s": v.growth_rate_per_s if v else None,
-        "frequency_hz": v.frequency_hz if v else None}})
+        check.text if check and check.warning else None),
+        "verdict": _verdict_entry(v, word, sentence)})
     if csv_path is not None:         # the plot says the verdict too
         title = f"{plot_title or Path(csv_path).name}\nverdict: {sentence}"
         outcome.write(csv_path, plot_path, title)

@@ -11,6 +11,7 @@ import importlib
 import re
 import shutil
 import tempfile
+import time
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -151,6 +152,7 @@ def build_all(out_dir, designs=None, progress=None, backend: str = "native",
               fmi_version: str = "2") -> list[Path]:
     """Build every shipped design (or ``designs``), the linear joint and the vehicle.
 
+    ``progress(path, kept)`` after each FMU (``kept``: it was up to date, not rewritten).
     ``backend`` is ``"native"`` (C, needs a C compiler: ``$CC`` or ``cc``) or
     ``"pythonfmu"``; ``fmi_version`` "2" or "3" (native only: the same C model files over
     an FMI 3.0 shell). Every design is checked before anything is built.
@@ -169,10 +171,11 @@ def build_all(out_dir, designs=None, progress=None, backend: str = "native",
     for d in names:
         _design(d)
     paths = []
+    started = time.time_ns()
     for make in [lambda d=d: build_joint(d, out_dir, backend, fmi_version) for d in names] + \
             [lambda: build_linear_joint(out_dir, backend, fmi_version),
              lambda: build_vehicle(out_dir, backend, fmi_version)]:
         paths.append(make())
-        if progress:
-            progress(paths[-1])
+        if progress:     # an FMU written before this build began was up to date: kept
+            progress(paths[-1], paths[-1].stat().st_mtime_ns < started)
     return paths

@@ -255,6 +255,40 @@ def _entry(zf, name: str, data, executable: bool = False) -> None:
     zf.writestr(info, data)
 
 
+def _build_stamp(cc: str) -> bytes:
+    """How the binary is built: the compiler (its own words) and flags; with the sources in
+    the FMU, what decides its bytes, and the record a supplier's tool can read."""
+    try:
+        version = subprocess.run([cc, "--version"], capture_output=True, text=True,
+                                 timeout=30).stdout.splitlines()[:1]
+    except (OSError, subprocess.SubprocessError):
+        version = []
+    return (f"compiler: {cc}\nversion: {' '.join(version) or 'unknown'}\n"
+            f"flags: {' '.join(_CFLAGS)} -lm\n").encode()
+
+
+def _up_to_date(path: Path, expected: dict, binary: str) -> bool:
+    """Whether the FMU at ``path`` holds exactly the entries ``expected`` (model description,
+    build stamp, sources, resources) and its binary: built from the same inputs by the same
+    compiler, so a rebuild would give the same bytes."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            names = set(zf.namelist())
+            return names == set(expected) | {binary} and all(
+                zf.read(n) == data for n, data in expected.items())
+    except (OSError, zipfile.BadZipFile, KeyError):
+        return False
+
+
+def _sources(model: NativeModel, headers, shell: str, guid: str) -> dict:
+    """The FMU's ``sources/`` entries: name -> bytes."""
+    out = {name: (NATIVE_DIR / name).read_bytes() for name in
+           (shell, "model.h", "shell_core.h", model.model_c, model.model_h, *model.extra_sources)}
+    out |= {h: (_fmi_headers() / h).read_bytes() for h in headers}
+    out["config.h"] = config_header(model, guid).encode("utf-8")
+    return out
+
+
 def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
     """Compile ``model`` into the FMU ``out_path`` (written atomically) as an FMI 2.0 or 3.0
     (``fmi_version`` "2" or "3") co-simulation FMU; return its path."""
@@ -264,14 +298,19 @@ def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
     cc = compiler()
     guid = _guid(model, fmi_version)
     out_path = Path(out_path)
+    describe = model_description if fmi_version == "2" else model_description3
+    expected = {"modelDescription.xml": describe(model, guid),
+                "documentation/build.txt": _build_stamp(cc)}
+    expected |= {f"resources/{name}": data for name, data in model.resources}
+    sources = _sources(model, headers, shell, guid)
+    expected |= {f"sources/{name}": data for name, data in sources.items()}
+    if _up_to_date(out_path, expected, f"binaries/{platform}/{model.identifier}.so"):
+        return out_path           # the same inputs and compiler: the same bytes, kept as is
     with tempfile.TemporaryDirectory(prefix="buscosim_native_") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
-        for name in (shell, "model.h", "shell_core.h", model.model_c, model.model_h, *model.extra_sources):
-            shutil.copy(NATIVE_DIR / name, src / name)
-        for header in headers:
-            shutil.copy(_fmi_headers() / header, src / header)
-        (src / "config.h").write_text(config_header(model, guid), encoding="utf-8")
+        for name, data in sources.items():
+            (src / name).write_bytes(data)
         lib = Path(tmp) / f"{model.identifier}.so"
         # relative source names, compiled in the sources folder: the library holds no
         # temporary path, so that two builds are byte for byte the same
@@ -283,14 +322,11 @@ def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
         try:
             with atomic_path(out_path) as tmp_fmu:
                 with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zf:
-                    describe = model_description if fmi_version == "2" else model_description3
-                    _entry(zf, "modelDescription.xml", describe(model, guid))
+                    _entry(zf, "modelDescription.xml", expected["modelDescription.xml"])
                     _entry(zf, f"binaries/{platform}/{model.identifier}.so", lib.read_bytes(),
                            executable=True)
-                    for p in sorted(src.iterdir()):
-                        _entry(zf, f"sources/{p.name}", p.read_bytes())
-                    for name, data in model.resources:
-                        _entry(zf, f"resources/{name}", data)
+                    for name in sorted(n for n in expected if n != "modelDescription.xml"):
+                        _entry(zf, name, expected[name])
         except OSError as exc:
             raise OutputError(f"cannot write {out_path}: {exc}") from None
     return out_path

@@ -91,7 +91,18 @@ def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot
     ``plot_title`` defaults to the CSV name and the run's status. ``notices``
     (e.g. of the joint binding) are kept with the run's own.
     """
-    stream = CsvStream(csv_path) if csv_path is not None and not is_parquet(csv_path) else None
+    outcome = execute_system(system, csv_path, observers, notices)
+    if csv_path is not None:
+        outcome.write(csv_path, plot_path, plot_title)
+    return outcome
+
+
+def execute_system(system: System, csv_path=None, observers=(), notices=()) -> RunOutcome:
+    """Run a validated system, its CSV streamed while it runs (completed by
+    :meth:`RunOutcome.write`); every recorded column's unit and source in the table."""
+    table = system_table(system)
+    stream = CsvStream(csv_path, table.units) if csv_path is not None and \
+        not is_parquet(csv_path) else None
     try:                          # the CSV is written while the run records (fast Ctrl-C)
         outcome = execute(system, list(observers) + ([stream] if stream else []),
                           list(notices) + (stream.notices if stream else []))
@@ -99,10 +110,20 @@ def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot
         if stream is not None:
             stream.discard()
         raise
-    if csv_path is not None:
-        outcome.stream = stream
-        outcome.write(csv_path, plot_path, plot_title)
+    outcome.table, outcome.stream = table, stream
     return outcome
+
+
+def system_table(system: System) -> TraceTable:
+    """Units and sources of a system's recorded columns (the FMUs' declared units)."""
+    units, sources = {"time_s": "s"}, {}
+    for label in system.recorded():
+        inst, _, var = label.partition(".")
+        info = system.infos.get(inst)
+        if info is not None and var in info.variables:
+            units[label] = variable_unit(info.variables[var])
+            sources[label] = f"FMU variable {label}"
+    return TraceTable(None, units, sources)
 
 
 def bus_table(system: System, opts: RunOptions, units_row: bool = False) -> tuple:

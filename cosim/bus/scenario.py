@@ -27,21 +27,28 @@ def gust(start_s: float = GUST_AT_S, duration_s: float = GUST_DURATION_S,
     return Pulse(target, start_s, duration_s, force_n)
 
 
-def gust_from_params(p: dict) -> Pulse:
+def gust_event(start_s: float = GUST_AT_S, duration_s: float = GUST_DURATION_S,
+               force_n: float | None = None, target: str = VEHICLE_GUST_INPUT,
+               c_a: float | None = None, area_m2: float | None = None,
+               wind_speed_mps: float | None = None, rho_kgpm3: float = RHO_AIR_KGPM3) -> Pulse:
     """A gust from system-file keys: ``force_n``, or ``c_a`` + ``area_m2`` + ``wind_speed_mps``.
 
     Paper eq. 15: F = ½ ρ C_A A v_w² (ρ = ``rho_kgpm3``, default 1.225 kg/m³).
     """
-    p = dict(p)
-    aero = {k: p.pop(k) for k in ("rho_kgpm3", "c_a", "area_m2", "wind_speed_mps") if k in p}
-    if aero:
-        missing = {"c_a", "area_m2", "wind_speed_mps"} - set(aero)
-        if missing or "force_n" in p:
+    aero = {"c_a": c_a, "area_m2": area_m2, "wind_speed_mps": wind_speed_mps}
+    given = {k for k, v in aero.items() if v is not None}
+    if given:
+        missing = set(aero) - given
+        if missing or force_n is not None:
             raise ConfigError(f"gust: give force_n or all of c_a, area_m2, wind_speed_mps "
                               f"(missing {sorted(missing)})")
-        p["force_n"] = 0.5 * aero.get("rho_kgpm3", RHO_AIR_KGPM3) * aero["c_a"] * aero["area_m2"] \
-            * aero["wind_speed_mps"] ** 2
-    return gust(**p)
+        force_n = 0.5 * rho_kgpm3 * c_a * area_m2 * wind_speed_mps ** 2
+    return gust(start_s, duration_s, GUST_FORCE_N if force_n is None else force_n, target)
+
+
+def gust_from_params(p: dict) -> Pulse:
+    """:func:`gust_event` from a dict of system-file keys."""
+    return gust_event(**p)
 
 
 def steer_step(start_s: float = 1.0, amplitude_rad: float = 0.01,
@@ -63,6 +70,5 @@ def lane_change(start_s: float = 1.0, amplitude_rad: float = 0.02, duration_s: f
 
 
 #: event types of bus system files: the generic ones and the bus events
-BUS_EVENTS = {**GENERIC_EVENTS, "gust": gust_from_params,
-              "steer_step": lambda p: steer_step(**p), "steer_sine": lambda p: steer_sine(**p),
-              "lane_change": lambda p: lane_change(**p)}
+BUS_EVENTS = {**GENERIC_EVENTS, "gust": gust_event, "steer_step": steer_step,
+              "steer_sine": steer_sine, "lane_change": lane_change}

@@ -101,7 +101,4 @@ def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
         events=(Event("gust", {"start_s": opts.gust_at_s, "duration_s": opts.gust_duration_s,
                                "force_n": opts.gust_n}),) if opts.gust_n else (),
     )
-    if opts.gust_n and not opts.gust_at_s < opts.stop_s:
-        notices = notices + [f"the gust at {opts.gust_at_s:g} s lies after the stop time "
-                             f"{opts.stop_s:g} s: the run has no excitation"]
     return spec, notices

@@ -14,7 +14,7 @@ JOINT_MAP_HELP = "rename joint variables: theta_rad=phi,theta_dot_radps=phidot,t
 def cmd_demo(args) -> int:
     """Main job: build the FMUs, co-simulate the default bus, write traces, plots, a map."""
     from ..studies.demo import run_demo
-    res = run_demo(args.fmus, args.out, built=lambda p: info(f"  built {p}"),
+    res = run_demo(args.fmus, args.out, built=_built,
                    progress=progress_bar)
     print(f"{len(res.fmus)} FMUs in {args.fmus}")
     if res.status != "ok":
@@ -29,7 +29,7 @@ def cmd_demo(args) -> int:
 
 def cmd_build(args) -> int:
     from ..bus.build import build_all
-    paths = build_all(args.out, args.design or None, progress=lambda p: info(f"  built {p}"),
+    paths = build_all(args.out, args.design or None, progress=_built,
                       backend=args.backend, fmi_version=args.fmi_version)
     print(f"{len(paths)} FMUs in {args.out}")
     return EXIT_OK
@@ -111,6 +111,10 @@ def cmd_characteristic(args) -> int:
     print(f"{len(rows)} points" + (f" -> {args.csv}" if args.csv else "")
           + (f", plot {args.plot}" if args.plot else ""))
     return EXIT_OK
+
+
+def _built(path, kept: bool) -> None:
+    info(f"  {'up to date' if kept else 'built'} {path}")
 
 
 def add_parsers(sub) -> None:

@@ -148,17 +148,16 @@ def cmd_run(args) -> int:
 
 def _run(args, spec, system, notices) -> int:
     """The run of ``buscosim run`` and its report: the exit code."""
-    from ..analysis.verdict_run import run_with_verdict
-    from ..bus.run import run_system
+    from ..analysis.verdict_run import run_system_with_verdict, run_with_verdict
     from ..master import ProgressObserver, n_steps
-    bar = Progress("co-simulation", 100.0, "%")
+    exp = spec.experiment            # the bar counts simulated seconds (its rate: × real time)
+    bar = Progress("co-simulation", round(exp.stop_s - exp.start_s, 6), " s simulated")
     observers = [ProgressObserver(bar.fraction, n_steps(spec.experiment), 0.5)]
     words = None
     if args.system:
-        run = run_system(system, args.out, observers, args.plot, notices=notices)
+        run, words = run_system_with_verdict(system, args.out, observers, args.plot, notices)
     else:
         opts = _run_options(args)
-        exp = spec.experiment
         opts = dataclasses.replace(opts, decimation=exp.decimation, isolate=exp.isolate,
                                    engine=exp.engine,
                                    step_timeout_s=exp.step_timeout_s, tolerance=exp.tolerance)

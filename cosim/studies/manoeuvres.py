@@ -43,8 +43,9 @@ def run_one(case: ManoeuvreCase) -> dict:
     csv_path = Path(case.out_dir) / f"{case.name}.csv"
     result = run_bus(opts, csv_path).result
     data = result.recorder.as_dict()
-    TracePlot({case.name: data}).save(Path(case.out_dir) / f"{case.name}.png", case.text)
     v = verdict(data["time_s"], data[VEHICLE_THETA], t_from=verdict_start_s(GUST_AT_S))
+    TracePlot({case.name: data}).save(Path(case.out_dir) / f"{case.name}.png",
+                                      f"{case.text}\nverdict: {describe(v)}")
     return {"name": case.name, "status": result.status, "verdict": v.kind,
             "growth_rate_per_s": v.growth_rate_per_s, "frequency_hz": v.frequency_hz,
             "description": describe(v), "csv": str(csv_path)}

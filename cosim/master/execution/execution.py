@@ -224,6 +224,11 @@ class Execution:
         driven = {m.target for m in self.manipulators}
         notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
         notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]
+        # an event that starts at or after the stop time never acts: a run without the
+        # excitation it was set up for, which nothing else would reveal
+        notices += [f"{m.target}: the event at {m.start_s:g} s lies after the stop time "
+                    f"{self.stop_s:g} s: it never acts (the run has no excitation from it)"
+                    for m in self.manipulators if m.start_s >= self.stop_s]
         self.result = RunResult("ok", rec, notices=notices)
         self._phase, self._lock = 0, threading.Lock()
         if watch_s is None:

@@ -99,33 +99,59 @@ class SetValue:
     time_s: float
     set_to: float
 
+    @property
+    def start_s(self) -> float:
+        """When it first acts [s] (every manipulator has one)."""
+        return self.time_s
+
     def value_at(self, k: int, t0: float, h: float):
         return self.set_to if k >= step_index(self.time_s, t0, h) else None
 
 
-def _set_value(p: dict) -> SetValue:
-    return SetValue(p["target"], float(p["time_s"]), float(p["value"]))
+def _set_value(target: str, time_s: float, value: float) -> SetValue:
+    return SetValue(target, float(time_s), float(value))
 
 
-#: system-file event type -> factory(params dict); ``target`` names the input
+#: system-file event type -> factory called with the event's keys (keyword arguments):
+#: its parameters are the keys the type accepts (``target`` names the input)
 GENERIC_EVENTS = {
     "set": _set_value,
-    "pulse": lambda p: Pulse(**p),
-    "step": lambda p: StepChange(**p),
-    "ramp": lambda p: Ramp(**p),
-    "sine": lambda p: Sine(**p),
+    "pulse": Pulse,
+    "step": StepChange,
+    "ramp": Ramp,
+    "sine": Sine,
 }
 
 
 def from_event(event: Event, kinds: dict | None = None):
     """Build a manipulator from a system-file event (``type = "set"`` etc.).
 
-    ``kinds`` maps event types to factories (default :data:`GENERIC_EVENTS`).
+    ``kinds`` maps event types to factories (default :data:`GENERIC_EVENTS`); an unknown or
+    missing key is named with the keys the type takes (close matches first).
     """
+    import difflib
+    import inspect
     kinds = GENERIC_EVENTS if kinds is None else kinds
+    if not event.kind:
+        raise ConfigError(f"event without type: give type = \"…\"; allowed: "
+                          f"{', '.join(sorted(kinds))}")
     if event.kind not in kinds:
-        raise ConfigError(f"event type {event.kind!r}; allowed: {', '.join(sorted(kinds))}")
+        close = difflib.get_close_matches(event.kind, list(kinds), n=1)
+        raise ConfigError(f"event type {event.kind!r}" + (f" (did you mean {close[0]!r}?)"
+                                                          if close else "")
+                          + f"; allowed: {', '.join(sorted(kinds))}")
+    factory = kinds[event.kind]
+    params = inspect.signature(factory).parameters
+    keys = list(params)
+    problems = [f"unknown key {k!r}" + (f" (did you mean {c[0]!r}?)" if (
+        c := difflib.get_close_matches(k, keys, n=1)) else "") for k in event.params
+        if k not in params]
+    problems += [f"missing key {k!r}" for k, p in params.items()
+                 if p.default is p.empty and k not in event.params]
+    if problems:
+        raise ConfigError(f"event {event.kind}: {'; '.join(problems)}; its keys: "
+                          f"{', '.join(keys)}")
     try:
-        return kinds[event.kind](dict(event.params))
-    except (TypeError, KeyError, ValueError) as exc:
-        raise ConfigError(f"event {event.kind}: bad or missing parameter ({exc})") from None
+        return factory(**event.params)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"event {event.kind}: bad parameter ({exc})") from None

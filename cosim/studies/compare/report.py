@@ -29,7 +29,7 @@ def overlays(rows, loads, speeds, out: Path) -> dict:
             for j, d in enumerate(designs):
                 r = next((r for r in rows if r["load"] == load and r["speed_kmh"] == float(v)
                           and r["design"] == d and "_trace" in r), None)
-                title = f"{d}, {v:g} km/h" + (f": {outcome(r)}" if r else "")
+                title = f"{d}, {v:g} km/h" + (f": {_word(r)}" if r else "")
                 grid[-1].append(Panel(title, *r["_trace"], color=f"C{j}") if r else
                                 Panel(title))
         fig = plt.figure(figsize=(2.6 * len(designs) + 1, 1.9 * len(speeds) + 0.8), dpi=90)
@@ -102,6 +102,12 @@ def _cell(rows, design, load, v) -> str:
     if result == "undetermined":
         return (f"undetermined (θ after {verdict_start_s(GUST_AT_S):g} s holds less than half a period: "
                 "use a longer --stop-time)")
+    sigma = r.get("growth_rate_per_s")
+    grew = f", grew at σ = {sigma:+.3f} 1/s" if sigma is not None and sigma == sigma else ""
+    if result == "jackknifed":
+        at = r.get("failed_at_s")
+        return "**jackknifed**" + (f" at t = {at:.1f} s" if at is not None else "") + \
+            f" (|θ| beyond the vehicle's limit{grew})"
     stopped = ""
     if r.get("status") != "ok":          # an unstable run that ended the model's validity
         why = r.get("error") or ""
@@ -233,11 +239,19 @@ def _value_range(rows, key: str) -> str:
     return f"{values[0]:.4g} … {values[-1]:.4g} ({min(speeds):g}–{max(speeds):g} km/h)"
 
 
+def _word(r: dict) -> str:
+    """The case's outcome word, 'marginal' added where |σ| is near zero (the same cut as run)."""
+    word = outcome(r)
+    return word + (" (marginal)" if r.get("marginal") and word in ("stable", "unstable")
+                   else "")
+
+
 def _mark(rows, design: str, load: str, v) -> str:
     r = next((r for r in rows if r["design"] == design and r["load"] == load
               and r["speed_kmh"] == float(v)), None)
-    return {"stable": "stable", "unstable": "**unstable**", "jackknifed": "**jackknifed**"}.get(
-        outcome(r) if r else "", "?")
+    word = _word(r) if r else ""
+    return word if word.startswith("stable") else f"**{word}**" if word.startswith(
+        ("unstable", "jackknifed")) else "?"
 
 
 def _summary(rows, joints, loads, key_speeds) -> list[str]:

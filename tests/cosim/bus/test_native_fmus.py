@@ -366,3 +366,24 @@ def test_two_builds_are_byte_for_byte_the_same(tmp_path, fmi_version):
     a = build_linear_joint(tmp_path / "a", fmi_version=fmi_version).read_bytes()
     b = build_linear_joint(tmp_path / "b", fmi_version=fmi_version).read_bytes()
     assert a == b
+
+
+def test_a_rebuild_of_unchanged_inputs_keeps_the_fmu_and_a_changed_design_rebuilds(tmp_path):
+    """Reproducible builds (issue 33, item 7): the same sources and compiler give the same
+    bytes, and an up-to-date FMU is kept as it is (demo no longer rewrites fmus/, resumable
+    studies see the same sha256); the build stamp records compiler and flags."""
+    import hashlib
+    import zipfile
+    first = build_joint("A", tmp_path)
+    digest, mtime = hashlib.sha256(first.read_bytes()).hexdigest(), first.stat().st_mtime_ns
+    again = build_joint("A", tmp_path)
+    assert again.stat().st_mtime_ns == mtime                     # kept, not rewritten
+    fresh = build_joint("A", tmp_path / "other")                 # built anew elsewhere
+    assert hashlib.sha256(fresh.read_bytes()).hexdigest() == digest
+    stamp = zipfile.ZipFile(first).read("documentation/build.txt").decode()
+    assert "compiler:" in stamp and "-ffp-contract=off" in stamp
+    changed = tmp_path / "A.toml"
+    changed.write_text((DESIGN_DIR / "A.toml").read_text().replace("crack_bar = 120.0",
+                                                                   "crack_bar = 121.0"))
+    rebuilt = build_joint(changed, tmp_path)
+    assert rebuilt == first and hashlib.sha256(rebuilt.read_bytes()).hexdigest() != digest

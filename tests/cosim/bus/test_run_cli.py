@@ -138,6 +138,43 @@ start_s = 0.2
     df = pd.read_csv(tmp_path / "x.csv")
     assert list(df.columns) == ["time_s", "vehicle.theta_rad", "joint.torque_nm"]
     assert df["vehicle.theta_rad"].abs().max() > 0
+    side = json.loads((tmp_path / "x.json").read_text())     # units as the FMUs declare them
+    assert side["columns"]["joint.torque_nm"]["unit"] == "N.m"
+    assert side["columns"]["vehicle.theta_rad"]["unit"] == "rad"
+
+
+def test_a_bus_system_file_gets_the_verdict_of_the_default_run(fmu_dir, tmp_path):
+    """The same bus written as a system file (issue 33, item 11): the same verdict."""
+    sys_file = tmp_path / "s.toml"
+    sys_file.write_text(f'''
+connections = ["vehicle.theta_rad -> joint.theta_rad",
+               "vehicle.theta_dot_radps -> joint.theta_dot_radps",
+               "joint.torque_nm -> vehicle.joint_torque_nm"]
+[experiment]
+stop_s = 20.0
+[components.vehicle]
+fmu = "{fmu_dir / 'vehicle.fmu'}"
+[components.joint]
+fmu = "{fmu_dir / 'joint_linear.fmu'}"
+start = {{ c_nms_per_rad = 5e3 }}
+[[events]]
+type = "gust"
+start_s = 5.0
+''')
+    r = cli("run", "--system", sys_file, "--out", tmp_path / "f.csv", "--quiet")
+    assert r.returncode == 0, r.stderr
+    d = cli("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_linear.fmu",
+            "--param", "joint.c_nms_per_rad=5e3", "--stop-time", "20", "--out",
+            tmp_path / "d.csv", "--quiet")
+    assert d.returncode == 0, d.stderr
+    file_v, default_v = (json.loads((tmp_path / f"{n}.json").read_text())["verdict"]
+                         for n in ("f", "d"))
+    assert file_v["word"] == default_v["word"] == "stable"
+    # the same equations and steps (the default bus also feeds the joint's speed, unused by
+    # the linear joint): the same θ(t), so σ to round-off
+    assert file_v["growth_rate_per_s"] == pytest.approx(default_v["growth_rate_per_s"],
+                                                        rel=1e-9)
+    assert f"verdict: {file_v['sentence']}" in r.stdout
 
 
 @pytest.mark.slow

@@ -46,7 +46,8 @@ def test_stable_and_undetermined_words(fmu_dir, tmp_path):
     assert r.returncode == 0 and "verdict: stable: decay rate -" in r.stdout, r.stdout
     r = _run(fmu_dir, tmp_path / "u.csv", "--gust-at", "100", "--stop-time", "10")
     assert r.returncode == 0 and "verdict: undetermined" in r.stdout
-    assert "the gust at 100 s lies after the stop time 10 s" in r.stderr
+    assert "vehicle.gust_force_n: the event at 100 s lies after the stop time 10 s: it never " \
+        "acts" in r.stderr
 
 
 def test_a_mapped_third_party_joint_has_the_standard_columns_in_our_sign(fmu_dir, tmp_path,

@@ -40,3 +40,18 @@ def test_bus_event_kinds_extend_the_generic_ones():
     with pytest.raises(ConfigError, match="event type 'earthquake'"):
         from_event(Event("earthquake", {}), BUS_EVENTS)
     assert verdict_start_s(5.0) == 8.0
+
+
+def test_an_event_key_typo_is_named_with_the_keys_of_its_type():
+    """No Python signature: the key, the close match and the type's keys (issue 33, item 12)."""
+    from cosim.master.errors import ConfigError
+    with pytest.raises(ConfigError, match=r"event gust: unknown key 'duraton_s' \(did you "
+                                          r"mean 'duration_s'\?\); its keys: start_s, "):
+        from_event(Event("gust", {"duraton_s": 0.2}), BUS_EVENTS)
+    with pytest.raises(ConfigError, match=r"event pulse: missing key 'target'.*"
+                                          r"missing key 'value'"):
+        from_event(Event("pulse", {"start_s": 1.0, "duration_s": 0.1}), BUS_EVENTS)
+    with pytest.raises(ConfigError, match=r"event type 'gusst' \(did you mean 'gust'\?\)"):
+        from_event(Event("gusst", {}), BUS_EVENTS)
+    with pytest.raises(ConfigError, match=r"event without type: give type ="):
+        from_event(Event("", {"force_n": 1.0}), BUS_EVENTS)
