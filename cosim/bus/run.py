@@ -64,10 +64,11 @@ def versions() -> dict:
     return {"buscosim": __version__}
 
 
-def system_from_file(path, step_s: float = 1e-3) -> SystemSpec:
-    """A system TOML file, or an SSP 1.0 file (``.ssp``, run at ``step_s``)."""
-    if Path(path).suffix.lower() == ".ssp":
-        return import_ssp(path, step_s)
+def system_from_file(path) -> SystemSpec:
+    """A system TOML file, or an SSP 1.0 file (``.ssp``, or a bare ``.ssd`` beside its FMUs;
+    the step from its annotations, else 1 ms, said in the system's notes)."""
+    if Path(path).suffix.lower() in (".ssp", ".ssd"):
+        return import_ssp(path)
     return load_system(path)
 
 

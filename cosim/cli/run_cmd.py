@@ -34,9 +34,8 @@ def _file_overrides(spec, args):
     """A system file's experiment with the --stop-time, --step, --algorithm and --extrapolate
     given on the command line instead, each said in a notice (never ignored)."""
     exp, notices, changes = spec.experiment, [], {}
-    ssp = str(args.system).lower().endswith(".ssp")       # its step is --step already
     for option, field, text in (("--stop-time", "stop_s", args.stop_time),
-                                ("--step", "step_s", None if ssp else args.step)):
+                                ("--step", "step_s", args.step)):
         if text is None:
             continue
         value = parse_quantity(text, "s", option)
@@ -44,6 +43,11 @@ def _file_overrides(spec, args):
             changes[field] = value
             notices.append(f"{option} {value:g} s replaces the system file's {field} = "
                            f"{getattr(exp, field):g} s")
+    if args.tolerance is not None and exp.tolerance is not None:
+        value = parse_quantity(args.tolerance, "", "--tolerance")
+        if value != exp.tolerance:
+            notices.append(f"--tolerance {value:g} replaces the system file's tolerance = "
+                           f"{exp.tolerance:g}")
     if args.algorithm is not None and args.algorithm != exp.algorithm:
         changes["algorithm"] = args.algorithm
         notices.append(f"--algorithm {args.algorithm} replaces the system file's "
@@ -113,7 +117,7 @@ def cmd_run(args) -> int:
     from ..master import EVENTS_ANNOTATION, System, check_outputs, export_ssp
     notices = []
     if args.system:
-        spec = system_from_file(args.system, parse_quantity(args.step or "1e-3", "s", "--step"))
+        spec = system_from_file(args.system)
         spec, notices = _file_overrides(spec, args)
     else:
         spec, notices = default_system(_run_options(args))

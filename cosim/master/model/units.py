@@ -219,7 +219,11 @@ def parse_temperature(text, name: str = "temperature") -> float:
     if not isinstance(text, (int, float)) and not _NUMBER.match(str(text)):
         raise ConfigError(f"{name}: cannot read {text!r} as a temperature "
                           "(e.g. '80', '80 degC' or '353.15 K')")
-    return parse_quantity(text, "degC", name)
+    value = parse_quantity(text, "degC", name)
+    if value < -273.15:       # below absolute zero: a unit slip, whatever the FMU declares
+        raise ConfigError(f"{name}: {text!r} is {value:g} degC, below absolute zero "
+                          "(-273.15 degC); give the unit it is in, e.g. '80 degC' or '353.15 K'")
+    return value
 
 
 def unit_definition(unit: str) -> tuple[float, float, dict]:

@@ -54,12 +54,13 @@ def _component(parent, name: str, info, starts: dict, used: set, pinned: bool) -
     if pinned or info.interface != info.interfaces[0]:
         attrs["implementation"] = _IMPLEMENTATION[info.interface]
     comp = ET.SubElement(parent, _q("ssd", "Component"), **attrs)
-    conns = ET.SubElement(comp, _q("ssd", "Connectors"))
-    for v in info.variables.values():
-        if v.name in used or v.name in starts:
-            kind = v.causality if v.causality in ("input", "output") else "parameter"
-            c = ET.SubElement(conns, _q("ssd", "Connector"), name=v.name, kind=kind)
-            ET.SubElement(c, _q("ssc", v.type if v.type != "Enumeration" else "Integer"))
+    shown = [v for v in info.variables.values() if v.name in used or v.name in starts]
+    if shown:                # an empty <ssd:Connectors/> is invalid (SSP 1.0 schema: 1..n)
+        conns = ET.SubElement(comp, _q("ssd", "Connectors"))
+    for v in shown:
+        kind = v.causality if v.causality in ("input", "output") else "parameter"
+        c = ET.SubElement(conns, _q("ssd", "Connector"), name=v.name, kind=kind)
+        ET.SubElement(c, _q("ssc", v.type if v.type != "Enumeration" else "Integer"))
     if starts:
         bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
         binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))
@@ -100,8 +101,10 @@ def ssd_xml(system, name: str = "bus") -> bytes:
     exp = spec.experiment
     de = ET.SubElement(root, _q("ssd", "DefaultExperiment"), startTime=repr(exp.start_s),
                        stopTime=repr(exp.stop_s))
+    notes = ET.SubElement(de, _q("ssd", "Annotations"))     # of type ssc:TAnnotations
+    _experiment_annotation(notes, spec)
     if spec.events:
-        _events_annotation(de, spec.events)
+        _events_annotation(notes, spec.events)
     ET.indent(root)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 
@@ -113,9 +116,54 @@ _EVENTS_NS = "urn:buscosim:events:1"
 ET.register_namespace("buscosim", _EVENTS_NS)
 
 
-def _events_annotation(parent, events) -> None:
+#: the annotation with the master settings SSP 1.0 has no element for (step, tolerance,
+#: algorithm, stop-time telling, accepted problems); our import reads it back
+EXPERIMENT_ANNOTATION = "org.buscosim.experiment"
+_EXPERIMENT_NS = "urn:buscosim:experiment:1"
+ET.register_namespace("buscosim-exp", _EXPERIMENT_NS)
+#: OSP's annotation (libcosim reads its FixedStepAlgorithm baseStepSize as the step)
+OSP_ANNOTATION = "com.opensimulationplatform"
+_OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
+ET.register_namespace("osp", _OSP_NS)
+_EXPERIMENT_KEYS = ("step_s", "algorithm", "extrapolate", "decimation", "order", "tolerance",
+                    "isolate", "step_timeout_s", "engine", "stop_time_defined")
+
+
+def _experiment_annotation(notes, spec) -> None:
     import json
-    notes = ET.SubElement(parent, _q("ssd", "Annotations"))     # of type ssc:TAnnotations
+    exp = spec.experiment
+    osp = ET.SubElement(notes, _q("ssc", "Annotation"), type=OSP_ANNOTATION)
+    algo = ET.SubElement(osp, f"{{{_OSP_NS}}}Algorithm")
+    ET.SubElement(algo, f"{{{_OSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(exp.step_s))
+    note = ET.SubElement(notes, _q("ssc", "Annotation"), type=EXPERIMENT_ANNOTATION)
+    data = {"experiment": {k: getattr(exp, k) for k in _EXPERIMENT_KEYS},
+            "components": {name: {"stop_time_defined": spec.stop_time_defined[name]}
+                           for name in spec.stop_time_defined},
+            "accept_problems": sorted(spec.accept_problems), "record": list(spec.record)}
+    ET.SubElement(note, f"{{{_EXPERIMENT_NS}}}Settings").text = json.dumps(data, sort_keys=True)
+
+
+def _read_experiment(raw, path) -> tuple[dict, str | None]:
+    """(our settings, the OSP base step as text or None) from the default experiment."""
+    import json
+    ours, osp_step = {}, None
+    for note in raw.iter(_q("ssc", "Annotation")):
+        if note.get("type") == EXPERIMENT_ANNOTATION:
+            for el in note.iter(f"{{{_EXPERIMENT_NS}}}Settings"):
+                try:
+                    ours = json.loads(el.text or "{}")
+                except ValueError as exc:
+                    raise ConfigError(f"{path}: the annotation {EXPERIMENT_ANNOTATION}: not "
+                                      f"JSON ({exc})") from None
+        elif note.get("type") == OSP_ANNOTATION:
+            for el in note.iter():
+                if el.tag.rsplit("}", 1)[-1] == "FixedStepAlgorithm":
+                    osp_step = el.get("baseStepSize")
+    return ours, osp_step
+
+
+def _events_annotation(notes, events) -> None:
+    import json
     note = ET.SubElement(notes, _q("ssc", "Annotation"), type=EVENTS_ANNOTATION)
     holder = ET.SubElement(note, f"{{{_EVENTS_NS}}}Events")
     for e in events:
@@ -180,31 +228,70 @@ def _source_problem(name: str, source) -> str | None:
     return None
 
 
-def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
-    """Read an ``.ssp`` (flat system of FMU components) into a SystemSpec."""
-    from fmpy.ssp.ssd import Component, read_ssd
+def import_ssp(path, step_s: float | None = None, extract_to=None) -> SystemSpec:
+    """Read an ``.ssp`` (flat system of FMU components), or a bare ``.ssd`` beside its FMUs,
+    into a SystemSpec.
+
+    FMUs may lie anywhere inside the archive (``resources/``, its root, sub-folders: as other
+    masters write them). The step is, in this order: ``step_s``; our experiment annotation;
+    OSP's ``FixedStepAlgorithm baseStepSize``; 1 ms — the import's notes say which.
+    """
     path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such SSP file")
+    ssd_path, folder, origins = _unpack(path, extract_to)
+    from fmpy.ssp.ssd import read_ssd
     try:
-        ssd = read_ssd(str(path))
+        ssd = read_ssd(str(ssd_path))
+        with zipfile.ZipFile(ssd_path) as zf:
+            raw = ET.fromstring(zf.read("SystemStructure.ssd"))
     except Exception as exc:
         raise ConfigError(f"{path}: not a valid SSP ({exc})") from None
+    ours, osp_step = _read_experiment(raw, path)
+    components, problems = _components(ssd, folder, origins, path)
+    conns = _connections(ssd, raw, problems)
+    if problems:
+        raise ConfigError(f"{path}: " + "; ".join(problems))
+    exp, notes = _ssp_experiment(raw, ours, osp_step, step_s)
+    told = {n: bool(c["stop_time_defined"]) for n, c in (ours.get("components") or {}).items()
+            if n in components and "stop_time_defined" in c}
+    return SystemSpec(components, tuple(conns), exp, tuple(ours.get("record", ())),
+                      _read_events(raw, path), folder, _interfaces(raw),
+                      frozenset(ours.get("accept_problems", ())) & set(components), told,
+                      notes=tuple(notes), origins={n: origins.get(Path(f).resolve(), f)
+                                                   for n, (f, _) in components.items()})
+
+
+def _unpack(path: Path, extract_to):
+    """(an SSP zip holding SystemStructure.ssd, the folder its sources are relative to,
+    {extracted FMU path: 'archive.ssp:member'}); every FMU of the archive is extracted."""
     if extract_to is None:            # removed at the end of the process (the run uses it)
         tmp = tempfile.TemporaryDirectory(prefix="buscosim_ssp_")
         _EXTRACTED.append(tmp)
         pythonfmu.on_hard_exit(tmp.cleanup)
         extract_to = tmp.name
     folder = Path(extract_to)
-    with zipfile.ZipFile(path) as zf:
-        for member in zf.namelist():
-            if member.startswith("resources/") and member.endswith(".fmu"):
-                zf.extract(member, folder)
-    with zipfile.ZipFile(path) as zf:
-        raw = ET.fromstring(zf.read("SystemStructure.ssd"))
-    interfaces, wanted = {}, {v: k for k, v in _IMPLEMENTATION.items()}
-    for el in raw.iter(_q("ssd", "Component")):
-        impl = el.get("implementation", "any")
-        if impl in wanted:
-            interfaces[el.get("name")] = wanted[impl]
+    folder.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".ssd":    # a bare SSD: its FMUs beside it, as the file says
+        wrapped = folder / "_ssd.ssp"
+        with zipfile.ZipFile(wrapped, "w") as zf:
+            zf.write(path, "SystemStructure.ssd")
+        return wrapped, path.parent, {}
+    origins = {}
+    try:
+        with zipfile.ZipFile(path) as zf:
+            for member in zf.namelist():
+                if member.lower().endswith(".fmu") and not _source_problem("", member):
+                    zf.extract(member, folder)
+                    origins[(folder / member).resolve()] = f"{path.name}:{member}"
+    except zipfile.BadZipFile:
+        raise ConfigError(f"{path}: not a valid SSP (not a zip archive; a bare system "
+                          "structure is read from a .ssd file)") from None
+    return path, folder, origins
+
+
+def _components(ssd, folder: Path, origins: dict, path: Path) -> tuple[dict, list]:
+    from fmpy.ssp.ssd import Component
     components, problems = {}, []
     for el in ssd.system.elements:
         if not isinstance(el, Component):
@@ -215,6 +302,12 @@ def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
         if bad:
             problems.append(bad)
             continue
+        if not (folder / el.source).is_file():
+            inside = sorted(o.split(":", 1)[1] for o in origins.values())
+            problems.append(f"component {el.name!r}: {path.name}:{el.source}: no such FMU in "
+                            f"the archive" + (f" (it holds {', '.join(inside)})" if inside
+                                              else ""))
+            continue
         starts = {}
         for binding in el.parameterBindings:
             for pset in binding.parameterValues:
@@ -222,6 +315,10 @@ def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
                     starts[p.name.split(".")[-1] if p.name.startswith(el.name + ".")
                            else p.name] = _convert(p)
         components[el.name] = (str(folder / el.source), starts)
+    return components, problems
+
+
+def _connections(ssd, raw, problems: list) -> list:
     # fmpy looks for LinearTransformation in the ssd namespace; SSP 1.0 puts it in ssc
     transforms = {}
     for el in raw.iter(_q("ssd", "Connection")):
@@ -240,10 +337,36 @@ def import_ssp(path, step_s: float = 1e-3, extract_to=None) -> SystemSpec:
                                         c.endConnector), (1.0, 0.0))
         conns.append(Connection(f"{c.startElement}.{c.startConnector}",
                                 f"{c.endElement}.{c.endConnector}", scale, offset))
-    if problems:
-        raise ConfigError(f"{path}: " + "; ".join(problems))
+    return conns
+
+
+def _interfaces(raw) -> dict:
+    wanted = {v: k for k, v in _IMPLEMENTATION.items()}
+    return {el.get("name"): wanted[el.get("implementation")]
+            for el in raw.iter(_q("ssd", "Component"))
+            if el.get("implementation", "any") in wanted}
+
+
+def _ssp_experiment(raw, ours: dict, osp_step, step_s) -> tuple[Experiment, list]:
+    """The experiment of the SSD's default experiment and annotations, and where its step
+    came from (a note)."""
     de = raw.find(_q("ssd", "DefaultExperiment"))
     start = float(de.get("startTime", 0.0)) if de is not None else 0.0
     stop = float(de.get("stopTime", 10.0)) if de is not None else 10.0
-    return SystemSpec(components, tuple(conns), Experiment(start, stop, step_s), base=folder,
-                      interfaces=interfaces, events=_read_events(raw, path))
+    settings = {k: v for k, v in (ours.get("experiment") or {}).items() if k in _EXPERIMENT_KEYS}
+    notes = []
+    if step_s is not None:
+        settings["step_s"] = step_s
+    elif "step_s" in settings:
+        pass                                   # ours, as exported: no note needed
+    elif osp_step is not None:
+        settings["step_s"] = float(osp_step)
+        notes.append(f"step {float(osp_step):g} s from the SSP's OSP annotation "
+                     "(FixedStepAlgorithm baseStepSize)")
+    else:
+        settings["step_s"] = 1e-3
+        notes.append("the SSP states no communication step: 1 ms is used (--step to choose)")
+    try:
+        return Experiment(start, stop, **settings), notes
+    except TypeError as exc:
+        raise ConfigError(f"the annotation {EXPERIMENT_ANNOTATION}: {exc}") from None

@@ -79,3 +79,9 @@ def test_a_value_outside_the_declared_range_is_refused_with_the_likely_unit_slip
     count = replace(_var("n", "Integer"), minimum=1.0, maximum=None)
     with pytest.raises(ConfigError, match=r"outside the FMU's range \[1, inf\]"):
         convert(parse_assignment("j.n=0"), count)
+
+
+def test_a_temperature_below_absolute_zero_is_refused_for_any_fmu():
+    """Without a declared range (a supplier's FMU), -300 degC is still no temperature."""
+    with pytest.raises(ConfigError, match="below absolute zero"):
+        convert(parse_assignment("j.temperature_c=-300"), _var("temperature_c", unit="degC"))

@@ -43,10 +43,8 @@ def test_export_import_round_trip_runs_identically(loop, tmp_path):
     assert {(c.source, c.target, c.scale, c.offset) for c in back.connections} == \
         {(c.source, c.target, c.scale, c.offset) for c in loop.connections}
     assert back.experiment.stop_s == pytest.approx(2.0)
-    # SSP carries no master algorithm: the importer defaults to Gauss–Seidel
-    assert back.experiment.algorithm == "gauss-seidel"
-    back = dataclasses.replace(back, experiment=dataclasses.replace(back.experiment,
-                                                                   algorithm="jacobi"))
+    # SSP 1.0 has no element for the master's algorithm: our annotation carries it
+    assert back.experiment.algorithm == "jacobi"
     a = Execution(system).run().recorder.column("mass.x")
     b = Execution(System(back)).run().recorder.column("mass.x")
     assert np.abs(a).max() > 0 and np.array_equal(a, b)    # same FMUs, same steps: bit for bit
@@ -148,3 +146,79 @@ def test_a_system_file_that_is_not_utf8_is_a_configuration_error(tmp_path):
     r = cli("run", "--system", bad, "--dry-run")
     assert r.returncode == 2 and "not UTF-8 text" in r.stderr and "latin1.toml" in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def _rezip(ssp, out, rename=None, drop=()):
+    """A copy of ``ssp`` with members renamed (``{old: new}``) and some dropped."""
+    rename = rename or {}
+    with zipfile.ZipFile(ssp) as zf, zipfile.ZipFile(out, "w") as zo:
+        for n in zf.namelist():
+            if n not in drop:
+                zo.writestr(rename.get(n, n), zf.read(n))
+    return out
+
+
+def test_the_export_carries_step_tolerance_and_settings_and_runs_the_same(loop, tmp_path):
+    """Issue 32 item 3: 1e-4 s stayed 1 ms after export; a component without connections
+    was an empty <Connectors/>, which the SSP schema (fmpy's reader validates) refuses."""
+    spec = dataclasses.replace(
+        loop, experiment=dataclasses.replace(loop.experiment, step_s=1e-4, stop_s=0.5,
+                                             tolerance=1e-7, stop_time_defined=True),
+        components=dict(loop.components, lonely=loop.components["mass"]),
+        accept_problems=frozenset({"lonely"}), stop_time_defined={"spring": False})
+    system = System(spec)
+    back = import_ssp(export_ssp(system, tmp_path / "s.ssp"), extract_to=tmp_path / "x")
+    for field in ("step_s", "stop_s", "tolerance", "algorithm", "stop_time_defined"):
+        assert getattr(back.experiment, field) == getattr(spec.experiment, field), field
+    assert back.stop_time_defined == {"spring": False} and back.accept_problems == {"lonely"}
+    assert back.notes == ()                    # the step is ours: nothing to say
+    a = Execution(system).run().recorder.column("mass.x")
+    b = Execution(System(back)).run().recorder.column("mass.x")
+    assert len(a) == 5001 and np.array_equal(a, b)
+
+
+def test_fmus_at_the_archive_root_and_the_osp_step_annotation_are_read(loop, tmp_path):
+    """As libcosim's demo SSPs are written: FMUs beside SystemStructure.ssd, the step in
+    OSP's FixedStepAlgorithm annotation (ours removed), said in a note."""
+    import re
+    ssp = export_ssp(System(loop), tmp_path / "loop.ssp")
+    with zipfile.ZipFile(ssp) as zf:
+        ssd = zf.read("SystemStructure.ssd").decode()
+    ssd = ssd.replace('source="resources/', 'source="')
+    ssd = re.sub(r'<ssc:Annotation type="org.buscosim.experiment">.*?</ssc:Annotation>', "",
+                 ssd, flags=re.S).replace('baseStepSize="0.001"', 'baseStepSize="0.0001"')
+    osp = tmp_path / "osp.ssp"
+    with zipfile.ZipFile(ssp) as zf, zipfile.ZipFile(osp, "w") as zo:
+        zo.writestr("SystemStructure.ssd", ssd)
+        for n in ("mass", "spring"):
+            zo.writestr(f"{n}.fmu", zf.read(f"resources/{n}.fmu"))
+    back = import_ssp(osp, extract_to=tmp_path / "y")
+    assert back.experiment.step_s == 1e-4
+    assert back.notes == ("step 0.0001 s from the SSP's OSP annotation (FixedStepAlgorithm "
+                          "baseStepSize)",)
+    assert System(back).notices[0] == back.notes[0]
+
+
+def test_a_bare_ssd_beside_its_fmus_runs(loop, tmp_path):
+    ssp = export_ssp(System(loop), tmp_path / "loop.ssp")
+    with zipfile.ZipFile(ssp) as zf:
+        zf.extractall(tmp_path / "u")
+    r = cli("run", "--system", tmp_path / "u" / "SystemStructure.ssd", "--out",
+            tmp_path / "b.csv", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert len(pd.read_csv(tmp_path / "b.csv")) == 2001
+
+
+def test_an_ssp_fmu_error_names_the_archive_member(loop, tmp_path):
+    ssp = export_ssp(System(loop), tmp_path / "loop.ssp")
+    broken = tmp_path / "broken.ssp"
+    with zipfile.ZipFile(ssp) as zf, zipfile.ZipFile(broken, "w") as zo:
+        for n in zf.namelist():
+            zo.writestr(n, zf.read(n) if n != "resources/mass.fmu" else b"not a zip")
+    r = cli("run", "--system", broken, "--dry-run")
+    assert r.returncode == 2 and "broken.ssp:resources/mass.fmu" in r.stderr, r.stderr
+    assert "buscosim_ssp_" not in r.stderr
+    missing = _rezip(ssp, tmp_path / "missing.ssp", drop=("resources/spring.fmu",))
+    r = cli("run", "--system", missing, "--dry-run")
+    assert r.returncode == 2 and "missing.ssp:resources/spring.fmu: no such FMU in the " \
+        "archive (it holds resources/mass.fmu)" in r.stderr, r.stderr
