@@ -172,7 +172,8 @@ def _interface(path: Path, md, names: set, wanted: str | None) -> tuple[str, obj
 
 def _read_model_info(path: Path, wanted: str | None, accept: bool) -> ModelInfo:
     import fmpy
-    from fmpy.validation import validate_fmu
+
+    from .validation import validation_problems
     infos = check_archive(path)
     names = {i.filename for i in infos}
     with zipfile.ZipFile(path) as zf:
@@ -188,7 +189,7 @@ def _read_model_info(path: Path, wanted: str | None, accept: bool) -> ModelInfo:
         raise FmuFileError(f"{path}: cannot read modelDescription.xml ({exc})") from None
     interface, element = _interface(path, md, names, wanted)
     try:
-        problems = validate_fmu(str(path))
+        problems = validation_problems(path)
     except Exception as exc:                  # fmpy's validator itself failed
         problems = [f"the validator failed ({exc})"]
     if problems and not accept:

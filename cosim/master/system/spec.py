@@ -144,6 +144,24 @@ def n_steps(exp: Experiment) -> int:
     return int(round((exp.stop_s - exp.start_s) / exp.step_s))
 
 
+def _fmu_notices(inst: str, info) -> list[str]:
+    """What a user must know of one FMU, one line each: its accepted problems (how many, the
+    first; ``inspect`` lists them), and that it has no outputs to record."""
+    out = []
+    name = info.path.name
+    if info.problems:
+        n = len(info.problems)
+        out.append(f"{inst} ({name}): {n} model description problem{'s' * (n > 1)} accepted"
+                   + (f" (first: {info.problems[0]}; `buscosim inspect {name}` lists them all)"
+                      if n > 1 else f": {info.problems[0]}"))
+    if not any(v.causality == "output" for v in info.variables.values()):
+        local = next((v.name for v in info.variables.values() if v.causality == "local"), None)
+        out.append(f"{inst} ({name}) has no outputs (its tool made them local): nothing of it "
+                   "is recorded unless a system file names it in record"
+                   + (f", e.g. record = [\"{inst}.{local}\"]" if local else ""))
+    return out
+
+
 def _named(exc, path: Path, origin: str | None) -> str:
     """An FMU error as the user knows the FMU: an SSP's ``archive.ssp:member``, not the
     folder it was extracted to."""
@@ -193,9 +211,7 @@ class System:
                 self.notices.append(link[2])
         connected = {c.target for c in self.spec.connections}
         for inst, info in self.infos.items():
-            for problem in info.problems:
-                self.notices.append(f"{inst} ({info.path.name}): model description problem "
-                                    f"accepted: {problem}")
+            self.notices += _fmu_notices(inst, info)
             if info.capabilities.get("needsExecutionTool"):
                 self.notices.append(f"{inst} ({info.path.name}) declares needsExecutionTool: "
                                     f"{info.generation_tool or 'the tool that exported it'} "

@@ -51,7 +51,7 @@ def test_runs_refuse_it_and_accept_problems_runs_it_like_fmpy(incomplete_fmu, tm
         r = cli("run", "--system", system, "--quiet", "--out", out,
                 *(["--accept-problems"] if how == "option" else []))
         assert r.returncode == 0, r.stderr
-        assert f"j (incomplete.fmu): model description problem accepted: {PROBLEM}" in r.stderr
+        assert f"j (incomplete.fmu): 1 model description problem accepted: {PROBLEM}" in r.stderr
         side = json.loads(out.with_suffix(".json").read_text())
         assert PROBLEM in side["fmus"]["j"]["accepted_problems"][0]
         ours = pd.read_csv(out)
