@@ -52,20 +52,32 @@ def _inspect_data(fmu) -> dict:
 
 
 def cmd_inspect(args) -> int:
-    """Everything the FMU's files say; validation problems are warnings (the variables are
-    still listed), what the master cannot run at all is an error (exit 2)."""
-    from ..master import load_model_info
+    """Everything the FMU's files say, and whether it runs here: its variables are listed
+    whatever the problems; validation problems are warnings (exit 0), what ``run`` would
+    refuse — no binary for this platform, a library that does not load or lacks functions
+    of the standard — is an error (exit 2) after the listing."""
+    from ..master import cannot_run_here, fmu_platforms, load_model_info
     try:
-        fmu = load_model_info(args.fmu, accept_problems=True)
+        fmu = load_model_info(args.fmu, accept_problems=True, require_binary=False)
     except FmuFileError as exc:
         print(json_text({"problems": [str(exc)]}) if args.json else f"cannot read: {exc}")
         return EXIT_CONFIG
+    has = fmu_platforms(fmu.path)
+    refusal = cannot_run_here(fmu)
     if args.json:
-        print(json_text({**_inspect_data(fmu), "problems": list(fmu.problems)}, indent=2))
-        return EXIT_OK
+        print(json_text({**_inspect_data(fmu), "platforms": has, "runs_here": refusal is None,
+                         "cannot_run": refusal, "problems": list(fmu.problems)}, indent=2))
+        return EXIT_OK if refusal is None else EXIT_CONFIG
+    _print_inspect(fmu, has)
+    print(f"validation problems: {len(fmu.problems) or 'none'}"
+          + (" (runs only with --accept-problems)" if fmu.problems else ""))
     for problem in fmu.problems:
-        note(f"{fmu.path.name}: model description problem: {problem} (runs only with "
-             "--accept-problems)")
+        print(f"  - {problem}")
+    print(f"runs here: {'yes' if refusal is None else 'no: ' + refusal}")
+    return EXIT_OK if refusal is None else EXIT_CONFIG
+
+
+def _print_inspect(fmu, has) -> None:
     print(f"{fmu.path}: model {fmu.model_name} ({fmu.generation_tool}), sha256 {fmu.sha256[:16]}")
     other = [i for i in fmu.interfaces if i != fmu.interface]
     why = (f"; `interface = \"{other[0]}\"` in a system file selects the other" if other else
@@ -74,6 +86,7 @@ def cmd_inspect(args) -> int:
            " integrated by CVODE, the FMU offers no co-simulation)")
     print(f"  FMI {fmu.fmi_version}, offers {' and '.join(fmu.interfaces)}; runs as "
           f"{fmu.interface}{why}")
+    print(f"  platforms: {', '.join(has) or 'none'}")
     flags = ", ".join(f"{k}={v}" for k, v in fmu.capabilities.items() if v)
     print(f"  capabilities: {flags or 'none'}; default experiment: step "
           f"{fmu.default_step_s} s, tolerance {fmu.default_tolerance}")
@@ -83,8 +96,6 @@ def cmd_inspect(args) -> int:
             (f" = {v.unit_def.describe()}" if v.unit_def else "") + "]" if v.unit else ""
         print(f"  {v.name:28s} {v.causality:12s} {v.variability:10s} {v.fmi_type or v.type:8s} "
               f"vr={v.value_reference}{start}{unit}  {v.description}")
-    print("validation problems: none")
-    return EXIT_OK
 
 
 def cmd_characteristic(args) -> int:

@@ -70,6 +70,8 @@ _EXPORTS = {
     "SystemSpec": ("system.spec", "SystemSpec"),
     "System": ("system.spec", "System"),
     "load_system": ("system.toml_file", "load_system"),
+    "cannot_run_here": ("model.library", "cannot_run_here"),
+    "fmu_platforms": ("model.library", "fmu_platforms"),
     "read_toml": ("system.toml_file", "read_toml"),
     "n_steps": ("system.spec", "n_steps"),
     "Assignment": ("system.assignments", "Assignment"),

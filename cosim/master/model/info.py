@@ -114,14 +114,16 @@ ACCEPT_ENV = "BUSCOSIM_ACCEPT_PROBLEMS"
 
 
 def load_model_info(path, interface: str | None = None,
-                    accept_problems: bool | None = None) -> ModelInfo:
+                    accept_problems: bool | None = None,
+                    require_binary: bool = True) -> ModelInfo:
     """Check ``path`` and read its model description; raise typed errors with all problems.
 
     ``interface`` (``co-simulation`` or ``model-exchange``) chooses the interface; by
     default Co-Simulation if the FMU offers it. ``accept_problems`` (default: the
     environment variable :data:`ACCEPT_ENV`) returns an FMU whose model description fails
     validation with the problems in ``problems``; what the master cannot live with (no
-    binary, an unsupported interface or version, clocks) stays an error. A file is checked
+    binary, an unsupported interface or version, clocks) stays an error; ``require_binary``
+    False reads an FMU without a binary for this platform too (``inspect``). A file is checked
     and read once per process while it is unchanged (same path, modification time and size).
     """
     import os
@@ -132,18 +134,20 @@ def load_model_info(path, interface: str | None = None,
                                   f"{' or '.join(INTERFACES)}")
     try:
         st = path.stat()
-        key = (str(path), str(path.resolve()), st.st_mtime_ns, st.st_size, interface, accept)
+        key = (str(path), str(path.resolve()), st.st_mtime_ns, st.st_size, interface, accept,
+               require_binary)
     except OSError:
         key = None
     if key is not None and key in _INFO_CACHE:
         return _INFO_CACHE[key]
-    info = _read_model_info(path, interface, accept)
+    info = _read_model_info(path, interface, accept, require_binary)
     if key is not None:
         _INFO_CACHE[key] = info
     return info
 
 
-def _interface(path: Path, md, names: set, wanted: str | None) -> tuple[str, object]:
+def _interface(path: Path, md, names: set, wanted: str | None,
+               require_binary: bool = True) -> tuple[str, object]:
     """The interface to use and its element; UnsupportedFmuError listing every reason."""
     offered = {"co-simulation": md.coSimulation, "model-exchange": md.modelExchange}
     problems = []
@@ -159,8 +163,10 @@ def _interface(path: Path, md, names: set, wanted: str | None) -> tuple[str, obj
     if not problems:
         ident = offered[chosen].modelIdentifier
         lib = f"binaries/{PLATFORM_DIRS[md.fmiVersion]}/{ident}.so"
-        if lib not in names:
-            problems.append(f"no {lib} (no binary for this platform)")
+        if lib not in names and require_binary:
+            has = platforms(names)
+            problems.append(f"no {lib} (no binary for this platform; the FMU has: "
+                            f"{', '.join(has) or 'no binaries, no sources'})")
     clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
     if clocks:
         problems.append(f"clocks ({', '.join(clocks[:5])}): clocked FMI 3.0 partitions need "
@@ -170,7 +176,17 @@ def _interface(path: Path, md, names: set, wanted: str | None) -> tuple[str, obj
     return chosen, offered[chosen]
 
 
-def _read_model_info(path: Path, wanted: str | None, accept: bool) -> ModelInfo:
+def platforms(names) -> list[str]:
+    """The platforms an FMU's archive (its member ``names``) has binaries for, and
+    ``sources`` if it carries its C sources."""
+    found = sorted({n.split("/")[1] for n in names if n.startswith("binaries/")
+                    and n.count("/") >= 2 and n.split("/")[2]})
+    return found + (["sources"] if any(n.startswith("sources/") and not n.endswith("/")
+                                       for n in names) else [])
+
+
+def _read_model_info(path: Path, wanted: str | None, accept: bool,
+                     require_binary: bool = True) -> ModelInfo:
     import fmpy
 
     from .validation import validation_problems
@@ -187,7 +203,7 @@ def _read_model_info(path: Path, wanted: str | None, accept: bool) -> ModelInfo:
         md = fmpy.read_model_description(str(path), validate=False)
     except Exception as exc:
         raise FmuFileError(f"{path}: cannot read modelDescription.xml ({exc})") from None
-    interface, element = _interface(path, md, names, wanted)
+    interface, element = _interface(path, md, names, wanted, require_binary)
     try:
         problems = validation_problems(path)
     except Exception as exc:                  # fmpy's validator itself failed

@@ -28,7 +28,7 @@ def test_inspect_lists_an_fmu_with_problems_and_names_them(incomplete_fmu):
     assert [p for p in data["problems"] if PROBLEM in p]
     assert {v["name"] for v in data["variables"]} >= {"phi", "phidot", "Mz", "c", "k"}
     text = cli("inspect", incomplete_fmu)
-    assert text.returncode == 0 and "Mz" in text.stdout and PROBLEM in text.stderr
+    assert text.returncode == 0 and "Mz" in text.stdout and PROBLEM in text.stdout
 
 
 def _system(tmp_path, fmu, accept: bool):

@@ -355,3 +355,12 @@ def test_command_options_replace_a_system_files_experiment_with_a_notice(fmus, t
     assert (exp["stop_s"], exp["step_s"], exp["algorithm"]) == (0.5, 0.02, "jacobi")
     assert pd.read_csv(tmp_path / "o.csv")["time_s"].iloc[-1] == pytest.approx(0.5, abs=1e-12)
     assert len(pd.read_csv(tmp_path / "o.csv")) == 26              # 0, 0.02 … 0.5
+
+
+def test_an_fmu_without_outputs_gets_a_notice_naming_record(fmus):
+    """Tools that make every state local leave nothing to record by default (issue 32, 8)."""
+    system = _system({"s": (fmus["sink_fmu"], {})}, [])
+    assert any(n.startswith("s (sink_fmu.fmu) has no outputs") and "record" in n
+               for n in system.notices), system.notices
+    feed = _system({"a": (fmus["feedthrough_fmu"], {})}, [])
+    assert not any("has no outputs" in n for n in feed.notices)
