@@ -360,9 +360,14 @@ def _ssp_experiment(raw, ours: dict, osp_step, step_s) -> tuple[Experiment, list
     elif "step_s" in settings:
         pass                                   # ours, as exported: no note needed
     elif osp_step is not None:
+        # libcosim's fixed-step algorithm steps every slave from the same values, then
+        # transfers them: Jacobi (the crane demo agrees with libcosim to 2e-9 so, not with
+        # Gauss-Seidel)
         settings["step_s"] = float(osp_step)
-        notes.append(f"step {float(osp_step):g} s from the SSP's OSP annotation "
-                     "(FixedStepAlgorithm baseStepSize)")
+        settings.setdefault("algorithm", "jacobi")
+        notes.append(f"step {float(osp_step):g} s and Jacobi coupling from the SSP's OSP "
+                     "annotation (FixedStepAlgorithm, libcosim's fixed-step master; "
+                     "--algorithm to choose)")
     else:
         settings["step_s"] = 1e-3
         notes.append("the SSP states no communication step: 1 ms is used (--step to choose)")

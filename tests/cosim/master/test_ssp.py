@@ -193,9 +193,9 @@ def test_fmus_at_the_archive_root_and_the_osp_step_annotation_are_read(loop, tmp
         for n in ("mass", "spring"):
             zo.writestr(f"{n}.fmu", zf.read(f"resources/{n}.fmu"))
     back = import_ssp(osp, extract_to=tmp_path / "y")
-    assert back.experiment.step_s == 1e-4
-    assert back.notes == ("step 0.0001 s from the SSP's OSP annotation (FixedStepAlgorithm "
-                          "baseStepSize)",)
+    assert back.experiment.step_s == 1e-4 and back.experiment.algorithm == "jacobi"
+    assert back.notes[0].startswith("step 0.0001 s and Jacobi coupling from the SSP's OSP "
+                                    "annotation (FixedStepAlgorithm")
     assert System(back).notices[0] == back.notes[0]
 
 
