@@ -17,6 +17,7 @@ from cosim.master.slaves.fmi2 import start_value_setter
 from .manipulators import SetValue, from_event
 from cosim.master.slaves.factory import slave_factory as remote_factory
 from .observers import TimeSeriesRecorder
+from .symptoms import frozen_output_notices
 from cosim.master.system.spec import System, n_steps, split_name
 
 
@@ -275,6 +276,8 @@ class Execution:
             else:
                 self._python_steps(instances, observers)
             result.steps_done = self.n
+            result.notices += frozen_output_notices(self.system, self.recorded_columns, rec,
+                                                    self.stop_s)
         except TerminationRequested as exc:
             result.status, result.reason = "terminated", str(exc)
             if exc.step_complete:            # the sample at the terminating step is valid
