@@ -77,6 +77,14 @@ def cmd_inspect(args) -> int:
     return EXIT_OK if refusal is None else EXIT_CONFIG
 
 
+def cmd_build_fmu(args) -> int:
+    from ..master import compile_sources
+    done = compile_sources(args.fmu, args.out)
+    print(f"compiled {len(done.sources)} source file(s) ({done.command}) into {done.library} "
+          f"of {done.fmu}")
+    return EXIT_OK
+
+
 def _print_inspect(fmu, has) -> None:
     print(f"{fmu.path}: model {fmu.model_name} ({fmu.generation_tool}), sha256 {fmu.sha256[:16]}")
     other = [i for i in fmu.interfaces if i != fmu.interface]
@@ -214,7 +222,16 @@ def add_parsers(sub) -> None:
                         "wins)")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("inspect", help="variables, causality and validation problems of an FMU")
+    p = sub.add_parser("inspect", help="variables, causality and validation problems of an "
+                       "FMU, and whether it runs here")
     p.add_argument("fmu")
     p.add_argument("--json", action="store_true", help="print JSON (for scripts)")
     p.set_defaults(func=cmd_inspect)
+
+    p = sub.add_parser("build-fmu", help="compile the C sources an FMU carries into a copy "
+                       "with a binary for this machine")
+    p.add_argument("fmu", help="FMU with sources/ (FMI 2.0 SourceFiles or FMI 3.0 "
+                   "buildDescription.xml)")
+    p.add_argument("--out", required=True, help="the compiled copy (.fmu); the original "
+                   "stays as it is")
+    p.set_defaults(func=cmd_build_fmu)

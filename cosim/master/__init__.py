@@ -71,6 +71,7 @@ _EXPORTS = {
     "System": ("system.spec", "System"),
     "load_system": ("system.toml_file", "load_system"),
     "cannot_run_here": ("model.library", "cannot_run_here"),
+    "compile_sources": ("model.compile", "compile_sources"),
     "fmu_platforms": ("model.library", "fmu_platforms"),
     "read_toml": ("system.toml_file", "read_toml"),
     "n_steps": ("system.spec", "n_steps"),
