@@ -101,6 +101,7 @@ _EXPORTS = {
     "needs_fresh_process": ("execution.case_pool", "needs_fresh_process"),
     "ChildEnd": ("execution.supervisor", "ChildEnd"),
     "run_in_child": ("execution.supervisor", "run_in_child"),
+    "warm_up": ("execution.supervisor", "warm_up"),
     "run_cases": ("execution.case_pool", "run_cases"),
     # results
     "TraceTable": ("results.trace", "TraceTable"),

@@ -180,6 +180,7 @@ def run_forked(payload: dict) -> dict:
         named = _named_infos(payload)
         for _, info in named:                  # once in the worker, not in every child
             extracted(info)
+        _warm_up(payload)
         end = run_in_child(child, named, 0.0, _step_s(payload))
         if end.exit_code == 0:
             with open(out, "rb") as fh:
@@ -194,6 +195,24 @@ def run_forked(payload: dict) -> dict:
     finally:
         import shutil
         shutil.rmtree(folder, ignore_errors=True)
+
+
+def _warm_up(payload: dict) -> None:
+    """The modules the case's analysis imports and the master's warm-up, in the worker
+    (our code only), so that each forked child starts warm."""
+    import importlib
+
+    from ..master import load_model_info, warm_up
+    warm_up()
+    for path in fmu_files(resolved(payload)):   # the model descriptions, as the run reads them
+        try:
+            load_model_info(path)
+        except Exception:                        # the case itself says what is wrong
+            pass
+    analysis = payload.get("analysis")
+    modules = [TASKS[analysis].split(":")[0]] if analysis in TASKS else []
+    for name in ["..analysis.verdict_run", "..analysis.linearize", "..bus.run"] + modules:
+        importlib.import_module(name, __package__)
 
 
 def _named_infos(payload: dict) -> list:

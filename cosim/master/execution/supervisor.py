@@ -79,6 +79,25 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> 
     return ChildEnd(pid, None, sig, _call_of(arena, named_infos, t0, h), killed, arena)
 
 
+def warm_up() -> None:
+    """Load, in this process, what every supervised child would otherwise load again: the
+    master's modules, fmpy's FMI bindings and the compiled stepping core (our code and
+    libraries only; an FMU's library is loaded in the child, where its code may crash).
+    A process that forks a child per case calls it once: a child then starts warm (the
+    imports cost a forked case 40 ms of its 90)."""
+    if _WARM:
+        return
+    import importlib
+    for name in ("fmpy.fmi2", "fmpy.fmi3", "cosim.master.execution.execution"):
+        importlib.import_module(name)          # the bindings and loop a slave uses
+    from cosim.master.execution.core import library
+    library()
+    _WARM.append(True)
+
+
+_WARM: list = []
+
+
 def _die_with_parent() -> None:
     """The child ends (SIGKILL) when its parent does, however the parent ends: a hung FMU
     in an orphaned child would otherwise run on until its own step timeout (Linux
