@@ -137,6 +137,7 @@ def _built(path, kept: bool) -> None:
 
 
 def add_parsers(sub) -> None:
+    from .step_check_cli import add_step_check_options
     from ..bus.defaults import BACKENDS, DEFAULT_JOINT_FMU, DEFAULT_VEHICLE_FMU
     p = sub.add_parser("demo", help="main job: FMUs, default co-simulation, CSV, plots, stability map")
     p.add_argument("--out", default="out", help="output folder (default out/)")
@@ -183,7 +184,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--stop-time", default=None, help="stop time [s] (default: 60; with "
                    "--system: the file's, which this replaces with a notice)")
     p.add_argument("--step", default=None, help="communication step [s] (default: 1e-3; with "
-                   "--system: the file's, which this replaces with a notice)")
+                   "--system: the file's, which this replaces with a notice); auto: the "
+                   "largest 1 ms x 2^-k that passes a step check")
+    add_step_check_options(p)
     p.add_argument("--gust-n", default="1000", help="lateral gust force on the trailer [N] (0: none)")
     p.add_argument("--gust-at", default="5", help="gust start [s] (lasts 0.2 s)")
     p.add_argument("--param", action="append", default=[], metavar="INSTANCE.NAME=VALUE",

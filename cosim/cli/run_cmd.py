@@ -104,7 +104,8 @@ def _run_options(args):
         joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=load,
         speed_mps=speed_mps,
         stop_s=parse_quantity(args.stop_time or "60", "s", "--stop-time"),
-        step_s=parse_quantity(args.step or "1e-3", "s", "--step"),
+        step_s=1e-3 if str(args.step).lower() == "auto" else
+        parse_quantity(args.step or "1e-3", "s", "--step"),
         gust_n=parse_quantity(args.gust_n, "N", "--gust-n"),
         gust_at_s=parse_quantity(args.gust_at, "s", "--gust-at"),
         params=params, algorithm=args.algorithm or "gauss-seidel",
@@ -115,6 +116,8 @@ def cmd_run(args) -> int:
     from ..bus.run import system_from_file, validate
     from ..bus.system import default_system
     from ..master import EVENTS_ANNOTATION, System, check_outputs, export_ssp
+    from .step_check_cli import step_choice
+    step_choice(args)                        # its options checked before anything is read
     notices = []
     if args.system:
         spec = system_from_file(args.system)
@@ -157,17 +160,26 @@ def _run(args, spec, system, notices) -> int:
     exp = spec.experiment            # the bar counts simulated seconds (its rate: × real time)
     bar = Progress("co-simulation", round(exp.stop_s - exp.start_s, 6), " s simulated")
     observers = [ProgressObserver(bar.fraction, n_steps(spec.experiment), 0.5)]
-    words = None
+    words = step_line = None
     if args.system:
         run, words = run_system_with_verdict(system, args.out, observers, args.plot, notices)
     else:
+        from .step_check_cli import choose_step, keep_step_check, step_choice
+        auto, checking, tol = step_choice(args)
         opts = _run_options(args)
         opts = dataclasses.replace(opts, decimation=exp.decimation, isolate=exp.isolate,
                                    engine=exp.engine,
                                    step_timeout_s=exp.step_timeout_s, tolerance=exp.tolerance)
+        check, checks = None, []
+        if auto:
+            opts, check, checks = choose_step(opts, tol)
         bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
                                args.units_row)
         run, words = bus.outcome, bus.sentence
+        if checking:
+            from ..analysis.step_check import check_at_half
+            step_line = keep_step_check(check or check_at_half(opts, bus, tol),
+                                        run.sidecar_path, checks)
         if bus.joint_check:
             info(("warning: " if bus.joint_check.warning else "note: ") + bus.joint_check.text)
     bar.close()
@@ -178,6 +190,8 @@ def _run(args, spec, system, notices) -> int:
           + (f", plot {args.plot}" if args.plot else ""))
     if words:
         print(f"verdict: {words}")
+    if step_line:
+        print(step_line)
     if result.status == "interrupted":
         info("interrupted")
         return EXIT_INTERRUPTED

@@ -1,0 +1,86 @@
+"""Is the step small enough? (issue 35): the bus's growth rate against the eigenvalue at
+4, 2, 1, 0.5 ms, Richardson's estimate, and the check's words on the command line."""
+import json
+
+import numpy as np
+import pytest
+
+from cosim.analysis.step_check import StepCheck, coupling_order
+from cosim.analysis.cases import build_case
+from cosim.analysis.stability import eigenvalues
+
+from ..util import cli
+
+C, K, SPEED_KMH = 5000.0, 20000.0, 60.0
+
+
+def _sigma(fmu_dir, h_s: float) -> float:
+    from cosim.analysis.verdict_run import run_with_verdict
+    from cosim.bus.system import RunOptions
+    opts = RunOptions(joint_fmu=str(fmu_dir / "joint_linear.fmu"),
+                      vehicle_fmu=str(fmu_dir / "vehicle.fmu"), speed_mps=SPEED_KMH / 3.6,
+                      stop_s=32.0, step_s=h_s,
+                      params=(f"joint.c_nms_per_rad={C}", f"joint.k_nm_per_rad={K}"))
+    return run_with_verdict(opts).verdict.growth_rate_per_s
+
+
+def test_the_coupling_is_first_order_and_richardson_removes_it(fmu_dir):
+    """The linear joint, empty, 60 km/h: σ of the co-simulated bus tends to the eigenvalue's
+    real part as h -> 0, first order (Gauss-Seidel holds inputs over a step); Richardson's
+    estimate from 4 and 2 ms is closer than the 2 ms value by more than 2 (measured 2.5:
+    what is left, 4e-5 1/s, is the σ fit's own bias on the nonlinear vehicle, the h -> 0
+    limit of the co-simulated σ, 0.08 % of σ)."""
+    lam = eigenvalues(build_case("empty", C, K), SPEED_KMH)[0].real
+    s4, s2, s1, s05 = (_sigma(fmu_dir, h) for h in (4e-3, 2e-3, 1e-3, 5e-4))
+    order = np.log2((s4 - s2) / (s2 - s1))
+    assert 0.8 < order < 1.25, order                       # measured 1.0
+    assert abs(s05 - lam) < abs(s1 - lam) < abs(s2 - lam) < abs(s4 - lam)
+    p = coupling_order("gauss-seidel", False)
+    richardson = s2 + (s2 - s4) / (2 ** p - 1)
+    assert abs(richardson - lam) < abs(s2 - lam) / 2
+
+
+def test_the_check_s_words_suggestion_and_flip():
+    fine = StepCheck(1e-3, 1, {"growth_rate_per_s": 0.0510}, {"growth_rate_per_s": 0.05103},
+                     "unstable", "unstable")
+    assert fine.fine and fine.sentence() == "step fine (σ changes 0.06% from 1 ms to 0.5 ms)"
+    assert fine.extrapolated["growth_rate_per_s"] == pytest.approx(0.05106, rel=1e-12)
+    coarse = StepCheck(64e-3, 1, {"growth_rate_per_s": 0.0467}, {"growth_rate_per_s": 0.0489},
+                       "unstable", "unstable")
+    # 4.5 % at 64 ms, first order: 1 % needs 64 ms x 0.01/0.045 = 14 ms -> 8 ms on the grid
+    assert not coarse.fine and coarse.suggested_step_s() == pytest.approx(8e-3)
+    assert coarse.sentence().startswith("**step too coarse**: σ changes 4.50% from 64 ms")
+    flip = StepCheck(1e-3, 1, {"growth_rate_per_s": 0.004}, {"growth_rate_per_s": -0.0041},
+                     "unstable", "stable")
+    # near zero σ has no relative scale: its change counts against 0.01 1/s (marginal)
+    assert flip.changes["growth_rate_per_s"] == pytest.approx(0.81, rel=1e-9)
+    assert flip.flipped and "the verdict flips from unstable to stable" in flip.sentence()
+
+
+def _run(fmu_dir, tmp_path, name, *extra):
+    r = cli("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_linear.fmu",
+            "--param", f"joint.c_nms_per_rad={C}", "--param", f"joint.k_nm_per_rad={K}",
+            "--speed-kmh", SPEED_KMH, "--stop-time", "32", "--out", tmp_path / f"{name}.csv",
+            "--quiet", *extra)
+    assert r.returncode == 0, r.stderr
+    return r, json.loads((tmp_path / f"{name}.json").read_text())
+
+
+def test_64_ms_is_too_coarse_1_ms_is_fine_and_auto_finds_a_step(fmu_dir, tmp_path):
+    r, side = _run(fmu_dir, tmp_path, "c", "--step", "0.064", "--step-check")
+    check = side["step_check"]
+    assert "step check: **step too coarse**: σ changes" in r.stdout and not check["fine"]
+    # the issue's measurement: σ 0.0467 at 64 ms, 0.0489 at 32 ms (4.5 %); 30 % tolerance
+    assert check["changes"]["growth_rate_per_s"] == pytest.approx(0.045, rel=0.3)
+    r, side = _run(fmu_dir, tmp_path, "f", "--step-check")
+    assert "step check: step fine (σ changes" in r.stdout and side["step_check"]["fine"]
+    r, side = _run(fmu_dir, tmp_path, "a", "--step", "auto", "--step-tolerance", "0.05%")
+    auto = side["step_auto"]
+    assert auto["chosen_step_s"] == 5e-4 and [c["fine"] for c in auto["checks"]] == [False, True]
+    assert side["configuration"]["experiment"]["step_s"] == 5e-4
+
+
+def test_a_step_check_of_a_system_file_is_refused(tmp_path):
+    (tmp_path / "s.toml").write_text("[experiment]\nstop_s = 1.0\n")
+    r = cli("run", "--system", tmp_path / "s.toml", "--step-check", "--out", tmp_path / "x.csv")
+    assert r.returncode == 2 and "not with --system" in r.stderr
