@@ -46,7 +46,7 @@ def cmd_compare(args) -> int:
                          tuple(parse_floats(args.speeds_kmh, "km/h", "--speeds-kmh")),
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
                          args.jobs, args.postcritical, args.scheduler, args.decimation,
-                         *_tyre(args))
+                         args.step_check, *_tyre(args))
     bus_fmu_info(study.vehicle_fmu, "--vehicle")      # every input and output checked first
     check_output_folder(args.out)
     reach_scheduler(args)
@@ -221,6 +221,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--postcritical", action="store_true", help="add the post-critical "
                    "section: Hopf kind, limit cycles and the safe gust per design, load and "
                    "speed (about 10 s per speed and core)")
+    p.add_argument("--step-check", action="store_true",
+                   help="run every gust case again at 0.5 ms: the report's first lines name "
+                        "a case whose numbers change by more than 1 %% or whose verdict flips "
+                        "(docs/step-check.md)")
     p.add_argument("--tyre", default=None, choices=("linear", "magic"),
                    help="tyre of the post-critical section (default linear; only with "
                         "--postcritical)")

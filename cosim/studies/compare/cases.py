@@ -52,6 +52,7 @@ class CompareStudy:
     postcritical: bool = False     # add limit cycles and safe gusts (cosim.studies.compare.post)
     scheduler: str | None = None   # a Dask cluster's address (else local workers)
     decimation: int = TRACE_DECIMATION    # the metrics are those of the trace as written
+    step_check: bool = False       # each gust case also at h/2 (cosim.analysis.step_check)
     tyre: str = "linear"           # the post-critical section's tyre (cycles and l1)
     mu: float = 0.8                # its friction coefficient (magic tyre)
 

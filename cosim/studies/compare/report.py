@@ -312,3 +312,18 @@ def report(rows, joints, loads, speeds, figures, path, idents=()) -> None:
         lines += [f"### {load}", "", f"![{load}]({fig})", ""]
     lines += ["All numbers: `summary.csv`; traces: `traces/`; overlays: `overlay_<load>.csv`.", ""]
     atomic_write_text(path, "\n".join(lines))
+
+
+def step_check_lines(rows) -> str:
+    """The report's first lines on the step check (``--step-check``): every case whose step
+    is too coarse or whose verdict flips between h and h/2, or that all passed."""
+    checked = [r for r in rows if r.get("step_check")]
+    if not checked:
+        return ""
+    bad = [r for r in checked if not r.get("step_fine")]
+    if not bad:
+        return (f"\n**Step check:** all {len(checked)} gust cases step fine at 1 ms (every "
+                "number changes by less than 1 % at 0.5 ms; `summary.csv` column "
+                "`step_check`).\n")
+    return "".join(f"\n**Step check:** {r['design']}, {r['load']}, {r['speed_kmh']:g} km/h: "
+                   f"{r['step_check']}\n" for r in bad)

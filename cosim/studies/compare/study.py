@@ -20,7 +20,7 @@ from ...analysis.linearize import critical_mode_frequency
 from ...analysis.stability import critical_speed, critical_speed_scheduled
 from ...master import atomic_write_text, ensure_dir, load_model_info, needs_fresh_process
 from .cases import ID_SPEED_KMH, CompareStudy, file_label, outcome
-from .report import growth_plot, overlays, report
+from .report import growth_plot, overlays, report, step_check_lines
 from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
 from .tasks import joint_payload
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
@@ -55,14 +55,15 @@ def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
                 payload = {"analysis": "compare-gust", "joint": joint, "load": load,
                            "speed_kmh": float(v), "vehicle_fmu": study.vehicle_fmu,
                            "vehicle_sha": shas[study.vehicle_fmu], "stop_s": study.stop_s,
-                           "decimation": study.decimation,
+                           "decimation": study.decimation, "step_check": study.step_check,
                            **({"trace_name": f"traces/{trace.name}"} if study.scheduler
                               else {"trace": str(trace)})}
                 key = task_key(dict(ident, analysis=payload["analysis"], load=load,
                                     speed_kmh=float(v), vehicle=shas[study.vehicle_fmu],
                                     stop_s=study.stop_s, trace=trace.name,
                                     **({"decimation": study.decimation}
-                                       if study.decimation != 1 else {})))
+                                       if study.decimation != 1 else {}),
+                                    **({"step_check": True} if study.step_check else {})))
                 gusts.append(Task(key, payload, fmus))
     return ids, gusts
 
@@ -142,6 +143,7 @@ def _finish_report(path: Path, extra: list, rows: list, decimation: int, inputs:
     title, rest = path.read_text().split("\n", 1)
     found = torque_warnings(rows)
     warned = "".join(f"\n**Check the joint map:** {md_text(w.text)}\n" for w in found if w.warning)
+    warned += step_check_lines(rows)
     noted = "".join(f"Note: {md_text(w.text)}\n\n" for w in found if not w.warning)
     every = "every step" if decimation == 1 else f"every {decimation}th step and the last"
     atomic_write_text(path, title + "\n" + warned + rest + "\n"
@@ -158,7 +160,8 @@ def _record(out: Path, task: Task) -> dict:
 
 _GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "mode", "marginal",
               "growth_rate_per_s",
-              "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv")
+              "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv",
+              "step_check", "step_fine")
 
 
 def map_rows(ident, load: str, speeds_kmh) -> dict:
@@ -188,7 +191,8 @@ COLUMNS = ("design", "fmu", "fmu_sha256", "joint_map", "params", "load", "speed_
            "scheduled", "v_crit_kmh", "kind", "verdict", "mode", "marginal", "status",
            "failed_at_s",
            "peak_theta_deg", "growth_rate_per_s", "frequency_hz", "settling_time_s",
-           "peak_torque_nm", "energy_j", "joint_check", "error", "id_error", "csv")
+           "peak_torque_nm", "energy_j", "joint_check", "step_check", "step_fine", "error",
+           "id_error", "csv")
 
 
 def _write_summary(rows, path) -> None:

@@ -106,6 +106,8 @@ def gust_task(payload: dict) -> dict:
     try:
         res = run_bus(opts, path).result
         out = gust_metrics(res)
+        if payload.get("step_check"):
+            out.update(_step_check(opts, out))
         if remote:
             name = payload["trace_name"]
             out.update(csv=name, files=[], files_out={
@@ -117,6 +119,19 @@ def gust_task(payload: dict) -> dict:
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _step_check(opts, at_h: dict) -> dict:
+    """The case again at h/2 (no trace, sampled at the same times): its step check."""
+    import dataclasses
+
+    from ...analysis.step_check import NUMBERS, StepCheck, coupling_order
+    half = gust_metrics(run_bus(dataclasses.replace(opts, step_s=opts.step_s / 2,
+                                                    decimation=opts.decimation * 2)).result)
+    check = StepCheck(opts.step_s, coupling_order(opts.algorithm, opts.extrapolate),
+                      {k: at_h.get(k) for k in NUMBERS}, {k: half.get(k) for k in NUMBERS},
+                      str(at_h.get("verdict")), str(half.get("verdict")))
+    return {"step_check": check.sentence(), "step_fine": check.fine}
 
 
 def gust_metrics(res) -> dict:

@@ -84,3 +84,28 @@ def test_a_step_check_of_a_system_file_is_refused(tmp_path):
     (tmp_path / "s.toml").write_text("[experiment]\nstop_s = 1.0\n")
     r = cli("run", "--system", tmp_path / "s.toml", "--step-check", "--out", tmp_path / "x.csv")
     assert r.returncode == 2 and "not with --system" in r.stderr
+
+
+def test_compare_step_check_fills_the_summary_and_the_report_s_first_lines(fmu_dir, tmp_path):
+    import csv
+    out = tmp_path / "cmp"
+    r = cli("compare", fmu_dir / "joint_linear.fmu", "--vehicle", fmu_dir / "vehicle.fmu",
+            "--param", f"joint_linear.c_nms_per_rad={C}", "--param",
+            f"joint_linear.k_nm_per_rad={K}", "--loads", "empty", "--speeds-kmh", "60",
+            "--stop-time", "20", "--step-check", "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    row = next(csv.DictReader((out / "summary.csv").open()))
+    assert row["step_fine"] == "True" and row["step_check"].startswith("step fine (σ changes")
+    first = (out / "report.md").read_text().split("## Summary")[0]
+    assert "**Step check:** all 1 gust cases step fine at 1 ms" in first
+
+
+def test_a_coarse_case_is_named_first_in_the_report():
+    from cosim.studies.compare.report import step_check_lines
+    rows = [dict(design="s1/joint", load="full", speed_kmh=60.0, step_fine=False,
+                 step_check="**step too coarse**: σ changes 40.00% from 1 ms to 0.5 ms"),
+            dict(design="s2/joint", load="full", speed_kmh=60.0, step_fine=True,
+                 step_check="step fine (σ changes 0.10% from 1 ms to 0.5 ms)")]
+    text = step_check_lines(rows)
+    assert "s1/joint, full, 60 km/h: **step too coarse**: σ changes 40.00%" in text
+    assert "s2/joint" not in text
