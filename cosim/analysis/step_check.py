@@ -81,8 +81,8 @@ class StepCheck:
         """The largest h × 2^-k (k ≥ 1) whose change would be below the tolerance, the
         change scaling as h^order (for a step that is not fine)."""
         worst = self.worst()
-        if worst is None or worst[1] == 0:
-            return self.step_s / 2
+        if worst is None or worst[1] == 0 or worst[1] > 1 or self.flipped:
+            return self.step_s / 2      # no scaling to trust: halve and check again
         target = self.step_s * (self.tolerance / worst[1]) ** (1 / self.order)
         return self.step_s / 2 ** max(1, math.ceil(math.log2(self.step_s / target)))
 
@@ -92,14 +92,16 @@ class StepCheck:
         span = f"from {_ms(self.step_s)} to {_ms(self.step_s / 2)}"
         shown = (["growth_rate_per_s"] if "growth_rate_per_s" in ch else []) + (
             [worst[0]] if worst and worst[0] != "growth_rate_per_s" else [])
-        what = (", ".join(f"{NUMBERS[k][0]} changes {ch[k]:.2%}" for k in shown) + f" {span}"
+        what = (", ".join(f"{NUMBERS[k][0]} changes {_pct(ch[k])}" for k in shown) + f" {span}"
                 if shown else f"no number to compare {span}")
         flip = (f"; the verdict flips from {self.word_h} to {self.word_half}"
                 if self.flipped else "")
         if self.fine:
             return f"step fine ({what})"
         return (f"**step too coarse**: {what}{flip} — use --step "
-                f"{_ms(self.suggested_step_s())}")
+                f"{_ms(self.suggested_step_s())}" + (" and check again (or --step auto)"
+                                                      if self.flipped or
+                                                      (worst and worst[1] > 1) else ""))
 
     def as_dict(self) -> dict:
         return {"step_s": self.step_s, "half_step_s": self.step_s / 2, "order": self.order,
@@ -111,6 +113,10 @@ class StepCheck:
 
 def _finite(x) -> bool:
     return x is not None and math.isfinite(x)
+
+
+def _pct(change: float) -> str:
+    return f"{change:.2%}" if change < 10 else "more than 1000 %"
 
 
 def _ms(h_s: float) -> str:

@@ -109,3 +109,22 @@ def test_a_coarse_case_is_named_first_in_the_report():
     text = step_check_lines(rows)
     assert "s1/joint, full, 60 km/h: **step too coarse**: σ changes 40.00%" in text
     assert "s2/joint" not in text
+
+
+def test_a_joint_whose_own_step_is_too_coarse_fails_the_check_and_auto_finds_its_step(
+        tmp_path, fmu_dir):
+    """tests/data/stiff_joint: one explicit Euler step of a 0.45 ms lag per communication
+    step; at 1 ms it is unstable (the run jackknifes), at 0.5 ms fine."""
+    from ..util import build_c_fmu
+    joint = build_c_fmu(tmp_path, "stiff_joint")
+    common = ("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", joint, "--stop-time", "32",
+              "--quiet")
+    r = cli(*common, "--step-check", "--out", tmp_path / "c.csv")
+    assert "step check: **step too coarse**" in r.stdout, r.stdout
+    assert "the verdict flips from jackknifed to stable — use --step 0.5 ms and check again" \
+        in r.stdout
+    a = cli(*common, "--step", "auto", "--out", tmp_path / "a.csv")
+    assert a.returncode == 0 and "--step auto: 0.5 ms" in a.stderr, a.stderr
+    side = json.loads((tmp_path / "a.json").read_text())
+    assert side["step_auto"]["chosen_step_s"] == 5e-4 and side["step_check"]["fine"]
+    assert "verdict: stable" in a.stdout
