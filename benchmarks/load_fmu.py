@@ -27,8 +27,8 @@ def build(folder: Path, n: int) -> Path:
     cc = shutil.which("cc") or shutil.which("gcc")
     lib = folder / "many.so"
     headers = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run([cc, "-shared", "-fPIC", "-O1", f"-DNVR={n}", f"-I{headers}", "-o", str(lib),
-                    str(ROOT / "benchmarks" / "fmu_src" / "many_vars.c")], check=True)
+    subprocess.run([cc, "-shared", "-fPIC", "-O1", "-DMANY", f"-DNVR={n}", f"-I{headers}", "-o",
+                    str(lib), str(ROOT / "benchmarks" / "fmu_src" / "tiny.c")], check=True)
     root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName="many",
                       guid="{8c4e810f-3df3-4a00-8276-176fa3c9f000}",
                       variableNamingConvention="structured", numberOfEventIndicators="0")

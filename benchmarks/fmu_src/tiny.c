@@ -1,11 +1,14 @@
-/* Two tiny FMI 2.0 CS models for the master-overhead benchmark, selected at compile time:
+/* Tiny FMI 2.0 CS models for the benchmarks, selected at compile time:
  * -DMASS: inputs F [N]; outputs x [m], v [m/s]; m = 1 kg, semi-implicit Euler.
- * -DSPRING: inputs x, v; output F = -k x - c v (k = 100 N/m, c = 2 N s/m). */
+ * -DSPRING: inputs x, v; output F = -k x - c v (k = 100 N/m, c = 2 N s/m).
+ * -DMANY -DNVR=n: n Real variables, a step adds h to the last 10 (load_fmu.py). */
 #include <stdlib.h>
 #include <string.h>
 #include "fmi2Functions.h"
 
+#ifndef NVR
 #define NVR 3
+#endif
 typedef struct { double v[NVR]; } Comp;
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -49,7 +52,9 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], fmi2Real v[]) { return fmi2Error; }
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no) {
     double *v = ((Comp *)c)->v;
-#ifdef MASS
+#if defined(MANY)
+    for (int i = NVR - 10; i < NVR; i++) v[i] += h;
+#elif defined(MASS)
     v[2] += h * v[0];          /* v += h F / m */
     v[1] += h * v[2];          /* x += h v */
 #else

@@ -26,7 +26,7 @@ from cosim.master.arena import publish_csv_plan, supervised
 from cosim.master.errors import OutputError
 from cosim.master.procstat import start_ticks
 from cosim.master.execution.observers import Observer
-from ..files import json_text
+from cosim.master.files import json_text
 
 #: wall time between forced flushes of the rows recorded so far, and between syncs
 FLUSH_INTERVAL_S = 0.5

@@ -12,7 +12,7 @@ import hashlib
 import json
 from pathlib import Path
 
-from ..files import json_text
+from cosim.master.files import json_text
 from .csv_stream import partial_pair
 from .trace import _replace_pair, sidecar
 from cosim.master.files import atomic_path

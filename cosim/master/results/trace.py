@@ -13,7 +13,7 @@ import platform
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..files import json_text
+from cosim.master.files import json_text
 from .parquet import is_parquet, require_pyarrow, write_parquet
 from cosim.master.errors import OutputError
 from cosim.master.files import atomic_path, umask
