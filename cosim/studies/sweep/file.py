@@ -116,6 +116,12 @@ def load_sweep(path) -> SweepSpec:
     vehicle = str(sweep.pop("vehicle_fmu", ""))
     joint_map = str(sweep.pop("joint_map", ""))
     options = dict(ANALYSES[analysis])
+    check = sweep.pop("step_check", False)      # only when asked: earlier points keep their keys
+    if not isinstance(check, bool) or (check and analysis != "gust"):
+        problems.append(f"sweep.step_check = {check!r}: true or false, for the gust analysis "
+                        "(each point again at half the step: docs/step-check.md)")
+    elif check:
+        options["step_check"] = 1.0
     for key, value in sweep.items():
         if key not in options:
             problems.append(f"sweep.{key}: unknown option for {analysis}; "

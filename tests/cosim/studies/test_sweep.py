@@ -303,3 +303,26 @@ joint = ["{modelica}"]
     row = pd.read_csv(tmp_path / "out" / "results.csv").iloc[0]
     assert row["status"] == "ok" and row["c_nms_per_rad"] < 0 and row["v_crit_kmh"] > 0
     assert "drop the *-1 of torque_nm in the sweep file's joint_map" in row["joint_check"]
+
+
+def test_a_sweep_with_a_step_check_says_it_per_point(fmu_dir, tmp_path):
+    """step_check = true (issue 35): each gust point again at half the step."""
+    sw = _sweep_file(tmp_path, fmu_dir, f'''analysis = "gust"
+stop_s = 20.0
+step_check = true
+[axes]
+joint = ["{fmu_dir / 'joint_linear.fmu'}"]
+speed_kmh = [60]
+"joint.c_nms_per_rad" = [5000]
+''')
+    r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "1")
+    assert r.returncode == 0, r.stderr
+    row = pd.read_csv(tmp_path / "out" / "results.csv").iloc[0]
+    assert row["step_check"].startswith("step fine (σ changes") and bool(row["step_fine"])
+    bad = _sweep_file(tmp_path, fmu_dir, f'''analysis = "linearize"
+step_check = true
+[axes]
+joint = ["{fmu_dir / 'joint_linear.fmu'}"]
+''')
+    r = cli("sweep", bad, "--out", tmp_path / "bad")
+    assert r.returncode == 2 and "sweep.step_check" in r.stderr
