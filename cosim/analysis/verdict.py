@@ -112,17 +112,18 @@ def _mode_extrema(t, y):
     """The extrema of the window's mode and the time its sequence ends (None: at the end).
 
     The sequence ends before the first extremum below :data:`FLOOR_FRACTION` of the largest
-    |θ| (noise), and at the zero crossing before an extremum below
+    |θ| before it (the noise a decay ends in; a growth from far below is no floor), and at
+    the zero crossing before an extremum below
     :data:`UNDERSHOOT_FRACTION` of its predecessor (the window's first |θ| when it opens
     falling): a decay with a tiny undershoot stays one non-oscillatory decay.
     """
-    floor = FLOOR_FRACTION * np.max(np.abs(y))
+    peak_so_far = np.maximum.accumulate(np.abs(y))
     previous = abs(y[0]) if abs(y[1]) < abs(y[0]) else None
     kept = []
     for te, ye in _extrema(t, y):
         if ye == 0:
             continue
-        if abs(ye) < floor:
+        if abs(ye) < FLOOR_FRACTION * peak_so_far[min(np.searchsorted(t, te), len(t) - 1)]:
             return kept, te
         if previous is not None and abs(ye) < UNDERSHOOT_FRACTION * previous:
             before = np.nonzero((t < te)[1:] & (np.sign(y[1:]) != np.sign(y[:-1])))[0]

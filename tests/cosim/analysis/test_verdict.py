@@ -145,3 +145,13 @@ def test_undetermined_cases_are_marked_in_the_growth_plot(tmp_path, monkeypatch)
     report.growth_plot(rows, [SimpleNamespace(name="A")], ["empty"], tmp_path)
     labels = [line.get_label() for line in drawn["fig"].axes[0].get_lines()]
     assert "undetermined (1)" in labels
+
+
+def test_a_growth_from_far_below_the_final_amplitude_is_no_numerical_floor():
+    """Extrema 1e-7 of the window's largest |θ| at its start belong to a growth, not to the
+    noise a decay ends in: σ from all of them."""
+    t = np.arange(8.0, 48.0, 1e-3)
+    y = 1e-9 * np.exp(0.4 * (t - 8.0)) * np.cos(2 * np.pi * 0.2 * t)     # ×8.9e6
+    v = verdict(t, y, 8.0)
+    assert v.kind == "oscillatory" and v.n_extrema >= 15
+    assert v.growth_rate_per_s == pytest.approx(0.4, abs=1e-3)
