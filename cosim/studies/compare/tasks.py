@@ -121,16 +121,21 @@ def gust_task(payload: dict) -> dict:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _step_check(opts, at_h: dict) -> dict:
-    """The case again at h/2 (no trace, sampled at the same times): its step check."""
+def half_step_check(opts, at_h: dict):
+    """The gust case of ``opts`` again at h/2 (no trace, sampled at the same times): its
+    :class:`~cosim.analysis.step_check.StepCheck` against the metrics ``at_h``."""
     import dataclasses
 
     from ...analysis.step_check import NUMBERS, StepCheck, coupling_order
     half = gust_metrics(run_bus(dataclasses.replace(opts, step_s=opts.step_s / 2,
                                                     decimation=opts.decimation * 2)).result)
-    check = StepCheck(opts.step_s, coupling_order(opts.algorithm, opts.extrapolate),
-                      {k: at_h.get(k) for k in NUMBERS}, {k: half.get(k) for k in NUMBERS},
-                      str(at_h.get("verdict")), str(half.get("verdict")))
+    return StepCheck(opts.step_s, coupling_order(opts.algorithm, opts.extrapolate),
+                     {k: at_h.get(k) for k in NUMBERS}, {k: half.get(k) for k in NUMBERS},
+                     str(at_h.get("verdict")), str(half.get("verdict")))
+
+
+def _step_check(opts, at_h: dict) -> dict:
+    check = half_step_check(opts, at_h)
     return {"step_check": check.sentence(), "step_fine": check.fine}
 
 

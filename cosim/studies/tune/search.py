@@ -74,7 +74,9 @@ class Evaluator:
                    "vehicle_fmu": s.vehicle_fmu, "vehicle_sha": self.shas[s.vehicle_fmu],
                    "gust_kmh": list(s.speeds("gust")), "safe_gust_kmh": list(s.speeds("safe_gust")),
                    "identify": bool([m for m in self.metric_names() if METRICS[m].source == "id"]),
-                   "gust_n": s.gust_n, "stop_s": s.stop_s}
+                   "gust_n": s.gust_n, "stop_s": s.stop_s,
+                   # only when a requirement asks: the trials of earlier tunings keep their keys
+                   **({"step_check": True} if "step_change" in self.metric_names() else {})}
         ident = {k: v for k, v in payload.items() if k not in ("joint", "vehicle_fmu")}
         ident |= {"joint": self.shas[s.joint_fmu], "joint_map": s.joint_map, "params": params}
         fmus = {s.joint_fmu: self.shas[s.joint_fmu], s.vehicle_fmu: self.shas[s.vehicle_fmu]}

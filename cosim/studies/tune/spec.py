@@ -60,6 +60,9 @@ METRICS = {
     "peak_theta_deg": Metric("deg", "gust", "largest articulation angle after the gust"),
     "growth_rate_per_s": Metric("1/s", "gust", "growth rate of the articulation after the gust"),
     "safe_gust_n": Metric("N", "safe_gust", "largest gust the bus recovers from (post-critical)"),
+    "step_change": Metric("1", "gust", "largest change of σ, f, peak θ, peak torque of the gust "
+                          "run when its step is halved (1 for a flipped verdict; "
+                          "docs/step-check.md)"),
 }
 V_MAX_KMH = 300.0            # the map's search limit: "stable up to" counts as this speed
 TUNE_KEYS = {"joint", "design", "vehicle_fmu", "joint_map", "loads", "trials", "seed",

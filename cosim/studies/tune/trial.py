@@ -94,6 +94,11 @@ def _gust(payload: dict, spec: JointSpec, load: str, v_kmh: float, notes: list) 
            if pressures else None, "energy_dissipated_j": m["energy_j"],
            "peak_torque_nm": m["peak_torque_nm"], "peak_theta_deg": m["peak_theta_deg"],
            "growth_rate_per_s": m["growth_rate_per_s"]}
+    if payload.get("step_check"):
+        from ..compare.tasks import half_step_check
+        check = half_step_check(opts, m)
+        worst = check.worst()
+        got["step_change"] = 1.0 if check.flipped else (worst[1] if worst else None)
     if res.status not in ("ok", "terminated"):
         notes.append(f"gust run, {load}, {v_kmh:g} km/h: {res.status}: {res.reason}")
         if "jackknif" not in (res.reason or ""):        # no value from a failed run

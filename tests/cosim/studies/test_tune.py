@@ -299,3 +299,20 @@ def test_tune_gives_up_when_every_first_trial_fails_with_one_configuration_error
     ev._give_up_if_hopeless()
     trials(["ConfigError: a"] * (GIVE_UP_AFTER - 1) + ["ConfigError: b"])
     ev._give_up_if_hopeless()
+
+
+def test_a_step_check_requirement_is_a_metric_of_every_trial(fmu_dir, tmp_path):
+    """Issue 35: tune can require that the step check passes (step_change <= 1 %)."""
+    spec = _tune_file(tmp_path / "t.toml", fmu_dir,
+                      '"c_nms_per_rad" = ["2e3 N*m*s/rad", "8e4 N*m*s/rad", "log"]',
+                      'v_crit_kmh = ">= 50"\nstep_change = { at_kmh = 60, max = "1 %" }',
+                      trials=8)
+    out = tmp_path / "out"
+    r = cli("tune", spec, "--out", out, "--workers", "2", "--no-check")
+    assert r.returncode == 0, r.stderr
+    best = json.loads((out / "best.json").read_text())
+    req = next(q for q in best["requirements"] if q["metric"] == "step_change")
+    got = req["per_load"]["empty"]["value"]
+    assert 0 <= got < 0.01 and req["per_load"]["empty"]["met"]
+    rows = _rows(out / "trials.csv")
+    assert all(r["step_change@60[empty]"] for r in rows if r["status"] == "ok")
