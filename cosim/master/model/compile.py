@@ -19,7 +19,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from cosim.master.errors import ConfigError, FmuFileError, OutputError
+from cosim.master.errors import ConfigError, FmuFileError
 from cosim.master.files import atomic_path
 
 _CFLAGS = ("-shared", "-fPIC", "-O2")
@@ -41,7 +41,9 @@ def compile_sources(path, out) -> Compiled:
     import fmpy
 
     from .info import PLATFORM_DIRS
+    from .archive import check_archive
     path, out = Path(path), Path(out)
+    check_archive(path)                      # a missing or unsafe archive, named as elsewhere
     try:
         md = fmpy.read_model_description(str(path), validate=False)
     except Exception as exc:
@@ -82,13 +84,11 @@ def compile_sources(path, out) -> Compiled:
 
 
 def _write_copy(path: Path, out: Path, lib: str, target: Path) -> None:
-    try:
-        with atomic_path(out) as tmp_out:
-            with zipfile.ZipFile(path) as zin, zipfile.ZipFile(tmp_out, "w",
-                                                               zipfile.ZIP_DEFLATED) as zo:
-                for info in zin.infolist():
-                    if info.filename != lib:
-                        zo.writestr(info, zin.read(info.filename))
-                zo.write(target, lib)
-    except OSError as exc:
-        raise OutputError(f"cannot write {out}: {exc}") from None
+    """The FMU's members and the new library, written atomically (OutputError names it)."""
+    with atomic_path(out) as tmp_out:
+        with zipfile.ZipFile(path) as zin, zipfile.ZipFile(tmp_out, "w",
+                                                           zipfile.ZIP_DEFLATED) as zo:
+            for info in zin.infolist():
+                if info.filename != lib:
+                    zo.writestr(info, zin.read(info.filename))
+            zo.write(target, lib)
