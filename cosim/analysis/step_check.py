@@ -148,20 +148,61 @@ def check_at_half(opts, run, tolerance: float = STEP_TOLERANCE) -> StepCheck:
                      numbers_of(run), numbers_of(half), run.word, half.word, tolerance)
 
 
-def auto_step(opts, tolerance: float = STEP_TOLERANCE) -> tuple[float, list]:
+def finest_step(opts) -> tuple[float | None, str]:
+    """The finest step the FMUs of ``opts`` take, and which says so: a co-simulation FMU
+    that cannot vary its communication step (canHandleVariableCommunicationStepSize false)
+    and states a default step is stepped in multiples of it (None, '': no limit)."""
+    from ..master import load_model_info
+    finest, who = None, ""
+    for path in (opts.joint_fmu, opts.vehicle_fmu):
+        info = load_model_info(path)
+        if info.interface == "co-simulation" and info.default_step_s and \
+                not info.capabilities.get("canHandleVariableCommunicationStepSize"):
+            if finest is None or info.default_step_s > finest:
+                finest, who = info.default_step_s, info.path.name
+    return finest, who
+
+
+def half_step_problem(opts) -> str | None:
+    """Why the case of ``opts`` cannot be checked at h/2 (an FMU that takes only multiples
+    of its own step), or None."""
+    finest, who = finest_step(opts)
+    if _allowed(opts.step_s / 2, finest):
+        return None
+    return (f"--step-check: {who} takes only multiples of its own step {finest:g} s "
+            "(canHandleVariableCommunicationStepSize false), so h/2 = "
+            f"{opts.step_s / 2:g} s cannot be run; check at --step {2 * opts.step_s:g}")
+
+
+def _allowed(h_s: float, finest: float | None) -> bool:
+    if finest is None:
+        return True
+    ratio = h_s / finest
+    return ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) < 1e-9
+
+
+def auto_step(opts, tolerance: float = STEP_TOLERANCE) -> tuple[float, list, str]:
     """``--step auto``: the largest 1 ms × 2^-k whose numbers change by less than
-    ``tolerance`` when halved; (the step, the checks made, coarsest first). Each halving
-    reuses the finer run of the previous check."""
+    ``tolerance`` when halved; (the step, the checks made, coarsest first, and what limited
+    the search: '' or the FMU whose own step forbids a finer one). Each halving reuses the
+    finer run of the previous check."""
     from .verdict_run import run_with_verdict
+    finest, who = finest_step(opts)
     checks, h = [], AUTO_BASE_S
+    if not _allowed(h, finest):
+        h = finest                     # the FMU's own step, checked against nothing finer
     coarse = run_with_verdict(dataclasses.replace(opts, step_s=h))
     for _ in range(AUTO_HALVINGS):
+        if not _allowed(h / 2, finest):
+            return h, checks, (f"{who} takes multiples of its own step {finest:g} s "
+                               "(canHandleVariableCommunicationStepSize false): no finer step "
+                               "to check against")
         fine = run_with_verdict(dataclasses.replace(opts, step_s=h / 2))
         check = StepCheck(h, coupling_order(opts.algorithm, opts.extrapolate),
                           numbers_of(coarse), numbers_of(fine), coarse.word, fine.word,
                           tolerance)
         checks.append(check)
         if check.fine:
-            return h, checks
+            return h, checks, ""
         h, coarse = h / 2, fine
-    return h, checks
+    return h, checks, f"no step down to {_ms(h)} passed"

@@ -173,10 +173,14 @@ def _run(args, spec, system, notices) -> int:
         check, checks = None, []
         if auto:
             opts, check, checks = choose_step(opts, tol)
+        elif checking:
+            from ..analysis.step_check import half_step_problem
+            if half_step_problem(opts):          # said before anything runs
+                raise ConfigError(half_step_problem(opts))
         bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
                                args.units_row)
         run, words = bus.outcome, bus.sentence
-        if checking:
+        if checking and (check is not None or not auto):
             from ..analysis.step_check import check_at_half
             step_line = keep_step_check(check or check_at_half(opts, bus, tol),
                                         run.sidecar_path, checks)

@@ -39,10 +39,11 @@ def step_choice(args) -> tuple[bool, bool, float]:
 def choose_step(opts, tol: float):
     """``--step auto``: (the options at the chosen step, its check, every check made)."""
     from ..analysis.step_check import auto_step
-    h, checks = auto_step(opts, tol)
+    h, checks, limit = auto_step(opts, tol)
     info(f"--step auto: {h * 1e3:g} ms (" + "; ".join(
-        f"{c.step_s * 1e3:g} ms: {c.sentence()}" for c in checks) + ")")
-    return dataclasses.replace(opts, step_s=h), checks[-1], checks
+        [f"{c.step_s * 1e3:g} ms: {c.sentence()}" for c in checks] + ([limit] if limit else []))
+        + ")")
+    return dataclasses.replace(opts, step_s=h), (checks[-1] if checks else None), checks
 
 
 def keep_step_check(check, sidecar_path, checks=()) -> str:

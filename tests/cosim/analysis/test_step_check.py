@@ -128,3 +128,21 @@ def test_a_joint_whose_own_step_is_too_coarse_fails_the_check_and_auto_finds_its
     side = json.loads((tmp_path / "a.json").read_text())
     assert side["step_auto"]["chosen_step_s"] == 5e-4 and side["step_check"]["fine"]
     assert "verdict: stable" in a.stdout
+
+
+def test_an_fmu_that_takes_only_its_own_step_limits_auto_and_refuses_a_check(fmu_dir,
+                                                                           tmp_path):
+    """canHandleVariableCommunicationStepSize false with a default step of 1 ms: --step auto
+    stays at 1 ms and says why; --step-check at 1 ms cannot run 0.5 ms (exit 2, nothing run)."""
+    from ..util import rewrite_fmu
+    fixed = rewrite_fmu(fmu_dir / "joint_linear.fmu", tmp_path / "fixed.fmu", lambda n, d: d.replace(
+        b'canHandleVariableCommunicationStepSize="true"',
+        b'canHandleVariableCommunicationStepSize="false"') if n == "modelDescription.xml" else d)
+    common = ("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", fixed, "--stop-time", "10",
+              "--quiet")
+    a = cli(*common, "--step", "auto", "--out", tmp_path / "a.csv")
+    assert a.returncode == 0, a.stderr
+    assert "--step auto: 1 ms (fixed.fmu takes multiples of its own step 0.001 s" in a.stderr
+    c = cli(*common, "--step-check", "--out", tmp_path / "c.csv")
+    assert c.returncode == 2 and "check at --step 0.002" in c.stderr
+    assert not (tmp_path / "c.csv").exists()
