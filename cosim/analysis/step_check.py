@@ -45,12 +45,19 @@ class StepCheck:
     word_h: str
     word_half: str
     tolerance: float = STEP_TOLERANCE
+    #: what is compared, key -> (words, unit, floor of its relative scale); None: NUMBERS
+    numbers: dict | None = None
+    where: str = ""                 # appended to the sentence, e.g. " at 46.1 km/h"
+
+    @property
+    def compared(self) -> dict:
+        return NUMBERS if self.numbers is None else self.numbers
 
     @property
     def changes(self) -> dict:
         """key -> relative change from h to h/2 (keys with a value at both)."""
         out = {}
-        for key, (_, _, floor) in NUMBERS.items():
+        for key, (_, _, floor) in self.compared.items():
             a, b = self.at_h.get(key), self.at_half.get(key)
             if _finite(a) and _finite(b):
                 out[key] = abs(b - a) / max(abs(b), floor)
@@ -92,8 +99,9 @@ class StepCheck:
         span = f"from {_ms(self.step_s)} to {_ms(self.step_s / 2)}"
         shown = (["growth_rate_per_s"] if "growth_rate_per_s" in ch else []) + (
             [worst[0]] if worst and worst[0] != "growth_rate_per_s" else [])
-        what = (", ".join(f"{NUMBERS[k][0]} changes {_pct(ch[k])}" for k in shown) + f" {span}"
-                if shown else f"no number to compare {span}")
+        what = (", ".join(f"{self.compared[k][0]} changes {_pct(ch[k])}" for k in shown)
+                + f" {span}{self.where}"
+                if shown else f"no number to compare {span}{self.where}")
         flip = (f"; the verdict flips from {self.word_h} to {self.word_half}"
                 if self.flipped else "")
         if self.fine:

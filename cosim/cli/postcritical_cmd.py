@@ -39,7 +39,7 @@ def cmd_postcritical(args) -> int:
     low, high, count = parse_range(args.gusts_n, "N", "--gusts-n")
     study = PostcriticalStudy(joint, args.load, _speeds(args.speeds_kmh), args.tyre,
                               parse_quantity(args.mu or "0.8", "1", "--mu"), args.vehicle,
-                              (count, low, high))
+                              (count, low, high), args.step_check)
     check_output_folder(args.out)
     reach_scheduler(args)
     bar = Progress("postcritical", len(study.speeds_kmh), "speed")
@@ -61,6 +61,8 @@ def cmd_postcritical(args) -> int:
     out = Path(args.out)
     print(json_text({k: s.get(k) for k in ("v_crit_kmh", "frequency_hz", "lyapunov_1", "kind",
                                             "branch_side", "amplitude_exponent")}))
+    for c in s.get("step_check") or []:
+        print(f"step check: {c['sentence']}")
     print(f"branches {out / 'branches.csv'}, safe gusts {out / 'safe_gust.csv'}, "
           f"diagram {out / 'bifurcation.png'}, report {out / 'report.md'}")
     if s["failed_speeds"]:
@@ -78,6 +80,9 @@ def add_parsers(sub) -> None:
                    "file stem")
     p.add_argument("--load", default="empty", help="load case")
     p.add_argument("--tyre", default="linear", choices=("linear", "magic"), help="tyre model")
+    p.add_argument("--step-check", action="store_true",
+                   help="the speeds within 1 km/h of V_crit again at 0.5 ms: how much the "
+                        "cycle amplitudes and safe gusts change (docs/step-check.md)")
     p.add_argument("--mu", default=None, help="friction coefficient of the magic tyre "
                    "(default 0.8; only with --tyre magic)")
     p.add_argument("--speeds-kmh", default="20:100:41", help="start:stop:count or v1,v2,... "

@@ -58,7 +58,7 @@ def branch_fit(hopf: dict, branches: list[dict]) -> dict:
             "v_hopf_cosim_kmh": float(-icpt / slope) if slope else None}
 
 
-def write_outputs(study, hopf: dict, results: list, out: Path, folds=()) -> dict:
+def write_outputs(study, hopf: dict, results: list, out: Path, folds=(), checks=()) -> dict:
     """Write every result file; return the summary (hopf.json's content)."""
     design, load = study.joint.name, study.load
     branches, safe, failed = [], [], []
@@ -84,7 +84,8 @@ def write_outputs(study, hopf: dict, results: list, out: Path, folds=()) -> dict
                           for f in folds],
                    restores_state=all(x["restores_state"] for x in safe),
                    agrees_with_lyapunov=_agrees(hopf, fit), failed_speeds=failed,
-                   escape_deg=math.degrees(ESCAPE_RAD))
+                   escape_deg=math.degrees(ESCAPE_RAD),
+                   step_check=[c.as_dict() for c in checks] or None)
     atomic_write_text(out / "hopf.json", json_text(summary, indent=1) + "\n")
     _plot(study, summary, branches, safe, out / "bifurcation.png", folds)
     inputs = study_inputs([study.joint], study.vehicle_fmu)

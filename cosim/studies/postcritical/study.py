@@ -42,6 +42,7 @@ class PostcriticalStudy:
     mu: float = 0.8
     vehicle_fmu: str = DEFAULT_VEHICLE_FMU
     gusts: tuple = GRID          # kicks: count, smallest and largest gust [N]
+    step_check: bool = False     # the speeds around V_crit again at half the step
 
     def __post_init__(self):
         problems = []
@@ -91,7 +92,8 @@ def _shooter(payload: dict, v_kmh: float) -> Shooter:
     return Shooter(RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
                               joint_map=j["joint_map"], load=payload["load"],
                               speed_mps=v_kmh / 3.6, params=joint.spec.run_params()
-                              + tuple(payload["vehicle_params"])))
+                              + tuple(payload["vehicle_params"]),
+                              step_s=payload.get("step_s", 1e-3)))
 
 
 def speed_task(payload: dict) -> dict:
@@ -139,11 +141,13 @@ def _task(payload: dict, shas: dict) -> Task:
 
 
 def speed_task_for(joint: Joint, vehicle_fmu: str, load: str, v_kmh: float,
-                   vehicle_params, grid, shas: dict) -> Task:
-    """The engine task of :func:`speed_task` (``shas``: FMU path -> sha256)."""
+                   vehicle_params, grid, shas: dict, step_s: float | None = None) -> Task:
+    """The engine task of :func:`speed_task` (``shas``: FMU path -> sha256; ``step_s``: a
+    step other than the default 1 ms, for a step check)."""
     return _task({"analysis": "postcritical-speed", "joint": joint_payload(joint),
                   "vehicle_fmu": vehicle_fmu, "load": load, "speed_kmh": float(v_kmh),
-                  "vehicle_params": list(vehicle_params), "grid": list(grid)}, shas)
+                  "vehicle_params": list(vehicle_params), "grid": list(grid),
+                  **({"step_s": step_s} if step_s else {})}, shas)
 
 
 def study_speeds(study: PostcriticalStudy, hopf: dict) -> list[float]:
@@ -167,8 +171,42 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
     counts = run_tasks(tasks, out / "points", engine, progress)
     results = [(t.payload["speed_kmh"], read_record(out / "points", t.key)) for t in tasks]
     folds = _folds(results, tasks[0].payload, shas, out, engine)
-    summary = write_outputs(study, hopf, results, Path(out), folds)
+    checks = _step_checks(study, hopf, results, shas, out, engine) if study.step_check else ()
+    summary = write_outputs(study, hopf, results, Path(out), folds, checks)
     return dict(summary, counts=counts)
+
+
+def _step_checks(study, hopf: dict, results, shas: dict, out: Path, engine: Engine) -> list:
+    """The speeds within 1 km/h of V_crit (else the first) again at 0.5 ms: per speed, the
+    change of the largest cycle's amplitude and of the safe gust; the cycle count decides."""
+    from ...analysis.step_check import StepCheck
+    near = [v for v, _ in results if hopf.get("v_crit_kmh") is not None
+            and abs(v - hopf["v_crit_kmh"]) <= max(NEAR_HOPF_KMH) + 1e-4] or [results[0][0]]
+    tasks = [speed_task_for(study.joint, study.vehicle_fmu, study.load, v,
+                            study.vehicle_params(), study.gusts, shas, step_s=5e-4) for v in near]
+    run_tasks(tasks, out / "points", engine)
+    at_h = dict(results)
+    numbers = {"amplitude_deg": ("cycle amplitude", "deg", 1e-3),
+               "max_safe_gust_n": ("safe gust", "N", 1.0)}
+    checks = []
+    for v, task in zip(near, tasks):
+        a, b = at_h.get(v) or {}, read_record(out / "points", task.key) or {}
+        checks.append(StepCheck(1e-3, 1, _numbers(a), _numbers(b), _cycles(a), _cycles(b),
+                                numbers=numbers, where=f" at {v:.4g} km/h"))
+    return checks
+
+
+def _numbers(rec: dict) -> dict:
+    amps = [o["amplitude_deg"] for o in rec.get("orbits") or []]
+    return {"amplitude_deg": max(amps) if amps else None,
+            "max_safe_gust_n": rec.get("max_safe_gust_n")}
+
+
+def _cycles(rec: dict) -> str:
+    if rec.get("status") != "ok":
+        return "failed"
+    n = len(rec.get("orbits") or [])
+    return f"{n} cycle" + ("s" * (n != 1))
 
 
 FOLD_TOL_KMH = 0.05

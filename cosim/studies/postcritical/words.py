@@ -94,10 +94,18 @@ def _meaning(study, s: dict, branches, safe) -> list[str]:
     return lines
 
 
+def _step_lines(s: dict) -> list[str]:
+    """The step check's verdicts first (``--step-check``): one line per checked speed."""
+    checks = s.get("step_check") or []
+    if not checks:
+        return []
+    return [f"**Step check:** {c['sentence']}" for c in checks] + [""]
+
+
 def report_lines(study, s: dict, branches, safe) -> list[str]:
     lines = [f"# Post-critical analysis: {study.joint.name}, load {study.load}, "
              f"{study.tyre} tyres" + (f" (μ = {study.mu:g})" if study.tyre == "magic" else ""),
-             "", *_hopf_lines(s), "", "## What it means", "",
+             "", *_step_lines(s), *_hopf_lines(s), "", "## What it means", "",
              *(f"- {x}" for x in _meaning(study, s, branches, safe)), "",
              "![bifurcation diagram](bifurcation.png)",
              "", "## Safe gust and cycles per speed", "",

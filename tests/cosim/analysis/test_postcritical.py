@@ -279,3 +279,24 @@ def test_a_fold_of_stable_and_unstable_cycles_is_located(fmu_dir, v_crit, tmp_pa
     assert lo < a < b < hi and b - a <= 0.25
     stable = sorted(o["stable"] for o in fold["orbits"])
     assert stable == [False, True]             # the pair that meets at the fold
+
+
+@pytest.mark.slow
+def test_postcritical_step_check_near_the_hopf_point(fmu_dir, tmp_path):
+    """Issue 35: the speeds within 1 km/h of V_crit again at 0.5 ms; near the Hopf point the
+    cycle amplitude (∝ √(V_hopf − V)) is the number the step moves most."""
+    import json
+
+    from ..util import cli
+    out = tmp_path / "pc"
+    r = cli("postcritical", "--joint", fmu_dir / "joint_linear.fmu", "--vehicle",
+            fmu_dir / "vehicle.fmu", "--param", "c_nms_per_rad=5000", "--param",
+            "k_nm_per_rad=20000", "--speeds-kmh", "40", "--gusts-n", "1e3:1e5:4",
+            "--step-check", "--out", out, "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    checks = json.loads((out / "hopf.json").read_text())["step_check"]
+    assert len(checks) == 6 and all(c["step_s"] == 1e-3 for c in checks)
+    amp = [c for c in checks if "amplitude_deg" in c["changes"]]
+    assert amp and all(c["changes"]["amplitude_deg"] > 0 for c in amp)
+    assert r.stdout.count("step check: ") == 6
+    assert "**Step check:**" in (out / "report.md").read_text().split("## What it means")[0]
