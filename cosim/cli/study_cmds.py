@@ -1,6 +1,7 @@
 """Commands of the studies: paper-figures, paper-claims, paper-manoeuvres, compare."""
 from __future__ import annotations
 
+import argparse
 import os
 from pathlib import Path
 
@@ -221,10 +222,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--postcritical", action="store_true", help="add the post-critical "
                    "section: Hopf kind, limit cycles and the safe gust per design, load and "
                    "speed (about 10 s per speed and core)")
-    p.add_argument("--step-check", action="store_true",
-                   help="run every gust case again at 0.5 ms: the report's first lines name "
-                        "a case whose numbers change by more than 1 %% or whose verdict flips "
-                        "(docs/step-check.md)")
+    p.add_argument("--step-check", action=argparse.BooleanOptionalAction, default=True,
+                   help="run every gust case again at 0.5 ms (default; --no-step-check: "
+                        "not): the report's first lines name a case whose numbers change by "
+                        "more than 1 %% or whose verdict flips (docs/step-check.md)")
     p.add_argument("--tyre", default=None, choices=("linear", "magic"),
                    help="tyre of the post-critical section (default linear; only with "
                         "--postcritical)")
