@@ -26,7 +26,8 @@ AUTO_BASE_S, AUTO_HALVINGS = 1e-3, 6
 NUMBERS = {"growth_rate_per_s": ("σ", "1/s", MARGINAL_PER_S),
            "frequency_hz": ("f", "Hz", 1e-3),
            "peak_theta_deg": ("peak θ", "deg", 1e-6),
-           "peak_torque_nm": ("peak torque", "N m", 1e-3)}
+           "peak_torque_nm": ("peak torque", "N m", 1e-3),
+           "peak_pressure_bar": ("peak pressure", "bar", 1e-3)}
 
 
 def coupling_order(algorithm: str, extrapolate: bool) -> int:
@@ -135,7 +136,7 @@ def numbers_of(run) -> dict:
     """The compared numbers of a :class:`~cosim.analysis.verdict_run.BusRun`."""
     import numpy as np
 
-    from ..bus.interface import JOINT_TORQUE, VEHICLE_THETA
+    from ..bus.interface import JOINT, JOINT_TORQUE, VEHICLE_THETA
     data = run.outcome.data()
     v = run.verdict
     out = {"growth_rate_per_s": v.growth_rate_per_s if v else None,
@@ -144,6 +145,9 @@ def numbers_of(run) -> dict:
         out["peak_theta_deg"] = float(np.degrees(np.max(np.abs(data[VEHICLE_THETA]))))
     if JOINT_TORQUE in data and len(data[JOINT_TORQUE]):
         out["peak_torque_nm"] = float(np.max(np.abs(data[JOINT_TORQUE])))
+    pressures = [f"{JOINT}.{p}" for p in ("p_x_pa", "p_y_pa") if f"{JOINT}.{p}" in data]
+    if pressures:                           # the joint's line pressures, where it has them
+        out["peak_pressure_bar"] = max(float(np.max(data[p])) for p in pressures) / 1e5
     return out
 
 

@@ -136,7 +136,9 @@ def half_step_check(opts, at_h: dict):
 
 def _step_check(opts, at_h: dict) -> dict:
     check = half_step_check(opts, at_h)
-    return {"step_check": check.sentence(), "step_fine": check.fine}
+    return {"step_check": check.sentence(), "step_fine": check.fine,
+            "sigma_half_step_per_s": check.at_half.get("growth_rate_per_s"),
+            "sigma_extrapolated_per_s": check.extrapolated.get("growth_rate_per_s")}
 
 
 def gust_metrics(res) -> dict:

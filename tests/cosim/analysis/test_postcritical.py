@@ -232,7 +232,7 @@ def test_compare_gains_a_postcritical_section(fmu_dir, tmp_path):
 
     from ..util import cli
     out = tmp_path / "cmp"
-    r = cli("compare", fmu_dir / "joint_linear.fmu", "--vehicle", fmu_dir / "vehicle.fmu",
+    r = cli("compare", "--no-step-check", fmu_dir / "joint_linear.fmu", "--vehicle", fmu_dir / "vehicle.fmu",
             "--param", "joint_linear.c_nms_per_rad=5000", "--param",
             "joint_linear.k_nm_per_rad=20000", "--loads", "empty", "--speeds-kmh", "45,55",
             "--stop-time", "20", "--postcritical", "--out", out)

@@ -74,6 +74,11 @@ def test_64_ms_is_too_coarse_1_ms_is_fine_and_auto_finds_a_step(fmu_dir, tmp_pat
     assert check["changes"]["growth_rate_per_s"] == pytest.approx(0.045, rel=0.3)
     r, side = _run(fmu_dir, tmp_path, "f", "--step-check")
     assert "step check: step fine (σ changes" in r.stdout and side["step_check"]["fine"]
+    hyd = cli("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_A.fmu",
+              "--stop-time", "20", "--step-check", "--out", tmp_path / "h.csv", "--quiet")
+    assert hyd.returncode == 0, hyd.stderr
+    changes = json.loads((tmp_path / "h.json").read_text())["step_check"]["changes"]
+    assert "peak_pressure_bar" in changes          # a hydraulic joint's line pressures
     r, side = _run(fmu_dir, tmp_path, "a", "--step", "auto", "--step-tolerance", "0.05%")
     auto = side["step_auto"]
     assert auto["chosen_step_s"] == 5e-4 and [c["fine"] for c in auto["checks"]] == [False, True]
@@ -92,10 +97,14 @@ def test_compare_step_check_fills_the_summary_and_the_report_s_first_lines(fmu_d
     r = cli("compare", fmu_dir / "joint_linear.fmu", "--vehicle", fmu_dir / "vehicle.fmu",
             "--param", f"joint_linear.c_nms_per_rad={C}", "--param",
             f"joint_linear.k_nm_per_rad={K}", "--loads", "empty", "--speeds-kmh", "60",
-            "--stop-time", "20", "--step-check", "--out", out, "--quiet")
+            "--stop-time", "20", "--out", out, "--quiet")       # the check is compare's default
     assert r.returncode == 0, r.stderr
     row = next(csv.DictReader((out / "summary.csv").open()))
     assert row["step_fine"] == "True" and row["step_check"].startswith("step fine (σ changes")
+    # Richardson's σ beside the 1 ms one: first order, σ(h/2) + (σ(h/2) - σ(h)); rtol 1e-12
+    # for the CSV's 17 digits
+    s1, s05 = float(row["growth_rate_per_s"]), float(row["sigma_half_step_per_s"])
+    assert float(row["sigma_extrapolated_per_s"]) == pytest.approx(2 * s05 - s1, rel=1e-12)
     first = (out / "report.md").read_text().split("## Summary")[0]
     assert "**Step check:** all 1 gust cases step fine at 1 ms" in first
 

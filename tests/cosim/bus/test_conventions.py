@@ -112,7 +112,7 @@ def test_linearize_and_map_from_a_driving_joint_warn_and_still_answer(modelica, 
 
 def test_compare_flags_the_driving_supplier_and_reports_every_other(fmu_dir, modelica, tmp_path):
     """Once `compare` ran every case, then died on c < 0 with no summary and no report."""
-    r = cli("compare", modelica, fmu_dir / "joint_linear.fmu",
+    r = cli("compare", "--no-step-check", modelica, fmu_dir / "joint_linear.fmu",
             "--joint-map-for", "modelica_joint=torque_nm=torque_nm*-1",
             "--param", "modelica_joint.c=5000", "--param", "modelica_joint.k=20000",
             "--loads", "empty", "--speeds-kmh", "40", "--stop-time", "18",

@@ -19,7 +19,7 @@ def test_compare_refuses_bad_outputs_and_inputs_before_any_worker(fmu_dir, tmp_p
         out.write_text("not a folder\n")
     else:
         vehicle = tmp_path / "missing.fmu"
-    r = cli("compare", fmu_dir / "joint_B.fmu", "--vehicle", vehicle, "--loads", "full",
+    r = cli("compare", "--no-step-check", fmu_dir / "joint_B.fmu", "--vehicle", vehicle, "--loads", "full",
             "--speeds-kmh", "60", "--stop-time", "20", "--out", out)
     assert r.returncode == 2, r.stderr
     assert "local Dask workers" not in r.stderr               # nothing started
@@ -39,7 +39,7 @@ def test_two_outputs_of_one_command_never_share_a_file(tmp_path, capsys):
 def test_ctrl_c_while_the_cluster_starts_is_one_line_and_leaves_no_process(fmu_dir, tmp_path):
     """SIGINT just after the command said it starts its workers (its readiness line): exit
     130, no Dask traceback, how to resume, and none of its processes left."""
-    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "compare",
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "compare", "--no-step-check",
                              str(fmu_dir / "joint_B.fmu"), "--vehicle",
                              str(fmu_dir / "vehicle.fmu"), "--loads", "full", "--speeds-kmh",
                              "60", "--stop-time", "20", "--jobs", "2", "--out",

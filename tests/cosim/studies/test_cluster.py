@@ -26,11 +26,11 @@ def test_compare_on_a_cluster_equals_the_local_run(cluster, fmu_dir, tmp_path):
     common = (fmu_dir / "joint_A.fmu", fmu_dir / "joint_D.fmu", "--vehicle",
               fmu_dir / "vehicle.fmu", "--loads", "full", "--speeds-kmh", "40,60",
               "--stop-time", "12")
-    remote = cli("compare", *common, "--scheduler", addr, "--out", tmp_path / "remote",
+    remote = cli("compare", "--no-step-check", *common, "--scheduler", addr, "--out", tmp_path / "remote",
                  env=tagged_env(str(tmp_path)))
     assert remote.returncode == 0, remote.stderr
     assert f"6 cases on the Dask cluster at {addr}" in remote.stderr
-    local = cli("compare", *common, "--jobs", "2", "--out", tmp_path / "local")
+    local = cli("compare", "--no-step-check", *common, "--jobs", "2", "--out", tmp_path / "local")
     assert local.returncode == 0, local.stderr
     # the same cases, numbers and verdicts; the same trace bytes, written by the driver
     assert _rows(tmp_path / "remote" / "summary.csv") == _rows(tmp_path / "local" / "summary.csv")
@@ -42,14 +42,14 @@ def test_compare_on_a_cluster_equals_the_local_run(cluster, fmu_dir, tmp_path):
         left = [p.name for p in (tmp_path / w).rglob("*") if p.suffix in (".csv",)
                 or p.name.startswith("buscosim_sweep_")]
         assert left == [], left
-    again = cli("compare", *common, "--scheduler", addr, "--out", tmp_path / "remote")
+    again = cli("compare", "--no-step-check", *common, "--scheduler", addr, "--out", tmp_path / "remote")
     assert again.returncode == 0 and "6 of 6 cases done before" in again.stderr
 
 
 def test_a_worker_killed_mid_run_is_survived(cluster, fmu_dir, tmp_path):
     addr, workers = cluster
     out = tmp_path / "cmp"
-    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "compare",
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "compare", "--no-step-check",
                              str(fmu_dir / "joint_A.fmu"), "--vehicle",
                              str(fmu_dir / "vehicle.fmu"), "--loads", "full", "--speeds-kmh",
                              "30,40,50,60", "--stop-time", "12", "--scheduler", addr, "--out",
@@ -79,7 +79,7 @@ def test_workers_that_cannot_see_the_drivers_files_run_every_study(blind_cluster
     with Client(addr) as client:                       # the harness hides them indeed
         assert client.submit(os.path.exists, str(joint), pure=False).result() is False
     lin = ("--param", "joint.c_nms_per_rad=5000", "--param", "joint.k_nm_per_rad=20000")
-    r = cli("compare", joint, "--vehicle", vehicle, "--loads", "empty", "--speeds-kmh", "40",
+    r = cli("compare", "--no-step-check", joint, "--vehicle", vehicle, "--loads", "empty", "--speeds-kmh", "40",
             "--stop-time", "18", *[a.replace("joint.", "joint_linear.") for a in lin],
             "--scheduler", addr, "--out", tmp_path / "cmp", env=tagged_env(str(tmp_path)))
     assert r.returncode == 0, r.stderr
@@ -122,7 +122,7 @@ def test_an_unreachable_scheduler_is_a_configuration_error_before_any_case(fmu_d
                     f'"{fmu_dir / "vehicle.fmu"}"\nloads = ["empty"]\ntrials = 8\n[free]\n'
                     'c_nms_per_rad = [1e3, 1e5]\n[require]\nv_crit_kmh = ">= 60"\n'
                     '[minimize]\nobjective = "c_eq_nms_per_rad"\n')
-    commands = {"compare": ["compare", fmu_dir / "joint_A.fmu", "--vehicle",
+    commands = {"compare": ["compare", "--no-step-check", fmu_dir / "joint_A.fmu", "--vehicle",
                             fmu_dir / "vehicle.fmu"],
                 "sweep": ["sweep", sweep], "tune": ["tune", tune],
                 "postcritical": ["postcritical", "--joint", fmu_dir / "joint_A.fmu",

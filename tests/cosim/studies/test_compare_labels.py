@@ -42,7 +42,7 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
         (tmp_path / sup).mkdir()
         shutil.copy(fmu_dir / f"joint_{design}.fmu", tmp_path / sup / "joint.fmu")
     out = tmp_path / "cmp"
-    r = cli("compare", tmp_path / "s1" / "joint.fmu", tmp_path / "s2" / "joint.fmu",
+    r = cli("compare", "--no-step-check", tmp_path / "s1" / "joint.fmu", tmp_path / "s2" / "joint.fmu",
             "--vehicle", fmu_dir / "vehicle.fmu", "--loads", "empty", "--speeds-kmh", "30,60",
             "--stop-time", "20", "--param", "s2/joint.temperature_c=60 degC", "--out", out)
     assert r.returncode == 0, r.stderr
@@ -82,7 +82,7 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
     # the same comparison again resumes: every case is a kept point, nothing recomputed
     before = {p.name: p.stat().st_mtime_ns for p in (out / "points").iterdir()}
     summary = (out / "summary.csv").read_text()
-    again = cli("compare", tmp_path / "s1" / "joint.fmu", tmp_path / "s2" / "joint.fmu",
+    again = cli("compare", "--no-step-check", tmp_path / "s1" / "joint.fmu", tmp_path / "s2" / "joint.fmu",
                 "--vehicle", fmu_dir / "vehicle.fmu", "--loads", "empty", "--speeds-kmh",
                 "30,60", "--stop-time", "20", "--param", "s2/joint.temperature_c=60 degC",
                 "--out", out)
@@ -94,7 +94,7 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
     import pandas as pd
     t = pd.read_csv(out / "traces" / "s1_joint_empty_30.csv")["time_s"].to_numpy()
     assert len(t) == 2001 and t[-1] == pytest.approx(20.0) and t[1] == pytest.approx(0.01)
-    full = cli("compare", tmp_path / "s1" / "joint.fmu", tmp_path / "s2" / "joint.fmu",
+    full = cli("compare", "--no-step-check", tmp_path / "s1" / "joint.fmu", tmp_path / "s2" / "joint.fmu",
                "--vehicle", fmu_dir / "vehicle.fmu", "--loads", "empty", "--speeds-kmh",
                "30,60", "--stop-time", "20", "--param", "s2/joint.temperature_c=60 degC",
                "--decimation", "1", "--out", out)
@@ -106,7 +106,7 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
         # a peak sampled at 100 Hz: within 1e-3 of the 1 kHz one (measured: 1e-5 and less)
         assert float(a["peak_theta_deg"]) == pytest.approx(float(b["peak_theta_deg"]), rel=1e-3)
         assert float(a["peak_torque_nm"]) == pytest.approx(float(b["peak_torque_nm"]), rel=1e-3)
-    bad = cli("compare", tmp_path / "s1" / "joint.fmu", "--decimation", "0", "--out",
+    bad = cli("compare", "--no-step-check", tmp_path / "s1" / "joint.fmu", "--decimation", "0", "--out",
               tmp_path / "bad")
     assert bad.returncode == 2 and "--decimation 0" in bad.stderr and not (tmp_path / "bad").exists()
 
@@ -137,7 +137,7 @@ def test_a_crashing_fmu_among_good_ones_is_failed_and_named(fmu_dir, kv_fmu, tmp
     names the design, load and speed; the good design's row is a verdict (issue 21, item 9)."""
     from tests.cosim.util import KV_MAP
     out = tmp_path / "cmp"
-    r = cli("compare", fmu_dir / "joint_B.fmu", kv_fmu, "--vehicle", fmu_dir / "vehicle.fmu",
+    r = cli("compare", "--no-step-check", fmu_dir / "joint_B.fmu", kv_fmu, "--vehicle", fmu_dir / "vehicle.fmu",
             "--joint-map-for", f"kv_joint={KV_MAP}", "--param", "kv_joint.c=5e3", "--param",
             "kv_joint.k=2e4", "--param", "kv_joint.crash_at_s=6", "--loads", "full",
             "--speeds-kmh", "60", "--stop-time", "20", "--jobs", "2", "--out", out)

@@ -58,7 +58,7 @@ def test_coupled_linearization_close_to_reduction_for_the_critical_mode(design):
 def test_compare_report(fmu_dir, tmp_path, kv_fmu):
     # a third-party joint (joint map, parameters) that fails at 12 s: its cases are reported
     # as failed, the others complete, the exit code says a case failed (3)
-    r = cli("compare", fmu_dir / "joint_A.fmu", fmu_dir / "joint_linear.fmu", kv_fmu,
+    r = cli("compare", "--no-step-check", fmu_dir / "joint_A.fmu", fmu_dir / "joint_linear.fmu", kv_fmu,
             "--vehicle", fmu_dir / "vehicle.fmu", "--loads", "empty,full", "--speeds-kmh", "40,80",
             "--joint-map-for", f"kv_joint={KV_MAP}", "--param-for", "kv_joint.fail_at_s=12",
             "--param-for", "joint_linear.c_nms_per_rad=1e4",
@@ -83,7 +83,7 @@ def test_compare_report(fmu_dir, tmp_path, kv_fmu):
     assert "## Amplitude dependence" in report and "| joint_A | " in report
     assert report.index("## Summary") < report.index("## joint_A")
     assert (tmp_path / "overlay_full.png").exists()
-    bad = cli("compare", fmu_dir / "joint_A.fmu", "--loads", "heavy", "--out", tmp_path / "x")
+    bad = cli("compare", "--no-step-check", fmu_dir / "joint_A.fmu", "--loads", "heavy", "--out", tmp_path / "x")
     assert bad.returncode == 2 and "unknown" in bad.stderr
 
 
