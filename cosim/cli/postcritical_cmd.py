@@ -63,6 +63,11 @@ def cmd_postcritical(args) -> int:
                                             "branch_side", "amplitude_exponent")}))
     for c in s.get("step_check") or []:
         print(f"step check: {c['sentence']}")
+    if s.get("step_check_hopf"):
+        hp = s["step_check_hopf"]
+        print(f"step check: co-simulated Hopf point {hp['v_hopf_cosim_kmh']:.4f} km/h at 1 ms, "
+              f"{hp['v_hopf_cosim_half_kmh']:.4f} at 0.5 ms, h -> 0: "
+              f"{hp['extrapolated_kmh']:.4f} (V_crit {hp['v_crit_kmh']:.4f})")
     print(f"branches {out / 'branches.csv'}, safe gusts {out / 'safe_gust.csv'}, "
           f"diagram {out / 'bifurcation.png'}, report {out / 'report.md'}")
     if s["failed_speeds"]:

@@ -58,7 +58,27 @@ def branch_fit(hopf: dict, branches: list[dict]) -> dict:
             "v_hopf_cosim_kmh": float(-icpt / slope) if slope else None}
 
 
-def write_outputs(study, hopf: dict, results: list, out: Path, folds=(), checks=()) -> dict:
+def hopf_step_check(hopf: dict, results, half) -> dict | None:
+    """The co-simulated Hopf point (amplitude² -> 0) from the checked speeds at 1 ms and at
+    0.5 ms, their difference and Richardson's h -> 0 estimate (first order); None without."""
+    speeds = {v for v, _ in half}
+    fits = [branch_fit(hopf, _cycles_of([(v, r) for v, r in recs if v in speeds]))
+            .get("v_hopf_cosim_kmh") for recs in (results, half)]
+    if None in fits:
+        return None
+    at_h, at_half = fits
+    return {"v_hopf_cosim_kmh": at_h, "v_hopf_cosim_half_kmh": at_half,
+            "change_kmh": at_half - at_h, "extrapolated_kmh": 2 * at_half - at_h,
+            "v_crit_kmh": hopf.get("v_crit_kmh")}
+
+
+def _cycles_of(results) -> list[dict]:
+    return [{"speed_kmh": v, "amplitude_deg": o["amplitude_deg"]} for v, rec in results
+            if rec and rec.get("status") == "ok" for o in rec.get("orbits") or []]
+
+
+def write_outputs(study, hopf: dict, results: list, out: Path, folds=(), checks=(),
+                  half=()) -> dict:
     """Write every result file; return the summary (hopf.json's content)."""
     design, load = study.joint.name, study.load
     branches, safe, failed = [], [], []
@@ -85,7 +105,8 @@ def write_outputs(study, hopf: dict, results: list, out: Path, folds=(), checks=
                    restores_state=all(x["restores_state"] for x in safe),
                    agrees_with_lyapunov=_agrees(hopf, fit), failed_speeds=failed,
                    escape_deg=math.degrees(ESCAPE_RAD),
-                   step_check=[c.as_dict() for c in checks] or None)
+                   step_check=[c.as_dict() for c in checks] or None,
+                   step_check_hopf=hopf_step_check(hopf, results, half) if half else None)
     atomic_write_text(out / "hopf.json", json_text(summary, indent=1) + "\n")
     _plot(study, summary, branches, safe, out / "bifurcation.png", folds)
     inputs = study_inputs([study.joint], study.vehicle_fmu)

@@ -171,14 +171,16 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
     counts = run_tasks(tasks, out / "points", engine, progress)
     results = [(t.payload["speed_kmh"], read_record(out / "points", t.key)) for t in tasks]
     folds = _folds(results, tasks[0].payload, shas, out, engine)
-    checks = _step_checks(study, hopf, results, shas, out, engine) if study.step_check else ()
-    summary = write_outputs(study, hopf, results, Path(out), folds, checks)
+    checks, half = (_step_checks(study, hopf, results, shas, out, engine)
+                    if study.step_check else ((), ()))
+    summary = write_outputs(study, hopf, results, Path(out), folds, checks, half)
     return dict(summary, counts=counts)
 
 
 def _step_checks(study, hopf: dict, results, shas: dict, out: Path, engine: Engine) -> list:
     """The speeds within 1 km/h of V_crit (else the first) again at 0.5 ms: per speed, the
-    change of the largest cycle's amplitude and of the safe gust; the cycle count decides."""
+    change of the largest cycle's amplitude and of the safe gust (the cycle count decides);
+    (the checks, the half-step records as (speed, record))."""
     from ...analysis.step_check import StepCheck
     near = [v for v, _ in results if hopf.get("v_crit_kmh") is not None
             and abs(v - hopf["v_crit_kmh"]) <= max(NEAR_HOPF_KMH) + 1e-4] or [results[0][0]]
@@ -188,12 +190,13 @@ def _step_checks(study, hopf: dict, results, shas: dict, out: Path, engine: Engi
     at_h = dict(results)
     numbers = {"amplitude_deg": ("cycle amplitude", "deg", 1e-3),
                "max_safe_gust_n": ("safe gust", "N", 1.0)}
-    checks = []
+    checks, half = [], []
     for v, task in zip(near, tasks):
         a, b = at_h.get(v) or {}, read_record(out / "points", task.key) or {}
         checks.append(StepCheck(1e-3, 1, _numbers(a), _numbers(b), _cycles(a), _cycles(b),
                                 numbers=numbers, where=f" at {v:.4g} km/h"))
-    return checks
+        half.append((v, b))
+    return checks, half
 
 
 def _numbers(rec: dict) -> dict:

@@ -99,7 +99,16 @@ def _step_lines(s: dict) -> list[str]:
     checks = s.get("step_check") or []
     if not checks:
         return []
-    return [f"**Step check:** {c['sentence']}" for c in checks] + [""]
+    lines = [f"**Step check:** {c['sentence']}" for c in checks]
+    hp = s.get("step_check_hopf")
+    if hp:
+        lines.append(f"**Step check:** the co-simulated Hopf point (amplitude² -> 0 over the "
+                     f"checked speeds) is at {hp['v_hopf_cosim_kmh']:.4f} km/h at 1 ms and "
+                     f"{hp['v_hopf_cosim_half_kmh']:.4f} km/h at 0.5 ms "
+                     f"({hp['change_kmh']:+.4f} km/h); extrapolated to h -> 0 "
+                     f"{hp['extrapolated_kmh']:.4f} km/h (V_crit of the linear model "
+                     f"{hp['v_crit_kmh']:.4f} km/h)")
+    return lines + [""]
 
 
 def report_lines(study, s: dict, branches, safe) -> list[str]:

@@ -291,12 +291,20 @@ def test_postcritical_step_check_near_the_hopf_point(fmu_dir, tmp_path):
     out = tmp_path / "pc"
     r = cli("postcritical", "--joint", fmu_dir / "joint_linear.fmu", "--vehicle",
             fmu_dir / "vehicle.fmu", "--param", "c_nms_per_rad=5000", "--param",
-            "k_nm_per_rad=20000", "--speeds-kmh", "40", "--gusts-n", "1e3:1e5:4",
+            "k_nm_per_rad=20000", "--speeds-kmh", "40", "--gusts-n", "1e3:1.5e6:8",
             "--step-check", "--out", out, "--workers", "2")
     assert r.returncode == 0, r.stderr
-    checks = json.loads((out / "hopf.json").read_text())["step_check"]
+    summary = json.loads((out / "hopf.json").read_text())
+    checks = summary["step_check"]
+    # the co-simulated Hopf point lies above V_crit by a first-order coupling error: halving
+    # the step brings it closer, Richardson closer still (measured +0.0131, +0.0077, +0.0024
+    # km/h above V_crit = 50.489 km/h)
+    hp = summary["step_check_hopf"]
+    vc = hp["v_crit_kmh"]
+    assert abs(hp["v_hopf_cosim_half_kmh"] - vc) < abs(hp["v_hopf_cosim_kmh"] - vc)
+    assert abs(hp["extrapolated_kmh"] - vc) < abs(hp["v_hopf_cosim_kmh"] - vc) / 2
     assert len(checks) == 6 and all(c["step_s"] == 1e-3 for c in checks)
     amp = [c for c in checks if "amplitude_deg" in c["changes"]]
     assert amp and all(c["changes"]["amplitude_deg"] > 0 for c in amp)
-    assert r.stdout.count("step check: ") == 6
+    assert r.stdout.count("step check: ") == 7            # six speeds and the Hopf point
     assert "**Step check:**" in (out / "report.md").read_text().split("## What it means")[0]
