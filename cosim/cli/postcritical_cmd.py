@@ -86,7 +86,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--load", default="empty", help="load case")
     p.add_argument("--tyre", default="linear", choices=("linear", "magic"), help="tyre model")
     p.add_argument("--step-check", action="store_true",
-                   help="the speeds within 1 km/h of V_crit again at 0.5 ms: how much the "
+                   help="the speeds within 0.3 km/h of V_crit again at 0.5 ms: how much the "
                         "cycle amplitudes and safe gusts change (docs/step-check.md)")
     p.add_argument("--mu", default=None, help="friction coefficient of the magic tyre "
                    "(default 0.8; only with --tyre magic)")

@@ -28,6 +28,9 @@ from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 
 #: offsets from V_crit [km/h] added to the speeds: the branch near its start
 NEAR_HOPF_KMH = (0.1, 0.3, 1.0)
+#: the step check reruns the speeds this close to V_crit: where the cycle amplitude
+#: (∝ √(V_hopf − V)) and the co-simulated Hopf point move most with the step
+CHECK_NEAR_KMH = 0.3
 GRID = (12, 1e3, 1.5e6)         # default kicks: count, smallest and largest gust [N]
 
 
@@ -178,12 +181,13 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
 
 
 def _step_checks(study, hopf: dict, results, shas: dict, out: Path, engine: Engine) -> list:
-    """The speeds within 1 km/h of V_crit (else the first) again at 0.5 ms: per speed, the
+    """The speeds within :data:`CHECK_NEAR_KMH` of V_crit (else the first) again at 0.5 ms:
+    per speed, the
     change of the largest cycle's amplitude and of the safe gust (the cycle count decides);
     (the checks, the half-step records as (speed, record))."""
     from ...analysis.step_check import StepCheck
     near = [v for v, _ in results if hopf.get("v_crit_kmh") is not None
-            and abs(v - hopf["v_crit_kmh"]) <= max(NEAR_HOPF_KMH) + 1e-4] or [results[0][0]]
+            and abs(v - hopf["v_crit_kmh"]) <= CHECK_NEAR_KMH + 1e-4] or [results[0][0]]
     tasks = [speed_task_for(study.joint, study.vehicle_fmu, study.load, v,
                             study.vehicle_params(), study.gusts, shas, step_s=5e-4) for v in near]
     run_tasks(tasks, out / "points", engine)

@@ -283,7 +283,7 @@ def test_a_fold_of_stable_and_unstable_cycles_is_located(fmu_dir, v_crit, tmp_pa
 
 @pytest.mark.slow
 def test_postcritical_step_check_near_the_hopf_point(fmu_dir, tmp_path):
-    """Issue 35: the speeds within 1 km/h of V_crit again at 0.5 ms; near the Hopf point the
+    """Issue 35: the speeds within 0.3 km/h of V_crit again at 0.5 ms; near the Hopf point the
     cycle amplitude (∝ √(V_hopf − V)) is the number the step moves most."""
     import json
 
@@ -303,8 +303,8 @@ def test_postcritical_step_check_near_the_hopf_point(fmu_dir, tmp_path):
     vc = hp["v_crit_kmh"]
     assert abs(hp["v_hopf_cosim_half_kmh"] - vc) < abs(hp["v_hopf_cosim_kmh"] - vc)
     assert abs(hp["extrapolated_kmh"] - vc) < abs(hp["v_hopf_cosim_kmh"] - vc) / 2
-    assert len(checks) == 6 and all(c["step_s"] == 1e-3 for c in checks)
+    assert len(checks) == 4 and all(c["step_s"] == 1e-3 for c in checks)   # V_crit ± 0.1, 0.3
     amp = [c for c in checks if "amplitude_deg" in c["changes"]]
     assert amp and all(c["changes"]["amplitude_deg"] > 0 for c in amp)
-    assert r.stdout.count("step check: ") == 7            # six speeds and the Hopf point
+    assert r.stdout.count("step check: ") == 5            # four speeds and the Hopf point
     assert "**Step check:**" in (out / "report.md").read_text().split("## What it means")[0]
