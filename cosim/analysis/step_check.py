@@ -151,11 +151,15 @@ def numbers_of(run) -> dict:
     return out
 
 
+def half_step(opts):
+    """``opts`` at h/2, its trace sampled at the same times as at h (decimation × 2)."""
+    return dataclasses.replace(opts, step_s=opts.step_s / 2, decimation=opts.decimation * 2)
+
+
 def check_at_half(opts, run, tolerance: float = STEP_TOLERANCE) -> StepCheck:
     """The step check of the bus run ``run`` of ``opts``: the case again at h/2 (no files)."""
     from .verdict_run import run_with_verdict
-    half = run_with_verdict(dataclasses.replace(opts, step_s=opts.step_s / 2,
-                                                decimation=opts.decimation * 2))
+    half = run_with_verdict(half_step(opts))
     return StepCheck(opts.step_s, coupling_order(opts.algorithm, opts.extrapolate),
                      numbers_of(run), numbers_of(half), run.word, half.word, tolerance)
 

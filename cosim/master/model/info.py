@@ -205,7 +205,7 @@ def _read_model_info(path: Path, wanted: str | None, accept: bool,
         raise FmuFileError(f"{path}: cannot read modelDescription.xml ({exc})") from None
     interface, element = _interface(path, md, names, wanted, require_binary)
     try:
-        problems = validation_problems(path)
+        problems = validation_problems(path, md)
     except Exception as exc:                  # fmpy's validator itself failed
         problems = [f"the validator failed ({exc})"]
     if problems and not accept:

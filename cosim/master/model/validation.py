@@ -21,24 +21,27 @@ _IDENTIFIER = rf"{_BNAME}(?:{_INDICES})?(?:\.{_BNAME}(?:{_INDICES})?)*"
 SIMPLE_STRUCTURED_NAME = re.compile(rf"(?:{_IDENTIFIER}|der\({_IDENTIFIER}(?:,[0-9]+)?\))")
 
 
-def validation_problems(path) -> list[str]:
-    """The problems ``fmpy.validation.validate_fmu(path)`` reports, in the same words."""
+def validation_problems(path, md=None) -> list[str]:
+    """The problems ``fmpy.validation.validate_fmu(path)`` reports, in the same words
+    (``md``: the FMU's model description read without validation, if the caller has it:
+    the names are checked on it instead of a third reading)."""
     import fmpy
     from fmpy.model_description import ValidationError
     with zipfile.ZipFile(path) as zf:
         backslash = [f'The file path "{f.orig_filename}" contains a backslash.'
                      for f in zf.filelist if "\\" in f.orig_filename]
     try:
-        md = fmpy.read_model_description(str(path), validate=True,
-                                         validate_variable_names=False,
-                                         validate_model_structure=True)
+        read = fmpy.read_model_description(str(path), validate=True,
+                                           validate_variable_names=False,
+                                           validate_model_structure=True)
         others = []
     except ValidationError as exc:
-        md, others = None, list(exc.problems)
+        read, others = None, list(exc.problems)
     except Exception as exc:                  # as validate_fmu: the reader's own words
         return [str(exc)]
     if md is None:
-        md = fmpy.read_model_description(str(path), validate=False)
+        md = read if read is not None else fmpy.read_model_description(str(path),
+                                                                       validate=False)
     names = _name_problems(md)
     # validate_fmu reports the name and model problems, or else the backslashes
     return names + others if names or others else backslash

@@ -143,19 +143,30 @@ def _experiment_annotation(notes, spec) -> None:
     ET.SubElement(note, f"{{{_EXPERIMENT_NS}}}Settings").text = json.dumps(data, sort_keys=True)
 
 
+def _annotation_json(raw, path, kind: str, tag: str, label=lambda el: ""):
+    """(element, its JSON) of every ``tag`` in the annotations of type ``kind``; ConfigError
+    naming the annotation (and ``label(element)``) when one is not JSON."""
+    import json
+    for note in raw.iter(_q("ssc", "Annotation")):
+        if note.get("type") != kind:
+            continue
+        for el in note.iter(tag):
+            try:
+                yield el, json.loads(el.text or "{}")
+            except ValueError as exc:
+                raise ConfigError(f"{path}: {label(el)}the annotation {kind}: not JSON "
+                                  f"({exc})") from None
+
+
 def _read_experiment(raw, path) -> tuple[dict, str | None]:
     """(our settings, the OSP base step as text or None) from the default experiment."""
-    import json
-    ours, osp_step = {}, None
+    ours = {}
+    for _, data in _annotation_json(raw, path, EXPERIMENT_ANNOTATION,
+                                    f"{{{_EXPERIMENT_NS}}}Settings"):
+        ours = data
+    osp_step = None
     for note in raw.iter(_q("ssc", "Annotation")):
-        if note.get("type") == EXPERIMENT_ANNOTATION:
-            for el in note.iter(f"{{{_EXPERIMENT_NS}}}Settings"):
-                try:
-                    ours = json.loads(el.text or "{}")
-                except ValueError as exc:
-                    raise ConfigError(f"{path}: the annotation {EXPERIMENT_ANNOTATION}: not "
-                                      f"JSON ({exc})") from None
-        elif note.get("type") == OSP_ANNOTATION:
+        if note.get("type") == OSP_ANNOTATION:
             for el in note.iter():
                 if el.tag.rsplit("}", 1)[-1] == "FixedStepAlgorithm":
                     osp_step = el.get("baseStepSize")
@@ -173,21 +184,10 @@ def _events_annotation(notes, events) -> None:
 
 def _read_events(raw, path) -> tuple:
     """The scenario events of our annotation in the default experiment (none without it)."""
-    import json
-
     from .spec import Event
-    events = []
-    for note in raw.iter(_q("ssc", "Annotation")):
-        if note.get("type") != EVENTS_ANNOTATION:
-            continue
-        for el in note.iter(f"{{{_EVENTS_NS}}}Event"):
-            try:
-                params = json.loads(el.text or "{}")
-            except ValueError as exc:
-                raise ConfigError(f"{path}: event {el.get('type')!r} in the annotation "
-                                  f"{EVENTS_ANNOTATION}: not JSON ({exc})") from None
-            events.append(Event(el.get("type", ""), params))
-    return tuple(events)
+    return tuple(Event(el.get("type", ""), params) for el, params in _annotation_json(
+        raw, path, EVENTS_ANNOTATION, f"{{{_EVENTS_NS}}}Event",
+        lambda el: f"event {el.get('type')!r} in "))
 
 
 def export_ssp(system, path, name: str = "bus") -> Path:

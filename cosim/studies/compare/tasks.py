@@ -124,11 +124,8 @@ def gust_task(payload: dict) -> dict:
 def half_step_check(opts, at_h: dict):
     """The gust case of ``opts`` again at h/2 (no trace, sampled at the same times): its
     :class:`~cosim.analysis.step_check.StepCheck` against the metrics ``at_h``."""
-    import dataclasses
-
-    from ...analysis.step_check import NUMBERS, StepCheck, coupling_order
-    half = gust_metrics(run_bus(dataclasses.replace(opts, step_s=opts.step_s / 2,
-                                                    decimation=opts.decimation * 2)).result)
+    from ...analysis.step_check import NUMBERS, StepCheck, coupling_order, half_step
+    half = gust_metrics(run_bus(half_step(opts)).result)
     return StepCheck(opts.step_s, coupling_order(opts.algorithm, opts.extrapolate),
                      {k: at_h.get(k) for k in NUMBERS}, {k: half.get(k) for k in NUMBERS},
                      str(at_h.get("verdict")), str(half.get("verdict")))
