@@ -139,7 +139,7 @@ def main():
     from cosim.bus.build import build_joint, build_vehicle
     from cosim.bus.run import BUS_EVENTS
     from cosim.bus.system import RunOptions, default_system
-    from cosim.master.execution.core import compiler
+    from cosim.master.clib import compiler
     from cosim.master.execution.execution import Execution
     from cosim.master.system.spec import System
     cc = compiler()

@@ -25,40 +25,51 @@ from .base import STATUS
 from .calls import STEP_CODE
 from .fmi2 import Fmi2Access
 from .fmi3 import Fmi3Access
+from .me_python import PythonIntegration
 
 _DISCRETE_FAMILIES = ("Integer", "Enumeration", "Boolean", "String", "Binary")
 
 
-class _NoInput:
-    """fmpy's solver asks its input object to apply signals; the master sets inputs itself."""
+def _state_field(name: str, none_unless: str | None = None):
+    """A slave attribute kept in the integration's state record (shared with the C one);
+    ``none_unless``: the record's flag without which the attribute is None."""
+    def get(self):
+        if none_unless is not None and not getattr(self._st, none_unless):
+            return None
+        return getattr(self._st, name)
 
-    @staticmethod
-    def apply(*args, **kwargs):
-        return None
+    def put(self, value):
+        if none_unless is not None:
+            setattr(self._st, none_unless, int(value is not None))
+        setattr(self._st, name, 0.0 if value is None else value)
+    return property(get, put)
 
 
-def _close(a: float, b: float) -> bool:
-    """Two times are one: 1e-12 relative (at least 1e-12 s), far below any step."""
-    return abs(a - b) <= 1e-12 * max(1.0, abs(b))
+class ModelExchangeBase(PythonIntegration):
+    """The slave interface over a Model Exchange instance (version specifics in subclasses).
 
+    The integration between communication points runs in C (:mod:`.me_native`) when the
+    integrator is built and the engine is not "python"; else in Python below, call for call
+    the same (tests/cosim/master/test_me_native.py compares the two to the last bit)."""
 
-_CVODE: list = []          # fmpy's CVode function and its two flags, bound once
-
-
-class ModelExchangeBase:
-    """The slave interface over a Model Exchange instance (version specifics in subclasses)."""
+    time = _state_field("time")
+    _next_event = _state_field("next_event", none_unless="has_next_event")
+    _terminate = _state_field("terminate")
+    _restart = _state_field("restart")
 
     def _me_init(self) -> None:
-        self.time, self._next_event, self._solver = None, None, None
-        self._terminate, self._last_time = False, None
+        from .me_native import MeState
+        self._st = MeState()
+        self._st.failed_fn = -1
+        self._solver, self._native = None, None
         self._queued: list = []          # (setter, refs, values) for the next event
-        self._restart = False
-        self._totals: dict = {}
-        self._counts = {"events_time": 0, "events_state": 0, "events_step": 0,
-                        "events_input": 0, "restarts": 0}
         self._discrete_refs = {v.ref for v in self.info.variables.values()
                                if v.causality == "input" and (v.variability == "discrete"
                                                               or v.type in _DISCRETE_FAMILIES)}
+
+    def _count(self, key: str, n: int = 1) -> None:
+        from .me_native import COUNTS
+        self._st.counts[COUNTS.index(key)] += n
 
     # ------------------------------------------------------------------ initialization
     def setup(self, start_time, stop_time=None, tolerance=None) -> None:
@@ -74,71 +85,23 @@ class ModelExchangeBase:
                              "termination during its initial event update")
         self._make_solver()
 
-    def _raw(self, name: str, *argtypes):
-        """``f(*args)`` calling the FMU's C function ``name`` on this instance directly (no
-        fmpy wrapper: CVODE calls these thousands of times); a failure is remembered in
-        ``self._failed`` (CVODE's callbacks cannot raise) and raised after the step."""
-        dll = self._fmu.dll
-        func = dll._FuncPtr((name, dll))
-        func.argtypes = (ctypes.c_void_p, *argtypes)
-        comp = ctypes.c_void_p(self._fmu.component)
-
-        def call(*args):
-            status = func(comp, *args)
-            if status > 1 and self._failed is None:
-                self.note_status(status)
-                self._failed = (name, status)
-            return status
-        return call
-
     def _make_solver(self) -> None:
-        from fmpy.sundials import CVodeSolver
         tol, start, stop = self._experiment
-        p = self.version_prefix
-        vec, n = ctypes.POINTER(ctypes.c_double), ctypes.c_size_t
-        self._failed = None
-        self._set_time = self._raw(f"{p}SetTime", ctypes.c_double)
-        b = ctypes.c_int if p == "fmi2" else ctypes.c_bool
-        self._completed = self._raw(f"{p}CompletedIntegratorStep", b, ctypes.POINTER(b),
-                                    ctypes.POINTER(b))
-        self._flags = (b(), b())
-        self._flag_refs = tuple(ctypes.byref(f) for f in self._flags)
-        derivatives = "fmi2GetDerivatives" if p == "fmi2" else "fmi3GetContinuousStateDerivatives"
-        self._solver = CVodeSolver(
-            nx=self.info.n_states, nz=self.info.n_event_indicators,
-            get_x=self._raw(f"{p}GetContinuousStates", vec, n),
-            set_x=self._raw(f"{p}SetContinuousStates", vec, n),
-            get_dx=self._raw(derivatives, vec, n), get_z=self._raw(f"{p}GetEventIndicators", vec, n),
-            get_nominals=self._raw(f"{p}GetNominalsOfContinuousStates", vec, n),
-            set_time=self._set_time, input=_NoInput(), startTime=start,
-            maxStep=(stop - start) / 50.0 if stop is not None else float("inf"),
-            relativeTolerance=tol if tol is not None else 1e-5)
+        max_step = (stop - start) / 50.0 if stop is not None else float("inf")
+        reltol = tol if tol is not None else 1e-5
         self._needs_completed = self.info.capabilities.get("needsCompletedIntegratorStep", True)
-        self._tret = ctypes.c_double()
-        self._tret_ref = ctypes.byref(self._tret)
-        if not _CVODE:
-            from fmpy.sundials.cvode import CV_NORMAL, CV_ROOT_RETURN, CVode
-            _CVODE.extend((CVode, CV_NORMAL, CV_ROOT_RETURN))
-
-    def _cvode_step(self, t_next: float) -> tuple[bool, float]:
-        """CVode to ``t_next`` (CV_NORMAL: interpolated there, or stopped at a root); the FMU
-        gets the states at the time reached. fmpy's ``CVodeSolver.step`` without its copy of
-        the FMU's states into the output vector before the call (CVODE only writes it)."""
-        s = self._solver
-        flag = _CVODE[0](s.cvode_mem, t_next, s.x, self._tret_ref, _CVODE[1])
-        if not s.discrete:
-            s.set_x(s.px, s.nx)
-        if flag < 0:
-            raise RuntimeError("CVode error (code %s) in module %s, function %s: %s"
-                               % (s.error_info or (flag, "?", "?", "?")))
-        return flag == _CVODE[2], self._tret.value
-
-    def _raise_failed(self) -> None:
-        if self._failed is not None:
-            name, status = self._failed
-            self._failed = None
-            raise self.call_error(f"{name} during the CVODE integration to t = "
-                                  f"{self.time:.6g} s", STATUS.get(status, status))
+        st = self._st
+        st.comp, st.version = self._fmu.component, int(self.version_prefix[-1])
+        st.nx, st.nz = self.info.n_states, self.info.n_event_indicators
+        st.discrete, st.needs_completed = int(st.nx == 0), int(bool(self._needs_completed))
+        from .me_native import NativeCvode, bind, library
+        from cosim.master.clib import engine
+        lib = library() if engine() != "python" else "engine python"
+        if not isinstance(lib, str):
+            bind(st, self._fmu.dll, st.version)
+            self._native, self._solver = lib, NativeCvode(lib, st, start, max_step, reltol)
+            return
+        self._python_solver(start, max_step, reltol)
 
     # ------------------------------------------------------------------ events
     def _event_iteration(self) -> None:
@@ -146,7 +109,7 @@ class ModelExchangeBase:
         while True:
             need, terminate, _, _, defined, t_next = self._update_discrete_states()
             if terminate:
-                self._terminate, self._last_time = True, self.time
+                self._terminate, self._st.last_time = True, self.time
                 return
             if not need:
                 break
@@ -175,22 +138,41 @@ class ModelExchangeBase:
         else:
             self._queued.append((setter, list(refs), list(values)))
 
+    def _changed(self, refs, values) -> bool:
+        """me_set_real's rule: a value that differs from the last one written to its input
+        (or the first) is passed on and restarts the solver; remembered per input."""
+        st, changed = self._st, False
+        known = list(st.known_vr[:st.n_known])
+        for ref, value in zip(refs, values):
+            if ref not in known:
+                changed = True
+                if st.n_known >= len(st.known_vr):
+                    continue
+                j = st.n_known
+                st.known_vr[j], st.n_known = ref, j + 1
+                known.append(ref)
+            else:
+                j = known.index(ref)
+                changed |= st.known_value[j] != value
+            st.known_value[j] = value
+        return changed
+
     def real_writer(self, refs):
         refs = tuple(refs)
         full = super().real_writer(refs)
         disc = [i for i, r in enumerate(refs) if r in self._discrete_refs]
         cont = [i for i in range(len(refs)) if i not in disc]
-        cont_w = super().real_writer([refs[i] for i in cont]) if cont else None
+        cont_refs = [refs[i] for i in cont]
+        cont_w = super().real_writer(cont_refs) if cont else None
         disc_w = super().real_writer([refs[i] for i in disc]) if disc else None
-        last = {"cont": None, "disc": None}
+        last = {"disc": None}
 
         def write(values):
             if not self._in_continuous_mode():
                 full(values)
                 return
             c, d = [values[i] for i in cont], [values[i] for i in disc]
-            if cont_w is not None and c != last["cont"]:   # a jump: the solver restarts
-                last["cont"] = c
+            if cont_w is not None and self._changed(cont_refs, c):   # a jump: restart
                 cont_w(c)
                 self._restart = True
             if disc_w is not None and d != last["disc"]:
@@ -214,6 +196,20 @@ class ModelExchangeBase:
     def stepper(self):
         return self.do_step
 
+    def native_functions(self):
+        """The C integrator's step and Real get/set on this instance's state record, for
+        the stepping core: a Model Exchange FMU stepped like a co-simulation one. None
+        without the C integrator, with discrete inputs (set only in event mode, which the
+        Python step applies) or with Reals that are not scalar Float64 (FMI 3.0)."""
+        from .contract import NativeFunctions
+        if self._native is None or self._discrete_refs or any(
+                v.fmi_type in ("Float32", "Float64") and (v.fmi_type != "Float64" or v.size != 1)
+                for v in self.info.variables.values()):
+            return None
+        lib = self._native
+        return NativeFunctions(ctypes.addressof(self._st), _addr(lib.me_step),
+                               _addr(lib.me_get_real), _addr(lib.me_set_real))
+
     def do_step(self, t: float, h: float) -> str:
         """Integrate from ``t`` to ``t + h``: 'ok', or 'terminate' (the FMU asked to end)."""
         if self._terminate:
@@ -221,57 +217,39 @@ class ModelExchangeBase:
         cur = self._in_call
         cur.t, cur.h, cur.call = t, h, STEP_CODE
         try:
-            return self._step(t, h)
+            if self._queued:
+                self._count("events_input")
+                self._handle_event(apply_queued=True)
+                self._restart = False
+            if self._native is None:
+                return self._step(t, h)
+            return self.step_status(self._native.me_step(ctypes.byref(self._st), t, h, 1), t, h)
         finally:
             cur.call = 0
 
     def step_status(self, status: int, t: float, h: float) -> str:
-        """Never reached: the stepping core does not run Model Exchange (see contract)."""
-        raise self.call_error(f"Model Exchange step (t = {t:.6g} s)", STATUS.get(status, status))
-
-    def _step(self, t: float, h: float) -> str:
-        if self._queued:
-            self._counts["events_input"] += 1
-            self._handle_event(apply_queued=True)
-        elif self._restart:
-            self._reset_solver()
-        self._restart = False
-        t_end = t + h
-        try:
-            while not self._terminate and not _close(self.time, t_end):
-                self._integrate_to(t_end)
-        except RuntimeError as exc:             # CVODE's failure (fmpy raises RuntimeError)
+        """The C integrator's step status (0 ok, 2 terminate, 3 a failure it recorded) as
+        the Python step says it: 'ok', 'terminate', or the ModelError it raises."""
+        if status == 0:
+            return "ok"
+        if status == 2:
+            return "terminate"
+        st = self._st
+        if st.cvode_flag < 0:
             self.note_status(3)
+            info = self._solver.error_info or (st.cvode_flag, "?", "?", "?")
+            st.cvode_flag = 0
             raise self.call_error(f"Model Exchange step (CVODE) from t = {self.time:.6g} s",
-                                  exc) from None
-        return "terminate" if self._terminate else "ok"
-
-    def _integrate_to(self, t_end: float) -> None:
-        t_next = t_end
-        if self._next_event is not None and self._next_event < t_end \
-                and not _close(self._next_event, t_end):
-            t_next = max(self._next_event, self.time)
-        state_event, time = self._cvode_step(t_next)
-        self._set_time(time)
-        self.time = time
-        self._raise_failed()
-        step_event = False
-        if self._needs_completed:
-            event, terminate = self._flags
-            self._completed(True, *self._flag_refs)
-            self._raise_failed()
-            step_event = bool(event.value)
-            if terminate.value:
-                self._terminate, self._last_time = True, time
-                return
-        time_event = self._next_event is not None and _close(time, self._next_event)
-        if state_event or time_event or step_event:
-            for kind, hit in (("state", state_event), ("time", time_event), ("step", step_event)):
-                self._counts[f"events_{kind}"] += bool(hit)
-            self._handle_event()
+                                  "CVode error (code %s) in module %s, function %s: %s" % info)
+        from .me_native import function_names
+        name, code = function_names(st.version)[st.failed_fn], st.failed_status
+        st.failed_fn = -1
+        self.note_status(code)
+        raise self.call_error(f"{name} during the CVODE integration to t = {self.time:.6g} s",
+                              STATUS.get(code, code))
 
     def last_successful_time(self):
-        return self._last_time
+        return self._st.last_time if self._terminate else None
 
     # ------------------------------------------------------------------ state, statistics
     def get_state(self):
@@ -281,41 +259,52 @@ class ModelExchangeBase:
         fmu_state, self.time, self._next_event = state
         self._call("setFMUState", fmu_state)
         self._terminate, self._queued, self._restart = False, [], False
+        self._st.n_known = 0           # the restored FMU holds its own inputs: write again
         if self._solver is not None:
             self._reset_solver()
 
     def _cvode_counts(self) -> dict:
         from fmpy.sundials.libraries import sundials_cvode
+        from .me_native import TOTALS
         out = {}
-        for key, func in (("steps", "CVodeGetNumSteps"), ("rhs_evaluations", "CVodeGetNumRhsEvals"),
-                          ("error_test_failures", "CVodeGetNumErrTestFails"),
-                          ("root_evaluations", "CVodeGetNumGEvals")):
+        for key, func in zip(TOTALS, ("CVodeGetNumSteps", "CVodeGetNumRhsEvals",
+                                      "CVodeGetNumErrTestFails", "CVodeGetNumGEvals")):
             n = ctypes.c_long()
-            getattr(sundials_cvode, func)(ctypes.c_void_p(self._solver.cvode_mem), ctypes.byref(n))
+            getattr(sundials_cvode, func)(ctypes.c_void_p(self._st.cvode_mem), ctypes.byref(n))
             out[key] = n.value
         return out
 
     def _reset_solver(self) -> None:
         """CVodeReInit at the current time (it also zeroes CVODE's counters: kept here)."""
-        for key, n in self._cvode_counts().items():
-            self._totals[key] = self._totals.get(key, 0) + n
+        if self._native is not None:
+            self._native.me_reset(ctypes.byref(self._st))
+            return
+        for i, n in enumerate(self._cvode_counts().values()):
+            self._st.totals[i] += n
         self._solver.reset(self.time)
-        self._counts["restarts"] += 1
+        self._count("restarts")
 
     def stats(self) -> dict:
         """CVODE's and the event handling's counts so far (for the sidecar)."""
-        out = dict(self._counts, solver="CVODE (SUNDIALS, via fmpy), BDF",
+        from .me_native import COUNTS, TOTALS
+        where = "in C" if self._native is not None else "from Python"
+        out = dict(zip(COUNTS, self._st.counts),
+                   solver=f"CVODE (SUNDIALS, via fmpy), BDF, driven {where}",
                    relative_tolerance=self._solver.reltol if self._solver else None)
-        totals = dict(self._totals)
         if self._solver is not None:
-            for key, n in self._cvode_counts().items():
-                totals[key] = totals.get(key, 0) + n
-        out.update(totals)
+            now = self._cvode_counts()
+            out.update({k: self._st.totals[i] + now[k] for i, k in enumerate(TOTALS)})
         return out
 
     def close(self) -> None:
+        if self._native is not None and self._solver is not None:
+            self._solver.close()
         self._solver = None                     # frees CVODE's memory (fmpy's __del__)
         super().close()
+
+
+def _addr(func) -> int:
+    return ctypes.cast(func, ctypes.c_void_p).value
 
 
 class ModelExchange2(ModelExchangeBase, Fmi2Access):

@@ -8,87 +8,34 @@ run keeps the Python loop (:mod:`cosim.master.execution.algorithm`): isolated FM
 Exchange, PythonFMU FMUs, Integer/Boolean/String connections or records, observers that look
 at every step. Both give the same numbers to the last bit (tests/cosim/master/test_core.py).
 
-The library is compiled on first use with the system C compiler (``$CC``, else ``cc``), the
-flags of our FMUs, into a cache folder keyed by the source's hash
-(``$BUSCOSIM_CACHE``, else ``~/.cache/buscosim``); without a compiler the Python loop runs
-and the run's notices say so.
+The library is compiled on first use (:mod:`cosim.master.clib`); without a compiler the
+Python loop runs and the run's notices say so.
 """
 from __future__ import annotations
 
-import ctypes
-import hashlib
-import os
-import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
+from cosim.master.clib import compiled
+
 SOURCE = Path(__file__).with_name("core.c")
-#: the engine of every run that leaves it at "auto": auto, core or python (benchmarks compare
-#: the two loops on whole studies; a user who suspects the core sets python)
-ENGINE_ENV = "BUSCOSIM_ENGINE"
-CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off")
 MAX_INSTANCES = 64
-_LIB: dict = {}
-
-
-def engine(requested: str = "auto") -> str:
-    """The engine to use: ``requested``, or for "auto" the environment's ``BUSCOSIM_ENGINE``."""
-    if requested != "auto":
-        return requested
-    value = os.environ.get(ENGINE_ENV, "auto").strip().lower()
-    return value if value in ("auto", "core", "python") else "auto"
-
-
-def compiler() -> str | None:
-    """The C compiler (``$CC``, else ``cc``) or None."""
-    return shutil.which(os.environ.get("CC") or "cc")
-
-
-def _cache_dir() -> Path:
-    root = os.environ.get("BUSCOSIM_CACHE") or Path.home() / ".cache" / "buscosim"
-    return Path(root)
+_BOUND: set = set()
 
 
 def library():
     """The loaded core (a ctypes CDLL), or a str saying why there is none."""
-    if "lib" in _LIB:
-        return _LIB["lib"]
-    text = SOURCE.read_bytes()
-    cc = compiler()
-    if cc is None:
-        _LIB["lib"] = "no C compiler ($CC or cc) to build the stepping core"
-        return _LIB["lib"]
-    key = hashlib.sha256(text + " ".join(CFLAGS).encode() + cc.encode()).hexdigest()[:16]
-    path = _cache_dir() / f"buscosim_core_{key}.so"
-    try:
-        if not path.is_file():
-            _compile(cc, path)
-        lib = ctypes.CDLL(str(path))
-    except (OSError, subprocess.CalledProcessError) as exc:
-        _LIB["lib"] = f"the stepping core did not build ({exc})"
-        return _LIB["lib"]
+    import ctypes
+    lib = compiled(SOURCE, "the stepping core")
+    if isinstance(lib, str) or id(lib) in _BOUND:
+        return lib
     lib.core_format_rows.restype = ctypes.c_long
     lib.core_format_rows.argtypes = (ctypes.c_void_p, ctypes.c_long, ctypes.c_long,
                                      ctypes.c_void_p, ctypes.c_long)
     lib.core_steps.restype = ctypes.c_long
     lib.core_steps.argtypes = (ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_void_p,
                                ctypes.POINTER(ctypes.c_long))
-    _LIB["lib"] = lib
+    _BOUND.add(id(lib))
     return lib
-
-
-def _compile(cc: str, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".core_", suffix=".so")
-    os.close(fd)
-    try:
-        subprocess.run([cc, *CFLAGS, "-o", tmp, str(SOURCE), "-lm"], check=True,
-                       capture_output=True, timeout=120)
-        os.replace(tmp, path)             # atomic: parallel first uses agree
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def format_rows(array) -> str | None:

@@ -19,7 +19,7 @@ WHY = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal", 4: "non-finite"}
 
 def drive_for(slave, in_refs, out_refs):
     """A :class:`Drive` of ``slave``, or None where the core cannot call it."""
-    from cosim.master.execution.core import engine
+    from cosim.master.clib import engine
     lib = library()
     if engine() == "python" or isinstance(lib, str) or slave.native_functions() is None:
         return None

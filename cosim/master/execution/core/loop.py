@@ -89,7 +89,7 @@ def step_loop(execution, instances, observers=(), cols=None):
     where the compiled core runs ``execution``, else ``(None, notice)``; the notice says why
     when the experiment asked for ``engine = "core"`` (None for auto and python).
     ``cols``: what the core records (default the run's columns)."""
-    from cosim.master.execution.core import engine as chosen
+    from cosim.master.clib import engine as chosen
     engine = chosen(execution.system.spec.experiment.engine)
     if engine == "python":
         return None, None
