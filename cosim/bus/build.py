@@ -117,9 +117,19 @@ def _design(design):
     return d, ident
 
 
-def build_joint(design, out_dir, backend: str = "native", fmi_version: str = "2") -> Path:
-    """Build ``joint_<name>.fmu`` for a shipped design name or a design TOML path."""
+def build_joint(design, out_dir, backend: str = "native", fmi_version: str = "2",
+                interface: str = "co-simulation") -> Path:
+    """Build ``joint_<name>.fmu`` for a shipped design name or a design TOML path;
+    ``interface="model-exchange"``: ``joint_<name>_me.fmu``, the same circuit as an FMI 2.0
+    Model Exchange FMU (native only)."""
     d, ident = _design(design)
+    if interface == "model-exchange":
+        if backend != "native" or fmi_version != "2":
+            raise ConfigError("Model Exchange joints are native FMI 2.0 FMUs only")
+        out = ensure_dir(out_dir) / f"joint_{ident}_me.fmu"
+        return native.build(native_models.hydraulic_joint_me(d), out, fmi_version)
+    if interface != "co-simulation":
+        raise ConfigError(f"interface {interface!r}; use co-simulation or model-exchange")
     out = ensure_dir(out_dir) / f"joint_{ident}.fmu"
     if backend == "native":
         return native.build(native_models.hydraulic_joint(d), out, fmi_version)

@@ -59,6 +59,12 @@ class NativeModel:
     extra_sources: tuple = ()          # more headers from native/
     state_outputs: tuple = ()          # outputs without direct feedthrough
     resources: tuple = ()              # (archive name, bytes)
+    states: tuple = ()                 # Model Exchange builds: the continuous states' names
+                                       # (local Reals; their derivatives are "der(name)")
+
+    @property
+    def model_exchange(self) -> bool:
+        return bool(self.states)
 
 
 def compiler() -> str:
@@ -108,24 +114,40 @@ def config_header(model: NativeModel, guid: str) -> str:
         else:
             lines.append(f"#define N_{short} {max(1, len(vs))}")
         for i, v in enumerate(vs):
-            lines.append(f"#define VR_{v.name} {i}")
+            lines.append(f"#define VR_{_c_name(v.name)} {i}")
         starts = ", ".join(_c_value(v) for v in vs) or ('""' if kind == "String" else "0")
         ctype = {"Real": "double", "Integer": "int", "String": "char *const"}[kind]
         lines.append(f"static const {ctype} {short}_START[N_{short}] = {{{starts}}};")
         codes = "".join(_CAUSALITY_CODE[v.causality] for v in vs) or "l"
         lines.append(f'static const char {short}_CAUSALITY[] = "{codes}";')
+    if model.model_exchange:
+        reals = [v.name for v in typed["Real"]]
+        lines += ["#define BUSCOSIM_MODEL_EXCHANGE 1", f"#define N_STATES {len(model.states)}",
+                  f"#define VR_STATE0 {reals.index(model.states[0])}",
+                  f"#define VR_DER0 {reals.index(f'der({model.states[0]})')}"]
     lines += [model.config, f'#include "{model.model_h}"', "#endif", ""]
     return "\n".join(lines)
 
 
+def _c_name(name: str) -> str:
+    """A variable's name as a C identifier: der(x) -> der_x."""
+    return name.replace("(", "_").replace(")", "")
+
+
 def model_description(model: NativeModel, guid: str) -> bytes:
-    """``modelDescription.xml`` (FMI 2.0, co-simulation), units declared on every Real."""
+    """``modelDescription.xml`` (FMI 2.0, co-simulation, or Model Exchange for a model with
+    states), units declared on every Real."""
     root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName=model.identifier,
                       guid=guid, description=model.description, generationTool="buscosim native",
                       variableNamingConvention="flat", numberOfEventIndicators="0")
-    cs = ET.SubElement(root, "CoSimulation", modelIdentifier=model.identifier,
-                       canHandleVariableCommunicationStepSize="true", canGetAndSetFMUstate="true",
-                       canSerializeFMUstate="true", canNotUseMemoryManagementFunctions="true")
+    common = dict(modelIdentifier=model.identifier, canGetAndSetFMUstate="true",
+                  canSerializeFMUstate="true", canNotUseMemoryManagementFunctions="true")
+    if model.model_exchange:
+        cs = ET.SubElement(root, "ModelExchange", completedIntegratorStepNotNeeded="true",
+                           **common)
+    else:
+        cs = ET.SubElement(root, "CoSimulation", canHandleVariableCommunicationStepSize="true",
+                           **common)
     files = ET.SubElement(cs, "SourceFiles")
     for name in ("fmi2_shell.c", model.model_c):
         ET.SubElement(files, "File", name=name)
@@ -133,7 +155,8 @@ def model_description(model: NativeModel, guid: str) -> bytes:
     ET.SubElement(root, "DefaultExperiment", startTime="0.0", stepSize="0.001")
     mv = ET.SubElement(root, "ModelVariables")
     typed = _typed(model.variables)
-    outputs = []
+    outputs, unknowns, derivatives = [], [], []
+    index_of = {v.name: i for i, v in enumerate(model.variables, 1)}
     index = 0
     for v in model.variables:
         index += 1
@@ -141,12 +164,19 @@ def model_description(model: NativeModel, guid: str) -> bytes:
                                         "continuous" if v.type == "Real" else "discrete")
         attrs = dict(name=v.name, valueReference=str(typed[v.type].index(v)),
                      causality=v.causality, variability=variability, description=v.description)
-        if v.causality == "output":
+        is_state = v.name in model.states or v.name[4:-1] in model.states
+        if v.causality == "output" or is_state:
             attrs["initial"] = "calculated"
-            outputs.append((index, v.name))
+            unknowns.append(index)
+            if v.causality == "output":
+                outputs.append((index, v.name))
+            if v.name.startswith("der("):
+                derivatives.append(index)
         el = ET.SubElement(mv, "ScalarVariable", **attrs)
         t = {}
-        if v.causality != "output":
+        if v.name.startswith("der(") and is_state:
+            t["derivative"] = str(index_of[v.name[4:-1]])
+        if v.causality != "output" and not is_state:
             t["start"] = str(v.start) if v.type == "String" else \
                 (str(int(v.start)) if v.type == "Integer" else repr(float(v.start)))
         if v.type == "Real" and variable_unit(v):
@@ -159,8 +189,12 @@ def model_description(model: NativeModel, guid: str) -> bytes:
         u = ET.SubElement(outs, "Unknown", index=str(i))
         if name in model.state_outputs:
             u.set("dependencies", "")
+    if derivatives:
+        ders = ET.SubElement(ms, "Derivatives")
+        for i in derivatives:
+            ET.SubElement(ders, "Unknown", index=str(i))
     init = ET.SubElement(ms, "InitialUnknowns")
-    for i, _ in outputs:
+    for i in unknowns:
         ET.SubElement(init, "Unknown", index=str(i))
     ET.indent(root, "  ")
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
@@ -240,10 +274,15 @@ def model_description3(model: NativeModel, guid: str) -> bytes:
 def _guid(model: NativeModel, fmi_version: str = "2") -> str:
     h = hashlib.sha256()
     shell = VERSIONS[fmi_version][0]
-    for name in (shell, "model.h", "shell_core.h", model.model_c, model.model_h, *model.extra_sources):
+    for name in (shell, "model.h", "shell_core.h", model.model_c, model.model_h,
+                 *_shell_extras(model), *model.extra_sources):
         h.update((NATIVE_DIR / name).read_bytes())
     h.update(repr((model.identifier, model.variables, model.config)).encode())
     return "{" + str(uuid.UUID(h.hexdigest()[:32])) + "}"
+
+
+def _shell_extras(model: NativeModel) -> tuple:
+    return ("fmi2_me.h",) if model.model_exchange else ()
 
 
 def _entry(zf, name: str, data, executable: bool = False) -> None:
@@ -283,7 +322,8 @@ def _up_to_date(path: Path, expected: dict, binary: str) -> bool:
 def _sources(model: NativeModel, headers, shell: str, guid: str) -> dict:
     """The FMU's ``sources/`` entries: name -> bytes."""
     out = {name: (NATIVE_DIR / name).read_bytes() for name in
-           (shell, "model.h", "shell_core.h", model.model_c, model.model_h, *model.extra_sources)}
+           (shell, "model.h", "shell_core.h", model.model_c, model.model_h,
+            *_shell_extras(model), *model.extra_sources)}
     out |= {h: (_fmi_headers() / h).read_bytes() for h in headers}
     out["config.h"] = config_header(model, guid).encode("utf-8")
     return out
@@ -294,6 +334,9 @@ def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
     (``fmi_version`` "2" or "3") co-simulation FMU; return its path."""
     if fmi_version not in VERSIONS:
         raise ConfigError(f"--fmi-version {fmi_version!r}; use 2 or 3")
+    if model.model_exchange and fmi_version != "2":
+        raise ConfigError(f"{model.identifier}: native Model Exchange FMUs are FMI 2.0 only; "
+                          "build it with fmi_version 2")
     shell, headers, platform = VERSIONS[fmi_version]
     cc = compiler()
     guid = _guid(model, fmi_version)

@@ -230,3 +230,26 @@ def design_paths(design) -> dict:
                 ("c_low_nms_per_rad", "c_high_nms_per_rad", "v_low_kmh", "v_high_kmh",
                  "angle_gain_max", "angle_gain_from_deg", "angle_gain_to_deg", "time_constant_s")}
     return out
+
+
+def hydraulic_joint_me(design) -> NativeModel:
+    """:func:`hydraulic_joint` as an FMI 2.0 Model Exchange FMU: the same circuit equations
+    (joint_hydraulic.c), integrated by the master's solver instead of the FMU's own BDF2.
+    The states: both line pressures, each accumulator's gas volume, the proportional
+    valve's conductance (designs that have one) and the dissipated energy."""
+    import dataclasses
+    cs = hydraulic_joint(design)
+    names = ["state_p_x_pa", "state_p_y_pa"]
+    names += [f"state_gas_volume_{a['node']}_m3" for a in design.accumulators]
+    names += ["state_valve_conductance_m3_per_s_pa"] if design.proportional_valve else []
+    names += ["state_energy_j"]
+    states = tuple(NativeVar(n, causality="local", unit=_state_unit(n),
+                             description="continuous state") for n in names)
+    ders = tuple(NativeVar(f"der({n})", causality="local", unit=_state_unit(n) + "/s",
+                           description=f"derivative of {n}") for n in names)
+    return dataclasses.replace(cs, variables=cs.variables + states + ders, states=tuple(names),
+                               description=cs.description + " (Model Exchange)")
+
+
+def _state_unit(name: str) -> str:
+    return {"pa": "Pa", "m3": "m3", "j": "J"}.get(name.rsplit("_", 1)[-1], "m3/(s.Pa)")

@@ -3,7 +3,8 @@
  * version-neutral core (shell_core.h): many instances per process (no global state), the
  * FMI 2.0.2 state machine of section 4.2.4 for every call, get/set/serialize FMU state (a copy
  * of the instance), a GUID check at instantiation. The model equations live in one C file
- * per FMU (model.h).
+ * per FMU (model.h). A Model Exchange build (config.h defines BUSCOSIM_MODEL_EXCHANGE) adds
+ * the functions of fmi2_me.h and instantiates as Model Exchange only.
  */
 #include "fmi2Functions.h"
 #include "shell_core.h"
@@ -22,6 +23,13 @@ static void emit(Shell *s, int status, const char *cat, const char *message) {
 }
 
 #define S(comp) ((Shell *)(comp))
+#ifdef BUSCOSIM_MODEL_EXCHANGE
+#define SHELL_TYPE fmi2ModelExchange
+#define SHELL_TYPE_NAME "model exchange"
+#else
+#define SHELL_TYPE fmi2CoSimulation
+#define SHELL_TYPE_NAME "co-simulation"
+#endif
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -40,9 +48,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     Instance *c;
     (void)resources; (void)visible;
     if (!cb || !cb->logger) return NULL;
-    if (type != fmi2CoSimulation) {
+    if (type != SHELL_TYPE) {
         cb->logger(cb->componentEnvironment, name, fmi2Error, "logStatusError",
-                   "fmi2Instantiate: only co-simulation is supported");
+                   "fmi2Instantiate: only " SHELL_TYPE_NAME " is supported");
         return NULL;
     }
     if (!guid || strcmp(guid, MODEL_GUID) != 0) {
@@ -227,3 +235,7 @@ fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2S
     (void)s; (void)v;
     return (fmi2Status)shell_fail(S(comp), "fmi2GetStringStatus", "not provided");
 }
+
+#ifdef BUSCOSIM_MODEL_EXCHANGE
+#include "fmi2_me.h"
+#endif

@@ -510,3 +510,48 @@ int model_step(Values *v, double t, double dt, char *msg) {
     m->last_power = o.power;
     return joint_publish(v, o.torque, o.px, o.py, o.power, m->energy, t + dt, msg);
 }
+
+#ifdef BUSCOSIM_MODEL_EXCHANGE
+/* ------------------------------------------------------------------ Model Exchange
+ * The same circuit for an integrator outside the FMU: the states are the circuit's (p_X,
+ * p_Y, gas volumes, valve conductance) and the dissipated energy (its derivative the
+ * dissipated power); the inputs θ, θ̇ and the speed hold as set. */
+void model_me_start(Values *v) {
+    for (int i = 0; i < NS; i++) v->r[VR_STATE0 + i] = v->m.x[i];
+    v->r[VR_STATE0 + NS] = 0.0;
+}
+
+void model_set_states(Values *v, const double *x) {
+    for (int i = 0; i < N_STATES; i++) v->r[VR_STATE0 + i] = x[i];
+}
+
+void model_nominals(double *x) {
+    for (int i = 0; i < NS; i++) x[i] = typical_of(i);
+    x[NS] = 1.0;
+}
+
+int model_derivatives(Values *v, double *dx, char *msg) {
+    ModelData *m = &v->m;
+    double *r = v->r, theta = r[VR_theta_rad], s = r[VR_theta_dot_radps], pn[NN];
+    if (joint_check_inputs(theta, s, r[VR_speed_mps], 1.0, msg)) return 1;
+    const double *x = &r[VR_STATE0];
+    rhs(m, r, x, theta, s, r[VR_speed_mps], dx);
+    node_pressures(m, x, pn);
+    dx[NS] = outputs_at(m, r, pn, theta, s, m->flow_power_w).power;
+    for (int i = 0; i < N_STATES; i++) {
+        if (!isfinite(dx[i])) {
+            snprintf(msg, MSG_LEN, "non-finite derivative of state %d", i);
+            return 1;
+        }
+        r[VR_DER0 + i] = dx[i];
+    }
+    return 0;
+}
+
+int model_me_outputs(Values *v, char *msg) {
+    double *r = v->r, theta = r[VR_theta_rad], s = r[VR_theta_dot_radps];
+    if (joint_check_inputs(theta, s, r[VR_speed_mps], 1.0, msg)) return 1;
+    Out o = outputs_full(&v->m, r, &r[VR_STATE0], theta, s, r[VR_speed_mps]);
+    return joint_publish(v, o.torque, o.px, o.py, o.power, r[VR_STATE0 + NS], 0.0, msg);
+}
+#endif

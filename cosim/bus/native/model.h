@@ -30,4 +30,15 @@ int model_initialize(Values *v, char *msg);
  * asks the master to end the simulation (fmi2Discard with fmi2Terminated = true). */
 int model_step(Values *v, double t, double h, char *msg);
 
+#ifdef BUSCOSIM_MODEL_EXCHANGE
+/* Model Exchange builds (config.h defines BUSCOSIM_MODEL_EXCHANGE, N_STATES and the value
+ * references VR_STATE0, VR_DER0 of the states and their derivatives, consecutive): the same
+ * equations for an integrator outside the FMU, the inputs as set. */
+void model_me_start(Values *v);                      /* the states after model_initialize */
+void model_set_states(Values *v, const double *x);
+void model_nominals(double *x);                      /* of the states, for the solver */
+int model_derivatives(Values *v, double *dx, char *msg);   /* 1 with a reason */
+int model_me_outputs(Values *v, char *msg);                /* 1 with a reason */
+#endif
+
 #endif

@@ -17,12 +17,15 @@
 
 enum { SH_OK = 0, SH_DISCARD = 2, SH_ERROR = 3 };
 
-typedef enum { ST_INSTANTIATED, ST_INIT, ST_STEP, ST_TERMINATED, ST_ERROR } Phase;
+/* ST_STEP: stepping (co-simulation) or continuous-time mode (Model Exchange); ST_EVENT:
+ * Model Exchange's event mode */
+typedef enum { ST_INSTANTIATED, ST_INIT, ST_STEP, ST_TERMINATED, ST_ERROR, ST_EVENT } Phase;
 
 #define M(x) (1u << (x))
-#define ANY (M(ST_INSTANTIATED) | M(ST_INIT) | M(ST_STEP) | M(ST_TERMINATED) | M(ST_ERROR))
-#define GETTERS (M(ST_INIT) | M(ST_STEP) | M(ST_TERMINATED) | M(ST_ERROR))
-#define SETTERS (M(ST_INSTANTIATED) | M(ST_INIT) | M(ST_STEP))
+#define ANY (M(ST_INSTANTIATED) | M(ST_INIT) | M(ST_STEP) | M(ST_TERMINATED) | M(ST_ERROR) | \
+             M(ST_EVENT))
+#define GETTERS (M(ST_INIT) | M(ST_STEP) | M(ST_TERMINATED) | M(ST_ERROR) | M(ST_EVENT))
+#define SETTERS (M(ST_INSTANTIATED) | M(ST_INIT) | M(ST_STEP) | M(ST_EVENT))
 
 typedef struct Shell Shell;
 /* the version's logger call: (instance, status, category, message) */
@@ -90,12 +93,18 @@ static int shell_exit_init(Shell *c, const char *fn) {
     char msg[MSG_LEN] = "";
     if (!shell_allowed(c, fn, M(ST_INIT))) return SH_ERROR;
     if (model_initialize(&c->v, msg)) return shell_fail(c, "initialization failed", msg);
+#ifdef BUSCOSIM_MODEL_EXCHANGE
+    model_me_start(&c->v);
+    c->dirty = 0;
+    c->phase = ST_EVENT;              /* FMI 2.0.2 3.2.3: initialization ends in event mode */
+#else
     c->phase = ST_STEP;
+#endif
     return SH_OK;
 }
 
 static int shell_terminate(Shell *c, const char *fn) {
-    if (!shell_allowed(c, fn, M(ST_STEP) | M(ST_ERROR))) return SH_ERROR;
+    if (!shell_allowed(c, fn, M(ST_STEP) | M(ST_EVENT) | M(ST_ERROR))) return SH_ERROR;
     c->phase = ST_TERMINATED;
     return SH_OK;
 }
@@ -115,6 +124,14 @@ static int shell_reset(Shell *c, const char *fn) {
  * ExitInitializationMode, until then the outputs keep their previous values */
 static void shell_refresh(Shell *c) {
     char msg[MSG_LEN] = "";
+#ifdef BUSCOSIM_MODEL_EXCHANGE
+    /* Model Exchange: the outputs follow the states and inputs set (a failure keeps the
+     * previous outputs; fmi2GetDerivatives reports it) */
+    if ((c->phase == ST_STEP || c->phase == ST_EVENT) && c->dirty) {
+        if (model_me_outputs(&c->v, msg) == 0) c->dirty = 0;
+        return;
+    }
+#endif
     if (c->phase != ST_INIT || !c->dirty) return;
     if (model_initialize(&c->v, msg) == 0) c->dirty = 0;
 }

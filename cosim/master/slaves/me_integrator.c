@@ -10,7 +10,11 @@
  * Model Exchange FMU as it calls a co-simulation one. Events follow FMI 2.0.2 3.2.2 /
  * FMI 3.0 3.2.3: time events end an interval, state events are CVODE's roots, step events
  * come from completedIntegratorStep; each is handled in event mode with event iteration,
- * then CVODE restarts. A continuous input that changes restarts CVODE at the step start. */
+ * then CVODE restarts. Continuous inputs: once the master has written one, CVODE stops at
+ * every communication point (CVodeSetStopTime) instead of integrating past it and
+ * interpolating back, so that the inputs written there hold from there on; it keeps its
+ * history across the point (the inputs' jump is a kink of the states, which its error test
+ * handles), which costs a fraction of a restart per step. */
 #include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -20,6 +24,7 @@ typedef void *N_Vector;
 typedef int (*cvode_t)(void *, double, N_Vector, double *, int);
 typedef int (*reinit_t)(void *, double, N_Vector);
 typedef int (*count_t)(void *, long *);
+typedef int (*stop_t)(void *, double);
 typedef double *(*data_t)(N_Vector);
 
 typedef int (*set_time_t)(void *, double);
@@ -43,7 +48,7 @@ typedef int (*get3_t)(void *, const unsigned *, size_t, double *, size_t);
 enum { F_SET_TIME, F_SET_X, F_GET_X, F_GET_DX, F_GET_Z, F_NOMINALS, F_COMPLETED,
        F_ENTER_EVENT, F_UPDATE, F_ENTER_CT, F_SET_REAL, F_GET_REAL, N_FUNCS };
 /* the CVODE functions */
-enum { S_CVODE, S_REINIT, S_DATA, S_NSTEPS, S_NRHS, S_NERR, S_NROOT, N_SUN };
+enum { S_CVODE, S_REINIT, S_DATA, S_NSTEPS, S_NRHS, S_NERR, S_NROOT, S_STOP, N_SUN };
 
 typedef struct {
     void *comp;
@@ -56,16 +61,19 @@ typedef struct {
     int version, nx, nz, discrete, needs_completed;
     /* the integration's state (the Python integration reads and writes the same fields) */
     double time, next_event, last_time;
-    int has_next_event, terminate, restart, in_continuous;
+    int has_next_event, terminate;
     long counts[5];        /* events: time, state, step, input; restarts */
     long totals[4];        /* CVODE's steps, rhs, error test failures, root evaluations */
     /* the first failed FMU call (index, status) and CVODE's error */
     int failed_fn, failed_status, cvode_flag;
-    /* the last value written to each continuous input (a change restarts CVODE) */
+    /* the last value written to each continuous input (an unchanged one is not passed on) */
     int n_known;
     unsigned known_vr[MAX_KNOWN];
     double known_value[MAX_KNOWN];
 } me_ctx;
+
+/* the binding checks its record against this before using the library */
+size_t me_ctx_size(void) { return sizeof(me_ctx); }
 
 static int note(me_ctx *c, int fn, int status) {
     if (status > 1 && c->failed_fn < 0) { c->failed_fn = fn; c->failed_status = status; }
@@ -168,6 +176,7 @@ static int integrate_to(me_ctx *c, double t_end) {
     double t_next = t_end, tret = 0.0;
     if (c->has_next_event && c->next_event < t_end && !close_to(c->next_event, t_end))
         t_next = c->next_event > c->time ? c->next_event : c->time;
+    if (c->n_known) ((stop_t)c->sun[S_STOP])(c->cvode_mem, t_end);
     int flag = ((cvode_t)c->sun[S_CVODE])(c->cvode_mem, t_next, c->x, &tret, CV_NORMAL);
     if (!c->discrete) vec(c, F_SET_X, c->px, (size_t)c->nx);
     if (flag < 0) { c->cvode_flag = flag; return 1; }
@@ -207,8 +216,6 @@ static int integrate_to(me_ctx *c, double t_end) {
 int me_step(me_ctx *c, double t, double h, int no_prior) {
     (void)no_prior;
     if (c->terminate) return 2;
-    if (c->restart) me_reset(c);
-    c->restart = 0;
     double t_end = t + h;
     while (!c->terminate && !close_to(c->time, t_end))
         if (integrate_to(c, t_end)) return 3;
@@ -216,7 +223,7 @@ int me_step(me_ctx *c, double t, double h, int no_prior) {
 }
 
 /* fmi2SetReal's signature on continuous inputs: passed on when a value differs from the
- * last one written to that input (or none was), and then CVODE restarts at the step start */
+ * last one written to that input (or none was) */
 int me_set_real(me_ctx *c, const unsigned *vr, size_t n, const double *v) {
     int changed = 0;
     for (size_t k = 0; k < n; k++) {
@@ -231,7 +238,6 @@ int me_set_real(me_ctx *c, const unsigned *vr, size_t n, const double *v) {
         c->known_value[j] = v[k];
     }
     if (!changed) return 0;
-    c->restart = 1;
     int s = c->version == 2 ? ((set2_t)c->fn[F_SET_REAL])(c->comp, vr, n, v)
                             : ((set3_t)c->fn[F_SET_REAL])(c->comp, vr, n, v, n);
     return note(c, F_SET_REAL, s);

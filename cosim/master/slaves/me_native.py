@@ -29,7 +29,8 @@ _NAMES = {2: dict(p="fmi2", derivatives="fmi2GetDerivatives", update="fmi2NewDis
 COUNTS = ("events_time", "events_state", "events_step", "events_input", "restarts")
 TOTALS = ("steps", "rhs_evaluations", "error_test_failures", "root_evaluations")
 _SUN = ("CVode", "CVodeReInit", "N_VGetArrayPointer", "CVodeGetNumSteps",
-        "CVodeGetNumRhsEvals", "CVodeGetNumErrTestFails", "CVodeGetNumGEvals")
+        "CVodeGetNumRhsEvals", "CVodeGetNumErrTestFails", "CVodeGetNumGEvals",
+        "CVodeSetStopTime")
 
 
 class MeState(Structure):
@@ -40,7 +41,7 @@ class MeState(Structure):
                 ("version", c_int), ("nx", c_int), ("nz", c_int), ("discrete", c_int),
                 ("needs_completed", c_int), ("time", c_double), ("next_event", c_double),
                 ("last_time", c_double), ("has_next_event", c_int), ("terminate", c_int),
-                ("restart", c_int), ("in_continuous", c_int), ("counts", c_long * len(COUNTS)),
+                ("counts", c_long * len(COUNTS)),
                 ("totals", c_long * len(TOTALS)), ("failed_fn", c_int),
                 ("failed_status", c_int), ("cvode_flag", c_int), ("n_known", c_int),
                 ("known_vr", c_uint * MAX_KNOWN), ("known_value", c_double * MAX_KNOWN)]
@@ -55,6 +56,10 @@ def library():
     """The loaded integrator (a ctypes CDLL), or a str saying why there is none."""
     lib = compiled(SOURCE, "the Model Exchange integrator")
     if not isinstance(lib, str) and not hasattr(lib, "_bound"):
+        lib.me_ctx_size.restype = ctypes.c_size_t
+        if lib.me_ctx_size() != ctypes.sizeof(MeState):   # a record out of step with the C
+            return (f"the Model Exchange integrator's record ({lib.me_ctx_size()} bytes) "
+                    f"does not match its binding ({ctypes.sizeof(MeState)} bytes)")
         p = POINTER(MeState)
         for name, args in (("me_step", (p, c_double, c_double, c_int)), ("me_reset", (p,)),
                            ("me_finish_event", (p,)),

@@ -3,7 +3,7 @@ Python (:class:`PythonIntegration`, a mixin of :class:`.model_exchange.ModelExch
 
 It is the reference the C integration (``me_integrator.c``) follows call for call, and what
 runs without a C compiler or under ``BUSCOSIM_ENGINE=python``. The state it reads and writes
-is the slave's state record (``time``, ``_next_event``, ``_terminate``, ``_restart``, the
+is the slave's state record (``time``, ``_next_event``, ``_terminate``, the
 counters), the same record the C integration uses.
 """
 from __future__ import annotations
@@ -74,7 +74,10 @@ class PythonIntegration:
         self._tret_ref = ctypes.byref(self._tret)
         if not _CVODE:
             from fmpy.sundials.cvode import CV_NORMAL, CV_ROOT_RETURN, CVode
-            _CVODE.extend((CVode, CV_NORMAL, CV_ROOT_RETURN))
+            from fmpy.sundials.libraries import sundials_cvode
+            stop = sundials_cvode.CVodeSetStopTime
+            stop.argtypes, stop.restype = (ctypes.c_void_p, ctypes.c_double), ctypes.c_int
+            _CVODE.extend((CVode, CV_NORMAL, CV_ROOT_RETURN, stop))
 
     def _cvode_step(self, t_next: float) -> tuple[bool, float]:
         """CVode to ``t_next`` (CV_NORMAL: interpolated there, or stopped at a root); the FMU
@@ -97,9 +100,6 @@ class PythonIntegration:
                                   f"{self.time:.6g} s", STATUS.get(status, status))
 
     def _step(self, t: float, h: float) -> str:
-        if self._restart:
-            self._reset_solver()
-        self._restart = False
         t_end = t + h
         try:
             while not self._terminate and not close_times(self.time, t_end):
@@ -115,6 +115,8 @@ class PythonIntegration:
         if self._next_event is not None and self._next_event < t_end \
                 and not close_times(self._next_event, t_end):
             t_next = max(self._next_event, self.time)
+        if self._st.n_known:                   # inputs written: never past the step's end
+            _CVODE[3](self._st.cvode_mem, t_end)
         state_event, time = self._cvode_step(t_next)
         self._set_time(time)
         self.time = time

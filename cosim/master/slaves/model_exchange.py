@@ -10,8 +10,11 @@ integration interval, state events are roots of the event indicators, step event
 from ``completedIntegratorStep``; each is handled in event mode with event iteration
 until no discrete state changes, then the solver restarts.
 
-Inputs: a continuous input written between steps restarts the solver (the input jumps
-at the communication point); a discrete input (Integer, Boolean, String, a Real of
+Inputs: once a continuous input has been written after initialization, CVODE stops at every
+communication point (``CVodeSetStopTime``; it never integrates past one with the inputs of
+the step before) and keeps its history across it (the input's jump is a kink of the states,
+left to its error test; a restart per step cost 9x the co-simulation joint's time in
+``linearize``); a discrete input (Integer, Boolean, String, a Real of
 discrete variability) may only change in event mode, so it is queued and applied in an
 event at the start of the next step. Statistics (steps, right-hand sides, events,
 restarts) are :meth:`ModelExchangeBase.stats`, which the run's sidecar reports.
@@ -55,7 +58,6 @@ class ModelExchangeBase(PythonIntegration):
     time = _state_field("time")
     _next_event = _state_field("next_event", none_unless="has_next_event")
     _terminate = _state_field("terminate")
-    _restart = _state_field("restart")
 
     def _me_init(self) -> None:
         from .me_native import MeState
@@ -140,7 +142,7 @@ class ModelExchangeBase(PythonIntegration):
 
     def _changed(self, refs, values) -> bool:
         """me_set_real's rule: a value that differs from the last one written to its input
-        (or the first) is passed on and restarts the solver; remembered per input."""
+        (or the first) is passed on; remembered per input."""
         st, changed = self._st, False
         known = list(st.known_vr[:st.n_known])
         for ref, value in zip(refs, values):
@@ -172,9 +174,8 @@ class ModelExchangeBase(PythonIntegration):
                 full(values)
                 return
             c, d = [values[i] for i in cont], [values[i] for i in disc]
-            if cont_w is not None and self._changed(cont_refs, c):   # a jump: restart
+            if cont_w is not None and self._changed(cont_refs, c):
                 cont_w(c)
-                self._restart = True
             if disc_w is not None and d != last["disc"]:
                 last["disc"] = d
                 self._queued.append((lambda r, v: disc_w(v), None, d))
@@ -220,7 +221,6 @@ class ModelExchangeBase(PythonIntegration):
             if self._queued:
                 self._count("events_input")
                 self._handle_event(apply_queued=True)
-                self._restart = False
             if self._native is None:
                 return self._step(t, h)
             return self.step_status(self._native.me_step(ctypes.byref(self._st), t, h, 1), t, h)
@@ -258,7 +258,7 @@ class ModelExchangeBase(PythonIntegration):
     def set_state(self, state) -> None:
         fmu_state, self.time, self._next_event = state
         self._call("setFMUState", fmu_state)
-        self._terminate, self._queued, self._restart = False, [], False
+        self._terminate, self._queued = False, []
         self._st.n_known = 0           # the restored FMU holds its own inputs: write again
         if self._solver is not None:
             self._reset_solver()
