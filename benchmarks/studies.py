@@ -8,7 +8,11 @@ Each command in a fresh process, wall time on this machine's cores (2 workers he
 
 Prints ``postcritical_s:`` (goal <= 40), ``compare_s:`` (goal <= 15) and the Python-loop
 figures ``postcritical_python_s:``, ``compare_python_s:``; the two engines' result tables are
-compared (``same_results:``). Needs the FMUs (``buscosim build``); takes about 10 minutes.
+compared (``same_results:``). And ``buscosim linearize`` of joint A as its co-simulation FMU
+and as its Model Exchange build (the same circuit integrated by CVODE), the fastest of
+three alternating runs each: ``linearize_cs_s:``, ``linearize_me_s:`` and
+``linearize_me_over_cs:`` (goal <= 2, issue 31). Needs the FMUs (``buscosim build``); takes
+about 10 minutes.
 """
 import csv
 import os
@@ -56,12 +60,30 @@ def main():
         for name in ("post_{}/branches.csv", "post_{}/safe_gust.csv", "cmp_{}/summary.csv"):
             a, b = (_table(tmp / name.format(e)) for e in ("core", "python"))
             same &= a == b
+        out |= _linearize_times(fmus, tmp)
     print(f"fresh processes, {os.cpu_count()} cores, wall time")
     print(f"postcritical_s: {out['postcritical_core']:.1f}")
     print(f"postcritical_python_s: {out['postcritical_python']:.1f}")
     print(f"compare_s: {out['compare_core']:.1f}")
     print(f"compare_python_s: {out['compare_python']:.1f}")
     print(f"same_results: {same}")
+    print(f"linearize_cs_s: {out['linearize_cs']:.2f}")
+    print(f"linearize_me_s: {out['linearize_me']:.2f}")
+    print(f"linearize_me_over_cs: {out['linearize_me'] / out['linearize_cs']:.2f}")
+
+
+def _linearize_times(fmus: Path, tmp: Path) -> dict:
+    """Fastest wall time of ``linearize`` per joint A build, rounds alternating."""
+    from cosim.bus.build import build_joint
+    joints = {"cs": fmus / "joint_A.fmu",
+              "me": build_joint("A", tmp / "me", interface="model-exchange")}
+    best = {f"linearize_{k}": float("inf") for k in joints}
+    for _ in range(size(3, 1)):
+        for key, fmu in joints.items():
+            best[f"linearize_{key}"] = min(best[f"linearize_{key}"], _timed(
+                ["linearize", "--fmu", fmu, "--json", tmp / f"lin_{key}.json",
+                 *size((), ("--freq", "0.2,2", "--amp-deg", "1"))], "core"))
+    return best
 
 
 if __name__ == "__main__":

@@ -4,10 +4,13 @@ The default bus, 60 s at 1 ms, with the joint as (a) our ``joint_A.fmu`` and (b)
 file re-packaged as a supplier's (``generationTool`` "SupplierTool 4.2": ``--isolate auto``
 treats it as third-party), each as a whole ``buscosim run`` command in a fresh process,
 alternating rounds, the fastest counts (a shared, noisy machine); (c) our FMI 3.0 build of the
-same model, CPU per step of the step loop in this process against (a)'s. Prints
+same model, CPU per step of the step loop in this process against (a)'s; (d) the same
+circuit built as a Model-Exchange-only FMU (``build_joint(..., interface="model-exchange")``,
+integrated by CVODE between the communication points), CPU per step against (a)'s. Prints
 ``supplier_over_ours:`` (command wall time, (b)/(a); goal <= 1.2), ``fmi3_over_fmi2:`` (CPU
-per step; goal <= 1.2) and ``compare_supplier_over_ours:`` (``buscosim compare`` of 3 FMUs x
-2 loads x 4 speeds, the supplier-packaged copies against ours; goal <= 1.3).
+per step; goal <= 1.2), ``me_over_cs:`` (CPU per step, (d)/(a); goal <= 3) and
+``compare_supplier_over_ours:`` (``buscosim compare`` of 3 FMUs x 2 loads x 4 speeds, the
+supplier-packaged copies against ours; goal <= 1.3).
 """
 import subprocess
 import sys
@@ -67,10 +70,12 @@ def main():
         ours = {n: tmp / "fmus" / f"joint_{n}.fmu" for n in ("A", "B", "linear")}
         theirs = {n: supplier_copy(p, tmp / f"supplier_{n}.fmu") for n, p in ours.items()}
         fmi3 = build_joint("A", tmp / "fmi3", fmi_version="3")
+        me = build_joint("A", tmp / "me", interface="model-exchange")
         vehicle = tmp / "fmus" / "vehicle.fmu"
         run = ["run", "--quiet", "--vehicle", str(vehicle), "--stop-time", str(STOP_S)]
         best = {"ours": float("inf"), "supplier": float("inf"), "cmp_ours": float("inf"),
-                "cmp_supplier": float("inf"), "fmi2": float("inf"), "fmi3": float("inf")}
+                "cmp_supplier": float("inf"), "fmi2": float("inf"), "fmi3": float("inf"),
+                "me": float("inf")}
         for _ in range(ROUNDS):
             for key, joint in (("ours", ours["A"]), ("supplier", theirs["A"])):
                 best[key] = min(best[key], _command_s(cli, run + [
@@ -80,7 +85,7 @@ def main():
                     "compare", *map(str, joints.values()), "--vehicle", str(vehicle),
                     "--loads", LOADS, "--speeds-kmh", SPEEDS, "--quiet", "--fresh",
                     "--out", str(tmp / key)]))
-            for key, joint in (("fmi2", ours["A"]), ("fmi3", fmi3)):
+            for key, joint in (("fmi2", ours["A"]), ("fmi3", fmi3), ("me", me)):
                 us, engine = _loop_us(joint, vehicle, spent)
                 best[key] = min(best[key], us)
                 engines = best.setdefault("engines", {})
@@ -88,11 +93,13 @@ def main():
     print(f"buscosim run, {STOP_S:g} s: ours {best['ours']:.2f} s, the supplier copy "
           f"{best['supplier']:.2f} s (fastest of {ROUNDS})")
     print(f"step loop: FMI 2.0 {best['fmi2']:.2f} us/step ({best['engines']['fmi2']}), "
-          f"FMI 3.0 {best['fmi3']:.2f} us/step ({best['engines']['fmi3']})")
+          f"FMI 3.0 {best['fmi3']:.2f} us/step ({best['engines']['fmi3']}), "
+          f"Model Exchange {best['me']:.2f} us/step ({best['engines']['me']})")
     print(f"compare: ours {best['cmp_ours']:.2f} s, the supplier copies "
           f"{best['cmp_supplier']:.2f} s")
     print(f"supplier_over_ours: {best['supplier'] / best['ours']:.2f}")
     print(f"fmi3_over_fmi2: {best['fmi3'] / best['fmi2']:.2f}")
+    print(f"me_over_cs: {best['me'] / best['fmi2']:.2f}")
     print(f"compare_supplier_over_ours: {best['cmp_supplier'] / best['cmp_ours']:.2f}")
 
 
