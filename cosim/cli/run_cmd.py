@@ -1,6 +1,7 @@
 """``buscosim run``: the run and its report, in a supervised process with ``--isolate auto``
-(cosim.master.execution.supervisor) — and what the parent says and writes when the run's
-process died."""
+(cosim.master.execution.supervisor), under the crash guard with ``--isolate never``
+(cosim.master.execution.crash_guard) — and what is said and written when the run's process
+died."""
 from __future__ import annotations
 
 import dataclasses
@@ -150,6 +151,9 @@ def cmd_run(args) -> int:
     if spec.experiment.isolate == "auto":        # the whole run in a supervised process
         return run_supervised(args.out, system, lambda: _run(args, spec, system, notices),
                               args.plot)
+    if spec.experiment.isolate == "never":       # in this process, under the crash guard
+        return run_guarded(args.out, system, lambda: _run(args, spec, system, notices),
+                           args.plot)
     return _run(args, spec, system, notices)
 
 
@@ -212,20 +216,44 @@ def run_supervised(out, system, run_here, plot=None) -> int:
     """``run_here()`` (the run and its report: an exit code) in a child process; its exit
     code, or — when it died — the partial pair finished (and ``plot`` drawn from it), the
     reason said, exit 3 (130 if it was killed after a signal)."""
-    from ..master import INTERRUPT, RunResult, finish_dead_pair, run_in_child, spec_as_dict
-    from ..bus.run import versions
+    from ..master import run_in_child
     exp = system.spec.experiment
     end = run_in_child(lambda: _child(run_here), list(system.infos.items()), exp.start_s,
                        exp.step_s)
     if end.exit_code is not None and not end.killed_by_us:
         return end.exit_code
+    return finish_dead_run(end, out, system, plot)
+
+
+def run_guarded(out, system, run_here, plot=None) -> int:
+    """``run_here()`` in this process under the crash guard: a fatal signal becomes the
+    finisher (:mod:`.crash_finish`), which does what :func:`run_supervised`'s parent does."""
+    import sys
+    from ..master import CRASH_SIGNAL_SLOT, crash_guarded
+    finisher = [sys.executable, "-m", "cosim.cli.crash_finish", "{state}", CRASH_SIGNAL_SLOT]
+    state = {"out": str(out), "plot": None if plot is None else str(plot), "system": system}
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()                     # what is said before the run outlives a crash
+    with crash_guarded(list(system.infos), state, finisher) as why:
+        if why is not None:
+            note(f"--isolate never without the crash guard ({why}): a crash of an FMU ends "
+                 "the master, its trace left as <out>.partial-<pid>.csv")
+        return run_here()
+
+
+def finish_dead_run(end, out, system, plot=None, after="the run's process is gone") -> int:
+    """The run's process died (``end``: a ChildEnd): its partial pair finished (``plot``
+    drawn from it), the reason said (``after``: what became of the process); exit 3, or 130
+    if it was killed after a signal."""
+    from ..master import INTERRUPT, RunResult, finish_dead_pair, spec_as_dict
+    from ..bus.run import versions
     if end.killed_by_us:
         status, code = "interrupted", EXIT_INTERRUPTED
         reason = ("interrupted by the user; the run's process did not end in time after the "
                   "signal and was killed")
     else:
         status, code = "failed", EXIT_MODEL
-        reason = _crash_reason(end, system)
+        reason = _crash_reason(end, system, after)
     result = RunResult(status, None, reason=reason, engine="core")
     side, rows = finish_dead_pair(out, end.pid, result, system, spec_as_dict(system.spec),
                                   versions(), end.arena)
@@ -254,11 +282,10 @@ def _plot_from_csv(csv_path, plot, title) -> None:
     TracePlot({"run": {k: frame[k].to_numpy() for k in frame.columns}}, sources).save(plot, title)
 
 
-def _crash_reason(end, system) -> str:
+def _crash_reason(end, system, after: str) -> str:
     how = end.signal_text()
     if end.call is not None:
-        return f"{end.call.replace(': ', f': the FMU crashed with {how} in ', 1)}; the run's " \
-               "process is gone"
+        return f"{end.call.replace(': ', f': the FMU crashed with {how} in ', 1)}; {after}"
     return (f"the run's process died by {how} outside any FMU call; " +
             ", ".join(f"{n} ({i.path.name})" for n, i in system.infos.items()))
 

@@ -101,6 +101,11 @@ _EXPORTS = {
     "needs_fresh_process": ("execution.case_pool", "needs_fresh_process"),
     "ChildEnd": ("execution.supervisor", "ChildEnd"),
     "run_in_child": ("execution.supervisor", "run_in_child"),
+    "call_in_arena": ("execution.supervisor", "call_in_arena"),
+    "crash_guarded": ("execution.crash_guard", "guarded"),
+    "remove_extractions": ("model.archive", "remove_extractions"),
+    "crash_state": ("execution.crash_guard", "crash_state"),
+    "CRASH_SIGNAL_SLOT": ("execution.crash_guard", "SIGNAL_SLOT"),
     "warm_up": ("execution.supervisor", "warm_up"),
     "run_cases": ("execution.case_pool", "run_cases"),
     # results

@@ -27,20 +27,48 @@ ARENA_BYTES = ROWS_AT + 16 * 1024 * 1024                   # pages are used only
 _ARENA: dict = {"buf": None, "names": (), "claimed": set()}
 
 
-def new_arena() -> mmap.mmap:
-    """An anonymous mapping, shared with the processes forked after it is made."""
-    return mmap.mmap(-1, ARENA_BYTES)
+def new_arena(path=None) -> mmap.mmap:
+    """An anonymous mapping, shared with the processes forked after it is made; with
+    ``path``, a mapping of that (new, sparse) file, which outlives the process image (the
+    crash guard's finisher reads it after execve)."""
+    if path is None:
+        return mmap.mmap(-1, ARENA_BYTES)
+    import os
+    fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o600)
+    try:
+        os.ftruncate(fd, ARENA_BYTES)
+        return mmap.mmap(fd, ARENA_BYTES)
+    finally:
+        os.close(fd)
 
 
-def share(buf, names) -> None:
+def open_arena(path) -> mmap.mmap:
+    """The file-backed arena at ``path`` that a crashed process left (read and write)."""
+    with open(path, "r+b") as fh:
+        return mmap.mmap(fh.fileno(), ARENA_BYTES)
+
+
+def share(buf, names, supervised: bool = True) -> None:
     """From now on this process keeps its post-mortem state in ``buf``; ``names``: the
-    instance names of the run (slot i of the call records: ``names[i]``)."""
-    _ARENA.update(buf=buf, names=tuple(names), claimed=set())
+    instance names of the run (slot i of the call records: ``names[i]``); ``supervised``:
+    a parent process waits for this one (False: the crash guard finishes the run)."""
+    _ARENA.update(buf=buf, names=tuple(names), claimed=set(), supervised=supervised)
+
+
+def unshare() -> None:
+    """Back to keeping the post-mortem state in this process's own memory."""
+    _ARENA.update(buf=None, names=(), claimed=set(), supervised=False)
 
 
 def supervised() -> bool:
     """True in a supervised run's own process: its FMUs run in it, on the stepping core
     (the process is the isolation)."""
+    return _ARENA["buf"] is not None and _ARENA.get("supervised", True)
+
+
+def post_mortem() -> bool:
+    """True when this process keeps its post-mortem state in an arena that outlives it
+    (supervised, or under the crash guard): every recorded chunk goes to the file at once."""
     return _ARENA["buf"] is not None
 
 

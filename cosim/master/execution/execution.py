@@ -347,16 +347,18 @@ class Execution:
             finish_step(self, instances, k, core.failure)
 
     def _deadline_notice(self, instances) -> list:
-        from cosim.master.arena import supervised
+        from cosim.master.arena import post_mortem, supervised
         inner = [i.name for i in instances if not i.slave.deadline_enforced]
         if self.system.spec.experiment.step_timeout_s is None or not inner or \
                 supervised():          # a supervised run's process ends with a hang
             return []
+        crash = ("a crash is caught by the crash guard" if post_mortem() else
+                 "a crash of such an FMU ends the master (the trace stays as "
+                 "<out>.partial-<pid>.csv up to the last flush)")
         return [f"--step-timeout with FMUs in this process ({', '.join(inner)}): a call that "
                 "does not return in time ends the run with its trace (exit 3), but the FMU can "
-                "be neither stopped nor freed, and a crash of such an FMU ends the master (the "
-                "trace stays as <out>.partial-<pid>.csv up to the last flush); --isolate "
-                "always stops both"]
+                f"be neither stopped nor freed, and {crash}; --isolate auto or always stop "
+                "a hung FMU"]
 
     def _close(self, instances, result) -> None:
         for inst in instances:

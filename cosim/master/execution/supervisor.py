@@ -76,7 +76,7 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> 
     if os.WIFEXITED(status):
         return ChildEnd(pid, os.WEXITSTATUS(status), None, killed_by_us=killed, arena=arena)
     sig = os.WTERMSIG(status)
-    return ChildEnd(pid, None, sig, _call_of(arena, named_infos, t0, h), killed, arena)
+    return ChildEnd(pid, None, sig, call_in_arena(arena, named_infos, t0, h), killed, arena)
 
 
 def warm_up() -> None:
@@ -159,7 +159,8 @@ def _wait(pid: int) -> tuple[int, bool]:
                 deadline = time.monotonic() + KILL_GRACE_S
 
 
-def _call_of(arena, named_infos, t0: float, h: float) -> str | None:
+def call_in_arena(arena, named_infos, t0: float, h: float) -> str | None:
+    """The FMU call a dead run's process was in, from its arena (None: in none)."""
     from cosim.master.execution.core.loop import core_call_in
     from cosim.master.slaves.base import describe_call
     from cosim.master.slaves.calls import records_of

@@ -22,7 +22,7 @@ import os
 import time
 from pathlib import Path
 
-from cosim.master.arena import publish_csv_plan, supervised
+from cosim.master.arena import post_mortem, publish_csv_plan
 from cosim.master.errors import OutputError
 from cosim.master.procstat import start_ticks
 from cosim.master.execution.observers import Observer
@@ -112,7 +112,7 @@ class CsvStream(Observer):
             self._guard(self.write, csv_row(self._units.get(k, "") for k in labels))
         rec.sinks.append(self._block)
         rec.flush_interval_s = FLUSH_INTERVAL_S
-        if supervised():        # every chunk to the file; the parent can finish the rest
+        if post_mortem():       # every chunk to the file; the finisher can add the rest
             rec.flush_interval_s = 0.0
             publish_csv_plan(self._plan(rec))
         self._rec = rec

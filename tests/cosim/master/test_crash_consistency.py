@@ -136,25 +136,33 @@ def test_a_segfault_in_a_supervised_run_is_exit_3_with_the_call_and_the_whole_tr
     _nothing_left(tmp_path, ["ref.csv", "ref.json", "s.csv", "s.json", "s.png"])
 
 
-def test_an_in_process_segfault_leaves_a_readable_trace_the_next_run_replaces(
-        fmu_dir, kv_fmu, tmp_path):
+@pytest.mark.parametrize("isolate, engine", [("never", "core"), ("never", "python"),
+                                             ("always", "auto")])
+def test_a_segfault_under_every_isolate_choice_is_exit_3_with_a_finished_pair(
+        fmu_dir, kv_fmu, tmp_path, isolate, engine):
+    """--isolate never: the crash guard turns the crashed process into the finisher (the
+    FMU call named, the pair finished, the extracted FMUs removed); --isolate always: the
+    FMU's own process dies. Exit 3 with the call, a finished pair with status failed, the
+    plot drawn from it, nothing left in TMPDIR. On the core every step up to the crash is
+    kept (the chunk it died in from the arena); the Python loop keeps what it had written
+    (its recorder writes every 64 rows or so here: at least 1900 of the 2000)."""
     (tmp_path / "out").mkdir()
     out = tmp_path / "out" / "s.csv"
-    r, _ = _run(fmu_dir, kv_fmu, out, *KV, "--param", "joint.crash_at_s=20", "--stop-time", 30,
-                "--isolate", "never", env=_env(tmp_path))
-    assert r.returncode == -signal.SIGSEGV
-    side, rows = _valid_partial(tmp_path / "out", "s")
-    # rows and the sidecar reach the disk every 4096 steps: 16384 of the 20000 before the crash
-    assert side["last_time_s"] == pytest.approx(16.383) and side["rows"] == 16384
-    assert len(rows) == side["rows"]
-    assert rows["time_s"].iloc[side["rows"] - 1] == pytest.approx(side["last_time_s"])
-    again, _ = _run(fmu_dir, kv_fmu, out, *KV, "--stop-time", 1, "--isolate", "never",
-                    env=_env(tmp_path))
-    assert again.returncode == 0, again.stderr
-    assert f"left by a run (pid {side['pid']}) that died after recording {side['rows']} rows" \
-        in again.stderr
-    _valid_pair(out)
-    _nothing_left(tmp_path, ["s.csv", "s.json"])
+    r, _ = _run(fmu_dir, kv_fmu, out, *KV, "--param", "joint.crash_at_s=2", "--stop-time", 30,
+                "--isolate", isolate, "--plot", tmp_path / "out" / "s.png",
+                env=_env(tmp_path, BUSCOSIM_ENGINE=engine))
+    assert r.returncode == 3, r.stderr
+    assert "joint (kv_joint.fmu): the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(" \
+           "t = 2 s, h = 0.001 s)" in r.stderr
+    side, rows = _valid_pair(out)
+    assert side["status"] == "failed" and side.get("rows", len(rows)) == len(rows)
+    assert (tmp_path / "out" / "s.png").stat().st_size > 0
+    if isolate == "never" and engine == "core":
+        assert len(rows) == 2001 and side["failed_at_s"] == pytest.approx(2.0, abs=1e-9)
+    else:
+        assert 1900 <= len(rows) <= 2001
+        assert rows["time_s"].iloc[-1] == pytest.approx(side["failed_at_s"], abs=1e-9)
+    _nothing_left(tmp_path, ["s.csv", "s.json", "s.png"])
 
 
 def test_a_killed_master_leaves_a_valid_partial_trace_and_its_worker_ends(

@@ -11,18 +11,18 @@ import pytest
 import cosim.master as master
 
 API = {
-    "ACCEPT_ENV", "Assignment", "ChildEnd", "ConfigError", "Connection", "CosimError", "CsvStream",
+    "ACCEPT_ENV", "Assignment", "CRASH_SIGNAL_SLOT", "ChildEnd", "ConfigError", "Connection", "CosimError", "CsvStream",
     "DEFAULT_TIMEOUT_S", "EVENTS_ANNOTATION", "Event", "Execution", "Experiment",
     "FmuFileError", "GENERIC_EVENTS", "INTERRUPT", "LOG_SINK", "ModelError", "ModelInfo",
     "Observer", "OutputError", "ProgressObserver", "Pulse", "RunResult", "STATUS", "STEP_RESULTS", "Session", "Sine", "Slave",
     "StepChange", "System", "SystemSpec", "SystemStructureError", "TerminationRequested",
     "TraceTable", "UnsupportedFmuError", "Variable", "abandoned_calls", "atomic_path",
-    "atomic_write_text", "cannot_run_here", "check_outputs", "compile_sources", "convert", "csv_row", "drive_for", "ensure_dir",
+    "atomic_write_text", "call_in_arena", "cannot_run_here", "check_outputs", "compile_sources", "convert", "crash_guarded", "crash_state", "csv_row", "drive_for", "ensure_dir",
     "exit_process", "export_ssp", "extracted", "finish_dead_pair", "fmu_platforms", "import_ssp", "invocation", "is_parquet",
     "json_text",
     "load_model_info", "load_system", "make_slave", "n_steps", "name_problems",
     "needs_fresh_process", "parse_assignment", "parse_change", "parse_quantity",
-    "parse_range", "read_toml", "run_cases", "run_in_child", "running", "slave_factory", "spec_as_dict",
+    "parse_range", "read_toml", "remove_extractions", "run_cases", "run_in_child", "running", "slave_factory", "spec_as_dict",
     "split_assignment", "start_value_setter", "typed_values", "unit_definition", "warm_up",
     "variable_unit", "write_results",
 }
