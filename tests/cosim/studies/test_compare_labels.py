@@ -134,15 +134,21 @@ def test_a_gust_case_that_fails_is_no_verdict(fmu_dir, kv_fmu, tmp_path):
 
 def test_a_crashing_fmu_among_good_ones_is_failed_and_named(fmu_dir, kv_fmu, tmp_path):
     """The crashing design's row: failed with the reason, no verdict, no growth rate; stderr
-    names the design, load and speed; the good design's row is a verdict (issue 21, item 9)."""
+    names the design, load and speed; the good design's row is a verdict (issue 21, item 9);
+    the crashed case's process leaves nothing in TMPDIR (issue 31)."""
+    import os
     from tests.cosim.util import KV_MAP
     out = tmp_path / "cmp"
+    (tmp_path / "tmp").mkdir()
     r = cli("compare", "--no-step-check", fmu_dir / "joint_B.fmu", kv_fmu, "--vehicle", fmu_dir / "vehicle.fmu",
             "--joint-map-for", f"kv_joint={KV_MAP}", "--param", "kv_joint.c=5e3", "--param",
             "kv_joint.k=2e4", "--param", "kv_joint.crash_at_s=6", "--loads", "full",
-            "--speeds-kmh", "60", "--stop-time", "20", "--jobs", "2", "--out", out)
+            "--speeds-kmh", "60", "--stop-time", "20", "--jobs", "2", "--out", out,
+            env={**os.environ, "TMPDIR": str(tmp_path / "tmp")})
     assert r.returncode == 3, r.stderr
     assert "FAILED: kv_joint, load full, 60 km/h:" in r.stderr
+    assert "crashed with signal 11 (SIGSEGV) in fmi2DoStep" in r.stderr
+    assert list((tmp_path / "tmp").glob("buscosim_*")) == []
     rows = {row["design"]: row for row in csv.DictReader((out / "summary.csv").open())}
     assert rows["kv_joint"]["verdict"] == "failed" and rows["kv_joint"]["error"]
     assert rows["kv_joint"]["mode"] == "" and rows["kv_joint"]["growth_rate_per_s"] == ""
