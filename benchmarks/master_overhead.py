@@ -104,15 +104,16 @@ def main():
         # the workers' start-up (two processes, ~0.3 s) is not a step's cost: the extra
         # time of 1500 more steps is
         wall, steps = {}, {}
-        for stop, sys_ in isolated.items():
-            t = time.perf_counter()
-            steps[stop] = Execution(sys_).run().steps_done
-            wall[stop] = time.perf_counter() - t
+        for _ in range(ROUNDS):            # fastest of the rounds, as above
+            for stop, sys_ in isolated.items():
+                t = time.perf_counter()
+                steps[stop] = Execution(sys_).run().steps_done
+                wall[stop] = min(wall.get(stop, float("inf")), time.perf_counter() - t)
         short, long = ISOLATED_STOPS_S
         iso_us = (wall[long] - wall[short]) / (steps[long] - steps[short]) * 1e6
         start_s = wall[short] - steps[short] * iso_us * 1e-6
         print(f"our master, both FMUs isolated (--isolate always): {iso_us:7.2f} us/step "
-              f"({iso_us / ours_py:.1f}x the in-process Python loop: one pipe round trip per "
+              f"({iso_us / ours_py:.1f}x the in-process Python loop: one shared-memory hand-off per "
               f"FMU and step; start-up of the two workers {start_s:.2f} s)")
         lc = libcosim_us_per_step(ssp, Path(tmp) / "ssp", n)
         x_ours = res.recorder.column("mass.x")[-1]

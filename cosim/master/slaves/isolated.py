@@ -5,95 +5,24 @@ costs the worker, not the master: the call raises :class:`ModelError` naming the
 the FMI function and the time ("crashed with signal 11 in fmi2DoStep at t = 2.001 s"), the
 worker is killed, and nothing more is called on it. One step is one round trip: the inputs
 written since the last call travel with the doStep request, the outputs of the registered
-reader come back with its answer (libcosim's proxy-fmu has the same idea).
+reader come back with its answer (libcosim's proxy-fmu has the same idea) — in a
+shared-memory channel (:mod:`.channel`, one futex hand-off each way) where the C helper
+builds, else as pickles on the pipes.
 """
 from __future__ import annotations
 
 import os
-import pickle
-import select
 import signal
-import struct
 import subprocess
 import sys
 import time
 
 from cosim.master.errors import ConfigError, FmuFileError, ModelError, UnsupportedFmuError
 from .base import call_name, step_name
+from .transport import FmuOutput, receive, send
 
-_HEADER = struct.Struct("<I")
 #: deadline of an FMU call when the experiment gives none (--step-timeout)
 DEFAULT_TIMEOUT_S = 60.0
-
-
-def send(fh, obj) -> None:
-    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    fh.write(_HEADER.pack(len(data)) + data)
-    fh.flush()
-
-
-def _read_exact(fd: int, n: int, deadline: float | None, output=None) -> bytes:
-    """``n`` bytes from ``fd``; meanwhile whatever the worker prints is drained into
-    ``output`` (a :class:`FmuOutput`), so that an FMU that floods stdout never blocks."""
-    chunks, got = [], 0
-    fds = [fd] if output is None else [fd, output.fd]
-    while got < n:
-        wait = None if deadline is None else max(0.0, deadline - time.monotonic())
-        ready, _, _ = select.select(fds, [], [], wait)
-        if not ready:
-            raise TimeoutError
-        if output is not None and output.fd in ready:
-            output.drain()
-            if fd not in ready:
-                continue
-        chunk = os.read(fd, n - got)
-        if not chunk:
-            raise EOFError
-        chunks.append(chunk)
-        got += len(chunk)
-    return b"".join(chunks)
-
-
-def receive(fd: int, deadline: float | None = None, output=None):
-    (n,) = _HEADER.unpack(_read_exact(fd, _HEADER.size, deadline, output))
-    return pickle.loads(_read_exact(fd, n, deadline, output))
-
-
-class FmuOutput:
-    """What an isolated FMU (and its worker) prints on stdout and stderr, as lines of the
-    FMU's log: ``[stdout] text``, each cut at :attr:`LINE_CHARS`; the log keeps its last 200
-    entries, so a flooding FMU costs bounded memory. ``sink(text)`` gets every line."""
-
-    LINE_CHARS = 500
-
-    def __init__(self, fd: int, log: list, sink=None):
-        self.fd, self._log, self._sink, self._partial = fd, log, sink, b""
-        os.set_blocking(fd, False)
-
-    def drain(self) -> None:
-        while True:
-            try:
-                data = os.read(self.fd, 65536)
-            except (BlockingIOError, InterruptedError):
-                return
-            except OSError:
-                data = b""
-            if not data:                        # the worker is gone: its last words
-                if self._partial:
-                    self._lines(self._partial + b"\n")
-                return
-            self._lines(self._partial + data)
-
-    def _lines(self, data: bytes) -> None:
-        *lines, self._partial = data.split(b"\n")
-        self._partial = self._partial[-65536:]
-        for raw in lines[-200:]:
-            text = raw.decode("utf-8", "replace").rstrip()[:self.LINE_CHARS]
-            if text:
-                self._log.append(f"[stdout] {text}")
-                if self._sink is not None:
-                    self._sink(text)
-        del self._log[:-200]
 
 
 class RemoteSlave:
@@ -128,20 +57,28 @@ class RemoteSlave:
     def _start_worker(self) -> None:
         """The worker talks to us on two pipes of its own (file descriptors passed to it), not
         on stdin/stdout: an FMU that prints (many tools' FMUs log to stdout) writes to the
-        worker's stdout, which is our stderr, and can never corrupt a reply."""
+        worker's stdout, which is our stderr, and can never corrupt a reply; and, where the
+        channel's helper builds, through a shared memory file (a memfd) for the steps."""
+        from .channel import CHANNEL_BYTES, library, open_channel
         req_r, req_w = os.pipe()
         rep_r, rep_w = os.pipe()
+        lib, fds, self._ch = library(), [req_r, rep_w], None
+        if not isinstance(lib, str):
+            fds.append(os.memfd_create("buscosim_channel"))
+            os.ftruncate(fds[2], CHANNEL_BYTES)
+            self._ch_lib = lib
+            self._ch_buf, self._ch, self._ch_words = open_channel(fds[2])
         try:
             self._proc = subprocess.Popen(
                 [sys.executable, "-m", "cosim.master.slaves.isolated_worker", str(os.getpid()),
-                 str(req_r), str(rep_w)], pass_fds=(req_r, rep_w), stdin=subprocess.DEVNULL,
+                 *map(str, fds)], pass_fds=fds, stdin=subprocess.DEVNULL,
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         except BaseException:
-            for fd in (req_r, req_w, rep_r, rep_w):
+            for fd in (req_w, rep_r, *fds):
                 os.close(fd)
             raise
-        os.close(req_r)
-        os.close(rep_w)
+        for fd in fds:
+            os.close(fd)
         self._send_fh = os.fdopen(req_w, "wb")
         self._recv_fd = rep_r
         self._output = FmuOutput(self._proc.stdout.fileno(), self.log, self._sink_output)
@@ -165,13 +102,58 @@ class RemoteSlave:
         self.health = "fatal"
 
     def _request(self, op: str, *args, what: str):
+        pending, self._pending = self._pending, {}
+
+        return self._transact(what, lambda: self._post((op, args, pending)), fast=False)
+
+    def _post(self, message) -> None:
+        """``message`` on the request pipe (rung through the channel, where the worker
+        waits)."""
+        send(self._send_fh, message)
+        if self._ch is not None:
+            from .channel import OP_PIPE
+            self._ch.op = OP_PIPE
+            self._ch_lib.ch_ring(self._ch_words[0])
+
+    def _fast_step(self, t: float, h: float, what: str):
+        """A step through the channel: (status, outputs)."""
+        from .channel import OP_STEP
+        ch, pending, self._pending = self._ch, self._pending, {}
+        n, refs = len(pending), self._reader_vrs
+        ch.n_in, ch.n_out = n, len(refs)
+        if n:
+            ch.in_vr[:n], ch.in_value[:n] = list(pending), list(pending.values())
+        if refs:
+            ch.out_vr[:len(refs)] = refs
+        ch.t, ch.h, ch.op = t, h, OP_STEP
+
+        def post():
+            self._ch_lib.ch_ring(self._ch_words[0])
+        return self._transact(what, post, fast=True)
+
+    def _await_channel(self, seen: int, deadline) -> bool:
+        """Wait for the worker's reply word to move from ``seen``: True if the outputs are
+        in the channel, False if the reply is on the pipe; TimeoutError, EOFError (gone)."""
+        from .channel import REPLY_OUTPUTS, SLICE_S, SPIN_S
+        while self._ch_lib.ch_wait(self._ch_words[1], seen, SPIN_S, SLICE_S):
+            if self._proc.poll() is not None:
+                raise EOFError
+            self._output.drain()
+            if deadline is not None and time.monotonic() > deadline:
+                raise TimeoutError
+        return self._ch.result == REPLY_OUTPUTS
+
+    def _transact(self, what: str, post, fast: bool):
         if self.health == "fatal":
             raise ModelError(f"{self.name} ({self.info.path.name}): {what}: the worker is gone")
-        pending, self._pending = self._pending, {}
         self._current = what
         try:
-            send(self._send_fh, (op, args, pending))
+            seen = self._ch.reply if fast else None
+            post()
             deadline = None if self.timeout_s is None else time.monotonic() + self.timeout_s
+            if fast and self._await_channel(seen, deadline):
+                n = self._ch.n_out
+                return "ok", (list(self._ch.out_value[:n]) if n else None)
             reply = receive(self._recv_fd, deadline, self._output)
         except TimeoutError:
             self._kill()
@@ -282,10 +264,16 @@ class RemoteSlave:
         return read
 
     def stepper(self):
+        from .channel import MAX_VALUES
+
         def step(t, h):
             self.time = t
-            status, outputs = self._request("step", t, h, self._reader_vrs,
-                                            what=f"{step_name(self.info)}(t = {t:.6g} s, h = {h:.3g} s)")
+            what = f"{step_name(self.info)}(t = {t:.6g} s, h = {h:.3g} s)"
+            if self._ch is not None and len(self._pending) <= MAX_VALUES and \
+                    len(self._reader_vrs) <= MAX_VALUES:
+                status, outputs = self._fast_step(t, h, what)
+            else:
+                status, outputs = self._request("step", t, h, self._reader_vrs, what=what)
             self._outputs = outputs
             return status
         return step
@@ -342,7 +330,7 @@ class RemoteSlave:
             try:
                 self._request("close", what=f"{self._name('Terminate')}/"
                               f"{self._name('FreeInstance')}")
-                send(self._send_fh, ("exit", (), {}))
+                self._post(("exit", (), {}))
                 self._proc.wait(timeout=5)
             except ModelError as exc:      # a hang or crash at the end: the run says so
                 self.close_error = str(exc)

@@ -1,7 +1,8 @@
 """The worker process of a :class:`cosim.master.slaves.isolated.RemoteSlave`: one FMU instance.
 
 Requests and answers (length-prefixed pickles) on two pipes of their own, whose file
-descriptors the master passes as arguments; stdout stays the FMU's (it goes to the master's
+descriptors the master passes as arguments, and with a shared-memory channel (a fourth
+argument, :mod:`.channel`) the steps there; stdout stays the FMU's (it goes to the master's
 stderr). Ctrl-C is left to the master, which ends the worker itself.
 """
 from __future__ import annotations
@@ -13,7 +14,7 @@ import sys
 from cosim.master.model import pythonfmu_rules as pythonfmu
 from cosim.master.errors import ConfigError, FmuFileError, UnsupportedFmuError
 from .factory import make_slave
-from .isolated import receive, send
+from .transport import receive, send
 
 
 _HOT: dict = {}
@@ -72,14 +73,41 @@ def _die_with_parent(parent: int, requests: int) -> None:
     threading.Thread(target=watch, name="die-with-master", daemon=True).start()
 
 
-def main() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if len(sys.argv) > 3:
-        inp, out = os.fdopen(int(sys.argv[2]), "rb"), os.fdopen(int(sys.argv[3]), "wb")
-        _die_with_parent(int(sys.argv[1]), inp.fileno())
-    else:                                       # started by hand: stdin and stdout
-        inp, out = sys.stdin.buffer, sys.stdout.buffer
-    slave, sent = None, 0
+class _Replies:
+    """What the master has been told: how much of the FMU log, which health."""
+
+    def __init__(self):
+        self.sent, self.health = 0, "ok"
+
+    def full(self, slave, reply) -> tuple:
+        """``reply`` with the new log entries and the health (the pipe protocol's reply)."""
+        log = slave.log if slave is not None else []
+        new = log[self.sent:] if len(log) >= self.sent else log[-50:]   # only the new ones
+        self.sent = len(log)
+        self.health = slave.health if slave is not None else "ok"
+        return (*reply, new[-50:], self.health)
+
+    def plain(self, slave) -> bool:
+        """Nothing new to tell besides the outputs (no log lines, the same health)."""
+        return len(slave.log) == self.sent and slave.health == self.health
+
+
+def _answer(slave, op, args, pending):
+    """(slave, reply) of one request: ("ok", value) or the kind of error and its text."""
+    try:
+        if op == "instantiate":
+            return make_slave(*args), ("ok", None)
+        return slave, ("ok", _handle(slave, op, args, pending))
+    except (FmuFileError, UnsupportedFmuError) as exc:
+        return slave, ("fmu", str(exc))
+    except ConfigError as exc:
+        return slave, ("config", str(exc))
+    except Exception as exc:                    # reported to the master, which decides
+        return slave, ("error", str(exc))
+
+
+def _pipe_loop(inp, out) -> None:
+    slave, told = None, _Replies()
     while True:
         try:
             op, args, pending = receive(inp.fileno())
@@ -87,23 +115,59 @@ def main() -> None:
             break
         if op == "exit":
             break
-        try:
-            if op == "instantiate":
-                slave = make_slave(*args)
-                value = None
-            else:
-                value = _handle(slave, op, args, pending)
-            reply = ("ok", value)
-        except (FmuFileError, UnsupportedFmuError) as exc:
-            reply = ("fmu", str(exc))
-        except ConfigError as exc:
-            reply = ("config", str(exc))
-        except Exception as exc:                # reported to the master, which decides
-            reply = ("error", str(exc))
-        log = slave.log if slave is not None else []
-        new = log[sent:] if len(log) >= sent else log[-50:]     # only the new messages
-        sent = len(log)
-        send(out, (*reply, new[-50:], slave.health if slave is not None else "ok"))
+        slave, reply = _answer(slave, op, args, pending)
+        send(out, told.full(slave, reply))
+
+
+def _channel_loop(inp, out, fd: int) -> None:
+    """Requests rung through the shared-memory channel: a step there, the rest on the pipe
+    (see :mod:`.channel`)."""
+    from .channel import OP_STEP, REPLY_ON_PIPE, REPLY_OUTPUTS, WORKER_SLICE_S, \
+        WORKER_SPIN_S, library, open_channel
+    lib = library()
+    _buf, ch, (request, reply_word) = open_channel(fd)
+    slave, told, seen, reader = None, _Replies(), 0, ((), None)   # 0: a fresh channel
+    while True:
+        while lib.ch_wait(request, seen, WORKER_SPIN_S, WORKER_SLICE_S):
+            pass
+        seen = ch.request
+        if ch.op != OP_STEP:
+            try:
+                op, args, pending = receive(inp.fileno())
+            except EOFError:
+                break
+            if op == "exit":
+                break
+            slave, reply = _answer(slave, op, args, pending)
+            send(out, told.full(slave, reply))
+            continue
+        n_in, n_out = ch.n_in, ch.n_out
+        if reader[1] != n_out or reader[0] != tuple(ch.out_vr[:n_out]):
+            reader = (tuple(ch.out_vr[:n_out]), n_out)
+        pending = dict(zip(ch.in_vr[:n_in], ch.in_value[:n_in]))
+        slave, reply = _answer(slave, "step", (ch.t, ch.h, reader[0]), pending)
+        if reply[0] == "ok" and reply[1][0] == "ok" and told.plain(slave):
+            outputs = reply[1][1]
+            if n_out:
+                ch.out_value[:n_out] = outputs
+            ch.result = REPLY_OUTPUTS
+        else:
+            send(out, told.full(slave, reply))
+            ch.result = REPLY_ON_PIPE
+        lib.ch_ring(reply_word)
+
+
+def main() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if len(sys.argv) > 3:
+        inp, out = os.fdopen(int(sys.argv[2]), "rb"), os.fdopen(int(sys.argv[3]), "wb")
+        _die_with_parent(int(sys.argv[1]), inp.fileno())
+    else:                                       # started by hand: stdin and stdout
+        inp, out = sys.stdin.buffer, sys.stdout.buffer
+    if len(sys.argv) > 4:
+        _channel_loop(inp, out, int(sys.argv[4]))
+    else:
+        _pipe_loop(inp, out)
     pythonfmu.exit_process(0)
 
 
