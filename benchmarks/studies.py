@@ -28,6 +28,9 @@ JOINTS = size(("joint_A", "joint_B", "joint_Bhi", "joint_C", "joint_D", "joint_l
               ("joint_A", "joint_linear"))
 #: the studies' own sizes in quick mode (default: theirs)
 POST_QUICK = size((), ("--speeds-kmh", "60", "--gusts-n", "1e4:1e5:2"))
+#: the joint of the postcritical study (quick: the linear joint, its cheapest)
+POST_JOINT = size(("joint_A", ()), ("joint_linear", ("--param", "c_nms_per_rad=5000",
+                                                     "--param", "k_nm_per_rad=20000")))
 COMPARE_QUICK = size((), ("--speeds-kmh", "40", "--loads", "empty", "--stop-time", "18"))
 
 
@@ -52,8 +55,9 @@ def main():
         fmus = fmu_folder(tmp)
         for engine in ("core", "python"):
             out[f"postcritical_{engine}"] = _timed(
-                ["postcritical", "--joint", fmus / "joint_A.fmu", "--vehicle",
-                 fmus / "vehicle.fmu", "--out", tmp / f"post_{engine}", *POST_QUICK], engine)
+                ["postcritical", "--joint", fmus / f"{POST_JOINT[0]}.fmu", *POST_JOINT[1],
+                 "--vehicle", fmus / "vehicle.fmu", "--out", tmp / f"post_{engine}",
+                 *POST_QUICK], engine)
             out[f"compare_{engine}"] = _timed(
                 ["compare", *[fmus / f"{j}.fmu" for j in JOINTS], "--vehicle",
                  fmus / "vehicle.fmu", "--out", tmp / f"cmp_{engine}", *COMPARE_QUICK], engine)

@@ -80,9 +80,11 @@ def _wait_line(stream, words: str, timeout_s: float = 120) -> None:
     (("--param", "joint.hang_in_terminate=1"), "never",
      "fmi2Terminate did not return within {} s (in process", 5.0),
     ((), "never", "fmi2Instantiate did not return within {} s (in process", None),
-    (("--param", "joint.hang_in_terminate=1"), "always",
-     "fmi2Terminate/fmi2FreeInstance at t = 4.999 s did not return within {} s", 5.0),
-    ((), "always", "fmi2Instantiate did not return within {} s", None)],
+    pytest.param(("--param", "joint.hang_in_terminate=1"), "always",
+                 "fmi2Terminate/fmi2FreeInstance at t = 4.999 s did not return within {} s",
+                 5.0, marks=pytest.mark.slow),            # 8-10 s: a worker's deadline
+    pytest.param((), "always", "fmi2Instantiate did not return within {} s", None,
+                 marks=pytest.mark.slow)],
     ids=["dostep-in-process", "terminate-in-process", "instantiate-in-process",
          "terminate-isolated", "instantiate-isolated"])
 def test_a_call_that_never_returns_ends_the_run_with_its_trace(

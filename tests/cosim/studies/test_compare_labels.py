@@ -37,6 +37,7 @@ def test_one_fmu_under_two_labels_is_two_joints_with_their_own_parameters(fmu_di
         make_joints([fmu], labels=[f"cold={fmu}", f"cold={fmu_dir / 'joint_B.fmu'}"])
 
 
+@pytest.mark.slow          # 10 s: three suppliers over loads and speeds
 def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_path):
     for sup, design in (("s1", "A"), ("s2", "D")):
         (tmp_path / sup).mkdir()

@@ -154,6 +154,7 @@ joint = ["{kv_fmu}"]
 ''' + more)
 
 
+@pytest.mark.slow          # 12 s: two timed-out points wait for their deadline
 def test_point_timeout_and_crash_in_an_isolated_point(fmu_dir, kv_fmu, tmp_path):
     t0 = time.monotonic()        # the baseline: the healthy point's run as a command of its own
     base = cli("run", "--quiet", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", kv_fmu,

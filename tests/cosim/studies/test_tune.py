@@ -301,6 +301,7 @@ def test_tune_gives_up_when_every_first_trial_fails_with_one_configuration_error
     ev._give_up_if_hopeless()
 
 
+@pytest.mark.slow          # 7 s: every trial runs twice
 def test_a_step_check_requirement_is_a_metric_of_every_trial(fmu_dir, tmp_path):
     """Issue 35: tune can require that the step check passes (step_change <= 1 %)."""
     spec = _tune_file(tmp_path / "t.toml", fmu_dir,
