@@ -106,17 +106,26 @@ def _answer(slave, op, args, pending):
         return slave, ("error", str(exc))
 
 
+_DONE = object()                  # the master said "exit" or closed the request pipe
+
+
+def _pipe_request(inp, out, slave, told):
+    """Answer the next request on the pipe: the slave afterwards, or _DONE."""
+    try:
+        op, args, pending = receive(inp.fileno())
+    except EOFError:
+        return _DONE
+    if op == "exit":
+        return _DONE
+    slave, reply = _answer(slave, op, args, pending)
+    send(out, told.full(slave, reply))
+    return slave
+
+
 def _pipe_loop(inp, out) -> None:
     slave, told = None, _Replies()
-    while True:
-        try:
-            op, args, pending = receive(inp.fileno())
-        except EOFError:
-            break
-        if op == "exit":
-            break
-        slave, reply = _answer(slave, op, args, pending)
-        send(out, told.full(slave, reply))
+    while slave is not _DONE:
+        slave = _pipe_request(inp, out, slave, told)
 
 
 def _channel_loop(inp, out, fd: int) -> None:
@@ -132,14 +141,9 @@ def _channel_loop(inp, out, fd: int) -> None:
             pass
         seen = ch.request
         if ch.op != OP_STEP:
-            try:
-                op, args, pending = receive(inp.fileno())
-            except EOFError:
+            slave = _pipe_request(inp, out, slave, told)
+            if slave is _DONE:
                 break
-            if op == "exit":
-                break
-            slave, reply = _answer(slave, op, args, pending)
-            send(out, told.full(slave, reply))
             continue
         n_in, n_out = ch.n_in, ch.n_out
         if reader[1] != n_out or reader[0] != tuple(ch.out_vr[:n_out]):

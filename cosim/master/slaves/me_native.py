@@ -124,10 +124,21 @@ class NativeCvode:
                            file.decode("utf-8", "replace"), msg.decode("utf-8", "replace"))
 
     def close(self) -> None:
+        """CVODE's memory, its vectors, matrix, linear solver and context freed (fmpy's
+        solver frees only the first: a study's worker makes thousands of instances)."""
         from fmpy.sundials import CVodeFree
-        if self.mem:
-            CVodeFree(ctypes.byref(c_void_p(self.mem)))
-            self.mem = None
+        from fmpy.sundials.libraries import sundials_core as core
+        if not self.mem:
+            return
+        CVodeFree(ctypes.byref(c_void_p(self.mem)))
+        self.mem = None
+        core.SUNLinSolFree.argtypes = core.SUNMatDestroy.argtypes = (c_void_p,)
+        core.N_VDestroy.argtypes = (c_void_p,)
+        core.SUNLinSolFree(ctypes.cast(self.LS, c_void_p))
+        core.SUNMatDestroy(ctypes.cast(self.A, c_void_p))
+        for v in (self.x, self.abstol):
+            core.N_VDestroy(ctypes.cast(v, c_void_p))
+        core.SUNContext_Free(ctypes.byref(self.sunctx))
 
 
 def _check(status) -> None:
