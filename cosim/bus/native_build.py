@@ -20,7 +20,8 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..master import ConfigError, OutputError, atomic_path, unit_definition, variable_unit
+from ..master import ConfigError, OutputError, atomic_path, cache_dir, unit_definition, \
+    variable_unit
 
 NATIVE_DIR = Path(__file__).resolve().parent / "native"
 #: per FMI version: the shell, the standard's headers (from fmpy), the platform folder
@@ -349,6 +350,30 @@ def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
     expected |= {f"sources/{name}": data for name, data in sources.items()}
     if _up_to_date(out_path, expected, f"binaries/{platform}/{model.identifier}.so"):
         return out_path           # the same inputs and compiler: the same bytes, kept as is
+    binary = _binary(model, sources, shell, cc, expected["documentation/build.txt"])
+    try:
+        with atomic_path(out_path) as tmp_fmu:
+            with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zf:
+                _entry(zf, "modelDescription.xml", expected["modelDescription.xml"])
+                _entry(zf, f"binaries/{platform}/{model.identifier}.so", binary,
+                       executable=True)
+                for name in sorted(n for n in expected if n != "modelDescription.xml"):
+                    _entry(zf, name, expected[name])
+    except OSError as exc:
+        raise OutputError(f"cannot write {out_path}: {exc}") from None
+    return out_path
+
+
+def _binary(model: NativeModel, sources: dict, shell: str, cc: str, stamp: bytes) -> bytes:
+    """The compiled library of ``sources``: from the compile cache when the same sources,
+    flags and compiler made it before (the build is reproducible: the same bytes), else
+    compiled and cached (``$BUSCOSIM_CACHE/native``, default ``~/.cache/buscosim``)."""
+    key = hashlib.sha256(stamp + b"".join(n.encode() + b"\0" + sources[n] for n in sorted(sources)))
+    cached = cache_dir() / "native" / f"{model.identifier}_{key.hexdigest()[:20]}.so"
+    try:
+        return cached.read_bytes()
+    except OSError:
+        pass
     with tempfile.TemporaryDirectory(prefix="buscosim_native_") as tmp:
         src = Path(tmp) / "sources"
         src.mkdir()
@@ -362,14 +387,11 @@ def build(model: NativeModel, out_path, fmi_version: str = "2") -> Path:
         if res.returncode != 0:
             raise ConfigError(f"compiling {model.identifier} failed ({' '.join(cmd[:1])}):\n"
                               f"{res.stderr.strip()[:2000]}")
-        try:
-            with atomic_path(out_path) as tmp_fmu:
-                with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zf:
-                    _entry(zf, "modelDescription.xml", expected["modelDescription.xml"])
-                    _entry(zf, f"binaries/{platform}/{model.identifier}.so", lib.read_bytes(),
-                           executable=True)
-                    for name in sorted(n for n in expected if n != "modelDescription.xml"):
-                        _entry(zf, name, expected[name])
-        except OSError as exc:
-            raise OutputError(f"cannot write {out_path}: {exc}") from None
-    return out_path
+        data = lib.read_bytes()
+    try:                                     # a cache that cannot be written costs a compile
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(cached) as tmp_lib:
+            Path(tmp_lib).write_bytes(data)
+    except (OSError, OutputError):
+        pass
+    return data

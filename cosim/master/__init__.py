@@ -103,6 +103,7 @@ _EXPORTS = {
     "run_in_child": ("execution.supervisor", "run_in_child"),
     "call_in_arena": ("execution.supervisor", "call_in_arena"),
     "crash_guarded": ("execution.crash_guard", "guarded"),
+    "cache_dir": ("clib", "cache_dir"),
     "remove_extractions": ("model.archive", "remove_extractions"),
     "crash_state": ("execution.crash_guard", "crash_state"),
     "CRASH_SIGNAL_SLOT": ("execution.crash_guard", "SIGNAL_SLOT"),

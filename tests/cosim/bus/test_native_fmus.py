@@ -359,13 +359,19 @@ def test_design_paths_name_every_design_parameter_of_the_fmu(fmu_dir, design):
 
 
 @pytest.mark.parametrize("fmi_version", ["2", "3"])
-def test_two_builds_are_byte_for_byte_the_same(tmp_path, fmi_version):
+def test_two_builds_are_byte_for_byte_the_same(tmp_path, monkeypatch, fmi_version):
     """Same sources, same FMU bytes (fixed archive dates and modes, no temporary path in the
-    library): a rebuilt FMU keeps its sha256, so resumable studies keep their results."""
+    library): a rebuilt FMU keeps its sha256, so resumable studies keep their results. Each
+    build compiles (a compile cache of its own); a third takes the cached library: the
+    same bytes again, without a compile."""
     from cosim.bus.build import build_linear_joint
-    a = build_linear_joint(tmp_path / "a", fmi_version=fmi_version).read_bytes()
-    b = build_linear_joint(tmp_path / "b", fmi_version=fmi_version).read_bytes()
-    assert a == b
+    built = []
+    for tag in ("a", "b", "b"):
+        monkeypatch.setenv("BUSCOSIM_CACHE", str(tmp_path / f"cache_{tag}"))
+        built.append(build_linear_joint(tmp_path / f"out_{len(built)}",
+                                        fmi_version=fmi_version).read_bytes())
+    assert built[0] == built[1] == built[2]
+    assert len(list((tmp_path / "cache_b" / "native").glob("joint_linear_*.so"))) == 1
 
 
 def test_a_rebuild_of_unchanged_inputs_keeps_the_fmu_and_a_changed_design_rebuilds(tmp_path):

@@ -17,7 +17,7 @@ API = {
     "Observer", "OutputError", "ProgressObserver", "Pulse", "RunResult", "STATUS", "STEP_RESULTS", "Session", "Sine", "Slave",
     "StepChange", "System", "SystemSpec", "SystemStructureError", "TerminationRequested",
     "TraceTable", "UnsupportedFmuError", "Variable", "abandoned_calls", "atomic_path",
-    "atomic_write_text", "call_in_arena", "cannot_run_here", "check_outputs", "compile_sources", "convert", "crash_guarded", "crash_state", "csv_row", "drive_for", "ensure_dir",
+    "atomic_write_text", "cache_dir", "call_in_arena", "cannot_run_here", "check_outputs", "compile_sources", "convert", "crash_guarded", "crash_state", "csv_row", "drive_for", "ensure_dir",
     "exit_process", "export_ssp", "extracted", "finish_dead_pair", "fmu_platforms", "import_ssp", "invocation", "is_parquet",
     "json_text",
     "load_model_info", "load_system", "make_slave", "n_steps", "name_problems",
