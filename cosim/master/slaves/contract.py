@@ -33,11 +33,12 @@ STEP_RESULTS = ("ok", "discard", "terminate")
 
 
 class NativeFunctions(NamedTuple):
-    """C addresses of a CS instance for the stepping core (:mod:`cosim.master.execution.core`),
+    """C addresses of an instance for the stepping core (:mod:`cosim.master.execution.core`),
     valid while it lives: its component and its DoStep, Get/SetReal (FMI 3.0: Float64)
-    functions; ``version`` 2 or 3; FMI 3.0: the addresses of the flags fmi3DoStep writes
-    (eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime), which the
-    slave itself reads when the core hands a step back."""
+    functions (a Model Exchange instance: its integration record and the C integration's
+    functions of the FMI 2.0 signatures); ``version`` 2 or 3; FMI 3.0: the addresses of the
+    flags fmi3DoStep writes (eventHandlingNeeded, terminateSimulation, earlyReturn,
+    lastSuccessfulTime), which the slave itself reads when the core hands a step back."""
     component: int
     do_step: int
     get_real: int
@@ -124,7 +125,8 @@ class Slave(Protocol):
     # -- the stepping core
     def native_functions(self) -> NativeFunctions | None:
         """The C functions the stepping core calls, or None where it cannot call this slave
-        directly (not a CS instance in this process with scalar Float64 variables only)."""
+        directly (not an instance in this process with scalar Float64 variables only: a CS
+        instance's own functions, a Model Exchange instance's C integration)."""
 
     def close(self) -> None:
         """Terminate and free as ``health`` allows; never raises (see ``close_error``)."""

@@ -52,8 +52,9 @@ class ModelExchangeBase(PythonIntegration):
     """The slave interface over a Model Exchange instance (version specifics in subclasses).
 
     The integration between communication points runs in C (:mod:`.me_native`) when the
-    integrator is built and the engine is not "python"; else in Python below, call for call
-    the same (tests/cosim/master/test_me_native.py compares the two to the last bit)."""
+    integrator is built and the engine is not "python"; else in Python (:mod:`.me_python`),
+    call for call the same (tests/cosim/master/test_me_native.py compares the two to the
+    last bit)."""
 
     time = _state_field("time")
     _next_event = _state_field("next_event", none_unless="has_next_event")

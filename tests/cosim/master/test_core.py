@@ -181,7 +181,7 @@ def test_what_the_core_cannot_run_runs_in_python_with_a_notice(fmus):
     # an isolated FMU: its calls cross a pipe, the core cannot call them
     iso = Execution(_system({"j": (fmus["kv_joint"], {})}, stop=0.1, engine="core",
                             isolate="always")).run()
-    assert iso.engine == "python" and any("is not a co-simulation FMU in this process"
+    assert iso.engine == "python" and any("is not an instance in this process the core can call"
                                           in n for n in iso.notices), iso.notices
 
 

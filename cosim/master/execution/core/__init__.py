@@ -1,12 +1,13 @@
 """The compiled stepping core (``core.c``) and its one Python binding.
 
-The core steps systems whose FMUs are all FMI 2.0 co-simulation instances in this process
-with Real variables only (any such C FMU, ours or a supplier's): the connection plan, the
-algorithm, the scenario events' values and the recorder's rows are in C; Python sees it once
-per chunk of steps (recording, the CSV stream, progress, Ctrl-C). Whatever the core cannot
-run keeps the Python loop (:mod:`cosim.master.execution.algorithm`): isolated FMUs, FMI 3.0, Model
-Exchange, PythonFMU FMUs, Integer/Boolean/String connections or records, observers that look
-at every step. Both give the same numbers to the last bit (tests/cosim/master/test_core.py).
+The core steps systems whose FMUs are all instances in this process whose slaves give it
+C functions (``native_functions()``: FMI 2.0 and 3.0 co-simulation, Model Exchange through
+its C integration) with Real variables only (any such C FMU, ours or a supplier's): the
+connection plan, the algorithm, the scenario events' values and the recorder's rows are in C;
+Python sees it once per chunk of steps (recording, the CSV stream, progress, Ctrl-C).
+Whatever the core cannot run keeps the Python loop (:mod:`cosim.master.execution.algorithm`):
+per-call isolated FMUs, PythonFMU FMUs, Integer/Boolean/String connections or records,
+observers that look at every step. Both give the same numbers to the last bit (tests/cosim/master/test_core.py).
 
 The library is compiled on first use (:mod:`cosim.master.clib`); without a compiler the
 Python loop runs and the run's notices say so.

@@ -72,8 +72,9 @@ def unsupported(execution, instances, observers) -> str | None:
         if pythonfmu.made_by_pythonfmu(inst.info.generation_tool or ""):
             return f"{inst.name} is a PythonFMU FMU"
         if inst.slave.native_functions() is None:
-            return (f"{inst.name} is not a co-simulation FMU in this process with scalar "
-                    "Float64 variables only (FMI 2.0 Real, FMI 3.0 Float64)")
+            return (f"{inst.name} is not an instance in this process the core can call "
+                    "(co-simulation or Model Exchange with scalar Float64 variables only: FMI "
+                    "2.0 Real, FMI 3.0 Float64; Model Exchange without discrete inputs)")
         if not inst.only_real:
             return f"{inst.name} connects or records variables that are not Real"
     if any(c[4] for c in execution.recorded_columns):
