@@ -95,8 +95,14 @@ def main(argv=None) -> int:
 def entry() -> None:
     """Console entry point: :func:`main`, then the process ends through the PythonFMU rules."""
     from ..master import abandoned_calls, exit_process
-    code = main()
-    install_early_handlers(ending=True)
+    code = EXIT_INTERRUPTED
+    try:
+        code = main()
+        install_early_handlers(ending=True)
+    except KeyboardInterrupt:   # a signal in the instant between the command's end and the
+        install_early_handlers(ending=True)          # handlers' swap: every output is written
+        sys.stderr.write("interrupted (while ending)\n")
+        code = EXIT_INTERRUPTED
     _forget_handled_interrupt()
     exit_process(code, hard=bool(abandoned_calls()))
 
