@@ -50,10 +50,15 @@ def guarded(names, state: dict, finisher: list[str]):
         yield lib
         return
     arena_path, state_path = _paths(os.getpid())
+    try:
+        kept = pickle.dumps(dict(state, arena=str(arena_path), names=list(names)))
+    except Exception as exc:                  # e.g. an object of a plug-in that will not pickle
+        yield f"the run's state cannot be kept for the finisher ({exc})"
+        return
     for p in (arena_path, state_path):
         p.unlink(missing_ok=True)             # a dead process of the same id left them
     arena = new_arena(arena_path)
-    state_path.write_bytes(pickle.dumps(dict(state, arena=str(arena_path), names=list(names))))
+    state_path.write_bytes(kept)
     argv = [a.replace("{state}", str(state_path)) for a in finisher]
     slot = argv.index(SIGNAL_SLOT)
     share(arena, names, supervised=False)
