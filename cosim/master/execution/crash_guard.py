@@ -36,6 +36,15 @@ def _paths(pid: int) -> tuple[Path, Path]:
     return tmp / f"buscosim_crash_{pid}.arena", tmp / f"buscosim_crash_{pid}.state"
 
 
+def _remove_stale() -> None:
+    """The files of guarded runs whose process was killed (SIGKILL: no finisher ran)."""
+    from cosim.master.procstat import running
+    for path in Path(tempfile.gettempdir()).glob("buscosim_crash_*.*"):
+        pid = path.name.split("_")[2].split(".")[0]
+        if pid.isdigit() and int(pid) != os.getpid() and not running(int(pid)):
+            path.unlink(missing_ok=True)
+
+
 @contextmanager
 def guarded(names, state: dict, finisher: list[str]):
     """Run the body under the crash guard; yields None, or the reason it is not guarded.
@@ -55,6 +64,7 @@ def guarded(names, state: dict, finisher: list[str]):
     except Exception as exc:                  # e.g. an object of a plug-in that will not pickle
         yield f"the run's state cannot be kept for the finisher ({exc})"
         return
+    _remove_stale()
     for p in (arena_path, state_path):
         p.unlink(missing_ok=True)             # a dead process of the same id left them
     arena = new_arena(arena_path)

@@ -34,3 +34,22 @@ def test_a_state_that_cannot_be_kept_runs_unguarded_and_says_why(tmp_path, monke
             assert _files() == []
     finally:
         tempfile.tempdir = None
+
+
+def test_a_killed_guarded_run_s_files_are_removed_by_the_next(tmp_path, monkeypatch):
+    """A guarded run killed with SIGKILL leaves its arena and state (no finisher ran): the
+    next guarded run removes them (as the extracted FMUs of killed processes)."""
+    import subprocess
+    import sys
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    tempfile.tempdir = None
+    try:
+        dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                              capture_output=True, text=True).stdout.strip()
+        left = [tmp_path / f"buscosim_crash_{dead}.{s}" for s in ("arena", "state")]
+        for p in left:
+            p.write_bytes(b"x")
+        with crash_guarded(["a"], {}, FINISHER):
+            assert not any(p.exists() for p in left)
+    finally:
+        tempfile.tempdir = None
