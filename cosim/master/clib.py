@@ -43,9 +43,11 @@ def cache_dir() -> Path:
     return Path(root)
 
 
-def compiled(source: Path, what: str):
+def compiled(source: Path, what: str, bind=None):
     """The loaded library of ``source`` (a ctypes CDLL), or a str saying why there is none
-    (``what`` names it in that sentence, e.g. "the stepping core")."""
+    (``what`` names it in that sentence, e.g. "the stepping core"). ``bind(lib)``, once at
+    loading, declares its functions' types; a str it returns replaces the library (a
+    library out of step with its binding)."""
     if source in _LOADED:
         return _LOADED[source]
     text = source.read_bytes()
@@ -58,10 +60,13 @@ def compiled(source: Path, what: str):
     try:
         if not path.is_file():
             _compile(cc, source, path)
-        _LOADED[source] = ctypes.CDLL(str(path))
+        lib = ctypes.CDLL(str(path))
     except (OSError, subprocess.CalledProcessError) as exc:
-        _LOADED[source] = f"{what} did not build ({exc})"
-    return _LOADED[source]
+        lib = f"{what} did not build ({exc})"
+    if bind is not None and not isinstance(lib, str):
+        lib = bind(lib) or lib
+    _LOADED[source] = lib
+    return lib
 
 
 def _compile(cc: str, source: Path, path: Path) -> None:

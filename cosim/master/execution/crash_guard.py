@@ -24,11 +24,12 @@ SIGNAL_SLOT = "{signal}"
 
 
 def library():
-    lib = compiled(SOURCE, "the crash guard")
-    if not isinstance(lib, str):
-        lib.guard_install.argtypes = (ctypes.c_int, ctypes.POINTER(ctypes.c_char_p), ctypes.c_int)
-        lib.guard_install.restype = ctypes.c_int
-    return lib
+    return compiled(SOURCE, "the crash guard", _bind)
+
+
+def _bind(lib) -> None:
+    lib.guard_install.argtypes = (ctypes.c_int, ctypes.POINTER(ctypes.c_char_p), ctypes.c_int)
+    lib.guard_install.restype = ctypes.c_int
 
 
 def _paths(pid: int) -> tuple[Path, Path]:

@@ -43,14 +43,15 @@ CHANNEL_BYTES = mmap.PAGESIZE * (ctypes.sizeof(Channel) // mmap.PAGESIZE + 1)
 
 
 def library():
-    lib = compiled(SOURCE, "the isolation channel")
-    if not isinstance(lib, str):
-        p = ctypes.c_void_p
-        lib.ch_ring.argtypes = (p,)
-        lib.ch_ring.restype = None
-        lib.ch_wait.argtypes = (p, c_int32, c_double, c_double)
-        lib.ch_wait.restype = ctypes.c_int
-    return lib
+    return compiled(SOURCE, "the isolation channel", _bind)
+
+
+def _bind(lib) -> None:
+    p = ctypes.c_void_p
+    lib.ch_ring.argtypes = (p,)
+    lib.ch_ring.restype = None
+    lib.ch_wait.argtypes = (p, c_int32, c_double, c_double)
+    lib.ch_wait.restype = ctypes.c_int
 
 
 def open_channel(fd: int):

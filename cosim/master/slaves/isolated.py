@@ -19,6 +19,7 @@ import time
 
 from cosim.master.errors import ConfigError, FmuFileError, ModelError, UnsupportedFmuError
 from .base import call_name, step_name
+from . import channel as _channel
 from .transport import FmuOutput, receive, send
 
 #: deadline of an FMU call when the experiment gives none (--step-timeout)
@@ -59,15 +60,14 @@ class RemoteSlave:
         on stdin/stdout: an FMU that prints (many tools' FMUs log to stdout) writes to the
         worker's stdout, which is our stderr, and can never corrupt a reply; and, where the
         channel's helper builds, through a shared memory file (a memfd) for the steps."""
-        from .channel import CHANNEL_BYTES, library, open_channel
         req_r, req_w = os.pipe()
         rep_r, rep_w = os.pipe()
-        lib, fds, self._ch = library(), [req_r, rep_w], None
+        lib, fds, self._ch = _channel.library(), [req_r, rep_w], None
         if not isinstance(lib, str):
             fds.append(os.memfd_create("buscosim_channel"))
-            os.ftruncate(fds[2], CHANNEL_BYTES)
+            os.ftruncate(fds[2], _channel.CHANNEL_BYTES)
             self._ch_lib = lib
-            self._ch_buf, self._ch, self._ch_words = open_channel(fds[2])
+            self._ch_buf, self._ch, self._ch_words = _channel.open_channel(fds[2])
         try:
             self._proc = subprocess.Popen(
                 [sys.executable, "-m", "cosim.master.slaves.isolated_worker", str(os.getpid()),
@@ -111,13 +111,11 @@ class RemoteSlave:
         waits)."""
         send(self._send_fh, message)
         if self._ch is not None:
-            from .channel import OP_PIPE
-            self._ch.op = OP_PIPE
+            self._ch.op = _channel.OP_PIPE
             self._ch_lib.ch_ring(self._ch_words[0])
 
     def _fast_step(self, t: float, h: float, what: str):
         """A step through the channel: (status, outputs)."""
-        from .channel import OP_STEP
         ch, pending, self._pending = self._ch, self._pending, {}
         n, refs = len(pending), self._reader_vrs
         ch.n_in, ch.n_out = n, len(refs)
@@ -125,7 +123,7 @@ class RemoteSlave:
             ch.in_vr[:n], ch.in_value[:n] = list(pending), list(pending.values())
         if refs:
             ch.out_vr[:len(refs)] = refs
-        ch.t, ch.h, ch.op = t, h, OP_STEP
+        ch.t, ch.h, ch.op = t, h, _channel.OP_STEP
 
         def post():
             self._ch_lib.ch_ring(self._ch_words[0])
@@ -134,14 +132,13 @@ class RemoteSlave:
     def _await_channel(self, seen: int, deadline) -> bool:
         """Wait for the worker's reply word to move from ``seen``: True if the outputs are
         in the channel, False if the reply is on the pipe; TimeoutError, EOFError (gone)."""
-        from .channel import REPLY_OUTPUTS, SLICE_S, SPIN_S
-        while self._ch_lib.ch_wait(self._ch_words[1], seen, SPIN_S, SLICE_S):
+        while self._ch_lib.ch_wait(self._ch_words[1], seen, _channel.SPIN_S, _channel.SLICE_S):
             if self._proc.poll() is not None:
                 raise EOFError
             self._output.drain()
             if deadline is not None and time.monotonic() > deadline:
                 raise TimeoutError
-        return self._ch.result == REPLY_OUTPUTS
+        return self._ch.result == _channel.REPLY_OUTPUTS
 
     def _transact(self, what: str, post, fast: bool):
         if self.health == "fatal":
@@ -264,7 +261,7 @@ class RemoteSlave:
         return read
 
     def stepper(self):
-        from .channel import MAX_VALUES
+        MAX_VALUES = _channel.MAX_VALUES
 
         def step(t, h):
             self.time = t

@@ -54,20 +54,21 @@ def function_names(version: int) -> tuple[str, ...]:
 
 def library():
     """The loaded integrator (a ctypes CDLL), or a str saying why there is none."""
-    lib = compiled(SOURCE, "the Model Exchange integrator")
-    if not isinstance(lib, str) and not hasattr(lib, "_bound"):
-        lib.me_ctx_size.restype = ctypes.c_size_t
-        if lib.me_ctx_size() != ctypes.sizeof(MeState):   # a record out of step with the C
-            return (f"the Model Exchange integrator's record ({lib.me_ctx_size()} bytes) "
-                    f"does not match its binding ({ctypes.sizeof(MeState)} bytes)")
-        p = POINTER(MeState)
-        for name, args in (("me_step", (p, c_double, c_double, c_int)), ("me_reset", (p,)),
-                           ("me_finish_event", (p,)),
-                           ("me_set_real", (p, c_void_p, ctypes.c_size_t, c_void_p))):
-            getattr(lib, name).argtypes = args
-            getattr(lib, name).restype = c_int if name != "me_reset" else None
-        lib._bound = True
-    return lib
+    return compiled(SOURCE, "the Model Exchange integrator", _bind_library)
+
+
+def _bind_library(lib):
+    lib.me_ctx_size.restype = ctypes.c_size_t
+    if lib.me_ctx_size() != ctypes.sizeof(MeState):      # a record out of step with the C
+        return (f"the Model Exchange integrator's record ({lib.me_ctx_size()} bytes) "
+                f"does not match its binding ({ctypes.sizeof(MeState)} bytes)")
+    p = POINTER(MeState)
+    for name, args in (("me_step", (p, c_double, c_double, c_int)), ("me_reset", (p,)),
+                       ("me_finish_event", (p,)),
+                       ("me_set_real", (p, c_void_p, ctypes.c_size_t, c_void_p))):
+        getattr(lib, name).argtypes = args
+        getattr(lib, name).restype = c_int if name != "me_reset" else None
+    return None
 
 
 def bind(state: MeState, dll, version: int) -> None:

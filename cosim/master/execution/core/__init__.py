@@ -20,23 +20,21 @@ from cosim.master.clib import compiled
 
 SOURCE = Path(__file__).with_name("core.c")
 MAX_INSTANCES = 64
-_BOUND: set = set()
 
 
 def library():
     """The loaded core (a ctypes CDLL), or a str saying why there is none."""
+    return compiled(SOURCE, "the stepping core", _bind)
+
+
+def _bind(lib) -> None:
     import ctypes
-    lib = compiled(SOURCE, "the stepping core")
-    if isinstance(lib, str) or id(lib) in _BOUND:
-        return lib
     lib.core_format_rows.restype = ctypes.c_long
     lib.core_format_rows.argtypes = (ctypes.c_void_p, ctypes.c_long, ctypes.c_long,
                                      ctypes.c_void_p, ctypes.c_long)
     lib.core_steps.restype = ctypes.c_long
     lib.core_steps.argtypes = (ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_void_p,
                                ctypes.POINTER(ctypes.c_long))
-    _BOUND.add(id(lib))
-    return lib
 
 
 def format_rows(array) -> str | None:
