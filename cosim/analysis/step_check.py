@@ -22,6 +22,10 @@ STEP_TOLERANCE = 0.01
 #: the steps ``--step auto`` tries: 1 ms × 2^-k, k = 0 … AUTO_HALVINGS
 AUTO_BASE_S, AUTO_HALVINGS = 1e-3, 6
 
+#: a number is in the asymptotic range of the step when its values at h and h/2 have one
+#: sign and differ by at most this fraction of the finer (docs/step-check.md)
+ASYMPTOTIC_CHANGE = 0.5
+
 #: what is compared: key -> (words in the verdict, unit, floor of its relative scale)
 NUMBERS = {"growth_rate_per_s": ("σ", "1/s", MARGINAL_PER_S),
            "frequency_hz": ("f", "Hz", 1e-3),
@@ -66,10 +70,28 @@ class StepCheck:
 
     @property
     def extrapolated(self) -> dict:
-        """key -> Richardson's h → 0 estimate from h and h/2."""
+        """key -> Richardson's h → 0 estimate from h and h/2, for the numbers in the
+        asymptotic range only (:meth:`asymptotic`): elsewhere the error is not yet
+        ∝ h^order and the estimate would invent a value (two stable σ extrapolated to an
+        unstable one)."""
         k = 2 ** self.order - 1
         return {key: self.at_half[key] + (self.at_half[key] - self.at_h[key]) / k
-                for key in self.changes}
+                for key in self.changes if self.asymptotic(key)}
+
+    def asymptotic(self, key: str) -> bool:
+        """Whether the number ``key`` is in the asymptotic range of the step: its values at
+        h and h/2 have one sign and differ by at most :data:`ASYMPTOTIC_CHANGE` of the
+        finer one (then the estimate lies within (h/2's value) × (1 ± that / (2^p − 1)),
+        of the same sign)."""
+        a, b = self.at_h.get(key), self.at_half.get(key)
+        if not (_finite(a) and _finite(b)) or (a == 0) != (b == 0) or a * b < 0:
+            return False
+        return abs(b - a) <= ASYMPTOTIC_CHANGE * abs(b) if b else True
+
+    @property
+    def same_jackknife(self) -> bool:
+        """Jackknifed at both steps: the result does not depend on the step."""
+        return self.word_h == self.word_half == "jackknifed"
 
     @property
     def flipped(self) -> bool:
@@ -78,6 +100,8 @@ class StepCheck:
 
     @property
     def fine(self) -> bool:
+        if self.same_jackknife:
+            return True
         return not self.flipped and all(c < self.tolerance for c in self.changes.values())
 
     def worst(self) -> tuple[str, float] | None:
@@ -98,6 +122,10 @@ class StepCheck:
         """'step fine (σ changes 0.3 % from 1 ms to 0.5 ms)' or '**step too coarse**: …'."""
         worst, ch = self.worst(), self.changes
         span = f"from {_ms(self.step_s)} to {_ms(self.step_s / 2)}"
+        if self.same_jackknife:
+            return (f"step fine (jackknifed at {_ms(self.step_s)} and at "
+                    f"{_ms(self.step_s / 2)}{self.where}: the verdict does not depend on the "
+                    "step)")
         shown = (["growth_rate_per_s"] if "growth_rate_per_s" in ch else []) + (
             [worst[0]] if worst and worst[0] != "growth_rate_per_s" else [])
         what = (", ".join(f"{self.compared[k][0]} changes {_pct(ch[k])}" for k in shown)
@@ -105,6 +133,10 @@ class StepCheck:
                 if shown else f"no number to compare {span}{self.where}")
         flip = (f"; the verdict flips from {self.word_h} to {self.word_half}"
                 if self.flipped else "")
+        outside = [self.compared[k][0] for k in shown if not self.asymptotic(k)]
+        if outside and not self.fine and not self.flipped:
+            flip += (f"; {', '.join(outside)} not in the asymptotic range of the step (no "
+                     "h → 0 estimate)")
         if self.fine:
             return f"step fine ({what})"
         return (f"**step too coarse**: {what}{flip} — use --step "
@@ -117,7 +149,8 @@ class StepCheck:
                 "tolerance": self.tolerance, "at_h": self.at_h, "at_half": self.at_half,
                 "verdict_h": self.word_h, "verdict_half": self.word_half,
                 "changes": self.changes, "extrapolated": self.extrapolated,
-                "flipped": self.flipped, "fine": self.fine, "sentence": self.sentence()}
+                "not_asymptotic": [k for k in self.changes if not self.asymptotic(k)],
+                "same_jackknife": self.same_jackknife, "flipped": self.flipped, "fine": self.fine, "sentence": self.sentence()}
 
 
 def _finite(x) -> bool:
@@ -134,34 +167,59 @@ def _ms(h_s: float) -> str:
 
 def numbers_of(run) -> dict:
     """The compared numbers of a :class:`~cosim.analysis.verdict_run.BusRun`."""
+    return trace_numbers(run.outcome.data(), run.verdict)
+
+
+def trace_numbers(data, v) -> dict:
+    """The compared numbers of a bus trace ``data`` (label -> array, full rate) and its
+    verdict ``v`` (None: no verdict): σ, f, peak θ, peak torque, peak line pressure."""
     import numpy as np
 
     from ..bus.interface import JOINT, JOINT_TORQUE, VEHICLE_THETA
-    data = run.outcome.data()
-    v = run.verdict
-    out = {"growth_rate_per_s": v.growth_rate_per_s if v else None,
-           "frequency_hz": (v.frequency_hz or None) if v else None}
+    judged = v is not None and v.word != "undetermined"
+    out = {"growth_rate_per_s": v.growth_rate_per_s if judged else None,
+           "frequency_hz": (v.frequency_hz or None) if judged else None}
     if VEHICLE_THETA in data and len(data[VEHICLE_THETA]):
         out["peak_theta_deg"] = float(np.degrees(np.max(np.abs(data[VEHICLE_THETA]))))
-    if JOINT_TORQUE in data and len(data[JOINT_TORQUE]):
-        out["peak_torque_nm"] = float(np.max(np.abs(data[JOINT_TORQUE])))
+    torque = JOINT_TORQUE if JOINT_TORQUE in data else next(
+        (k for k in data if k.startswith(f"{JOINT}.") and k.endswith("torque_nm")), None)
+    if torque is not None and len(data[torque]):
+        out["peak_torque_nm"] = float(np.max(np.abs(data[torque])))
     pressures = [f"{JOINT}.{p}" for p in ("p_x_pa", "p_y_pa") if f"{JOINT}.{p}" in data]
     if pressures:                           # the joint's line pressures, where it has them
         out["peak_pressure_bar"] = max(float(np.max(data[p])) for p in pressures) / 1e5
     return out
 
 
+def judged_at(opts) -> tuple[dict, str]:
+    """(the compared numbers, the verdict word) of the bus run of ``opts``, no files; in a
+    fresh process when an FMU allows one instance per process (a PythonFMU joint), as the
+    case pool runs such cases, so that a second run of the case is never an error."""
+    from ..master import needs_fresh_process, run_cases
+    if needs_fresh_process([opts.joint_fmu, opts.vehicle_fmu]):
+        (res,) = run_cases(_judged_here, [opts], jobs=1, fresh=True)
+        if isinstance(res, BaseException):
+            raise res
+        return res
+    return _judged_here(opts)
+
+
+def _judged_here(opts) -> tuple[dict, str]:
+    from .verdict_run import run_with_verdict
+    run = run_with_verdict(opts)
+    return numbers_of(run), run.word
+
+
 def half_step(opts):
-    """``opts`` at h/2, its trace sampled at the same times as at h (decimation × 2)."""
-    return dataclasses.replace(opts, step_s=opts.step_s / 2, decimation=opts.decimation * 2)
+    """``opts`` at h/2, recorded at every step (the compared numbers are full-rate)."""
+    return dataclasses.replace(opts, step_s=opts.step_s / 2, decimation=1)
 
 
 def check_at_half(opts, run, tolerance: float = STEP_TOLERANCE) -> StepCheck:
     """The step check of the bus run ``run`` of ``opts``: the case again at h/2 (no files)."""
-    from .verdict_run import run_with_verdict
-    half = run_with_verdict(half_step(opts))
+    half, word = judged_at(half_step(opts))
     return StepCheck(opts.step_s, coupling_order(opts.algorithm, opts.extrapolate),
-                     numbers_of(run), numbers_of(half), run.word, half.word, tolerance)
+                     numbers_of(run), half, run.word, word, tolerance)
 
 
 def finest_step(opts) -> tuple[float | None, str]:
@@ -202,21 +260,19 @@ def auto_step(opts, tolerance: float = STEP_TOLERANCE) -> tuple[float, list, str
     ``tolerance`` when halved; (the step, the checks made, coarsest first, and what limited
     the search: '' or the FMU whose own step forbids a finer one). Each halving reuses the
     finer run of the previous check."""
-    from .verdict_run import run_with_verdict
     finest, who = finest_step(opts)
     checks, h = [], AUTO_BASE_S
     if not _allowed(h, finest):
         h = finest                     # the FMU's own step, checked against nothing finer
-    coarse = run_with_verdict(dataclasses.replace(opts, step_s=h))
+    coarse = judged_at(dataclasses.replace(opts, step_s=h, decimation=1))
     for _ in range(AUTO_HALVINGS):
         if not _allowed(h / 2, finest):
             return h, checks, (f"{who} takes multiples of its own step {finest:g} s "
                                "(canHandleVariableCommunicationStepSize false): no finer step "
                                "to check against")
-        fine = run_with_verdict(dataclasses.replace(opts, step_s=h / 2))
+        fine = judged_at(dataclasses.replace(opts, step_s=h / 2, decimation=1))
         check = StepCheck(h, coupling_order(opts.algorithm, opts.extrapolate),
-                          numbers_of(coarse), numbers_of(fine), coarse.word, fine.word,
-                          tolerance)
+                          coarse[0], fine[0], coarse[1], fine[1], tolerance)
         checks.append(check)
         if check.fine:
             return h, checks, ""

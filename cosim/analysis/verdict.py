@@ -1,194 +1,133 @@
-"""Verdicts from traces: oscillatory / divergent / stable, with growth rate and frequency.
+"""The verdict of a free response: stable / unstable / undetermined, from its least-damped mode.
 
-After the excitation, θ(t) of a linear(ised) bus is dominated by its least-stable
-mode: A e^{σt} cos(ωt + φ) (oscillatory) or A e^{σt} (real). The extrema of θ
-give ω (half a period between a maximum and the next minimum) and σ (slope of
-ln|θ| at the extrema); without alternating extrema, σ is the slope of ln|θ|.
+After the excitation, θ(t) of the bus is a sum of damped modes; :func:`verdict` identifies
+them (:mod:`.modes`, the matrix pencil) on one window and judges the least-damped
+significant one: unstable when it grows (σ > 0), stable when it decays, undetermined only
+when the window or the amplitude cannot decide (the reason is given). The verdict word and
+the mode word (oscillatory / non-oscillatory) are separate; "marginal" is a flag on a
+verdict whose |σ| is below :data:`MARGINAL_PER_S`.
+
+The window (one rule for every command): from ``t_from`` (the gust's forced part over)
+to where |θ| first exceeds :data:`LINEAR_LIMIT_RAD` (a growing motion leaves the linear
+regime there), when the part before holds at least :data:`MIN_LINEAR_WINDOW_S`; a motion
+that decays below :data:`FLOOR_FRACTION` of its peak ends where it does (what follows is
+round-off).
 """
 from __future__ import annotations
 
-from typing import NamedTuple
+import math
+from dataclasses import dataclass
 
 import numpy as np
 
+from .modes import MARGINAL_PER_S, ModalFit, identify_modes
 
-#: extrema below this fraction of the window's largest |θ| are the numerical floor, not the
-#: mode: a long decay ends there (fitting it would bend σ towards zero)
+__all__ = ["Verdict", "verdict", "run_words", "describe", "MARGINAL_PER_S",
+           "LINEAR_LIMIT_RAD", "GROWTH_TOL_PER_S"]
+
+#: |θ| [rad] beyond which the motion is no longer small (the linear regime's bound): the
+#: verdict's window ends there, and the joint's convention check reads only below it
+LINEAR_LIMIT_RAD = math.radians(1.0)
+#: the part of the window below the linear limit must hold this long [s] to be used alone
+MIN_LINEAR_WINDOW_S = 2.0
+#: samples below this fraction of the window's peak |θ| after it are the numerical floor
 FLOOR_FRACTION = 1e-6
-#: an extremum below this fraction of its predecessor ends the mode's sequence: what follows
-#: is a decay's undershoot, not half a period (successive extrema of a mode with damping ratio
-#: ζ fall by exp(-πζ/√(1-ζ²)): below 1 % means ζ > 0.83, reported non-oscillatory)
-UNDERSHOOT_FRACTION = 0.01
-#: a motion that crosses zero and comes back to at most this fraction of where the window
-#: began has clearly decayed: stable, even if less than a period is in the window
-DECAYED_FRACTION = 0.2
-#: largest residual of a one-mode fit (a fraction of the window's largest |θ|) it is trusted
-MODE_FIT_RESIDUAL = 0.05
-#: |σ| below this is "marginal" [1/s]: a 30 s window after the gust resolves about ±0.01 1/s
-MARGINAL_PER_S = 0.01
+#: σ above this is a growth [1/s]; between −this and this the verdict is still the sign's,
+#: flagged marginal (|σ| < MARGINAL_PER_S)
+GROWTH_TOL_PER_S = 1e-3
 
 
-class Verdict(NamedTuple):
-    kind: str                 # 'oscillatory', 'divergent', 'stable' or 'undetermined'
-    growth_rate_per_s: float  # σ (> 0 grows)
-    frequency_hz: float       # 0 for a non-oscillating motion
-    n_extrema: int
+@dataclass(frozen=True)
+class Verdict:
+    """What a free response says: the word, the least-damped mode and the whole fit."""
+
+    word: str                   # 'stable', 'unstable' or 'undetermined'
+    growth_rate_per_s: float    # σ of the least-damped mode [1/s] (> 0 grows; NaN: none)
+    frequency_hz: float         # its frequency [Hz]; 0 for a non-oscillatory mode
+    amplitude_rad: float        # its largest contribution to θ over the window [rad]
+    fit: ModalFit | None = None
+    reason: str = ""            # why undetermined
 
     @property
     def mode(self) -> str | None:
         """'oscillatory' or 'non-oscillatory' (None when undetermined)."""
-        if self.kind == "undetermined":
+        if self.word == "undetermined":
             return None
         return "oscillatory" if self.frequency_hz else "non-oscillatory"
 
     @property
     def marginal(self) -> bool:
         """|σ| < :data:`MARGINAL_PER_S`: the word holds, but the bus is near its limit."""
-        return self.kind != "undetermined" and abs(self.growth_rate_per_s) < MARGINAL_PER_S
+        return self.word != "undetermined" and abs(self.growth_rate_per_s) < MARGINAL_PER_S
+
+    @property
+    def modes(self) -> tuple:
+        return self.fit.modes if self.fit is not None else ()
+
+    def as_dict(self) -> dict:
+        """The verdict's numbers for a sidecar or a study's record (JSON types)."""
+        fit = self.fit
+        return {"word": self.word, "mode": self.mode, "marginal": self.marginal,
+                "growth_rate_per_s": _num(self.growth_rate_per_s),
+                "frequency_hz": _num(self.frequency_hz) if self.word != "undetermined" else None,
+                "amplitude_rad": _num(self.amplitude_rad), "reason": self.reason or None,
+                "window_s": [fit.t_start_s, fit.t_end_s] if fit else None,
+                "modes": [m.as_dict() for m in self.modes],
+                "offset": fit.offset.as_dict() if fit and fit.offset else None,
+                "confidence": ({k: _num(v) for k, v in fit.confidence().items()}
+                               if fit else None)}
 
 
-def _extrema(t, y):
-    dy = np.diff(y)
-    idx = np.nonzero((dy[:-1] > 0) & (dy[1:] <= 0) | (dy[:-1] < 0) & (dy[1:] >= 0))[0] + 1
-    # refine each extremum with a parabola through its neighbours
-    out = []
-    for i in idx:
-        y0, y1, y2 = y[i - 1], y[i], y[i + 1]
-        den = y0 - 2 * y1 + y2
-        off = 0.5 * (y0 - y2) / den if den else 0.0
-        h = t[i + 1] - t[i]
-        out.append((t[i] + off * h, y1 - 0.25 * (y0 - y2) * off))
-    return out
+def _num(x):
+    return None if x is None or not math.isfinite(x) else float(x)
 
 
-def verdict(t, theta, t_from: float, growth_tol_per_s: float = 1e-3,
-            amplitude_limit: float | None = None) -> Verdict:
-    """Classify θ(t) for t ≥ ``t_from`` (after the gust and the fast transients).
+def verdict(t, theta, t_from: float, growth_tol_per_s: float = GROWTH_TOL_PER_S,
+            amplitude_limit: float | None = LINEAR_LIMIT_RAD) -> Verdict:
+    """Judge θ(t) [rad] for t ≥ ``t_from`` [s] by its least-damped significant mode.
 
-    With ``amplitude_limit`` [rad] the window ends where |θ| first exceeds it (the
-    linear regime of a growing motion), if at least three extrema lie before. The
-    window also ends where the mode's sequence of extrema ends (:func:`_mode_extrema`:
-    the numerical floor, or a decay's undershoot).
+    ``amplitude_limit`` [rad]: the window ends where |θ| first exceeds it (None: no limit);
+    see the module's docstring for the window's rule. θ must be the full-rate trace (or a
+    uniform sampling fine enough for the modes: ten samples a period or more).
     """
-    t, y = _window(np.asarray(t, float), np.asarray(theta, float), t_from, amplitude_limit)
-    if len(t) < 5 or not np.all(np.isfinite(y)) or np.max(np.abs(y)) == 0:
-        return Verdict("stable", 0.0, 0.0, 0)
-    ext, t_end = _mode_extrema(t, y)
-    if t_end is not None:
-        t, y = t[t <= t_end], y[t <= t_end]
-    alternating = all(np.sign(a[1]) != np.sign(b[1]) for a, b in zip(ext, ext[1:]))
-    if len(ext) >= 3 and alternating:
-        te = np.array([e[0] for e in ext])
-        sigma = float(np.polyfit(te, np.log(np.abs([e[1] for e in ext])), 1)[0])
-        kind = "oscillatory" if sigma > growth_tol_per_s else "stable"
-        return Verdict(kind, sigma, float(1.0 / (2 * np.mean(np.diff(te)))), len(te))
-    if len(ext) == 2 and alternating:                                  # half a period
-        return _half_period(ext[0], ext[1], growth_tol_per_s)
-    nonzero = y[np.abs(y) > 1e-9 * np.max(np.abs(y))]
-    crossings = int(np.count_nonzero(np.sign(nonzero[1:]) != np.sign(nonzero[:-1])))
-    if len(ext) <= 1 and crossings:
-        return _less_than_a_period(t, y, ext, growth_tol_per_s)
-    mag = np.abs(y)
-    keep = mag > FLOOR_FRACTION * mag.max()
-    sigma = float(np.polyfit(t[keep], np.log(mag[keep]), 1)[0])
-    if sigma > growth_tol_per_s and crossings >= 2:
-        # growing through zero again and again, extrema distorted (nonlinear near the limit)
-        return Verdict("oscillatory", sigma, crossings / (2 * (t[-1] - t[0])), len(ext))
-    kind = "divergent" if sigma > growth_tol_per_s else "stable"
-    return Verdict(kind, sigma, 0.0, len(ext))
+    t, y = window(np.asarray(t, float), np.asarray(theta, float), t_from, amplitude_limit)
+    fit = identify_modes(t, y)
+    d = fit.dominant
+    if d is None:
+        return Verdict("undetermined", math.nan, 0.0, math.nan, fit, fit.reason)
+    word = "unstable" if d.sigma_per_s > growth_tol_per_s else "stable"
+    return Verdict(word, d.sigma_per_s, d.frequency_hz, d.amplitude, fit)
 
 
-def _window(t, y, t_from, amplitude_limit):
+def window(t, y, t_from: float, amplitude_limit: float | None):
+    """The samples the verdict reads (the module's rule)."""
     sel = t >= t_from
     t, y = t[sel], y[sel]
-    if amplitude_limit is not None and len(y):
-        over = np.nonzero(np.abs(y) > amplitude_limit)[0]
-        if over.size and len(_extrema(t[: over[0]], y[: over[0]])) >= 3:
-            t, y = t[: over[0]], y[: over[0]]
+    if not len(y):
+        return t, y
+    mag = np.abs(y)
+    if amplitude_limit is not None:
+        over = np.nonzero(mag > amplitude_limit)[0]
+        if over.size and t[over[0]] - t[0] >= MIN_LINEAR_WINDOW_S:
+            t, y, mag = t[: over[0]], y[: over[0]], mag[: over[0]]
+    peak_after = np.maximum.accumulate(mag[::-1])[::-1]     # the largest |θ| from i on
+    above = np.nonzero(peak_after >= FLOOR_FRACTION * mag.max())[0]
+    if above.size:
+        end = above[-1] + 1
+        t, y = t[:end], y[:end]
     return t, y
 
 
-def _mode_extrema(t, y):
-    """The extrema of the window's mode and the time its sequence ends (None: at the end).
-
-    The sequence ends before the first extremum below :data:`FLOOR_FRACTION` of the largest
-    |θ| before it (the noise a decay ends in; a growth from far below is no floor), and at
-    the zero crossing before an extremum below
-    :data:`UNDERSHOOT_FRACTION` of its predecessor (the window's first |θ| when it opens
-    falling): a decay with a tiny undershoot stays one non-oscillatory decay.
-    """
-    peak_so_far = np.maximum.accumulate(np.abs(y))
-    previous = abs(y[0]) if abs(y[1]) < abs(y[0]) else None
-    kept = []
-    for te, ye in _extrema(t, y):
-        if ye == 0:
-            continue
-        if abs(ye) < FLOOR_FRACTION * peak_so_far[min(np.searchsorted(t, te), len(t) - 1)]:
-            return kept, te
-        if previous is not None and abs(ye) < UNDERSHOOT_FRACTION * previous:
-            before = np.nonzero((t < te)[1:] & (np.sign(y[1:]) != np.sign(y[:-1])))[0]
-            return kept, float(t[before[-1]]) if before.size else te
-        kept.append((te, ye))
-        previous = abs(ye)
-    return kept, None
-
-
-def _half_period(first, second, growth_tol_per_s) -> Verdict:
-    (t1, y1), (t2, y2) = first, second
-    sigma = float(np.log(abs(y2) / abs(y1)) / (t2 - t1))
-    kind = "oscillatory" if sigma > growth_tol_per_s else "stable"
-    return Verdict(kind, sigma, float(1.0 / (2 * (t2 - t1))), 2)
-
-
-def _fit_one_mode(t, y, guess: Verdict) -> Verdict:
-    """σ and f of A e^{σt} cos(ωt + φ) fitted to the window by least squares, from ``guess``
-    (half a period from the window's start, biased when the window does not open on the
-    peak); the guess stands when the fit fails or leaves more than :data:`MODE_FIT_RESIDUAL`."""
-    from scipy.optimize import curve_fit
-
-    def mode(tt, a, sigma, omega, phase):
-        return a * np.exp(sigma * (tt - t[0])) * np.cos(omega * (tt - t[0]) + phase)
-    scale = float(np.max(np.abs(y)))
-    try:
-        p, _ = curve_fit(mode, t, y / scale, p0=[y[0] / scale, guess.growth_rate_per_s,
-                                                 2 * np.pi * guess.frequency_hz, 0.0])
-    except (RuntimeError, ValueError):
-        return guess
-    worst = float(np.max(np.abs(mode(t, *p) - y / scale)))
-    if not np.all(np.isfinite(p)) or worst > MODE_FIT_RESIDUAL or p[1] >= 0 or p[2] <= 0:
-        return guess
-    return Verdict(guess.kind, float(p[1]), float(p[2] / (2 * np.pi)), guess.n_extrema)
-
-
-def _less_than_a_period(t, y, ext, growth_tol_per_s) -> Verdict:
-    """θ crosses zero, but the window holds less than half a period between extrema."""
-    n = max(1, len(y) // 10)
-    early, late = np.max(np.abs(y[:n])), np.max(np.abs(y[-n:]))
-    if late > 100 * early:                # only a growth by orders of magnitude is decisive
-        return Verdict("divergent", float(np.log(late / early) / (t[-1] - t[0])), 0.0, len(ext))
-    first = int(np.nonzero(np.sign(y[1:]) != np.sign(y[:-1]))[0][0]) + 1
-    peak = int(np.argmax(np.abs(y[:first])))
-    if peak < n and ext and ext[0][0] > t[first] and \
-            abs(ext[0][1]) < DECAYED_FRACTION * abs(y[peak]):
-        # the window opens on its largest |θ|, and the swing through zero comes back to a
-        # fraction of it: a clearly damped return; σ and f of the one mode that fits it
-        return _fit_one_mode(t, y, _half_period((t[peak], y[peak]), ext[0], growth_tol_per_s))
-    if late < early / 100:
-        # an (over)damped decay by two orders of magnitude that creeps through zero at
-        # the end: stable; σ from ln|θ| before the first crossing
-        mag = np.abs(y[:first])
-        keep = mag > 1e-3 * mag.max()
-        if np.count_nonzero(keep) >= 5:
-            sigma = float(np.polyfit(t[:first][keep], np.log(mag[keep]), 1)[0])
-            if sigma < 0:
-                return Verdict("stable", sigma, 0.0, len(ext))
-    return Verdict("undetermined", float("nan"), 0.0, len(ext))
+def _mode_words(v: Verdict) -> str:
+    return (f"({v.mode}): {'growth' if v.growth_rate_per_s > 0 else 'decay'} rate "
+            f"{v.growth_rate_per_s:+.4f} 1/s"
+            + (f", frequency {v.frequency_hz:.3f} Hz" if v.frequency_hz else ""))
 
 
 def run_words(status: str, reason: str, v: Verdict | None, at_s: float | None) -> tuple[str, str]:
     """(word, sentence) of a bus run, the same in every output of every command.
 
-    word: 'stable', 'unstable', 'jackknifed', 'undetermined' or 'failed'.
+    word: 'stable', 'unstable', 'jackknifed', 'undetermined', 'interrupted' or 'failed'.
     """
     if status == "terminated" and "jackknif" in reason:
         return "jackknifed", f"jackknifed at t = {at_s:.2f} s (|theta| beyond the vehicle's limit)"
@@ -196,26 +135,16 @@ def run_words(status: str, reason: str, v: Verdict | None, at_s: float | None) -
         return "interrupted", f"interrupted at t = {at_s:.6g} s (the trace so far is written)"
     if status not in ("ok", "terminated"):
         return "failed", f"failed at t = {at_s:.6g} s: {reason}"
-    if v is None or v.kind == "undetermined":
-        return "undetermined", ("undetermined: the window after the excitation is too short "
-                                "for the mode (or there was no excitation)")
-    near = (f"; marginal: |σ| < {MARGINAL_PER_S:g} 1/s, close to the stability limit"
-            if v.marginal else "")
-    if v.kind == "stable":
-        return "stable", ("stable" + ("" if v.frequency_hz else " (non-oscillatory)")
-                          + f": decay rate {v.growth_rate_per_s:+.4f} 1/s"
-                          + (f", frequency {v.frequency_hz:.3f} Hz" if v.frequency_hz else "")
-                          + near)
-    return "unstable", (f"unstable ({v.kind}): growth rate {v.growth_rate_per_s:+.4f} 1/s"
-                        + (f", frequency {v.frequency_hz:.3f} Hz" if v.frequency_hz else "")
-                        + near)
+    if v is None:
+        return "undetermined", "undetermined: there was no excitation to judge"
+    return v.word, describe(v)
 
 
 def describe(v: Verdict) -> str:
-    if v.kind == "undetermined":
-        return "undetermined: the window after the excitation is too short for the mode"
-    near = "; marginal" if v.marginal else ""
-    if v.kind == "oscillatory" or (v.kind == "stable" and v.frequency_hz):
-        return (f"{v.kind}: growth rate {v.growth_rate_per_s:+.4f} 1/s, frequency "
-                f"{v.frequency_hz:.3f} Hz{near}")
-    return f"{v.kind}: growth rate {v.growth_rate_per_s:+.4f} 1/s{near}"
+    """The verdict in one sentence: 'stable (oscillatory): decay rate -0.1490 1/s, …'."""
+    if v.word == "undetermined":
+        return f"undetermined: {v.reason}"
+    near = (f"; marginal: |σ| < {MARGINAL_PER_S:g} 1/s, close to the stability limit"
+            if v.marginal else "")
+    return f"{v.word} {_mode_words(v)}{near}"
+

@@ -17,9 +17,12 @@ from ..bus.interface import JOINT_TORQUE, VEHICLE_THETA, VEHICLE_THETA_DOT
 from ..bus.run import RunOutcome, execute_bus, execute_system
 from ..bus.scenario import GUST_AT_S, VERDICT_DELAY_S, verdict_start_s
 from ..bus.system import RunOptions
-from .verdict import Verdict, run_words, verdict
+from .verdict import LINEAR_LIMIT_RAD, Verdict, run_words, verdict
 
-LINEAR_LIMIT_RAD = math.radians(1.0)
+#: the convention fit reads no sample this close [s] to one beyond the linear limit
+LARGE_MOTION_MARGIN_S = 2.0
+#: the fewest small-amplitude samples the convention fit needs
+MIN_LINEAR_SAMPLES = 200
 
 
 @dataclass(frozen=True)
@@ -46,17 +49,18 @@ def _judge(outcome: RunOutcome, gust_at_s: float | None, stop_s: float):
     if gust_at_s is not None and stop_s > t_from + VERDICT_DELAY_S and \
             res.status in ("ok", "terminated"):
         data = outcome.data()
-        v = verdict(data["time_s"], data[VEHICLE_THETA], t_from, amplitude_limit=LINEAR_LIMIT_RAD)
+        v = verdict(data["time_s"], data[VEHICLE_THETA], t_from)
     word, sentence = run_words(res.status, res.reason, v, res.failed_at_s)
     return v, word, sentence
 
 
 def _verdict_entry(v: Verdict | None, word: str, sentence: str) -> dict:
     """The sidecar's ``verdict``: the same keys for every bus run."""
-    return {"word": word, "sentence": sentence, "mode": v.mode if v else None,
-            "marginal": v.marginal if v else None,
-            "growth_rate_per_s": v.growth_rate_per_s if v else None,
-            "frequency_hz": v.frequency_hz if v else None}
+    numbers = v.as_dict() if v is not None else {}
+    return {**numbers, "word": word, "sentence": sentence, "mode": numbers.get("mode"),
+            "marginal": numbers.get("marginal"),
+            "growth_rate_per_s": numbers.get("growth_rate_per_s"),
+            "frequency_hz": numbers.get("frequency_hz")}
 
 
 def run_system_with_verdict(system, csv_path=None, observers=(), plot_path=None,
@@ -79,18 +83,58 @@ def run_system_with_verdict(system, csv_path=None, observers=(), plot_path=None,
 
 
 def check_joint(outcome: RunOutcome, opts: RunOptions) -> JointProblem | None:
-    """The joint's convention problem from c, k fitted on the trace after the gust
-    (M ≈ c θ̇ + k θ; None where nothing moved or the run failed)."""
+    """The joint's convention problem from c, k fitted on the small-amplitude part of the
+    trace after the gust (M ≈ c θ̇ + k θ; None where nothing moved or the run failed)."""
     if outcome.result.status not in ("ok", "terminated") or not opts.gust_n:
         return None
     data = outcome.data()
     if JOINT_TORQUE not in data:
         return None
-    t = data["time_s"]
-    after = t >= opts.gust_at_s
-    c, k = fit_c_k(data[VEHICLE_THETA][after], data[VEHICLE_THETA_DOT][after],
-                   data[JOINT_TORQUE][after])
-    return joint_problem(Path(opts.joint_fmu).name, c, k, opts.joint_map, opts.joint_map_option)
+    return joint_check_on(data, opts.gust_at_s, Path(opts.joint_fmu).name, opts.joint_map,
+                          opts.joint_map_option)
+
+
+def joint_check_on(data, gust_at_s: float, label: str, joint_map: str = "",
+                   option: str = "--joint-map") -> JointProblem | None:
+    """:func:`~cosim.bus.conventions.joint_problem` of c, k fitted where the motion is small.
+
+    A sign or a scale shows at any amplitude; relief valves, the end stop and the orifices'
+    turbulent law only at large ones, where a straight-line fit of M(θ, θ̇) reads them as
+    a negative stiffness. So the fit reads only samples of the linear range: |θ| ≤
+    :data:`~cosim.analysis.verdict.LINEAR_LIMIT_RAD` and farther than
+    :data:`LARGE_MOTION_MARGIN_S` from any sample beyond it (θ passes zero fast in a large
+    swing). A trace with too few such samples is a nonlinearity, said with its numbers.
+    """
+    import numpy as np
+    t = np.asarray(data["time_s"])
+    theta = np.asarray(data[VEHICLE_THETA])
+    after = t >= gust_at_s
+    small = after & ~_near_large(t, np.abs(theta) > LINEAR_LIMIT_RAD)
+    if np.count_nonzero(small) < MIN_LINEAR_SAMPLES:
+        peak = float(np.degrees(np.max(np.abs(theta[after])))) if after.any() else 0.0
+        return JointProblem("nonlinear", (
+            f"{label}: no convention check: the articulation left the linear range "
+            f"(|θ| up to {peak:.2f}°, beyond {math.degrees(LINEAR_LIMIT_RAD):g}° for most of "
+            "the run); what the joint does there is its nonlinearity (relief valves, end "
+            "stop), not a sign; check the conventions with a smaller gust (--gust-n)"),
+            warning=False)
+    c, k = fit_c_k(theta[small], np.asarray(data[VEHICLE_THETA_DOT])[small],
+                   np.asarray(data[JOINT_TORQUE])[small])
+    return joint_problem(label, c, k, joint_map, option)
+
+
+def _near_large(t, large):
+    """Samples within LARGE_MOTION_MARGIN_S of a sample in ``large``."""
+    import numpy as np
+    if not large.any():
+        return large
+    idx = np.nonzero(large)[0]
+    lo = np.searchsorted(t, t[idx] - LARGE_MOTION_MARGIN_S)
+    hi = np.searchsorted(t, t[idx] + LARGE_MOTION_MARGIN_S, side="right")
+    mark = np.zeros(len(t) + 1, int)
+    np.add.at(mark, lo, 1)
+    np.add.at(mark, hi, -1)
+    return np.cumsum(mark[:-1]) > 0
 
 
 def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=None,

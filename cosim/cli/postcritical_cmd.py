@@ -65,7 +65,9 @@ def cmd_postcritical(args) -> int:
         print(f"step check: {c['sentence']}")
     if s.get("step_check_hopf"):
         hp = s["step_check_hopf"]
-        print(f"step check: co-simulated Hopf point {hp['v_hopf_cosim_kmh']:.4f} km/h at 1 ms, "
+        print(f"step check: amplitude² fit over the step-checked speeds only (not the "
+              f"tables' amplitude² fit {s.get('v_hopf_cosim_kmh') or float('nan'):.2f} km/h): "
+              f"{hp['v_hopf_cosim_kmh']:.4f} km/h at 1 ms, "
               f"{hp['v_hopf_cosim_half_kmh']:.4f} at 0.5 ms, h -> 0: "
               f"{hp['extrapolated_kmh']:.4f} (V_crit {hp['v_crit_kmh']:.4f})")
     print(f"branches {out / 'branches.csv'}, safe gusts {out / 'safe_gust.csv'}, "

@@ -97,7 +97,11 @@ def cmd_sweep(args) -> int:
         return interrupted_study(args.out, len(spec.points), "points")
     bar.close()
     print(f"{counts['points']} points: {counts['computed']} computed, {counts['skipped']} "
-          f"already done, {counts['failed']} failed -> {Path(args.out) / 'results.csv'}")
+          f"already done, {counts['failed']} failed, {counts['flagged']} flagged by the joint's "
+          f"convention check -> {Path(args.out) / 'results.csv'}")
+    if counts["flagged"]:
+        info(f"warning: {counts['flagged']} point(s) ran with a joint whose convention looks "
+             "wrong: see the joint_check column of results.csv")
     return EXIT_OK if not counts["failed"] else EXIT_MODEL
 
 

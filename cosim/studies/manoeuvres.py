@@ -1,7 +1,7 @@
 """The paper's simulated manoeuvres (Figs. 17–19) co-simulated with the linear joint FMU.
 
 Straight-ahead running, a 1000 N lateral gust on the trailer for 0.2 s at 5 s,
-then free motion. The verdict (oscillatory / divergent / stable, growth rate,
+then free motion. The verdict (stable / unstable, oscillatory or not, growth rate,
 frequency) comes from the θ(t) trace, and is set beside the linear model's.
 """
 from __future__ import annotations
@@ -46,7 +46,7 @@ def run_one(case: ManoeuvreCase) -> dict:
     v = verdict(data["time_s"], data[VEHICLE_THETA], t_from=verdict_start_s(GUST_AT_S))
     TracePlot({case.name: data}).save(Path(case.out_dir) / f"{case.name}.png",
                                       f"{case.text}\nverdict: {describe(v)}")
-    return {"name": case.name, "status": result.status, "verdict": v.kind,
+    return {"name": case.name, "status": result.status, "verdict": v.word, "mode": v.mode,
             "growth_rate_per_s": v.growth_rate_per_s, "frequency_hz": v.frequency_hz,
             "description": describe(v), "csv": str(csv_path)}
 
@@ -66,12 +66,14 @@ def run_all(fmu_dir, out_dir, jobs: int | None = None, progress=None) -> list[di
         lin, ev = manoeuvre_verdict(case.load, case.v_kmh, case.c, case.k)
         if isinstance(res, Exception):
             res = {"name": case.name, "status": "failed", "verdict": "error", "description": str(res)}
-        res.update(text=case.text, linear_verdict=lin,
+        lead = ev[0]
+        res.update(text=case.text, linear_verdict="stable" if lin == "stable" else "unstable",
+                   linear_mode="oscillatory" if abs(lead.imag) > 1e-9 else "non-oscillatory",
                    linear_eigenvalue=[float(ev[0].real), float(ev[0].imag)])
         rows.append(res)
         lines.append(f"{case.name}: {case.text}")
         lines.append(f"    co-simulation: {res['description']}")
-        lines.append(f"    linear model:  {lin}, eigenvalue {ev[0].real:+.4f} {ev[0].imag:+.4f}j 1/s")
+        lines.append(f"    linear model:  {res['linear_verdict']} ({res['linear_mode']}), eigenvalue {ev[0].real:+.4f} {ev[0].imag:+.4f}j 1/s")
     atomic_write_text(out / "verdicts.json", json_text(rows, indent=2) + "\n")
     atomic_write_text(out / "verdicts.txt", "\n".join(lines) + "\n")
     return rows

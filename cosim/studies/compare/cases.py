@@ -183,7 +183,9 @@ def outcome(row: dict) -> str:
     status, kind = row.get("status"), row.get("verdict")
     if status == "terminated":             # the vehicle ended the run: it jackknifed
         return "jackknifed"
-    if status == "failed" and kind in ("oscillatory", "divergent") \
+    # 'oscillatory' and 'divergent': the words of rows written before the verdict and the
+    # mode were told apart (a resumed study)
+    if status == "failed" and kind in ("unstable", "oscillatory", "divergent") \
             and row.get("failed_at_s") is not None and "jackknif" in (row.get("error") or ""):
         return "unstable"
     if status != "ok" or kind is None:

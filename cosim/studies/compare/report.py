@@ -100,8 +100,9 @@ def _cell(rows, design, load, v) -> str:
     if result == "failed":
         return f"failed ({r.get('error') or r.get('status')})"
     if result == "undetermined":
-        return (f"undetermined (θ after {verdict_start_s(GUST_AT_S):g} s holds less than half a period: "
-                "use a longer --stop-time)")
+        return "undetermined (" + (r.get("verdict_reason") or (
+            f"θ after {verdict_start_s(GUST_AT_S):g} s cannot decide: use a longer --stop-time"))\
+            + ")"
     sigma = r.get("growth_rate_per_s")
     grew = f", grew at σ = {sigma:+.3f} 1/s" if sigma is not None and sigma == sigma else ""
     if result == "jackknifed":
@@ -119,7 +120,9 @@ def _cell(rows, design, load, v) -> str:
         return f"stable{how}{near}, " + (f"settles (5 %) in {r['settling_time_s']:.1f} s"
                                          if r["settling_time_s"] is not None else
                                          f"decays, σ = {r['growth_rate_per_s']:+.3f} 1/s")
-    return (f"**unstable** ({r['verdict']}{near}, σ = {r['growth_rate_per_s']:+.3f} 1/s"
+    mode = r.get("mode") or "oscillatory"
+    freq = f", f = {r['frequency_hz']:.3f} Hz" if r.get("frequency_hz") else ""
+    return (f"**unstable** ({mode}{near}, σ = {r['growth_rate_per_s']:+.3f} 1/s{freq}"
             f"{stopped})")
 
 

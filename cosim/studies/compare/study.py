@@ -159,7 +159,7 @@ def _record(out: Path, task: Task) -> dict:
 
 
 _GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "mode", "marginal",
-              "growth_rate_per_s",
+              "growth_rate_per_s", "verdict_reason", "modes",
               "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv",
               "step_check", "step_fine", "sigma_half_step_per_s", "sigma_extrapolated_per_s")
 

@@ -10,6 +10,7 @@ file, so a rerun of ``buscosim compare`` skips every finished case):
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import shutil
 import tempfile
@@ -93,21 +94,25 @@ def identify_joint(spec: JointSpec, loads_f: list, per_speed: list,
 
 
 def gust_task(payload: dict) -> dict:
-    """Gust co-simulation of one joint × load × speed: metrics, a decimated θ(t), its trace."""
+    """Gust co-simulation of one joint × load × speed: metrics, a decimated θ(t), its trace.
+
+    The case is recorded at every step and judged on that full-rate trace (the verdict, the
+    peaks, the step check: the same numbers as ``buscosim run``); the trace CSV holds every
+    ``decimation``-th step and the last, as the study asks."""
     j, load, v_kmh = payload["joint"], payload["load"], payload["speed_kmh"]
     spec = _spec(j)
     opts = RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
                       joint_map=j["joint_map"], load=load, speed_mps=v_kmh / 3.6,
-                      stop_s=payload["stop_s"], gust_at_s=GUST_AT_S, params=spec.run_params(),
-                      decimation=payload.get("decimation", 1))
+                      stop_s=payload["stop_s"], gust_at_s=GUST_AT_S, params=spec.run_params())
     remote = "trace" not in payload        # on a cluster: the trace goes back through Dask
     tmp = tempfile.mkdtemp(prefix="buscosim_trace_") if remote else None
     path = Path(tmp) / Path(payload["trace_name"]).name if remote else Path(payload["trace"])
     try:
-        res = run_bus(opts, path).result
-        out = gust_metrics(res)
+        outcome = run_bus(opts)
+        out = gust_metrics(outcome.result, outcome.data())
         if payload.get("step_check"):
             out.update(_step_check(opts, out))
+        _write_every(outcome, path, payload.get("decimation", 1))
         if remote:
             name = payload["trace_name"]
             out.update(csv=name, files=[], files_out={
@@ -121,14 +126,33 @@ def gust_task(payload: dict) -> dict:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
+def _write_every(outcome, path: Path, every: int) -> None:
+    """Write the full-rate ``outcome``'s CSV + sidecar with every ``every``-th row and the last
+    (the rows a run at ``--decimation every`` records)."""
+    data = outcome.data()
+    n = len(data["time_s"])
+    rows = np.unique(np.r_[np.arange(0, n, max(1, every)), n - 1]) if n else np.arange(0)
+    outcome.table = dataclasses.replace(
+        outcome.table, columns={k: np.asarray(v)[rows] for k, v in data.items()},
+        extra={**outcome.table.extra, "trace_decimation": every})
+    outcome.write(path)
+
+
 def half_step_check(opts, at_h: dict):
-    """The gust case of ``opts`` again at h/2 (no trace, sampled at the same times): its
+    """The gust case of ``opts`` again at h/2 (full rate, no trace; in a fresh process for an
+    FMU that allows one instance per process): its
     :class:`~cosim.analysis.step_check.StepCheck` against the metrics ``at_h``."""
-    from ...analysis.step_check import NUMBERS, StepCheck, coupling_order, half_step
-    half = gust_metrics(run_bus(half_step(opts)).result)
+    from ...analysis.step_check import NUMBERS, StepCheck, coupling_order, half_step, judged_at
+    half, word = judged_at(half_step(opts))
     return StepCheck(opts.step_s, coupling_order(opts.algorithm, opts.extrapolate),
                      {k: at_h.get(k) for k in NUMBERS}, {k: half.get(k) for k in NUMBERS},
-                     str(at_h.get("verdict")), str(half.get("verdict")))
+                     _word(at_h), word)
+
+
+def _word(metrics: dict) -> str:
+    """The verdict word of a case's metrics, as ``buscosim run`` says it."""
+    from .cases import outcome
+    return outcome(dict(metrics, status=metrics.get("run_status")))
 
 
 def _step_check(opts, at_h: dict) -> dict:
@@ -138,13 +162,13 @@ def _step_check(opts, at_h: dict) -> dict:
             "sigma_extrapolated_per_s": check.extrapolated.get("growth_rate_per_s")}
 
 
-def gust_metrics(res) -> dict:
-    """Metrics and verdict of a gust run's result (of the rows it recorded), and θ(t) at
-    about 100 Hz for the overlays."""
-    data = res.recorder.as_dict()
-    t, th = data["time_s"], data[VEHICLE_THETA]
+def gust_metrics(res, data=None) -> dict:
+    """Metrics and verdict of a gust run's result ``res`` and its full-rate trace ``data``
+    (default: the rows it recorded), and θ(t) at about 100 Hz for the overlays."""
+    from ...analysis.step_check import trace_numbers
+    data = res.recorder.as_dict() if data is None else data
+    t, th = np.asarray(data["time_s"]), np.asarray(data[VEHICLE_THETA])
     every = max(1, round(0.01 / (t[1] - t[0]))) if len(t) > 1 else 1
-    torque = next(v for k, v in data.items() if k.startswith(f"{JOINT}."))
     energy = [v for k, v in data.items() if k.endswith("energy_dissipated_j")]
     after = t >= GUST_AT_S
     peak = float(np.max(np.abs(th[after]))) if after.any() else 0.0
@@ -153,16 +177,19 @@ def gust_metrics(res) -> dict:
     judged = res.status in ("ok", "terminated") or "jackknif" in (res.reason or "")
     v = verdict(t, th, verdict_start_s(GUST_AT_S)) if judged else None
     settle_s = None
-    if v is not None and v.kind == "stable" and peak > 0:
+    if v is not None and v.word == "stable" and peak > 0:
         above = np.nonzero(np.abs(th) > 0.05 * peak)[0]
         if above.size and above[-1] < len(t) - 1:     # back within 5 % of the peak for good
             settle_s = float(t[above[-1] + 1] - GUST_AT_S)
+    numbers = trace_numbers(data, v)
     return {"run_status": res.status, "error": res.reason, "failed_at_s": res.failed_at_s,
             "peak_theta_deg": math.degrees(peak),
-            "verdict": v and v.kind, "mode": v and v.mode, "marginal": v and v.marginal,
+            "verdict": v and v.word, "mode": v and v.mode, "marginal": v and v.marginal,
             "growth_rate_per_s": v and v.growth_rate_per_s,
             "frequency_hz": v and v.frequency_hz, "settling_time_s": settle_s,
-            "peak_torque_nm": float(np.max(np.abs(torque))),
+            "verdict_reason": (v.reason or None) if v else None,
+            "modes": [m.as_dict() for m in v.modes] if v else [],
+            "peak_torque_nm": numbers.get("peak_torque_nm"),
+            "peak_pressure_bar": numbers.get("peak_pressure_bar"),
             "energy_j": float(energy[0][-1]) if energy else None,
             "time_s": t[::every].tolist(), "theta_deg": np.degrees(th[::every]).tolist()}
-

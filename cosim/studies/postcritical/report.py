@@ -150,7 +150,7 @@ def _plot(study, hopf, branches, safe, path: Path, folds=()) -> None:
     cosim_vc = hopf.get("v_hopf_cosim_kmh")       # where the fitted cycles reach zero
     if cosim_vc is not None and math.isfinite(cosim_vc):
         ax.plot([cosim_vc], [0.0], "D", color="C1", ms=7, zorder=5,
-                label=f"Hopf point of the co-simulated bus, {cosim_vc:.2f} km/h")
+                label=f"Hopf point of the co-simulated bus (amplitude² fit), {cosim_vc:.2f} km/h")
     ax.set_ylim(bottom=-0.5)
     for stable, style, face, name in ((True, "-o", "C0", "stable cycle"),
                                       (False, "--o", "white", "unstable cycle")):

@@ -39,7 +39,9 @@ def _hopf_lines(s: dict) -> list[str]:
         out.append(f"The co-simulated cycles near V_crit lie {s['branch_side']} it (the "
                    f"co-simulated bus's Hopf point is **{s['kind_cosim']}**); amplitude ∝ "
                    f"|V − V_crit|^{fit:.2f} (theory 0.5), amplitude² reaches zero at "
-                   f"{s['v_hopf_cosim_kmh']:.2f} km/h. "
+                   f"{s['v_hopf_cosim_kmh']:.2f} km/h (the **amplitude² fit** over the cycles "
+                   "within 3 km/h of V_crit: the co-simulated Hopf point the tables and the "
+                   "diagram use). "
                    + ("This agrees with the sign of l1." if s.get("agrees_with_lyapunov")
                       else "This does **not** agree with the sign of l1 (the joint's own "
                       "nonlinearity, absent from the reduced model, decides)."))
@@ -102,8 +104,10 @@ def _step_lines(s: dict) -> list[str]:
     lines = [f"**Step check:** {c['sentence']}" for c in checks]
     hp = s.get("step_check_hopf")
     if hp:
-        lines.append(f"**Step check:** the co-simulated Hopf point (amplitude² -> 0 over the "
-                     f"checked speeds) is at {hp['v_hopf_cosim_kmh']:.4f} km/h at 1 ms and "
+        lines.append(f"**Step check:** the *amplitude² fit over the step-checked speeds "
+                     f"only* (within 0.3 km/h of V_crit; a separate estimate from the "
+                     f"amplitude² fit the tables use) is at {hp['v_hopf_cosim_kmh']:.4f} km/h at "
+                     f"1 ms and "
                      f"{hp['v_hopf_cosim_half_kmh']:.4f} km/h at 0.5 ms "
                      f"({hp['change_kmh']:+.4f} km/h); extrapolated to h -> 0 "
                      f"{hp['extrapolated_kmh']:.4f} km/h (V_crit of the linear model "

@@ -40,13 +40,19 @@ def sweep_tasks(spec: SweepSpec) -> list[Task]:
 
 
 def run_sweep(spec: SweepSpec, out_dir, engine: Engine = Engine(), progress=None) -> dict:
-    """Run every point not yet in ``out_dir/points``; return counts (done, skipped, failed)."""
+    """Run every point not yet in ``out_dir/points``; return counts (done, skipped, failed,
+    flagged: points whose joint fails the convention check)."""
     out = ensure_dir(out_dir)
     tasks = sweep_tasks(spec)
     fmus = {p for t in tasks for p in t.fmus}
     if fmus and needs_fresh_process(sorted(fmus)):    # e.g. PythonFMU FMUs: a process each
         engine = replace(engine, isolate=True)
+    counts = None
     try:
-        return run_tasks(tasks, out / "points", engine, progress)
+        counts = run_tasks(tasks, out / "points", engine, progress)
     finally:                     # also after Ctrl-C: the results of every finished point
-        write_results(spec, Path(out))
+        rows = write_results(spec, Path(out))
+    # a point whose joint fails the convention check ran, but its numbers are of a joint
+    # the other way round: counted beside the failed ones
+    counts["flagged"] = sum(1 for r in rows if r.get("joint_check"))
+    return counts

@@ -19,6 +19,7 @@ import numpy as np
 from ...analysis.basin import safe_gust
 from ...analysis.periodic import Shooter, find_orbits, gust_grid
 from ...bus.conventions import joint_problem
+from ...master import ConfigError
 from ...bus.jointdrive import JointSpec
 from ...bus.run import run_bus
 from ...bus.scenario import GUST_AT_S
@@ -59,7 +60,9 @@ def trial_task(payload: dict) -> dict:
         check = joint_problem(Path(spec.fmu).name, first["c_eq_nms_per_rad"],
                               first["k_eq_nm_per_rad"], spec.joint_map, "tune.joint_map")
         if check and check.warning:
-            notes.append(check.text)
+            # a design of a joint with a convention the other way round is no design: the
+            # search would optimise −c (tune stops after GIVE_UP_AFTER such trials)
+            raise ConfigError(f"the joint fails the convention check: {check.text}")
     for v in payload.get("gust_kmh", ()):
         for load in loads:
             values[load].update(_gust(payload, spec, load, v, notes))

@@ -43,7 +43,7 @@ def test_a_jackknife_is_a_result_exit_0(fmu_dir, tmp_path):
 
 def test_stable_and_undetermined_words(fmu_dir, tmp_path):
     r = _run(fmu_dir, tmp_path / "s.csv", "--speed-kmh", "30", "--stop-time", "30")
-    assert r.returncode == 0 and "verdict: stable: decay rate -" in r.stdout, r.stdout
+    assert r.returncode == 0 and "verdict: stable (oscillatory): decay rate -" in r.stdout, r.stdout
     r = _run(fmu_dir, tmp_path / "u.csv", "--gust-at", "100", "--stop-time", "10")
     assert r.returncode == 0 and "verdict: undetermined" in r.stdout
     assert "vehicle.gust_force_n: the event at 100 s lies after the stop time 10 s: it never " \
