@@ -57,6 +57,9 @@ MIN_PERIODS = 0.75
 DECISIVE_CHANGE = 10.0
 #: the dominant mode's amplitude must exceed the fit's rms residual this many times
 FLOOR_MARGIN = 10.0
+#: the slowest oscillation of interest [Hz] (the bus's modes: 0.1 … 1 Hz); a pair slower
+#: than the window resolves, in a window long enough for this, is a drift
+SLOWEST_MODE_HZ = 0.05
 #: the largest relative rms residual of a fit that is trusted
 MAX_RESIDUAL = 0.05
 
@@ -133,6 +136,7 @@ def identify_modes(t, y) -> ModalFit:
     rms = float(np.sqrt(np.mean(yu ** 2)))
     offset = _offset(modes, peak)
     dominant = _dominant(modes, peak, offset, float(tu[-1] - tu[0]))
+    dominant = _unresolved_as_drift(dominant, float(t[-1] - t[0]))
     spread = _spread(tu, yu, dominant)
     fit = ModalFit(tuple(modes), dominant, offset, residual_rms / rms if rms else 0.0,
                    float(t[0]), float(t[-1]), peak, residual_rms, spread)
@@ -172,6 +176,24 @@ def _uniform(t, y):
 
 def _pencil(t, y):
     """The modes of uniformly sampled ``y`` (least damped first) and the fit's rms residual."""
+    with _one_blas_thread():
+        return _pencil_here(t, y)
+
+
+def _one_blas_thread():
+    """A context of one BLAS thread: the matrices are small, and the processes of a study
+    run side by side on every core (OpenBLAS's threads oversubscribed them 20-fold)."""
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER.limit(limits=1, user_api="blas")
+
+
+_CONTROLLER = None
+
+
+def _pencil_here(t, y):
     dt = t[1] - t[0]
     n = len(y)
     pencil = n // 3
@@ -230,6 +252,22 @@ def _one_per_frequency(modes, span_s: float) -> list:
             continue
         kept.append(m)
     return sorted(kept, key=lambda m: -m.sigma_per_s)
+
+
+def _unresolved_as_drift(d: Mode | None, window_s: float) -> Mode | None:
+    """A pair far slower than any mode of the bus, in a window long enough for those: a drift.
+
+    A window that holds MIN_PERIODS of the slowest oscillation of interest
+    (:data:`SLOWEST_MODE_HZ`) and still finds a pair of fewer periods has found a motion that
+    does not turn within it: a creep (a real mode, often beside the equilibrium's offset),
+    whose fitted frequency only shapes the creep. It is non-oscillatory at its σ (joint Bhi,
+    full, 80 km/h: +0.0029 1/s where the linear model's real eigenvalue is +0.0058).
+    """
+    if d is None or not d.oscillatory or d.frequency_hz * window_s >= MIN_PERIODS \
+            or window_s < MIN_PERIODS / SLOWEST_MODE_HZ \
+            or abs(d.sigma_per_s) * window_s >= math.log(DECISIVE_CHANGE):
+        return d        # (a pair that decays or grows by orders within the window is resolved)
+    return Mode(d.sigma_per_s, 0.0, d.amplitude)
 
 
 def _spread(t, y, dominant) -> float:
