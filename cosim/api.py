@@ -10,7 +10,7 @@ from .analysis.linearize import FmuLinearization, linearize_fmu
 from .analysis.mapjob import MapOutput, MapRequest, stability_map as _stability_map
 from .analysis.stability import CriticalSpeed, critical_speed as _critical_speed
 from .bus.jointdrive import JointSpec
-from .bus.run import RunOutcome, run_bus as _run_bus, run_system, system_from_file
+from .bus.run import RunOutcome, run_system, system_from_file
 from .bus.system import RunOptions
 from .master import System
 from .studies.compare import run_compare
@@ -47,10 +47,20 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None, **
         Outputs, as for :func:`run_system_file`.
     **changes
         Fields of :class:`RunOptions` to change, e.g. ``joint_fmu="fmus/joint_B.fmu"``.
+
+    Returns
+    -------
+    RunOutcome
+        ``.status``, ``.data()``, and the verdict as ``buscosim run`` says it: ``.word``
+        ('stable', 'unstable', 'jackknifed', 'undetermined', 'failed'), ``.sentence``,
+        ``.verdict`` (σ ``growth_rate_per_s`` [1/s] and ``frequency_hz`` [Hz] of the
+        least-damped mode, every identified mode in ``.modes``) and ``.joint_check``.
     """
     import dataclasses
+
+    from .analysis.verdict_run import run_with_verdict
     opts = dataclasses.replace(options or RunOptions(), **changes)
-    return _run_bus(opts, csv_path, plot_path=plot_path)
+    return run_with_verdict(opts, csv_path, plot_path=plot_path).outcome
 
 
 def critical_speed(load: str = "empty", c=0.0, k=0.0, c3=None, sets=(),

@@ -73,6 +73,7 @@ def run_system_with_verdict(system, csv_path=None, observers=(), plot_path=None,
     if VEHICLE_THETA in outcome.table.units and gusts:
         gust_at_s = float(gusts[0].params.get("start_s", GUST_AT_S))
         v, word, sentence = _judge(outcome, gust_at_s, system.spec.experiment.stop_s)
+        outcome.verdict, outcome.word, outcome.sentence = v, word, sentence
         outcome.table = dataclasses.replace(outcome.table, extra={
             "verdict": _verdict_entry(v, word, sentence)})
     if csv_path is not None:
@@ -146,6 +147,8 @@ def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=No
     outcome.table = dataclasses.replace(outcome.table, extra={"joint_check": (
         check.text if check and check.warning else None),
         "verdict": _verdict_entry(v, word, sentence)})
+    outcome.verdict, outcome.word, outcome.sentence, outcome.joint_check = \
+        v, word, sentence, check
     if csv_path is not None:         # the plot says the verdict too
         title = f"{plot_title or Path(csv_path).name}\nverdict: {sentence}"
         outcome.write(csv_path, plot_path, title)

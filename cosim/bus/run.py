@@ -30,6 +30,14 @@ class RunOutcome:
     notices: list = field(default_factory=list)
     table: TraceTable | None = None
     stream: CsvStream | None = None
+    #: a bus run's verdict (:class:`cosim.analysis.verdict.Verdict`, None: not judged), its
+    #: word and sentence as ``buscosim run`` says them, and the joint's convention check
+    #: (:class:`cosim.bus.conventions.JointProblem` or None); set by
+    #: :func:`cosim.analysis.verdict_run.run_with_verdict`
+    verdict: object = None
+    word: str | None = None
+    sentence: str | None = None
+    joint_check: object = None
 
     @property
     def status(self) -> str:

@@ -148,8 +148,8 @@ def _finish_report(path: Path, extra: list, rows: list, decimation: int, inputs:
     every = "every step" if decimation == 1 else f"every {decimation}th step and the last"
     atomic_write_text(path, title + "\n" + warned + rest + "\n"
                       + "".join(line + "\n" for line in extra) + ("\n" + noted if noted else "")
-                      + f"\nThe gust runs step 1 ms; their traces and the metrics judged on "
-                        f"them hold {every} (--decimation).\n\n"
+                      + f"\nThe gust runs step 1 ms; the verdicts and metrics are judged on "
+                        f"every step, the trace files hold {every} (--decimation).\n\n"
                       + "\n".join(inputs_section(inputs)) + "\n")
 
 
