@@ -27,8 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 
 #: the block-averaged trace holds at most this many samples (the SVD of its Hankel matrix
-#: costs O(N³); 800 samples resolve 60 s at 13 Hz, ten samples per period at 1.3 Hz)
-MAX_SAMPLES = 800
+#: costs O(N³); 400 samples resolve 60 s at 6.7 Hz, ten samples per period at 0.67 Hz and
+#: five at the fastest bus modes, 1.3 Hz; noise-free poles do not need more)
+MAX_SAMPLES = 400
 #: and at most this rate [Hz] (the bus's modes lie below 3 Hz)
 MAX_RATE_HZ = 50.0
 #: the fewest samples a window must hold to be identified
@@ -37,9 +38,11 @@ MIN_SAMPLES = 24
 MAX_ORDER = 12
 #: singular values below this fraction of the largest are noise (the order's cut-off)
 SINGULAR_TOL = 1e-7
-#: a mode whose largest contribution over the window is below this fraction of the
-#: window's peak |y| is too small to decide anything (the least-damped mode is chosen
-#: among the others)
+#: a mode whose contribution's rms over the window is below this fraction of the window's
+#: rms |y| is too small to decide anything (the least-damped mode is chosen among the
+#: others): a growth that bends near the window's end (a nonlinear joint) adds a fast term
+#: of 1 % of the peak at the very end, 0.8 % of the motion's rms (joint D,
+#: front_empty_trailer_full, 80 km/h: +1.06 1/s beside the mode's +0.188)
 SIGNIFICANT_FRACTION = 0.01
 #: a non-oscillatory mode with |σ| below MARGINAL_PER_S and an amplitude below this
 #: fraction of the peak is the constant offset the motion settles to (the new equilibrium),
@@ -71,6 +74,8 @@ class Mode:
     sigma_per_s: float      # growth rate σ [1/s] (> 0 grows)
     frequency_hz: float     # f ≥ 0 [Hz]; 0 for a non-oscillatory mode
     amplitude: float        # its largest |contribution| over the window [unit of y]
+    #: the rms of its contribution over the window's rms of y: how much of the motion it is
+    share: float = 1.0
 
     @property
     def oscillatory(self) -> bool:
@@ -78,7 +83,7 @@ class Mode:
 
     def as_dict(self) -> dict:
         return {"sigma_per_s": self.sigma_per_s, "frequency_hz": self.frequency_hz,
-                "amplitude": self.amplitude}
+                "amplitude": self.amplitude, "share": self.share}
 
 
 @dataclass(frozen=True)
@@ -206,15 +211,20 @@ def _pencil_here(t, y):
     s = np.log(z.astype(complex)) / dt
     basis = np.exp(np.outer(t - t[0], s))
     r, *_ = np.linalg.lstsq(basis, y.astype(complex), rcond=None)
-    residual = float(np.sqrt(np.mean(np.abs(basis @ r - y) ** 2)))
+    terms = basis * r
+    residual = float(np.sqrt(np.mean(np.abs(terms.sum(axis=1) - y) ** 2)))
+    rms = float(np.sqrt(np.mean(y ** 2))) or 1.0
     span = t[-1] - t[0]
     modes = []
-    for sk, rk in zip(s, r):
+    for sk, rk, term in zip(s, r, terms.T):
         if sk.imag < -1e-9 * max(1.0, abs(sk)):
             continue                          # the conjugate of a pair counted once
         pair = 2.0 if sk.imag > 1e-9 * max(1.0, abs(sk)) else 1.0
         largest = pair * abs(rk) * max(1.0, math.exp(sk.real * span))
-        modes.append(Mode(float(sk.real), float(sk.imag / (2 * math.pi)), float(largest)))
+        # a pair's real contribution 2 Re(r z^n) has the rms √2 |r z^n|
+        share = math.sqrt(pair) * float(np.sqrt(np.mean(np.abs(term) ** 2))) / rms
+        modes.append(Mode(float(sk.real), float(sk.imag / (2 * math.pi)), float(largest),
+                          share))
     modes.sort(key=lambda m: -m.sigma_per_s)
     return modes, residual
 
@@ -231,7 +241,7 @@ def _offset(modes, peak) -> Mode | None:
 def _dominant(modes, peak, offset, span_s: float) -> Mode | None:
     """The least-damped significant mode, among the representatives of :func:`_one_per_frequency`."""
     for m in _one_per_frequency(modes, span_s):        # least damped first
-        if m is not offset and m.amplitude >= SIGNIFICANT_FRACTION * peak:
+        if m is not offset and m.share >= SIGNIFICANT_FRACTION:
             return m
     return None
 
@@ -267,7 +277,7 @@ def _unresolved_as_drift(d: Mode | None, window_s: float) -> Mode | None:
             or window_s < MIN_PERIODS / SLOWEST_MODE_HZ \
             or abs(d.sigma_per_s) * window_s >= math.log(DECISIVE_CHANGE):
         return d        # (a pair that decays or grows by orders within the window is resolved)
-    return Mode(d.sigma_per_s, 0.0, d.amplitude)
+    return Mode(d.sigma_per_s, 0.0, d.amplitude, d.share)
 
 
 def _spread(t, y, dominant) -> float:
@@ -278,8 +288,7 @@ def _spread(t, y, dominant) -> float:
     if len(y) - cut < MIN_SAMPLES:
         return math.nan
     later, _ = _pencil(t[cut:], y[cut:])
-    peak = float(np.max(np.abs(y[cut:])))
-    candidates = [m for m in later if m.amplitude >= SIGNIFICANT_FRACTION * peak] or later
+    candidates = [m for m in later if m.share >= SIGNIFICANT_FRACTION] or later
     if not candidates:
         return math.nan
     best = min(candidates, key=lambda m: abs(complex(m.sigma_per_s, 2 * math.pi * m.frequency_hz)
@@ -292,7 +301,7 @@ def _doubt(fit: ModalFit) -> str:
     """Why the dominant mode of ``fit`` cannot decide ('' when it can)."""
     d = fit.dominant
     if d is None:
-        return "no mode stands above 1 % of the motion"
+        return "no mode carries 1 % of the motion (rms)"
     if fit.residual > MAX_RESIDUAL:
         return (f"the modes fit the window only to {fit.residual:.0%} (rms): not a free "
                 "response of a few modes")

@@ -156,7 +156,14 @@ def _client(engine: Engine, scratch: Path):
                      "distributed.admin.system-monitor.gil.enabled": False,
                      # the scheduler's and workers' scratch space: this run's folder, removed
                      # at its end (not a dask-scratch-space/ left in the temp folder)
-                     "temporary-directory": str(scratch)})
+                     "temporary-directory": str(scratch),
+                     # Dask's workers trim the heap at 64 KiB, which also pins glibc's mmap
+                     # threshold at 128 KiB: every full-rate column of a case (0.5-1 MB) was
+                     # mmap'd, page-faulted and unmapped again (a third of a compare's time in
+                     # the kernel); columns up to 32 MiB now come from a heap kept up to 64 MiB
+                     "distributed.nanny.pre-spawn-environ": {
+                         **dask.config.get("distributed.nanny.pre-spawn-environ", {}),
+                         "MALLOC_TRIM_THRESHOLD_": 64 << 20, "MALLOC_MMAP_THRESHOLD_": 32 << 20}})
     if engine.scheduler:
         return connect_scheduler(engine.scheduler, engine.scheduler_timeout_s), None
     try:

@@ -51,6 +51,19 @@ class Columns(Mapping):
         for block, strings in self._rec.blocks():
             yield self.block_columns(block, strings)
 
+    def every(self, n: int) -> dict:
+        """label -> the rows of every ``n``-th step and the last (as a run at decimation
+        ``n`` records them), read in one pass over the spool."""
+        rec, parts = self._rec, []
+        for block, strings in rec.blocks():
+            k = block[:, 0]
+            keep = np.nonzero((k % n == 0) | (k == rec.n_steps))[0]
+            cols = self.block_columns(block[keep], {j: [v[i] for i in keep]
+                                                    for j, v in strings.items()})
+            parts.append(cols)
+        return {lab: (np.concatenate([p[i] for p in parts]) if parts else np.zeros(0))
+                for i, lab in enumerate(self._labels)}
+
     def block_columns(self, block, strings) -> list:
         """The columns, in order, of one chunk of rows (k, values...) of the recorder."""
         rec = self._rec
@@ -62,12 +75,17 @@ class Columns(Mapping):
         return [cols[k] for k in self._labels]
 
 
+#: the recorder's spool stays in memory up to this size [bytes], then moves to a file
+SPOOL_MEMORY_BYTES = 64 << 20
+
+
 class TimeSeriesRecorder:
     """Records variables at every ``decimation``-th step and at the last step.
 
     Rows are collected in a chunk buffer and spooled, one column after the other per
-    chunk, to an anonymous temporary file (deleted by the system when closed, also after a
-    crash): memory does not grow with the run's length, and a column is read back
+    chunk, to memory and beyond :data:`SPOOL_MEMORY_BYTES` to an anonymous temporary file
+    (deleted by the system when closed, also after a crash): memory does not grow with the
+    run's length beyond that, and a column is read back
     without touching the others.
 
     Parameters
@@ -91,7 +109,10 @@ class TimeSeriesRecorder:
         self._width = len(columns) + 1              # column 0: the step count k
         self._chunk = np.full((self.CHUNK_ROWS, self._width), np.nan)
         self._flat = memoryview(self._chunk.reshape(-1))
-        self._file = tempfile.TemporaryFile(prefix="buscosim_trace_", dir=spool_dir)
+        # in memory up to SPOOL_MEMORY_BYTES, then an anonymous file: a study's cases at
+        # full rate (13 MB a minute at 1 ms) wrote gigabytes to the disk and back
+        self._file = tempfile.SpooledTemporaryFile(SPOOL_MEMORY_BYTES, prefix="buscosim_trace_",
+                                                   dir=spool_dir)
         self._in_chunk = 0
         self._spilled = 0                            # rows in the file
         self.n = 0

@@ -129,11 +129,8 @@ def gust_task(payload: dict) -> dict:
 def _write_every(outcome, path: Path, every: int) -> None:
     """Write the full-rate ``outcome``'s CSV + sidecar with every ``every``-th row and the last
     (the rows a run at ``--decimation every`` records)."""
-    data = outcome.data()
-    n = len(data["time_s"])
-    rows = np.unique(np.r_[np.arange(0, n, max(1, every)), n - 1]) if n else np.arange(0)
     outcome.table = dataclasses.replace(
-        outcome.table, columns={k: np.asarray(v)[rows] for k, v in data.items()},
+        outcome.table, columns=outcome.data().every(max(1, every)),
         extra={**outcome.table.extra, "trace_decimation": every})
     outcome.write(path)
 
@@ -169,7 +166,7 @@ def gust_metrics(res, data=None) -> dict:
     data = res.recorder.as_dict() if data is None else data
     t, th = np.asarray(data["time_s"]), np.asarray(data[VEHICLE_THETA])
     every = max(1, round(0.01 / (t[1] - t[0]))) if len(t) > 1 else 1
-    energy = [v for k, v in data.items() if k.endswith("energy_dissipated_j")]
+    energy = [data[k] for k in data if k.endswith("energy_dissipated_j")]  # (reads one)
     after = t >= GUST_AT_S
     peak = float(np.max(np.abs(th[after]))) if after.any() else 0.0
     # a failed run is no verdict (a crash before the window would read as "stable, 0.0"),
