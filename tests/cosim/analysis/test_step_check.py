@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from cosim.analysis.step_check import StepCheck, coupling_order
@@ -155,3 +156,54 @@ def test_an_fmu_that_takes_only_its_own_step_limits_auto_and_refuses_a_check(fmu
     c = cli(*common, "--step-check", "--out", tmp_path / "c.csv")
     assert c.returncode == 2 and "check at --step 0.002" in c.stderr
     assert not (tmp_path / "c.csv").exists()
+
+
+def test_richardson_only_in_the_asymptotic_range():
+    """Two stable σ (−0.48 at 1 ms, −0.16 at 0.5 ms) are not in the asymptotic range: no
+    h → 0 estimate (it was +0.163: an invented instability), the sentence says so."""
+    far = StepCheck(1e-3, 1, {"growth_rate_per_s": -0.48}, {"growth_rate_per_s": -0.16},
+                    "stable", "stable")
+    assert not far.asymptotic("growth_rate_per_s") and "growth_rate_per_s" not in far.extrapolated
+    assert "σ not in the asymptotic range of the step (no h → 0 estimate)" in far.sentence()
+    assert far.as_dict()["not_asymptotic"] == ["growth_rate_per_s"]
+    # of one sign and within 50 %: the estimate, and it keeps the sign
+    near = StepCheck(1e-3, 1, {"growth_rate_per_s": -0.30}, {"growth_rate_per_s": -0.21},
+                     "stable", "stable")
+    assert near.asymptotic("growth_rate_per_s")
+    assert near.extrapolated["growth_rate_per_s"] == pytest.approx(-0.12, rel=1e-12)
+    # two signs are never in the asymptotic range, however close
+    assert not StepCheck(1e-3, 1, {"growth_rate_per_s": 1e-4}, {"growth_rate_per_s": -1e-4},
+                         "unstable", "stable").asymptotic("growth_rate_per_s")
+
+
+def test_the_same_jackknife_at_both_steps_needs_no_step_advice():
+    """joint_C, front_empty_trailer_full, 80 km/h jackknifes at 1 ms and at 0.5 ms: the peak
+    torque's change is the jackknife's, not the step's (issue 41)."""
+    check = StepCheck(1e-3, 1, {"peak_torque_nm": 1.0e5}, {"peak_torque_nm": 1.4e5},
+                      "jackknifed", "jackknifed")
+    assert check.fine and check.same_jackknife
+    assert check.sentence().startswith("step fine (jackknifed at 1 ms and at 0.5 ms")
+    assert "use --step" not in check.sentence()
+
+
+@pytest.mark.slow          # 35 s: PythonFMU runs, a process each
+def test_a_pythonfmu_joint_gets_its_half_step_run_in_a_fresh_process(tmp_path):
+    """A PythonFMU joint allows one instance per process: run --step-check, --step auto and
+    compare's default step check run h/2 in a fresh process, never an error (issue 41: every
+    gust case failed with 'run it in a new process' while the report said 'step fine')."""
+    from cosim.bus.build import build_linear_joint, build_vehicle
+    joint = build_linear_joint(tmp_path, backend="pythonfmu")
+    vehicle = build_vehicle(tmp_path)
+    common = ("--vehicle", vehicle, "--stop-time", "20", "--quiet")
+    params = ("--param", "joint.c_nms_per_rad=5000", "--param", "joint.k_nm_per_rad=20000")
+    r = cli("run", "--joint", joint, *params, *common, "--step-check", "--out", tmp_path / "r.csv")
+    assert r.returncode == 0, r.stderr
+    assert "verdict: stable (oscillatory)" in r.stdout and "step check: step fine" in r.stdout
+    a = cli("run", "--joint", joint, *params, *common, "--step", "auto", "--out", tmp_path / "a.csv")
+    assert a.returncode == 0 and "--step auto: 1 ms" in a.stderr, a.stderr
+    c = cli("compare", joint, "--param", "joint_linear.c_nms_per_rad=5000", "--loads", "empty",
+            "--speeds-kmh", "40", *common, "--out", tmp_path / "cmp")
+    assert c.returncode == 0, c.stderr
+    row = pd.read_csv(tmp_path / "cmp" / "summary.csv").iloc[0]
+    assert row["status"] == "ok" and row["step_fine"] and row["verdict"] == "stable", row
+    assert "all 1 gust cases step fine" in (tmp_path / "cmp" / "report.md").read_text()

@@ -146,3 +146,32 @@ def test_a_joint_map_mistake_is_named_with_its_fix_and_the_syntax(text, fix):
     with pytest.raises(ConfigError) as exc:
         parse_joint_map(text)
     assert fix in str(exc.value) and JOINT_MAP_SYNTAX in str(exc.value)
+
+
+def test_a_large_motion_of_our_own_joint_is_no_convention_alarm(fmu_dir, tmp_path):
+    """Joint A, full, 90 km/h, a 5 kN gust: θ grows to the jackknife through the relief valves
+    and the end stop; a straight-line fit of the whole trace read them as a negative stiffness
+    ('add *-1 to theta_rad', issue 41). The check reads the small-amplitude part: silent."""
+    r = cli("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_A.fmu",
+            "--load", "full", "--speed-kmh", "90", "--gust-n", "5000",
+            "--out", tmp_path / "a.csv", "--quiet")
+    assert r.returncode == 0 and "verdict: jackknifed" in r.stdout, r.stderr
+    assert "warning:" not in r.stderr and "theta_rad" not in r.stderr, r.stderr
+    assert json.loads((tmp_path / "a.json").read_text())["joint_check"] is None
+
+
+def test_a_trace_that_never_is_small_is_a_nonlinearity_not_a_sign():
+    """No sample of the linear range after the gust: a note naming the nonlinearity and the
+    peak, never a sign (the fit of the large motion says 'negative stiffness' here)."""
+    from cosim.analysis.verdict_run import joint_check_on
+    t = np.arange(0.0, 20.0, 1e-3)
+    theta = np.radians(30.0) * np.sin(2 * np.pi * 0.2 * t)           # ±30°, never small
+    rate = np.gradient(theta, t)
+    torque = 2e4 * np.tanh(rate / 0.05) - 5e5 * theta              # relief + a soft end
+    data = {"time_s": t, "vehicle.theta_rad": theta, "vehicle.theta_dot_radps": rate,
+            "joint.torque_nm": torque}
+    c, k = fit_c_k(theta[t >= 1], rate[t >= 1], torque[t >= 1])
+    assert joint_problem("x.fmu", c, k).kind == "theta sign"          # what the old fit said
+    found = joint_check_on(data, 1.0, "x.fmu")
+    assert found.kind == "nonlinear" and not found.warning
+    assert "left the linear range (|θ| up to 30.00°" in found.text

@@ -69,3 +69,20 @@ def test_the_option_no_overrides_the_experiment_and_bad_values_are_named(fmu, tm
     assert r.returncode == 2
     assert "experiment.stop_time_defined = 'yes': true or false" in r.stderr
     assert "components.a.stop_time_defined: true or false" in r.stderr
+
+
+def test_the_default_bus_run_tells_no_fmu_the_stop_time(fmu_dir, tmp_path):
+    """Neither Experiment() nor the default bus run tells the stop time (issue 46: a default
+    of True went unnoticed, the stop-time tests read system files with their own default)."""
+    from cosim.bus.system import RunOptions, default_system
+    from cosim.master.system.spec import Experiment
+    assert Experiment().stop_time_defined is False
+    spec, _ = default_system(RunOptions(joint_fmu=str(fmu_dir / "joint_A.fmu"),
+                                        vehicle_fmu=str(fmu_dir / "vehicle.fmu")))
+    assert not any(spec.tells_stop_time(name) for name in spec.components)
+    r = cli("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_A.fmu",
+            "--stop-time", "1", "--out", tmp_path / "b.csv", "--quiet")
+    assert r.returncode == 0, r.stderr
+    side = json.loads((tmp_path / "b.json").read_text())
+    assert side["configuration"]["experiment"]["stop_time_defined"] is False
+    assert all("stop_time_defined" not in c for c in side["configuration"]["components"].values())

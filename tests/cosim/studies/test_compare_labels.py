@@ -196,3 +196,14 @@ def test_a_joint_that_resists_nothing_or_drives_is_flagged():
         and "--joint-map-for s3/joint" in found[0].text and "phi*0.01745" in found[0].text
     assert found[1].kind == "drives" and "--joint-map-for s4/joint" in found[1].text
     assert found[2].kind == "no torque" and not found[2].warning
+
+
+def test_a_label_that_prefixes_another_gets_only_its_own_parameters(fmu_dir):
+    """Labels s3 and s3.hot (one FMU, two oil temperatures): s3.hot.temperature_c belongs to
+    s3.hot, the longest label that prefixes it, not to s3 as 'hot.temperature_c' (issue 46)."""
+    from cosim.studies.compare.cases import make_joints
+    fmu = str(fmu_dir / "joint_A.fmu")
+    joints = make_joints((), (), ("s3.temperature_c=20", "s3.hot.temperature_c=80 degC"),
+                         (f"s3={fmu}", f"s3.hot={fmu}"))
+    by_name = {j.name: j.params for j in joints}
+    assert by_name == {"s3": ("temperature_c=20",), "s3.hot": ("temperature_c=80 degC",)}

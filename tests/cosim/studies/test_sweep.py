@@ -304,6 +304,9 @@ joint = ["{modelica}"]
     row = pd.read_csv(tmp_path / "out" / "results.csv").iloc[0]
     assert row["status"] == "ok" and row["c_nms_per_rad"] < 0 and row["v_crit_kmh"] > 0
     assert "drop the *-1 of torque_nm in the sweep file's joint_map" in row["joint_check"]
+    # counted on stdout beside the failed points (issue 41), with a warning on stderr
+    assert "0 failed, 1 flagged by the joint's convention check" in r.stdout, r.stdout
+    assert "warning: 1 point(s) ran with a joint whose convention looks wrong" in r.stderr
 
 
 def test_a_sweep_with_a_step_check_says_it_per_point(fmu_dir, tmp_path):

@@ -317,3 +317,23 @@ def test_a_step_check_requirement_is_a_metric_of_every_trial(fmu_dir, tmp_path):
     assert 0 <= got < 0.01 and req["per_load"]["empty"]["met"]
     rows = _rows(out / "trials.csv")
     assert all(r["step_change@60[empty]"] for r in rows if r["status"] == "ok")
+
+
+def test_a_trial_of_a_joint_with_a_flipped_torque_fails_naming_it(fmu_dir):
+    """A joint mapped with the wrong torque sign identifies as c_eq = −c: minimising it would
+    'tune' a joint that drives the articulation (issue 41). The trial fails with the
+    convention check's sentence, as a configuration error, so that tune stops after
+    GIVE_UP_AFTER such trials."""
+    from cosim.master.errors import ConfigError
+    from cosim.studies.tune.trial import trial_task
+    payload = {"joint": {"name": "lin", "fmu": str(fmu_dir / "joint_linear.fmu"),
+                         "joint_map": "torque_nm=torque_nm*-1",
+                         "params": ["joint.c_nms_per_rad=15000"]},
+               "vehicle_fmu": str(fmu_dir / "vehicle.fmu"), "loads_f": [["empty", 0.185]],
+               "gust_kmh": [], "safe_gust_kmh": [], "gust_n": 1000.0, "stop_s": 20.0}
+    with pytest.raises(ConfigError, match="convention check.*drives the articulation.*"
+                       "drop the \\*-1 of torque_nm in tune.joint_map"):
+        trial_task(payload)
+    ok = dict(payload, joint=dict(payload["joint"], joint_map=""))
+    values = trial_task(ok)["values"]["empty"]
+    assert values["c_eq_nms_per_rad"] == pytest.approx(15000, rel=1e-3)
