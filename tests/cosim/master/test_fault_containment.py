@@ -49,6 +49,26 @@ def test_a_hanging_or_crashing_third_party_fmu_fails_the_run_not_the_master(
     assert _workers_left(tmp_path) == 0
 
 
+def test_a_hang_in_an_isolated_worker_ends_at_that_calls_own_deadline(fmu_dir, kv_fmu,
+                                                                     tmp_path):
+    """--isolate always: each FMU in a worker, each call with a deadline of its own (the
+    worker is killed when it passes). The run ends within the step timeout plus the time of a
+    healthy run: a deadline 10× too long (issue 46: reached only by a slow test) ends late."""
+    t0 = time.monotonic()
+    short = ("--isolate", "always", "--stop-time", "3")
+    ok = _run(fmu_dir, kv_fmu, tmp_path / "ok.csv", *KV, *short)
+    t1 = time.monotonic()
+    assert ok.returncode == 0, ok.stderr
+    timeout = timeout_for(t1 - t0, floor_s=2)
+    r = _run(fmu_dir, kv_fmu, tmp_path / "h.csv", *KV, "--param", "joint.hang_at_s=2",
+             "--step-timeout", str(timeout), *short)
+    assert time.monotonic() - t1 < deadline_s(t1 - t0, waited_s=timeout)
+    assert r.returncode == 3, r.stderr
+    assert f"did not return within {timeout} s (the FMU hangs; --step-timeout); its worker " \
+        "process was killed" in r.stderr
+    assert _workers_left(tmp_path) == 0
+
+
 def test_isolated_and_in_process_runs_are_identical(fmu_dir, tmp_path):
     for mode in ("never", "always"):
         r = _run(fmu_dir, fmu_dir / "joint_B.fmu", tmp_path / f"{mode}.csv", "--stop-time", "3",

@@ -64,3 +64,30 @@ def test_the_bus_with_an_me_joint_runs_on_the_core_as_on_the_python_loop(
     assert runs["core"][0] == runs["python"][0]
     events = runs["core"][1]["fmus"]["joint"]["solver"]["events_state"]
     assert events >= 1 and events == runs["python"][1]["fmus"]["joint"]["solver"]["events_state"]
+
+
+def test_step_events_are_handled_in_c_as_in_python_and_as_fmpy_does(tmp_path, monkeypatch):
+    """tests/data/step_event_fmu asks for a step event at every 10th completed integrator step
+    and halves its state there (issue 46: the C integration once ignored the request, no test
+    FMU ever made one). C and Python: the same bytes and counts; fmpy: the same count and x(t)
+    (rtol 1e-6: two CVODE runs with the tolerance 1e-6 on the same events, measured 2e-8)."""
+    import fmpy
+    import numpy as np
+    import pandas as pd
+    fmu = build_c_fmu(tmp_path, "step_event_fmu")
+    sysfile = _system_file(tmp_path / "s.toml", fmu, "model-exchange", 1.0, 1e-3, {},
+                           record=("m.x", "m.n_events", "m.completed"))
+    c_csv, c_side = _run(tmp_path, monkeypatch, "auto", sysfile, "c")
+    py_csv, py_side = _run(tmp_path, monkeypatch, "python", sysfile, "py")
+    assert c_csv == py_csv
+    c_solver, py_solver = c_side["fmus"]["m"]["solver"], py_side["fmus"]["m"]["solver"]
+    assert "driven in C" in c_solver["solver"]
+    assert c_solver["events_step"] == py_solver["events_step"] == 100
+    ours = pd.read_csv(tmp_path / "c.csv")
+    assert ours["m.completed"].iloc[-1] == 1000 and ours["m.n_events"].iloc[-1] == 100
+    ref = fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", stop_time=1.0,
+                            output_interval=1e-3, solver="CVode", record_events=False,
+                            output=["x", "n_events"])
+    assert int(ref["n_events"][-1]) == 100
+    x_ref = np.interp(ours["time_s"], ref["time"], ref["x"])
+    assert np.allclose(ours["m.x"], x_ref, rtol=1e-6, atol=1e-9)

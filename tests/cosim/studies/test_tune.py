@@ -337,3 +337,56 @@ def test_a_trial_of_a_joint_with_a_flipped_torque_fails_naming_it(fmu_dir):
     ok = dict(payload, joint=dict(payload["joint"], joint_map=""))
     values = trial_task(ok)["values"]["empty"]
     assert values["c_eq_nms_per_rad"] == pytest.approx(15000, rel=1e-3)
+
+
+def _fake_evaluator(objective_of, requirements=(), free=()):
+    """An Evaluator without a pool: ``objective_of(values)`` is the trial's objective."""
+    from types import SimpleNamespace
+    from cosim.studies.tune.search import Evaluator
+    ev = Evaluator.__new__(Evaluator)
+    ev.spec = SimpleNamespace(requirements=list(requirements), loads=["empty"],
+                              objective_key="c_eq_nms_per_rad", free=list(free))
+    ev.trials = []
+
+    def record(values):
+        return {"status": "ok", "values": {"empty": {"c_eq_nms_per_rad": objective_of(values),
+                                                     **values}}}
+    ev.evaluate = lambda u, phase, batch: [record(v) for v in batch]
+    return ev, record
+
+
+def test_the_no_effect_probe_on_both_sides_of_its_threshold():
+    """Moving a alone changes the objective by 0.09 % (below NO_EFFECT_RTOL = 0.1 %: no effect,
+    reset to its start), b by 0.11 % (an effect, kept): a threshold 10× or 100× too loose
+    dropped b from the design (issue 46)."""
+    from types import SimpleNamespace
+    from cosim.studies.tune.search import Trial
+    from cosim.studies.tune.sensitivity import NO_EFFECT_RTOL, probe
+    assert NO_EFFECT_RTOL == 1e-3
+    free = [SimpleNamespace(name=n, low=0.0, high=10.0, start=1.0) for n in ("a", "b")]
+    # the objective from the best (a = b = 5): +0.09 % moving a to 1, −0.11 % moving b to 1
+    ev, record = _fake_evaluator(lambda v: 1000.0 + 0.9 * (5 - v["a"]) / 4
+                                 - 1.1 * (5 - v["b"]) / 4, free=free)
+    best = Trial(0, "evolve", {"a": 5.0, "b": 5.0}, "0", record({"a": 5.0, "b": 5.0}), (0.5, 0.5))
+    sens = probe(ev, best)
+    by = {p.name: p for p in sens.probes}
+    # rel 1e-9: (1000.9 − 1000) / 1000 carries round-off of 1e-13
+    assert by["a"].objective_change == pytest.approx(9e-4, rel=1e-9) and by["a"].no_effect
+    assert by["b"].objective_change == pytest.approx(-1.1e-3, rel=1e-9) and not by["b"].no_effect
+    assert sens.settled == {"a": 1.0, "b": 5.0}
+
+
+def test_the_best_trial_is_the_feasible_one_of_least_objective_else_of_least_shortfall():
+    """best_trial: the minimum, not the maximum (issue 46: caught by a slow test only)."""
+    from types import SimpleNamespace
+    from cosim.studies.tune.search import Trial, best_trial
+    need = SimpleNamespace(key="v_crit_kmh", margin=lambda v: (50.0 - v) / 50.0)   # >= 50
+    ev, _ = _fake_evaluator(lambda v: v["c"], requirements=[need])
+
+    def trial(i, c, v_crit):
+        rec = {"status": "ok", "values": {"empty": {"c_eq_nms_per_rad": c, "v_crit_kmh": v_crit}}}
+        return Trial(i, "evolve", {"c": c}, str(i), rec, (0.5,))
+    ev.trials = [trial(0, 3e4, 55.0), trial(1, 1e4, 52.0), trial(2, 2e4, 60.0), trial(3, 5e3, 40.0)]
+    assert best_trial(ev).number == 1              # feasible (v_crit >= 50), least c
+    ev.trials = [trial(0, 3e4, 45.0), trial(1, 1e4, 30.0), trial(2, 2e4, 49.0)]
+    assert best_trial(ev).number == 2              # none feasible: the least shortfall

@@ -1,0 +1,58 @@
+"""The supervisor of a run's child process (execution/supervisor.py): a child that ignores
+the SIGTERM its parent passes on is killed after the grace and marked killed by us, so the
+run ends 'interrupted' (exit 130), not 'failed' (issue 46: the interrupt tests only had
+children that die on SIGTERM)."""
+import os
+import signal
+import threading
+import time
+
+from cosim.master.execution import supervisor
+
+
+def _stubborn_child(ready_w: int) -> int:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    os.write(ready_w, b"r")
+    while True:                             # ends only by SIGKILL
+        time.sleep(0.05)
+
+
+def test_a_child_that_ignores_sigterm_is_killed_after_the_grace_and_marked(monkeypatch):
+    monkeypatch.setattr(supervisor, "KILL_GRACE_S", 0.5)
+    ready_r, ready_w = os.pipe()
+
+    def interrupt_when_ready():
+        os.read(ready_r, 1)                  # the child has its SIGTERM ignored
+        os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C at the parent, in its wait
+
+    def on_sigint(signum, frame):
+        raise KeyboardInterrupt
+    old = signal.signal(signal.SIGINT, on_sigint)
+    watcher = threading.Thread(target=interrupt_when_ready, daemon=True)
+    watcher.start()
+    try:
+        end = supervisor.run_in_child(lambda: _stubborn_child(ready_w), [], 0.0, 1e-3)
+    finally:
+        signal.signal(signal.SIGINT, old)
+        os.close(ready_r)
+        os.close(ready_w)
+    watcher.join()
+    assert end.signal == signal.SIGKILL and end.exit_code is None
+    assert end.killed_by_us                   # what makes the run 'interrupted', exit 130
+
+
+def test_the_cli_calls_a_child_killed_by_us_interrupted_exit_130(tmp_path, fmu_dir, monkeypatch):
+    """finish_dead_run's words for such a child: status interrupted, exit 130, the trace of
+    the rows it left kept (here: none written yet, so no pair)."""
+    from cosim.master import INTERRUPT
+    monkeypatch.setitem(INTERRUPT, "requested", False)      # it sets the process's flag
+    from cosim.bus.run import RunOptions
+    from cosim.bus.system import default_system
+    from cosim.cli.common import EXIT_INTERRUPTED
+    from cosim.cli.run_cmd import finish_dead_run
+    from cosim.master import System
+    spec, _ = default_system(RunOptions(joint_fmu=str(fmu_dir / "joint_A.fmu"),
+                                        vehicle_fmu=str(fmu_dir / "vehicle.fmu")))
+    end = supervisor.ChildEnd(os.getpid() + 1_000_000, None, signal.SIGKILL, None,
+                              killed_by_us=True, arena=None)
+    assert finish_dead_run(end, tmp_path / "r.csv", System(spec)) == EXIT_INTERRUPTED
