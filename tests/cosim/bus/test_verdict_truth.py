@@ -79,3 +79,23 @@ def test_joint_bhi_full_80_creeps_as_the_linear_models_real_eigenvalue(fmu_dir):
     assert run.word == "unstable" and run.verdict.mode == "non-oscillatory"
     assert run.verdict.marginal
     assert run.verdict.growth_rate_per_s == pytest.approx(lead.real, abs=0.01)
+
+
+@pytest.mark.parametrize("design, load, v_kmh", [("D", "front_empty_trailer_full", 80.0),
+                                                 ("A", "empty", 60.0)])
+def test_a_growth_that_bends_before_the_linear_limit_is_its_linear_mode(fmu_dir, design, load,
+                                                                        v_kmh):
+    """The hydraulic joint's damping falls with the amplitude, so a growth accelerates on its
+    way to 1°: the pencil adds a fast term at the window's end (joint D: +1.06 1/s, 1.3 % of
+    the peak but 0.8 % of the motion's rms) or a second pole of the mode's frequency (joint A:
+    +0.259 1/s at 0.166 Hz). The verdict is the mode of the linear model with the joint's
+    equivalent (c, k): σ within 10 %, f within 2 % (measured 1 % and 0.3 %)."""
+    import cosim
+    from cosim.analysis.cases import build_case
+    eq = cosim.linearize_joint(fmu_dir / f"joint_{design}.fmu", speed_kmh=v_kmh,
+                               load=load).linearization.equivalent()
+    lead = eigenvalues(build_case(load, eq.c_nms_per_rad, eq.k_nm_per_rad), v_kmh)[0]
+    v = _run(fmu_dir, f"joint_{design}.fmu", load, v_kmh).verdict
+    assert v.mode == "oscillatory" and lead.real > 0
+    assert v.growth_rate_per_s == pytest.approx(lead.real, rel=0.1)
+    assert v.frequency_hz == pytest.approx(abs(lead.imag) / (2 * np.pi), rel=0.02)
