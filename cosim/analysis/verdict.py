@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .modes import MARGINAL_PER_S, ModalFit, identify_modes
+from .modes import MARGINAL_PER_S, MIN_SAMPLES, ModalFit, identify_modes
 
 __all__ = ["Verdict", "verdict", "run_words", "describe", "MARGINAL_PER_S",
            "LINEAR_LIMIT_RAD", "GROWTH_TOL_PER_S"]
@@ -94,7 +94,11 @@ def verdict(t, theta, t_from: float, growth_tol_per_s: float = GROWTH_TOL_PER_S,
     fit = identify_modes(t, y)
     d = fit.dominant
     if d is None:
-        return Verdict("undetermined", math.nan, 0.0, math.nan, fit, fit.reason)
+        reason = fit.reason
+        if len(t) < MIN_SAMPLES:
+            reason = (f"the window after the excitation (from {t_from:g} s) holds {len(t)} "
+                      "samples: use a longer --stop-time")
+        return Verdict("undetermined", math.nan, 0.0, math.nan, fit, reason)
     word = "unstable" if d.sigma_per_s > growth_tol_per_s else "stable"
     return Verdict(word, d.sigma_per_s, d.frequency_hz, d.amplitude, fit)
 

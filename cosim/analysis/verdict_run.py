@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from ..bus.conventions import JointProblem, fit_c_k, joint_problem
 from ..bus.interface import JOINT_TORQUE, VEHICLE_THETA, VEHICLE_THETA_DOT
 from ..bus.run import RunOutcome, execute_bus, execute_system
-from ..bus.scenario import GUST_AT_S, VERDICT_DELAY_S, verdict_start_s
+from ..bus.scenario import GUST_AT_S, verdict_start_s
 from ..bus.system import RunOptions
 from .verdict import LINEAR_LIMIT_RAD, Verdict, run_words, verdict
 
@@ -39,15 +39,16 @@ class BusRun:
 
 def judge(outcome: RunOutcome, opts: RunOptions) -> tuple[Verdict | None, str, str]:
     """The verdict of a finished run of ``opts`` and its words."""
-    return _judge(outcome, opts.gust_at_s if opts.gust_n else None, opts.stop_s)
+    return _judge(outcome, opts.gust_at_s if opts.gust_n else None)
 
 
-def _judge(outcome: RunOutcome, gust_at_s: float | None, stop_s: float):
+def _judge(outcome: RunOutcome, gust_at_s: float | None):
     res = outcome.result
     v = None
     t_from = verdict_start_s(gust_at_s or 0.0)
-    if gust_at_s is not None and stop_s > t_from + VERDICT_DELAY_S and \
-            res.status in ("ok", "terminated"):
+    # a short run is judged too: the window then says why it cannot decide (its periods),
+    # the same words as compare's
+    if gust_at_s is not None and res.status in ("ok", "terminated"):
         data = outcome.data()
         v = verdict(data["time_s"], data[VEHICLE_THETA], t_from)
     word, sentence = run_words(res.status, res.reason, v, res.failed_at_s)
@@ -72,7 +73,7 @@ def run_system_with_verdict(system, csv_path=None, observers=(), plot_path=None,
     sentence = None
     if VEHICLE_THETA in outcome.table.units and gusts:
         gust_at_s = float(gusts[0].params.get("start_s", GUST_AT_S))
-        v, word, sentence = _judge(outcome, gust_at_s, system.spec.experiment.stop_s)
+        v, word, sentence = _judge(outcome, gust_at_s)
         outcome.verdict, outcome.word, outcome.sentence = v, word, sentence
         outcome.table = dataclasses.replace(outcome.table, extra={
             "verdict": _verdict_entry(v, word, sentence)})
