@@ -211,8 +211,10 @@ def _judged_here(opts) -> tuple[dict, str]:
 
 
 def half_step(opts):
-    """``opts`` at h/2, recorded at every step (the compared numbers are full-rate)."""
-    return dataclasses.replace(opts, step_s=opts.step_s / 2, decimation=1)
+    """``opts`` at h/2, sampled at the instants the run at h records (decimation × 2): at
+    every step of the h run by default (compare's cases are recorded at every step), so the
+    peaks are compared at the same instants and only the step differs."""
+    return dataclasses.replace(opts, step_s=opts.step_s / 2, decimation=opts.decimation * 2)
 
 
 def check_at_half(opts, run, tolerance: float = STEP_TOLERANCE) -> StepCheck:
