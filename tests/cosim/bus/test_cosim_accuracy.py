@@ -63,4 +63,4 @@ def test_decay_or_growth_matches_least_stable_eigenvalue(fmu_dir, tmp_path, load
     got = verdict(df["time_s"], df["vehicle.theta_rad"], t_from=8.0)
     assert got.growth_rate_per_s == pytest.approx(lead.real, rel=0.05)
     assert got.frequency_hz == pytest.approx(abs(lead.imag) / (2 * np.pi), rel=0.05)
-    assert got.kind == ("oscillatory" if lead.real > 0 else "stable")
+    assert got.word == ("unstable" if lead.real > 0 else "stable") and got.mode == "oscillatory"

@@ -183,6 +183,7 @@ def test_paper_manoeuvres_verdicts(fmu_dir, tmp_path):
     assert r.returncode == 0, r.stderr
     rows = json.loads((tmp_path / "verdicts.json").read_text())
     assert [row["verdict"] for row in rows] == [row["linear_verdict"] for row in rows]
+    assert [row["mode"] for row in rows] == [row["linear_mode"] for row in rows]
     for row in rows:      # co-simulated growth rate vs the linear model's, small gust
         assert row["growth_rate_per_s"] == pytest.approx(row["linear_eigenvalue"][0], rel=0.05)
         assert (tmp_path / f"{row['name']}.png").exists()
