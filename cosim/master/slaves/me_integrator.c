@@ -12,9 +12,13 @@
  * come from completedIntegratorStep; each is handled in event mode with event iteration,
  * then CVODE restarts. Continuous inputs: once the master has written one, CVODE stops at
  * every communication point (CVodeSetStopTime) instead of integrating past it and
- * interpolating back, so that the inputs written there hold from there on; it keeps its
- * history across the point (the inputs' jump is a kink of the states, which its error test
- * handles), which costs a fraction of a restart per step. */
+ * interpolating back, so that the inputs written there hold from there on. A held input that
+ * changes value at a point is a jump of the right-hand side: the BDF history from before it
+ * is not valid after it (kept, it moved a controller loop's result by 3e-3 relative and made
+ * CVODE fail on a stiff pair, issue 43), so CVODE restarts there, as fmpy and OMSimulator
+ * treat input discontinuities; cheaply: no re-allocation, and the last accepted internal
+ * step as the first one (CVODE's initial-step estimate skipped). An unchanged input keeps
+ * the history. */
 #include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -25,6 +29,7 @@ typedef int (*cvode_t)(void *, double, N_Vector, double *, int);
 typedef int (*reinit_t)(void *, double, N_Vector);
 typedef int (*count_t)(void *, long *);
 typedef int (*stop_t)(void *, double);
+typedef int (*last_step_t)(void *, double *);
 typedef double *(*data_t)(N_Vector);
 
 typedef int (*set_time_t)(void *, double);
@@ -48,7 +53,8 @@ typedef int (*get3_t)(void *, const unsigned *, size_t, double *, size_t);
 enum { F_SET_TIME, F_SET_X, F_GET_X, F_GET_DX, F_GET_Z, F_NOMINALS, F_COMPLETED,
        F_ENTER_EVENT, F_UPDATE, F_ENTER_CT, F_SET_REAL, F_GET_REAL, N_FUNCS };
 /* the CVODE functions */
-enum { S_CVODE, S_REINIT, S_DATA, S_NSTEPS, S_NRHS, S_NERR, S_NROOT, S_STOP, N_SUN };
+enum { S_CVODE, S_REINIT, S_DATA, S_NSTEPS, S_NRHS, S_NERR, S_NROOT, S_STOP, S_LAST_STEP,
+       S_INIT_STEP, N_SUN };
 
 typedef struct {
     void *comp;
@@ -62,7 +68,7 @@ typedef struct {
     /* the integration's state (the Python integration reads and writes the same fields) */
     double time, next_event, last_time;
     int has_next_event, terminate;
-    long counts[5];        /* events: time, state, step, input; restarts */
+    long counts[6];        /* events: time, state, step, input; restarts, at input jumps */
     long totals[4];        /* CVODE's steps, rhs, error test failures, root evaluations */
     /* the first failed FMU call (index, status) and CVODE's error */
     int failed_fn, failed_status, cvode_flag;
@@ -70,6 +76,8 @@ typedef struct {
     int n_known;
     unsigned known_vr[MAX_KNOWN];
     double known_value[MAX_KNOWN];
+    /* a continuous input changed value since the last step: restart before the next */
+    int jumped;
 } me_ctx;
 
 /* the binding checks its record against this before using the library */
@@ -116,8 +124,9 @@ static int close_to(double a, double b) {     /* model_exchange._close */
     return fabs(a - b) <= 1e-12 * scale;
 }
 
-/* CVodeReInit at the current time; CVODE's counters (which it zeroes) kept in totals */
-void me_reset(me_ctx *c) {
+/* CVodeReInit at the current time, the first step hin (0: CVODE estimates it); CVODE's
+ * counters (which it zeroes) kept in totals */
+static void reinit(me_ctx *c, double hin) {
     for (int k = 0; k < 4; k++) {
         long n = 0;
         ((count_t)c->sun[S_NSTEPS + k])(c->cvode_mem, &n);
@@ -129,7 +138,21 @@ void me_reset(me_ctx *c) {
         for (int i = 0; i < c->nx; i++) c->pabstol[i] *= c->reltol;
     }
     ((reinit_t)c->sun[S_REINIT])(c->cvode_mem, c->time, c->x);
+    ((stop_t)c->sun[S_INIT_STEP])(c->cvode_mem, hin);
     c->counts[4]++;
+}
+
+/* the restart after an event: CVODE estimates its first step */
+void me_reset(me_ctx *c) { reinit(c, 0.0); }
+
+/* the restart at an input's jump: the last accepted step as the first (the solution's scale
+ * has not changed, only its slope); counted apart too */
+void me_restart_at_jump(me_ctx *c) {
+    double h_last = 0.0;
+    ((last_step_t)c->sun[S_LAST_STEP])(c->cvode_mem, &h_last);
+    c->jumped = 0;
+    c->counts[5]++;
+    reinit(c, h_last > 0.0 ? h_last : 0.0);
 }
 
 /* discrete states updated until none changes; 1 on a failed call */
@@ -216,6 +239,7 @@ static int integrate_to(me_ctx *c, double t_end) {
 int me_step(me_ctx *c, double t, double h, int no_prior) {
     (void)no_prior;
     if (c->terminate) return 2;
+    if (c->jumped) me_restart_at_jump(c);
     double t_end = t + h;
     while (!c->terminate && !close_to(c->time, t_end))
         if (integrate_to(c, t_end)) return 3;
@@ -238,6 +262,7 @@ int me_set_real(me_ctx *c, const unsigned *vr, size_t n, const double *v) {
         c->known_value[j] = v[k];
     }
     if (!changed) return 0;
+    c->jumped = 1;
     int s = c->version == 2 ? ((set2_t)c->fn[F_SET_REAL])(c->comp, vr, n, v)
                             : ((set3_t)c->fn[F_SET_REAL])(c->comp, vr, n, v, n);
     return note(c, F_SET_REAL, s);

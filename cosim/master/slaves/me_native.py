@@ -26,11 +26,12 @@ _NAMES = {2: dict(p="fmi2", derivatives="fmi2GetDerivatives", update="fmi2NewDis
           3: dict(p="fmi3", derivatives="fmi3GetContinuousStateDerivatives",
                   update="fmi3UpdateDiscreteStates", set="fmi3SetFloat64", get="fmi3GetFloat64")}
 #: the counters of MeState.counts and .totals, in order
-COUNTS = ("events_time", "events_state", "events_step", "events_input", "restarts")
+COUNTS = ("events_time", "events_state", "events_step", "events_input", "restarts",
+          "restarts_at_input_jumps")
 TOTALS = ("steps", "rhs_evaluations", "error_test_failures", "root_evaluations")
 _SUN = ("CVode", "CVodeReInit", "N_VGetArrayPointer", "CVodeGetNumSteps",
         "CVodeGetNumRhsEvals", "CVodeGetNumErrTestFails", "CVodeGetNumGEvals",
-        "CVodeSetStopTime")
+        "CVodeSetStopTime", "CVodeGetLastStep", "CVodeSetInitStep")
 
 
 class MeState(Structure):
@@ -44,7 +45,8 @@ class MeState(Structure):
                 ("counts", c_long * len(COUNTS)),
                 ("totals", c_long * len(TOTALS)), ("failed_fn", c_int),
                 ("failed_status", c_int), ("cvode_flag", c_int), ("n_known", c_int),
-                ("known_vr", c_uint * MAX_KNOWN), ("known_value", c_double * MAX_KNOWN)]
+                ("known_vr", c_uint * MAX_KNOWN), ("known_value", c_double * MAX_KNOWN),
+                ("jumped", c_int)]
 
 
 def function_names(version: int) -> tuple[str, ...]:
@@ -64,10 +66,11 @@ def _bind_library(lib):
                 f"does not match its binding ({ctypes.sizeof(MeState)} bytes)")
     p = POINTER(MeState)
     for name, args in (("me_step", (p, c_double, c_double, c_int)), ("me_reset", (p,)),
-                       ("me_finish_event", (p,)),
+                       ("me_restart_at_jump", (p,)), ("me_finish_event", (p,)),
                        ("me_set_real", (p, c_void_p, ctypes.c_size_t, c_void_p))):
         getattr(lib, name).argtypes = args
-        getattr(lib, name).restype = c_int if name != "me_reset" else None
+        getattr(lib, name).restype = None if name in ("me_reset", "me_restart_at_jump") \
+            else c_int
     return None
 
 

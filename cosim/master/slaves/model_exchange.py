@@ -158,6 +158,8 @@ class ModelExchangeBase(PythonIntegration):
                 j = known.index(ref)
                 changed |= st.known_value[j] != value
             st.known_value[j] = value
+        if changed:                    # a jump of the right-hand side: restart at the step
+            st.jumped = 1
         return changed
 
     def real_writer(self, refs):
@@ -223,6 +225,8 @@ class ModelExchangeBase(PythonIntegration):
                 self._count("events_input")
                 self._handle_event(apply_queued=True)
             if self._native is None:
+                if self._st.jumped and not self._terminate:
+                    self._restart_at_jump()
                 return self._step(t, h)
             return self.step_status(self._native.me_step(ctypes.byref(self._st), t, h, 1), t, h)
         finally:
@@ -275,15 +279,26 @@ class ModelExchangeBase(PythonIntegration):
             out[key] = n.value
         return out
 
-    def _reset_solver(self) -> None:
-        """CVodeReInit at the current time (it also zeroes CVODE's counters: kept here)."""
+    def _reset_solver(self, first_step_s: float = 0.0) -> None:
+        """CVodeReInit at the current time (it also zeroes CVODE's counters: kept here),
+        CVODE's first step ``first_step_s`` (0: its estimate): me_integrator.c's reinit."""
         if self._native is not None:
             self._native.me_reset(ctypes.byref(self._st))
             return
         for i, n in enumerate(self._cvode_counts().values()):
             self._st.totals[i] += n
         self._solver.reset(self.time)
+        _cvode_call("CVodeSetInitStep", ctypes.c_double)(self._st.cvode_mem, first_step_s)
         self._count("restarts")
+
+    def _restart_at_jump(self) -> None:
+        """me_integrator.c's me_restart_at_jump: the last accepted step as the first."""
+        last = ctypes.c_double(0.0)
+        _cvode_call("CVodeGetLastStep", ctypes.POINTER(ctypes.c_double))(
+            self._st.cvode_mem, ctypes.byref(last))
+        self._st.jumped = 0
+        self._count("restarts_at_input_jumps")
+        self._reset_solver(last.value if last.value > 0.0 else 0.0)
 
     def stats(self) -> dict:
         """CVODE's and the event handling's counts so far (for the sidecar)."""
@@ -349,3 +364,16 @@ def ModelExchangeSlave(info, instance_name: str):
     """The Model Exchange slave for ``info``'s FMI version."""
     cls = ModelExchange3 if info.fmi_version.startswith("3") else ModelExchange2
     return cls(info, instance_name)
+
+
+_CVODE_CALLS: dict = {}
+
+
+def _cvode_call(name: str, *argtypes):
+    """CVODE's function ``name`` (cvode_mem first), bound once."""
+    if name not in _CVODE_CALLS:
+        from fmpy.sundials.libraries import sundials_cvode
+        func = getattr(sundials_cvode, name)
+        func.argtypes, func.restype = (ctypes.c_void_p, *argtypes), ctypes.c_int
+        _CVODE_CALLS[name] = func
+    return _CVODE_CALLS[name]

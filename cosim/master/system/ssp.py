@@ -87,7 +87,8 @@ def ssd_xml(system, name: str = "bus") -> bytes:
     for inst, info in system.infos.items():
         _component(elements, inst, info, dict(spec.components[inst][1]), used[inst],
                    inst in spec.interfaces)
-    conns = ET.SubElement(sys_el, _q("ssd", "Connections"))
+    # an empty <ssd:Connections/> is invalid (SSP 1.0 schema: 1..n Connection)
+    conns = ET.SubElement(sys_el, _q("ssd", "Connections")) if spec.connections else None
     for c in spec.connections:
         si, sv = split_name(c.source, "source")
         ti, tv = split_name(c.target, "target")
@@ -139,7 +140,12 @@ def _experiment_annotation(notes, spec) -> None:
     data = {"experiment": {k: getattr(exp, k) for k in _EXPERIMENT_KEYS},
             "components": {name: {"stop_time_defined": spec.stop_time_defined[name]}
                            for name in spec.stop_time_defined},
-            "accept_problems": sorted(spec.accept_problems), "record": list(spec.record)}
+            "accept_problems": sorted(spec.accept_problems), "record": list(spec.record),
+            # SSP 1.0 has no per-connection extrapolation: without it every connection
+            # followed the experiment's setting after a round trip
+            "connections": [{"source": c.source, "target": c.target,
+                             "extrapolate": c.extrapolate}
+                            for c in spec.connections if c.extrapolate is not None]}
     ET.SubElement(note, f"{{{_EXPERIMENT_NS}}}Settings").text = json.dumps(data, sort_keys=True)
 
 
@@ -249,7 +255,7 @@ def import_ssp(path, step_s: float | None = None, extract_to=None) -> SystemSpec
         raise ConfigError(f"{path}: not a valid SSP ({exc})") from None
     ours, osp_step = _read_experiment(raw, path)
     components, problems = _components(ssd, folder, origins, path)
-    conns = _connections(ssd, raw, problems)
+    conns = _with_extrapolation(_connections(ssd, raw, problems), ours)
     if problems:
         raise ConfigError(f"{path}: " + "; ".join(problems))
     exp, notes = _ssp_experiment(raw, ours, osp_step, step_s)
@@ -338,6 +344,15 @@ def _connections(ssd, raw, problems: list) -> list:
         conns.append(Connection(f"{c.startElement}.{c.startConnector}",
                                 f"{c.endElement}.{c.endConnector}", scale, offset))
     return conns
+
+
+def _with_extrapolation(conns: list, ours: dict) -> list:
+    """The connections with the per-connection extrapolation of our annotation."""
+    import dataclasses
+    given = {(c.get("source"), c.get("target")): c.get("extrapolate")
+             for c in ours.get("connections") or () if isinstance(c, dict)}
+    return [dataclasses.replace(c, extrapolate=bool(given[(c.source, c.target)]))
+            if given.get((c.source, c.target)) is not None else c for c in conns]
 
 
 def _interfaces(raw) -> dict:

@@ -222,3 +222,56 @@ def test_an_ssp_fmu_error_names_the_archive_member(loop, tmp_path):
     r = cli("run", "--system", missing, "--dry-run")
     assert r.returncode == 2 and "missing.ssp:resources/spring.fmu: no such FMU in the " \
         "archive (it holds resources/mass.fmu)" in r.stderr, r.stderr
+
+
+def _validate_ssd(ssp: Path) -> None:
+    """SystemStructure.ssd of ``ssp`` against the SSP 1.0 schemas fmpy ships (lxml)."""
+    import fmpy
+    from lxml import etree
+    schema = etree.XMLSchema(etree.parse(str(Path(fmpy.__file__).parent / "ssp" / "schema"
+                                             / "SystemStructureDescription.xsd")))
+    with zipfile.ZipFile(ssp) as zf:
+        doc = etree.fromstring(zf.read("SystemStructure.ssd"))
+    assert schema.validate(doc), f"{ssp.name}: {schema.error_log}"
+
+
+def test_every_export_validates_against_the_ssp_schema(loop, fmu_dir, tmp_path):
+    """Issue 43: a system without connections got an empty <ssd:Connections/>, which our own
+    import then refused. The loop, one component alone, the bus (events, units, parameters),
+    its FMI 3.0 build and an ME component: every SSD validates and reads back."""
+    from cosim.bus.build import build_joint, build_vehicle
+    from cosim.bus.system import RunOptions, default_system
+    alone = SystemSpec({"mass": loop.components["mass"]}, (), Experiment(0.0, 1.0, 1e-3))
+    bus, _ = default_system(RunOptions(joint_fmu=str(fmu_dir / "joint_A.fmu"),
+                                       vehicle_fmu=str(fmu_dir / "vehicle.fmu"),
+                                       params=("joint.temperature_c=60 degC",)))
+    fmi3 = tmp_path / "fmi3"
+    bus3, _ = default_system(RunOptions(joint_fmu=str(build_joint("A", fmi3, fmi_version="3")),
+                                        vehicle_fmu=str(build_vehicle(fmi3, fmi_version="3"))))
+    me, _ = default_system(RunOptions(
+        joint_fmu=str(build_joint("A", tmp_path / "me", interface="model-exchange")),
+        vehicle_fmu=str(fmu_dir / "vehicle.fmu")))
+    for name, spec in (("loop", loop), ("alone", alone), ("bus", bus), ("bus3", bus3),
+                       ("me", me)):
+        ssp = export_ssp(System(spec), tmp_path / f"{name}.ssp")
+        _validate_ssd(ssp)
+        back = import_ssp(ssp, extract_to=tmp_path / f"x_{name}")
+        assert set(back.components) == set(spec.components), name
+
+
+def test_per_connection_extrapolation_survives_the_round_trip(fmu_dir, tmp_path):
+    """--extrapolate extrapolates the torque only (θ, θ̇ feed the joint's own path): after
+    export and import the same connections, so the same trace bytes (issue 43: every
+    connection extrapolated, θ 0.14 % of its peak away)."""
+    common = ("--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_A.fmu",
+              "--stop-time", "8", "--extrapolate", "--quiet")
+    r = cli("run", *common, "--out", tmp_path / "a.csv", "--export-ssp", tmp_path / "bus.ssp")
+    assert r.returncode == 0, r.stderr
+    back = import_ssp(tmp_path / "bus.ssp", extract_to=tmp_path / "x")
+    kept = {(c.source, c.target): c.extrapolate for c in back.connections}
+    assert kept[("vehicle.theta_rad", "joint.theta_rad")] is False
+    assert kept[("joint.torque_nm", "vehicle.joint_torque_nm")] is None
+    r = cli("run", "--system", tmp_path / "bus.ssp", "--quiet", "--out", tmp_path / "b.csv")
+    assert r.returncode == 0, r.stderr
+    a, b = pd.read_csv(tmp_path / "a.csv"), pd.read_csv(tmp_path / "b.csv")
+    assert np.array_equal(a["vehicle.theta_rad"], b["vehicle.theta_rad"])
