@@ -58,6 +58,9 @@ class JointDriver:
         self.slave.enter_initialization()
         self._set_slow(theta_rad, 0.0, speed_mps)
         self.slave.exit_initialization()
+        # the drive's inputs are samples of smooth signals (a sine, a ramp, a constant): a
+        # Model Exchange joint keeps its solver's history across their changes
+        self.slave.declare_smooth_inputs([p.value_reference for p in self._in])
         # prebound raw ctypes calls (the hot path of identification and characteristics)
         self._write = self.slave.real_writer([p.value_reference for p in self._in])
         self._read = self.slave.real_reader([p.value_reference for p in self._out])

@@ -43,6 +43,7 @@ _EXPORTS = {
     "ensure_dir": ("files", "ensure_dir"),
     "json_text": ("files", "json_text"),
     "running": ("procstat", "running"),
+    "group_members": ("procstat", "group_members"),
     # model
     "ModelInfo": ("model.info", "ModelInfo"),
     "Variable": ("model.info", "Variable"),

@@ -35,3 +35,15 @@ def start_ticks(pid: int) -> str | None:
         return _OWN_START["ticks"]
     fields = _fields(pid)
     return fields[19] if fields else None
+
+
+def group_members(pgid: int) -> list[int]:
+    """The processes of process group ``pgid`` (a point's process and what it started), read
+    before the group is killed: their extractions are named after them."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            fields = _fields(int(entry.name))
+            if fields is not None and len(fields) > 3 and fields[3] == str(pgid):
+                out.append(int(entry.name))
+    return out

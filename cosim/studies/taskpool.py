@@ -128,8 +128,12 @@ def _run_isolated(payload: dict, timeout_s: float | None) -> dict:
     try:
         stdout, stderr = proc.communicate(json.dumps(payload), timeout=timeout_s)
     except subprocess.TimeoutExpired:
+        from ..master import group_members, remove_extractions
+        members = set(group_members(proc.pid)) | {proc.pid}
         os.killpg(proc.pid, signal.SIGKILL)          # the point and its FMU workers
         proc.communicate()
+        for pid in members:        # what they extracted (they cannot remove it themselves)
+            remove_extractions(pid)
         return {"status": "failed", "error": f"timed out after {timeout_s:g} s (--point-timeout)",
                 "wall_s": time.perf_counter() - t0}
     if proc.returncode != 0 or not stdout.strip():

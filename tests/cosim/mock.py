@@ -109,6 +109,9 @@ class MockSlave:
     def native_functions(self):
         return None
 
+    def declare_smooth_inputs(self, refs):
+        pass
+
     def close(self):
         self.closed = True
 

@@ -175,6 +175,12 @@ class Execution:
         for i in self._order:
             self._phase += 1
             instances[i].slave.exit_initialization()
+        for i, inst in enumerate(instances):
+            # an extrapolated connection carries a smooth signal: no jump for an integrator
+            smooth = [inst.info.variables[inst.in_names[ln.dst_slot]].value_reference
+                      for ln in self._links if ln.dst == i and ln.extrapolate]
+            if smooth:
+                inst.slave.declare_smooth_inputs(smooth)
         for inst in instances:
             inst.read_outputs(self.t0)
         return notices

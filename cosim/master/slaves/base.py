@@ -115,6 +115,9 @@ class SlaveBase:
         """None: the stepping core calls FMI 2.0 CS instances only (see :mod:`.fmi2`)."""
         return None
 
+    def declare_smooth_inputs(self, refs) -> None:
+        """Nothing to keep: a co-simulation FMU integrates inside its own step."""
+
     def last_successful_time(self) -> float | None:
         return None
 

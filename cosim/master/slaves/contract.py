@@ -122,6 +122,14 @@ class Slave(Protocol):
     def stats(self) -> dict:
         """Solver statistics (Model Exchange); empty for co-simulation."""
 
+    # -- inputs that are samples of a smooth signal
+    def declare_smooth_inputs(self, refs: Sequence[int]) -> None:
+        """The continuous inputs ``refs`` carry samples of a smooth signal (an extrapolated
+        connection, a drive's sine): a change of their value at a communication point is no
+        jump of the model's right-hand side. A slave with an integrator of its own (Model
+        Exchange) keeps its history across such changes and restarts at any other; the others
+        ignore it. Before the first step."""
+
     # -- the stepping core
     def native_functions(self) -> NativeFunctions | None:
         """The C functions the stepping core calls, or None where it cannot call this slave

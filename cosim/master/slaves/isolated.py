@@ -214,6 +214,10 @@ class RemoteSlave:
         """None: the FMU's functions live in another process."""
         return None
 
+    def declare_smooth_inputs(self, refs) -> None:
+        """Not passed on: an isolated Model Exchange FMU restarts at every input change
+        (correct, at the cost of a restart)."""
+
     def note_status(self, status: int) -> None:
         """The worker keeps the FMU's health and sends it with every reply."""
 

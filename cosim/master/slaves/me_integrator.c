@@ -18,7 +18,8 @@
  * CVODE fail on a stiff pair, issue 43), so CVODE restarts there, as fmpy and OMSimulator
  * treat input discontinuities; cheaply: no re-allocation, and the last accepted internal
  * step as the first one (CVODE's initial-step estimate skipped). An unchanged input keeps
- * the history. */
+ * the history, and so does an input declared smooth (the samples of a smooth signal: an
+ * extrapolated connection, the linearization's sine). */
 #include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -78,7 +79,16 @@ typedef struct {
     double known_value[MAX_KNOWN];
     /* a continuous input changed value since the last step: restart before the next */
     int jumped;
+    /* the inputs that carry a smooth signal (their changes are no jumps) */
+    int n_smooth;
+    unsigned smooth_vr[MAX_KNOWN];
 } me_ctx;
+
+static int is_smooth(const me_ctx *c, unsigned vr) {
+    for (int j = 0; j < c->n_smooth; j++)
+        if (c->smooth_vr[j] == vr) return 1;
+    return 0;
+}
 
 /* the binding checks its record against this before using the library */
 size_t me_ctx_size(void) { return sizeof(me_ctx); }
@@ -249,20 +259,22 @@ int me_step(me_ctx *c, double t, double h, int no_prior) {
 /* fmi2SetReal's signature on continuous inputs: passed on when a value differs from the
  * last one written to that input (or none was) */
 int me_set_real(me_ctx *c, const unsigned *vr, size_t n, const double *v) {
-    int changed = 0;
+    int changed = 0, jump = 0;
     for (size_t k = 0; k < n; k++) {
         int j = 0;
         while (j < c->n_known && c->known_vr[j] != vr[k]) j++;
         if (j == c->n_known) {
             changed = 1;
+            jump |= !is_smooth(c, vr[k]);
             if (j < MAX_KNOWN) { c->known_vr[j] = vr[k]; c->n_known++; } else continue;
         } else if (c->known_value[j] != v[k]) {
             changed = 1;
+            jump |= !is_smooth(c, vr[k]);
         }
         c->known_value[j] = v[k];
     }
     if (!changed) return 0;
-    c->jumped = 1;
+    if (jump) c->jumped = 1;
     int s = c->version == 2 ? ((set2_t)c->fn[F_SET_REAL])(c->comp, vr, n, v)
                             : ((set3_t)c->fn[F_SET_REAL])(c->comp, vr, n, v, n);
     return note(c, F_SET_REAL, s);

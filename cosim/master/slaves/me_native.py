@@ -46,7 +46,7 @@ class MeState(Structure):
                 ("totals", c_long * len(TOTALS)), ("failed_fn", c_int),
                 ("failed_status", c_int), ("cvode_flag", c_int), ("n_known", c_int),
                 ("known_vr", c_uint * MAX_KNOWN), ("known_value", c_double * MAX_KNOWN),
-                ("jumped", c_int)]
+                ("jumped", c_int), ("n_smooth", c_int), ("smooth_vr", c_uint * MAX_KNOWN)]
 
 
 def function_names(version: int) -> tuple[str, ...]:

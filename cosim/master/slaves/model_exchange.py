@@ -141,14 +141,24 @@ class ModelExchangeBase(PythonIntegration):
         else:
             self._queued.append((setter, list(refs), list(values)))
 
+    def declare_smooth_inputs(self, refs) -> None:
+        """These inputs' changes are no jumps: CVODE keeps its history across them."""
+        st = self._st
+        for ref in refs:
+            if ref not in st.smooth_vr[:st.n_smooth] and st.n_smooth < len(st.smooth_vr):
+                st.smooth_vr[st.n_smooth], st.n_smooth = ref, st.n_smooth + 1
+
     def _changed(self, refs, values) -> bool:
         """me_set_real's rule: a value that differs from the last one written to its input
-        (or the first) is passed on; remembered per input."""
-        st, changed = self._st, False
+        (or the first) is passed on; remembered per input; a change of an input that is not
+        smooth (:meth:`declare_smooth_inputs`) is a jump: CVODE restarts before the step."""
+        st, changed, jump = self._st, False, False
         known = list(st.known_vr[:st.n_known])
+        smooth = set(st.smooth_vr[:st.n_smooth])
         for ref, value in zip(refs, values):
             if ref not in known:
                 changed = True
+                jump |= ref not in smooth
                 if st.n_known >= len(st.known_vr):
                     continue
                 j = st.n_known
@@ -156,9 +166,11 @@ class ModelExchangeBase(PythonIntegration):
                 known.append(ref)
             else:
                 j = known.index(ref)
-                changed |= st.known_value[j] != value
+                if st.known_value[j] != value:
+                    changed = True
+                    jump |= ref not in smooth
             st.known_value[j] = value
-        if changed:                    # a jump of the right-hand side: restart at the step
+        if jump:                       # a jump of the right-hand side: restart at the step
             st.jumped = 1
         return changed
 

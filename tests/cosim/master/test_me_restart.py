@@ -83,3 +83,24 @@ def test_an_unchanged_input_keeps_the_solvers_history(loop_file, tmp_path, monke
     changes_after = int(np.count_nonzero(np.diff(trace["integ.u"].to_numpy()[1:])))
     assert solver["restarts_at_input_jumps"] <= changes_after + 2
     assert solver["steps"] < 2 * len(trace)           # a restart is one cheap step, not more
+
+
+def test_an_extrapolated_connection_is_smooth_and_keeps_the_history(loop_file, tmp_path,
+                                                                  monkeypatch):
+    """An extrapolated connection carries samples of a smooth signal: its changes are no
+    jumps, CVODE keeps its history (no restart at all), in C as in Python."""
+    smooth = tmp_path / "smooth.toml"
+    smooth.write_text(loop_file.read_text().replace(
+        'connections = ["integ.y -> lim.u", "lim.y -> integ.u"]',
+        'connections = ["integ.y -> lim.u", '
+        '{ from = "lim.y", to = "integ.u", extrapolate = true }]'))
+    runs = {}
+    for engine in ("auto", "python"):
+        monkeypatch.setenv("BUSCOSIM_ENGINE", engine)
+        out = tmp_path / f"s_{engine}.csv"
+        r = cli("run", "--system", smooth, "--quiet", "--out", out)
+        assert r.returncode == 0, r.stderr
+        runs[engine] = (out.read_bytes(), json.loads(out.with_suffix(".json").read_text()))
+    assert runs["auto"][0] == runs["python"][0]
+    solver = runs["auto"][1]["fmus"]["integ"]["solver"]
+    assert solver["restarts_at_input_jumps"] == 0 and solver["restarts"] == 0

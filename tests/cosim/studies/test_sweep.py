@@ -162,9 +162,14 @@ def test_point_timeout_and_crash_in_an_isolated_point(fmu_dir, kv_fmu, tmp_path)
     assert base.returncode == 0, base.stderr
     timeout = timeout_for(time.monotonic() - t0, floor_s=8)
     sw = _kv_sweep(tmp_path, fmu_dir, kv_fmu, '"joint.crash_at_s" = [1e300, 3.0]\n')
+    (tmp_path / "tmp").mkdir()
+    env = {**tagged_env(str(tmp_path)), "TMPDIR": str(tmp_path / "tmp")}
     r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2", "--point-timeout",
-            str(timeout))
+            str(timeout), env=env)
     assert r.returncode == 3, r.stderr                  # failed points: exit 3
+    # the timed-out point's process and its case child were killed: what they extracted is
+    # removed before the command returns (issue 43: buscosim_fmu_<pid>_* were left)
+    assert sorted(p.name for p in (tmp_path / "tmp").iterdir()) == []
     res = pd.read_csv(tmp_path / "out" / "results.csv")
     assert len(res) == 4
     by = {(h, c): row for (h, c), row in zip(zip(res["joint.hang_at_s"], res["joint.crash_at_s"]),
