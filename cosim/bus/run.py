@@ -80,9 +80,10 @@ def system_from_file(path) -> SystemSpec:
     return load_system(path)
 
 
-def validate(system: System) -> None:
-    """Every check a run makes before instantiating anything (events included), for --dry-run."""
-    Execution(system, event_kinds=BUS_EVENTS)
+def validate(system: System) -> list[str]:
+    """Every check a run makes before instantiating anything (events included), for --dry-run;
+    the notices the run would give before its first step."""
+    return Execution(system, event_kinds=BUS_EVENTS).start_notices()
 
 
 def execute(system: System, observers=(), notices=()) -> RunOutcome:

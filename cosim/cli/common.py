@@ -13,7 +13,8 @@ EXIT_OK, EXIT_CONFIG, EXIT_MODEL, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 2, 3, 4, 13
 
 
 def note(text: str) -> None:
-    print(f"note: {text}", file=sys.stderr)
+    """A notice of a run on stderr: ``note: …``, or as it is when it is a warning."""
+    print(text if text.startswith("warning: ") else f"note: {text}", file=sys.stderr)
 
 
 def info(text: str) -> None:

@@ -127,7 +127,7 @@ def cmd_run(args) -> int:
         spec, notices = default_system(_run_options(args))
     spec = dataclasses.replace(spec, experiment=_experiment_overrides(spec.experiment, args))
     system = System(spec)
-    validate(system)
+    start_notices = validate(system)
     check_distinct_outputs({"--out": args.out, "--out's sidecar": Path(args.out).with_suffix(
         ".json"), "--plot": args.plot, "--export-ssp": args.export_ssp,
         "--system": args.system})
@@ -140,8 +140,8 @@ def cmd_run(args) -> int:
                  f"annotation {EVENTS_ANNOTATION}: buscosim reads them back, other tools "
                  "(libcosim, OMSimulator, fmpy) skip them")
     if args.dry_run:
-        for text in system.notices:          # unit conversions, unconnected inputs, tools
-            note(text)
+        for text in start_notices:           # what the run would say before its first step:
+            note(text)                       # units, unconnected inputs, events
         kinds = ", ".join(f"{n}: {i.kind}" for n, i in system.infos.items())
         if not args.export_ssp:
             print(f"system valid: {len(system.infos)} instances ({kinds}), "

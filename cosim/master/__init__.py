@@ -43,6 +43,7 @@ _EXPORTS = {
     "ensure_dir": ("files", "ensure_dir"),
     "json_text": ("files", "json_text"),
     "running": ("procstat", "running"),
+    "warnings_in": ("execution.symptoms", "warnings_in"),
     "group_members": ("procstat", "group_members"),
     # model
     "ModelInfo": ("model.info", "ModelInfo"),

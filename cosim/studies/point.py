@@ -94,6 +94,9 @@ def _gust(payload, opts, p) -> dict:
            "frequency_hz": v.frequency_hz if v else None, **checked}
     if run.joint_check and run.joint_check.warning:
         res["joint_check"] = run.joint_check.text
+    from ..master import warnings_in
+    if warnings_in(run.outcome.notices):           # outputs likely wrong, every status OK
+        res["run_warning"] = "; ".join(warnings_in(run.outcome.notices))
     if run.word == "failed":
         res.update(status="failed", error=run.sentence)
     return res

@@ -228,6 +228,17 @@ class Execution:
         rec = TimeSeriesRecorder(self.recorded_columns, self.n,
                                  self.system.spec.experiment.decimation, self.t0, self.h,
                                  stop_s=self.stop_s)
+        self.result = RunResult("ok", rec, notices=self.start_notices())
+        self._phase, self._lock = 0, threading.Lock()
+        if watch_s is None:
+            return self._run_steps()
+        from .watchdog import watch
+        return watch(self, watch_s, INTERRUPT)
+
+    def start_notices(self) -> list[str]:
+        """What a run of this system says before its first step (also ``--dry-run``): the
+        system's notices (an input driven by an event is not 'unconnected'), the inputs the
+        events drive, and events that never act."""
         driven = {m.target for m in self.manipulators}
         notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
         notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]
@@ -236,12 +247,7 @@ class Execution:
         notices += [f"{m.target}: the event at {m.start_s:g} s lies after the stop time "
                     f"{self.stop_s:g} s: it never acts (the run has no excitation from it)"
                     for m in self.manipulators if m.start_s >= self.stop_s]
-        self.result = RunResult("ok", rec, notices=notices)
-        self._phase, self._lock = 0, threading.Lock()
-        if watch_s is None:
-            return self._run_steps()
-        from .watchdog import watch
-        return watch(self, watch_s, INTERRUPT)
+        return notices
 
     def core_in_use(self):
         """The compiled core stepping this run (:mod:`.core.loop`), or None."""

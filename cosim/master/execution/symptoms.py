@@ -1,10 +1,21 @@
 """Symptoms of an FMU that misbehaves without a word (status OK), found in the finished trace.
 
-Cheap checks on what was recorded, said as notices with the way out; nothing is changed.
+Cheap checks on what was recorded, said as notices with the way out (prefixed
+:data:`WARNING`: the outputs are likely wrong although every status was OK); nothing is
+changed.
 """
 from __future__ import annotations
 
 import numpy as np
+
+#: the prefix of a notice that says the run's numbers are likely wrong (said as a warning,
+#: flagged in studies' rows), not just what the master did
+WARNING = "warning: "
+
+
+def warnings_in(notices) -> list[str]:
+    """The warnings among a run's notices, without the prefix (for a study's row)."""
+    return [n[len(WARNING):] for n in notices if n.startswith(WARNING)]
 
 
 def frozen_output_notices(system, recorded_columns, rec, stop_s: float) -> list[str]:
@@ -25,7 +36,7 @@ def frozen_output_notices(system, recorded_columns, rec, stop_s: float) -> list[
             continue
         x = rec.column(label)
         if np.all(np.isfinite(x)) and x[1] != x[0] and np.ptp(x[1:]) == 0:
-            out.append(f"{name} ({info.path.name}): {var} jumped in the first step and then "
+            out.append(f"{WARNING}{name} ({info.path.name}): {var} jumped in the first step and then "
                        f"kept its value for the whole run while the FMU was told the stop "
                        f"time {stop_s:g} s; some tools' FMUs then integrate straight to the "
                        "stop time in their first step: run with --tell-stop-time no (system "

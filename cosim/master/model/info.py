@@ -165,8 +165,14 @@ def _interface(path: Path, md, names: set, wanted: str | None,
         lib = f"binaries/{PLATFORM_DIRS[md.fmiVersion]}/{ident}.so"
         if lib not in names and require_binary:
             has = platforms(names)
+            fix = ""
+            if "sources" in has:       # what it carries can be compiled here
+                p = Path(path)
+                fix = (f"; it carries its C sources: compile them for this machine with "
+                       f"`buscosim build-fmu {p} --out {p.with_name(p.stem + '_linux64.fmu')}`"
+                       " and run that")
             problems.append(f"no {lib} (no binary for this platform; the FMU has: "
-                            f"{', '.join(has) or 'no binaries, no sources'})")
+                            f"{', '.join(has) or 'no binaries, no sources'}){fix}")
     clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
     if clocks:
         problems.append(f"clocks ({', '.join(clocks[:5])}): clocked FMI 3.0 partitions need "

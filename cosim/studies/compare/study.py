@@ -159,7 +159,7 @@ def _record(out: Path, task: Task) -> dict:
 
 
 _GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "mode", "marginal",
-              "growth_rate_per_s", "verdict_reason", "modes",
+              "growth_rate_per_s", "verdict_reason", "modes", "run_warning",
               "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv",
               "step_check", "step_fine", "sigma_half_step_per_s", "sigma_extrapolated_per_s")
 
@@ -191,7 +191,7 @@ COLUMNS = ("design", "fmu", "fmu_sha256", "joint_map", "params", "load", "speed_
            "scheduled", "v_crit_kmh", "kind", "verdict", "mode", "marginal", "status",
            "failed_at_s",
            "peak_theta_deg", "growth_rate_per_s", "frequency_hz", "settling_time_s",
-           "peak_torque_nm", "energy_j", "joint_check", "step_check", "step_fine",
+           "peak_torque_nm", "energy_j", "joint_check", "run_warning", "step_check", "step_fine",
            "sigma_half_step_per_s", "sigma_extrapolated_per_s", "error", "id_error", "csv")
 
 

@@ -26,6 +26,7 @@ from ...bus.jointdrive import JointSpec
 from ...bus.run import run_bus
 from ...bus.scenario import verdict_start_s
 from ...bus.system import RunOptions
+from ...master import warnings_in
 from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG
 from ..taskpool import pack_file
 
@@ -186,6 +187,7 @@ def gust_metrics(res, data=None) -> dict:
             "frequency_hz": v and v.frequency_hz, "settling_time_s": settle_s,
             "verdict_reason": (v.reason or None) if v else None,
             "modes": [m.as_dict() for m in v.modes] if v else [],
+            "run_warning": "; ".join(warnings_in(res.notices)) or None,
             "peak_torque_nm": numbers.get("peak_torque_nm"),
             "peak_pressure_bar": numbers.get("peak_pressure_bar"),
             "energy_j": float(energy[0][-1]) if energy else None,

@@ -12,6 +12,7 @@ from ...master import atomic_write_text, json_text
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "sigma_per_s", "frequency_hz",
                   "c_nms_per_rad",
                   "k_nm_per_rad", "v_crit_kmh", "kind", "wall_s", "worker", "joint_check",
+                  "run_warning",
                   "step_check", "step_fine", "error", "key")
 
 

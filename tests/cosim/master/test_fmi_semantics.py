@@ -364,3 +364,16 @@ def test_an_fmu_without_outputs_gets_a_notice_naming_record(fmus):
                for n in system.notices), system.notices
     feed = _system({"a": (fmus["feedthrough_fmu"], {})}, [])
     assert not any("has no outputs" in n for n in feed.notices)
+
+
+def test_dry_run_says_what_the_run_says_before_its_first_step(fmu_dir):
+    """--dry-run makes the run's checks with the events included (issue 43): the gust's
+    input is driven by an event, not 'not connected', and an event after the stop time is
+    named as the run names it."""
+    r = cli("run", "--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_A.fmu",
+            "--dry-run", "--gust-at", "100", "--stop-time", "10")
+    assert r.returncode == 0, r.stderr
+    assert "vehicle.gust_force_n is driven by a scenario event" in r.stderr
+    assert "gust_force_n is not connected" not in r.stderr
+    assert "vehicle.gust_force_n: the event at 100 s lies after the stop time 10 s: it never " \
+        "acts" in r.stderr

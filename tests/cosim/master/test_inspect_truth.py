@@ -52,6 +52,8 @@ def test_a_windows_only_fmu_is_shown_with_its_platforms(kv_fmu, tmp_path):
     assert "runs here: no: no binary for linux64 (has: win64, sources)" in r.stdout
     run = cli("run", "--joint", win, "--dry-run", "--joint-map", "theta_rad=phi")
     assert run.returncode == 2 and "the FMU has: win64, sources" in run.stderr, run.stderr
+    # with sources it can be compiled here: the error gives the command (issue 43)
+    assert f"buscosim build-fmu {win} --out {tmp_path / 'win_linux64.fmu'}" in run.stderr
 
 
 @pytest.mark.parametrize("version", ["fmi2", "fmi3"])

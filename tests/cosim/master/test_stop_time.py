@@ -54,8 +54,10 @@ def test_told_a_strict_fmu_runs_to_the_end_and_the_option_or_file_says_so(fmu, t
     assert list(d["a.steps"]) == [0, 1, 2, 3]
     assert list(d["a.x"]) == [0.0, 0.0003, 0.0003, 0.0003]       # integrated to the stop
     # the symptom is named with the way out (issue 32, item 1); steps moves on: not named
-    assert "a (stop_time_fmu.fmu): x jumped in the first step and then kept its value" \
-        in r.stderr and "--tell-stop-time no" in r.stderr and "steps jumped" not in r.stderr
+    assert "warning: a (stop_time_fmu.fmu): x jumped in the first step and then kept its " \
+        "value" in r.stderr and "--tell-stop-time no" in r.stderr and "steps jumped" not in r.stderr
+    # a warning, not a note (issue 43: every output after step 1 is wrong, status ok)
+    assert "note: a (stop_time_fmu.fmu): x jumped" not in r.stderr
 
 
 def test_the_option_no_overrides_the_experiment_and_bad_values_are_named(fmu, tmp_path):
