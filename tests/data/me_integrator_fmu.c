@@ -31,26 +31,15 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     }
     return fmi2OK;
 }
-fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real t) { ((Comp *)comp)->t = t; return fmi2OK; }
-fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx) {
-    ((Comp *)comp)->x = x[0]; return fmi2OK;
-}
-fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
-    x[0] = ((Comp *)comp)->x; return fmi2OK;
-}
+ME_ONE_STATE(Comp, c->x)
 fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real dx[], size_t nx) {
     Comp *c = comp; eval(c); dx[0] = c->r[VR_DX]; return fmi2OK;
 }
-fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
-    x[0] = 1.0; return fmi2OK;
-}
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t nz) { return fmi2OK; }
-fmi2Status fmi2EnterEventMode(fmi2Component comp) { return fmi2OK; }
 fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) {
     memset(info, 0, sizeof(*info));
     return fmi2OK;
 }
-fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) { return fmi2OK; }
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSet, fmi2Boolean *enterEvent,
                                        fmi2Boolean *terminate) {
     *enterEvent = fmi2False; *terminate = fmi2False; return fmi2OK;

@@ -62,18 +62,9 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     return fmi2OK;
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) { return n ? fmi2Error : fmi2OK; }
-fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real t) { ((Comp *)comp)->t = t; return fmi2OK; }
-fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx) {
-    ((Comp *)comp)->r[VR_Q] = x[0]; return fmi2OK;
-}
-fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
-    x[0] = ((Comp *)comp)->r[VR_Q]; return fmi2OK;
-}
+ME_ONE_STATE(Comp, c->r[VR_Q])
 fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real dx[], size_t nx) {
     Comp *c = comp; eval(c); dx[0] = c->r[VR_DQ]; return fmi2OK;
-}
-fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
-    x[0] = 1.0; return fmi2OK;
 }
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t nz) {
     Comp *c = comp;
@@ -81,7 +72,6 @@ fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t nz) {
     z[1] = c->r[VR_Q] + c->r[VR_QLOCK];
     return fmi2OK;
 }
-fmi2Status fmi2EnterEventMode(fmi2Component comp) { return fmi2OK; }
 fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) {
     Comp *c = comp;
     int mode = mode_at_event(c);
@@ -94,7 +84,6 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) {
     info->nextEventTime = 0.0;
     return fmi2OK;
 }
-fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) { return fmi2OK; }
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSet, fmi2Boolean *enterEvent,
                                        fmi2Boolean *terminate) {
     *enterEvent = fmi2False; *terminate = fmi2False; return fmi2OK;

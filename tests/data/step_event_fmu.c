@@ -47,21 +47,11 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     }
     return fmi2OK;
 }
-fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real t) { ((Comp *)comp)->t = t; return fmi2OK; }
-fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx) {
-    ((Comp *)comp)->r[VR_X] = x[0]; return fmi2OK;
-}
-fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
-    x[0] = ((Comp *)comp)->r[VR_X]; return fmi2OK;
-}
+ME_ONE_STATE(Comp, c->r[VR_X])
 fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real dx[], size_t nx) {
     Comp *c = comp; eval(c); dx[0] = c->r[VR_DX]; return fmi2OK;
 }
-fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
-    x[0] = 1.0; return fmi2OK;
-}
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t nz) { return fmi2OK; }
-fmi2Status fmi2EnterEventMode(fmi2Component comp) { return fmi2OK; }
 fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) {
     Comp *c = comp;
     int halve = c->pending;
@@ -74,7 +64,6 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) {
     info->nextEventTime = 0.0;
     return fmi2OK;
 }
-fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) { return fmi2OK; }
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSet, fmi2Boolean *enterEvent,
                                        fmi2Boolean *terminate) {
     Comp *c = comp;

@@ -60,3 +60,17 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
 #define NEW_COMP(T, cb_, name_) do { \
     T *c_ = calloc(1, sizeof(T)); if (!c_) return NULL; c_->cb = *(cb_); \
     strncpy(c_->name, (name_) ? (name_) : "", 63); comp = c_; } while (0)
+
+/* Model Exchange with one continuous state (the ME test FMUs): ME_ONE_STATE(T, STATE) defines
+ * the state's get/set (STATE: an lvalue of the instance `c`, of type T *), a nominal of 1,
+ * fmi2SetTime into c->t and the event-mode transitions that have nothing to do */
+#define ME_ONE_STATE(T, STATE) \
+fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real t) { ((T *)comp)->t = t; return fmi2OK; } \
+fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx) { \
+    T *c = comp; STATE = x[0]; return fmi2OK; } \
+fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) { \
+    T *c = comp; x[0] = STATE; return fmi2OK; } \
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) { \
+    x[0] = 1.0; return fmi2OK; } \
+fmi2Status fmi2EnterEventMode(fmi2Component comp) { return fmi2OK; } \
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) { return fmi2OK; }

@@ -1,8 +1,8 @@
 """Execution: owns the instances, one algorithm, observers and manipulators (libcosim's shape).
 
-Each step k (t = t0 + k h, from the integer step count): manipulators give the
-values they impose for [t, t + h]; the algorithm sets inputs, steps every
-instance, reads and checks outputs; observers sample at t + h.
+Each step k (t = t0 + k h, from the integer step count): manipulators give the values they
+impose for [t, t + h]; the algorithm sets inputs, steps every instance, reads and checks
+outputs; observers sample at t + h.
 """
 from __future__ import annotations
 
@@ -177,11 +177,9 @@ class Execution:
             instances[i].slave.exit_initialization()
         for i, inst in enumerate(instances):
             # an extrapolated connection carries a smooth signal: no jump for an integrator
-            smooth = [inst.info.variables[inst.in_names[ln.dst_slot]].value_reference
-                      for ln in self._links if ln.dst == i and ln.extrapolate]
-            if smooth:
-                inst.slave.declare_smooth_inputs(smooth)
-        for inst in instances:
+            inst.slave.declare_smooth_inputs([inst.info.variables[inst.in_names[
+                ln.dst_slot]].value_reference for ln in self._links
+                if ln.dst == i and ln.extrapolate])
             inst.read_outputs(self.t0)
         return notices
 
@@ -236,14 +234,12 @@ class Execution:
         return watch(self, watch_s, INTERRUPT)
 
     def start_notices(self) -> list[str]:
-        """What a run of this system says before its first step (also ``--dry-run``): the
-        system's notices (an input driven by an event is not 'unconnected'), the inputs the
-        events drive, and events that never act."""
+        """What a run says before its first step (also ``--dry-run``): the system's notices
+        (an event-driven input is not 'unconnected'), the events' inputs, events that never act."""
         driven = {m.target for m in self.manipulators}
         notices = [n for n in self.system.notices if n.split(" ", 1)[0] not in driven]
         notices += [f"{t} is driven by a scenario event" for t in sorted(driven)]
-        # an event that starts at or after the stop time never acts: a run without the
-        # excitation it was set up for, which nothing else would reveal
+        # an event at or after the stop time never acts: nothing else would reveal it
         notices += [f"{m.target}: the event at {m.start_s:g} s lies after the stop time "
                     f"{self.stop_s:g} s: it never acts (the run has no excitation from it)"
                     for m in self.manipulators if m.start_s >= self.stop_s]
