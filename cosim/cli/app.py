@@ -10,7 +10,8 @@ import signal
 import sys
 
 from .._version import __version__
-from . import analysis_cmds, bus_cmds, install_early_handlers, postcritical_cmd, study_cmds
+from . import analysis_cmds, bus_cmds, diff_cmd, install_early_handlers, postcritical_cmd, \
+    study_cmds
 from .common import EXIT_INTERRUPTED, PROGRESS, exit_code_of, info, print_fmu_log
 
 DESCRIPTION = ("Stability analysis and FMI 2.0/3.0 co-simulation (Co-Simulation and Model "
@@ -38,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     study_cmds.add_parsers(sub)
     analysis_cmds.add_parsers(sub)
     postcritical_cmd.add_parsers(sub)
+    diff_cmd.add_parsers(sub)
     for p in sub.choices.values():      # every command: defaults in --help, --quiet, --verbose
         p.formatter_class = _HelpFormatter
         p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -55,6 +55,7 @@ _EXPORTS = {
     "parse_change": ("model.units", "parse_change"),
     "parse_range": ("model.units", "parse_range"),
     "unit_definition": ("model.units", "unit_definition"),
+    "unit_conversion": ("model.units", "unit_conversion"),
     "exit_process": ("model.pythonfmu_rules", "exit_process"),
     # slaves
     "Slave": ("slaves.contract", "Slave"),

@@ -122,6 +122,7 @@ def _rows(study: CompareStudy, out: Path, ids: list, gusts: list, shas: dict) ->
                 else:
                     row.update({k2: g.get(k2) for k2 in _GUST_KEYS}, status=g["run_status"])
                     row["_trace"] = (g["time_s"], g["theta_deg"])
+                    row["_torque"] = g.get("torque_nm")
                     if row.get("csv"):
                         row["csv"] = relative(row["csv"], out)
                 rows.append(row)

@@ -21,7 +21,7 @@ import numpy as np
 from ...analysis.identify import identify
 from ...analysis.linearize import back_to_trim, settle
 from ...analysis.verdict import verdict
-from ...bus.interface import JOINT, VEHICLE_THETA
+from ...bus.interface import JOINT, JOINT_TORQUE, VEHICLE_THETA
 from ...bus.jointdrive import JointSpec
 from ...bus.run import run_bus
 from ...bus.scenario import verdict_start_s
@@ -191,4 +191,6 @@ def gust_metrics(res, data=None) -> dict:
             "peak_torque_nm": numbers.get("peak_torque_nm"),
             "peak_pressure_bar": numbers.get("peak_pressure_bar"),
             "energy_j": float(energy[0][-1]) if energy else None,
-            "time_s": t[::every].tolist(), "theta_deg": np.degrees(th[::every]).tolist()}
+            "time_s": t[::every].tolist(), "theta_deg": np.degrees(th[::every]).tolist(),
+            "torque_nm": (np.asarray(data[JOINT_TORQUE])[::every].tolist()
+                          if JOINT_TORQUE in data else None)}
