@@ -17,6 +17,7 @@ from ...master import atomic_write_text, load_model_info
 from ..taskpool import read_record, run_tasks
 from ..postcritical import GRID, speed_task_for
 from ..postcritical.words import safe_gust_reading
+from ..report_html import md_cell
 from ...bus.scenario import GUST_FORCE_N as PAPER_GUST_N
 
 COLUMNS = ("design", "load", "speed_kmh", "v_crit_kmh", "kind", "lyapunov_1", "max_safe_gust_n",
@@ -109,5 +110,5 @@ def _lines(study, table) -> list[str]:
         head = ("—" if r0["v_crit_kmh"] is None else
                 f"{r0['v_crit_kmh']:.1f} km/h, {r0['kind']} ({r0['lyapunov_1']:.3g})")
         lines.append(f"| {name} | {load} | {head} | "
-                     + " | ".join(_cell(mine[v]) for v in speeds) + " |")
+                     + " | ".join(md_cell(_cell(mine[v])) for v in speeds) + " |")
     return lines + ["", "All numbers: `postcritical.csv`.", ""]

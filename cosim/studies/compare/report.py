@@ -11,6 +11,7 @@ from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outco
 from ...bus.plots import has_value, legend_outside, mark_without_value, save_figure
 from ...master import atomic_write_text, csv_row
 from ..panels import Panel, draw_grid
+from ..report_html import md_cell
 
 def overlays(rows, loads, speeds, out: Path) -> dict:
     """θ(t) per load: one panel per speed (rows) and design (columns), each with its own
@@ -92,10 +93,21 @@ def growth_plot(rows, joints, loads, out: Path) -> str:
 
 
 def _cell(rows, design, load, v) -> str:
+    """The case's verdict sentence for a table cell (its ``|`` escaped), with its flags: a
+    step check that found the step too coarse, a joint whose torque convention is in doubt."""
     r = next((r for r in rows if r["design"] == design and r["load"] == load
               and r["speed_kmh"] == float(v)), None)
     if r is None:
         return "—"
+    flags = ""
+    if r.get("step_check") and not r.get("step_fine"):
+        flags += " ⚠ step check: " + r["step_check"]
+    if r.get("joint_check"):
+        flags += " ⚠ joint check: torque convention in doubt (report's first lines)"
+    return md_cell(_verdict_text(r) + flags)
+
+
+def _verdict_text(r: dict) -> str:
     result = outcome(r)
     if result == "failed":
         return f"failed ({r.get('error') or r.get('status')})"

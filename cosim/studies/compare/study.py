@@ -25,6 +25,7 @@ from ..provenance import inputs_section, relative, study_inputs, torque_warnings
 from .tasks import joint_payload
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 from ..report_html import html_report, md_text
+from .charts import growth_chart, overlay_charts
 
 
 def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
@@ -100,7 +101,9 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
         from .post import run_section
         extra = run_section(study, rows, out, engine, progress)
     _finish_report(out / "report.md", extra, rows, study.decimation, inputs)
-    html_report(out / "report.md", out / "report.html")
+    charts = overlay_charts(rows, study.loads, study.speeds_kmh)
+    charts["growth_rate.png"] = [growth_chart(rows, study.joints, study.loads)]
+    html_report(out / "report.md", out / "report.html", charts=charts)
     return rows
 
 

@@ -1,6 +1,7 @@
 """``report.md`` of ``buscosim postcritical``: what the diagram means for the design, in words."""
 from __future__ import annotations
 
+from ..report_html import md_cell
 from ...bus.scenario import GUST_DURATION_S, GUST_FORCE_N as PAPER_GUST_N
 
 
@@ -133,7 +134,7 @@ def report_lines(study, s: dict, branches, safe) -> list[str]:
                         for b in by_v.get(x["speed_kmh"], [])) or "none"
         g = x["max_safe_gust_n"]
         cell = "none up to 1.5 MN" if g is None else _kn(g)
-        lines.append(f"| {x['speed_kmh']:.4g} | {cell} | {cyc} |")
+        lines.append(f"| {x['speed_kmh']:.4g} | {md_cell(cell)} | {md_cell(cyc)} |")
     if s.get("failed_speeds"):
         lines += ["", "Speeds that FAILED: " + "; ".join(f"{v:.4g} km/h: {e}"
                                                         for v, e in s["failed_speeds"])]

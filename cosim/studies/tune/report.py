@@ -10,6 +10,7 @@ from ..compare.cases import CompareStudy, Joint, outcome
 from .outputs import influential, misses, spread
 from .search import Evaluator, Trial, metric_value, best_trial
 from .spec import METRICS
+from ..report_html import md_cell
 
 CHECK_SPEEDS_KMH = (40.0, 60.0, 80.0)
 
@@ -87,7 +88,7 @@ def check_study(ev: Evaluator, best: Trial, workers, scheduler) -> CompareStudy:
 
 def _table(head, rows) -> list[str]:
     return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + \
-        ["| " + " | ".join(str(x) for x in r) + " |" for r in rows]
+        ["| " + " | ".join(md_cell(x) for x in r) + " |" for r in rows]
 
 
 def _num(x, unit="") -> str:

@@ -80,6 +80,10 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
     assert "temperature_c = 60 degC" in report
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 2 and "<table>" in html
+    # interactive: the growth rate and one overlay per speed, each design's θ and torque
+    assert html.count('class="chart"') == 1 + 2 and 'class="v-' in html
+    figures = json.loads(html.split('id="chart-data">', 1)[1].split("</script>", 1)[0])
+    assert [t.get("yaxis") for t in figures[1]["data"]] == [None, "y2", None, "y2"]
     # the same comparison again resumes: every case is a kept point, nothing recomputed
     before = {p.name: p.stat().st_mtime_ns for p in (out / "points").iterdir()}
     summary = (out / "summary.csv").read_text()
