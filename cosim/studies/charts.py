@@ -1,4 +1,4 @@
-"""Interactive charts in a self-contained HTML page: Plotly's JavaScript inlined once.
+"""Interactive charts in a self-contained HTML page: plotly.js inlined once.
 
 A chart is a plain dict ``{"data": [...], "layout": {...}}`` in Plotly's JSON schema, built
 by the report modules with the helpers here. :func:`charts_html` turns the charts of a page
@@ -18,6 +18,7 @@ from __future__ import annotations
 import html
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -42,7 +43,7 @@ CHART_STYLE = """.chart{width:100%;height:420px}.print-only{display:none}
 .v-stable{background:#d4e6f4}.v-unstable{background:#f7d5bf}.v-jackknifed{background:#e8a47f}
 .v-undetermined{background:#f6efb8}.v-failed{background:#e6cfe0}
 .r-pass{background:#d4e6f4}.r-fail,.r-missing{background:#f7d5bf}
-.legend span{display:inline-block;padding:1px 8px;margin:0 4px 4px 0;border:1px solid #bbb}
+td span[class^="v-"]{padding:0 3px}.legend span{display:inline-block;padding:1px 8px;margin:0 4px 4px 0;border:1px solid #bbb}
 @media print{.chart{display:none}.print-only{display:block}}"""
 
 _DRAW = """(function(){const figs=JSON.parse(document.getElementById('chart-data').textContent);
@@ -117,10 +118,15 @@ def charts_html(figures: list) -> str:
     at the end of the page's body, after every :func:`chart_div`."""
     if not figures:
         return ""
-    from plotly.offline import get_plotlyjs
     data = json.dumps(figures, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
     return (f'<script type="application/json" id="chart-data">{data}</script>\n'
-            f"<script>{get_plotlyjs()}</script>\n<script>{_DRAW}</script>\n")
+            f"<script>{plotly_js()}</script>\n<script>{_DRAW}</script>\n")
+
+
+def plotly_js() -> str:
+    """plotly.js's basic bundle (scatter, bar, pie), vendored: assets/README.md says which
+    and why."""
+    return (Path(__file__).parent / "assets" / "plotly-basic.min.js").read_text(encoding="utf-8")
 
 
 def verdict_legend() -> str:

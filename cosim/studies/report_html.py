@@ -16,6 +16,9 @@ th{background:#eee}img{max-width:100%}code{background:#f4f4f4}"""
 
 # a table cell whose text begins with a verdict word (bold or not): coloured by it
 _VERDICT_CELL = re.compile(r"<td>(\s*(?:<strong>)?\s*)(" + "|".join(VERDICT_COLOURS) + r")\b")
+# a verdict word in a list of them ("47.2 km/h hopf: stable / **unstable** / …"): a tinted span
+_VERDICT_MARK = re.compile(r"(?<=[:/] )((?:<strong>)?(" + "|".join(VERDICT_COLOURS)
+                           + r")(?: \(marginal\))?(?:</strong>)?)(?= /|\s*</td>)")
 _IMAGE = re.compile(r'<p>\s*<img alt="([^"]*)" src="([^"]+\.png)"\s*/?>\s*</p>')
 
 
@@ -47,7 +50,8 @@ def html_report(md_path, html_path, title: str = "Joint comparison",
     body = _IMAGE.sub(place, body)
     body, coloured = _VERDICT_CELL.subn(lambda m: f'<td class="v-{m.group(2)}">{m.group(1)}'
                                         f"{m.group(2)}", body)
-    if coloured:
+    body, marked = _VERDICT_MARK.subn(r'<span class="v-\2">\1</span>', body)
+    if coloured or marked:
         body = body.replace("</h1>", "</h1>\n" + verdict_legend(), 1)
     atomic_write_text(html_path, f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'>"
                                  f"<title>{title}</title><style>{_STYLE}\n{CHART_STYLE}"

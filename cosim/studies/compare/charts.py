@@ -12,7 +12,9 @@ from .cases import outcome
 
 
 def _word(r: dict) -> str:
-    word = outcome(r)
+    word = outcome(r) + (" (marginal)" if r.get("marginal") and outcome(r) in ("stable",
+                                                                                "unstable")
+                         else "")
     sigma = r.get("growth_rate_per_s")
     return word + (f", σ = {sigma:+.3f} 1/s" if has_value(sigma) else "")
 

@@ -20,6 +20,7 @@ from ...bus.plots import legend_outside, save_figure
 from ..provenance import inputs_section, study_inputs, write_inputs
 from ...master import atomic_write_text, json_text
 from ..report_html import html_report
+from .charts import bifurcation_chart
 
 BRANCH_COLUMNS = ("design", "load", "speed_kmh", "amplitude_deg", "period_s", "floquet_max",
                   "stable", "kick_gust_n")
@@ -113,7 +114,8 @@ def write_outputs(study, hopf: dict, results: list, out: Path, folds=(), checks=
     write_inputs(inputs, out)
     atomic_write_text(out / "report.md", _report(study, summary, branches, safe) + "\n"
                       + "\n".join(inputs_section(inputs)) + "\n")
-    html_report(out / "report.md", out / "report.html")
+    html_report(out / "report.md", out / "report.html", charts={
+        "bifurcation.png": [bifurcation_chart(study, summary, branches, safe)]})
     return summary
 
 

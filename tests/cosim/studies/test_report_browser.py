@@ -44,6 +44,8 @@ def _page(tmp_path):
              + " |", "|---|---|---|---|"]
     lines += [f"| {d} | " + " | ".join(_cell(ROWS, d, "empty", v) for v in SPEEDS) + " |"
               for d in designs]
+    lines += ["", "| design | empty |", "|---|---|",
+              "| A | 55.0 km/h hopf: stable / **unstable** / **jackknifed** |"]
     lines += ["", "![growth](growth_rate.png)", "", "![empty](overlay_empty.png)", ""]
     (tmp_path / "report.md").write_text("\n".join(lines))
     for name in ("growth_rate.png", "overlay_empty.png"):
@@ -60,6 +62,10 @@ def test_the_jackknifed_cell_keeps_its_sentence_and_cells_their_verdict_class(tm
             "the vehicle's limit, grew at σ = +0.324 1/s)</td>") in html
     for word in VERDICT_COLOURS:
         assert f'class="v-{word}"' in html, word
+    # the summary's lists of verdicts: each word tinted, the cell itself not
+    assert ('<td>55.0 km/h hopf: <span class="v-stable">stable</span> / <span '
+            'class="v-unstable"><strong>unstable</strong></span> / <span class="v-jackknifed">'
+            "<strong>jackknifed</strong></span></td>") in html
     assert html.count('class="chart"') == 4          # growth + one overlay per speed
     assert html.count("<script>") == 2               # Plotly once, the drawing code once
 
