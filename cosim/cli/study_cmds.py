@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 from pathlib import Path
 
@@ -48,6 +49,10 @@ def cmd_compare(args) -> int:
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
                          args.jobs, args.postcritical, args.scheduler, args.decimation,
                          args.step_check, *_tyre(args))
+    if args.ref:
+        from ..studies.compare.refs import parse_refs
+        study = dataclasses.replace(study, refs=parse_refs(
+            args.ref, [j.name for j in joints], study.loads, study.speeds_kmh))
     bus_fmu_info(study.vehicle_fmu, "--vehicle")      # every input and output checked first
     check_output_folder(args.out)
     reach_scheduler(args)
@@ -237,6 +242,10 @@ def add_parsers(sub) -> None:
                    "(default 0.8; only with --postcritical --tyre magic)")
     p.add_argument("--fresh", action="store_true", help="recompute every case (default: a "
                    "rerun into the same --out computes only the cases not done before)")
+    p.add_argument("--ref", action="append", default=[], metavar="LABEL:LOAD:SPEED=FILE",
+                   help="a supplier's own trace of one case (CSV or Parquet, our column "
+                        "names), put beside our run of their FMU with the verdict of "
+                        "`buscosim diff` (1 %% of the range, 1 ms); repeatable")
     p.add_argument("--out", default="out/compare", help="output folder")
     p.set_defaults(func=cmd_compare)
 

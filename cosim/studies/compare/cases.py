@@ -55,6 +55,7 @@ class CompareStudy:
     step_check: bool = False       # each gust case also at h/2 (cosim.analysis.step_check)
     tyre: str = "linear"           # the post-critical section's tyre (cycles and l1)
     mu: float = 0.8                # its friction coefficient (magic tyre)
+    refs: tuple = ()               # suppliers' own traces of cases (compare.refs.SupplierTrace)
 
     def __post_init__(self):
         problems = []

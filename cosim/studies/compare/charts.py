@@ -19,9 +19,10 @@ def _word(r: dict) -> str:
     return word + (f", σ = {sigma:+.3f} 1/s" if has_value(sigma) else "")
 
 
-def overlay_charts(rows, loads, speeds) -> dict:
+def overlay_charts(rows, loads, speeds, supplier=None) -> dict:
     """``overlay_<load>.png`` → one chart per speed: θ [deg] above, joint torque [kN m]
-    below, every design of that case."""
+    below, every design of that case; ``supplier``: (label, load, speed) → (time_s, θ [deg],
+    torque [N m] or None) of a supplier's own trace, drawn dashed in the design's colour."""
     designs = list(dict.fromkeys(r["design"] for r in rows))
     charts = {}
     for load in loads:
@@ -30,14 +31,17 @@ def overlay_charts(rows, loads, speeds) -> dict:
             mine = [(designs.index(r["design"]), r) for r in rows if r["load"] == load
                     and r["speed_kmh"] == float(v) and r.get("_trace")]
             if mine:
-                figs.append(_overlay(load, v, mine))
+                figs.append(_overlay(load, v, mine, supplier or {}))
         charts[f"overlay_{load}.png"] = figs
     return charts
 
 
-def _overlay(load: str, v, mine) -> dict:
+def _overlay(load: str, v, mine, supplier: dict) -> dict:
     data = []
     for j, r in mine:
+        theirs = supplier.get((r["design"], load, float(v)))
+        if theirs:
+            data += _supplier_traces(r["design"], colour(j), *theirs)
         t, theta = r["_trace"]
         name = f"{r['design']}: {_word(r)}"
         data.append(line(t, theta, name, colour(j), group=r["design"]))
@@ -52,6 +56,16 @@ def _overlay(load: str, v, mine) -> dict:
                      "zeroline": False}
     lay["xaxis"]["anchor"] = "y2"
     return {"data": data, "layout": lay, "height_px": 480}
+
+
+def _supplier_traces(design: str, colour_: str, t, theta, torque) -> list:
+    name, dash = f"{design}: the supplier's trace", {"color": colour_, "width": 2, "dash": "dot"}
+    group = f"{design} (supplier)"
+    out = [line(t, theta, name, colour_, group=group, line=dash)]
+    if torque is not None:
+        out.append(line(t, [x / 1e3 for x in torque], name, colour_, group=group, line=dash,
+                        yaxis="y2", showlegend=False))
+    return out
 
 
 def growth_chart(rows, joints, loads) -> dict:

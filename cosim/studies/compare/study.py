@@ -26,6 +26,7 @@ from .tasks import joint_payload
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 from ..report_html import html_report, md_text
 from .charts import growth_chart, overlay_charts
+from .refs import judge_refs, overlay_series, report_lines
 
 
 def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
@@ -96,12 +97,13 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     figures = overlays(rows, study.loads, study.speeds_kmh, out)
     figures["_growth"] = growth_plot(rows, study.joints, study.loads, out)
     report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md", ids)
-    extra = []
+    judged = judge_refs(study.refs, rows, out)
+    extra = report_lines(judged)
     if study.postcritical:
         from .post import run_section
-        extra = run_section(study, rows, out, engine, progress)
+        extra += run_section(study, rows, out, engine, progress)
     _finish_report(out / "report.md", extra, rows, study.decimation, inputs)
-    charts = overlay_charts(rows, study.loads, study.speeds_kmh)
+    charts = overlay_charts(rows, study.loads, study.speeds_kmh, overlay_series(judged))
     charts["growth_rate.png"] = [growth_chart(rows, study.joints, study.loads)]
     html_report(out / "report.md", out / "report.html", charts=charts)
     return rows
