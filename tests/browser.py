@@ -7,6 +7,7 @@ browser can be started (the tests skip with that reason, never silently).
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import shutil
 import time
@@ -24,15 +25,22 @@ def chromium_path() -> str | None:
         shutil.which("chromium-browser")
 
 
+@functools.lru_cache(maxsize=1)
 def browser_problem() -> str | None:
-    """None when a browser can be driven here, else the reason and the fix."""
+    """None when a browser can be driven here, else the reason and the fix (Chromium is
+    started once to find out: a binary that lacks its libraries is a reason too)."""
     try:
-        import playwright.sync_api  # noqa: F401
+        from playwright.sync_api import Error, sync_playwright
     except ImportError:
         return "playwright is not installed (pip install -e '.[test]')"
     if chromium_path() is None:
         return ("no Chromium on this machine (apt-get install chromium, as .ci/run does, or "
                 "set BUSCOSIM_CHROMIUM)")
+    try:
+        with sync_playwright() as pw:
+            pw.chromium.launch(executable_path=chromium_path(), args=ARGS).close()
+    except Error as exc:
+        return f"{chromium_path()} does not start: {str(exc).splitlines()[0]}"
     return None
 
 

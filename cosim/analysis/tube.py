@@ -20,21 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: defaults chosen for a supplier's regression: 1 % of the reference's range, 1 ms (our step)
-DEFAULT_REL = 0.01
-DEFAULT_ABS = 0.0
-DEFAULT_DT_S = 1e-3
-
-
-@dataclass(frozen=True)
-class Tolerance:
-    """The tube's half-widths: ``rel`` of the reference's range, ``abs`` in the signal's unit
-    (the larger wins), ``dt_s`` in seconds."""
-
-    rel: float = DEFAULT_REL
-    abs: float = DEFAULT_ABS
-    dt_s: float = DEFAULT_DT_S
-
+from ..master import ConfigError
+from .tolerance import DEFAULT_ABS, DEFAULT_DT_S, DEFAULT_REL, Tolerance  # noqa: F401
 
 @dataclass(frozen=True)
 class SignalDiff:
@@ -85,7 +72,8 @@ class Tube:
 
     @property
     def outside(self) -> np.ndarray:
-        return (self.run < self.lower) | (self.run > self.upper)
+        """Points not in the band; a run value that is no number (NaN) is outside."""
+        return ~((self.run >= self.lower) & (self.run <= self.upper))
 
 
 def band_width(y_ref: np.ndarray, tol: Tolerance) -> tuple[float, float]:
@@ -105,7 +93,14 @@ def common_span(t_ref, t_run) -> tuple[float, float] | None:
 
 def evaluate(t_ref, y_ref, t_run, y_run, tol: Tolerance) -> Tube:
     """The tube around (t_ref, y_ref) at the run's samples in the common span. Both time
-    arrays must be non-decreasing (a repeated time is an event: both values count)."""
+    arrays must be non-decreasing (a repeated time is an event: both values count). Reference
+    samples that are no number (an empty CSV cell) are left out: the reference is
+    interpolated over them."""
+    finite = np.isfinite(y_ref)
+    if not finite.all():
+        t_ref, y_ref = t_ref[finite], y_ref[finite]
+    if len(t_ref) == 0:
+        raise ValueError("the reference holds no number")
     start, stop = common_span(t_ref, t_run)
     in_ref = (t_ref >= start) & (t_ref <= stop)
     keep = (t_run >= start) & (t_run <= stop)
@@ -117,12 +112,18 @@ def evaluate(t_ref, y_ref, t_run, y_run, tol: Tolerance) -> Tube:
 
 
 def compare_signal(name: str, unit: str, ref: tuple, run: tuple, tol: Tolerance) -> SignalDiff:
-    """The verdict of one signal: ``ref`` and ``run`` are (time_s, values) pairs."""
-    tube = evaluate(*ref, *run, tol)
+    """The verdict of one signal: ``ref`` and ``run`` are (time_s, values) pairs. A run
+    value that is no number is outside, its deviation infinite."""
+    try:
+        tube = evaluate(*ref, *run, tol)
+    except ValueError as exc:
+        raise ConfigError(f"signal '{name}': {exc}; leave it out with --signals") from None
     out = tube.outside
     dev = np.abs(tube.run - tube.reference)
+    dev[~np.isfinite(dev)] = np.inf
     i_max = int(np.argmax(dev))
-    excess = np.maximum(tube.lower - tube.run, tube.run - tube.upper)
+    excess = np.nan_to_num(np.maximum(tube.lower - tube.run, tube.run - tube.upper),
+                           nan=np.inf)
     return SignalDiff(
         name, unit, passed=not out.any(),
         first_violation_s=float(tube.time_s[np.argmax(out)]) if out.any() else None,

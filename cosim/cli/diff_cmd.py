@@ -13,7 +13,7 @@ EXIT_DIFFERS = 1
 
 
 def _tolerance(args):
-    from ..analysis.tube import Tolerance
+    from ..analysis.tolerance import Tolerance
     problems, values = [], {}
     for name, text, unit in (("--rel", args.rel, "1"), ("--abs", args.abs, ""),
                              ("--dt", args.dt, "s")):
@@ -94,7 +94,7 @@ def cmd_diff(args) -> int:
 
 
 def add_parsers(sub) -> None:
-    from ..analysis.tube import DEFAULT_ABS, DEFAULT_DT_S, DEFAULT_REL
+    from ..analysis.tolerance import DEFAULT_ABS, DEFAULT_DT_S, DEFAULT_REL
     p = sub.add_parser(
         "diff", help="does a run reproduce a reference trace? every signal in a tube "
         "(exit 0 within, 1 outside or missing, 2 bad input)",

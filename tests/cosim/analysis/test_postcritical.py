@@ -214,6 +214,11 @@ def test_postcritical_command_writes_every_result_and_resumes(fmu_dir, tmp_path,
     report = (out / "report.md").read_text()
     assert "subcritical" in report and "starts a jackknife oscillation" in report
     assert (out / "bifurcation.png").stat().st_size > 10000 and (out / "report.html").exists()
+    # report.html draws the cycles interactively: every unstable cycle of branches.csv
+    html = (out / "report.html").read_text()
+    figure = json.loads(html.split('id="chart-data">', 1)[1].split("</script>", 1)[0])[0]
+    cycles = next(t for t in figure["data"] if t["name"] == "unstable cycle")
+    assert len(cycles["x"]) == len(rows)
     again = cli(*args)
     assert again.returncode == 0 and "8 of 8 speeds done before" in again.stderr, again.stderr
     # the same study on a real cluster of separate processes (issue 23): the same results

@@ -127,3 +127,14 @@ def test_the_band_of_a_constant_and_of_a_zero_reference():
     assert const.band == pytest.approx(0.04) and not const.outside.any()
     zero = evaluate(t, np.zeros(len(t)), t, np.full(len(t), 0.011), Tolerance(0.01, 0, 0))
     assert zero.band == pytest.approx(0.01) and zero.outside.all()
+
+
+def test_a_run_value_that_is_no_number_is_a_violation_and_reference_gaps_are_skipped():
+    t = grid(1)
+    run = sine(t)
+    run[4000] = np.nan                                   # t = 4 s
+    s = compare_signal("sine", "", (REF_T, REF["sine"]), (t, run), Tolerance())
+    assert not s.passed and s.first_violation_s == 4.0 and s.max_deviation == np.inf
+    gappy = REF["sine"].copy()
+    gappy[2000:2005] = np.nan                            # empty cells of another tool's CSV
+    assert compare_signal("sine", "", (REF_T, gappy), (t, sine(t)), Tolerance()).passed
