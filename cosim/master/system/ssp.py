@@ -44,6 +44,12 @@ def _value_element(value, var):
     return kind, {"value": str(value)}
 
 
+#: the name of every component's parameter set: one name for the whole system, because a
+#: master that applies one named set at initialization (ecos: ``init(parameter_set=…)``)
+#: then applies every component's start values; a set per component (``<instance>_start``,
+#: before) let it apply only one component's (docs/system-files.md)
+START_VALUES_SET = "start_values"
+
 _IMPLEMENTATION = {"model-exchange": "ModelExchange", "co-simulation": "CoSimulation"}
 
 
@@ -65,7 +71,8 @@ def _component(parent, name: str, info, starts: dict, used: set, pinned: bool) -
         bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
         binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))
         values = ET.SubElement(binding, _q("ssd", "ParameterValues"))
-        pset = ET.SubElement(values, _q("ssv", "ParameterSet"), version="1.0", name=f"{name}_start")
+        pset = ET.SubElement(values, _q("ssv", "ParameterSet"), version="1.0",
+                             name=START_VALUES_SET)
         params = ET.SubElement(pset, _q("ssv", "Parameters"))
         for pname, value in starts.items():
             p = ET.SubElement(params, _q("ssv", "Parameter"), name=pname)

@@ -120,6 +120,45 @@ def test_exported_default_bus_with_native_fmus_runs_in_libcosim_like_buscosim(fm
     assert theta_lc == pytest.approx(theta_ours, rel=1e-10)
 
 
+def _ecospy():
+    """ecospy, or a skip that says why (not installed; its library lacks libtbb12)."""
+    try:
+        import ecospy
+    except ImportError:
+        pytest.skip("ecospy is not installed (pip install -e '.[test]')")
+    except OSError as exc:          # its libecosc.so needs Debian's libtbb12 (.ci/run)
+        pytest.skip(f"ecospy cannot load its library: {exc}")
+    return ecospy
+
+
+def test_exported_default_bus_runs_in_ecos_with_every_start_value_applied(fmu_dir, tmp_path):
+    """Issue 43: ecos applies the start values of one parameter set, named at init(); every
+    component's set is named 'start_values', so one init applies the vehicle's θ0 and the
+    joint's temperature alike (per-component names let it apply one of them)."""
+    ecospy = _ecospy()
+    common = ("--vehicle", fmu_dir / "vehicle.fmu", "--joint", fmu_dir / "joint_B.fmu",
+              "--param", "vehicle.theta0_rad=0.02", "--param", "joint.temperature_c=60 degC",
+              "--stop-time", "2", "--gust-n", "0", "--algorithm", "jacobi", "--quiet")
+    r = cli("run", *common, "--out", tmp_path / "a.parquet", "--export-ssp",
+            tmp_path / "bus.ssp")                  # Parquet: every float64 bit of our trace
+    assert r.returncode == 0, r.stderr
+    with zipfile.ZipFile(tmp_path / "bus.ssp") as zf:
+        zf.extractall(tmp_path / "u")
+    sim = ecospy.EcosSimulation(step_size=1e-3, ssp_path=str(tmp_path / "u"))
+    assert sim.init(parameter_set="start_values")
+    assert sim.get_real("joint::temperature_c") == 60.0
+    theta = [sim.get_real("vehicle::theta_rad")]
+    for _ in range(2000):
+        sim.step(1)
+        theta.append(sim.get_real("vehicle::theta_rad"))
+    sim.terminate()
+    ours = pd.read_parquet(tmp_path / "a.parquet")["vehicle.theta_rad"].to_numpy()
+    assert len(ours) == len(theta) and abs(ours[0]) == pytest.approx(0.02)
+    # the same fixed-step Jacobi coupling at 1 ms, the same FMU binaries: equal to round-off
+    # (the issue's 1e-12 of the peak)
+    assert np.abs(np.asarray(theta) - ours).max() <= 1e-12 * np.abs(ours).max()
+
+
 @pytest.mark.parametrize("source", ["/etc/x.fmu", "resources/../../x.fmu", "file:///tmp/x.fmu"])
 def test_an_ssp_component_must_come_from_inside_the_archive(loop, tmp_path, source):
     """A source that is absolute, a URI or climbs out of the archive would run an FMU from
