@@ -61,16 +61,27 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
     T *c_ = calloc(1, sizeof(T)); if (!c_) return NULL; c_->cb = *(cb_); \
     strncpy(c_->name, (name_) ? (name_) : "", 63); comp = c_; } while (0)
 
-/* Model Exchange with one continuous state (the ME test FMUs): ME_ONE_STATE(T, STATE) defines
- * the state's get/set (STATE: an lvalue of the instance `c`, of type T *), a nominal of 1,
- * fmi2SetTime into c->t and the event-mode transitions that have nothing to do */
-#define ME_ONE_STATE(T, STATE) \
+/* Model Exchange with N continuous states (the ME test FMUs): ME_STATES(T, X, N) defines the
+ * states' get/set (X: an array expression of the instance `c`, of type T *, e.g. c->x), a
+ * nominal of 1 each, fmi2SetTime into c->t and the event-mode transitions that have nothing
+ * to do; ME_ONE_STATE(T, STATE) the same for one state (STATE: an lvalue such as c->x) */
+#define ME_STATES(T, X, N) \
 fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real t) { ((T *)comp)->t = t; return fmi2OK; } \
 fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx) { \
-    T *c = comp; STATE = x[0]; return fmi2OK; } \
+    T *c = comp; for (size_t i_ = 0; i_ < (N); i_++) (X)[i_] = x[i_]; return fmi2OK; } \
 fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) { \
-    T *c = comp; x[0] = STATE; return fmi2OK; } \
+    T *c = comp; for (size_t i_ = 0; i_ < (N); i_++) x[i_] = (X)[i_]; return fmi2OK; } \
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) { \
-    x[0] = 1.0; return fmi2OK; } \
+    for (size_t i_ = 0; i_ < (N); i_++) x[i_] = 1.0; return fmi2OK; } \
 fmi2Status fmi2EnterEventMode(fmi2Component comp) { return fmi2OK; } \
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) { return fmi2OK; }
+#define ME_ONE_STATE(T, STATE) ME_STATES(T, (&(STATE)), 1)
+
+/* Model Exchange without events: no indicators, no discrete states, no step events */
+#define ME_NO_EVENTS \
+fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t nz) { return fmi2OK; } \
+fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) { \
+    memset(info, 0, sizeof(*info)); return fmi2OK; } \
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSet, \
+                                       fmi2Boolean *enterEvent, fmi2Boolean *terminate) { \
+    *enterEvent = fmi2False; *terminate = fmi2False; return fmi2OK; }
