@@ -76,6 +76,33 @@ def test_an_me_integrator_in_a_saturating_loop_integrates_its_held_input_exactly
     assert "driven in C" in solver["solver"]
 
 
+def test_a_ramped_set_point_is_integrated_exactly_at_every_step(loop_file, tmp_path,
+                                                                monkeypatch):
+    """The issue's loop fed by tables as ramps: the set point ramps down from 1 to −1 over
+    2 … 3 s after its step, so the controller's output (the integrator's held input) changes
+    at every step there — a restart at each; the result is still the exact sum."""
+    ramped = tmp_path / "ramped.toml"
+    ramped.write_text(loop_file.read_text() + '[[events]]\ntype = "ramp"\ntarget = "lim.r"\n'
+                      'start_s = 2.0\nduration_s = 1.0\nbase = 1.0\nvalue = -1.0\n')
+    runs = {}
+    for engine in ("auto", "python"):
+        monkeypatch.setenv("BUSCOSIM_ENGINE", engine)
+        out = tmp_path / f"r_{engine}.csv"
+        r = cli("run", "--system", ramped, "--quiet", "--out", out)
+        assert r.returncode == 0, r.stderr
+        runs[engine] = (out.read_bytes(), pd.read_csv(out),
+                        json.loads(out.with_suffix(".json").read_text()))
+    assert runs["auto"][0] == runs["python"][0]
+    trace, side = runs["auto"][1], runs["auto"][2]
+    x, u, r_ = (trace[c].to_numpy() for c in ("integ.y", "integ.u", "lim.r"))
+    assert r_.min() == pytest.approx(-1.0) and np.count_nonzero(np.diff(r_)) > 900
+    exact = x[0] + np.concatenate([[0.0], np.cumsum(KI * H * u[1:])])
+    assert np.allclose(x, exact, rtol=1e-9, atol=1e-12)       # as above: round-off only
+    assert x[-1] == pytest.approx(-1.0, abs=1e-6)              # it follows the set point
+    jumps = int(np.count_nonzero(np.diff(u[1:])))
+    assert side["fmus"]["integ"]["solver"]["restarts_at_input_jumps"] >= jumps
+
+
 def test_an_unchanged_input_keeps_the_solvers_history(loop_file, tmp_path, monkeypatch):
     """Before the set point moves (0.5 s) the controller's output stays 0: no restart there."""
     _, trace, side = _run(loop_file, tmp_path, monkeypatch, "auto")
