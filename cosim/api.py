@@ -55,12 +55,20 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None, **
         ('stable', 'unstable', 'jackknifed', 'undetermined', 'failed'), ``.sentence``,
         ``.verdict`` (σ ``growth_rate_per_s`` [1/s] and ``frequency_hz`` [Hz] of the
         least-damped mode, every identified mode in ``.modes``) and ``.joint_check``.
+
+    Notes
+    -----
+    Isolation as ``buscosim run``: with ``isolate="auto"`` (the default) a run that holds an
+    FMU we did not build goes whole to a supervised child process on the stepping core; a
+    crash of that FMU is ``status == "failed"`` with the call named, never a dead
+    interpreter. A joint whose torque convention is in doubt also warns
+    (:class:`cosim.master.BuscosimWarning`).
     """
     import dataclasses
 
-    from .analysis.verdict_run import run_with_verdict
+    from .analysis.supervised_run import run_bus_api
     opts = dataclasses.replace(options or RunOptions(), **changes)
-    return run_with_verdict(opts, csv_path, plot_path=plot_path).outcome
+    return run_bus_api(opts, csv_path, plot_path).outcome
 
 
 def critical_speed(load: str = "empty", c=0.0, k=0.0, c3=None, sets=(),

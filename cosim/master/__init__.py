@@ -37,7 +37,8 @@ _EXPORTS = {
     # base
     **{name: ("errors", name) for name in (
         "CosimError", "ConfigError", "FmuFileError", "UnsupportedFmuError",
-        "SystemStructureError", "ModelError", "OutputError", "TerminationRequested")},
+        "SystemStructureError", "ModelError", "OutputError", "TerminationRequested",
+        "BuscosimWarning")},
     "atomic_path": ("files", "atomic_path"),
     "atomic_write_text": ("files", "atomic_write_text"),
     "ensure_dir": ("files", "ensure_dir"),
@@ -59,6 +60,7 @@ _EXPORTS = {
     "exit_process": ("model.pythonfmu_rules", "exit_process"),
     # slaves
     "Slave": ("slaves.contract", "Slave"),
+    "built_by_us": ("slaves.factory", "built_by_us"),
     "STEP_RESULTS": ("slaves.contract", "STEP_RESULTS"),
     "STATUS": ("slaves.base", "STATUS"),
     "LOG_SINK": ("slaves.base", "LOG_SINK"),
@@ -114,6 +116,7 @@ _EXPORTS = {
     "run_cases": ("execution.case_pool", "run_cases"),
     # results
     "TraceTable": ("results.trace", "TraceTable"),
+    "supervised": ("arena", "supervised"),
     "write_results": ("results.trace", "write_results"),
     "check_outputs": ("results.trace", "check_outputs"),
     "csv_row": ("results.trace", "csv_row"),

@@ -46,3 +46,9 @@ class TerminationRequested(CosimError):
         self.instance, self.time_s, self.message = instance, time_s, message
         #: every instance completed the step that ends at ``time_s``: its sample is valid
         self.step_complete = False
+
+
+class BuscosimWarning(UserWarning):
+    """What a run says that a caller must not miss (a joint whose torque convention is in
+    doubt, an FMU that misbehaves without failing): the Python API warns with it, the
+    command line prints it as ``warning:``."""

@@ -18,6 +18,12 @@ def make_slave(info: ModelInfo, instance_name: str):
     return Slave(info, instance_name)
 
 
+def built_by_us(info: ModelInfo) -> bool:
+    """Our native or PythonFMU FMUs: the ones ``isolate="auto"`` trusts in-process (every
+    other FMU is a supplier's: its crash must not cost the run)."""
+    return info.generation_tool.startswith("buscosim") or info.made_by_pythonfmu
+
+
 def slave_factory(isolate: str = "never", timeout_s: float | None = None):
     """``(info, name) -> slave``: in-process, or out-of-process per ``isolate``.
 
@@ -29,8 +35,8 @@ def slave_factory(isolate: str = "never", timeout_s: float | None = None):
     from cosim.master.arena import supervised
 
     def make(info, name):
-        ours = info.generation_tool.startswith("buscosim") or info.made_by_pythonfmu
-        if isolate == "always" or (isolate == "auto" and not ours and not supervised()):
+        if isolate == "always" or (isolate == "auto" and not built_by_us(info)
+                                    and not supervised()):
             return RemoteSlave(info, name, timeout_s if timeout_s is not None
                                else DEFAULT_TIMEOUT_S)
         return make_slave(info, name)

@@ -23,7 +23,7 @@ API = {
     "load_model_info", "load_system", "make_slave", "n_steps", "name_problems",
     "needs_fresh_process", "parse_assignment", "parse_change", "parse_quantity",
     "parse_range", "read_toml", "remove_extractions", "run_cases", "run_in_child", "running", "slave_factory", "spec_as_dict",
-    "split_assignment", "start_value_setter", "typed_values", "unit_conversion", "unit_definition", "warm_up",
+    "split_assignment", "built_by_us", "supervised", "BuscosimWarning", "start_value_setter", "typed_values", "unit_conversion", "unit_definition", "warm_up",
     "variable_unit", "write_results", "group_members", "warnings_in",
 }
 

@@ -1,0 +1,129 @@
+"""The Python API's bus run as ``buscosim run`` makes it: with ``isolate="auto"`` and an FMU
+we did not build, the whole run goes to a supervised child process (the process is the
+isolation; every FMU runs in it on the stepping core), never per call through a worker.
+
+The child runs :func:`cosim.analysis.verdict_run.run_with_verdict` as the CLI's child does and
+hands back the outcome (status, reason, verdict, joint check, notices, the recorded columns)
+as a pickle; an exception of the child is raised again here, with its type. A child that
+dies — an FMU's segfault — is a ``failed`` outcome naming the call it died in (its partial
+trace finished when a CSV was asked for), never a dead interpreter; what the child extracted
+is removed before this returns.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import pickle
+import shutil
+import tempfile
+from pathlib import Path
+
+from ..bus.run import RunOutcome, versions
+from ..bus.system import RunOptions, default_system
+from ..master import (RunResult, System, TraceTable, built_by_us, finish_dead_pair,
+                      run_in_child, spec_as_dict, supervised)
+
+
+def needs_supervision(opts: RunOptions, system: System) -> bool:
+    """``isolate="auto"`` and an FMU that is not ours: the CLI's rule for a supervised run."""
+    return opts.isolate == "auto" and not supervised() and \
+        not all(built_by_us(info) for info in system.infos.values())
+
+
+def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None):
+    """The API's bus run: supervised where ``buscosim run`` would supervise it
+    (:func:`needs_supervision`), else in this process; a joint whose torque convention is in
+    doubt also warns (:class:`~cosim.master.BuscosimWarning`). A
+    :class:`~cosim.analysis.verdict_run.BusRun`."""
+    import warnings
+
+    from ..master import BuscosimWarning
+    from .verdict_run import run_with_verdict
+    spec, _ = default_system(opts)
+    system = System(spec)
+    bus = run_bus_supervised(opts, system, csv_path, plot_path) \
+        if needs_supervision(opts, system) else run_with_verdict(opts, csv_path,
+                                                                   plot_path=plot_path)
+    if bus.joint_check is not None and bus.joint_check.warning:
+        warnings.warn(bus.joint_check.text, BuscosimWarning, stacklevel=3)
+    return bus
+
+
+def run_bus_supervised(opts: RunOptions, system: System, csv_path=None, plot_path=None):
+    """:func:`~cosim.analysis.verdict_run.run_with_verdict` of ``opts`` in a supervised
+    child (``system``: the run's, built from ``opts``): a
+    :class:`~cosim.analysis.verdict_run.BusRun`."""
+    from .verdict_run import BusRun, run_with_verdict
+    exp = system.spec.experiment
+    # named like an extraction folder of this process: a stale one is removed by the next
+    folder = tempfile.mkdtemp(prefix=f"buscosim_fmu_{os.getpid()}_api_")
+    out = os.path.join(folder, "outcome.pickle")
+    try:
+        def child() -> int:
+            try:
+                bus = run_with_verdict(opts, csv_path, plot_path=plot_path)
+                payload = {"bus": _portable(bus)}
+            except BaseException as exc:          # raised again in the caller, as it was
+                payload = {"error": exc}
+            with open(out, "wb") as fh:
+                pickle.dump(payload, fh)
+            return 0
+        end = run_in_child(child, list(system.infos.items()), exp.start_s, exp.step_s)
+        if end.exit_code == 0 and not end.killed_by_us and os.path.exists(out):
+            with open(out, "rb") as fh:
+                payload = pickle.load(fh)
+            if "error" in payload:
+                raise payload["error"]
+            return _rebuilt(payload["bus"], system)
+        return _dead(end, system, csv_path, BusRun)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _portable(bus):
+    """The child's BusRun without what cannot cross a process (the recorder, the System)."""
+    outcome = bus.outcome
+    columns = {k: v for k, v in outcome.data().items()}
+    table = outcome.table
+    return {"result": dataclasses.replace(outcome.result, recorder=None),
+            "sidecar_path": outcome.sidecar_path, "notices": list(outcome.notices),
+            "table": dataclasses.replace(table, columns=columns) if table is not None
+            else TraceTable(columns, {"time_s": "s"}, {}),
+            "verdict": bus.verdict, "word": bus.word, "sentence": bus.sentence,
+            "joint_check": bus.joint_check}
+
+
+def _rebuilt(p: dict, system: System):
+    from .verdict_run import BusRun
+    outcome = RunOutcome(p["result"], system, p["sidecar_path"], p["notices"], p["table"],
+                         verdict=p["verdict"], word=p["word"], sentence=p["sentence"],
+                         joint_check=p["joint_check"])
+    return BusRun(outcome, p["verdict"], p["word"], p["sentence"], p["joint_check"])
+
+
+def _dead(end, system: System, csv_path, bus_run):
+    """The child died (or was killed after a Ctrl-C): a failed/interrupted outcome."""
+    if end.killed_by_us:
+        status = "interrupted"
+        reason = "interrupted; the run's process did not end in time and was killed"
+    elif end.signal is not None:
+        how = end.signal_text()
+        reason = (end.call.replace(": ", f": the FMU crashed with {how} in ", 1) if end.call
+                  else f"the run's process died by {how} outside any FMU call")
+        reason += "; the run's process is gone (the caller's is not)"
+        status = "failed"
+    else:
+        status, reason = "failed", f"the run's process ended with exit code {end.exit_code}"
+    result = RunResult(status, None, reason=reason, engine="core")
+    side, columns = None, {}
+    if csv_path is not None:
+        side, _ = finish_dead_pair(csv_path, end.pid, result, system, spec_as_dict(system.spec),
+                                   versions(), end.arena)
+        if side is not None and Path(csv_path).is_file():
+            import pandas as pd
+            frame = pd.read_csv(csv_path)
+            columns = {k: frame[k].to_numpy() for k in frame.columns}
+    outcome = RunOutcome(result, system, side, [reason],
+                         TraceTable(columns, {"time_s": "s"}, {}), word="failed",
+                         sentence=f"{status}: {reason}")
+    return bus_run(outcome, None, "failed", outcome.sentence, None)

@@ -1,0 +1,87 @@
+"""The Python API's run of a supplier's joint is the CLI's (issue 42): ``isolate="auto"`` runs
+the whole run in a supervised child on the stepping core, not call by call through a worker.
+
+A supplier's FMU here is tests/data/kv_joint (compiled by the test, not by our build). Truths:
+the same run in this process (``isolate="never"``) gives the same columns bit for bit and the
+same verdict; ``buscosim run`` of it writes the same trace bytes; a segfault in the FMU is a
+``failed`` outcome naming the call, the calling interpreter lives on and TMPDIR is left empty.
+"""
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from tests.cosim.util import KV_MAP, cli
+
+PARAMS = ("joint.c=5e3", "joint.k=2e4")
+
+
+def _opts(fmu_dir, kv_fmu, **changes):
+    from cosim.bus.system import RunOptions
+    return RunOptions(**{"joint_fmu": str(kv_fmu), "joint_map": KV_MAP,
+                         "vehicle_fmu": str(fmu_dir / "vehicle.fmu"), "stop_s": 12.0,
+                         "params": PARAMS, **changes})
+
+
+def test_a_suppliers_joint_runs_supervised_with_the_in_process_result(fmu_dir, kv_fmu,
+                                                                       tmp_path):
+    import cosim
+    from cosim.analysis.supervised_run import needs_supervision
+    from cosim.bus.system import default_system
+    from cosim.master import System
+    opts = _opts(fmu_dir, kv_fmu)
+    assert needs_supervision(opts, System(default_system(opts)[0]))      # a supplier's
+    here = cosim.run_bus(opts, isolate="never")
+    away = cosim.run_bus(opts, csv_path=tmp_path / "api.csv")
+    assert away.status == here.status == "ok" and away.result.engine == "core"
+    a, b = away.data(), here.data()
+    assert list(a) == list(b) and all(np.array_equal(a[k], b[k]) for k in a)
+    assert (away.word, away.verdict.growth_rate_per_s) == (here.word,
+                                                           here.verdict.growth_rate_per_s)
+    assert away.sidecar_path is not None and away.sidecar_path.is_file()
+    r = cli("run", "--joint", kv_fmu, "--joint-map", KV_MAP, "--vehicle", fmu_dir / "vehicle.fmu",
+            *[a for p in PARAMS for a in ("--param", p)], "--stop-time", 12,
+            "--out", tmp_path / "cli.csv", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "cli.csv").read_bytes() == (tmp_path / "api.csv").read_bytes()
+
+
+def test_a_segfaulting_suppliers_fmu_fails_the_run_not_the_caller(fmu_dir, kv_fmu, tmp_path):
+    """In a fresh interpreter (its TMPDIR our own): the crash at 2 s is a failed outcome that
+    names fmi2DoStep, the partial trace is finished, the interpreter prints after it."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    script = textwrap.dedent(f"""
+        import cosim
+        from cosim.bus.system import RunOptions
+        opts = RunOptions(joint_fmu={str(kv_fmu)!r}, joint_map={KV_MAP!r},
+                          vehicle_fmu={str(fmu_dir / "vehicle.fmu")!r}, stop_s=12.0,
+                          params={PARAMS + ("joint.crash_at_s=2",)!r})
+        out = cosim.run_bus(opts, csv_path={str(tmp_path / "crash.csv")!r})
+        print("STATUS", out.status, out.word)
+        print("REASON", out.result.reason)
+        print("ROWS", len(out.data()["time_s"]))
+        print("ALIVE")
+    """)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       env={**os.environ, "TMPDIR": str(tmp)})
+    assert r.returncode == 0 and "ALIVE" in r.stdout, r.stdout + r.stderr
+    assert "STATUS failed failed" in r.stdout
+    reason = next(line for line in r.stdout.splitlines() if line.startswith("REASON"))
+    assert "crashed with signal 11 (SIGSEGV) in fmi2DoStep(t = 2 s" in reason, reason
+    rows = int(next(line for line in r.stdout.splitlines() if line.startswith("ROWS")).split()[1])
+    assert 1500 <= rows <= 2001                       # up to the crash at 2 s
+    assert (tmp_path / "crash.json").is_file()
+    assert list(tmp.iterdir()) == []                  # nothing extracted is left
+
+
+def test_a_convention_warning_reaches_the_caller_as_a_python_warning(fmu_dir, kv_fmu):
+    import cosim
+    from cosim.master import BuscosimWarning
+    flipped = KV_MAP.replace("torque_nm=Mz*-1", "torque_nm=Mz")
+    with pytest.warns(BuscosimWarning, match="torque"):
+        out = cosim.run_bus(_opts(fmu_dir, kv_fmu, joint_map=flipped))
+    assert out.joint_check is not None and out.joint_check.warning
