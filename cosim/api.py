@@ -5,16 +5,16 @@ Every function validates its inputs like the matching CLI command and raises a
 """
 from __future__ import annotations
 
-from .analysis.cases import build_case
-from .analysis.linearize import FmuLinearization, linearize_fmu
-from .analysis.mapjob import MapOutput, MapRequest, stability_map as _stability_map
-from .analysis.stability import CriticalSpeed, critical_speed as _critical_speed
-from .bus.jointdrive import JointSpec
-from .bus.run import RunOutcome, run_system, system_from_file
+# every import inside the function that needs it: `cosim.run_bus` loads what a run needs and
+# no more (the whole API at import cost a supplier's run 0.5 s, as much as its 60 000 steps)
 from .bus.system import RunOptions
-from .master import System
-from .studies.compare import run_compare
-from .studies.compare.cases import CompareStudy, make_joints
+
+
+def __getattr__(name):
+    if name == "MapRequest":                 # cosim.MapRequest, loaded on first use
+        from .analysis.mapjob import MapRequest
+        return MapRequest
+    raise AttributeError(f"module 'cosim.api' has no attribute {name!r}")
 
 
 def run_system_file(path, csv_path=None, plot_path=None) -> RunOutcome:
@@ -32,6 +32,8 @@ def run_system_file(path, csv_path=None, plot_path=None) -> RunOutcome:
     RunOutcome
         ``.status`` ('ok', 'failed', 'interrupted'), ``.data()`` the recorded columns.
     """
+    from .bus.run import run_system, system_from_file
+    from .master import System
     return run_system(System(system_from_file(path)), csv_path, plot_path=plot_path)
 
 
@@ -95,6 +97,8 @@ def critical_speed(load: str = "empty", c=0.0, k=0.0, c3=None, sets=(),
         ``v_crit_kmh`` (None if stable up to ``v_max_kmh``), ``kind`` ('hopf' or
         'divergence'), ``frequency_hz``, ``eigenvalues`` at v_crit [1/s].
     """
+    from .analysis.cases import build_case
+    from .analysis.stability import critical_speed as _critical_speed
     return _critical_speed(build_case(load, c, k, sets), c3, v_max_kmh=v_max_kmh)
 
 
@@ -106,6 +110,7 @@ def stability_map(request: MapRequest | None = None, csv_path=None, plot_path=No
     keywords, e.g. ``load="full", c=1e4, vary=("k=0,1e4,2e4",)``.
     """
     import dataclasses
+    from .analysis.mapjob import MapRequest, stability_map as _stability_map
     return _stability_map(dataclasses.replace(request or MapRequest(), **changes), csv_path,
                           plot_path)
 
@@ -121,6 +126,8 @@ def linearize_joint(fmu, joint_map: str = "", load: str = "empty", speed_kmh: fl
     ``params`` are ``NAME=VALUE`` texts with optional units. (``buscosim
     linearize`` scans more frequencies and amplitudes by default.)
     """
+    from .analysis.linearize import linearize_fmu
+    from .bus.jointdrive import JointSpec
     return linearize_fmu(JointSpec(str(fmu), joint_map, tuple(params)), load, speed_kmh,
                          (0.05, 2.0), list(amps_deg))
 
@@ -132,6 +139,8 @@ def compare_joints(fmus, out_dir, loads=("empty",), speeds_kmh=(40.0, 60.0),
     Returns one dict per joint × load × speed (verdict, growth rate σ [1/s],
     equivalent c, k, the map's critical speed [km/h], …).
     """
+    from .studies.compare import run_compare
+    from .studies.compare.cases import CompareStudy, make_joints
     study = CompareStudy(make_joints([str(f) for f in fmus]), tuple(loads),
                          tuple(float(v) for v in speeds_kmh), str(vehicle_fmu), float(stop_s))
     return run_compare(study, out_dir)

@@ -160,10 +160,10 @@ def _info(path):
 
 def needs_fork(payload: dict) -> bool:
     """True if the case runs an FMU we did not build (``--isolate auto``'s rule)."""
+    from ..master import built_by_us
     for path in fmu_files(resolved(payload)):
         info = _info(path)
-        if info is not None and not (info.generation_tool.startswith("buscosim")
-                                     or info.made_by_pythonfmu):
+        if info is not None and not built_by_us(info):
             return True
     return False
 
