@@ -43,6 +43,35 @@ class RunOutcome:
     def status(self) -> str:
         return self.result.status
 
+    @property
+    def frame(self):
+        """The trace as a pandas DataFrame (``time_s`` first); each column's unit in
+        ``frame.attrs["units"]``."""
+        import pandas as pd
+        frame = pd.DataFrame({k: v for k, v in self.data().items()})
+        frame.attrs["units"] = dict(self.table.units) if self.table is not None else {}
+        return frame
+
+    def _repr_html_(self) -> str:
+        """A notebook's summary: status, the verdict's word, σ and f, the joint check."""
+        import html
+        v = self.verdict
+        rows = [("status", self.status), ("verdict", self.sentence or self.word or "—")]
+        if v is not None and v.growth_rate_per_s is not None:
+            rows.append(("σ [1/s]", f"{v.growth_rate_per_s:+.4f}"))
+            if v.frequency_hz:
+                rows.append(("f [Hz]", f"{v.frequency_hz:.4f}"))
+        if self.joint_check is not None:
+            rows.append(("joint check", self.joint_check.text))
+        if self.result.reason:
+            rows.append(("reason", self.result.reason))
+        if self.sidecar_path is not None:
+            rows.append(("sidecar", str(self.sidecar_path)))
+        cells = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th>"
+                        f"<td style='text-align:left'>{html.escape(str(x))}</td></tr>"
+                        for k, x in rows)
+        return f"<table>{cells}</table>"
+
     def data(self) -> dict:
         """The CSV's columns (``time_s`` first) as numpy arrays."""
         if self.table is not None and self.table.columns is not None:

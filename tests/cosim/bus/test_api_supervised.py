@@ -42,6 +42,11 @@ def test_a_suppliers_joint_runs_supervised_with_the_in_process_result(fmu_dir, k
     assert (away.word, away.verdict.growth_rate_per_s) == (here.word,
                                                            here.verdict.growth_rate_per_s)
     assert away.sidecar_path is not None and away.sidecar_path.is_file()
+    frame = away.frame                             # a notebook's view of the same numbers
+    assert list(frame.columns) == list(a) and np.array_equal(frame["time_s"], a["time_s"])
+    assert frame.attrs["units"]["vehicle.theta_rad"] == "rad"
+    summary = away._repr_html_()
+    assert away.word in summary and f"{away.verdict.growth_rate_per_s:+.4f}" in summary
     r = cli("run", "--joint", kv_fmu, "--joint-map", KV_MAP, "--vehicle", fmu_dir / "vehicle.fmu",
             *[a for p in PARAMS for a in ("--param", p)], "--stop-time", 12,
             "--out", tmp_path / "cli.csv", "--quiet")
