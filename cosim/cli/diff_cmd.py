@@ -48,7 +48,8 @@ def _table(diff) -> list[str]:
 
 def _summary(diff) -> str:
     tol = diff.tolerance
-    band = f"(tube: {tol.rel:g} of the range, abs {tol.abs:g}, dt {tol.dt_s:g} s)"
+    band = (f"(tube: ±{100 * tol.rel:g} % of the reference's range, abs {tol.abs:g}, "
+            f"±{tol.dt_s * 1e3:g} ms)")
     n = len(diff.signals) + len(diff.missing)
     if diff.passed:
         return f"diff: PASS: all {n} signals within their tube {band}"
