@@ -71,7 +71,7 @@ MAX_RESIDUAL = 0.05
 class Mode:
     """One identified mode: e^{σt} (non-oscillatory) or e^{σt} cos(2πft + φ)."""
 
-    sigma_per_s: float      # growth rate σ [1/s] (> 0 grows)
+    growth_rate_per_s: float      # growth rate σ [1/s] (> 0 grows)
     frequency_hz: float     # f ≥ 0 [Hz]; 0 for a non-oscillatory mode
     amplitude: float        # its largest |contribution| over the window [unit of y]
     #: the rms of its contribution over the window's rms of y: how much of the motion it is
@@ -82,7 +82,7 @@ class Mode:
         return self.frequency_hz > 0
 
     def as_dict(self) -> dict:
-        return {"sigma_per_s": self.sigma_per_s, "frequency_hz": self.frequency_hz,
+        return {"growth_rate_per_s": self.growth_rate_per_s, "frequency_hz": self.frequency_hz,
                 "amplitude": self.amplitude, "share": self.share}
 
 
@@ -225,14 +225,14 @@ def _pencil_here(t, y):
         share = math.sqrt(pair) * float(np.sqrt(np.mean(np.abs(term) ** 2))) / rms
         modes.append(Mode(float(sk.real), float(sk.imag / (2 * math.pi)), float(largest),
                           share))
-    modes.sort(key=lambda m: -m.sigma_per_s)
+    modes.sort(key=lambda m: -m.growth_rate_per_s)
     return modes, residual
 
 
 def _offset(modes, peak) -> Mode | None:
     """The constant offset among ``modes``: non-oscillatory, |σ| marginal, small."""
     for m in modes:
-        if not m.oscillatory and abs(m.sigma_per_s) < MARGINAL_PER_S \
+        if not m.oscillatory and abs(m.growth_rate_per_s) < MARGINAL_PER_S \
                 and m.amplitude < OFFSET_FRACTION * peak:
             return m
     return None
@@ -261,7 +261,7 @@ def _one_per_frequency(modes, span_s: float) -> list:
                                  for k in kept):
             continue
         kept.append(m)
-    return sorted(kept, key=lambda m: -m.sigma_per_s)
+    return sorted(kept, key=lambda m: -m.growth_rate_per_s)
 
 
 def _unresolved_as_drift(d: Mode | None, window_s: float) -> Mode | None:
@@ -275,9 +275,9 @@ def _unresolved_as_drift(d: Mode | None, window_s: float) -> Mode | None:
     """
     if d is None or not d.oscillatory or d.frequency_hz * window_s >= MIN_PERIODS \
             or window_s < MIN_PERIODS / SLOWEST_MODE_HZ \
-            or abs(d.sigma_per_s) * window_s >= math.log(DECISIVE_CHANGE):
+            or abs(d.growth_rate_per_s) * window_s >= math.log(DECISIVE_CHANGE):
         return d        # (a pair that decays or grows by orders within the window is resolved)
-    return Mode(d.sigma_per_s, 0.0, d.amplitude, d.share)
+    return Mode(d.growth_rate_per_s, 0.0, d.amplitude, d.share)
 
 
 def _spread(t, y, dominant) -> float:
@@ -291,10 +291,10 @@ def _spread(t, y, dominant) -> float:
     candidates = [m for m in later if m.share >= SIGNIFICANT_FRACTION] or later
     if not candidates:
         return math.nan
-    best = min(candidates, key=lambda m: abs(complex(m.sigma_per_s, 2 * math.pi * m.frequency_hz)
-                                             - complex(dominant.sigma_per_s,
+    best = min(candidates, key=lambda m: abs(complex(m.growth_rate_per_s, 2 * math.pi * m.frequency_hz)
+                                             - complex(dominant.growth_rate_per_s,
                                                        2 * math.pi * dominant.frequency_hz)))
-    return abs(best.sigma_per_s - dominant.sigma_per_s)
+    return abs(best.growth_rate_per_s - dominant.growth_rate_per_s)
 
 
 def _doubt(fit: ModalFit) -> str:
@@ -308,12 +308,12 @@ def _doubt(fit: ModalFit) -> str:
     if d.amplitude < FLOOR_MARGIN * fit.floor:
         return (f"the least-damped mode ({d.amplitude:.3g}) is within {FLOOR_MARGIN:g}× the "
                 f"fit's residual ({fit.floor:.3g}): the motion is too small to decide")
-    grew = abs(d.sigma_per_s) * fit.window_s          # ln of its change over the window
+    grew = abs(d.growth_rate_per_s) * fit.window_s          # ln of its change over the window
     if d.oscillatory and fit.periods < MIN_PERIODS and grew < math.log(DECISIVE_CHANGE):
         return (f"the window holds {fit.periods:.2f} periods of the {d.frequency_hz:.3g} Hz "
                 f"mode (at least {MIN_PERIODS:g} needed: use a longer --stop-time)")
     spread = fit.sigma_spread_per_s
-    if math.isfinite(spread) and spread > MARGINAL_PER_S and abs(d.sigma_per_s) < spread:
-        return (f"σ = {d.sigma_per_s:+.4f} 1/s changes by {spread:.4f} 1/s within the window: "
+    if math.isfinite(spread) and spread > MARGINAL_PER_S and abs(d.growth_rate_per_s) < spread:
+        return (f"σ = {d.growth_rate_per_s:+.4f} 1/s changes by {spread:.4f} 1/s within the window: "
                 "its sign is not decided")
     return ""

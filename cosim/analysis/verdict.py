@@ -99,8 +99,8 @@ def verdict(t, theta, t_from: float, growth_tol_per_s: float = GROWTH_TOL_PER_S,
             reason = (f"the window after the excitation (from {t_from:g} s) holds {len(t)} "
                       "samples: use a longer --stop-time")
         return Verdict("undetermined", math.nan, 0.0, math.nan, fit, reason)
-    word = "unstable" if d.sigma_per_s > growth_tol_per_s else "stable"
-    return Verdict(word, d.sigma_per_s, d.frequency_hz, d.amplitude, fit)
+    word = "unstable" if d.growth_rate_per_s > growth_tol_per_s else "stable"
+    return Verdict(word, d.growth_rate_per_s, d.frequency_hz, d.amplitude, fit)
 
 
 def window(t, y, t_from: float, amplitude_limit: float | None):

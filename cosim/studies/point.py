@@ -90,7 +90,7 @@ def _gust(payload, opts, p) -> dict:
         checked = {"step_check": check.sentence(), "step_fine": check.fine}
     res = {"verdict": run.word, "sentence": run.sentence, "run_status": run.outcome.status,
            "mode": v.mode if v else None, "marginal": v.marginal if v else None,
-           "sigma_per_s": v.growth_rate_per_s if v else None,
+           "growth_rate_per_s": v.growth_rate_per_s if v else None,
            "frequency_hz": v.frequency_hz if v else None, **checked}
     if run.joint_check and run.joint_check.warning:
         res["joint_check"] = run.joint_check.text

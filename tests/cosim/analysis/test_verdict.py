@@ -47,7 +47,7 @@ def test_the_least_damped_of_two_modes_is_reported_not_their_average():
     v = verdict(T, y, 8.0)
     assert v.word == "stable" and v.mode == "non-oscillatory"
     assert v.growth_rate_per_s == pytest.approx(-0.081, rel=1e-6)
-    found = sorted((round(m.sigma_per_s, 4), round(m.frequency_hz, 3)) for m in v.modes)
+    found = sorted((round(m.growth_rate_per_s, 4), round(m.frequency_hz, 3)) for m in v.modes)
     assert found == [(-0.149, 0.425), (-0.081, 0.0)]
 
 
@@ -60,7 +60,7 @@ def test_bhi_like_offset_and_crossing_troughs():
     v = verdict(T, y, 8.0)
     assert v.word == "stable" and v.mode == "non-oscillatory"
     assert v.growth_rate_per_s == pytest.approx(-0.149, rel=1e-6)
-    assert v.fit.offset is not None and v.fit.offset.sigma_per_s == pytest.approx(-0.0007,
+    assert v.fit.offset is not None and v.fit.offset.growth_rate_per_s == pytest.approx(-0.0007,
                                                                                    rel=1e-4)
     assert not v.marginal
 

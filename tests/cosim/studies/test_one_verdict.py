@@ -57,7 +57,7 @@ def _sweep(fmu_dir, joint, tmp_path):
     r = cli("sweep", sw, "--out", tmp_path / "sw", "--workers", "1")
     assert r.returncode == 0, r.stderr
     row = pd.read_csv(tmp_path / "sw" / "results.csv").iloc[0]
-    return row["verdict"], float(row["sigma_per_s"]), float(row["frequency_hz"])
+    return row["verdict"], float(row["growth_rate_per_s"]), float(row["frequency_hz"])
 
 
 def _tune(fmu_dir, joint):

@@ -37,9 +37,9 @@ speed_kmh = [40, 60]
     if importlib.util.find_spec("pyarrow"):      # the same rows, typed (buscosim[parquet])
         typed = pd.read_parquet(tmp_path / "out" / "results.parquet")
         assert list(typed.columns) == list(res.columns) and len(typed) == 8
-        assert typed["sigma_per_s"].dtype == float
+        assert typed["growth_rate_per_s"].dtype == float
         # the CSV holds repr() of each float; pandas' parser may differ in the last bit
-        assert np.allclose(typed["sigma_per_s"], res["sigma_per_s"], rtol=1e-12, atol=0)
+        assert np.allclose(typed["growth_rate_per_s"], res["growth_rate_per_s"], rtol=1e-12, atol=0)
     # one point against `buscosim run` of the same case: the same verdict numbers
     one = cli("run", "--quiet", "--joint", fmu_dir / "joint_A.fmu", "--vehicle",
               fmu_dir / "vehicle.fmu", "--speed-kmh", "60", "--stop-time", "20",
@@ -48,7 +48,7 @@ speed_kmh = [40, 60]
     verdict = json.loads((tmp_path / "one.json").read_text())["verdict"]
     row = res[(res.joint == "joint_A") & (res.speed_kmh == 60) & (res["joint.temperature_c"] == "60 degC")]
     assert row["verdict"].item() == verdict["word"] and row["mode"].item() == verdict["mode"]
-    assert row["sigma_per_s"].item() == pytest.approx(verdict["growth_rate_per_s"], rel=1e-9)
+    assert row["growth_rate_per_s"].item() == pytest.approx(verdict["growth_rate_per_s"], rel=1e-9)
     before = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "points").iterdir()}
     again = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2")
     assert again.returncode == 0 and "0 computed, 8 already done" in again.stdout
