@@ -15,6 +15,25 @@ def cli(*args, timeout=900, env=None):
                           capture_output=True, text=True, timeout=timeout, env=env)
 
 
+def cli_here(capsys, *args):
+    """``buscosim`` in this process, for commands that load no FMU (a subprocess costs 1 s):
+    the result with ``returncode``, ``stdout`` and ``stderr`` as :func:`cli`'s; the signal
+    handlers and the unraisable hook that ``main`` installs are restored afterwards."""
+    import signal
+    from cosim.cli.app import main
+    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    hook = sys.unraisablehook
+    capsys.readouterr()
+    try:
+        code = main([str(a) for a in args])
+    finally:
+        for s, h in handlers.items():
+            signal.signal(s, h)
+        sys.unraisablehook = hook
+    out = capsys.readouterr()
+    return subprocess.CompletedProcess(["buscosim", *map(str, args)], code, out.out, out.err)
+
+
 def tagged_env(tag: str) -> dict:
     """This process's environment plus a tag that every process a test starts inherits, so
     that the test finds its own leftovers (never other jobs' processes of the same name).

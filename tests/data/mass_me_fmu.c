@@ -24,11 +24,7 @@ static void eval(Comp *c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     Comp *c = comp; c->s[0] = c->r[VR_X0]; c->s[1] = 0.0; eval(c); return fmi2OK;
 }
-fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
-    Comp *c = comp; eval(c);
-    for (size_t k = 0; k < n; k++) { if (vr[k] >= NR) return fmi2Error; v[k] = c->r[vr[k]]; }
-    return fmi2OK;
-}
+GET_REAL_EVAL
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
     for (size_t k = 0; k < n; k++) {
         if (vr[k] == VR_F || vr[k] >= VR_M) ((Comp *)comp)->r[vr[k]] = v[k];

@@ -24,11 +24,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
 }
 static void eval(Comp *c) { c->r[VR_DX] = (c->r[VR_U] - c->r[VR_X]) / c->r[VR_TAU]; }
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) { eval(comp); return fmi2OK; }
-fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
-    Comp *c = comp; eval(c);
-    for (size_t k = 0; k < n; k++) { if (vr[k] >= NR) return fmi2Error; v[k] = c->r[vr[k]]; }
-    return fmi2OK;
-}
+GET_REAL_EVAL
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
     for (size_t k = 0; k < n; k++) {
         if (vr[k] >= NR || vr[k] == VR_DX) return fmi2Error;

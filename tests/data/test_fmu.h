@@ -85,3 +85,11 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) { \
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSet, \
                                        fmi2Boolean *enterEvent, fmi2Boolean *terminate) { \
     *enterEvent = fmi2False; *terminate = fmi2False; return fmi2OK; }
+
+/* fmi2GetReal of a model whose Real variables are c->r[0..NR) after eval(c) (the ME test
+ * FMUs): every requested value reference below NR, evaluated first */
+#define GET_REAL_EVAL \
+fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) { \
+    Comp *c = comp; eval(c); \
+    for (size_t k = 0; k < n; k++) { if (vr[k] >= NR) return fmi2Error; v[k] = c->r[vr[k]]; } \
+    return fmi2OK; }

@@ -58,6 +58,20 @@ def _run(loop_file, tmp_path, monkeypatch, engine):
     return out.read_bytes(), pd.read_csv(out), json.loads(out.with_suffix(".json").read_text())
 
 
+def _both_engines(system, tmp_path, monkeypatch, tag: str) -> dict:
+    """The compiled and the Python engine's run of ``system``: engine -> (CSV bytes, trace,
+    sidecar)."""
+    runs = {}
+    for engine in ("auto", "python"):
+        monkeypatch.setenv("BUSCOSIM_ENGINE", engine)
+        out = tmp_path / f"{tag}_{engine}.csv"
+        r = cli("run", "--system", system, "--quiet", "--out", out)
+        assert r.returncode == 0, r.stderr
+        runs[engine] = (out.read_bytes(), pd.read_csv(out),
+                        json.loads(out.with_suffix(".json").read_text()))
+    return runs
+
+
 def test_an_me_integrator_in_a_saturating_loop_integrates_its_held_input_exactly(
         loop_file, tmp_path, monkeypatch):
     c_bytes, trace, side = _run(loop_file, tmp_path, monkeypatch, "auto")
@@ -84,14 +98,7 @@ def test_a_ramped_set_point_is_integrated_exactly_at_every_step(loop_file, tmp_p
     ramped = tmp_path / "ramped.toml"
     ramped.write_text(loop_file.read_text() + '[[events]]\ntype = "ramp"\ntarget = "lim.r"\n'
                       'start_s = 2.0\nduration_s = 1.0\nbase = 1.0\nvalue = -1.0\n')
-    runs = {}
-    for engine in ("auto", "python"):
-        monkeypatch.setenv("BUSCOSIM_ENGINE", engine)
-        out = tmp_path / f"r_{engine}.csv"
-        r = cli("run", "--system", ramped, "--quiet", "--out", out)
-        assert r.returncode == 0, r.stderr
-        runs[engine] = (out.read_bytes(), pd.read_csv(out),
-                        json.loads(out.with_suffix(".json").read_text()))
+    runs = _both_engines(ramped, tmp_path, monkeypatch, "r")
     assert runs["auto"][0] == runs["python"][0]
     trace, side = runs["auto"][1], runs["auto"][2]
     x, u, r_ = (trace[c].to_numpy() for c in ("integ.y", "integ.u", "lim.r"))
@@ -121,13 +128,7 @@ def test_an_extrapolated_connection_is_smooth_and_keeps_the_history(loop_file, t
         'connections = ["integ.y -> lim.u", "lim.y -> integ.u"]',
         'connections = ["integ.y -> lim.u", '
         '{ from = "lim.y", to = "integ.u", extrapolate = true }]'))
-    runs = {}
-    for engine in ("auto", "python"):
-        monkeypatch.setenv("BUSCOSIM_ENGINE", engine)
-        out = tmp_path / f"s_{engine}.csv"
-        r = cli("run", "--system", smooth, "--quiet", "--out", out)
-        assert r.returncode == 0, r.stderr
-        runs[engine] = (out.read_bytes(), json.loads(out.with_suffix(".json").read_text()))
+    runs = _both_engines(smooth, tmp_path, monkeypatch, "s")
     assert runs["auto"][0] == runs["python"][0]
-    solver = runs["auto"][1]["fmus"]["integ"]["solver"]
+    solver = runs["auto"][2]["fmus"]["integ"]["solver"]
     assert solver["restarts_at_input_jumps"] == 0 and solver["restarts"] == 0
