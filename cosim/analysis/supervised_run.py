@@ -25,9 +25,11 @@ from ..master import (RunResult, System, TraceTable, built_by_us, finish_dead_pa
 
 
 def needs_supervision(opts: RunOptions, system: System) -> bool:
-    """``isolate="auto"`` and an FMU that is not ours: the CLI's rule for a supervised run."""
+    """``isolate="auto"`` and an FMU that is not ours (the CLI's rule for a supervised run),
+    or one that allows one instance per process (a PythonFMU joint: a notebook cell run
+    again would fail in this process, and its binary would load into the caller's)."""
     return opts.isolate == "auto" and not supervised() and \
-        not all(built_by_us(info) for info in system.infos.values())
+        any(not built_by_us(info) or info.once_per_process for info in system.infos.values())
 
 
 def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None):

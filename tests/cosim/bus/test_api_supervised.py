@@ -90,3 +90,23 @@ def test_a_convention_warning_reaches_the_caller_as_a_python_warning(fmu_dir, kv
     with pytest.warns(BuscosimWarning, match="torque"):
         out = cosim.run_bus(_opts(fmu_dir, kv_fmu, joint_map=flipped))
     assert out.joint_check is not None and out.joint_check.warning
+
+
+@pytest.mark.slow          # PythonFMU runs in fresh processes
+def test_a_pythonfmu_joint_runs_again_when_the_cell_is_run_again(fmu_dir, tmp_path):
+    """One instance per process for a PythonFMU binary: each API run of it goes to a child,
+    so the second run in the same interpreter works and equals the first."""
+    from cosim.bus.build import build_linear_joint
+    joint = build_linear_joint(tmp_path, backend="pythonfmu")
+    script = textwrap.dedent(f"""
+        import numpy as np, cosim
+        runs = [cosim.run_bus(joint_fmu={str(joint)!r}, stop_s=8.0,
+                              vehicle_fmu={str(fmu_dir / "vehicle.fmu")!r},
+                              params=("joint.c_nms_per_rad=5000", "joint.k_nm_per_rad=20000"))
+                for _ in range(2)]
+        a, b = (r.data()["vehicle.theta_rad"] for r in runs)
+        print("STATUS", [r.status for r in runs], np.array_equal(a, b), abs(a).max() > 0)
+    """)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "STATUS ['ok', 'ok'] True True" in r.stdout, r.stdout + r.stderr
