@@ -65,23 +65,23 @@ def rounded(values) -> list:
 
 def envelope(t, y, max_points: int = MAX_POINTS) -> tuple[list, list]:
     """(t, y) with at most ``max_points`` points: per bin its minimum and maximum, in time
-    order, so that peaks and the band of a fast oscillation are kept."""
+    order, so that peaks and the band of a fast oscillation are kept (NaN never chosen
+    while a bin holds a number)."""
     t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
     n = len(t)
     if n <= max_points:
         return rounded(t), rounded(y)
-    bins = max_points // 2
-    edges = np.linspace(0, n, bins + 1).astype(int)
-    keep = []
-    for a, b in zip(edges[:-1], edges[1:]):
-        if b <= a:
-            continue
-        seg = y[a:b]
-        if not np.isfinite(seg).any():
-            keep.append(a)
-            continue
-        keep.extend(sorted({a + int(np.nanargmin(seg)), a + int(np.nanargmax(seg))}))
-    keep = np.asarray(keep)
+    size = -(-n // (max_points // 2))                 # samples per bin, the last shorter
+    bins = -(-n // size)
+    padded = np.full(bins * size, np.nan)
+    padded[:n] = y
+    block = padded.reshape(bins, size)
+    finite = np.isfinite(block)
+    lo = np.argmin(np.where(finite, block, np.inf), axis=1)
+    hi = np.argmax(np.where(finite, block, -np.inf), axis=1)
+    start = np.arange(bins) * size
+    keep = np.unique(np.concatenate((start + lo, start + hi)))
+    keep = keep[keep < n]
     return rounded(t[keep]), rounded(y[keep])
 
 
