@@ -54,6 +54,17 @@ speed_kmh = [40, 60]
     assert again.returncode == 0 and "0 computed, 8 already done" in again.stdout
     after = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "points").iterdir()}
     assert before == after                         # no finished point computed twice
+    # a point of an older version says σ as sigma_per_s: a resumed sweep reads it as
+    # growth_rate_per_s (one name for σ in every output)
+    point = next(p for p in (tmp_path / "out" / "points").glob("*.json")
+                 if json.loads(p.read_text()).get("growth_rate_per_s") is not None)
+    rec = json.loads(point.read_text())
+    rec["sigma_per_s"] = rec.pop("growth_rate_per_s")
+    point.write_text(json.dumps(rec))
+    old = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2")
+    assert old.returncode == 0 and "0 computed, 8 already done" in old.stdout, old.stdout
+    assert pd.read_csv(tmp_path / "out" / "results.csv")["growth_rate_per_s"].tolist() == \
+        res["growth_rate_per_s"].tolist()
 
 
 def _long_sweep_with_three_points(fmu_dir, tmp_path):
