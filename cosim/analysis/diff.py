@@ -7,11 +7,11 @@ column the reference lacks is only named.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..master import ConfigError, unit_conversion
 from .traces import Trace
-from .tube import SignalDiff, Tolerance, common_span, compare_signal, evaluate
+from .tube import SignalDiff, Tolerance, common_span, judge, signal_tube
 
 
 @dataclass(frozen=True)
@@ -25,6 +25,7 @@ class TraceDiff:
     missing: tuple          # in the reference, not in the run: a failure
     extra: tuple            # in the run only: named
     converted: tuple        # (signal, run unit, reference unit)
+    tubes: dict = field(default_factory=dict, repr=False, compare=False)  # name -> Tube
 
     @property
     def passed(self) -> bool:
@@ -71,24 +72,17 @@ def diff_traces(ref: Trace, run: Trace, tol: Tolerance, signals=None) -> TraceDi
                           f"{run.path}; their columns: {', '.join(ref.columns)}")
     missing = tuple(n for n in names if n not in run.columns)
     extra = tuple(n for n in run.columns if n not in ref.columns) if signals is None else ()
-    results, converted = [], []
+    results, converted, tubes = [], [], {}
     for name in names:
         if name not in run.columns or name not in ref.columns:
             continue
         y_run, change = _in_reference_unit(name, ref, run)
         if change:
             converted.append(change)
-        results.append(compare_signal(name, ref.units.get(name, ""),
-                                      (ref.time_s, ref.columns[name]),
-                                      (run.time_s, y_run), tol))
-    return TraceDiff(ref, run, tol, tuple(results), missing, extra, tuple(converted))
-
-
-def signal_tube(diff: TraceDiff, name: str):
-    """The evaluated tube of one compared signal (for plots)."""
-    y_run, _ = _in_reference_unit(name, diff.reference, diff.run)
-    return evaluate(diff.reference.time_s, diff.reference.columns[name], diff.run.time_s,
-                    y_run, diff.tolerance)
+        tubes[name] = signal_tube(name, (ref.time_s, ref.columns[name]), (run.time_s, y_run),
+                                  tol)
+        results.append(judge(name, ref.units.get(name, ""), tubes[name]))
+    return TraceDiff(ref, run, tol, tuple(results), missing, extra, tuple(converted), tubes)
 
 
 def _in_reference_unit(name: str, ref: Trace, run: Trace):

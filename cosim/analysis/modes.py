@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from ..bus.metrics import GROWTH_RATE
 
 #: the block-averaged trace holds at most this many samples (the SVD of its Hankel matrix
 #: costs O(N³); 400 samples resolve 60 s at 6.7 Hz, ten samples per period at 0.67 Hz and
@@ -82,7 +83,7 @@ class Mode:
         return self.frequency_hz > 0
 
     def as_dict(self) -> dict:
-        return {"growth_rate_per_s": self.growth_rate_per_s, "frequency_hz": self.frequency_hz,
+        return {GROWTH_RATE.name: self.growth_rate_per_s, "frequency_hz": self.frequency_hz,
                 "amplitude": self.amplitude, "share": self.share}
 
 

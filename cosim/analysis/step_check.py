@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 from .verdict import MARGINAL_PER_S
+from ..bus.metrics import FREQUENCY, GROWTH_RATE
 
 #: the default tolerance of a step check: a number may change by 1 % from h to h/2
 STEP_TOLERANCE = 0.01
@@ -27,8 +28,8 @@ AUTO_BASE_S, AUTO_HALVINGS = 1e-3, 6
 ASYMPTOTIC_CHANGE = 0.5
 
 #: what is compared: key -> (words in the verdict, unit, floor of its relative scale)
-NUMBERS = {"growth_rate_per_s": ("σ", "1/s", MARGINAL_PER_S),
-           "frequency_hz": ("f", "Hz", 1e-3),
+NUMBERS = {GROWTH_RATE.name: (GROWTH_RATE.symbol, GROWTH_RATE.unit, MARGINAL_PER_S),
+           FREQUENCY.name: (FREQUENCY.symbol, FREQUENCY.unit, 1e-3),
            "peak_theta_deg": ("peak θ", "deg", 1e-6),
            "peak_torque_nm": ("peak torque", "N m", 1e-3),
            "peak_pressure_bar": ("peak pressure", "bar", 1e-3)}
@@ -126,8 +127,8 @@ class StepCheck:
             return (f"step fine (jackknifed at {_ms(self.step_s)} and at "
                     f"{_ms(self.step_s / 2)}{self.where}: the verdict does not depend on the "
                     "step)")
-        shown = (["growth_rate_per_s"] if "growth_rate_per_s" in ch else []) + (
-            [worst[0]] if worst and worst[0] != "growth_rate_per_s" else [])
+        shown = ([GROWTH_RATE.name] if GROWTH_RATE.name in ch else []) + (
+            [worst[0]] if worst and worst[0] != GROWTH_RATE.name else [])
         what = (", ".join(f"{self.compared[k][0]} changes {_pct(ch[k])}" for k in shown)
                 + f" {span}{self.where}"
                 if shown else f"no number to compare {span}{self.where}")
@@ -177,7 +178,7 @@ def trace_numbers(data, v) -> dict:
 
     from ..bus.interface import JOINT, JOINT_TORQUE, VEHICLE_THETA
     judged = v is not None and v.word != "undetermined"
-    out = {"growth_rate_per_s": v.growth_rate_per_s if judged else None,
+    out = {GROWTH_RATE.name: v.growth_rate_per_s if judged else None,
            "frequency_hz": (v.frequency_hz or None) if judged else None}
     if VEHICLE_THETA in data and len(data[VEHICLE_THETA]):
         out["peak_theta_deg"] = float(np.degrees(np.max(np.abs(data[VEHICLE_THETA]))))

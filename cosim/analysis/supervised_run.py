@@ -109,10 +109,8 @@ def _dead(end, system: System, csv_path, bus_run):
         status = "interrupted"
         reason = "interrupted; the run's process did not end in time and was killed"
     elif end.signal is not None:
-        how = end.signal_text()
-        reason = (end.call.replace(": ", f": the FMU crashed with {how} in ", 1) if end.call
-                  else f"the run's process died by {how} outside any FMU call")
-        reason += "; the run's process is gone (the caller's is not)"
+        reason = (end.death() + ("" if end.call else " outside any FMU call")
+                  + "; the run's process is gone (the caller's is not)")
         status = "failed"
     else:
         status, reason = "failed", f"the run's process ended with exit code {end.exit_code}"

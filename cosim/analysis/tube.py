@@ -114,10 +114,20 @@ def evaluate(t_ref, y_ref, t_run, y_run, tol: Tolerance) -> Tube:
 def compare_signal(name: str, unit: str, ref: tuple, run: tuple, tol: Tolerance) -> SignalDiff:
     """The verdict of one signal: ``ref`` and ``run`` are (time_s, values) pairs. A run
     value that is no number is outside, its deviation infinite."""
+    return judge(name, unit, signal_tube(name, ref, run, tol))
+
+
+def signal_tube(name: str, ref: tuple, run: tuple, tol: Tolerance) -> Tube:
+    """:func:`evaluate` of one named signal; a reference without a number is a
+    :class:`ConfigError` naming it."""
     try:
-        tube = evaluate(*ref, *run, tol)
+        return evaluate(*ref, *run, tol)
     except ValueError as exc:
         raise ConfigError(f"signal '{name}': {exc}; leave it out with --signals") from None
+
+
+def judge(name: str, unit: str, tube: Tube) -> SignalDiff:
+    """The verdict of one signal from its evaluated tube."""
     out = tube.outside
     dev = np.abs(tube.run - tube.reference)
     dev[~np.isfinite(dev)] = np.inf

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .modes import MARGINAL_PER_S, MIN_SAMPLES, ModalFit, identify_modes
+from ..bus.metrics import GROWTH_RATE
 
 __all__ = ["Verdict", "verdict", "run_words", "describe", "MARGINAL_PER_S",
            "LINEAR_LIMIT_RAD", "GROWTH_TOL_PER_S"]
@@ -68,7 +69,7 @@ class Verdict:
         """The verdict's numbers for a sidecar or a study's record (JSON types)."""
         fit = self.fit
         return {"word": self.word, "mode": self.mode, "marginal": self.marginal,
-                "growth_rate_per_s": _num(self.growth_rate_per_s),
+                GROWTH_RATE.name: _num(self.growth_rate_per_s),
                 "frequency_hz": _num(self.frequency_hz) if self.word != "undetermined" else None,
                 "amplitude_rad": _num(self.amplitude_rad), "reason": self.reason or None,
                 "window_s": [fit.t_start_s, fit.t_end_s] if fit else None,

@@ -18,6 +18,7 @@ from ..bus.run import RunOutcome, execute_bus, execute_system
 from ..bus.scenario import GUST_AT_S, verdict_start_s
 from ..bus.system import RunOptions
 from .verdict import LINEAR_LIMIT_RAD, Verdict, run_words, verdict
+from ..bus.metrics import GROWTH_RATE
 
 #: the convention fit reads no sample this close [s] to one beyond the linear limit
 LARGE_MOTION_MARGIN_S = 2.0
@@ -60,7 +61,7 @@ def _verdict_entry(v: Verdict | None, word: str, sentence: str) -> dict:
     numbers = v.as_dict() if v is not None else {}
     return {**numbers, "word": word, "sentence": sentence, "mode": numbers.get("mode"),
             "marginal": numbers.get("marginal"),
-            "growth_rate_per_s": numbers.get("growth_rate_per_s"),
+            GROWTH_RATE.name: numbers.get(GROWTH_RATE.name),
             "frequency_hz": numbers.get("frequency_hz")}
 
 

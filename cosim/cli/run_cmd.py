@@ -283,10 +283,9 @@ def _plot_from_csv(csv_path, plot, title) -> None:
 
 
 def _crash_reason(end, system, after: str) -> str:
-    how = end.signal_text()
     if end.call is not None:
-        return f"{end.call.replace(': ', f': the FMU crashed with {how} in ', 1)}; {after}"
-    return (f"the run's process died by {how} outside any FMU call; " +
+        return f"{end.death()}; {after}"
+    return (f"{end.death()} outside any FMU call; " +
             ", ".join(f"{n} ({i.path.name})" for n, i in system.infos.items()))
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.diff import TraceDiff, signal_tube
+from ..analysis.diff import TraceDiff
 from ..bus.plots import save_figure
 from ..master import atomic_write_text, ensure_dir
 from .charts import CHART_STYLE, chart_div, charts_html, envelope, layout, line, rounded
@@ -22,7 +22,7 @@ def write_diff_outputs(diff: TraceDiff, out_dir) -> dict:
     out = ensure_dir(out_dir)
     pngs, figures = {}, []
     for s in diff.signals:
-        tube = signal_tube(diff, s.name)
+        tube = diff.tubes[s.name]              # the tube the signal was judged by
         pngs[s.name] = _png(s, tube, out / f"{_file_name(s.name)}.png")
         figures.append(_figure(s, tube))
     page = out / "diff.html"

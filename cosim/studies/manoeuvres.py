@@ -18,6 +18,7 @@ from ..bus.system import RunOptions
 from ..master import (atomic_write_text, ensure_dir, json_text, needs_fresh_process,
                       parse_quantity, run_cases)
 from .claims import MANOEUVRES, manoeuvre_verdict
+from ..bus.metrics import GROWTH_RATE
 
 STOP_S = 35.0
 
@@ -47,7 +48,7 @@ def run_one(case: ManoeuvreCase) -> dict:
     TracePlot({case.name: data}).save(Path(case.out_dir) / f"{case.name}.png",
                                       f"{case.text}\nverdict: {describe(v)}")
     return {"name": case.name, "status": result.status, "verdict": v.word, "mode": v.mode,
-            "growth_rate_per_s": v.growth_rate_per_s, "frequency_hz": v.frequency_hz,
+            GROWTH_RATE.name: v.growth_rate_per_s, "frequency_hz": v.frequency_hz,
             "description": describe(v), "csv": str(csv_path)}
 
 

@@ -13,6 +13,7 @@ import socket
 import sys
 import time
 from pathlib import Path
+from ..bus.metrics import GROWTH_RATE
 
 
 #: the tasks of the studies that run on the engine: analysis -> "module:function"
@@ -90,7 +91,7 @@ def _gust(payload, opts, p) -> dict:
         checked = {"step_check": check.sentence(), "step_fine": check.fine}
     res = {"verdict": run.word, "sentence": run.sentence, "run_status": run.outcome.status,
            "mode": v.mode if v else None, "marginal": v.marginal if v else None,
-           "growth_rate_per_s": v.growth_rate_per_s if v else None,
+           GROWTH_RATE.name: v.growth_rate_per_s if v else None,
            "frequency_hz": v.frequency_hz if v else None, **checked}
     if run.joint_check and run.joint_check.warning:
         res["joint_check"] = run.joint_check.text
@@ -194,9 +195,7 @@ def run_forked(payload: dict) -> dict:
             with open(out, "rb") as fh:
                 return pickle.load(fh)
         if end.signal is not None:
-            where = (end.call.replace(": ", f": the FMU crashed with {end.signal_text()} in ", 1)
-                     if end.call else f"the case's process died by {end.signal_text()}")
-            error = f"{where}; the case's process is gone"
+            error = end.death("the case's process") + "; the case's process is gone"
         else:
             error = f"the case's process ended with exit code {end.exit_code}"
         return {"status": "failed", "error": error, "wall_s": time.perf_counter() - t0}

@@ -10,15 +10,10 @@
 enum { VR_X1, VR_V1, VR_A1, VR_F, VR_X2, VR_V2, VR_A2, VR_M2, VR_KC, VR_DC, VR_MC, VR_X20, NR };
 typedef struct { fmi2CallbackFunctions cb; char name[64]; double r[NR]; double s[2], t; } Comp;
 
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String res,
-                              const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) {
-    fmi2Component comp;
-    if (type != fmi2ModelExchange) return NULL;
-    NEW_COMP(Comp, cb, name);
-    Comp *c = comp;
+static void defaults(Comp *c) {
     c->r[VR_M2] = 1.0; c->r[VR_KC] = 1e5; c->r[VR_DC] = 100.0; c->r[VR_MC] = 0.5;
-    return comp;
 }
+ME_INSTANTIATE
 static double spring(Comp *c) {
     return c->r[VR_KC] * (c->s[0] - c->r[VR_X1]) + c->r[VR_DC] * (c->s[1] - c->r[VR_V1]);
 }

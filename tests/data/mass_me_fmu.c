@@ -9,14 +9,10 @@
 enum { VR_F, VR_X, VR_V, VR_A, VR_M, VR_K, VR_X0, NR };
 typedef struct { fmi2CallbackFunctions cb; char name[64]; double r[NR]; double s[2], t; } Comp;
 
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String res,
-                              const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) {
-    fmi2Component comp;
-    if (type != fmi2ModelExchange) return NULL;
-    NEW_COMP(Comp, cb, name);
-    ((Comp *)comp)->r[VR_M] = 1.0; ((Comp *)comp)->r[VR_K] = 100.0;
-    return comp;
+static void defaults(Comp *c) {
+    c->r[VR_M] = 1.0; c->r[VR_K] = 100.0;
 }
+ME_INSTANTIATE
 static void eval(Comp *c) {
     c->r[VR_X] = c->s[0]; c->r[VR_V] = c->s[1];
     c->r[VR_A] = (-c->r[VR_K] * c->s[0] + c->r[VR_F]) / c->r[VR_M];

@@ -9,14 +9,10 @@
 enum { VR_U, VR_Y, VR_KI, VR_DX, VR_X, NR };
 typedef struct { fmi2CallbackFunctions cb; char name[64]; double r[NR]; double x, t; } Comp;
 
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String res,
-                              const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) {
-    fmi2Component comp;
-    if (type != fmi2ModelExchange) return NULL;
-    NEW_COMP(Comp, cb, name);
-    ((Comp *)comp)->r[VR_KI] = 1.0;
-    return comp;
+static void defaults(Comp *c) {
+    c->r[VR_KI] = 1.0;
 }
+ME_INSTANTIATE
 static void eval(Comp *c) { c->r[VR_DX] = c->r[VR_KI] * c->r[VR_U]; c->r[VR_Y] = c->r[VR_X] = c->x; }
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) { eval(comp); return fmi2OK; }
 GET_REAL_EVAL

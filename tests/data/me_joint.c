@@ -30,15 +30,10 @@ static int mode_at_event(Comp *c) {
     return 0;
 }
 
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String res,
-                              const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) {
-    fmi2Component comp;
-    if (type != fmi2ModelExchange) return NULL;
-    NEW_COMP(Comp, cb, name);
-    Comp *c = comp;
+static void defaults(Comp *c) {
     c->r[VR_TAU] = 0.01; c->r[VR_QLOCK] = 1e9;
-    return comp;
 }
+ME_INSTANTIATE
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     Comp *c = comp;
     c->i[VI_MODE] = mode_of(c->r[VR_Q], c->r[VR_QLOCK]);

@@ -13,15 +13,10 @@ enum { VI_EVERY, VI_EVENTS, VI_CALLS, NI };
 typedef struct { fmi2CallbackFunctions cb; char name[64]; double r[NR]; int i[NI]; double t;
                  int pending; } Comp;
 
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String res,
-                              const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) {
-    fmi2Component comp;
-    if (type != fmi2ModelExchange) return NULL;
-    NEW_COMP(Comp, cb, name);
-    Comp *c = comp;
+static void defaults(Comp *c) {
     c->r[VR_X] = 1.0; c->r[VR_TAU] = 0.5; c->i[VI_EVERY] = 10;
-    return comp;
 }
+ME_INSTANTIATE
 static void eval(Comp *c) { c->r[VR_DX] = (c->r[VR_U] - c->r[VR_X]) / c->r[VR_TAU]; }
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) { eval(comp); return fmi2OK; }
 GET_REAL_EVAL

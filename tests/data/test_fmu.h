@@ -68,11 +68,11 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
 #define ME_STATES(T, X, N) \
 fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real t) { ((T *)comp)->t = t; return fmi2OK; } \
 fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx) { \
-    T *c = comp; for (size_t i_ = 0; i_ < (N); i_++) (X)[i_] = x[i_]; return fmi2OK; } \
+    T *c = comp; for (size_t i_ = 0; i_ < (N); i_++) { (X)[i_] = x[i_]; } return fmi2OK; } \
 fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) { \
-    T *c = comp; for (size_t i_ = 0; i_ < (N); i_++) x[i_] = (X)[i_]; return fmi2OK; } \
+    T *c = comp; for (size_t i_ = 0; i_ < (N); i_++) { x[i_] = (X)[i_]; } return fmi2OK; } \
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) { \
-    for (size_t i_ = 0; i_ < (N); i_++) x[i_] = 1.0; return fmi2OK; } \
+    for (size_t i_ = 0; i_ < (N); i_++) { x[i_] = 1.0; } return fmi2OK; } \
 fmi2Status fmi2EnterEventMode(fmi2Component comp) { return fmi2OK; } \
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) { return fmi2OK; }
 #define ME_ONE_STATE(T, STATE) ME_STATES(T, (&(STATE)), 1)
@@ -93,3 +93,14 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     Comp *c = comp; eval(c); \
     for (size_t k = 0; k < n; k++) { if (vr[k] >= NR) return fmi2Error; v[k] = c->r[vr[k]]; } \
     return fmi2OK; }
+
+/* fmi2Instantiate of a Model Exchange test FMU: refuses any other type, a zeroed Comp with
+ * the callbacks and name, then the file's `static void defaults(Comp *c)` */
+#define ME_INSTANTIATE \
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String res, \
+                              const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) { \
+    fmi2Component comp; \
+    if (type != fmi2ModelExchange) return NULL; \
+    NEW_COMP(Comp, cb, name); \
+    defaults(comp); \
+    return comp; }

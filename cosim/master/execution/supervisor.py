@@ -51,6 +51,16 @@ class ChildEnd:
             name = "unknown"
         return f"signal {self.signal} ({name})"
 
+    def death(self, process: str = "the run's process") -> str | None:
+        """How a child killed by a signal died, the FMU call named where it was in one
+        ("joint (x.fmu): the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(…)"); None
+        when it exited."""
+        if self.signal is None:
+            return None
+        if self.call is not None:
+            return self.call.replace(": ", f": the FMU crashed with {self.signal_text()} in ", 1)
+        return f"{process} died by {self.signal_text()}"
+
 
 def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> ChildEnd:
     """Run ``child()`` (returning an exit code) in a forked process and supervise it.

@@ -9,13 +9,14 @@ from __future__ import annotations
 from ...bus.plots import has_value
 from ..charts import colour, layout, line, rounded
 from .cases import outcome
+from ...bus.metrics import GROWTH_RATE
 
 
 def _word(r: dict) -> str:
     word = outcome(r) + (" (marginal)" if r.get("marginal") and outcome(r) in ("stable",
                                                                                 "unstable")
                          else "")
-    sigma = r.get("growth_rate_per_s")
+    sigma = r.get(GROWTH_RATE.name)
     return word + (f", σ = {sigma:+.3f} 1/s" if has_value(sigma) else "")
 
 
@@ -100,11 +101,11 @@ def growth_chart(rows, joints, loads) -> dict:
 def _design_traces(rows, design: str, load: str, j: int, ax: str, first: bool,
                    bounds: tuple) -> list:
     mine = sorted((r for r in rows if r["design"] == design and r["load"] == load
-                   and has_value(r.get("growth_rate_per_s"))), key=lambda r: r["speed_kmh"])
+                   and has_value(r.get(GROWTH_RATE.name))), key=lambda r: r["speed_kmh"])
     axes = {"xaxis": f"x{ax}", "yaxis": f"y{ax}"}
     out = []
     if mine:
-        sigma = [r["growth_rate_per_s"] for r in mine]
+        sigma = [r[GROWTH_RATE.name] for r in mine]
         bounds[0].append(min(sigma))
         bounds[1].append(max(sigma))
         out.append({"type": "scatter", "mode": "lines+markers", "name": design,
@@ -126,7 +127,7 @@ def _design_traces(rows, design: str, load: str, j: int, ax: str, first: bool,
 
 
 def _no_value_traces(rows, load: str, ax: str, first: bool) -> list:
-    none = [r for r in rows if r["load"] == load and not has_value(r.get("growth_rate_per_s"))]
+    none = [r for r in rows if r["load"] == load and not has_value(r.get(GROWTH_RATE.name))]
     if not none:
         return []
     return [{"type": "scatter", "mode": "markers", "name": "no σ (undetermined, failed)",

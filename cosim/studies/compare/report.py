@@ -12,6 +12,7 @@ from ...bus.plots import has_value, legend_outside, mark_without_value, save_fig
 from ...master import atomic_write_text, csv_row
 from ..panels import Panel, draw_grid
 from ..report_html import md_cell
+from ...bus.metrics import GROWTH_RATE
 
 def overlays(rows, loads, speeds, out: Path) -> dict:
     """θ(t) per load: one panel per speed (rows) and design (columns), each with its own
@@ -69,17 +70,17 @@ def growth_plot(rows, joints, loads, out: Path) -> str:
     for ax, load in zip(axes[0], loads):
         for j, joint in enumerate(joints):
             mine = sorted((r for r in rows if r["design"] == joint.name and r["load"] == load
-                           and has_value(r.get("growth_rate_per_s"))),
+                           and has_value(r.get(GROWTH_RATE.name))),
                           key=lambda r: r["speed_kmh"])
             if mine:
-                ax.plot([r["speed_kmh"] for r in mine], [r["growth_rate_per_s"] for r in mine],
+                ax.plot([r["speed_kmh"] for r in mine], [r[GROWTH_RATE.name] for r in mine],
                         "o-", color=f"C{j}", lw=1, ms=3, label=joint.name)
             vc = next((r.get("v_crit_kmh") for r in rows if r["design"] == joint.name
                        and r["load"] == load and r.get("v_crit_kmh") is not None), None)
             if vc is not None:
                 ax.axvline(vc, color=f"C{j}", ls=":", lw=1)
         mark_without_value(ax, [(r["speed_kmh"], outcome(r)) for r in rows if r["load"] == load
-                                and not has_value(r.get("growth_rate_per_s"))])
+                                and not has_value(r.get(GROWTH_RATE.name))])
         ax.axhline(0.0, color="k", lw=0.8)
         ax.set_title(f"load {load}", fontsize=9)
         ax.set_xlabel("speed [km/h]")
@@ -115,7 +116,7 @@ def _verdict_text(r: dict) -> str:
         return "undetermined (" + (r.get("verdict_reason") or (
             f"θ after {verdict_start_s(GUST_AT_S):g} s cannot decide: use a longer --stop-time"))\
             + ")"
-    sigma = r.get("growth_rate_per_s")
+    sigma = r.get(GROWTH_RATE.name)
     grew = f", grew at σ = {sigma:+.3f} 1/s" if sigma is not None and sigma == sigma else ""
     if result == "jackknifed":
         at = r.get("failed_at_s")

@@ -27,6 +27,7 @@ from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 from ..report_html import html_report, md_text
 from .charts import growth_chart, overlay_charts
 from .refs import judge_refs, overlay_series, report_lines
+from ...bus.metrics import GROWTH_RATE
 
 
 def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
@@ -165,7 +166,7 @@ def _record(out: Path, task: Task) -> dict:
 
 
 _GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "mode", "marginal",
-              "growth_rate_per_s", "verdict_reason", "modes", "run_warning",
+              GROWTH_RATE.name, "verdict_reason", "modes", "run_warning",
               "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv",
               "step_check", "step_fine", "sigma_half_step_per_s", "sigma_extrapolated_per_s")
 
@@ -196,7 +197,7 @@ COLUMNS = ("design", "fmu", "fmu_sha256", "joint_map", "params", "load", "speed_
            "c_eq_nms_per_rad", "k_eq_nm_per_rad", "f_eq_hz",
            "scheduled", "v_crit_kmh", "kind", "verdict", "mode", "marginal", "status",
            "failed_at_s",
-           "peak_theta_deg", "growth_rate_per_s", "frequency_hz", "settling_time_s",
+           "peak_theta_deg", GROWTH_RATE.name, "frequency_hz", "settling_time_s",
            "peak_torque_nm", "energy_j", "joint_check", "run_warning", "step_check", "step_fine",
            "sigma_half_step_per_s", "sigma_extrapolated_per_s", "error", "id_error", "csv")
 

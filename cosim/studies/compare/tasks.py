@@ -29,6 +29,7 @@ from ...bus.system import RunOptions
 from ...master import warnings_in
 from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG
 from ..taskpool import pack_file
+from ...bus.metrics import GROWTH_RATE
 
 
 def joint_payload(joint) -> dict:
@@ -156,8 +157,8 @@ def _word(metrics: dict) -> str:
 def _step_check(opts, at_h: dict) -> dict:
     check = half_step_check(opts, at_h)
     return {"step_check": check.sentence(), "step_fine": check.fine,
-            "sigma_half_step_per_s": check.at_half.get("growth_rate_per_s"),
-            "sigma_extrapolated_per_s": check.extrapolated.get("growth_rate_per_s")}
+            "sigma_half_step_per_s": check.at_half.get(GROWTH_RATE.name),
+            "sigma_extrapolated_per_s": check.extrapolated.get(GROWTH_RATE.name)}
 
 
 def gust_metrics(res, data=None) -> dict:
@@ -183,7 +184,7 @@ def gust_metrics(res, data=None) -> dict:
     return {"run_status": res.status, "error": res.reason, "failed_at_s": res.failed_at_s,
             "peak_theta_deg": math.degrees(peak),
             "verdict": v and v.word, "mode": v and v.mode, "marginal": v and v.marginal,
-            "growth_rate_per_s": v and v.growth_rate_per_s,
+            GROWTH_RATE.name: v and v.growth_rate_per_s,
             "frequency_hz": v and v.frequency_hz, "settling_time_s": settle_s,
             "verdict_reason": (v.reason or None) if v else None,
             "modes": [m.as_dict() for m in v.modes] if v else [],

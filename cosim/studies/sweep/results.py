@@ -8,8 +8,9 @@ from pathlib import Path
 
 from ...bus.plots import has_value, legend_outside, mark_without_value, save_figure
 from ...master import atomic_write_text, json_text
+from ...bus.metrics import GROWTH_RATE
 
-RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", "growth_rate_per_s", "frequency_hz",
+RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", GROWTH_RATE.name, "frequency_hz",
                   "c_nms_per_rad",
                   "k_nm_per_rad", "v_crit_kmh", "kind", "wall_s", "worker", "joint_check",
                   "run_warning",
@@ -36,8 +37,8 @@ def collect(spec, out: Path) -> list[dict]:
                "fmu_sha256": shas[point["joint"]], "load": point["load"],
                "speed_kmh": point["speed_kmh"]}
         row.update({f"joint.{k}": v for k, v in point["params"].items()})
-        if "sigma_per_s" in rec and "growth_rate_per_s" not in rec:
-            rec["growth_rate_per_s"] = rec["sigma_per_s"]    # a point of an older version
+        if "sigma_per_s" in rec and GROWTH_RATE.name not in rec:
+            rec[GROWTH_RATE.name] = rec["sigma_per_s"]    # a point of an older version
         row.update({k: rec.get(k) for k in RESULT_COLUMNS})
         rows.append(row)
     return rows
@@ -88,7 +89,7 @@ def _plot(spec, rows, params, path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    key, label = {"gust": ("growth_rate_per_s", "growth rate σ [1/s]"),
+    key, label = {"gust": (GROWTH_RATE.name, GROWTH_RATE.label),
                   "linearize": ("c_nms_per_rad", "c_eq [N m s/rad]"),
                   "critical-speed": ("v_crit_kmh", "V_crit [km/h]")}[spec.analysis]
     series: dict = {}

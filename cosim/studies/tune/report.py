@@ -11,6 +11,7 @@ from .outputs import influential, misses, spread
 from .search import Evaluator, Trial, metric_value, best_trial
 from .spec import METRICS
 from ..report_html import md_cell
+from ...bus.metrics import GROWTH_RATE
 
 CHECK_SPEEDS_KMH = (40.0, 60.0, 80.0)
 
@@ -193,7 +194,7 @@ def _check(rows) -> list[str]:
              "them (folder `check/`, its `report.md` has the traces):", ""]
     body = [[r["design"], r["load"], f"{r['speed_kmh']:g}", _num(r.get("c_eq_nms_per_rad")),
              _num(r.get("v_crit_kmh")), outcome(r) + (" (marginal)" if r.get("marginal") else ""),
-             _num(r.get("growth_rate_per_s")),
+             _num(r.get(GROWTH_RATE.name)),
              _num(r.get("peak_theta_deg"))] for r in rows]
     return lines + _table(["design", "load", "km/h", "c_eq [N m s/rad]", "V_crit [km/h]",
                            "verdict", "σ [1/s]", "peak θ [°]"], body) + [""]

@@ -34,6 +34,7 @@ from ...master import (
     read_toml, variable_unit)
 from .design import design_fmu, keep_built
 from .trial import PRESSURE_OUTPUTS, metric_key
+from ...bus.metrics import GROWTH_RATE
 
 
 @dataclass(frozen=True)
@@ -58,7 +59,7 @@ METRICS = {
     "energy_dissipated_j": Metric("J", "gust", "energy the joint dissipates in the gust run"),
     "peak_torque_nm": Metric("N.m", "gust", "largest joint torque in the gust run"),
     "peak_theta_deg": Metric("deg", "gust", "largest articulation angle after the gust"),
-    "growth_rate_per_s": Metric("1/s", "gust", "growth rate of the articulation after the gust"),
+    GROWTH_RATE.name: Metric(GROWTH_RATE.unit, "gust", GROWTH_RATE.description),
     "safe_gust_n": Metric("N", "safe_gust", "largest gust the bus recovers from (post-critical)"),
     "step_change": Metric("1", "gust", "largest change of σ, f, peak θ, peak torque of the gust "
                           "run when its step is halved (1 for a flipped verdict; "

@@ -28,6 +28,7 @@ from ..compare import map_rows
 from ..compare.cases import ID_SPEED_KMH
 from ..compare.tasks import gust_metrics, identify_joint
 from ..postcritical import GRID
+from ...bus.metrics import GROWTH_RATE
 
 #: speeds [km/h] at which a speed-scheduled valve's c, k are identified for its critical speed
 SCHEDULE_SPEEDS_KMH = (20.0, ID_SPEED_KMH, 60.0, 80.0, 100.0, 120.0, 150.0)
@@ -96,7 +97,7 @@ def _gust(payload: dict, spec: JointSpec, load: str, v_kmh: float, notes: list) 
     got = {"peak_pressure_bar": max(float(np.max(x)) for x in pressures) / 1e5
            if pressures else None, "energy_dissipated_j": m["energy_j"],
            "peak_torque_nm": m["peak_torque_nm"], "peak_theta_deg": m["peak_theta_deg"],
-           "growth_rate_per_s": m["growth_rate_per_s"]}
+           GROWTH_RATE.name: m[GROWTH_RATE.name]}
     if payload.get("step_check"):
         from ..compare.tasks import half_step_check
         check = half_step_check(opts, m)
