@@ -36,7 +36,8 @@ def read_trace(path, what: str = "trace") -> Trace:
     """Read ``path``; a problem is a :class:`ConfigError` naming the file and the way out."""
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(f"{what} {path}: no such file")
+        raise ConfigError(f"{what} {path}: " + ("a folder, not a trace file" if path.is_dir()
+                                                else "no such file"))
     frame, units = _frame(path, what)
     names = [str(c) for c in frame.columns]
     time_name = next((n for n in names if n.strip().lower() in TIME_NAMES), names[0])
