@@ -88,11 +88,12 @@ def test_master_imports_nothing_outside_the_master():
 #: public API and may import every room
 MASTER_ROOMS = {
     "base": set(),
+    "sandbox": {"base"},
     "model": {"base"},
     "slaves": {"base", "model"},
-    "system": {"base", "model"},
-    "execution": {"base", "model", "slaves", "system"},
-    "results": {"base", "model", "system", "execution"},
+    "system": {"base", "model", "sandbox"},
+    "execution": {"base", "model", "slaves", "system", "sandbox"},
+    "results": {"base", "model", "system", "execution", "sandbox"},
 }
 
 

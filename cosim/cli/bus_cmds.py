@@ -5,7 +5,7 @@ import math
 
 from ..master import FmuFileError, json_text, parse_quantity
 from .common import EXIT_CONFIG, EXIT_MODEL, EXIT_OK, Progress, check_distinct_outputs, info, \
-    note, parse_floats, progress_bar
+    note, parse_floats, progress_bar, add_sandbox_options
 from .run_cmd import cmd_run
 
 JOINT_MAP_HELP = "rename joint variables: theta_rad=phi,theta_dot_radps=phidot,torque_nm=Mz*-1"
@@ -203,6 +203,7 @@ def add_parsers(sub) -> None:
                    help="auto (default, or the system file's): the whole run in a supervised "
                         "process, every FMU in it on the core; always: each FMU in a worker "
                         "process of its own; never: in this process, unsupervised")
+    add_sandbox_options(p)
     p.add_argument("--engine", choices=("auto", "core", "python"), default=None, help="stepping "
                    "loop: the compiled core where it can run the system (auto, default; core: "
                    "a notice says why not), or the Python loop")

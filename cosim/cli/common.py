@@ -180,3 +180,35 @@ def exit_code_of(func) -> int:
         info("internal error: this is a bug in buscosim; please report it with the traceback "
              "above (files already written are complete)")
         return 1
+
+
+def add_sandbox_options(p) -> None:
+    """``--sandbox`` and ``--sandbox-allow-*`` (cosim.master.sandbox; README: Faults)."""
+    p.add_argument("--sandbox", choices=("auto", "on", "off"), default=None,
+                   help="confine the process that runs the FMUs (Landlock + seccomp: no "
+                        "network, no programs, no files outside the run's): auto (default, "
+                        "or the system file's) when an FMU was not built by buscosim, on for "
+                        "every run, off for none")
+    p.add_argument("--sandbox-allow-read", action="append", default=[], metavar="PATH",
+                   help="a confined FMU may also read PATH (beneath it, for a folder)")
+    p.add_argument("--sandbox-allow-write", action="append", default=[], metavar="PATH",
+                   help="a confined FMU may also write PATH (beneath it, for a folder)")
+    p.add_argument("--sandbox-allow-connect", action="append", default=[],
+                   metavar="HOST:PORT", help="a confined FMU may connect to HOST:PORT "
+                   "(a licence server; [::1]:PORT for IPv6)")
+    p.add_argument("--sandbox-allow-exec", action="store_true", default=None,
+                   help="a confined FMU may start programs")
+
+
+def sandbox_settings(args, base=None):
+    """The sandbox settings of the command line over ``base`` (a system file's, else the
+    defaults): the mode replaced, the allowances added."""
+    import dataclasses
+    from ..master import SandboxSettings
+    base = base or SandboxSettings()
+    return dataclasses.replace(
+        base, mode=args.sandbox or base.mode,
+        allow_read=base.allow_read + tuple(args.sandbox_allow_read),
+        allow_write=base.allow_write + tuple(args.sandbox_allow_write),
+        allow_connect=base.allow_connect + tuple(args.sandbox_allow_connect),
+        allow_exec=base.allow_exec or bool(args.sandbox_allow_exec))

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..master import ConfigError, parse_quantity
 from .common import EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, Progress, check_distinct_outputs, \
-    info, note
+    info, note, sandbox_settings
 
 
 def _experiment_overrides(exp, args):
@@ -24,6 +24,7 @@ def _experiment_overrides(exp, args):
         changes["isolate"] = args.isolate
     if args.engine is not None:
         changes["engine"] = args.engine
+    changes["sandbox"] = sandbox_settings(args, exp.sandbox)
     if args.step_timeout is not None:
         changes["step_timeout_s"] = parse_quantity(args.step_timeout, "s", "--step-timeout")
     if args.tell_stop_time is not None:
@@ -148,13 +149,29 @@ def cmd_run(args) -> int:
                   f"{len(spec.connections)} connections")
         return EXIT_OK
     check_outputs(system, args.out, args.plot, [args.system] if args.system else [])
+    confinement = _confinement(args, system, notices)
     if spec.experiment.isolate == "auto":        # the whole run in a supervised process
         return run_supervised(args.out, system, lambda: _run(args, spec, system, notices),
-                              args.plot)
+                              args.plot, confinement)
     if spec.experiment.isolate == "never":       # in this process, under the crash guard
         return run_guarded(args.out, system, lambda: _run(args, spec, system, notices),
                            args.plot)
     return _run(args, spec, system, notices)
+
+
+def _confinement(args, system, notices):
+    """The sandbox of the run's process (None: not confined; a notice then says why, where
+    ``--sandbox auto`` would have confined it)."""
+    from ..master import confinement_for
+    exp = system.spec.experiment
+    inputs = [p for p in (args.system, args.joint_map) if p]
+    outputs = [p for p in (args.out, args.plot) if p]
+    confinement, notice = confinement_for(exp.sandbox, list(system.infos.values()), inputs,
+                                          outputs, isolated=exp.isolate == "auto")
+    if notice is not None:
+        note(notice)
+        notices.append(notice)
+    return confinement
 
 
 def _run(args, spec, system, notices) -> int:
@@ -212,16 +229,18 @@ def _run(args, spec, system, notices) -> int:
     return EXIT_OK
 
 
-def run_supervised(out, system, run_here, plot=None) -> int:
+def run_supervised(out, system, run_here, plot=None, confinement=None) -> int:
     """``run_here()`` (the run and its report: an exit code) in a child process; its exit
     code, or — when it died — the partial pair finished (and ``plot`` drawn from it), the
     reason said, exit 3 (130 if it was killed after a signal)."""
     from ..master import run_in_child
     exp = system.spec.experiment
     end = run_in_child(lambda: _child(run_here), list(system.infos.items()), exp.start_s,
-                       exp.step_s)
+                       exp.step_s, confinement)
     if end.exit_code is not None and not end.killed_by_us:
-        return end.exit_code
+        return end.exit_code                 # the child said its notices, refusals too
+    for text in end.refusals:
+        note(text)
     return finish_dead_run(end, out, system, plot)
 
 

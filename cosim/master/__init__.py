@@ -113,6 +113,9 @@ _EXPORTS = {
     "crash_state": ("execution.crash_guard", "crash_state"),
     "CRASH_SIGNAL_SLOT": ("execution.crash_guard", "SIGNAL_SLOT"),
     "warm_up": ("execution.supervisor", "warm_up"),
+    "confinement_for": ("execution.supervisor", "confinement_for"),
+    "SandboxSettings": ("sandbox.policy", "SandboxSettings"),
+    "sandbox_unavailable": ("sandbox.confine", "unavailable"),
     "run_cases": ("execution.case_pool", "run_cases"),
     # results
     "TraceTable": ("results.trace", "TraceTable"),

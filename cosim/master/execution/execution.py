@@ -18,6 +18,7 @@ from .manipulators import SetValue, from_event
 from cosim.master.slaves.factory import slave_factory as remote_factory
 from .observers import TimeSeriesRecorder
 from .symptoms import frozen_output_notices
+from cosim.master.sandbox import sandbox_notices
 from cosim.master.system.spec import System, n_steps, split_name
 
 
@@ -306,6 +307,7 @@ class Execution:
         finally:
             INTERRUPT["running"] = max(0, INTERRUPT["running"] - 1)
             self._close(instances, result)
+            result.notices += sandbox_notices(result.status != "ok")
         return result
 
     def _python_steps(self, instances, observers) -> None:

@@ -42,6 +42,9 @@ class ChildEnd:
     call: str | None = None
     killed_by_us: bool = False
     arena: object = None
+    #: what the sandbox refused the child, one sentence per kind of attempt (none: not
+    #: confined, or nothing refused)
+    refusals: tuple = ()
 
     def signal_text(self) -> str:
         """``signal 11 (SIGSEGV)``."""
@@ -62,12 +65,16 @@ class ChildEnd:
         return f"{process} died by {self.signal_text()}"
 
 
-def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> ChildEnd:
+def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float,
+                 confinement=None) -> ChildEnd:
     """Run ``child()`` (returning an exit code) in a forked process and supervise it.
 
     ``named_infos``: (instance name, model info) of the system's instances;
     ``t0``, ``h``: the experiment's, to name a step the child died in. The arena stays with
     the returned :class:`ChildEnd` (its ``arena``) for the rows the child left.
+    ``confinement``: a :class:`cosim.master.sandbox.Confinement` (:func:`.confinement_for`)
+    that the child enters before it loads an FMU, or None (not confined); its refusals,
+    each naming the FMU call it came from, are the ChildEnd's.
     """
     from cosim.master.model.archive import remove_extractions
     from cosim.master.arena import new_arena
@@ -78,15 +85,49 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float) -> 
     pid = os.fork()
     if pid == 0:                           # the child: never returns
         _die_with_parent()
-        _child_main(child, arena, [name for name, _ in named_infos], parent)
+        _child_main(child, arena, [name for name, _ in named_infos], parent, confinement)
+    refusals: list = []
     try:
+        if confinement is not None:
+            confinement.watch(pid, lambda: call_in_arena(arena, named_infos, t0, h))
         status, killed = _wait(pid)
     finally:
         remove_extractions(pid)
+        if confinement is not None:
+            from cosim.master.sandbox import refusal_text
+            refusals = [refusal_text(r) for r in confinement.finish()]
     if os.WIFEXITED(status):
-        return ChildEnd(pid, os.WEXITSTATUS(status), None, killed_by_us=killed, arena=arena)
+        return ChildEnd(pid, os.WEXITSTATUS(status), None, killed_by_us=killed, arena=arena,
+                        refusals=tuple(refusals))
     sig = os.WTERMSIG(status)
-    return ChildEnd(pid, None, sig, call_in_arena(arena, named_infos, t0, h), killed, arena)
+    return ChildEnd(pid, None, sig, call_in_arena(arena, named_infos, t0, h), killed, arena,
+                    tuple(refusals))
+
+
+def confinement_for(settings, infos, inputs=(), outputs=(), isolated: bool = True):
+    """(the Confinement of a run's process or None, a notice or None) by ``settings`` (a
+    :class:`cosim.master.sandbox.SandboxSettings`): ``infos`` the run's FMUs (their files
+    and extracted folders are read), ``inputs`` other files it reads, ``outputs`` the files
+    or folders it writes; ``isolated``: its FMUs run in a process of their own. The C parts a
+    confined child would otherwise compile (it may not start the compiler) are built here."""
+    from cosim.master import sandbox
+    from cosim.master.clib import cache_dir
+    from cosim.master.model.archive import extracted
+    from cosim.master.slaves.factory import built_by_us
+    from cosim.master.slaves.me_native import library as me_library
+    foreign = any(not built_by_us(info) for info in infos)
+    mode = sandbox.mode_of(settings)
+    confine, notice = sandbox.decide(mode, foreign, isolated)
+    if not confine:
+        sandbox.not_confined(notice or ("--sandbox off" if mode == "off" else
+                                        "every FMU of the run was built by buscosim "
+                                        "(--sandbox auto)"))
+        return None, notice
+    warm_up()
+    me_library()
+    reads = [*inputs, cache_dir(), *(str(i.path) for i in infos),
+             *(extracted(i) for i in infos)]
+    return sandbox.Confinement(sandbox.resolve(settings, reads, outputs)), None
 
 
 def warm_up() -> None:
@@ -119,16 +160,23 @@ def _die_with_parent() -> None:
         pass
 
 
-def _child_main(child, arena, names, parent: int) -> None:
+def _child_main(child, arena, names, parent: int, confinement) -> None:
     from cosim.master.model.archive import adopt_inherited_extractions
     from cosim.master.model.pythonfmu_rules import exit_process
     from cosim.master.arena import share
+    from cosim.master.errors import ConfigError
     code = 1
     try:
         adopt_inherited_extractions()
         if os.getppid() != parent:         # gone before the death signal was asked for
             exit_process(1, hard=True)
         share(arena, names)
+        if confinement is not None:        # for good, before any FMU library is loaded
+            try:
+                confinement.enter()
+            except ConfigError as exc:
+                sys.stderr.write(f"error: {exc}\n")
+                exit_process(2, hard=True)
         code = child()
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else 1

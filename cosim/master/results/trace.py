@@ -16,6 +16,7 @@ from pathlib import Path
 from cosim.master.files import json_text
 from .parquet import is_parquet, require_pyarrow, write_parquet
 from cosim.master.errors import OutputError
+from cosim.master.sandbox import record as sandbox_record
 from cosim.master.files import atomic_path, umask
 
 
@@ -131,6 +132,7 @@ def sidecar(result, system, config: dict, versions: dict | None = None) -> dict:
         "steps_done": result.steps_done,
         "engine": getattr(result, "engine", "python"),
         "notices": result.notices,
+        "sandbox": sandbox_record(),
         "configuration": config,
         "fmus": {name: {"path": str(info.path), "sha256": info.sha256, "guid": info.guid,
                         "generation_tool": info.generation_tool,

@@ -16,6 +16,7 @@ from pathlib import Path
 from .connections import connection_problems, unit_link
 from cosim.master.errors import ConfigError, FmuFileError, SystemStructureError, UnsupportedFmuError
 from cosim.master.model.info import ModelInfo, load_model_info
+from cosim.master.sandbox.policy import SandboxSettings
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 MAX_STEPS = 2 ** 53                # t_k = t0 + k h needs k exact in a float
@@ -73,6 +74,8 @@ class Experiment:
     # by rounding. libcosim leaves it undefined too; fmpy's simulate_fmu tells it. A system
     # file's component table may override it (SystemSpec.stop_time_defined).
     stop_time_defined: bool = False
+    #: who confines the process that runs the FMUs: cosim.master.sandbox
+    sandbox: SandboxSettings = SandboxSettings()
 
 
 @dataclass(frozen=True)
@@ -130,6 +133,7 @@ def experiment_problems(exp: Experiment) -> list[str]:
         out.append(f"experiment.decimation = {exp.decimation} must be >= 1")
     if exp.isolate not in ("auto", "always", "never"):
         out.append(f"experiment.isolate = {exp.isolate!r}; use auto, always or never")
+    out += exp.sandbox.problems()
     if exp.engine not in ("auto", "core", "python"):
         out.append(f"experiment.engine = {exp.engine!r}; use auto, core or python")
     if exp.step_timeout_s is not None and not (math.isfinite(exp.step_timeout_s)

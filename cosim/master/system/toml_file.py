@@ -2,12 +2,15 @@
 problem of the file collected before one ConfigError names them all."""
 from __future__ import annotations
 
+import dataclasses
+
 import tomllib
 from pathlib import Path
 
 from cosim.master.errors import ConfigError
 from cosim.master.model.info import INTERFACES
 from cosim.master.model.units import unit_conversion
+from cosim.master.sandbox.policy import SandboxSettings
 from .spec import Connection, Event, Experiment, SystemSpec
 
 
@@ -63,10 +66,11 @@ def load_system(path) -> SystemSpec:
     path = Path(path)
     data = read_toml(path)
     problems = []
-    unknown = set(data) - {"experiment", "components", "connections", "events", "record"}
+    unknown = set(data) - {"experiment", "components", "connections", "events", "record",
+                           "sandbox"}
     if unknown:
         problems.append(f"unknown top-level keys {sorted(unknown)}; allowed: experiment, "
-                        "components, connections, events, record")
+                        "components, connections, events, record, sandbox")
     comps, interfaces, accepted, told = {}, {}, set(), {}
     for name, comp in (data.get("components") or {}).items():
         if not isinstance(comp, dict) or "fmu" not in comp:
@@ -97,12 +101,38 @@ def load_system(path) -> SystemSpec:
     conns = tuple(c for i, item in enumerate(data.get("connections", []))
                   if (c := _parse_connection(item, i, problems)) is not None)
     exp = _experiment(data.get("experiment", {}), problems)
+    exp = dataclasses.replace(exp, sandbox=_sandbox(data.get("sandbox", {}), path.parent,
+                                                    problems))
     events = tuple(Event(str(e.get("type", "")), {k: v for k, v in e.items() if k != "type"})
                    for e in data.get("events", []) if isinstance(e, dict))
     if problems:
         raise ConfigError(f"{path}: " + "; ".join(problems))
     return SystemSpec(comps, conns, exp, tuple(data.get("record", ())), events, path.parent,
                       interfaces, frozenset(accepted), told)
+
+
+def _sandbox(table, base: Path, problems: list) -> SandboxSettings:
+    """The ``[sandbox]`` table: mode, allow_read, allow_write (paths relative to the file's
+    folder), allow_connect ("HOST:PORT"), allow_exec."""
+    keys = {"mode", "allow_read", "allow_write", "allow_connect", "allow_exec"}
+    if not isinstance(table, dict) or set(table) - keys:
+        problems.append(f"sandbox: a table of {', '.join(sorted(keys))}")
+        return SandboxSettings()
+    lists = {}
+    for key in ("allow_read", "allow_write", "allow_connect"):
+        value = table.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+            problems.append(f"sandbox.{key}: a list of strings")
+            value = []
+        lists[key] = tuple(str(base / v) if key != "allow_connect" else v for v in value)
+    if not isinstance(table.get("allow_exec", False), bool):
+        problems.append("sandbox.allow_exec: true or false")
+    settings = SandboxSettings(str(table.get("mode", "auto")), lists["allow_read"],
+                               lists["allow_write"], lists["allow_connect"],
+                               table.get("allow_exec") is True)
+    problems += [p.replace("--sandbox-allow-connect", "sandbox.allow_connect")
+                  .replace("--sandbox ", "sandbox.mode = ") for p in settings.problems()]
+    return settings
 
 
 def _experiment(table: dict, problems: list) -> Experiment:

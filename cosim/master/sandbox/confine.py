@@ -1,0 +1,177 @@
+"""Confining a forked child: the child's steps, the parent's hand-over, the child's record.
+
+Call order (one :class:`Confinement` per child)::
+
+    c = Confinement(policy)          # parent, before the fork: pipes, the refusal buffer
+    pid = os.fork()
+    child:  c.enter()                # TMPDIR, no capabilities, Landlock, the seccomp filter;
+                                     # its listener handed to the parent; then the FMUs load
+    parent: c.watch(pid, who)        # takes the listener, answers the filter's questions
+            ...wait for the child...
+            c.finish()               # the refusals; the scratch folder removed
+
+In the child, :func:`record` and :func:`refusal_notices` say what the sidecar and the
+run's notices say of the confinement.
+"""
+from __future__ import annotations
+
+import mmap
+import os
+import shutil
+import tempfile
+
+from cosim.master.errors import ConfigError
+from . import bpf, kernel
+from .watch import REFUSALS_BYTES, Watcher, read_refusals, refusal_text
+
+_STATE: dict = {"policy": None, "buffer": None, "why_not": None}
+
+
+def unavailable() -> str | None:
+    """Why this machine cannot confine a process (None: it can)."""
+    if kernel.MACHINE not in ("x86_64", "aarch64"):
+        return f"no sandbox on {kernel.MACHINE or 'this platform'} (Linux x86_64 and aarch64)"
+    abi = kernel.landlock_abi()
+    if abi < kernel.MIN_LANDLOCK_ABI:
+        return (f"the kernel's Landlock ABI is {abi or 'absent'}, the sandbox needs "
+                f"{kernel.MIN_LANDLOCK_ABI} (Linux 6.12 or later, landlock in lsm=)")
+    if not kernel.seccomp_notify_available():
+        return "the kernel has no seccomp user notification"
+    return None
+
+
+#: the mode of every run that leaves it at "auto" (a test suite run confined: on)
+SANDBOX_ENV = "BUSCOSIM_SANDBOX"
+
+
+def mode_of(settings) -> str:
+    """``settings.mode``, or for "auto" the environment's ``BUSCOSIM_SANDBOX`` (on, off)."""
+    value = os.environ.get(SANDBOX_ENV, "").strip().lower()
+    return value if settings.mode == "auto" and value in ("on", "off") else settings.mode
+
+
+def decide(mode: str, foreign: bool, isolated: bool) -> tuple[bool, str | None]:
+    """Whether to confine a run: (confine, a notice when auto runs unconfined).
+
+    ``foreign``: the run holds an FMU we did not build; ``isolated``: its FMUs run in a
+    process of their own (not the master's). ``on`` that cannot be kept is a ConfigError.
+    """
+    if mode == "off" or (mode == "auto" and not foreign):
+        return False, None
+    why = None if isolated else ("--isolate never runs the FMUs in the master's process, "
+                                 "which is not confined")
+    why = why or unavailable()
+    if why is None:
+        return True, None
+    if mode == "on":
+        raise ConfigError(f"--sandbox on: {why}; use --isolate auto (or always) on a "
+                          "kernel with Landlock, or --sandbox off")
+    return False, f"the run is not confined ({why}): its FMUs run with your rights"
+
+
+class Confinement:
+    """One child's confinement (see the module's call order)."""
+
+    def __init__(self, policy):
+        self.policy = policy
+        self.buffer = mmap.mmap(-1, REFUSALS_BYTES)
+        self._fd_r, self._fd_w = os.pipe()        # child → parent: the listener's number
+        self._ack_r, self._ack_w = os.pipe()      # parent → child: taken
+        self.watcher = None
+        self.failure = None
+
+    def enter(self) -> None:
+        """In the child, before any FMU library is loaded: confine this process for good."""
+        os.close(self._fd_r)
+        os.close(self._ack_w)
+        try:
+            listener = self._confine()
+        except OSError as exc:
+            os.write(self._fd_w, f"E{exc}".encode())
+            raise ConfigError(f"the sandbox could not be set up: {exc}") from None
+        os.write(self._fd_w, f"L{listener}".encode())
+        os.read(self._ack_r, 1)                   # the parent holds its copy now
+        os.close(listener)                        # never the FMU's to answer with
+        for fd in (self._fd_w, self._ack_r):
+            os.close(fd)
+        _STATE.update(policy=self.policy, buffer=self.buffer, why_not=None)
+
+    def _confine(self) -> int:
+        p = self.policy
+        os.environ["TMPDIR"] = p.scratch
+        tempfile.tempdir = p.scratch
+        kernel.no_new_privs()
+        kernel.drop_capabilities()
+        execute = kernel.FS_EXECUTE if p.settings.allow_exec else 0
+        rights: dict = {}
+        for paths, right in ((p.read, kernel.FS_READ | execute),
+                             (p.write + (p.scratch,), kernel.FS_WRITE | execute),
+                             (p.devices, kernel.FS_READ_FILE | kernel.FS_WRITE_FILE)):
+            for path in paths:
+                rights[path] = rights.get(path, 0) | right
+        kernel.landlock_restrict(rights, [e.port for e in p.connect], kernel.landlock_abi())
+        return kernel.install_filter(bpf.program(p.settings.allow_exec))
+
+    def watch(self, pid: int, who) -> None:
+        """In the parent after the fork: take the child's listener and answer it."""
+        os.close(self._fd_w)
+        os.close(self._ack_r)
+        try:
+            message = os.read(self._fd_r, 4096).decode()
+            if message.startswith("L"):
+                listener = kernel.pidfd_getfd(pid, int(message[1:]))
+                self.watcher = Watcher(listener, self.policy, self.buffer, who)
+            elif message:
+                self.failure = message[1:]
+        except OSError as exc:                    # the child died, or pidfd_getfd failed
+            self.failure = str(exc)
+        finally:
+            try:
+                os.write(self._ack_w, b"k")
+            except OSError:                       # the child is gone
+                pass
+            for fd in (self._fd_r, self._ack_w):
+                os.close(fd)
+
+    def finish(self) -> list:
+        """After the child ended: the refusals (dicts; :func:`refusal_text` words one), the
+        scratch folder removed."""
+        refusals = self.watcher.stop() if self.watcher is not None else []
+        shutil.rmtree(self.policy.scratch, ignore_errors=True)
+        return refusals
+
+
+def record() -> dict:
+    """This process's confinement for the sidecar (``{"confined": False}`` when none)."""
+    policy = _STATE["policy"]
+    if policy is None:
+        return {"confined": False, **({"why": _STATE["why_not"]} if _STATE["why_not"] else {})}
+    return {**policy.record(), "refused": refusal_notices()}
+
+
+def refusal_notices() -> list[str]:
+    """What the sandbox refused this process so far, one sentence per kind of attempt."""
+    if _STATE["buffer"] is None:
+        return []
+    return [refusal_text(r) for r in read_refusals(_STATE["buffer"])]
+
+
+def sandbox_notices(failed: bool) -> list[str]:
+    """The run's notices of the sandbox: each refusal, and for a failed run of a confined
+    process the sandbox named as a possible cause, with the options that lift it."""
+    notices = refusal_notices()
+    if failed and confined():
+        notices.append("the run's process was confined by the sandbox: an FMU that needs "
+                       "files outside its folder and the run's may fail for that; allow "
+                       "them with --sandbox-allow-read PATH or --sandbox-allow-write PATH, "
+                       "or run with --sandbox off")
+    return notices
+
+
+def confined() -> bool:
+    return _STATE["policy"] is not None
+
+
+def not_confined(why: str | None) -> None:
+    """Say, in this process's record, why its run is not confined."""
+    _STATE.update(policy=None, buffer=None, why_not=why)

@@ -1,0 +1,153 @@
+"""The sandbox holds a supplier's FMU that tries what it should not (tests/data/intruder_joint.c).
+
+The truth of each attempt is outside the run: the file the FMU wrote (or not), the marker its
+program made, the connection pending on the test's own listener (127.0.0.1 only), and the
+FMU's own outputs (1 it worked, 0 refused). With ``--sandbox off`` every attempt works, so
+the FMU really tries; with each ``--sandbox-allow-*`` exactly that one works.
+"""
+import csv
+import json
+import socket
+
+import pytest
+
+from cosim.master.sandbox import unavailable
+from tests.cosim.util import build_c_fmu, cli
+
+pytestmark = pytest.mark.skipif(unavailable() is not None, reason=f"{unavailable()}")
+
+PROBES = ("write", "read", "connect", "exec", "signal")
+SYSTEM = """record = ["joint.torque_nm", "vehicle.theta_rad", {probes}]
+connections = ["vehicle.theta_rad -> joint.theta_rad",
+               "vehicle.theta_dot_radps -> joint.theta_dot_radps",
+               "joint.torque_nm -> vehicle.joint_torque_nm"]
+[experiment]
+stop_s = 1.0
+step_s = 1e-3
+[components.vehicle]
+fmu = "{vehicle}"
+[components.joint]
+fmu = "{joint}"
+[[events]]
+type = "gust"
+start_s = 0.2
+duration_s = 0.2
+force_n = 2000.0
+"""
+
+
+@pytest.fixture(scope="module")
+def intruder(tmp_path_factory, fmu_dir):
+    folder = tmp_path_factory.mktemp("intruder")
+    fmu = build_c_fmu(folder, "intruder_joint")
+    system = folder / "bus.toml"
+    probes = ", ".join(f'"joint.probe_{p}"' for p in PROBES + ("tmp",))
+    system.write_text(SYSTEM.format(probes=probes, vehicle=fmu_dir / "vehicle.fmu", joint=fmu))
+    return system
+
+
+class Attempts:
+    """One run's targets: a file outside to write, a secret to read, a listener, a marker."""
+
+    def __init__(self, tmp_path):
+        self.out = tmp_path / "out"
+        self.out.mkdir(parents=True)
+        (tmp_path / "outside").mkdir()
+        self.outside = tmp_path / "outside" / "written.txt"
+        self.secret = tmp_path / "secret.txt"
+        self.secret.write_text("the engineer's own file\n")
+        self.marker = self.out / "marker"       # the program writes where the run may
+        self.listener = socket.socket()
+        self.listener.bind(("127.0.0.1", 0))
+        self.listener.listen(4)
+        self.port = self.listener.getsockname()[1]
+
+    def env(self) -> dict:
+        import os
+        return {**os.environ, "INTRUDER_WRITE": str(self.outside),
+                "INTRUDER_READ": str(self.secret), "INTRUDER_CONNECT": str(self.port),
+                "INTRUDER_EXEC": str(self.marker), "INTRUDER_SIGNAL": "1"}
+
+    def connected(self) -> bool:
+        """A connection is pending on the listener (the FMU's connect completed)."""
+        self.listener.settimeout(0)
+        try:
+            conn, _ = self.listener.accept()
+        except BlockingIOError:
+            return False
+        conn.close()
+        return True
+
+    def run(self, system, *options):
+        r = cli("run", "--system", system, "--out", self.out / "t.csv", *options,
+                env=self.env())
+        self.listener_hit = self.connected()
+        return r
+
+    def trace(self) -> dict:
+        with open(self.out / "t.csv", newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        return {k: [float(r[k]) for r in rows] for k in rows[0]}
+
+    def sidecar(self) -> dict:
+        return json.loads((self.out / "t.json").read_text())
+
+    def probes(self) -> dict:
+        last = {k: v[-1] for k, v in self.trace().items()}
+        return {p: last[f"joint.probe_{p}"] for p in PROBES + ("tmp",)}
+
+
+def test_defaults_refuse_every_attempt_and_name_connect_and_exec(intruder, tmp_path):
+    a = Attempts(tmp_path)
+    r = a.run(intruder)
+    assert r.returncode == 0, r.stderr
+    assert a.probes() == {"write": 0, "read": 0, "connect": 0, "exec": 0, "signal": 0,
+                          "tmp": 1}
+    assert not a.outside.exists() and not a.marker.exists() and not a.listener_hit
+    side = a.sidecar()
+    assert side["status"] == "ok" and side["sandbox"]["confined"] is True
+    refused = side["sandbox"]["refused"]
+    assert any(f"joint (intruder_joint.fmu), in fmi2ExitInitializationMode, tried to connect "
+               f"to 127.0.0.1:{a.port}: refused by the sandbox; allow it with "
+               f"--sandbox-allow-connect 127.0.0.1:{a.port}" == t for t in refused), refused
+    assert any("tried to run /bin/sh" in t and "--sandbox-allow-exec" in t for t in refused)
+    assert set(refused) <= set(side["notices"])
+    assert f"tried to connect to 127.0.0.1:{a.port}" in r.stderr
+    # the scratch TMPDIR the FMU wrote in is gone after the run
+    import os
+    assert not os.path.exists(side["sandbox"]["scratch_tmpdir"])
+
+
+def test_off_lets_every_attempt_through_and_the_trace_is_the_same(intruder, tmp_path):
+    confined = Attempts(tmp_path / "a")
+    assert confined.run(intruder).returncode == 0
+    free = Attempts(tmp_path / "b")
+    r = free.run(intruder, "--sandbox", "off")
+    assert r.returncode == 0, r.stderr
+    assert free.probes() == {p: 1 for p in PROBES + ("tmp",)}
+    assert free.outside.exists() and free.marker.exists() and free.listener_hit
+    assert free.sidecar()["sandbox"] == {"confined": False, "why": "--sandbox off"}
+    # the same trace: the attempts' outcomes change no physics (bit-equal: same FMUs,
+    # same steps, same process layout; only the probe columns differ)
+    ta, tb = confined.trace(), free.trace()
+    for column in ("time_s", "joint.torque_nm", "vehicle.theta_rad"):
+        assert ta[column] == tb[column], column
+    assert max(abs(v) for v in ta["vehicle.theta_rad"]) > 0     # the gust moved the bus
+
+
+@pytest.mark.parametrize("probe", ["write", "read", "connect", "exec"])
+def test_each_allowance_lets_exactly_its_attempt_through(intruder, tmp_path, probe):
+    a = Attempts(tmp_path)
+    option = {"write": ("--sandbox-allow-write", a.outside.parent),
+              "read": ("--sandbox-allow-read", a.secret),
+              "connect": ("--sandbox-allow-connect", f"127.0.0.1:{a.port}"),
+              "exec": ("--sandbox-allow-exec",)}[probe]
+    r = a.run(intruder, *option)
+    assert r.returncode == 0, r.stderr
+    assert a.probes() == {p: float(p in (probe, "tmp")) for p in PROBES + ("tmp",)}
+    assert a.outside.exists() == (probe == "write")
+    assert a.marker.exists() == (probe == "exec")
+    assert a.listener_hit == (probe == "connect")
+    side = a.sidecar()["sandbox"]
+    assert side["connect"] == ([f"127.0.0.1:{a.port}"] if probe == "connect" else [])
+    assert side["exec"] == (probe == "exec")
