@@ -64,11 +64,17 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None, **
     FMU we did not build goes whole to a supervised child process on the stepping core; a
     crash of that FMU is ``status == "failed"`` with the call named, never a dead
     interpreter. A joint whose torque convention is in doubt also warns
-    (:class:`cosim.master.BuscosimWarning`).
+    (:class:`cosim.master.BuscosimWarning`). The sandbox as ``buscosim run --sandbox``:
+    ``sandbox="auto"`` (default), ``"on"``, ``"off"``, or a
+    :class:`cosim.master.SandboxSettings` with allowances; each refusal is a notice and a
+    ``BuscosimWarning``.
     """
     import dataclasses
 
     from .analysis.supervised_run import run_bus_api
+    if isinstance(changes.get("sandbox"), str):          # sandbox="on": the mode alone
+        from .master import SandboxSettings
+        changes["sandbox"] = SandboxSettings(changes["sandbox"])
     opts = dataclasses.replace(options or RunOptions(), **changes)
     return run_bus_api(opts, csv_path, plot_path).outcome
 

@@ -20,15 +20,18 @@ from pathlib import Path
 
 from ..bus.run import RunOutcome, versions
 from ..bus.system import RunOptions, default_system
-from ..master import (RunResult, System, TraceTable, built_by_us, finish_dead_pair,
-                      run_in_child, spec_as_dict, supervised)
+from ..master import (RunResult, System, TraceTable, built_by_us, confinement_for,
+                      finish_dead_pair, run_in_child, sandbox_mode_of as mode_of,
+                      spec_as_dict, supervised)
 
 
 def needs_supervision(opts: RunOptions, system: System) -> bool:
     """``isolate="auto"`` and an FMU that is not ours (the CLI's rule for a supervised run),
     or one that allows one instance per process (a PythonFMU joint: a notebook cell run
     again would fail in this process, and its binary would load into the caller's)."""
-    return opts.isolate == "auto" and not supervised() and \
+    if opts.isolate != "auto" or supervised():
+        return False
+    return mode_of(opts.sandbox) == "on" or \
         any(not built_by_us(info) or info.once_per_process for info in system.infos.values())
 
 
@@ -43,11 +46,20 @@ def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None):
     from .verdict_run import run_with_verdict
     spec, _ = default_system(opts)
     system = System(spec)
-    bus = run_bus_supervised(opts, system, csv_path, plot_path) \
-        if needs_supervision(opts, system) else run_with_verdict(opts, csv_path,
-                                                                   plot_path=plot_path)
+    if needs_supervision(opts, system):
+        bus = run_bus_supervised(opts, system, csv_path, plot_path)
+    else:                      # in this process: a notice if the sandbox would have held it
+        notice = None if supervised() else confinement_for(
+            opts.sandbox, list(system.infos.values()), isolated=False)[1]
+        bus = run_with_verdict(opts, csv_path, plot_path=plot_path)
+        if notice is not None:
+            bus.outcome.notices.insert(0, notice)
+            warnings.warn(notice, BuscosimWarning, stacklevel=3)
     if bus.joint_check is not None and bus.joint_check.warning:
         warnings.warn(bus.joint_check.text, BuscosimWarning, stacklevel=3)
+    for text in bus.outcome.notices:
+        if "refused by the sandbox" in text:
+            warnings.warn(text, BuscosimWarning, stacklevel=3)
     return bus
 
 
@@ -70,7 +82,11 @@ def run_bus_supervised(opts: RunOptions, system: System, csv_path=None, plot_pat
             with open(out, "wb") as fh:
                 pickle.dump(payload, fh)
             return 0
-        end = run_in_child(child, list(system.infos.items()), exp.start_s, exp.step_s)
+        confinement, _ = confinement_for(exp.sandbox, list(system.infos.values()),
+                                         [opts.joint_map] if opts.joint_map else [],
+                                         [folder] + [p for p in (csv_path, plot_path) if p])
+        end = run_in_child(child, list(system.infos.items()), exp.start_s, exp.step_s,
+                           confinement)
         if end.exit_code == 0 and not end.killed_by_us and os.path.exists(out):
             with open(out, "rb") as fh:
                 payload = pickle.load(fh)
@@ -123,7 +139,7 @@ def _dead(end, system: System, csv_path, bus_run):
             import pandas as pd
             frame = pd.read_csv(csv_path)
             columns = {k: frame[k].to_numpy() for k in frame.columns}
-    outcome = RunOutcome(result, system, side, [reason],
+    outcome = RunOutcome(result, system, side, [reason, *end.refusals],
                          TraceTable(columns, {"time_s": "s"}, {}), word="failed",
                          sentence=f"{status}: {reason}")
     return bus_run(outcome, None, "failed", outcome.sentence, None)

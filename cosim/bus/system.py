@@ -7,8 +7,8 @@ from pathlib import Path
 from vehicle_model import interface as vehicle
 
 from ..master import (
-    ConfigError, Connection, Event, Experiment, FmuFileError, SystemSpec, load_model_info,
-    typed_values)
+    ConfigError, Connection, Event, Experiment, FmuFileError, SandboxSettings, SystemSpec,
+    load_model_info, typed_values)
 from .interface import JOINT, OPTIONAL_INPUTS, OPTIONAL_OUTPUTS, VEHICLE, VEHICLE_RECORD, \
     bind_joint, parse_joint_map
 from .scenario import GUST_AT_S, GUST_DURATION_S, GUST_FORCE_N
@@ -44,6 +44,8 @@ class RunOptions:
     engine: str = "auto"             # the stepping loop: auto, core (compiled), python
     step_timeout_s: float | None = None
     tolerance: float | None = None
+    #: the sandbox of the run's process (cosim.master.sandbox; README: Faults)
+    sandbox: SandboxSettings = SandboxSettings()
 
     def __post_init__(self):
         from vehicle_model.params import LOAD_CASES
@@ -96,7 +98,8 @@ def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
         connections=tuple(conns),
         experiment=Experiment(0.0, opts.stop_s, opts.step_s, opts.algorithm, opts.extrapolate,
                               opts.decimation, tolerance=opts.tolerance, isolate=opts.isolate,
-                              step_timeout_s=opts.step_timeout_s, engine=opts.engine),
+                              step_timeout_s=opts.step_timeout_s, engine=opts.engine,
+                              sandbox=opts.sandbox),
         record=tuple(record),
         events=(Event("gust", {"start_s": opts.gust_at_s, "duration_s": opts.gust_duration_s,
                                "force_n": opts.gust_n}),) if opts.gust_n else (),

@@ -14,7 +14,7 @@ import sys
 
 def main(argv: list[str]) -> int:
     from ..master import ChildEnd, call_in_arena, crash_state, remove_extractions
-    from .run_cmd import finish_dead_run
+    from .dead_run import finish_dead_run
     try:
         state, arena = crash_state(argv[0])
         system = state["system"]

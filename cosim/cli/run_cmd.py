@@ -5,7 +5,6 @@ died."""
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 from ..master import ConfigError, parse_quantity
@@ -241,6 +240,7 @@ def run_supervised(out, system, run_here, plot=None, confinement=None) -> int:
         return end.exit_code                 # the child said its notices, refusals too
     for text in end.refusals:
         note(text)
+    from .dead_run import finish_dead_run
     return finish_dead_run(end, out, system, plot)
 
 
@@ -258,54 +258,6 @@ def run_guarded(out, system, run_here, plot=None) -> int:
             note(f"--isolate never without the crash guard ({why}): a crash of an FMU ends "
                  "the master, its trace left as <out>.partial-<pid>.csv")
         return run_here()
-
-
-def finish_dead_run(end, out, system, plot=None, after="the run's process is gone") -> int:
-    """The run's process died (``end``: a ChildEnd): its partial pair finished (``plot``
-    drawn from it), the reason said (``after``: what became of the process); exit 3, or 130
-    if it was killed after a signal."""
-    from ..master import INTERRUPT, RunResult, finish_dead_pair, spec_as_dict
-    from ..bus.run import versions
-    if end.killed_by_us:
-        status, code = "interrupted", EXIT_INTERRUPTED
-        reason = ("interrupted by the user; the run's process did not end in time after the "
-                  "signal and was killed")
-    else:
-        status, code = "failed", EXIT_MODEL
-        reason = _crash_reason(end, system, after)
-    result = RunResult(status, None, reason=reason, engine="core")
-    side, rows = finish_dead_pair(out, end.pid, result, system, spec_as_dict(system.spec),
-                                  versions(), end.arena)
-    kept = (f"traces {out} ({rows} rows, up to t = {result.failed_at_s:.6g} s), sidecar {side}"
-            if side is not None else "no trace: the run died before its first row")
-    if side is not None and plot:
-        _plot_from_csv(out, plot, f"{Path(out).name}: status {status}")
-        kept += f", plot {plot}"
-    print(f"{status}: {kept}")
-    INTERRUPT["requested"] = INTERRUPT["requested"] or status == "interrupted"
-    info(f"model error: {reason}" if code == EXIT_MODEL else "interrupted")
-    return code
-
-
-def _plot_from_csv(csv_path, plot, title) -> None:
-    """The run's plot, drawn from the trace its dead process left."""
-    import pandas as pd
-
-    from ..bus.plots import TracePlot
-    frame = pd.read_csv(csv_path)
-    try:                               # the columns' sources, as the sidecar has them
-        columns = json.loads(Path(csv_path).with_suffix(".json").read_text())["columns"]
-        sources = {k: v.get("source", "") for k, v in columns.items()}
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        sources = {}
-    TracePlot({"run": {k: frame[k].to_numpy() for k in frame.columns}}, sources).save(plot, title)
-
-
-def _crash_reason(end, system, after: str) -> str:
-    if end.call is not None:
-        return f"{end.death()}; {after}"
-    return (f"{end.death()} outside any FMU call; " +
-            ", ".join(f"{n} ({i.path.name})" for n, i in system.infos.items()))
 
 
 def _child(run_here) -> int:

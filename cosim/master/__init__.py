@@ -116,6 +116,7 @@ _EXPORTS = {
     "confinement_for": ("execution.supervisor", "confinement_for"),
     "SandboxSettings": ("sandbox.policy", "SandboxSettings"),
     "sandbox_unavailable": ("sandbox.confine", "unavailable"),
+    "sandbox_mode_of": ("sandbox.confine", "mode_of"),
     "run_cases": ("execution.case_pool", "run_cases"),
     # results
     "TraceTable": ("results.trace", "TraceTable"),

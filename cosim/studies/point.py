@@ -159,9 +159,20 @@ def _info(path):
     return _INFOS[path]
 
 
+def sandbox_of(payload: dict):
+    """The case's sandbox settings (the engine's, sent with the payload)."""
+    from ..master import SandboxSettings
+    given = payload.get("sandbox") or {}
+    return SandboxSettings(**{k: tuple(v) if isinstance(v, list) else v
+                              for k, v in given.items()})
+
+
 def needs_fork(payload: dict) -> bool:
-    """True if the case runs an FMU we did not build (``--isolate auto``'s rule)."""
-    from ..master import built_by_us
+    """True if the case runs an FMU we did not build (``--isolate auto``'s rule), or every
+    case is to be confined (``--sandbox on``)."""
+    from ..master import built_by_us, sandbox_mode_of
+    if sandbox_mode_of(sandbox_of(payload)) == "on":
+        return True
     for path in fmu_files(resolved(payload)):
         info = _info(path)
         if info is not None and not built_by_us(info):
@@ -174,7 +185,7 @@ def run_forked(payload: dict) -> dict:
     import pickle
     import tempfile
 
-    from ..master import extracted, run_in_child
+    from ..master import confinement_for, extracted, run_in_child
     t0 = time.perf_counter()
     # named like an extraction folder of this process: removed by the next process if this
     # one is killed (cosim.master's stale-extraction rule)
@@ -190,18 +201,45 @@ def run_forked(payload: dict) -> dict:
         for _, info in named:                  # once in the worker, not in every child
             extracted(info)
         _warm_up(payload)
-        end = run_in_child(child, named, 0.0, _step_s(payload))
+        confinement, notice = confinement_for(sandbox_of(payload), [i for _, i in named],
+                                              _payload_files(payload), [folder, *_writes(payload)])
+        end = run_in_child(child, named, 0.0, _step_s(payload), confinement)
+        said = [notice] if notice else []
+        said += list(end.refusals)
         if end.exit_code == 0:
             with open(out, "rb") as fh:
-                return pickle.load(fh)
+                result = pickle.load(fh)
+            if said:
+                result["sandbox_notices"] = said
+            return result
         if end.signal is not None:
             error = end.death("the case's process") + "; the case's process is gone"
         else:
             error = f"the case's process ended with exit code {end.exit_code}"
-        return {"status": "failed", "error": error, "wall_s": time.perf_counter() - t0}
+        return {"status": "failed", "error": error, "wall_s": time.perf_counter() - t0,
+                **({"sandbox_notices": said} if said else {})}
     finally:
         import shutil
         shutil.rmtree(folder, ignore_errors=True)
+
+
+def _payload_files(payload: dict) -> list[str]:
+    """Every existing file a payload names (maps, design files, FMUs): what its case reads."""
+    found, todo = [], [resolved(payload)]
+    while todo:
+        item = todo.pop()
+        values = item.values() if isinstance(item, dict) else item
+        for value in values:
+            if isinstance(value, (dict, list, tuple)):
+                todo.append(value)
+            elif isinstance(value, str) and len(value) < 4096 and os.path.isfile(value):
+                found.append(os.path.abspath(value))
+    return found
+
+
+def _writes(payload: dict) -> list[str]:
+    """The folders a case writes into: its trace's (a study's traces/ folder)."""
+    return [str(payload["trace"])] if payload.get("trace") else []
 
 
 def _warm_up(payload: dict) -> None:

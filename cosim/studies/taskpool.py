@@ -12,6 +12,7 @@ recorded ``failed`` with the reason; the others go on.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -24,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._version import __version__
-from ..master import atomic_write_text, ensure_dir, json_text, running
+from ..master import SandboxSettings, atomic_write_text, ensure_dir, json_text, running
 from .point import evaluate
 from .scheduler import connect_scheduler
 
@@ -44,6 +45,9 @@ class Engine:
     isolate: bool = False
     #: how long to try to reach ``scheduler`` before giving up (--scheduler-timeout) [s]
     scheduler_timeout_s: float = 10.0
+    #: the sandbox of every case's process (--sandbox; it changes no result, so it is not
+    #: part of a task's key)
+    sandbox: SandboxSettings = SandboxSettings()
 
 
 @dataclass(frozen=True)
@@ -300,7 +304,8 @@ class Pool:
         futures = {}
         for task in todo:
             blobs = {sha: self._shipped[sha] for sha in task.fmus.values() if sha in self._shipped}
-            fut = client.submit(run_point, task.payload, blobs, self.engine.point_timeout_s,
+            payload = dict(task.payload, sandbox=dataclasses.asdict(self.engine.sandbox))
+            fut = client.submit(run_point, payload, blobs, self.engine.point_timeout_s,
                                 self.engine.isolate, scratch.name + "_fmus",
                                 key=f"point-{task.key}", pure=False)
             futures[fut] = task

@@ -1,9 +1,7 @@
 """Execution: owns the instances, one algorithm, observers and manipulators (libcosim's shape).
-
 Each step k (t = t0 + k h, from the integer step count): manipulators give the values they
 impose for [t, t + h]; the algorithm sets inputs, steps every instance, reads and checks
-outputs; observers sample at t + h.
-"""
+outputs; observers sample at t + h. The run's notices end with the sandbox's refusals."""
 from __future__ import annotations
 
 import threading

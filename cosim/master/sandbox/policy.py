@@ -114,7 +114,9 @@ def resolve(settings: SandboxSettings, inputs, outputs) -> Policy:
         raise ConfigError("; ".join(dict.fromkeys(problems)))
     write = [_folder_of(p) for p in outputs] + [os.path.abspath(p) for p in settings.allow_write]
     read = [os.path.abspath(str(p)) for p in (*inputs, *settings.allow_read)]
-    scratch = tempfile.mkdtemp(prefix=f"buscosim_sandbox_{os.getpid()}_")
+    # named like an extraction folder of this process: removed by the next process if this
+    # one is killed before it removes it (cosim.master's stale-extraction rule)
+    scratch = tempfile.mkdtemp(prefix=f"buscosim_fmu_{os.getpid()}_sandbox_")
     return Policy(settings, _compact(read + python_paths() + list(SYSTEM_READ)),
                   _compact(write), tuple(connect), scratch)
 

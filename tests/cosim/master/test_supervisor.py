@@ -49,7 +49,7 @@ def test_the_cli_calls_a_child_killed_by_us_interrupted_exit_130(tmp_path, fmu_d
     from cosim.bus.run import RunOptions
     from cosim.bus.system import default_system
     from cosim.cli.common import EXIT_INTERRUPTED
-    from cosim.cli.run_cmd import finish_dead_run
+    from cosim.cli.dead_run import finish_dead_run
     from cosim.master import System
     spec, _ = default_system(RunOptions(joint_fmu=str(fmu_dir / "joint_A.fmu"),
                                         vehicle_fmu=str(fmu_dir / "vehicle.fmu")))
