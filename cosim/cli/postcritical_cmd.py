@@ -7,7 +7,8 @@ from pathlib import Path
 
 from ..master import ConfigError, CosimError, json_text, parse_quantity, parse_range
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
-    add_scheduler_timeout, interrupted_study, parse_floats, reach_scheduler
+    add_sandbox_options, add_scheduler_timeout, interrupted_study, parse_floats, \
+    reach_scheduler, sandbox_settings
 
 
 def _speeds(text: str) -> tuple:
@@ -49,7 +50,8 @@ def cmd_postcritical(args) -> int:
                  f"the Dask cluster at {args.scheduler}" if args.scheduler else
                  f"{args.workers or os.cpu_count()} local workers"))
         s = run_postcritical(study, args.out, Engine(args.workers, args.scheduler,
-                                                     fresh=args.fresh),
+                                                     fresh=args.fresh,
+                                                     sandbox=sandbox_settings(args)),
                              progress=bar)
     except KeyboardInterrupt:
         bar.close()
@@ -81,6 +83,7 @@ def cmd_postcritical(args) -> int:
 def add_parsers(sub) -> None:
     p = sub.add_parser("postcritical", help="limit cycles (shooting), Hopf kind (Lyapunov) and "
                        "the safe-gust basin of one joint FMU")
+    add_sandbox_options(p)
     p.add_argument("--joint", required=True, help="joint FMU (needs state get/set to be fast)")
     p.add_argument("--joint-map", default="", help="joint map of a third-party FMU")
     p.add_argument("--label", default="", help="design name in tables and plots; empty: the "

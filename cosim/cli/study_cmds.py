@@ -9,7 +9,8 @@ from pathlib import Path
 from ..master import parse_quantity
 from ..studies.defaults import TRACE_DECIMATION
 from .common import EXIT_MODEL, EXIT_OK, Progress, check_output_folder, info, \
-    add_scheduler_timeout, interrupted_study, parse_floats, reach_scheduler
+    add_sandbox_options, add_scheduler_timeout, interrupted_study, parse_floats, \
+    reach_scheduler, sandbox_settings
 
 
 def cmd_paper_figures(args) -> int:
@@ -49,6 +50,7 @@ def cmd_compare(args) -> int:
                          args.vehicle, parse_quantity(args.stop_time, "s", "--stop-time"),
                          args.jobs, args.postcritical, args.scheduler, args.decimation,
                          args.step_check, *_tyre(args))
+    study = dataclasses.replace(study, sandbox=sandbox_settings(args))
     if args.ref:
         from ..studies.compare.refs import parse_refs
         study = dataclasses.replace(study, refs=parse_refs(
@@ -89,7 +91,8 @@ def cmd_sweep(args) -> int:
     spec = load_sweep(args.sweep_file)
     timeout = None if args.point_timeout is None else \
         parse_quantity(args.point_timeout, "s", "--point-timeout")
-    engine = Engine(args.workers, args.scheduler, timeout, args.fresh)
+    engine = Engine(args.workers, args.scheduler, timeout, args.fresh,
+                    sandbox=sandbox_settings(args))
     check_output_folder(args.out)
     reach_scheduler(args)
     bar = Progress("sweep", len(spec.points), "point")
@@ -116,7 +119,8 @@ def cmd_tune(args) -> int:
     check_output_folder(args.out)
     spec = load_tune(args.tune_file, Path(args.out) / "fmu")
     reach_scheduler(args)
-    engine = Engine(args.workers, args.scheduler, fresh=args.fresh)
+    engine = Engine(args.workers, args.scheduler, fresh=args.fresh,
+                    sandbox=sandbox_settings(args))
     bar = Progress("tune", spec.trials, "trial")
     try:
         info(f"{len(spec.free)} free parameter(s), {len(spec.requirements)} requirement(s) on "
@@ -166,6 +170,7 @@ def _tyre(args) -> tuple[str, float]:
 def add_parsers(sub) -> None:
     p = sub.add_parser("tune", help="find valve settings that meet stability requirements "
                        "with the least objective (Dask, resumable)")
+    add_sandbox_options(p)
     p.add_argument("tune_file", help="tune TOML (docs/tune.md)")
     p.add_argument("--out", required=True, help="output folder (best.json, trials.csv, "
                    "tune.png, report.md/html, check/, points/)")
@@ -180,6 +185,7 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_tune)
 
     p = sub.add_parser("sweep", help="run a sweep file on Dask (local workers or a cluster)")
+    add_sandbox_options(p)
     p.add_argument("sweep_file", help="sweep TOML (docs/sweeps.md)")
     p.add_argument("--out", required=True, help="output folder (points/, results.csv/json/png)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes "
@@ -199,6 +205,7 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_paper_manoeuvres)
 
     p = sub.add_parser("compare", help="compare joint FMUs over loads and speeds (report)")
+    add_sandbox_options(p)
     p.add_argument("fmus", nargs="*", help="joint FMUs (or give them with --label only)")
     p.add_argument("--joint-map-for", action="append", default=[], metavar="LABEL=MAP",
                    help="joint map for the FMU labelled LABEL (its shortest unique path "

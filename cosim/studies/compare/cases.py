@@ -12,6 +12,7 @@ from vehicle_model.params import LOAD_CASES, TYRES
 from ...bus.jointdrive import JointSpec
 from ...bus.scenario import GUST_AT_S, verdict_start_s
 from ...bus.system import DEFAULT_VEHICLE_FMU
+from ...master import SandboxSettings
 from ...master import ConfigError, CosimError, parse_assignment
 from ..defaults import TRACE_DECIMATION
 
@@ -56,6 +57,7 @@ class CompareStudy:
     tyre: str = "linear"           # the post-critical section's tyre (cycles and l1)
     mu: float = 0.8                # its friction coefficient (magic tyre)
     refs: tuple = ()               # suppliers' own traces of cases (compare.refs.SupplierTrace)
+    sandbox: SandboxSettings = SandboxSettings()   # of every case's process (--sandbox)
 
     def __post_init__(self):
         problems = []

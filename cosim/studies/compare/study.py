@@ -87,19 +87,21 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     traces = ensure_dir(out / "traces")
     id_tasks, gust_tasks = compare_tasks(study, traces.resolve())
     isolate = needs_fresh_process([j.fmu for j in study.joints] + [study.vehicle_fmu])
-    engine = Engine(workers=study.jobs, scheduler=study.scheduler, isolate=isolate, fresh=fresh)
+    engine = Engine(workers=study.jobs, scheduler=study.scheduler, isolate=isolate, fresh=fresh,
+                    sandbox=study.sandbox)
     done = run_tasks(id_tasks + gust_tasks, out / "points", engine, progress)
     if counts is not None:
         counts.update(done)
     ids = [_record(out, t) for t in id_tasks]
-    rows = _rows(study, out, ids, [_record(out, t) for t in gust_tasks],
+    gust_records = [_record(out, t) for t in gust_tasks]
+    rows = _rows(study, out, ids, gust_records,
                  {j["path"]: j["sha256"] for j in inputs["joints"]})
     _write_summary(rows, out / "summary.csv")
     figures = overlays(rows, study.loads, study.speeds_kmh, out)
     figures["_growth"] = growth_plot(rows, study.joints, study.loads, out)
     report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md", ids)
     judged = judge_refs(study.refs, rows, out)
-    extra = report_lines(judged)
+    extra = report_lines(judged) + sandbox_lines(ids + gust_records)
     if study.postcritical:
         from .post import run_section
         extra += run_section(study, rows, out, engine, progress)
@@ -158,6 +160,20 @@ def _finish_report(path: Path, extra: list, rows: list, decimation: int, inputs:
                       + f"\nThe gust runs step 1 ms; the verdicts and metrics are judged on "
                         f"every step, the trace files hold {every} (--decimation).\n\n"
                       + "\n".join(inputs_section(inputs)) + "\n")
+
+
+def sandbox_lines(records) -> list[str]:
+    """The report's *Sandbox* section: what the sandbox refused the cases' FMUs, each kind
+    of attempt once with the number of cases (none: no section)."""
+    seen: dict = {}
+    for rec in records:
+        for text in rec.get("sandbox_notices") or ():
+            seen[text] = seen.get(text, 0) + 1
+    if not seen:
+        return []
+    return ["", "## Sandbox", "", "The cases' processes were confined (README: Faults); "
+            "what they tried and were refused:", ""] + \
+        [f"- {md_text(text)} ({n} case{'s' if n > 1 else ''})" for text, n in seen.items()]
 
 
 def _record(out: Path, task: Task) -> dict:

@@ -13,7 +13,7 @@ from ...bus.metrics import GROWTH_RATE
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", GROWTH_RATE.name, "frequency_hz",
                   "c_nms_per_rad",
                   "k_nm_per_rad", "v_crit_kmh", "kind", "wall_s", "worker", "joint_check",
-                  "run_warning",
+                  "run_warning", "sandbox",
                   "step_check", "step_fine", "error", "key")
 
 
@@ -40,6 +40,7 @@ def collect(spec, out: Path) -> list[dict]:
         if "sigma_per_s" in rec and GROWTH_RATE.name not in rec:
             rec[GROWTH_RATE.name] = rec["sigma_per_s"]    # a point of an older version
         row.update({k: rec.get(k) for k in RESULT_COLUMNS})
+        row["sandbox"] = "; ".join(rec.get("sandbox_notices") or []) or None   # refusals
         rows.append(row)
     return rows
 

@@ -151,3 +151,100 @@ def test_each_allowance_lets_exactly_its_attempt_through(intruder, tmp_path, pro
     side = a.sidecar()["sandbox"]
     assert side["connect"] == ([f"127.0.0.1:{a.port}"] if probe == "connect" else [])
     assert side["exec"] == (probe == "exec")
+
+
+def _intruder_fmu(intruder):
+    return str(intruder.parent / "intruder_joint.fmu")
+
+
+def _study_attempts(tmp_path):
+    a = Attempts(tmp_path)
+    a.env_vars = a.env()
+    return a
+
+
+def test_compare_cases_are_confined_and_the_report_names_each_refusal(intruder, fmu_dir,
+                                                                      tmp_path):
+    pytest.importorskip("distributed")
+    a = _study_attempts(tmp_path)
+    r = cli("compare", _intruder_fmu(intruder), "--vehicle", fmu_dir / "vehicle.fmu",
+            "--loads", "empty", "--speeds-kmh", "40", "--stop-time", "18", "--jobs", "1",
+            "--out", a.out / "cmp", env=a.env_vars)
+    assert r.returncode == 0, r.stderr
+    assert not a.outside.exists() and not a.marker.exists() and not a.connected()
+    report = (a.out / "cmp" / "report.md").read_text()
+    assert "## Sandbox" in report
+    assert f"tried to connect to 127.0.0.1:{a.port}: refused by the sandbox" in report
+    assert "tried to run /bin/sh" in report
+    summary = (a.out / "cmp" / "summary.csv").read_text()
+    assert "failed" not in summary.split("\n", 1)[1]          # the cases themselves ran
+
+
+def test_sweep_points_are_confined_and_results_name_the_refusals(intruder, fmu_dir, tmp_path):
+    pytest.importorskip("distributed")
+    a = _study_attempts(tmp_path)
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f'[sweep]\nvehicle_fmu = "{fmu_dir / "vehicle.fmu"}"\nanalysis = "gust"\n'
+                     f'stop_s = 4.0\n[axes]\njoint = ["{_intruder_fmu(intruder)}"]\n'
+                     'speed_kmh = [40]\n')
+    r = cli("sweep", sweep, "--out", a.out / "sw", "--workers", "1", env=a.env_vars)
+    assert r.returncode == 0, r.stderr
+    assert not a.outside.exists() and not a.marker.exists() and not a.connected()
+    import pandas as pd
+    res = pd.read_csv(a.out / "sw" / "results.csv")
+    assert list(res["status"]) == ["ok"]
+    assert f"tried to connect to 127.0.0.1:{a.port}" in res["sandbox"].item()
+    off = cli("sweep", sweep, "--out", a.out / "sw_off", "--workers", "1", "--sandbox", "off",
+              env=a.env_vars)
+    assert off.returncode == 0, off.stderr
+    assert a.outside.exists() and a.connected()               # the FMU really tries
+
+
+def test_the_python_api_confines_and_warns(intruder, fmu_dir, tmp_path):
+    """In a fresh interpreter, as a notebook would: refusals are BuscosimWarnings and
+    notices; the caller's process is not confined (it can still write where it likes)."""
+    a = Attempts(tmp_path)
+    script = f"""
+import json, warnings, cosim
+from cosim.master import BuscosimWarning
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    o = cosim.run_bus(joint_fmu={_intruder_fmu(intruder)!r},
+                      vehicle_fmu={str(fmu_dir / 'vehicle.fmu')!r}, stop_s=2.0,
+                      csv_path={str(a.out / 'api.csv')!r})
+open({str(tmp_path / 'caller.txt')!r}, "w").write("the caller is free")
+print(json.dumps({{"status": o.status, "notices": o.notices,
+                  "warnings": [str(w.message) for w in caught
+                               if issubclass(w.category, BuscosimWarning)]}}))
+"""
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       env=a.env(), timeout=600)
+    assert r.returncode == 0, r.stderr
+    said = json.loads(r.stdout.strip().splitlines()[-1])
+    assert said["status"] == "ok"
+    assert not a.outside.exists() and not a.marker.exists() and not a.connected()
+    assert any(f"tried to connect to 127.0.0.1:{a.port}" in t for t in said["notices"])
+    assert any(f"tried to connect to 127.0.0.1:{a.port}" in t for t in said["warnings"])
+    assert (tmp_path / "caller.txt").exists()
+
+
+def test_on_refuses_a_run_in_the_masters_process(intruder, tmp_path):
+    r = cli("run", "--system", intruder, "--out", tmp_path / "t.csv", "--sandbox", "on",
+            "--isolate", "never")
+    assert r.returncode == 2
+    assert "--sandbox on: --isolate never runs the FMUs in the master's process" in r.stderr
+    assert not (tmp_path / "t.csv").exists()
+
+
+def test_our_own_fmus_run_confined_under_on(fmu_dir, tmp_path):
+    r = cli("run", "--joint", fmu_dir / "joint_A.fmu", "--vehicle", fmu_dir / "vehicle.fmu",
+            "--stop-time", "2", "--out", tmp_path / "t.csv", "--sandbox", "on")
+    assert r.returncode == 0, r.stderr
+    side = json.loads((tmp_path / "t.json").read_text())
+    assert side["status"] == "ok" and side["sandbox"]["confined"] is True
+    assert side["sandbox"]["refused"] == []
+    auto = cli("run", "--joint", fmu_dir / "joint_A.fmu", "--vehicle", fmu_dir / "vehicle.fmu",
+               "--stop-time", "2", "--out", tmp_path / "u.csv")
+    assert json.loads((tmp_path / "u.json").read_text())["sandbox"]["confined"] is False
