@@ -4,6 +4,11 @@ Each in a fresh process, wall time, the median of 7 alternating rounds (a shared
 machine). The one-step run (the default bus, 1 ms, CSV and sidecar written) bounds from above
 the time to the first step: it also writes its outputs and exits. Prints ``help_s:`` (goal
 <= 0.3) and ``first_step_s:`` (goal <= 0.8). Uses the FMUs in fmus/ (``buscosim build``), or builds them into a temporary folder.
+
+The sandbox (issue 45), side by side in the same rounds: the one-step run and a 60 s run
+(60 000 steps) with ``--sandbox on`` and ``off``: ``sandbox_added_ms:`` (the one-step run's
+median difference; goal <= 20) and ``sandbox_step_ratio:`` (the 60 s runs' wall, on over off,
+minus what the one-step difference explains, per step; goal: 1.00, nothing added to a step).
 """
 import statistics
 import subprocess
@@ -23,6 +28,25 @@ def _wall(cmd) -> float:
     return time.perf_counter() - t
 
 
+def _confinement_s(fmus, tmp) -> float:
+    """What the sandbox adds to a supervised child: the policy, the scratch folder, Landlock,
+    the filter, the listener's hand-over and the watcher, the median of alternating rounds
+    of an empty child with and without it (one process: no start-up noise)."""
+    from cosim.master import SandboxSettings, confinement_for, load_model_info, run_in_child
+    infos = [load_model_info(fmus / "joint_A.fmu"), load_model_info(fmus / "vehicle.fmu")]
+    named = list(zip(("joint", "vehicle"), infos))
+    on, off = [], []
+    for _ in range(3 * ROUNDS):
+        t = time.perf_counter()
+        confinement, _ = confinement_for(SandboxSettings("on"), infos, outputs=[tmp])
+        assert run_in_child(lambda: 0, named, 0.0, 1e-3, confinement).exit_code == 0
+        on.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        assert run_in_child(lambda: 0, named, 0.0, 1e-3).exit_code == 0
+        off.append(time.perf_counter() - t)
+    return statistics.median(on) - statistics.median(off)
+
+
 def main():
     cli = [sys.executable, "-m", "cosim.cli"]
     with tempfile.TemporaryDirectory() as tmp:
@@ -31,13 +55,24 @@ def main():
                      str(fmus / "vehicle.fmu"), "--stop-time", "0.001", "--gust-n", "0",
                      "--out", str(Path(tmp) / "one.csv")]
         _wall(run)                    # bytecode caches and the core's build: not timed
-        helps, firsts = [], []
+        long = [a if a != "0.001" else "60" for a in run]
+        helps, firsts, confined = [], [], {"on": [], "off": [], "on60": [], "off60": []}
         for _ in range(ROUNDS):
             helps.append(_wall(cli + ["--help"]))
             firsts.append(_wall(run))
+            for mode in ("on", "off"):
+                confined[mode].append(_wall(run + ["--sandbox", mode]))
+                confined[mode + "60"].append(_wall(long + ["--sandbox", mode]))
+        added = _confinement_s(fmus, Path(tmp))
+    med = {k: statistics.median(v) for k, v in confined.items()}
     print(f"medians of {ROUNDS} rounds, fresh processes, wall time")
     print(f"help_s: {statistics.median(helps):.3f}")
     print(f"first_step_s: {statistics.median(firsts):.3f}")
+    print(f"sandbox_added_ms: {added * 1e3:.1f} (a supervised child with and without the "
+          f"sandbox, in one process; whole one-step runs: on {med['on']:.3f} s, off "
+          f"{med['off']:.3f} s)")
+    print(f"sandbox_step_ratio: {(med['on60'] - added) / med['off60']:.3f} (60 s runs: on "
+          f"{med['on60']:.3f} s, off {med['off60']:.3f} s)")
 
 
 if __name__ == "__main__":

@@ -245,6 +245,35 @@ def test_our_own_fmus_run_confined_under_on(fmu_dir, tmp_path):
     side = json.loads((tmp_path / "t.json").read_text())
     assert side["status"] == "ok" and side["sandbox"]["confined"] is True
     assert side["sandbox"]["refused"] == []
+    import os
+    env = {k: v for k, v in os.environ.items() if k != "BUSCOSIM_SANDBOX"}
     auto = cli("run", "--joint", fmu_dir / "joint_A.fmu", "--vehicle", fmu_dir / "vehicle.fmu",
-               "--stop-time", "2", "--out", tmp_path / "u.csv")
-    assert json.loads((tmp_path / "u.json").read_text())["sandbox"]["confined"] is False
+               "--stop-time", "2", "--out", tmp_path / "u.csv", env=env)
+    assert auto.returncode == 0, auto.stderr
+    assert json.loads((tmp_path / "u.json").read_text())["sandbox"] == {
+        "confined": False, "why": "every FMU of the run was built by buscosim (--sandbox auto)"}
+
+
+def _reference_cases():
+    from tests.cosim.master.test_reference_fmus import CASES
+    return CASES
+
+
+@pytest.mark.parametrize("version, model, kind", _reference_cases())
+def test_reference_fmus_run_confined_as_unconfined(tmp_path, version, model, kind):
+    """Every Reference FMU, FMI 2.0 and 3.0, co-simulation and Model Exchange: the same CSV
+    (byte for byte) confined in a supervised child as unconfined in this process, and
+    nothing refused (they try nothing)."""
+    from tests.cosim.master.test_reference_fmus import (FEED_STARTS, REF, SETTINGS,
+                                                        _system_file, run_cli)
+    stop, h = SETTINGS[model]
+    starts = FEED_STARTS[version] if model == "Feedthrough" else {}
+    sysfile = _system_file(tmp_path / "s.toml", REF / version / f"{model}.fmu", kind, stop, h,
+                           starts)
+    assert run_cli("run", "--system", sysfile, "--quiet", "--out", tmp_path / "free.csv",
+                   "--sandbox", "off") == 0
+    assert run_cli("run", "--system", sysfile, "--quiet", "--out", tmp_path / "held.csv",
+                   "--isolate", "auto", "--sandbox", "on") == 0
+    assert (tmp_path / "held.csv").read_bytes() == (tmp_path / "free.csv").read_bytes()
+    side = json.loads((tmp_path / "held.json").read_text())
+    assert side["sandbox"]["confined"] is True and side["sandbox"]["refused"] == []
