@@ -123,7 +123,8 @@ def confinement_for(settings, infos, inputs=(), outputs=(), isolated: bool = Tru
                                         "every FMU of the run was built by buscosim "
                                         "(--sandbox auto)"))
         return None, notice
-    warm_up()
+    from cosim.master.execution.core import library as core_library
+    core_library()                       # built (and loaded) here: the child may not compile
     me_library()
     reads = [*inputs, cache_dir(), *(str(i.path) for i in infos),
              *(extracted(i) for i in infos)]
