@@ -50,7 +50,8 @@ def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None):
         bus = run_bus_supervised(opts, system, csv_path, plot_path)
     else:                      # in this process: a notice if the sandbox would have held it
         notice = None if supervised() else confinement_for(
-            opts.sandbox, list(system.infos.values()), isolated=False)[1]
+            opts.sandbox, list(system.infos.values()),
+            isolate="always" if opts.isolate == "always" else "never")[1]
         bus = run_with_verdict(opts, csv_path, plot_path=plot_path)
         if notice is not None:
             bus.outcome.notices.insert(0, notice)

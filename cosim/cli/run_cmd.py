@@ -166,7 +166,7 @@ def _confinement(args, system, notices):
     inputs = [p for p in (args.system, args.joint_map) if p]
     outputs = [p for p in (args.out, args.plot) if p]
     confinement, notice = confinement_for(exp.sandbox, list(system.infos.values()), inputs,
-                                          outputs, isolated=exp.isolate == "auto")
+                                          outputs, exp.isolate)
     if notice is not None:
         note(notice)
         notices.append(notice)

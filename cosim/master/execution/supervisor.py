@@ -104,11 +104,11 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float,
                     tuple(refusals))
 
 
-def confinement_for(settings, infos, inputs=(), outputs=(), isolated: bool = True):
+def confinement_for(settings, infos, inputs=(), outputs=(), isolate: str = "auto"):
     """(the Confinement of a run's process or None, a notice or None) by ``settings`` (a
     :class:`cosim.master.sandbox.SandboxSettings`): ``infos`` the run's FMUs (their files
     and extracted folders are read), ``inputs`` other files it reads, ``outputs`` the files
-    or folders it writes; ``isolated``: its FMUs run in a process of their own. The C parts a
+    or folders it writes; ``isolate``: where its FMUs run (``--isolate``). The C parts a
     confined child would otherwise compile (it may not start the compiler) are built here."""
     from cosim.master import sandbox
     from cosim.master.clib import cache_dir
@@ -117,7 +117,7 @@ def confinement_for(settings, infos, inputs=(), outputs=(), isolated: bool = Tru
     from cosim.master.slaves.me_native import library as me_library
     foreign = any(not built_by_us(info) for info in infos)
     mode = sandbox.mode_of(settings)
-    confine, notice = sandbox.decide(mode, foreign, isolated)
+    confine, notice = sandbox.decide(mode, foreign, isolate)
     if not confine:
         sandbox.not_confined(notice or ("--sandbox off" if mode == "off" else
                                         "every FMU of the run was built by buscosim "

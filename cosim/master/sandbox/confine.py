@@ -50,22 +50,29 @@ def mode_of(settings) -> str:
     return value if settings.mode == "auto" and value in ("on", "off") else settings.mode
 
 
-def decide(mode: str, foreign: bool, isolated: bool) -> tuple[bool, str | None]:
+#: why the FMUs of each --isolate choice but auto cannot be confined
+UNCONFINED_ISOLATION = {
+    "never": "--isolate never runs the FMUs in the master's process, which is not confined",
+    "always": "--isolate always runs each FMU in a worker process of its own, which is not "
+              "confined",
+}
+
+
+def decide(mode: str, foreign: bool, isolate: str = "auto") -> tuple[bool, str | None]:
     """Whether to confine a run: (confine, a notice when auto runs unconfined).
 
-    ``foreign``: the run holds an FMU we did not build; ``isolated``: its FMUs run in a
-    process of their own (not the master's). ``on`` that cannot be kept is a ConfigError.
+    ``foreign``: the run holds an FMU we did not build; ``isolate``: where its FMUs run
+    (auto: a supervised process of their own, which can be confined). ``on`` that cannot be
+    kept is a ConfigError.
     """
     if mode == "off" or (mode == "auto" and not foreign):
         return False, None
-    why = None if isolated else ("--isolate never runs the FMUs in the master's process, "
-                                 "which is not confined")
-    why = why or unavailable()
+    why = UNCONFINED_ISOLATION.get(isolate) or unavailable()
     if why is None:
         return True, None
     if mode == "on":
-        raise ConfigError(f"--sandbox on: {why}; use --isolate auto (or always) on a "
-                          "kernel with Landlock, or --sandbox off")
+        raise ConfigError(f"--sandbox on: {why}; use --isolate auto on a kernel with "
+                          "Landlock, or --sandbox off")
     return False, f"the run is not confined ({why}): its FMUs run with your rights"
 
 

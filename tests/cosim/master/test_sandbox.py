@@ -277,3 +277,39 @@ def test_reference_fmus_run_confined_as_unconfined(tmp_path, version, model, kin
     assert (tmp_path / "held.csv").read_bytes() == (tmp_path / "free.csv").read_bytes()
     side = json.loads((tmp_path / "held.json").read_text())
     assert side["sandbox"]["confined"] is True and side["sandbox"]["refused"] == []
+
+
+def test_isolate_always_runs_unconfined_with_a_notice(intruder, tmp_path):
+    r = cli("run", "--system", intruder, "--out", tmp_path / "t.csv", "--isolate", "always")
+    assert r.returncode == 0, r.stderr
+    assert ("the run is not confined (--isolate always runs each FMU in a worker process of "
+            "its own, which is not confined)") in r.stderr
+    side = json.loads((tmp_path / "t.json").read_text())
+    assert side["sandbox"]["confined"] is False and "--isolate always" in side["sandbox"]["why"]
+
+
+def test_a_kernel_without_landlock_runs_auto_unconfined_and_refuses_on(monkeypatch):
+    from cosim.master import ConfigError
+    from cosim.master.sandbox import confine
+    monkeypatch.setattr(confine, "unavailable", lambda: "the kernel's Landlock ABI is absent")
+    assert confine.decide("auto", foreign=True) == (
+        False, "the run is not confined (the kernel's Landlock ABI is absent): its FMUs run "
+               "with your rights")
+    assert confine.decide("auto", foreign=False) == (False, None)
+    assert confine.decide("off", foreign=True) == (False, None)
+    with pytest.raises(ConfigError, match="--sandbox on: the kernel's Landlock ABI is absent"):
+        confine.decide("on", foreign=False)
+
+
+def test_bad_sandbox_settings_are_named_together(tmp_path, intruder):
+    r = cli("run", "--system", intruder, "--out", tmp_path / "t.csv",
+            "--sandbox-allow-connect", "nohost", "--sandbox-allow-connect", "1.2.3.4:99999")
+    assert r.returncode == 2
+    assert "--sandbox-allow-connect 'nohost': give HOST:PORT" in r.stderr
+    assert "--sandbox-allow-connect '1.2.3.4:99999'" in r.stderr
+    bad = tmp_path / "bad.toml"
+    bad.write_text(intruder.read_text() + '[sandbox]\nmode = "maybe"\nallow_exec = "yes"\n')
+    r = cli("run", "--system", bad, "--out", tmp_path / "u.csv")
+    assert r.returncode == 2
+    assert "sandbox.mode = 'maybe': use auto, on or off" in r.stderr
+    assert "sandbox.allow_exec: true or false" in r.stderr
