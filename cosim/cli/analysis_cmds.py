@@ -4,7 +4,8 @@ from __future__ import annotations
 import argparse
 
 from ..master import json_text, parse_quantity
-from .common import EXIT_OK, Progress, check_distinct_outputs, info, note, parse_floats
+from .common import EXIT_OK, Progress, add_sandbox_options, check_distinct_outputs, info, note, \
+    parse_floats
 
 
 def cmd_critical_speed(args) -> int:
@@ -26,6 +27,12 @@ def cmd_critical_speed(args) -> int:
 
 
 def cmd_linearize(args) -> int:
+    from .sandboxed import in_sandbox
+    return in_sandbox(args, args.fmu, lambda: _linearize(args), [args.json, args.plot],
+                      [args.joint_map])
+
+
+def _linearize(args) -> int:
     from ..analysis.linearize import DEFAULT_AMPS_DEG, DEFAULT_FREQS_HZ, linearize_fmu, plot as plot_linearization
     from ..bus.jointdrive import JointSpec
     from ..master import atomic_write_text
@@ -55,6 +62,14 @@ def cmd_linearize(args) -> int:
 
 
 def cmd_map(args) -> int:
+    if not args.fmu or args.from_json:
+        return _map(args)
+    from .sandboxed import in_sandbox
+    return in_sandbox(args, args.fmu, lambda: _map(args), [args.csv, args.plot],
+                      [args.joint_map])
+
+
+def _map(args) -> int:
     from ..analysis.mapjob import MapRequest, ck_from_fmu, ck_from_json, stability_map
     from ..bus.jointdrive import JointSpec
     check_distinct_outputs({"--csv": args.csv, "--plot": args.plot})
@@ -106,6 +121,7 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("map", help="stability map V0 x C3 with threshold families")
     _add_case_options(p)
+    add_sandbox_options(p)
     p.add_argument("--vary", action="append", default=[], metavar="NAME=v1,v2,...",
                    help="family of thresholds, e.g. C1=-20%%,0%%,20%% or c=0,2e3,4e3; repeatable")
     p.add_argument("--v0", default="0:150:301", help="speed grid start:stop:count [km/h]")
@@ -119,6 +135,7 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_map)
 
     p = sub.add_parser("linearize", help="equivalent c, k of a joint FMU (trim + identification)")
+    add_sandbox_options(p)
     p.add_argument("--fmu", required=True, help="joint FMU")
     p.add_argument("--joint-map", default="", help="rename variables (see run --joint-map)")
     p.add_argument("--load", default="empty", help="load case (sets the critical-mode frequency)")

@@ -107,6 +107,12 @@ def _print_inspect(fmu, has) -> None:
 
 
 def cmd_characteristic(args) -> int:
+    from .sandboxed import in_sandbox
+    return in_sandbox(args, args.fmu, lambda: _characteristic(args), [args.csv, args.plot],
+                      [args.joint_map])
+
+
+def _characteristic(args) -> int:
     from ..analysis.characteristic import characteristic, plot as plot_characteristic, write_csv
     from ..bus.jointdrive import JointSpec
     check_distinct_outputs({"--csv": args.csv, "--plot": args.plot})
@@ -157,6 +163,7 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_build)
 
     p = sub.add_parser("characteristic", help="M(theta) curves of any joint FMU at constant rates")
+    add_sandbox_options(p)
     p.add_argument("--fmu", required=True, help="joint FMU")
     p.add_argument("--joint-map", default="", help=JOINT_MAP_HELP)
     p.add_argument("--s", default="0.05,0.1,0.3", help="rates [rad/s], comma-separated")

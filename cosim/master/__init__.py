@@ -117,6 +117,7 @@ _EXPORTS = {
     "SandboxSettings": ("sandbox.policy", "SandboxSettings"),
     "sandbox_unavailable": ("sandbox.confine", "unavailable"),
     "sandbox_mode_of": ("sandbox.confine", "mode_of"),
+    "SANDBOX_POSSIBLE_CAUSE": ("sandbox.confine", "POSSIBLE_CAUSE"),
     "run_cases": ("execution.case_pool", "run_cases"),
     # results
     "TraceTable": ("results.trace", "TraceTable"),

@@ -9,11 +9,11 @@ the like refused), no capabilities and no new privileges. Settings and policy in
 :mod:`.policy`, the child's steps and the parent's hand-over in :mod:`.confine`, the
 kernel's calls in :mod:`.kernel`.
 """
-from .confine import (Confinement, confined, decide, mode_of, not_confined, record, refusal_notices,
+from .confine import (POSSIBLE_CAUSE, Confinement, confined, decide, mode_of, not_confined, record, refusal_notices,
                       sandbox_notices, unavailable)
 from .policy import MODES, Policy, SandboxSettings, parse_endpoint, resolve
 from .watch import refusal_text
 
-__all__ = ["Confinement", "MODES", "Policy", "SandboxSettings", "confined", "decide", "mode_of",
+__all__ = ["POSSIBLE_CAUSE", "Confinement", "MODES", "Policy", "SandboxSettings", "confined", "decide", "mode_of",
            "not_confined", "parse_endpoint", "record", "refusal_notices", "refusal_text",
            "resolve", "sandbox_notices", "unavailable"]

@@ -168,11 +168,15 @@ def sandbox_notices(failed: bool) -> list[str]:
     process the sandbox named as a possible cause, with the options that lift it."""
     notices = refusal_notices()
     if failed and confined():
-        notices.append("the run's process was confined by the sandbox: an FMU that needs "
-                       "files outside its folder and the run's may fail for that; allow "
-                       "them with --sandbox-allow-read PATH or --sandbox-allow-write PATH, "
-                       "or run with --sandbox off")
+        notices.append(POSSIBLE_CAUSE)
     return notices
+
+
+#: said of a confined run that failed: a refused open is not named by the kernel
+POSSIBLE_CAUSE = ("the run's process was confined by the sandbox: an FMU that needs files "
+                  "outside its folder and the run's may fail for that; allow them with "
+                  "--sandbox-allow-read PATH or --sandbox-allow-write PATH, or run with "
+                  "--sandbox off")
 
 
 def confined() -> bool:

@@ -138,21 +138,23 @@ def python_paths() -> list[str]:
         paths.update(site.getsitepackages() + [site.getusersitepackages()])
     except AttributeError:                    # a virtualenv's old site module
         pass
-    paths.update(_package_folders())
-    return sorted(os.path.abspath(p) for p in paths if os.path.exists(p))
+    known = sorted(os.path.abspath(p) for p in paths if os.path.exists(p))
+    return known + sorted(_hooked_roots(known))
 
 
-def _package_folders() -> set:
-    """The folder of every top-level package loaded here (an editable install's packages
-    are found by an import hook, not on sys.path)."""
-    folders = set()
+def _hooked_roots(known) -> set:
+    """The folders holding top-level packages loaded here from outside ``known`` (an editable
+    install's packages are found by an import hook, not on sys.path): the whole folder, so
+    that the packages not yet imported load as well."""
+    roots = set()
     for name, module in list(sys.modules.items()):
         path = vars(module).get("__file__") if hasattr(module, "__dict__") else None
-        if not path or "." in name:
+        if not path or "." in name or not os.path.basename(path).startswith("__init__."):
             continue
-        folder = os.path.dirname(os.path.abspath(path))
-        folders.add(folder if os.path.basename(path).startswith("__init__.") else path)
-    return folders
+        root = os.path.dirname(os.path.dirname(os.path.abspath(path)))
+        if not any(root == k or root.startswith(k.rstrip("/") + "/") for k in known):
+            roots.add(root)
+    return roots
 
 
 def _folder_of(path) -> str:

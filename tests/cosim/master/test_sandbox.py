@@ -313,3 +313,23 @@ def test_bad_sandbox_settings_are_named_together(tmp_path, intruder):
     assert r.returncode == 2
     assert "sandbox.mode = 'maybe': use auto, on or off" in r.stderr
     assert "sandbox.allow_exec: true or false" in r.stderr
+
+
+@pytest.mark.parametrize("command", ["linearize", "characteristic", "map"])
+def test_commands_that_drive_a_joint_alone_are_confined(intruder, tmp_path, command):
+    """``linearize``, ``characteristic`` and ``map --fmu`` run a supplier's joint in a
+    confined child: its outputs written, the connect refused and named; ``off`` lets it."""
+    fmu = _intruder_fmu(intruder)
+    out = {"linearize": ("--json", "lin.json"), "characteristic": ("--csv", "ch.csv"),
+           "map": ("--csv", "map.csv")}[command]
+    for mode, expect_connect in (("auto", False), ("off", True)):
+        a = Attempts(tmp_path / mode)
+        extra = ("--freq", "0.2", "--amp-deg", "0.5") if command == "linearize" else \
+            ("--s", "0.1") if command == "characteristic" else ()
+        r = cli(command, "--fmu", fmu, out[0], a.out / out[1], *extra, "--sandbox", mode,
+                env=a.env())
+        assert r.returncode == 0, r.stderr
+        assert (a.out / out[1]).is_file()
+        assert a.connected() == expect_connect and a.outside.exists() == expect_connect
+        named = f"tried to connect to 127.0.0.1:{a.port}: refused by the sandbox" in r.stderr
+        assert named != expect_connect
