@@ -90,7 +90,7 @@ MASTER_ROOMS = {
     "base": set(),
     "sandbox": {"base"},
     "model": {"base"},
-    "slaves": {"base", "model"},
+    "slaves": {"base", "model", "sandbox"},
     "system": {"base", "model", "sandbox"},
     "execution": {"base", "model", "slaves", "system", "sandbox"},
     "results": {"base", "model", "system", "execution", "sandbox"},

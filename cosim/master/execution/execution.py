@@ -16,7 +16,7 @@ from .manipulators import SetValue, from_event
 from cosim.master.slaves.factory import slave_factory as remote_factory
 from .observers import TimeSeriesRecorder
 from .symptoms import frozen_output_notices
-from cosim.master.sandbox import sandbox_notices
+from cosim.master.sandbox import new_run, sandbox_notices
 from cosim.master.system.spec import System, n_steps, split_name
 
 
@@ -88,10 +88,10 @@ class Execution:
         self.manipulators = list(manipulators) + [from_event(e, event_kinds)
                                                      for e in system.spec.events]
         self.algorithm = FixedStepAlgorithm(exp.algorithm)
-        self.slave_factory = slave_factory or remote_factory(exp.isolate, exp.step_timeout_s)
+        self.slave_factory = slave_factory or remote_factory(exp.isolate, exp.step_timeout_s,
+                                                             exp.sandbox)
         self.extra_observers = list(observers)
-        self._phase, self._lock = 0, threading.Lock()
-        self._core = None
+        self._phase, self._lock, self._core = 0, threading.Lock(), None
         self._plan()
 
     def _plan(self) -> None:
@@ -139,8 +139,7 @@ class Execution:
             cols.append((ref, names.index(inst), kind, slot(table, inst, var),
                          v.type in TEXT or v.fmi_type in WIDE_INTEGERS))
         self._outs, self._ins, self._links, self.recorded_columns = outs, ins, links, cols
-        order = sysm.gauss_seidel_order()
-        self._order = [names.index(n) for n in order]
+        self._order = [names.index(n) for n in sysm.gauss_seidel_order()]
 
     def _instantiate(self, instances: list) -> None:
         """Fill ``instances`` (the caller closes what was made if one fails)."""
@@ -199,6 +198,7 @@ class Execution:
     def start(self, instances: list) -> list:
         """Instantiate and initialize into ``instances`` (the caller closes them); return the
         notices of initialization. :meth:`run` and :class:`cosim.master.execution.session.Session`."""
+        new_run()                       # (the sandboxed workers of an earlier run are not ours)
         self._instantiate(instances)
         self.algorithm.setup(instances, self._links, self._order)
         notices = self._initialize(instances)

@@ -118,12 +118,14 @@ def confinement_for(settings, infos, inputs=(), outputs=(), isolate: str = "auto
     foreign = any(not built_by_us(info) for info in infos)
     mode = sandbox.mode_of(settings)
     confine, notice = sandbox.decide(mode, foreign, isolate)
-    if not confine:
+    if not confine or isolate == "always":   # always: each worker confines itself
         sandbox.not_confined(notice or ("--sandbox off" if mode == "off" else
                                         "every FMU of the run was built by buscosim "
-                                        "(--sandbox auto)"))
+                                        "(--sandbox auto)" if not confine else
+                                        "--isolate always: each FMU's worker is confined"))
         return None, notice
     from cosim.master.execution.core import library as core_library
+    import fmpy  # noqa: F401  (its import runs ldconfig: here, not in the confined child)
     core_library()                       # built (and loaded) here: the child may not compile
     me_library()
     reads = [*inputs, cache_dir(), *(str(i.path) for i in infos),

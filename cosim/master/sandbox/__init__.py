@@ -10,10 +10,10 @@ the like refused), no capabilities and no new privileges. Settings and policy in
 kernel's calls in :mod:`.kernel`.
 """
 from .confine import (POSSIBLE_CAUSE, Confinement, confined, decide, mode_of, not_confined, record, refusal_notices,
-                      sandbox_notices, unavailable)
+                      sandbox_notices, unavailable, worker_ended, new_run)
 from .policy import MODES, Policy, SandboxSettings, parse_endpoint, resolve
 from .watch import refusal_text
 
 __all__ = ["POSSIBLE_CAUSE", "Confinement", "MODES", "Policy", "SandboxSettings", "confined", "decide", "mode_of",
            "not_confined", "parse_endpoint", "record", "refusal_notices", "refusal_text",
-           "resolve", "sandbox_notices", "unavailable"]
+           "resolve", "sandbox_notices", "unavailable", "worker_ended", "new_run"]

@@ -15,6 +15,7 @@ run's notices say of the confinement.
 """
 from __future__ import annotations
 
+import json
 import mmap
 import os
 import shutil
@@ -53,8 +54,6 @@ def mode_of(settings) -> str:
 #: why the FMUs of each --isolate choice but auto cannot be confined
 UNCONFINED_ISOLATION = {
     "never": "--isolate never runs the FMUs in the master's process, which is not confined",
-    "always": "--isolate always runs each FMU in a worker process of its own, which is not "
-              "confined",
 }
 
 
@@ -79,18 +78,43 @@ def decide(mode: str, foreign: bool, isolate: str = "auto") -> tuple[bool, str |
 class Confinement:
     """One child's confinement (see the module's call order)."""
 
-    def __init__(self, policy):
+    def __init__(self, policy, fds=None):
         self.policy = policy
-        self.buffer = mmap.mmap(-1, REFUSALS_BYTES)
-        self._fd_r, self._fd_w = os.pipe()        # child → parent: the listener's number
-        self._ack_r, self._ack_w = os.pipe()      # parent → child: taken
+        if fds is None:                           # the parent, before the fork or spawn
+            self._buffer_fd = os.memfd_create("buscosim_refusals", os.MFD_CLOEXEC)
+            os.ftruncate(self._buffer_fd, REFUSALS_BYTES)
+            self._fd_r, self._fd_w = os.pipe()    # child → parent: the listener's number
+            self._ack_r, self._ack_w = os.pipe()  # parent → child: taken
+        else:                                     # a spawned child: the fds it was given
+            self._buffer_fd, self._fd_w, self._ack_r = fds
+            self._fd_r = self._ack_w = -1
+        self.buffer = mmap.mmap(self._buffer_fd, REFUSALS_BYTES)
         self.watcher = None
         self.failure = None
 
+    def child_fds(self) -> list[int]:
+        """The file descriptors a spawned child needs (``pass_fds``)."""
+        return [self._buffer_fd, self._fd_w, self._ack_r]
+
+    def child_text(self) -> str:
+        """The policy and descriptors, for a spawned child's :meth:`in_spawned`."""
+        return json.dumps({"policy": self.policy.to_json(), "fds": self.child_fds()})
+
+    @classmethod
+    def in_spawned(cls, text: str) -> "Confinement":
+        """In a spawned child (a worker): the confinement its parent made."""
+        data = json.loads(text)
+        from .policy import Policy
+        return cls(Policy.from_json(data["policy"]), tuple(data["fds"]))
+
     def enter(self) -> None:
-        """In the child, before any FMU library is loaded: confine this process for good."""
-        os.close(self._fd_r)
-        os.close(self._ack_w)
+        """In the child, before any FMU library is loaded and before it starts a thread:
+        confine this process for good."""
+        for fd in (self._fd_r, self._ack_w):
+            if fd >= 0:
+                os.close(fd)
+        if self._fd_r < 0:                        # spawned: its parent may die before it
+            _janitor(self.policy.scratch)
         try:
             listener = self._confine()
         except OSError as exc:
@@ -120,7 +144,7 @@ class Confinement:
         return kernel.install_filter(bpf.program(p.settings.allow_exec))
 
     def watch(self, pid: int, who) -> None:
-        """In the parent after the fork: take the child's listener and answer it."""
+        """In the parent after the fork or spawn: take the child's listener and answer it."""
         os.close(self._fd_w)
         os.close(self._ack_r)
         try:
@@ -144,30 +168,72 @@ class Confinement:
         """After the child ended: the refusals (dicts; :func:`refusal_text` words one), the
         scratch folder removed."""
         refusals = self.watcher.stop() if self.watcher is not None else []
+        self.watcher = None
         shutil.rmtree(self.policy.scratch, ignore_errors=True)
+        self.buffer.close()
+        os.close(self._buffer_fd)
         return refusals
 
 
+def _janitor(scratch: str) -> None:
+    """A small unconfined process that removes ``scratch`` when this one has ended, however
+    it ends (a confined process cannot remove its own scratch folder: that is a change of
+    the folder above it, which it may not write): ``sh`` reading a pipe whose only writer is
+    this process until it closes, then ``rm -rf``. It holds nothing else of this process's."""
+    r, w = os.pipe()
+    if os.fork() == 0:
+        try:
+            null = os.open(os.devnull, os.O_RDWR)
+            os.dup2(r, 0)
+            os.dup2(null, 1)
+            os.dup2(null, 2)
+            os.closerange(3, os.sysconf("SC_OPEN_MAX"))
+            os.setsid()                           # no Ctrl-C of the terminal's group
+            os.execv("/bin/sh", ["sh", "-c", 'cat >/dev/null; rm -rf -- "$0"', scratch])
+        finally:
+            os._exit(0)
+    os.close(r)
+    os.set_inheritable(w, False)                  # the FMU's own programs do not hold it
+
+
 def record() -> dict:
-    """This process's confinement for the sidecar (``{"confined": False}`` when none)."""
+    """This process's confinement for the sidecar (``{"confined": False}`` when none), and
+    its confined workers' (``--isolate always``)."""
     policy = _STATE["policy"]
+    workers = {"workers": dict(_WORKERS)} if _WORKERS else {}
     if policy is None:
-        return {"confined": False, **({"why": _STATE["why_not"]} if _STATE["why_not"] else {})}
-    return {**policy.record(), "refused": refusal_notices()}
+        return {"confined": False, **({"why": _STATE["why_not"]} if _STATE["why_not"] else {}),
+                **workers}
+    return {**policy.record(), "refused": refusal_notices(), **workers}
 
 
 def refusal_notices() -> list[str]:
-    """What the sandbox refused this process so far, one sentence per kind of attempt."""
-    if _STATE["buffer"] is None:
-        return []
-    return [refusal_text(r) for r in read_refusals(_STATE["buffer"])]
+    """What the sandbox refused this process and its workers so far, one sentence per kind
+    of attempt."""
+    own = [] if _STATE["buffer"] is None else \
+        [refusal_text(r) for r in read_refusals(_STATE["buffer"])]
+    return own + [t for w in _WORKERS.values() for t in w["refused"]]
+
+
+#: the confined workers of this process's current run: instance -> record
+_WORKERS: dict = {}
+
+
+def worker_ended(instance: str, policy, refusals: list) -> None:
+    """A confined worker of this process ended: its record and refusals join the run's."""
+    _WORKERS[instance] = {**policy.record(), "refused": [refusal_text(r) for r in refusals]}
+
+
+def new_run() -> None:
+    """A run starts in this process: the workers of an earlier one are forgotten."""
+    _WORKERS.clear()
 
 
 def sandbox_notices(failed: bool) -> list[str]:
     """The run's notices of the sandbox: each refusal, and for a failed run of a confined
     process the sandbox named as a possible cause, with the options that lift it."""
     notices = refusal_notices()
-    if failed and confined():
+    if failed and (confined() or _WORKERS):
         notices.append(POSSIBLE_CAUSE)
     return notices
 

@@ -10,6 +10,7 @@ programs. Nothing of ours is imported but the errors.
 """
 from __future__ import annotations
 
+import dataclasses
 import ipaddress
 import os
 import site
@@ -87,6 +88,19 @@ class Policy:
     scratch: str                       # the FMUs' TMPDIR, writable, removed after the run
     devices: tuple = DEVICES
     extra: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {"settings": dataclasses.asdict(self.settings), "read": list(self.read),
+                "write": list(self.write), "scratch": self.scratch,
+                "connect": [[e.text, sorted(e.addresses), e.port] for e in self.connect]}
+
+    @classmethod
+    def from_json(cls, data: dict) -> "Policy":
+        settings = SandboxSettings(**{k: tuple(v) if isinstance(v, list) else v
+                                      for k, v in data["settings"].items()})
+        return cls(settings, tuple(data["read"]), tuple(data["write"]),
+                   tuple(Endpoint(t, frozenset(a), p) for t, a, p in data["connect"]),
+                   data["scratch"])
 
     def allows(self, address: str, port: int) -> bool:
         return any(port == e.port and address in e.addresses for e in self.connect)

@@ -24,13 +24,28 @@ def built_by_us(info: ModelInfo) -> bool:
     return info.generation_tool.startswith("buscosim") or info.made_by_pythonfmu
 
 
-def slave_factory(isolate: str = "never", timeout_s: float | None = None):
+def worker_confinement(settings, info: ModelInfo):
+    """The sandbox of an isolated FMU's worker (None: not confined) by ``settings``: a
+    supplier's FMU under auto, every FMU under on. It reads the FMU file, Python and the
+    compiled helpers, and writes only its scratch TMPDIR (it extracts the FMU there)."""
+    from cosim.master import sandbox
+    from cosim.master.clib import cache_dir
+    if settings is None:
+        return None
+    confine, _ = sandbox.decide(sandbox.mode_of(settings), not built_by_us(info))
+    if not confine:
+        return None
+    return sandbox.Confinement(sandbox.resolve(settings, [str(info.path), cache_dir()], []))
+
+
+def slave_factory(isolate: str = "never", timeout_s: float | None = None, sandbox=None):
     """``(info, name) -> slave``: in-process, or out-of-process per ``isolate``.
 
     ``always`` / ``never``; ``auto`` isolates FMUs we did not build (neither our native nor
     PythonFMU FMUs) — a supplier's crash must not cost the run — unless this process is a
     supervised run's own (:mod:`cosim.master.execution.supervisor`): then the process is the
-    isolation, and every FMU runs in it (on the stepping core).
+    isolation, and every FMU runs in it (on the stepping core). ``sandbox``: the settings
+    that confine each worker (:func:`worker_confinement`).
     """
     from cosim.master.arena import supervised
 
@@ -38,6 +53,6 @@ def slave_factory(isolate: str = "never", timeout_s: float | None = None):
         if isolate == "always" or (isolate == "auto" and not built_by_us(info)
                                     and not supervised()):
             return RemoteSlave(info, name, timeout_s if timeout_s is not None
-                               else DEFAULT_TIMEOUT_S)
+                               else DEFAULT_TIMEOUT_S, worker_confinement(sandbox, info))
         return make_slave(info, name)
     return make

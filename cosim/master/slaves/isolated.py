@@ -24,6 +24,8 @@ from .transport import FmuOutput, receive, send
 
 #: deadline of an FMU call when the experiment gives none (--step-timeout)
 DEFAULT_TIMEOUT_S = 60.0
+#: the worker's sandbox, handed over in its environment (cosim.master.sandbox)
+WORKER_SANDBOX_ENV = "BUSCOSIM_WORKER_SANDBOX"
 
 
 class RemoteSlave:
@@ -40,9 +42,12 @@ class RemoteSlave:
     #: every call has a deadline of its own (the watchdog of in-process FMUs leaves it be)
     deadline_enforced = True
 
-    def __init__(self, info, instance_name: str, timeout_s: float | None = 60.0):
+    def __init__(self, info, instance_name: str, timeout_s: float | None = 60.0,
+                 confinement=None):
         from .base import register
         self.info, self.name, self.timeout_s = info, instance_name, timeout_s
+        #: the worker's sandbox (cosim.master.sandbox.Confinement), or None
+        self._confinement = confinement
         self.log: list[str] = []
         self.health = "ok"
         self.close_error = None
@@ -68,20 +73,38 @@ class RemoteSlave:
             os.ftruncate(fds[2], _channel.CHANNEL_BYTES)
             self._ch_lib = lib
             self._ch_buf, self._ch, self._ch_words = _channel.open_channel(fds[2])
+        env, held = None, self._confinement
+        if held is not None:                   # the worker confines itself first thing
+            env = {**os.environ, WORKER_SANDBOX_ENV: held.child_text()}
         try:
             self._proc = subprocess.Popen(
                 [sys.executable, "-m", "cosim.master.slaves.isolated_worker", str(os.getpid()),
-                 *map(str, fds)], pass_fds=fds, stdin=subprocess.DEVNULL,
-                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+                 *map(str, fds)], pass_fds=fds + (held.child_fds() if held else []),
+                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                env=env)
         except BaseException:
             for fd in (req_w, rep_r, *fds):
                 os.close(fd)
             raise
         for fd in fds:
             os.close(fd)
+        if held is not None:
+            held.watch(self._proc.pid, self._who)
         self._send_fh = os.fdopen(req_w, "wb")
         self._recv_fd = rep_r
         self._output = FmuOutput(self._proc.stdout.fileno(), self.log, self._sink_output)
+
+    def _who(self) -> str:
+        """The instance and the FMU call it is in, for the sandbox's refusals."""
+        name = f"{self.name} ({self.info.path.name})"
+        return f"{name}: {self._current}" if self._current else name
+
+    def _release(self) -> None:
+        """The worker has ended: its sandbox's refusals join the run's notices."""
+        held, self._confinement = self._confinement, None
+        if held is not None:
+            from cosim.master.sandbox import worker_ended
+            worker_ended(self.name, held.policy, held.finish())
 
     def _sink_output(self, text: str) -> None:
         from .base import LOG_SINK
@@ -100,6 +123,7 @@ class RemoteSlave:
         self._proc.wait()
         remove_extractions(self._proc.pid)     # what the killed worker could not remove
         self.health = "fatal"
+        self._release()
 
     def _request(self, op: str, *args, what: str):
         pending, self._pending = self._pending, {}
@@ -348,6 +372,7 @@ class RemoteSlave:
         if self._recv_fd is not None:
             os.close(self._recv_fd)
             self._recv_fd = None
+        self._release()
 
     def __enter__(self):
         return self

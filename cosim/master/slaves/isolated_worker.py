@@ -161,8 +161,23 @@ def _channel_loop(inp, out, fd: int) -> None:
         lib.ch_ring(reply_word)
 
 
+def _confine() -> None:
+    """Enter the sandbox the master made for this worker, before any thread or FMU."""
+    from .isolated import WORKER_SANDBOX_ENV
+    text = os.environ.pop(WORKER_SANDBOX_ENV, None)
+    if text:
+        import importlib
+        from cosim.master.sandbox import Confinement
+        # what a slave imports on first use, here: fmpy's import runs ldconfig and gcc
+        # (ctypes.util.find_library), which the sandbox would refuse and name
+        for name in ("fmpy", "fmpy.fmi2", "fmpy.fmi3"):
+            importlib.import_module(name)
+        Confinement.in_spawned(text).enter()
+
+
 def main() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _confine()
     if len(sys.argv) > 3:
         inp, out = os.fdopen(int(sys.argv[2]), "rb"), os.fdopen(int(sys.argv[3]), "wb")
         _die_with_parent(int(sys.argv[1]), inp.fileno())

@@ -279,13 +279,32 @@ def test_reference_fmus_run_confined_as_unconfined(tmp_path, version, model, kin
     assert side["sandbox"]["confined"] is True and side["sandbox"]["refused"] == []
 
 
-def test_isolate_always_runs_unconfined_with_a_notice(intruder, tmp_path):
-    r = cli("run", "--system", intruder, "--out", tmp_path / "t.csv", "--isolate", "always")
+def test_isolate_always_confines_each_fmus_worker(intruder, tmp_path):
+    """Each FMU in a worker of its own, each worker confined: the same refusals, named with
+    the worker's call; the sidecar's workers record them; off lets every attempt through."""
+    a = Attempts(tmp_path / "held")
+    r = a.run(intruder, "--isolate", "always")
     assert r.returncode == 0, r.stderr
-    assert ("the run is not confined (--isolate always runs each FMU in a worker process of "
-            "its own, which is not confined)") in r.stderr
-    side = json.loads((tmp_path / "t.json").read_text())
-    assert side["sandbox"]["confined"] is False and "--isolate always" in side["sandbox"]["why"]
+    assert a.probes() == {"write": 0, "read": 0, "connect": 0, "exec": 0, "signal": 0,
+                          "tmp": 1}
+    assert not a.outside.exists() and not a.marker.exists() and not a.listener_hit
+    side = a.sidecar()
+    assert side["sandbox"]["confined"] is False              # the master's process is not
+    worker = side["sandbox"]["workers"]["joint"]              # ... the joint's worker is
+    assert worker["confined"] is True
+    assert worker["refused"] == [
+        f"joint (intruder_joint.fmu), in fmi2ExitInitializationMode, tried to connect to "
+        f"127.0.0.1:{a.port}: refused by the sandbox; allow it with --sandbox-allow-connect "
+        f"127.0.0.1:{a.port}",
+        "joint (intruder_joint.fmu), in fmi2ExitInitializationMode, tried to run /bin/sh: "
+        "refused by the sandbox; allow it with --sandbox-allow-exec"]
+    assert set(worker["refused"]) <= set(side["notices"])
+    assert "vehicle" not in side["sandbox"]["workers"]       # ours: isolated, not confined
+    free = Attempts(tmp_path / "free")
+    assert free.run(intruder, "--isolate", "always", "--sandbox", "off").returncode == 0
+    assert free.probes() == {p: 1 for p in PROBES + ("tmp",)}
+    for column in ("time_s", "joint.torque_nm", "vehicle.theta_rad"):
+        assert a.trace()[column] == free.trace()[column], column
 
 
 def test_a_kernel_without_landlock_runs_auto_unconfined_and_refuses_on(monkeypatch):
