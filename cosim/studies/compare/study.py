@@ -165,9 +165,11 @@ def _finish_report(path: Path, extra: list, rows: list, decimation: int, inputs:
 def sandbox_lines(records) -> list[str]:
     """The report's *Sandbox* section: what the sandbox refused the cases' FMUs, each kind
     of attempt once with the number of cases (none: no section)."""
+    import re
     seen: dict = {}
-    for rec in records:
-        for text in rec.get("sandbox_notices") or ():
+    for rec in records:           # an attempt once per case, however often a case made it
+        for text in dict.fromkeys(re.sub(r" \(\d+ times\)", "", t)
+                                  for t in rec.get("sandbox_notices") or ()):
             seen[text] = seen.get(text, 0) + 1
     if not seen:
         return []
