@@ -26,6 +26,7 @@ from . import bpf, kernel
 from .watch import REFUSALS_BYTES, Watcher, read_refusals, refusal_text
 
 _STATE: dict = {"policy": None, "buffer": None, "why_not": None}
+_JANITORS: list = []
 
 
 def unavailable() -> str | None:
@@ -180,20 +181,14 @@ def _janitor(scratch: str) -> None:
     it ends (a confined process cannot remove its own scratch folder: that is a change of
     the folder above it, which it may not write): ``sh`` reading a pipe whose only writer is
     this process until it closes, then ``rm -rf``. It holds nothing else of this process's."""
+    import subprocess
     r, w = os.pipe()
-    if os.fork() == 0:
-        try:
-            null = os.open(os.devnull, os.O_RDWR)
-            os.dup2(r, 0)
-            os.dup2(null, 1)
-            os.dup2(null, 2)
-            os.closerange(3, os.sysconf("SC_OPEN_MAX"))
-            os.setsid()                           # no Ctrl-C of the terminal's group
-            os.execv("/bin/sh", ["sh", "-c", 'cat >/dev/null; rm -rf -- "$0"', scratch])
-        finally:
-            os._exit(0)
-    os.close(r)
-    os.set_inheritable(w, False)                  # the FMU's own programs do not hold it
+    _JANITORS.append(subprocess.Popen(      # kept: it outlives this process, unwaited
+        ["/bin/sh", "-c", 'cat >/dev/null; rm -rf -- "$0"', scratch], stdin=r,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True))                      # no Ctrl-C of the terminal's group
+    os.close(r)                                       # (close_fds: it holds nothing else)
+    os.set_inheritable(w, False)                      # the FMU's own programs do not hold it
 
 
 def record() -> dict:
