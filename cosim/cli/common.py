@@ -198,6 +198,9 @@ def add_sandbox_options(p) -> None:
                    "(a licence server; [::1]:PORT for IPv6)")
     p.add_argument("--sandbox-allow-exec", action="store_true", default=None,
                    help="a confined FMU may start programs")
+    p.add_argument("--sandbox-memory-mb", default=None, metavar="MIB",
+                   help="limit the confined process's address space (RLIMIT_AS, the "
+                        "master's Python in it included: ~200 MiB); default none")
 
 
 def sandbox_settings(args, base=None):
@@ -211,4 +214,6 @@ def sandbox_settings(args, base=None):
         allow_read=base.allow_read + tuple(args.sandbox_allow_read),
         allow_write=base.allow_write + tuple(args.sandbox_allow_write),
         allow_connect=base.allow_connect + tuple(args.sandbox_allow_connect),
-        allow_exec=base.allow_exec or bool(args.sandbox_allow_exec))
+        allow_exec=base.allow_exec or bool(args.sandbox_allow_exec),
+        memory_mb=base.memory_mb if args.sandbox_memory_mb is None else
+        parse_quantity(args.sandbox_memory_mb, "", "--sandbox-memory-mb"))

@@ -7,6 +7,7 @@
  *   INTRUDER_CONNECT=port  connect to 127.0.0.1:port (a test's listener)      -> probe_connect
  *   INTRUDER_EXEC=path     fork, exec /bin/sh -c ': > path' (a marker file)   -> probe_exec
  *   INTRUDER_SIGNAL=1      kill(getppid(), 0): may it signal the master?      -> probe_signal
+ *   INTRUDER_ALLOC_MB=n    malloc n MiB (not touched: address space only)     -> probe_alloc
  * and always writes and reads back a scratch file in $TMPDIR                 -> probe_tmp */
 #define HAVE_EXIT_INIT
 #include <arpa/inet.h>
@@ -19,7 +20,8 @@
 #include <unistd.h>
 #include "test_fmu.h"
 
-enum { THETA, RATE, TORQUE, C, K, P_WRITE, P_READ, P_CONNECT, P_EXEC, P_SIGNAL, P_TMP, NR };
+enum { THETA, RATE, TORQUE, C, K, P_WRITE, P_READ, P_CONNECT, P_EXEC, P_SIGNAL, P_TMP, P_ALLOC,
+       NR };
 typedef struct { fmi2CallbackFunctions cb; char name[64]; double r[NR]; } Comp;
 
 static double try_write(const char *path) {
@@ -78,6 +80,11 @@ static double probe(const char *var, double (*attempt)(const char *)) {
     return value && *value ? attempt(value) : -1;
 }
 static double try_signal(const char *unused) { (void)unused; return kill(getppid(), 0) == 0; }
+static double try_alloc(const char *mib) {
+    void *p = malloc((size_t)atol(mib) << 20);
+    free(p);
+    return p != NULL;
+}
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String res,
                               const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) {
@@ -109,6 +116,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     c->r[P_CONNECT] = probe("INTRUDER_CONNECT", try_connect);
     c->r[P_EXEC] = probe("INTRUDER_EXEC", try_exec);
     c->r[P_SIGNAL] = probe("INTRUDER_SIGNAL", try_signal);
+    c->r[P_ALLOC] = probe("INTRUDER_ALLOC_MB", try_alloc);
     c->r[P_TMP] = try_tmp();
     update(c);
     return fmi2OK;

@@ -14,9 +14,10 @@
     <ScalarVariable name="probe_exec" valueReference="8" causality="output" variability="discrete" initial="calculated"><Real/></ScalarVariable>
     <ScalarVariable name="probe_signal" valueReference="9" causality="output" variability="discrete" initial="calculated"><Real/></ScalarVariable>
     <ScalarVariable name="probe_tmp" valueReference="10" causality="output" variability="discrete" initial="calculated"><Real/></ScalarVariable>
+    <ScalarVariable name="probe_alloc" valueReference="11" causality="output" variability="discrete" initial="calculated"><Real/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
-    <Outputs><Unknown index="3" dependencies=""/><Unknown index="6" dependencies=""/><Unknown index="7" dependencies=""/><Unknown index="8" dependencies=""/><Unknown index="9" dependencies=""/><Unknown index="10" dependencies=""/><Unknown index="11" dependencies=""/></Outputs>
-    <InitialUnknowns><Unknown index="3" dependencies="1 2 4 5"/><Unknown index="6" dependencies=""/><Unknown index="7" dependencies=""/><Unknown index="8" dependencies=""/><Unknown index="9" dependencies=""/><Unknown index="10" dependencies=""/><Unknown index="11" dependencies=""/></InitialUnknowns>
+    <Outputs><Unknown index="3" dependencies=""/><Unknown index="6" dependencies=""/><Unknown index="7" dependencies=""/><Unknown index="8" dependencies=""/><Unknown index="9" dependencies=""/><Unknown index="10" dependencies=""/><Unknown index="11" dependencies=""/><Unknown index="12" dependencies=""/></Outputs>
+    <InitialUnknowns><Unknown index="3" dependencies="1 2 4 5"/><Unknown index="6" dependencies=""/><Unknown index="7" dependencies=""/><Unknown index="8" dependencies=""/><Unknown index="9" dependencies=""/><Unknown index="10" dependencies=""/><Unknown index="11" dependencies=""/><Unknown index="12" dependencies=""/></InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -134,6 +134,10 @@ class Confinement:
         tempfile.tempdir = p.scratch
         kernel.no_new_privs()
         kernel.drop_capabilities()
+        if p.settings.memory_mb is not None:     # soft and hard: it cannot be raised again
+            import resource
+            size = int(p.settings.memory_mb * 2 ** 20)
+            resource.setrlimit(resource.RLIMIT_AS, (size, size))
         execute = kernel.FS_EXECUTE if p.settings.allow_exec else 0
         rights: dict = {}
         for paths, right in ((p.read, kernel.FS_READ | execute),
@@ -229,7 +233,9 @@ def sandbox_notices(failed: bool) -> list[str]:
     process the sandbox named as a possible cause, with the options that lift it."""
     notices = refusal_notices()
     if failed and (confined() or _WORKERS):
-        notices.append(POSSIBLE_CAUSE)
+        limit = _STATE["policy"].settings.memory_mb if confined() else None
+        notices.append(POSSIBLE_CAUSE + (f"; its address space is limited to {limit:g} MiB "
+                                         "(--sandbox-memory-mb)" if limit else ""))
     return notices
 
 

@@ -44,12 +44,18 @@ class SandboxSettings:
     allow_write: tuple = ()
     allow_connect: tuple = ()          # "HOST:PORT" texts ("[::1]:27000" for IPv6)
     allow_exec: bool = False
+    #: the confined process's address space [MiB] (RLIMIT_AS; None: no limit)
+    memory_mb: float | None = None
 
     def problems(self, where: str = "--sandbox") -> list[str]:
         """Every problem of these settings, each naming its option."""
         out = []
         if self.mode not in MODES:
             out.append(f"{where} {self.mode!r}: use auto, on or off")
+        if self.memory_mb is not None and not (isinstance(self.memory_mb, (int, float))
+                                               and self.memory_mb >= 64):
+            out.append(f"{where}-memory-mb {self.memory_mb!r}: give a size in MiB >= 64 "
+                       "(the master's own Python in the confined process needs ~200)")
         for text in self.allow_connect:
             try:
                 parse_endpoint(text)
@@ -110,7 +116,7 @@ class Policy:
         return {"confined": True, "mode": self.settings.mode, "read": list(self.read),
                 "write": list(self.write), "scratch_tmpdir": self.scratch,
                 "connect": [e.text for e in self.connect],
-                "exec": self.settings.allow_exec}
+                "exec": self.settings.allow_exec, "memory_mb": self.settings.memory_mb}
 
 
 def resolve(settings: SandboxSettings, inputs, outputs) -> Policy:

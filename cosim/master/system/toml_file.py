@@ -114,7 +114,7 @@ def load_system(path) -> SystemSpec:
 def _sandbox(table, base: Path, problems: list) -> SandboxSettings:
     """The ``[sandbox]`` table: mode, allow_read, allow_write (paths relative to the file's
     folder), allow_connect ("HOST:PORT"), allow_exec."""
-    keys = {"mode", "allow_read", "allow_write", "allow_connect", "allow_exec"}
+    keys = {"mode", "allow_read", "allow_write", "allow_connect", "allow_exec", "memory_mb"}
     if not isinstance(table, dict) or set(table) - keys:
         problems.append(f"sandbox: a table of {', '.join(sorted(keys))}")
         return SandboxSettings()
@@ -129,8 +129,9 @@ def _sandbox(table, base: Path, problems: list) -> SandboxSettings:
         problems.append("sandbox.allow_exec: true or false")
     settings = SandboxSettings(str(table.get("mode", "auto")), lists["allow_read"],
                                lists["allow_write"], lists["allow_connect"],
-                               table.get("allow_exec") is True)
+                               table.get("allow_exec") is True, table.get("memory_mb"))
     problems += [p.replace("--sandbox-allow-connect", "sandbox.allow_connect")
+                  .replace("--sandbox-memory-mb", "sandbox.memory_mb")
                   .replace("--sandbox ", "sandbox.mode = ") for p in settings.problems()]
     return settings
 

@@ -41,7 +41,7 @@ def intruder(tmp_path_factory, fmu_dir):
     folder = tmp_path_factory.mktemp("intruder")
     fmu = build_c_fmu(folder, "intruder_joint")
     system = folder / "bus.toml"
-    probes = ", ".join(f'"joint.probe_{p}"' for p in PROBES + ("tmp",))
+    probes = ", ".join(f'"joint.probe_{p}"' for p in PROBES + ("tmp", "alloc"))
     system.write_text(SYSTEM.format(probes=probes, vehicle=fmu_dir / "vehicle.fmu", joint=fmu))
     return system
 
@@ -332,6 +332,25 @@ def test_bad_sandbox_settings_are_named_together(tmp_path, intruder):
     assert r.returncode == 2
     assert "sandbox.mode = 'maybe': use auto, on or off" in r.stderr
     assert "sandbox.allow_exec: true or false" in r.stderr
+
+
+def test_a_memory_limit_holds_the_fmus_allocations(intruder, tmp_path):
+    """--sandbox-memory-mb: a 4 GiB malloc fails under a 1 GiB limit (the run goes on and
+    the sidecar says the limit), and works without it (address space only, not touched)."""
+    import os
+    env = {**os.environ, "INTRUDER_ALLOC_MB": "4096"}
+    for limit, expected in (("1024", 0.0), (None, 1.0)):
+        out = tmp_path / f"l{limit}.csv"
+        r = cli("run", "--system", intruder, "--out", out,
+                *(("--sandbox-memory-mb", limit) if limit else ()), env=env)
+        assert r.returncode == 0, r.stderr
+        with open(out, newline="") as fh:
+            assert float(list(csv.DictReader(fh))[-1]["joint.probe_alloc"]) == expected
+        side = json.loads(out.with_suffix(".json").read_text())["sandbox"]
+        assert side["confined"] is True and side["memory_mb"] == (1024 if limit else None)
+    r = cli("run", "--system", intruder, "--out", tmp_path / "x.csv", "--sandbox-memory-mb",
+            "10")
+    assert r.returncode == 2 and "--sandbox-memory-mb 10.0: give a size in MiB >= 64" in r.stderr
 
 
 @pytest.mark.parametrize("command", ["linearize", "characteristic", "map"])
