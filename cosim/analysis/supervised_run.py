@@ -18,8 +18,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from ..bus.run import RunOutcome, versions
-from ..bus.system import RunOptions, default_system
+from ..bus.run import RunOutcome, plan_bus, versions
+from ..bus.system import RunOptions
 from ..master import (RunResult, System, TraceTable, built_by_us, confinement_for,
                       finish_dead_pair, run_in_child, sandbox_mode_of as mode_of,
                       spec_as_dict, supervised)
@@ -44,15 +44,15 @@ def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None):
 
     from ..master import BuscosimWarning
     from .verdict_run import run_with_verdict
-    spec, _ = default_system(opts)
-    system = System(spec)
+    plan = plan_bus(opts)              # bound, loaded and planned once, for either place
+    system = plan.system
     if needs_supervision(opts, system):
-        bus = run_bus_supervised(opts, system, csv_path, plot_path)
+        bus = run_bus_supervised(opts, system, csv_path, plot_path, plan)
     else:                      # in this process: a notice if the sandbox would have held it
         notice = None if supervised() else confinement_for(
             opts.sandbox, list(system.infos.values()),
             isolate="always" if opts.isolate == "always" else "never")[1]
-        bus = run_with_verdict(opts, csv_path, plot_path=plot_path)
+        bus = run_with_verdict(opts, csv_path, plot_path=plot_path, plan=plan)
         if notice is not None:
             bus.outcome.notices.insert(0, notice)
             warnings.warn(notice, BuscosimWarning, stacklevel=3)
@@ -64,10 +64,11 @@ def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None):
     return bus
 
 
-def run_bus_supervised(opts: RunOptions, system: System, csv_path=None, plot_path=None):
+def run_bus_supervised(opts: RunOptions, system: System, csv_path=None, plot_path=None,
+                       plan=None):
     """:func:`~cosim.analysis.verdict_run.run_with_verdict` of ``opts`` in a supervised
-    child (``system``: the run's, built from ``opts``): a
-    :class:`~cosim.analysis.verdict_run.BusRun`."""
+    child (``system``: the run's, built from ``opts``; ``plan``: its plan, which the fork
+    hands to the child): a :class:`~cosim.analysis.verdict_run.BusRun`."""
     from .verdict_run import BusRun, run_with_verdict
     exp = system.spec.experiment
     # named like an extraction folder of this process: a stale one is removed by the next
@@ -76,7 +77,7 @@ def run_bus_supervised(opts: RunOptions, system: System, csv_path=None, plot_pat
     try:
         def child() -> int:
             try:
-                bus = run_with_verdict(opts, csv_path, plot_path=plot_path)
+                bus = run_with_verdict(opts, csv_path, plot_path=plot_path, plan=plan)
                 payload = {"bus": _portable(bus)}
             except BaseException as exc:          # raised again in the caller, as it was
                 payload = {"error": exc}

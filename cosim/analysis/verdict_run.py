@@ -141,9 +141,10 @@ def _near_large(t, large):
 
 
 def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=None,
-                     plot_title=None, units_row: bool = False) -> BusRun:
-    """Co-simulate the default bus, judge θ(t), write CSV + sidecar (with the verdict) and plot."""
-    outcome = execute_bus(opts, csv_path, observers, units_row)
+                     plot_title=None, units_row: bool = False, plan=None) -> BusRun:
+    """Co-simulate the default bus, judge θ(t), write CSV + sidecar (with the verdict) and
+    plot; ``plan``: the run's :class:`cosim.bus.run.RunPlan` if made before (of ``opts``)."""
+    outcome = execute_bus(opts, csv_path, observers, units_row, plan)
     v, word, sentence = judge(outcome, opts)
     check = check_joint(outcome, opts)
     outcome.table = dataclasses.replace(outcome.table, extra={"joint_check": (

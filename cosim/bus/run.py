@@ -17,7 +17,7 @@ from ..master import (
 from .plots import TracePlot
 from .scenario import BUS_EVENTS
 from .interface import JOINT, STANDARD_COLUMNS, standard_columns
-from .system import RunOptions, default_system, joint_ports
+from .system import RunOptions, bus_spec
 
 
 @dataclass
@@ -96,6 +96,28 @@ class RunOutcome:
         return self.sidecar_path
 
 
+@dataclass(frozen=True)
+class RunPlan:
+    """A bus run described once (:func:`plan_bus`): its options, the joint bound to the
+    standard interface (``ports``), the System loaded and validated and its Execution (the
+    start notices known). Executed once by :func:`execute_bus` — also in a supervised child,
+    which the fork hands it down to: nothing is bound, loaded or planned again."""
+
+    opts: RunOptions
+    system: System
+    ports: dict
+    notices: tuple
+    execution: Execution
+
+
+def plan_bus(opts: RunOptions) -> RunPlan:
+    """The plan of the default bus run of ``opts`` (every problem raised here, before it runs)."""
+    spec, notices, ports = bus_spec(opts)
+    system = System(spec)
+    return RunPlan(opts, system, ports, tuple(notices),
+                   Execution(system, event_kinds=BUS_EVENTS))
+
+
 def versions() -> dict:
     """Versions recorded in every sidecar besides the master's (fmpy, numpy, python)."""
     return {"buscosim": __version__}
@@ -115,11 +137,15 @@ def validate(system: System) -> list[str]:
     return Execution(system, event_kinds=BUS_EVENTS).start_notices()
 
 
-def execute(system: System, observers=(), notices=()) -> RunOutcome:
-    """Run a validated system with the bus events; nothing is written yet."""
+def execute(system: System, observers=(), notices=(), execution=None) -> RunOutcome:
+    """Run a validated system with the bus events (on ``execution``, the system's planned
+    one, if given); nothing is written yet."""
     timeout_s = system.spec.experiment.step_timeout_s
-    result = Execution(system, observers=observers, event_kinds=BUS_EVENTS).run(
-        watch_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s)
+    if execution is None:
+        execution = Execution(system, observers=observers, event_kinds=BUS_EVENTS)
+    else:
+        execution.extra_observers.extend(observers)
+    result = execution.run(watch_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s)
     return RunOutcome(result, system, notices=list(notices) + result.notices)
 
 
@@ -165,11 +191,12 @@ def system_table(system: System) -> TraceTable:
     return TraceTable(None, units, sources)
 
 
-def bus_table(system: System, opts: RunOptions, units_row: bool = False) -> tuple:
+def bus_table(system: System, ports: dict, units_row: bool = False) -> tuple:
     """The bus CSV's derived standard joint columns and every column's unit and source
-    (known before the run): (TraceTable without columns, {label: (recorded, scale)})."""
+    (known before the run; ``ports``: the joint's): (TraceTable without columns,
+    {label: (recorded, scale)})."""
     labels = ["time_s"] + system.recorded()
-    derived, sources = standard_columns(labels, joint_ports(opts))
+    derived, sources = standard_columns(labels, ports)
     units = {"time_s": "s"}
     for label in labels + list(derived):
         inst, _, var = label.partition(".")
@@ -181,17 +208,20 @@ def bus_table(system: System, opts: RunOptions, units_row: bool = False) -> tupl
     return TraceTable(None, units, sources, units_row), derived
 
 
-def execute_bus(opts: RunOptions, csv_path=None, observers=(), units_row: bool = False):
-    """Run the default bus system of ``opts``; the CSV (if a path is given) is written while it
-    runs and completed by :meth:`RunOutcome.write`."""
-    spec, notices = default_system(opts)
-    system = System(spec)
-    table, derived = bus_table(system, opts, units_row)
+def execute_bus(opts: RunOptions, csv_path=None, observers=(), units_row: bool = False,
+                plan: RunPlan | None = None):
+    """Run the default bus system of ``opts`` (``plan``: its plan, made before; else made
+    here); the CSV (if a path is given) is written while it runs and completed by
+    :meth:`RunOutcome.write`."""
+    plan = plan or plan_bus(opts)
+    system = plan.system
+    table, derived = bus_table(system, plan.ports, units_row)
     stream = CsvStream(csv_path, table.units, units_row, derived) \
         if csv_path and not is_parquet(csv_path) else None
     try:
         outcome = execute(system, list(observers) + ([stream] if stream else []),
-                          list(notices) + (stream.notices if stream else []))
+                          list(plan.notices) + (stream.notices if stream else []),
+                          plan.execution)
     except BaseException:
         if stream is not None:
             stream.discard()

@@ -46,6 +46,8 @@ class RunOptions:
     tolerance: float | None = None
     #: the sandbox of the run's process (cosim.master.sandbox; README: Faults)
     sandbox: SandboxSettings = SandboxSettings()
+    #: tell the FMUs the stop time (--tell-stop-time; cosim.master.system.spec.Experiment)
+    stop_time_defined: bool = False
 
     def __post_init__(self):
         from vehicle_model.params import LOAD_CASES
@@ -74,6 +76,13 @@ def joint_ports(opts: RunOptions) -> dict:
 
 def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
     """Vehicle + joint system; returns (spec, notices about skipped optional joint variables)."""
+    spec, notices, _ = bus_spec(opts)
+    return spec, notices
+
+
+def bus_spec(opts: RunOptions) -> tuple[SystemSpec, list[str], dict]:
+    """:func:`default_system` and the joint's ports (bound once: the run's CSV derives the
+    standard columns from them)."""
     joint_info = bus_fmu_info(opts.joint_fmu, "--joint")
     vehicle_info = bus_fmu_info(opts.vehicle_fmu, "--vehicle")
     ports, notices = bind_joint(joint_info, parse_joint_map(opts.joint_map))
@@ -99,9 +108,9 @@ def default_system(opts: RunOptions) -> tuple[SystemSpec, list[str]]:
         experiment=Experiment(0.0, opts.stop_s, opts.step_s, opts.algorithm, opts.extrapolate,
                               opts.decimation, tolerance=opts.tolerance, isolate=opts.isolate,
                               step_timeout_s=opts.step_timeout_s, engine=opts.engine,
-                              sandbox=opts.sandbox),
+                              stop_time_defined=opts.stop_time_defined, sandbox=opts.sandbox),
         record=tuple(record),
         events=(Event("gust", {"start_s": opts.gust_at_s, "duration_s": opts.gust_duration_s,
                                "force_n": opts.gust_n}),) if opts.gust_n else (),
     )
-    return spec, notices
+    return spec, notices, ports

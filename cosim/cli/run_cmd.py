@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from ..master import ConfigError, parse_quantity
+from ..master import ConfigError, Experiment, parse_quantity
 from .common import EXIT_INTERRUPTED, EXIT_MODEL, EXIT_OK, Progress, check_distinct_outputs, \
     info, note, sandbox_settings
 
@@ -110,24 +110,35 @@ def _run_options(args):
         gust_n=parse_quantity(args.gust_n, "N", "--gust-n"),
         gust_at_s=parse_quantity(args.gust_at, "s", "--gust-at"),
         params=params, algorithm=args.algorithm or "gauss-seidel",
-        extrapolate=args.extrapolate)
+        extrapolate=args.extrapolate, **_experiment_options(args))
+
+
+def _experiment_options(args) -> dict:
+    """The RunOptions fields of the experiment's options (as :func:`_experiment_overrides`
+    gives a system file's experiment)."""
+    exp = _experiment_overrides(Experiment(isolate="auto"), args)
+    return {"decimation": exp.decimation, "isolate": exp.isolate, "engine": exp.engine,
+            "step_timeout_s": exp.step_timeout_s, "tolerance": exp.tolerance,
+            "stop_time_defined": exp.stop_time_defined, "sandbox": exp.sandbox}
 
 
 def cmd_run(args) -> int:
-    from ..bus.run import system_from_file, validate
-    from ..bus.system import default_system
+    from ..bus.run import plan_bus, system_from_file, validate
     from ..master import EVENTS_ANNOTATION, System, check_outputs, export_ssp
     from .step_check_cli import step_choice
     step_choice(args)                        # its options checked before anything is read
-    notices = []
+    plan = None
     if args.system:
         spec = system_from_file(args.system)
         spec, notices = _file_overrides(spec, args)
-    else:
-        spec, notices = default_system(_run_options(args))
-    spec = dataclasses.replace(spec, experiment=_experiment_overrides(spec.experiment, args))
-    system = System(spec)
-    start_notices = validate(system)
+        spec = dataclasses.replace(spec, experiment=_experiment_overrides(spec.experiment,
+                                                                          args))
+        system = System(spec)
+        start_notices = validate(system)
+    else:                           # the joint bound, the system loaded and planned once
+        plan = plan_bus(_run_options(args))
+        spec, system, notices = plan.system.spec, plan.system, list(plan.notices)
+        start_notices = plan.execution.start_notices()
     check_distinct_outputs({"--out": args.out, "--out's sidecar": Path(args.out).with_suffix(
         ".json"), "--plot": args.plot, "--export-ssp": args.export_ssp,
         "--system": args.system})
@@ -149,13 +160,12 @@ def cmd_run(args) -> int:
         return EXIT_OK
     check_outputs(system, args.out, args.plot, [args.system] if args.system else [])
     confinement = _confinement(args, system, notices)
+    run_here = lambda: _run(args, spec, system, notices, plan)          # noqa: E731
     if spec.experiment.isolate == "auto":        # the whole run in a supervised process
-        return run_supervised(args.out, system, lambda: _run(args, spec, system, notices),
-                              args.plot, confinement)
+        return run_supervised(args.out, system, run_here, args.plot, confinement)
     if spec.experiment.isolate == "never":       # in this process, under the crash guard
-        return run_guarded(args.out, system, lambda: _run(args, spec, system, notices),
-                           args.plot)
-    return _run(args, spec, system, notices)
+        return run_guarded(args.out, system, run_here, args.plot)
+    return run_here()
 
 
 def _confinement(args, system, notices):
@@ -173,7 +183,7 @@ def _confinement(args, system, notices):
     return confinement
 
 
-def _run(args, spec, system, notices) -> int:
+def _run(args, spec, system, notices, plan=None) -> int:
     """The run of ``buscosim run`` and its report: the exit code."""
     from ..analysis.verdict_run import run_system_with_verdict, run_with_verdict
     from ..master import ProgressObserver, n_steps
@@ -186,19 +196,16 @@ def _run(args, spec, system, notices) -> int:
     else:
         from .step_check_cli import choose_step, keep_step_check, step_choice
         auto, checking, tol = step_choice(args)
-        opts = _run_options(args)
-        opts = dataclasses.replace(opts, decimation=exp.decimation, isolate=exp.isolate,
-                                   engine=exp.engine,
-                                   step_timeout_s=exp.step_timeout_s, tolerance=exp.tolerance)
-        check, checks = None, []
-        if auto:
+        opts, check, checks = plan.opts, None, []
+        if auto:                                 # the step chosen: a run of another plan
             opts, check, checks = choose_step(opts, tol)
+            plan = plan if opts == plan.opts else None
         elif checking:
             from ..analysis.step_check import half_step_problem
             if half_step_problem(opts):          # said before anything runs
                 raise ConfigError(half_step_problem(opts))
         bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
-                               args.units_row)
+                               args.units_row, plan)
         run, words = bus.outcome, bus.sentence
         if checking and (check is not None or not auto):
             from ..analysis.step_check import check_at_half

@@ -21,9 +21,13 @@ def test_a_child_that_ignores_sigterm_is_killed_after_the_grace_and_marked(monke
     monkeypatch.setattr(supervisor, "KILL_GRACE_S", 0.5)
     ready_r, ready_w = os.pipe()
 
+    main = threading.main_thread().ident
+
     def interrupt_when_ready():
         os.read(ready_r, 1)                  # the child has its SIGTERM ignored
-        os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C at the parent, in its wait
+        # Ctrl-C at the parent, in its wait: to the main thread itself (a process-directed
+        # signal that the kernel hands to another thread would not interrupt its waitpid)
+        signal.pthread_kill(main, signal.SIGINT)
 
     def on_sigint(signum, frame):
         raise KeyboardInterrupt
