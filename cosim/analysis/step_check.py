@@ -233,7 +233,7 @@ def finest_step(opts) -> tuple[float | None, str]:
     finest, who = None, ""
     for path in (opts.joint_fmu, opts.vehicle_fmu):
         info = load_model_info(path)
-        if info.interface == "co-simulation" and info.default_step_s and \
+        if not info.model_exchange and info.default_step_s and \
                 not info.capabilities.get("canHandleVariableCommunicationStepSize"):
             if finest is None or info.default_step_s > finest:
                 finest, who = info.default_step_s, info.path.name

@@ -89,7 +89,7 @@ def _print_inspect(fmu, has) -> None:
     print(f"{fmu.path}: model {fmu.model_name} ({fmu.generation_tool}), sha256 {fmu.sha256[:16]}")
     other = [i for i in fmu.interfaces if i != fmu.interface]
     why = (f"; `interface = \"{other[0]}\"` in a system file selects the other" if other else
-           "" if fmu.interface == "co-simulation" else
+           "" if not fmu.model_exchange else
            f" ({fmu.n_states} continuous states, {fmu.n_event_indicators} event indicators;"
            " integrated by CVODE, the FMU offers no co-simulation)")
     print(f"  FMI {fmu.fmi_version}, offers {' and '.join(fmu.interfaces)}; runs as "

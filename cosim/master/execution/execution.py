@@ -159,7 +159,7 @@ class Execution:
             # a Model Exchange FMU integrates nothing itself: it is told the stop time that
             # sets the master's own integrator (its maximum step), as fmpy does
             told = self.system.spec.tells_stop_time(inst.name) or \
-                info.interface == "model-exchange"
+                info.model_exchange
             inst.slave.setup(exp.start_s, exp.stop_s if told else None,
                              exp.tolerance if exp.tolerance is not None
                              else info.default_tolerance)
@@ -371,7 +371,7 @@ class Execution:
     def _close(self, instances, result) -> None:
         for inst in instances:
             self._phase += 1
-            if inst.info.interface == "model-exchange":
+            if inst.info.model_exchange:
                 try:
                     result.solver_stats[inst.name] = inst.slave.stats()
                 except Exception as exc:      # statistics are a report, never a failure

@@ -32,7 +32,7 @@ def frozen_output_notices(system, recorded_columns, rec, stop_s: float) -> list[
         info = system.infos.get(name)
         v = info.variables.get(var) if info else None
         if kind != "out" or v is None or v.variability != "continuous" or \
-                info.interface != "co-simulation" or not spec.tells_stop_time(name):
+                info.model_exchange or not spec.tells_stop_time(name):
             continue
         x = rec.column(label)
         if np.all(np.isfinite(x)) and x[1] != x[0] and np.ptp(x[1:]) == 0:

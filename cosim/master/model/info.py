@@ -99,6 +99,17 @@ class ModelInfo:
         """``FMI 3.0 model-exchange`` and the like, for messages."""
         return f"FMI {self.fmi_version} {self.interface}"
 
+    # The interface kind, decided here once: every caller asks these, never the strings.
+    @property
+    def model_exchange(self) -> bool:
+        """Run through Model Exchange (the master integrates), not co-simulation."""
+        return self.interface == "model-exchange"
+
+    @property
+    def fmi3(self) -> bool:
+        """An FMI 3.0 FMU (else FMI 2.0)."""
+        return self.fmi_version.startswith("3")
+
 
 CAPABILITIES = ("canHandleVariableCommunicationStepSize", "canInterpolateInputs",
                 "maxOutputDerivativeOrder", "canRunAsynchronuously", "canBeInstantiatedOnlyOncePerProcess",

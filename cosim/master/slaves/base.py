@@ -48,9 +48,9 @@ def log_tail(log, n: int = 3) -> str:
 
 def step_name(info) -> str:
     """The call a step is, for messages: fmi2DoStep, fmi3DoStep or the Model Exchange step."""
-    if info.interface == "model-exchange":
+    if info.model_exchange:
         return "Model Exchange step (CVODE)"
-    return "fmi3DoStep" if info.fmi_version.startswith("3") else "fmi2DoStep"
+    return "fmi3DoStep" if info.fmi3 else "fmi2DoStep"
 
 
 #: FMI 2.0 names of the calls a slave makes, as FMI 3.0 calls them (families for types)
@@ -62,7 +62,7 @@ _FMI3_CALLS = {"SetupExperiment": "EnterInitializationMode", "GetReal": "GetFloa
 
 def call_name(info, call: str) -> str:
     """``fmi2GetReal`` or ``fmi3GetFloat64``: the name of ``call`` in the FMU's version."""
-    if info.fmi_version.startswith("3"):
+    if info.fmi3:
         return "fmi3" + _FMI3_CALLS.get(call, call)
     return "fmi2" + call
 

@@ -11,9 +11,9 @@ from .isolated import DEFAULT_TIMEOUT_S, RemoteSlave
 
 def make_slave(info: ModelInfo, instance_name: str):
     """The in-process slave an FMU needs: FMI 2.0 or 3.0, co-simulation or Model Exchange."""
-    if info.interface == "model-exchange":
+    if info.model_exchange:
         return ModelExchangeSlave(info, instance_name)
-    if info.fmi_version.startswith("3"):
+    if info.fmi3:
         return Slave3(info, instance_name)
     return Slave(info, instance_name)
 

@@ -374,7 +374,7 @@ class ModelExchange3(ModelExchangeBase, Fmi3Access):
 
 def ModelExchangeSlave(info, instance_name: str):
     """The Model Exchange slave for ``info``'s FMI version."""
-    cls = ModelExchange3 if info.fmi_version.startswith("3") else ModelExchange2
+    cls = ModelExchange3 if info.fmi3 else ModelExchange2
     return cls(info, instance_name)
 
 
