@@ -85,7 +85,7 @@ def _linearize_times(fmus: Path, tmp: Path) -> dict:
     for _ in range(size(3, 1)):
         for key, fmu in joints.items():
             best[f"linearize_{key}"] = min(best[f"linearize_{key}"], _timed(
-                ["linearize", "--fmu", fmu, "--json", tmp / f"lin_{key}.json",
+                ["linearize", "--joint", fmu, "--json", tmp / f"lin_{key}.json",
                  *size((), ("--freq", "0.2,2", "--amp-deg", "1"))], "core"))
     return best
 

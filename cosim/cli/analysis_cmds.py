@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 
 from ..master import json_text, parse_quantity
-from .common import EXIT_OK, Progress, add_sandbox_options, check_distinct_outputs, info, note, \
+from .common import EXIT_OK, Progress, add_joint_option, add_sandbox_options, check_distinct_outputs, info, note, \
     parse_floats
 
 
@@ -121,7 +121,6 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("map", help="stability map V0 x C3 with threshold families")
     _add_case_options(p)
-    add_sandbox_options(p)
     p.add_argument("--vary", action="append", default=[], metavar="NAME=v1,v2,...",
                    help="family of thresholds, e.g. C1=-20%%,0%%,20%% or c=0,2e3,4e3; repeatable")
     p.add_argument("--v0", default="0:150:301", help="speed grid start:stop:count [km/h]")
@@ -129,14 +128,14 @@ def add_parsers(sub) -> None:
     p.add_argument("--plot", help="PNG of the (first) family")
     p.add_argument("--csv", help="thresholds CSV (family,value,c3_n_per_rad,v_crit_kmh,kind)")
     p.add_argument("--from", dest="from_json", help="take c, k from a `buscosim linearize` JSON")
-    p.add_argument("--fmu", help="linearize this joint FMU first and use its c, k")
+    add_joint_option(p, False, "linearize this joint FMU first and use its c, k")
     p.add_argument("--joint-map", default="", help="variable map for --fmu")
     p.add_argument("--speed-kmh", default="40", help="identification speed for --fmu [km/h]")
+    add_sandbox_options(p)
     p.set_defaults(func=cmd_map)
 
     p = sub.add_parser("linearize", help="equivalent c, k of a joint FMU (trim + identification)")
-    add_sandbox_options(p)
-    p.add_argument("--fmu", required=True, help="joint FMU")
+    add_joint_option(p, True, "joint FMU")
     p.add_argument("--joint-map", default="", help="rename variables (see run --joint-map)")
     p.add_argument("--load", default="empty", help="load case (sets the critical-mode frequency)")
     p.add_argument("--speed-kmh", default="40", help="speed [km/h]")
@@ -147,4 +146,5 @@ def add_parsers(sub) -> None:
                         "joint.c_nms_per_rad=5e3; repeatable")
     p.add_argument("--json", required=True, help="output JSON (c, k, table, trim report)")
     p.add_argument("--plot", help="Bode-like c(f), k(f) per amplitude (PNG)")
+    add_sandbox_options(p)
     p.set_defaults(func=cmd_linearize)

@@ -5,7 +5,7 @@ import math
 
 from ..master import FmuFileError, json_text, parse_quantity
 from .common import EXIT_CONFIG, EXIT_MODEL, EXIT_OK, Progress, check_distinct_outputs, info, \
-    note, parse_floats, progress_bar, add_sandbox_options
+    note, parse_floats, progress_bar, add_joint_option, add_sandbox_options
 from .run_cmd import cmd_run
 
 JOINT_MAP_HELP = "rename joint variables: theta_rad=phi,theta_dot_radps=phidot,torque_nm=Mz*-1"
@@ -163,8 +163,7 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_build)
 
     p = sub.add_parser("characteristic", help="M(theta) curves of any joint FMU at constant rates")
-    add_sandbox_options(p)
-    p.add_argument("--fmu", required=True, help="joint FMU")
+    add_joint_option(p, True, "joint FMU")
     p.add_argument("--joint-map", default="", help=JOINT_MAP_HELP)
     p.add_argument("--s", default="0.05,0.1,0.3", help="rates [rad/s], comma-separated")
     p.add_argument("--theta-max-deg", default="50", help="amplitude of the triangle [deg]")
@@ -176,6 +175,7 @@ def add_parsers(sub) -> None:
                         "default cycle")
     p.add_argument("--csv", help="CSV s_radps,theta_rad,torque_nm")
     p.add_argument("--plot", help="PNG")
+    add_sandbox_options(p)
     p.set_defaults(func=cmd_characteristic)
 
     p = sub.add_parser("run", help="co-simulate the bus (vehicle FMU + joint FMU) or a system file")

@@ -1,6 +1,7 @@
 """What every command shares: exit codes, notes and progress on stderr, list options."""
 from __future__ import annotations
 
+import argparse
 import sys
 
 from ..master import (
@@ -217,3 +218,20 @@ def sandbox_settings(args, base=None):
         allow_exec=base.allow_exec or bool(args.sandbox_allow_exec),
         memory_mb=base.memory_mb if args.sandbox_memory_mb is None else
         parse_quantity(args.sandbox_memory_mb, "", "--sandbox-memory-mb"))
+
+
+class _JointOption(argparse.Action):
+    """``--joint`` (the joint FMU's option in every command); ``--fmu``, its old name in
+    linearize, map and characteristic, still read with a notice."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if option_string == "--fmu":
+            note("--fmu is now --joint (the joint FMU's option in every command); --fmu "
+                 "will be removed")
+        setattr(namespace, self.dest, values)
+
+
+def add_joint_option(p, required: bool, help_text: str) -> None:
+    """The joint FMU's option: ``--joint`` (``--fmu`` kept as an old alias); ``args.fmu``."""
+    p.add_argument("--joint", "--fmu", dest="fmu", metavar="JOINT.fmu", required=required,
+                   action=_JointOption, help=help_text + " (--fmu: its old name)")

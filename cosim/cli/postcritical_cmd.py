@@ -83,7 +83,6 @@ def cmd_postcritical(args) -> int:
 def add_parsers(sub) -> None:
     p = sub.add_parser("postcritical", help="limit cycles (shooting), Hopf kind (Lyapunov) and "
                        "the safe-gust basin of one joint FMU")
-    add_sandbox_options(p)
     p.add_argument("--joint", required=True, help="joint FMU (needs state get/set to be fast)")
     p.add_argument("--joint-map", default="", help="joint map of a third-party FMU")
     p.add_argument("--label", default="", help="design name in tables and plots; empty: the "
@@ -110,4 +109,5 @@ def add_parsers(sub) -> None:
     add_scheduler_timeout(p)
     p.add_argument("--fresh", action="store_true", help="recompute every speed")
     p.add_argument("--out", required=True, help="output folder")
+    add_sandbox_options(p)
     p.set_defaults(func=cmd_postcritical)

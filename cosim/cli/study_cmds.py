@@ -170,7 +170,6 @@ def _tyre(args) -> tuple[str, float]:
 def add_parsers(sub) -> None:
     p = sub.add_parser("tune", help="find valve settings that meet stability requirements "
                        "with the least objective (Dask, resumable)")
-    add_sandbox_options(p)
     p.add_argument("tune_file", help="tune TOML (docs/tune.md)")
     p.add_argument("--out", required=True, help="output folder (best.json, trials.csv, "
                    "tune.png, report.md/html, check/, points/)")
@@ -182,10 +181,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--fresh", action="store_true", help="recompute every trial")
     p.add_argument("--no-check", action="store_true",
                    help="skip the check run (compare of the best against the start design)")
+    add_sandbox_options(p)
     p.set_defaults(func=cmd_tune)
 
     p = sub.add_parser("sweep", help="run a sweep file on Dask (local workers or a cluster)")
-    add_sandbox_options(p)
     p.add_argument("sweep_file", help="sweep TOML (docs/sweeps.md)")
     p.add_argument("--out", required=True, help="output folder (points/, results.csv/json/png)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes "
@@ -196,6 +195,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--point-timeout", default=None, metavar="SECONDS",
                    help="each point in a child process, failed after this many seconds")
     p.add_argument("--fresh", action="store_true", help="recompute every point")
+    add_sandbox_options(p)
     p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("paper-manoeuvres", help="co-simulate the paper's Figs. 17-19 cases")
@@ -205,7 +205,6 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=cmd_paper_manoeuvres)
 
     p = sub.add_parser("compare", help="compare joint FMUs over loads and speeds (report)")
-    add_sandbox_options(p)
     p.add_argument("fmus", nargs="*", help="joint FMUs (or give them with --label only)")
     p.add_argument("--joint-map-for", action="append", default=[], metavar="LABEL=MAP",
                    help="joint map for the FMU labelled LABEL (its shortest unique path "
@@ -254,6 +253,7 @@ def add_parsers(sub) -> None:
                         "names), put beside our run of their FMU with the verdict of "
                         "`buscosim diff` (1 %% of the range, 1 ms); repeatable")
     p.add_argument("--out", default="out/compare", help="output folder")
+    add_sandbox_options(p)
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("paper-figures", help="regenerate every panel of the paper's Figs. 5-15")

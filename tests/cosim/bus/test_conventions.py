@@ -96,7 +96,7 @@ def test_run_warns_of_a_driving_joint_and_records_the_mapped_torque(fmu_dir, mod
 
 
 def test_linearize_and_map_from_a_driving_joint_warn_and_still_answer(modelica, tmp_path):
-    r = cli("linearize", "--fmu", modelica, "--joint-map", "torque_nm=torque_nm*-1",
+    r = cli("linearize", "--joint", modelica, "--joint-map", "torque_nm=torque_nm*-1",
             "--param", "c=5000", "--param", "k=20000", "--freq", "0.185", "--amp-deg", "0.1",
             "--json", tmp_path / "lin.json", "--quiet")
     assert r.returncode == 0, r.stderr

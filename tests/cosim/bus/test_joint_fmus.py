@@ -71,7 +71,7 @@ def test_characteristic_cli_shapes(fmu_dir, tmp_path):
     rows = {}
     for name in ("A", "B"):
         out = tmp_path / f"{name}.csv"
-        r = cli("characteristic", "--fmu", fmu_dir / f"joint_{name}.fmu", "--s", "0.1",
+        r = cli("characteristic", "--joint", fmu_dir / f"joint_{name}.fmu", "--s", "0.1",
                 "--theta-max-deg", "10", "--protocol", "ramp", "--csv", out,
                 "--plot", tmp_path / f"{name}.png")
         assert r.returncode == 0, r.stderr
@@ -95,7 +95,18 @@ def test_characteristic_cli_shapes(fmu_dir, tmp_path):
 
 
 def test_characteristic_cli_errors(fmu_dir, tmp_path):
-    r = cli("characteristic", "--fmu", tmp_path / "missing.fmu")
+    r = cli("characteristic", "--joint", tmp_path / "missing.fmu")
     assert r.returncode == 2 and "no such FMU" in r.stderr
-    r = cli("characteristic", "--fmu", fmu_dir / "joint_A.fmu", "--joint-map", "torque_nm=Mz")
+    r = cli("characteristic", "--joint", fmu_dir / "joint_A.fmu", "--joint-map", "torque_nm=Mz")
     assert r.returncode == 2 and "no variable 'Mz'" in r.stderr
+
+
+def test_the_old_fmu_option_still_works_with_a_notice(fmu_dir, tmp_path):
+    """--fmu, the joint's option before it was --joint in every command: same result."""
+    old = cli("characteristic", "--fmu", fmu_dir / "joint_A.fmu", "--s", "0.1",
+              "--csv", tmp_path / "old.csv")
+    new = cli("characteristic", "--joint", fmu_dir / "joint_A.fmu", "--s", "0.1",
+              "--csv", tmp_path / "new.csv")
+    assert old.returncode == new.returncode == 0, old.stderr + new.stderr
+    assert "--fmu is now --joint" in old.stderr and "--fmu is now" not in new.stderr
+    assert (tmp_path / "old.csv").read_bytes() == (tmp_path / "new.csv").read_bytes()

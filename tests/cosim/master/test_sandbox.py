@@ -364,7 +364,7 @@ def test_commands_that_drive_a_joint_alone_are_confined(intruder, tmp_path, comm
         a = Attempts(tmp_path / mode)
         extra = ("--freq", "0.2", "--amp-deg", "0.5") if command == "linearize" else \
             ("--s", "0.1") if command == "characteristic" else ()
-        r = cli(command, "--fmu", fmu, out[0], a.out / out[1], *extra, "--sandbox", mode,
+        r = cli(command, "--joint", fmu, out[0], a.out / out[1], *extra, "--sandbox", mode,
                 env=a.env())
         assert r.returncode == 0, r.stderr
         assert (a.out / out[1]).is_file()

@@ -83,7 +83,7 @@ def test_a_damaged_archive_is_an_fmu_error_in_every_command(tmp_path):
     bad = _damaged_md(tmp_path)
     with pytest.raises(FmuFileError, match="entry 'modelDescription.xml' is damaged"):
         load_model_info(bad)
-    for argv in (("inspect", bad), ("linearize", "--fmu", bad, "--json", tmp_path / "l.json"),
+    for argv in (("inspect", bad), ("linearize", "--joint", bad, "--json", tmp_path / "l.json"),
                  ("compare", bad, "--out", tmp_path / "cmp")):
         r = cli(*argv, "--quiet")
         assert r.returncode == 2, (argv, r.stderr)

@@ -12,7 +12,7 @@ from ..util import KV_MAP, cli
 
 def test_third_party_fmu_linearizes_through_joint_map(kv_fmu, tmp_path):
     out = tmp_path / "lin.json"
-    r = cli("linearize", "--fmu", kv_fmu, "--joint-map", KV_MAP, "--param", "c=5e3", "--param",
+    r = cli("linearize", "--joint", kv_fmu, "--joint-map", KV_MAP, "--param", "c=5e3", "--param",
             "k=2e4", "--freq", "0.2,0.5", "--amp-deg", "0.1", "--json", out)
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
@@ -20,14 +20,14 @@ def test_third_party_fmu_linearizes_through_joint_map(kv_fmu, tmp_path):
     for row in data["table"]:
         assert row["k"] == pytest.approx(2e4, rel=5e-3)
         assert row["c"] == pytest.approx(5e3, rel=5e-3)
-    bad = cli("linearize", "--fmu", kv_fmu, "--joint-map", KV_MAP, "--param", "nope=1",
+    bad = cli("linearize", "--joint", kv_fmu, "--joint-map", KV_MAP, "--param", "nope=1",
               "--json", out)
     assert bad.returncode == 2 and "unknown parameter" in bad.stderr
 
 
 def test_linearize_json_and_map_from_it(fmu_dir, tmp_path):
     out = tmp_path / "lin.json"
-    r = cli("linearize", "--fmu", fmu_dir / "joint_B.fmu", "--freq", "0.2,2", "--amp-deg", "0.1,1",
+    r = cli("linearize", "--joint", fmu_dir / "joint_B.fmu", "--freq", "0.2,2", "--amp-deg", "0.1,1",
             "--json", out, "--plot", tmp_path / "lin.png")
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())

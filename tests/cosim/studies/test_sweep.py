@@ -234,7 +234,7 @@ speed_kmh = [40]
     r = cli("sweep", sw, "--out", tmp_path / "out", "--workers", "2")
     assert r.returncode == 0, r.stderr
     row = pd.read_csv(tmp_path / "out" / "results.csv").iloc[0]
-    lin = cli("linearize", "--fmu", fmu_dir / "joint_B.fmu", "--freq", "0.05,2", "--amp-deg",
+    lin = cli("linearize", "--joint", fmu_dir / "joint_B.fmu", "--freq", "0.05,2", "--amp-deg",
               "0.1", "--json", tmp_path / "lin.json", "--quiet")
     assert lin.returncode == 0, lin.stderr
     ref = json.loads((tmp_path / "lin.json").read_text())
