@@ -171,3 +171,17 @@ def test_pythonfmu_is_handled_in_one_module():
         text = path.read_text(encoding="utf-8")
         assert 'startswith("PythonFMU")' not in text, name
         assert "os._exit" not in text and "gc.disable" not in text, name
+
+
+def test_the_studies_share_a_kernel_and_never_import_each_other_both_ways():
+    """Issue 42: postcritical/ and compare/ imported each other; what every study's cases
+    share is cosim.studies.kernel. A study may use another whole (compare runs the
+    post-critical section, tune runs a comparison), never both ways."""
+    def package(module):
+        parts = module.split(".")
+        return parts[2] if len(parts) > 3 and parts[:2] == ["cosim", "studies"] else None
+    arrows = {(package(m), package(d)) for m, deps in GRAPH.items() for d in deps
+              if package(m) and package(d) and package(m) != package(d)}
+    both = sorted((a, b) for a, b in arrows if (b, a) in arrows and a < b)
+    assert not both, f"studies importing each other: {both}"
+    assert ("postcritical", "compare") not in arrows

@@ -42,7 +42,8 @@ def cmd_paper_manoeuvres(args) -> int:
 def cmd_compare(args) -> int:
     from ..bus.system import bus_fmu_info
     from ..studies.compare import run_compare
-    from ..studies.compare.cases import CompareStudy, make_joints, outcome
+    from ..studies.compare.cases import CompareStudy, make_joints
+    from ..studies.kernel import outcome
     from ..studies.provenance import torque_warnings
     joints = make_joints(args.fmus, args.joint_map_for, args.param + args.param_for, args.label)
     study = CompareStudy(joints, tuple(x.strip() for x in args.loads.split(",") if x.strip()),

@@ -9,35 +9,15 @@ from pathlib import Path
 
 from vehicle_model.params import LOAD_CASES, TYRES
 
-from ...bus.jointdrive import JointSpec
 from ...bus.scenario import GUST_AT_S, verdict_start_s
 from ...bus.system import DEFAULT_VEHICLE_FMU
 from ...master import SandboxSettings
 from ...master import ConfigError, CosimError, parse_assignment
 from ..defaults import TRACE_DECIMATION
-
-ID_SPEED_KMH = 40.0
-SCHEDULE_RTOL = 0.01        # |ΔK(jω)| / |K(jω)| that marks a speed-scheduled joint
-SWEEP_AMPS_DEG = (1.0, 5.0)  # amplitude sweep beyond the 0.1° of the equivalent c, k
-MIN_STOP_S = GUST_AT_S + 13.0
-
-__all__ = ["GUST_AT_S", "ID_SPEED_KMH", "SCHEDULE_RTOL", "SWEEP_AMPS_DEG", "TRACE_DECIMATION",
-           "Joint",
-           "CompareStudy", "make_joints", "outcome"]
+from ..kernel import MIN_STOP_S, Joint, unique_labels
 
 
-@dataclass(frozen=True)
-class Joint:
-    """A joint FMU to compare: name (file stem), path, joint map, ``NAME=VALUE`` parameters."""
-
-    name: str
-    fmu: str
-    joint_map: str = ""
-    params: tuple = ()
-
-    @property
-    def spec(self) -> JointSpec:
-        return JointSpec(self.fmu, self.joint_map, self.params, f"--param {self.name}")
+__all__ = ["CompareStudy", "make_joints"]
 
 
 @dataclass(frozen=True)
@@ -84,24 +64,6 @@ class CompareStudy:
     @property
     def n_cases(self) -> int:
         return len(self.joints) * (1 + len(self.loads) * len(self.speeds_kmh))
-
-
-def file_label(label: str) -> str:
-    """A label as part of a file name (``s1/joint`` → ``s1_joint``)."""
-    return label.replace("/", "_").replace("\\", "_")
-
-
-def unique_labels(paths) -> list[str]:
-    """The shortest path suffix (without ``.fmu``) that tells each FMU apart: ``s1/joint``."""
-    parts = [Path(p).with_suffix("").parts for p in paths]
-    labels = []
-    for i, p in enumerate(parts):
-        for n in range(1, len(p) + 1):
-            mine = p[-n:]
-            if all(q[-n:] != mine for j, q in enumerate(parts) if j != i) or n == len(p):
-                labels.append("/".join(mine))
-                break
-    return labels
 
 
 def make_joints(fmus, joint_maps=(), params=(), labels=()) -> tuple:
@@ -172,25 +134,3 @@ def _for_label(joint, text: str) -> str:
     text = text.replace("--joint-map: ", f"--joint-map-for {joint.name}: ")
     return f"{joint.name} ({joint.fmu}): {text}" + (
         f" (set it as --param {joint.name}.NAME=VALUE)" if "unknown parameter" in text else "")
-
-
-def outcome(row: dict) -> str:
-    """What a gust case says: 'stable', 'unstable', 'jackknifed', 'undetermined' or 'failed'.
-
-    The same words as ``buscosim run`` (:func:`cosim.analysis.verdict.run_words`).
-
-    A run that grew until the model's validity limit (the vehicle's jackknife
-    limit) ended with status 'failed' but is an unstable result, not a failure; any other
-    failed run is 'failed', whatever its trace looked like before.
-    """
-    status, kind = row.get("status"), row.get("verdict")
-    if status == "terminated":             # the vehicle ended the run: it jackknifed
-        return "jackknifed"
-    # 'oscillatory' and 'divergent': the words of rows written before the verdict and the
-    # mode were told apart (a resumed study)
-    if status == "failed" and kind in ("unstable", "oscillatory", "divergent") \
-            and row.get("failed_at_s") is not None and "jackknif" in (row.get("error") or ""):
-        return "unstable"
-    if status != "ok" or kind is None:
-        return "failed"
-    return {"stable": "stable", "undetermined": "undetermined"}.get(kind, "unstable")

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from ...bus.plots import has_value
 from ..charts import colour, layout, line, rounded
-from .cases import outcome
+from ..kernel import outcome
 from ...bus.metrics import GROWTH_RATE
 
 

@@ -21,7 +21,7 @@ from ...bus.interface import JOINT_TORQUE, VEHICLE_THETA
 from ...master import ConfigError, ensure_dir, json_text, atomic_write_text
 from ..diff_page import write_diff_outputs
 from ..report_html import md_cell
-from .cases import file_label
+from ..kernel import file_label
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ...bus.scenario import verdict_start_s
-from .cases import GUST_AT_S, ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
+from ...bus.scenario import GUST_AT_S
+from ..kernel import ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
 from ...bus.plots import has_value, legend_outside, mark_without_value, save_figure
 from ...master import atomic_write_text, csv_row
 from ..panels import Panel, draw_grid

@@ -14,15 +14,14 @@ import csv
 import io
 from pathlib import Path
 
-from ...analysis.cases import build_case, identified_case
+from ...analysis.cases import build_case
 from ...bus.conventions import joint_problem
 from ...analysis.linearize import critical_mode_frequency
-from ...analysis.stability import critical_speed, critical_speed_scheduled
 from ...master import atomic_write_text, ensure_dir, load_model_info, needs_fresh_process
-from .cases import ID_SPEED_KMH, CompareStudy, file_label, outcome
+from .cases import CompareStudy
+from ..kernel import ID_SPEED_KMH, file_label, joint_payload, map_rows, outcome
 from .report import growth_plot, overlays, report, step_check_lines
 from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
-from .tasks import joint_payload
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 from ..report_html import html_report, md_text
 from .charts import growth_chart, overlay_charts
@@ -187,28 +186,6 @@ _GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "mode", "marg
               GROWTH_RATE.name, "verdict_reason", "modes", "run_warning",
               "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv",
               "step_check", "step_fine", "sigma_half_step_per_s", "sigma_extrapolated_per_s")
-
-
-def map_rows(ident, load: str, speeds_kmh) -> dict:
-    """speed -> equivalent c, k and the map's critical speed for one joint and load
-    (``ident``: the record of a ``compare-identify`` task)."""
-    speeds = [float(v) for v in speeds_kmh]
-    if ident.get("status") != "ok":
-        return {v: dict(c_eq_nms_per_rad=None, k_eq_nm_per_rad=None, v_crit_kmh=None,
-                        kind="error", id_error=ident.get("error")) for v in speeds}
-    c, k, f = ident["id"][load]
-    sched = ident.get("scheduled")
-    if not sched:
-        cs = critical_speed(identified_case(load, c, k))
-        row = dict(c_eq_nms_per_rad=c, k_eq_nm_per_rad=k, f_eq_hz=f, v_crit_kmh=cs.v_crit_kmh,
-                   kind=cs.kind, scheduled=False)
-        return {v: dict(row) for v in speeds}
-    per_v = {v: (c, k, f) for ld, v, c, k, f in sched if ld == load}
-    cs = critical_speed_scheduled(build_case(load, 0, 0).params, speeds,
-                                  [per_v[v][0] for v in speeds], [per_v[v][1] for v in speeds])
-    return {v: dict(c_eq_nms_per_rad=per_v[v][0], k_eq_nm_per_rad=per_v[v][1],
-                    f_eq_hz=per_v[v][2], v_crit_kmh=cs.v_crit_kmh, kind=cs.kind, scheduled=True)
-            for v in speeds}
 
 
 COLUMNS = ("design", "fmu", "fmu_sha256", "joint_map", "params", "load", "speed_kmh",

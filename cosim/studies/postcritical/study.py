@@ -22,8 +22,7 @@ from ...analysis.lyapunov import hopf_point
 from ...analysis.periodic import Shooter, find_orbits, gust_grid
 from ...bus.system import DEFAULT_VEHICLE_FMU, RunOptions
 from ...master import ConfigError, ensure_dir, load_model_info
-from ..compare.cases import Joint
-from ..compare.tasks import joint_payload
+from ..kernel import Joint, joint_payload
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 
 #: offsets from V_crit [km/h] added to the speeds: the branch near its start

@@ -23,7 +23,7 @@ def collect(spec, out: Path) -> list[dict]:
     shas = {p: sha256_of(p) for p in {pt["joint"] for pt in spec.points}}
     if spec.analysis == "gust":
         shas[spec.vehicle_fmu] = sha256_of(spec.vehicle_fmu)
-    from ..compare.cases import unique_labels
+    from ..kernel import unique_labels
     joints = sorted({pt["joint"] for pt in spec.points})
     labels = dict(zip(joints, unique_labels(joints)))
     rows = []

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..compare.cases import CompareStudy, Joint, outcome
+from ..compare.cases import CompareStudy
+from ..kernel import Joint, outcome
 from .outputs import influential, misses, spread
 from .search import Evaluator, Trial, metric_value, best_trial
 from .spec import METRICS

@@ -23,7 +23,7 @@ import numpy as np
 
 from ...master import ConfigError, load_model_info
 from ..taskpool import Engine, Pool, Task, read_record, run_tasks, task_key
-from ..compare.cases import ID_SPEED_KMH
+from ..kernel import ID_SPEED_KMH
 from .spec import METRICS, V_MAX_KMH, TuneSpec
 
 #: a requirement is met within this relative tolerance (the constrained solver's last digits)

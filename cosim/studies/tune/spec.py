@@ -253,7 +253,7 @@ def _tune_table(data: dict, base: Path, problems: list) -> dict:
         seed = 1
     gust_n = _number(t.get("gust_n", GUST_FORCE_N), "N", "tune.gust_n", problems)
     stop_s = _number(t.get("stop_s", 30.0), "s", "tune.stop_s", problems)
-    from ..compare.cases import MIN_STOP_S
+    from ..kernel import MIN_STOP_S
     if stop_s is not None and stop_s < MIN_STOP_S:
         problems.append(f"tune.stop_s = {stop_s:g} s: gust runs need >= {MIN_STOP_S:g} s")
     vehicle = Path(str(t.get("vehicle_fmu", DEFAULT_VEHICLE_FMU)))

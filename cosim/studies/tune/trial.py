@@ -24,9 +24,7 @@ from ...bus.jointdrive import JointSpec
 from ...bus.run import run_bus
 from ...bus.scenario import GUST_AT_S
 from ...bus.system import RunOptions
-from ..compare import map_rows
-from ..compare.cases import ID_SPEED_KMH
-from ..compare.tasks import gust_metrics, identify_joint
+from ..kernel import ID_SPEED_KMH, gust_metrics, identify_joint, map_rows
 from ..postcritical import GRID
 from ...bus.metrics import GROWTH_RATE
 
@@ -99,7 +97,7 @@ def _gust(payload: dict, spec: JointSpec, load: str, v_kmh: float, notes: list) 
            "peak_torque_nm": m["peak_torque_nm"], "peak_theta_deg": m["peak_theta_deg"],
            GROWTH_RATE.name: m[GROWTH_RATE.name]}
     if payload.get("step_check"):
-        from ..compare.tasks import half_step_check
+        from ..kernel import half_step_check
         check = half_step_check(opts, m)
         worst = check.worst()
         got["step_change"] = 1.0 if check.flipped else (worst[1] if worst else None)

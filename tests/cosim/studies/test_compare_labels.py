@@ -6,7 +6,8 @@ import shutil
 
 import pytest
 
-from cosim.studies.compare.cases import make_joints, unique_labels
+from cosim.studies.compare.cases import make_joints
+from cosim.studies.kernel import unique_labels
 
 from ..util import cli
 
@@ -119,8 +120,9 @@ def test_same_file_names_from_two_suppliers_give_two_labelled_rows(fmu_dir, tmp_
 def test_a_gust_case_that_fails_is_no_verdict(fmu_dir, kv_fmu, tmp_path):
     """A joint that fails at 2 s (before the verdict window): the case is 'failed' with the
     reason and no growth rate, never 'stable, σ = 0' (issue 21, item 9)."""
-    from cosim.studies.compare.cases import make_joints, outcome
-    from cosim.studies.compare.tasks import gust_task, joint_payload
+    from cosim.studies.compare.cases import make_joints
+    from cosim.studies.compare.tasks import gust_task
+    from cosim.studies.kernel import joint_payload, outcome
     from tests.cosim.util import KV_MAP
     [joint] = make_joints([str(kv_fmu)], [f"kv_joint={KV_MAP}"],
                           ["kv_joint.c=5e3", "kv_joint.k=2e4", "kv_joint.fail_at_s=2"])
