@@ -14,7 +14,7 @@ import time
 
 from _bench import size
 from cosim.bus.build import build_all
-from cosim.master.slaves.fmi2 import Slave
+from cosim.master.slaves.fmi2 import Fmi2Slave
 from cosim.master.model.info import load_model_info
 from cosim.master.execution.case_pool import run_cases
 from joint_model import HydraulicJoint, shipped_designs
@@ -44,7 +44,7 @@ def physics_us(name):
 def fmu_us(path):
     """µs per step through the master's hot path (set inputs, doStep, get outputs)."""
     info = load_model_info(path)
-    slave = Slave(info, "joint")
+    slave = Fmi2Slave(info, "joint")
     slave.setup(0.0)
     slave.enter_initialization()
     slave.exit_initialization()

@@ -2,11 +2,11 @@
 or Model Exchange), or the isolated one that runs it in a worker process."""
 from __future__ import annotations
 
-from .fmi2 import Slave
-from .fmi3 import Slave3
+from .fmi2 import Fmi2Slave
+from .fmi3 import Fmi3Slave
 from .model_exchange import ModelExchangeSlave
 from cosim.master.model.info import ModelInfo
-from .isolated import DEFAULT_TIMEOUT_S, RemoteSlave
+from .isolated import DEFAULT_TIMEOUT_S, IsolatedSlave
 
 
 def make_slave(info: ModelInfo, instance_name: str):
@@ -14,8 +14,8 @@ def make_slave(info: ModelInfo, instance_name: str):
     if info.model_exchange:
         return ModelExchangeSlave(info, instance_name)
     if info.fmi3:
-        return Slave3(info, instance_name)
-    return Slave(info, instance_name)
+        return Fmi3Slave(info, instance_name)
+    return Fmi2Slave(info, instance_name)
 
 
 def built_by_us(info: ModelInfo) -> bool:
@@ -52,7 +52,7 @@ def slave_factory(isolate: str = "never", timeout_s: float | None = None, sandbo
     def make(info, name):
         if isolate == "always" or (isolate == "auto" and not built_by_us(info)
                                     and not supervised()):
-            return RemoteSlave(info, name, timeout_s if timeout_s is not None
+            return IsolatedSlave(info, name, timeout_s if timeout_s is not None
                                else DEFAULT_TIMEOUT_S, worker_confinement(sandbox, info))
         return make_slave(info, name)
     return make

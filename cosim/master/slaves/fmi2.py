@@ -134,7 +134,7 @@ class Fmi2Access(SlaveBase):
             self._fmu.fmi2FreeInstance(self._fmu.component)
 
 
-class Slave(Fmi2Access):
+class Fmi2Slave(Fmi2Access):
     """One FMU instance (FMI 2.0 CS) driven through fmpy, with its log collected.
 
     Errors: a call returning error/fatal raises :class:`ModelError` carrying

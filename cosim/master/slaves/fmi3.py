@@ -207,7 +207,7 @@ class Fmi3Access(SlaveBase):
         self._fmu.fmi3FreeInstance(self._fmu.component)
 
 
-class Slave3(Fmi3Access):
+class Fmi3Slave(Fmi3Access):
     """One FMI 3.0 co-simulation instance (:class:`cosim.master.slaves.contract.Slave`).
 
     Instantiated without event mode and without early return (FMI 3.0 §4.1.2: the FMU

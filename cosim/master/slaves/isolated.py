@@ -28,7 +28,7 @@ DEFAULT_TIMEOUT_S = 60.0
 WORKER_SANDBOX_ENV = "BUSCOSIM_WORKER_SANDBOX"
 
 
-class RemoteSlave:
+class IsolatedSlave:
     """A :class:`cosim.master.slaves.contract.Slave` whose FMU runs in a worker process.
 
     Parameters

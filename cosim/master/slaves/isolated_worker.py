@@ -1,4 +1,4 @@
-"""The worker process of a :class:`cosim.master.slaves.isolated.RemoteSlave`: one FMU instance.
+"""The worker process of a :class:`cosim.master.slaves.isolated.IsolatedSlave`: one FMU instance.
 
 Requests and answers (length-prefixed pickles) on two pipes of their own, whose file
 descriptors the master passes as arguments, and with a shared-memory channel (a fourth

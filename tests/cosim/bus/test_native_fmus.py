@@ -15,7 +15,7 @@ import pytest
 
 from cosim.bus.build import build_joint
 from cosim.bus.jointdrive import JointDriver
-from cosim.master.slaves.fmi2 import Slave
+from cosim.master.slaves.fmi2 import Fmi2Slave
 from cosim.master.model.info import load_model_info
 from joint_model import HydraulicJoint, LinearJoint, Settings, load_design, shipped_designs
 from joint_model.design import DESIGN_DIR, design_from_dict
@@ -156,7 +156,7 @@ def test_c_vehicle_reproduces_the_python_vehicle_over_a_gust_and_a_lane_change(f
     p = load_case("full").replace(tyre=tyre, mu=mu)
     info = load_model_info(fmu_dir / "vehicle.fmu")
     vr = {n: v.value_reference for n, v in info.variables.items()}
-    slave = Slave(info, "vehicle")
+    slave = Fmi2Slave(info, "vehicle")
     slave.setup(0.0)
     start_value = {"load_case": "full", "speed0_mps": 50 / 3.6, "tyre": tyre, "mu": mu}
     for name, value in start_value.items():
@@ -305,7 +305,7 @@ def test_a_wrong_guid_is_refused_at_instantiation(fmu_dir):
     info = load_model_info(fmu_dir / "joint_A.fmu")
     bad = dataclasses.replace(info, guid="{00000000-0000-0000-0000-000000000000}")
     with pytest.raises(FmuFileError, match="GUID does not match"):
-        Slave(bad, "joint").close()
+        Fmi2Slave(bad, "joint").close()
 
 
 def test_building_a_design_twice_gives_the_same_fmu_identity(fmu_dir, tmp_path):

@@ -14,7 +14,7 @@ import pytest
 from cosim.master import ModelError, load_model_info
 from cosim.master.slaves import channel
 from cosim.master.slaves.factory import make_slave
-from cosim.master.slaves.isolated import RemoteSlave
+from cosim.master.slaves.isolated import IsolatedSlave
 
 N_STEPS = 300
 
@@ -50,7 +50,7 @@ def _three_ways(kv_fmu, monkeypatch, params):
     for way in ("channel", "pipes"):
         if way == "pipes":
             monkeypatch.setattr(channel, "library", lambda: "made unavailable by the test")
-        slave = RemoteSlave(info, "j", 60.0)
+        slave = IsolatedSlave(info, "j", 60.0)
         try:
             assert (slave._ch is not None) == (way == "channel")
             got[way] = _drive(slave, info, params)

@@ -11,7 +11,7 @@ import pytest
 
 from cosim.master.errors import ConfigError, SystemStructureError
 from cosim.master.execution.execution import Execution
-from cosim.master.slaves.fmi2 import Slave
+from cosim.master.slaves.fmi2 import Fmi2Slave
 from cosim.master.system.ssp import export_ssp
 from cosim.master.system.spec import Connection, Event, Experiment, System, SystemSpec
 
@@ -107,7 +107,7 @@ value = 2.5
 
 
 # ---------------------------------------------------------------- status (§4.2.2, §4.2.3)
-class CountingSlave(Slave):
+class CountingSlave(Fmi2Slave):
     """A Slave that counts doStep calls at or after t = 2 s."""
 
     calls: list = []
@@ -151,7 +151,7 @@ def test_fatal_means_nothing_more_is_called(fmus, monkeypatch):
     slave = {}
 
     def factory(info, name):
-        slave["s"] = Slave(info, name)
+        slave["s"] = Fmi2Slave(info, name)
         return slave["s"]
     res = Execution(system, slave_factory=factory).run()
     fmu = slave["s"]._fmu

@@ -12,9 +12,9 @@ import pytest
 
 from cosim.master.model.info import load_model_info
 from cosim.master.slaves.contract import STEP_RESULTS, Slave
-from cosim.master.slaves.fmi2 import Slave as Fmi2Slave
-from cosim.master.slaves.fmi3 import Slave3
-from cosim.master.slaves.isolated import RemoteSlave
+from cosim.master.slaves.fmi2 import Fmi2Slave
+from cosim.master.slaves.fmi3 import Fmi3Slave
+from cosim.master.slaves.isolated import IsolatedSlave
 from cosim.master.slaves.model_exchange import ModelExchangeSlave
 
 from ..mock import MockSlave, make_info
@@ -30,10 +30,10 @@ def _dahlquist(version, interface="co-simulation"):
 
 MAKERS = {
     "fmi2-cs": lambda: Fmi2Slave(_dahlquist("fmi2"), "d"),
-    "fmi3-cs": lambda: Slave3(_dahlquist("fmi3"), "d"),
+    "fmi3-cs": lambda: Fmi3Slave(_dahlquist("fmi3"), "d"),
     "fmi2-me": lambda: ModelExchangeSlave(_dahlquist("fmi2", "model-exchange"), "d"),
     "fmi3-me": lambda: ModelExchangeSlave(_dahlquist("fmi3", "model-exchange"), "d"),
-    "isolated": lambda: RemoteSlave(_dahlquist("fmi2"), "d", timeout_s=None),
+    "isolated": lambda: IsolatedSlave(_dahlquist("fmi2"), "d", timeout_s=None),
     "mock": lambda: MockSlave(make_info("m", outputs=["x"]), "m",
                               lambda t, h, inputs: {"x": t + h}),
 }
@@ -87,7 +87,7 @@ def status_fmu(tmp_path_factory):
 def test_a_discard_and_a_termination_request_are_the_same_words_everywhere(status_fmu, mode,
                                                                            result, isolated):
     info = load_model_info(status_fmu)
-    s = RemoteSlave(info, "s", timeout_s=None) if isolated else Fmi2Slave(info, "s")
+    s = IsolatedSlave(info, "s", timeout_s=None) if isolated else Fmi2Slave(info, "s")
     try:
         s.setup(0.0, 3.0)
         s.set_integer([info.variables["mode"].value_reference], [mode])
