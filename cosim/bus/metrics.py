@@ -41,7 +41,22 @@ PEAK_PRESSURE = Metric("peak_pressure_bar", "bar", "p_max",
 ENERGY = Metric("energy_dissipated_j", "J", "E", "energy the joint dissipates in the gust run")
 SAFE_GUST = Metric("safe_gust_n", "N", "F_safe",
                    "largest gust the bus recovers from (post-critical)")
+SETTLING = Metric("settling_time_s", "s", "t_s", "time after the gust until |θ| stays within "
+                  "5 % of its peak (a stable run)")
+STEP_CHANGE = Metric("step_change", "1", "Δ_h/2", "largest change of σ, f, peak θ, peak "
+                     "torque of the gust run when its step is halved (1 for a flipped "
+                     "verdict; docs/step-check.md)")
 
 #: every metric by its name
 METRICS = {m.name: m for m in (GROWTH_RATE, FREQUENCY, V_CRIT, C_EQ, K_EQ, PEAK_THETA,
-                               PEAK_TORQUE, PEAK_PRESSURE, ENERGY, SAFE_GUST)}
+                               PEAK_TORQUE, PEAK_PRESSURE, ENERGY, SAFE_GUST, SETTLING,
+                               STEP_CHANGE)}
+#: names a number had in files of earlier versions -> its name now (resumed studies)
+OLD_NAMES = {"sigma_per_s": GROWTH_RATE.name, "energy_j": ENERGY.name}
+
+
+def current_names(record: dict) -> dict:
+    """``record`` with the numbers of an earlier version's names under their names now."""
+    old = {k: v for k, v in record.items() if k in OLD_NAMES and OLD_NAMES[k] not in record}
+    return {**{k: v for k, v in record.items() if k not in old},
+            **{OLD_NAMES[k]: v for k, v in old.items()}}

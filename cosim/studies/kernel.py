@@ -21,7 +21,8 @@ from ..analysis.stability import critical_speed, critical_speed_scheduled
 from ..analysis.verdict import verdict
 from ..bus.interface import JOINT_TORQUE, VEHICLE_THETA
 from ..bus.jointdrive import JointSpec
-from ..bus.metrics import GROWTH_RATE
+from ..bus.metrics import (C_EQ, ENERGY, FREQUENCY, GROWTH_RATE, K_EQ, PEAK_PRESSURE,
+                           PEAK_THETA, PEAK_TORQUE, SETTLING, V_CRIT)
 from ..bus.scenario import GUST_AT_S, verdict_start_s
 from ..master import warnings_in
 
@@ -181,16 +182,16 @@ def gust_metrics(res, data=None) -> dict:
             settle_s = float(t[above[-1] + 1] - GUST_AT_S)
     numbers = trace_numbers(data, v)
     return {"run_status": res.status, "error": res.reason, "failed_at_s": res.failed_at_s,
-            "peak_theta_deg": math.degrees(peak),
+            PEAK_THETA.name: math.degrees(peak),
             "verdict": v and v.word, "mode": v and v.mode, "marginal": v and v.marginal,
             GROWTH_RATE.name: v and v.growth_rate_per_s,
-            "frequency_hz": v and v.frequency_hz, "settling_time_s": settle_s,
+            FREQUENCY.name: v and v.frequency_hz, SETTLING.name: settle_s,
             "verdict_reason": (v.reason or None) if v else None,
             "modes": [m.as_dict() for m in v.modes] if v else [],
             "run_warning": "; ".join(warnings_in(res.notices)) or None,
-            "peak_torque_nm": numbers.get("peak_torque_nm"),
-            "peak_pressure_bar": numbers.get("peak_pressure_bar"),
-            "energy_j": float(energy[0][-1]) if energy else None,
+            PEAK_TORQUE.name: numbers.get(PEAK_TORQUE.name),
+            PEAK_PRESSURE.name: numbers.get(PEAK_PRESSURE.name),
+            ENERGY.name: float(energy[0][-1]) if energy else None,
             "time_s": t[::every].tolist(), "theta_deg": np.degrees(th[::every]).tolist(),
             "torque_nm": (np.asarray(data[JOINT_TORQUE])[::every].tolist()
                           if JOINT_TORQUE in data else None)}
@@ -201,18 +202,18 @@ def map_rows(ident, load: str, speeds_kmh) -> dict:
     (``ident``: the record of a ``compare-identify`` task)."""
     speeds = [float(v) for v in speeds_kmh]
     if ident.get("status") != "ok":
-        return {v: dict(c_eq_nms_per_rad=None, k_eq_nm_per_rad=None, v_crit_kmh=None,
-                        kind="error", id_error=ident.get("error")) for v in speeds}
+        return {v: {C_EQ.name: None, K_EQ.name: None, V_CRIT.name: None, "kind": "error",
+                    "id_error": ident.get("error")} for v in speeds}
     c, k, f = ident["id"][load]
     sched = ident.get("scheduled")
     if not sched:
         cs = critical_speed(identified_case(load, c, k))
-        row = dict(c_eq_nms_per_rad=c, k_eq_nm_per_rad=k, f_eq_hz=f, v_crit_kmh=cs.v_crit_kmh,
-                   kind=cs.kind, scheduled=False)
+        row = {C_EQ.name: c, K_EQ.name: k, "f_eq_hz": f, V_CRIT.name: cs.v_crit_kmh,
+               "kind": cs.kind, "scheduled": False}
         return {v: dict(row) for v in speeds}
     per_v = {v: (c, k, f) for ld, v, c, k, f in sched if ld == load}
     cs = critical_speed_scheduled(build_case(load, 0, 0).params, speeds,
                                   [per_v[v][0] for v in speeds], [per_v[v][1] for v in speeds])
-    return {v: dict(c_eq_nms_per_rad=per_v[v][0], k_eq_nm_per_rad=per_v[v][1],
-                    f_eq_hz=per_v[v][2], v_crit_kmh=cs.v_crit_kmh, kind=cs.kind, scheduled=True)
+    return {v: {C_EQ.name: per_v[v][0], K_EQ.name: per_v[v][1], "f_eq_hz": per_v[v][2],
+                V_CRIT.name: cs.v_crit_kmh, "kind": cs.kind, "scheduled": True}
             for v in speeds}

@@ -26,7 +26,8 @@ from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 from ..report_html import html_report, md_text
 from .charts import growth_chart, overlay_charts
 from .refs import judge_refs, overlay_series, report_lines
-from ...bus.metrics import GROWTH_RATE
+from ...bus.metrics import (C_EQ, ENERGY, FREQUENCY, GROWTH_RATE, K_EQ, PEAK_THETA,
+                           PEAK_TORQUE, SETTLING, V_CRIT, current_names)
 
 
 def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
@@ -178,22 +179,24 @@ def sandbox_lines(records) -> list[str]:
 
 
 def _record(out: Path, task: Task) -> dict:
-    return read_record(out / "points", task.key) or {"status": "failed",
-                                                      "error": "no result (interrupted?)"}
+    """A case's record, an earlier version's names read as today's (a resumed study)."""
+    rec = read_record(out / "points", task.key)
+    return current_names(rec) if rec else {"status": "failed",
+                                           "error": "no result (interrupted?)"}
 
 
-_GUST_KEYS = ("error", "failed_at_s", "peak_theta_deg", "verdict", "mode", "marginal",
+_GUST_KEYS = ("error", "failed_at_s", PEAK_THETA.name, "verdict", "mode", "marginal",
               GROWTH_RATE.name, "verdict_reason", "modes", "run_warning",
-              "frequency_hz", "settling_time_s", "peak_torque_nm", "energy_j", "csv",
+              FREQUENCY.name, SETTLING.name, PEAK_TORQUE.name, ENERGY.name, "csv",
               "step_check", "step_fine", "sigma_half_step_per_s", "sigma_extrapolated_per_s")
 
 
 COLUMNS = ("design", "fmu", "fmu_sha256", "joint_map", "params", "load", "speed_kmh",
-           "c_eq_nms_per_rad", "k_eq_nm_per_rad", "f_eq_hz",
-           "scheduled", "v_crit_kmh", "kind", "verdict", "mode", "marginal", "status",
+           C_EQ.name, K_EQ.name, "f_eq_hz",
+           "scheduled", V_CRIT.name, "kind", "verdict", "mode", "marginal", "status",
            "failed_at_s",
-           "peak_theta_deg", GROWTH_RATE.name, "frequency_hz", "settling_time_s",
-           "peak_torque_nm", "energy_j", "joint_check", "run_warning", "step_check", "step_fine",
+           PEAK_THETA.name, GROWTH_RATE.name, FREQUENCY.name, SETTLING.name,
+           PEAK_TORQUE.name, ENERGY.name, "joint_check", "run_warning", "step_check", "step_fine",
            "sigma_half_step_per_s", "sigma_extrapolated_per_s", "error", "id_error", "csv")
 
 

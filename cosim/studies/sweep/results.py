@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ...bus.plots import has_value, legend_outside, mark_without_value, save_figure
 from ...master import atomic_write_text, json_text
-from ...bus.metrics import GROWTH_RATE
+from ...bus.metrics import GROWTH_RATE, current_names
 
 RESULT_COLUMNS = ("status", "verdict", "mode", "marginal", GROWTH_RATE.name, "frequency_hz",
                   "c_nms_per_rad",
@@ -37,8 +37,7 @@ def collect(spec, out: Path) -> list[dict]:
                "fmu_sha256": shas[point["joint"]], "load": point["load"],
                "speed_kmh": point["speed_kmh"]}
         row.update({f"joint.{k}": v for k, v in point["params"].items()})
-        if "sigma_per_s" in rec and GROWTH_RATE.name not in rec:
-            rec[GROWTH_RATE.name] = rec["sigma_per_s"]    # a point of an older version
+        rec = current_names(rec)                           # a point of an older version
         row.update({k: rec.get(k) for k in RESULT_COLUMNS})
         row["sandbox"] = "; ".join(rec.get("sandbox_notices") or []) or None   # refusals
         rows.append(row)

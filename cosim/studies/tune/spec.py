@@ -34,37 +34,38 @@ from ...master import (
     read_toml, variable_unit)
 from .design import design_fmu, keep_built
 from .trial import PRESSURE_OUTPUTS, metric_key
-from ...bus.metrics import GROWTH_RATE
+from ...bus.metrics import (C_EQ, ENERGY, GROWTH_RATE, K_EQ, PEAK_PRESSURE, PEAK_THETA,
+                           PEAK_TORQUE, SAFE_GUST, STEP_CHANGE, V_CRIT)
+from ...bus.metrics import Metric as Reported
 
 
 @dataclass(frozen=True)
 class Metric:
-    """A quantity a trial computes: its unit, what computes it, whether it needs a speed."""
+    """A quantity a trial computes: the reported number (:mod:`cosim.bus.metrics`: name,
+    unit, description) and what computes it; whether it needs a speed."""
 
-    unit: str
+    metric: Reported
     source: str               # "id" (identification + map), "gust" (run), "safe_gust"
-    description: str
+
+    @property
+    def unit(self) -> str:
+        return self.metric.unit
+
+    @property
+    def description(self) -> str:
+        return self.metric.description
 
     @property
     def needs_speed(self) -> bool:
         return self.source != "id"
 
 
-#: every metric a requirement or the objective may name (the one place of these names)
-METRICS = {
-    "v_crit_kmh": Metric("km/h", "id", "critical speed of the map from the identified c, k"),
-    "c_eq_nms_per_rad": Metric("N.m.s/rad", "id", "equivalent damping at 40 km/h"),
-    "k_eq_nm_per_rad": Metric("N.m/rad", "id", "equivalent stiffness at 40 km/h"),
-    "peak_pressure_bar": Metric("bar", "gust", "highest line pressure (absolute) in the gust run"),
-    "energy_dissipated_j": Metric("J", "gust", "energy the joint dissipates in the gust run"),
-    "peak_torque_nm": Metric("N.m", "gust", "largest joint torque in the gust run"),
-    "peak_theta_deg": Metric("deg", "gust", "largest articulation angle after the gust"),
-    GROWTH_RATE.name: Metric(GROWTH_RATE.unit, "gust", GROWTH_RATE.description),
-    "safe_gust_n": Metric("N", "safe_gust", "largest gust the bus recovers from (post-critical)"),
-    "step_change": Metric("1", "gust", "largest change of σ, f, peak θ, peak torque of the gust "
-                          "run when its step is halved (1 for a flipped verdict; "
-                          "docs/step-check.md)"),
-}
+#: every metric a requirement or the objective may name: the reported numbers' table, each
+#: with what computes it
+METRICS = {m.name: Metric(m, source) for m, source in (
+    (V_CRIT, "id"), (C_EQ, "id"), (K_EQ, "id"), (PEAK_PRESSURE, "gust"), (ENERGY, "gust"),
+    (PEAK_TORQUE, "gust"), (PEAK_THETA, "gust"), (GROWTH_RATE, "gust"),
+    (SAFE_GUST, "safe_gust"), (STEP_CHANGE, "gust"))}
 V_MAX_KMH = 300.0            # the map's search limit: "stable up to" counts as this speed
 TUNE_KEYS = {"joint", "design", "vehicle_fmu", "joint_map", "loads", "trials", "seed",
              "gust_n", "stop_s"}

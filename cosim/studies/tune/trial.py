@@ -26,7 +26,7 @@ from ...bus.scenario import GUST_AT_S
 from ...bus.system import RunOptions
 from ..kernel import ID_SPEED_KMH, gust_metrics, identify_joint, map_rows
 from ..postcritical import GRID
-from ...bus.metrics import GROWTH_RATE
+from ...bus.metrics import ENERGY, GROWTH_RATE, PEAK_PRESSURE, PEAK_THETA, PEAK_TORQUE
 
 #: speeds [km/h] at which a speed-scheduled valve's c, k are identified for its critical speed
 SCHEDULE_SPEEDS_KMH = (20.0, ID_SPEED_KMH, 60.0, 80.0, 100.0, 120.0, 150.0)
@@ -92,10 +92,9 @@ def _gust(payload: dict, spec: JointSpec, load: str, v_kmh: float, notes: list) 
     res = run_bus(opts).result
     m = gust_metrics(res)
     pressures = [v for k, v in res.recorder.as_dict().items() if k.endswith(PRESSURE_OUTPUTS)]
-    got = {"peak_pressure_bar": max(float(np.max(x)) for x in pressures) / 1e5
-           if pressures else None, "energy_dissipated_j": m["energy_j"],
-           "peak_torque_nm": m["peak_torque_nm"], "peak_theta_deg": m["peak_theta_deg"],
-           GROWTH_RATE.name: m[GROWTH_RATE.name]}
+    got = {PEAK_PRESSURE.name: max(float(np.max(x)) for x in pressures) / 1e5
+           if pressures else None,
+           **{k.name: m[k.name] for k in (ENERGY, PEAK_TORQUE, PEAK_THETA, GROWTH_RATE)}}
     if payload.get("step_check"):
         from ..kernel import half_step_check
         check = half_step_check(opts, m)
