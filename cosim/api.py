@@ -37,7 +37,8 @@ def run_system_file(path, csv_path=None, plot_path=None) -> RunOutcome:
     return run_system(System(system_from_file(path)), csv_path, plot_path=plot_path)
 
 
-def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None, **changes) -> RunOutcome:
+def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None,
+            progress: bool = False, **changes) -> RunOutcome:
     """Co-simulate the bus: vehicle FMU + joint FMU, a lateral gust on the trailer.
 
     Parameters
@@ -47,6 +48,9 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None, **
         default :class:`cosim.bus.system.RunOptions`.
     csv_path, plot_path : str or Path, optional
         Outputs, as for :func:`run_system_file`.
+    progress : bool
+        A progress bar of simulated seconds (``tqdm.auto``: a widget in Jupyter, text on a
+        terminal); off by default.
     **changes
         Fields of :class:`RunOptions` to change, e.g. ``joint_fmu="fmus/joint_B.fmu"``.
 
@@ -76,7 +80,7 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None, **
         from .master import SandboxSettings
         changes["sandbox"] = SandboxSettings(changes["sandbox"])
     opts = dataclasses.replace(options or RunOptions(), **changes)
-    return run_bus_api(opts, csv_path, plot_path).outcome
+    return run_bus_api(opts, csv_path, plot_path, progress).outcome
 
 
 def critical_speed(load: str = "empty", c=0.0, k=0.0, c3=None, sets=(),

@@ -35,37 +35,63 @@ def needs_supervision(opts: RunOptions, system: System) -> bool:
         any(not built_by_us(info) or info.once_per_process for info in system.infos.values())
 
 
-def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None):
+def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None, progress: bool = False):
     """The API's bus run: supervised where ``buscosim run`` would supervise it
     (:func:`needs_supervision`), else in this process; a joint whose torque convention is in
-    doubt also warns (:class:`~cosim.master.BuscosimWarning`). A
-    :class:`~cosim.analysis.verdict_run.BusRun`."""
+    doubt also warns (:class:`~cosim.master.BuscosimWarning`); ``progress``: a
+    ``tqdm.auto`` bar (:mod:`.progress`). A :class:`~cosim.analysis.verdict_run.BusRun`."""
+    from ..master import ProgressObserver, n_steps
+    plan = plan_bus(opts)              # bound, loaded and planned once, for either place
+    observers, bar = [], None
+    if progress:                       # the run's process reports, this one draws
+        from .progress import FollowingBar, SharedFraction
+        shared = SharedFraction()
+        observers = [ProgressObserver(shared.report, n_steps(plan.system.spec.experiment),
+                                      0.2)]
+        bar = FollowingBar(shared, opts.stop_s)
+    try:
+        bus = _run_where_due(opts, plan, csv_path, plot_path, observers)
+    finally:
+        if bar is not None:
+            bar.close()
+    _warn(bus)
+    return bus
+
+
+def _run_where_due(opts, plan, csv_path, plot_path, observers):
     import warnings
 
     from ..master import BuscosimWarning
     from .verdict_run import run_with_verdict
-    plan = plan_bus(opts)              # bound, loaded and planned once, for either place
     system = plan.system
     if needs_supervision(opts, system):
-        bus = run_bus_supervised(opts, system, csv_path, plot_path, plan)
-    else:                      # in this process: a notice if the sandbox would have held it
-        notice = None if supervised() else confinement_for(
-            opts.sandbox, list(system.infos.values()),
-            isolate="always" if opts.isolate == "always" else "never")[1]
-        bus = run_with_verdict(opts, csv_path, plot_path=plot_path, plan=plan)
-        if notice is not None:
-            bus.outcome.notices.insert(0, notice)
-            warnings.warn(notice, BuscosimWarning, stacklevel=3)
-    if bus.joint_check is not None and bus.joint_check.warning:
-        warnings.warn(bus.joint_check.text, BuscosimWarning, stacklevel=3)
-    for text in bus.outcome.notices:
-        if "refused by the sandbox" in text:
-            warnings.warn(text, BuscosimWarning, stacklevel=3)
+        return run_bus_supervised(opts, system, csv_path, plot_path, plan, observers)
+    # in this process: a notice if the sandbox would have held it
+    notice = None if supervised() else confinement_for(
+        opts.sandbox, list(system.infos.values()),
+        isolate="always" if opts.isolate == "always" else "never")[1]
+    bus = run_with_verdict(opts, csv_path, observers, plot_path=plot_path, plan=plan)
+    if notice is not None:
+        bus.outcome.notices.insert(0, notice)
+        warnings.warn(notice, BuscosimWarning, stacklevel=4)
     return bus
 
 
+def _warn(bus) -> None:
+    """What the caller must hear of as Python warnings: a joint whose convention is in
+    doubt, each refusal of the sandbox."""
+    import warnings
+
+    from ..master import BuscosimWarning
+    if bus.joint_check is not None and bus.joint_check.warning:
+        warnings.warn(bus.joint_check.text, BuscosimWarning, stacklevel=4)
+    for text in bus.outcome.notices:
+        if "refused by the sandbox" in text:
+            warnings.warn(text, BuscosimWarning, stacklevel=4)
+
+
 def run_bus_supervised(opts: RunOptions, system: System, csv_path=None, plot_path=None,
-                       plan=None):
+                       plan=None, observers=()):
     """:func:`~cosim.analysis.verdict_run.run_with_verdict` of ``opts`` in a supervised
     child (``system``: the run's, built from ``opts``; ``plan``: its plan, which the fork
     hands to the child): a :class:`~cosim.analysis.verdict_run.BusRun`."""
@@ -77,7 +103,8 @@ def run_bus_supervised(opts: RunOptions, system: System, csv_path=None, plot_pat
     try:
         def child() -> int:
             try:
-                bus = run_with_verdict(opts, csv_path, plot_path=plot_path, plan=plan)
+                bus = run_with_verdict(opts, csv_path, observers, plot_path=plot_path,
+                                       plan=plan)
                 payload = {"bus": _portable(bus)}
             except BaseException as exc:          # raised again in the caller, as it was
                 payload = {"error": exc}

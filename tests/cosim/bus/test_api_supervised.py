@@ -110,3 +110,24 @@ def test_a_pythonfmu_joint_runs_again_when_the_cell_is_run_again(fmu_dir, tmp_pa
     r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "STATUS ['ok', 'ok'] True True" in r.stdout, r.stdout + r.stderr
+
+
+@pytest.mark.parametrize("joint", ["ours", "supplier"])
+def test_the_api_progress_bar_follows_the_run_in_this_process_and_in_the_child(
+        fmu_dir, kv_fmu, tmp_path, joint):
+    """``progress=True``: a tqdm.auto bar (text here: not a notebook) that reaches the stop
+    time, whether the run steps here (our joint) or in the supervised child (a supplier's);
+    off by default."""
+    import subprocess
+    import sys
+    fmu, extra = (fmu_dir / "joint_A.fmu", "") if joint == "ours" else \
+        (kv_fmu, f", joint_map={KV_MAP!r}")
+    for progress in (True, False):
+        script = (f"import cosim; o = cosim.run_bus(joint_fmu={str(fmu)!r}, vehicle_fmu="
+                  f"{str(fmu_dir / 'vehicle.fmu')!r}, stop_s=3.0, progress={progress}{extra});"
+                  " print(o.status)")
+        r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                           timeout=600)
+        assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stderr
+        assert ("co-simulation: 100%" in r.stderr and "3.0/3.0" in r.stderr) == progress, \
+            r.stderr
