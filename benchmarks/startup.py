@@ -9,6 +9,11 @@ The sandbox (issue 45), side by side in the same rounds: the one-step run and a 
 (60 000 steps) with ``--sandbox on`` and ``off``: ``sandbox_added_ms:`` (the one-step run's
 median difference; goal <= 20) and ``sandbox_step_ratio:`` (the 60 s runs' wall, on over off,
 minus what the one-step difference explains, per step; goal: 1.00, nothing added to a step).
+
+The whole process of a 60 s run at 1 ms of the default bus exported as SSP (Jacobi), side by
+side with the C++ master ecos (pip ``ecospy``, where installed) on the same SSP, both writing
+the same recorded columns as CSV: ``whole_run_60s_s:`` and ``whole_run_over_ecos:`` (issue 42's
+goal: <= 1.0).
 """
 import statistics
 import subprocess
@@ -47,6 +52,59 @@ def _confinement_s(fmus, tmp) -> float:
     return statistics.median(on) - statistics.median(off)
 
 
+_ECOS = """
+import sys, ecospy
+ssp, out, ids = sys.argv[1], sys.argv[2], sys.argv[3].split(",")
+sim = ecospy.EcosSimulation(step_size=1e-3, ssp_path=ssp)
+sim.add_csv_writer(out, identifiers=ids)
+assert sim.init(parameter_set="start_values")
+sim.step_until(60.0)
+sim.terminate()
+"""
+
+
+def _versus_ecos(cli, fmus, tmp: Path) -> None:
+    """Our whole 60 s run of the exported SSP against ecos's, alternating, medians."""
+    import csv
+    import zipfile
+    try:
+        import ecospy  # noqa: F401
+    except (ImportError, OSError) as exc:        # not installed, or no libtbb.so.12
+        print(f"whole_run_over_ecos: not measured (ecospy: {exc})")
+        return
+    ssp = tmp / "bus.ssp"
+    subprocess.run(cli + ["run", "--quiet", "--joint", str(fmus / "joint_A.fmu"), "--vehicle",
+                          str(fmus / "vehicle.fmu"), "--algorithm", "jacobi", "--dry-run",
+                          "--gust-n", "0", "--param", "vehicle.theta0_rad=0.02",   # no event:
+                          # ecos skips our events' annotation; an initial angle instead
+                          "--export-ssp", str(ssp)], check=True, capture_output=True)
+    with zipfile.ZipFile(ssp) as zf:
+        zf.extractall(tmp / "ssp")
+    ours = cli + ["run", "--quiet", "--system", str(ssp), "--stop-time", "60", "--out",
+                  str(tmp / "ours.csv")]
+    _wall(ours)
+    with open(tmp / "ours.csv", newline="") as fh:
+        columns = next(csv.reader(fh))[1:]
+    ecos = [sys.executable, "-c", _ECOS, str(tmp / "ssp"), str(tmp / "ecos.csv"),
+            ",".join(c.replace(".", "::", 1) for c in columns)]
+    _wall(ecos)
+    walls = {"ours": [], "ecos": []}
+    for _ in range(ROUNDS):
+        walls["ours"].append(_wall(ours))
+        walls["ecos"].append(_wall(ecos))
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    import pandas as pd
+    a = pd.read_csv(tmp / "ours.csv")["vehicle.theta_rad"].to_numpy()
+    b = pd.read_csv(tmp / "ecos.csv", skipinitialspace=True)["vehicle::theta_rad[REAL]"].to_numpy()
+    print(f"the same run: max |θ_ours - θ_ecos| = {abs(a - b).max():.3g} rad of a "
+          f"{abs(a).max():.3g} rad peak, {len(a)} and {len(b)} rows (ecos writes 6 decimals: "
+          "its rounding)")
+    print(f"whole_run_60s_s: {med['ours']:.3f} (buscosim run of the exported SSP, "
+          f"{len(columns)} recorded columns as CSV)")
+    print(f"whole_run_over_ecos: {med['ours'] / med['ecos']:.2f} (ecos {med['ecos']:.3f} s, "
+          "the same SSP and columns, its own CSV writer, from Python)")
+
+
 def main():
     cli = [sys.executable, "-m", "cosim.cli"]
     with tempfile.TemporaryDirectory() as tmp:
@@ -64,6 +122,7 @@ def main():
                 confined[mode].append(_wall(run + ["--sandbox", mode]))
                 confined[mode + "60"].append(_wall(long + ["--sandbox", mode]))
         added = _confinement_s(fmus, Path(tmp))
+        _versus_ecos(cli, fmus, Path(tmp))
     med = {k: statistics.median(v) for k, v in confined.items()}
     print(f"medians of {ROUNDS} rounds, fresh processes, wall time")
     print(f"help_s: {statistics.median(helps):.3f}")
