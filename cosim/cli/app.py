@@ -59,9 +59,8 @@ def _interrupt(signum, frame):
     callback or a ``__del__`` (an import's module-lock callback, measured once in CI) is
     swallowed by the interpreter, and the noted request then stops the next run at its
     first step and the command with exit 130 (:func:`_unraisable` keeps it quiet)."""
-    from ..master import INTERRUPT
-    INTERRUPT["requested"] = True
-    if not INTERRUPT["running"]:
+    from ..master import request_stop
+    if not request_stop():                     # no run stepping: interrupt at once
         raise KeyboardInterrupt
 
 
@@ -76,19 +75,20 @@ def _unraisable(unraisable) -> None:
 def main(argv=None) -> int:
     """Run one command; return its exit code (errors are reported on stderr)."""
     args = build_parser().parse_args(argv)
-    from ..master import ACCEPT_ENV, INTERRUPT, LOG_SINK   # after --help: it needs none
+    from ..master import (ACCEPT_ENV, clear_stop_request, send_fmu_log_to,  # after --help:
+                          stop_requested)                                   # it needs none
     PROGRESS["on"] = not args.quiet
-    INTERRUPT["requested"] = False       # (main may be called again in a process)
+    clear_stop_request()                 # (main may be called again in a process)
     signal.signal(signal.SIGTERM, _interrupt)      # SIGTERM ends a command like Ctrl-C
     signal.signal(signal.SIGINT, _interrupt)       # also when started ignoring it
     sys.unraisablehook = _unraisable
     if args.verbose:
-        LOG_SINK[:] = [print_fmu_log]
+        send_fmu_log_to(print_fmu_log)
     if args.accept_problems:              # also for the workers this command starts
         import os
         os.environ[ACCEPT_ENV] = "1"
     rc = exit_code_of(lambda: args.func(args))
-    if INTERRUPT["requested"] and rc != EXIT_INTERRUPTED:   # (130: said already)
+    if stop_requested() and rc != EXIT_INTERRUPTED:   # (130: said already)
         info("interrupted")                    # a run stopped early: the command too
         return EXIT_INTERRUPTED
     return rc

@@ -13,7 +13,7 @@ def finish_dead_run(end, out, system, plot=None, after="the run's process is gon
     """The run's process died (``end``: a ChildEnd): its partial pair finished (``plot``
     drawn from it), the reason said (``after``: what became of the process); exit 3, or 130
     if it was killed after a signal."""
-    from ..master import INTERRUPT, RunResult, finish_dead_pair, spec_as_dict
+    from ..master import RunResult, finish_dead_pair, request_stop, spec_as_dict
     from ..bus.run import versions
     if end.killed_by_us:
         status, code = "interrupted", EXIT_INTERRUPTED
@@ -31,7 +31,8 @@ def finish_dead_run(end, out, system, plot=None, after="the run's process is gon
         _plot_from_csv(out, plot, f"{Path(out).name}: status {status}")
         kept += f", plot {plot}"
     print(f"{status}: {kept}")
-    INTERRUPT["requested"] = INTERRUPT["requested"] or status == "interrupted"
+    if status == "interrupted":            # the command ends as interrupted too
+        request_stop()
     info(f"model error: {reason}" if code == EXIT_MODEL else "interrupted")
     return code
 

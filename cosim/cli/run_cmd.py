@@ -268,10 +268,10 @@ def run_guarded(out, system, run_here, plot=None) -> int:
 
 
 def _child(run_here) -> int:
-    from ..master import INTERRUPT
+    from ..master import stop_requested
     from .common import exit_code_of
     rc = exit_code_of(run_here)
-    if INTERRUPT["requested"] and rc != EXIT_INTERRUPTED:
+    if stop_requested() and rc != EXIT_INTERRUPTED:
         info("interrupted")
         return EXIT_INTERRUPTED
     return rc

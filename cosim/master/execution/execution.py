@@ -15,15 +15,12 @@ from cosim.master.slaves.fmi2 import start_value_setter
 from .manipulators import SetValue, from_event
 from cosim.master.slaves.factory import slave_factory as remote_factory
 from .observers import TimeSeriesRecorder
+from .interrupt import INTERRUPT
 from .symptoms import frozen_output_notices
 from cosim.master.sandbox import new_run, sandbox_notices
 from cosim.master.system.spec import System, n_steps, split_name
 
 
-#: a signal handler (cosim.cli) that arrives during a run sets "requested": the run then ends
-#: at the next step boundary, never inside an FMU call (a PythonFMU FMU would turn the
-#: KeyboardInterrupt raised inside its doStep into fmi2Fatal)
-INTERRUPT = {"requested": False, "running": 0}
 
 
 @dataclass

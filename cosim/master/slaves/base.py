@@ -15,8 +15,15 @@ from cosim.master.model import pythonfmu_rules as pythonfmu
 from .calls import CALLS, CODE, OTHER_CODE, STEP_CODE, code_of, new_record
 
 STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
-#: [callable(instance, status, message)] that also receives every FMU log message (--verbose)
+#: [callable(instance, status, message)] that also receives every FMU log message (--verbose;
+#: set through :func:`send_fmu_log_to`)
 LOG_SINK: list = []
+
+
+def send_fmu_log_to(sink) -> None:
+    """Every FMU log message of this process also to ``sink(instance, status, message)``
+    (None: to the slaves' logs only)."""
+    LOG_SINK[:] = [sink] if sink is not None else []
 _INSTANTIATED: set = set()
 #: thread ident -> weak references to the slaves made in that thread (for the watchdog)
 _BY_THREAD: dict = {}

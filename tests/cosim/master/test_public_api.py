@@ -13,7 +13,7 @@ import cosim.master as master
 API = {
     "ACCEPT_ENV", "Assignment", "CRASH_SIGNAL_SLOT", "ChildEnd", "ConfigError", "Connection", "CosimError", "CsvStream",
     "DEFAULT_TIMEOUT_S", "EVENTS_ANNOTATION", "Event", "Execution", "Experiment",
-    "FmuFileError", "GENERIC_EVENTS", "INTERRUPT", "LOG_SINK", "ModelError", "ModelInfo",
+    "FmuFileError", "GENERIC_EVENTS", "ModelError", "ModelInfo",
     "Observer", "OutputError", "ProgressObserver", "Pulse", "RunResult", "STATUS", "STEP_RESULTS", "Session", "Sine", "Slave",
     "StepChange", "System", "SystemSpec", "SystemStructureError", "TerminationRequested",
     "TraceTable", "UnsupportedFmuError", "Variable", "abandoned_calls", "atomic_path",
@@ -25,7 +25,8 @@ API = {
     "parse_range", "read_toml", "remove_extractions", "run_cases", "run_in_child", "running", "slave_factory", "spec_as_dict",
     "split_assignment", "built_by_us", "supervised", "BuscosimWarning", "start_value_setter", "typed_values", "unit_conversion", "unit_definition", "warm_up",
     "variable_unit", "write_results", "group_members", "warnings_in",
-    "SandboxSettings", "confinement_for", "sandbox_mode_of", "sandbox_unavailable", "SANDBOX_POSSIBLE_CAUSE",
+    "SandboxSettings", "confinement_for", "request_stop", "stop_requested",
+    "clear_stop_request", "send_fmu_log_to", "sandbox_mode_of", "sandbox_unavailable", "SANDBOX_POSSIBLE_CAUSE",
 }
 
 

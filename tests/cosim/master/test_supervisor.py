@@ -48,7 +48,7 @@ def test_a_child_that_ignores_sigterm_is_killed_after_the_grace_and_marked(monke
 def test_the_cli_calls_a_child_killed_by_us_interrupted_exit_130(tmp_path, fmu_dir, monkeypatch):
     """finish_dead_run's words for such a child: status interrupted, exit 130, the trace of
     the rows it left kept (here: none written yet, so no pair)."""
-    from cosim.master import INTERRUPT
+    from cosim.master.execution.interrupt import INTERRUPT
     monkeypatch.setitem(INTERRUPT, "requested", False)      # it sets the process's flag
     from cosim.bus.run import RunOptions
     from cosim.bus.system import default_system

@@ -1,0 +1,24 @@
+"""A request to stop, from a signal handler (Ctrl-C, SIGTERM): process-wide state behind
+functions. A run that is stepping ends at its next step boundary, never inside an FMU call
+(a PythonFMU FMU would turn a KeyboardInterrupt raised inside its doStep into fmi2Fatal);
+with no run stepping, the handler may raise at once."""
+from __future__ import annotations
+
+#: "requested": a stop was asked for; "running": how many runs are stepping now
+INTERRUPT = {"requested": False, "running": 0}
+
+
+def request_stop() -> bool:
+    """Ask the runs of this process to stop; True if one is stepping (it stops itself at its
+    next step boundary), False if none is (the caller may interrupt at once)."""
+    INTERRUPT["requested"] = True
+    return INTERRUPT["running"] > 0
+
+
+def stop_requested() -> bool:
+    return INTERRUPT["requested"]
+
+
+def clear_stop_request() -> None:
+    """Forget an earlier request (a new command in a process that ran one before)."""
+    INTERRUPT["requested"] = False
