@@ -94,6 +94,7 @@ MASTER_ROOMS = {
     "system": {"base", "model", "sandbox"},
     "execution": {"base", "model", "slaves", "system", "sandbox"},
     "results": {"base", "model", "system", "execution", "sandbox"},
+    "supervision": {"base", "model", "slaves", "system", "execution", "results", "sandbox"},
 }
 
 

@@ -1,6 +1,6 @@
 """``buscosim run``: the run and its report, in a supervised process with ``--isolate auto``
-(cosim.master.execution.supervisor), under the crash guard with ``--isolate never``
-(cosim.master.execution.crash_guard) — and what is said and written when the run's process
+(cosim.master.supervision.supervisor), under the crash guard with ``--isolate never``
+(cosim.master.supervision.crash_guard) — and what is said and written when the run's process
 died."""
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The post-mortem arena: memory a supervised run's process shares with its parent.
 
-An anonymous shared mapping made before the fork (:mod:`cosim.master.execution.supervisor`).
+An anonymous shared mapping made before the fork (:mod:`cosim.master.supervision.supervisor`).
 The child keeps there what its parent needs when it dies by a signal:
 
 - the slaves' call records (which FMU call each instance is in: :mod:`.slaves.calls`);

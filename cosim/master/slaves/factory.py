@@ -43,7 +43,7 @@ def slave_factory(isolate: str = "never", timeout_s: float | None = None, sandbo
 
     ``always`` / ``never``; ``auto`` isolates FMUs we did not build (neither our native nor
     PythonFMU FMUs) — a supplier's crash must not cost the run — unless this process is a
-    supervised run's own (:mod:`cosim.master.execution.supervisor`): then the process is the
+    supervised run's own (:mod:`cosim.master.supervision.supervisor`): then the process is the
     isolation, and every FMU runs in it (on the stepping core). ``sandbox``: the settings
     that confine each worker (:func:`worker_confinement`).
     """

@@ -1,4 +1,4 @@
-"""The crash guard's own rules (cosim/master/execution/crash_guard.py); what a crash under it
+"""The crash guard's own rules (cosim/master/supervision/crash_guard.py); what a crash under it
 gives is in test_crash_consistency.py (a segfault under every --isolate choice)."""
 import os
 import tempfile

@@ -1,4 +1,4 @@
-"""The supervisor of a run's child process (execution/supervisor.py): a child that ignores
+"""The supervisor of a run's child process (supervision/supervisor.py): a child that ignores
 the SIGTERM its parent passes on is killed after the grace and marked killed by us, so the
 run ends 'interrupted' (exit 130), not 'failed' (issue 46: the interrupt tests only had
 children that die on SIGTERM)."""
@@ -7,7 +7,7 @@ import signal
 import threading
 import time
 
-from cosim.master.execution import supervisor
+from cosim.master.supervision import supervisor
 
 
 def _stubborn_child(ready_w: int) -> int:

@@ -2,7 +2,7 @@
 
 A run's process that dies (an FMU's segfault, a kill after a signal) leaves the partial pair
 of :mod:`.csv_stream`: the rows up to the last chunk and a sidecar naming their bytes and
-sha256. Its parent (:mod:`cosim.master.execution.supervisor`) makes of it the finished pair
+sha256. Its parent (:mod:`cosim.master.supervision.supervisor`) makes of it the finished pair
 a run that failed leaves: the CSV cut at the bytes the partial sidecar vouches for, under the
 target's name, and the final sidecar with the run's status and reason.
 """
@@ -13,8 +13,8 @@ import json
 from pathlib import Path
 
 from cosim.master.files import json_text
-from .csv_stream import partial_pair
-from .trace import _replace_pair, sidecar
+from cosim.master.results.csv_stream import partial_pair
+from cosim.master.results.trace import _replace_pair, sidecar
 from cosim.master.files import atomic_path
 
 
