@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, deadline_s, tagged_env, tagged_processes, timeout_for
+from ...util import KV_MAP, deadline_s, tagged_env, tagged_processes, timeout_for
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
 

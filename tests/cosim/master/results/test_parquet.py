@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ..util import cli
+from ...util import cli
 
 pq = pytest.importorskip("pyarrow.parquet")
 

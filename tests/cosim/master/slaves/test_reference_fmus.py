@@ -16,7 +16,7 @@ import pytest
 
 from cosim.cli.app import main
 
-from ..util import DATA
+from ...util import DATA
 
 REF = DATA / "reference_fmus"
 #: model: (stop time, communication step = output interval): whole multiples of the

@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-from ..util import DATA, build_c_fmu, cli
+from ...util import DATA, build_c_fmu, cli
 from .test_reference_fmus import CASES, FEED_STARTS, SETTINGS, _system_file, run_cli
 
 ME = [(v, m) for v, m, kind in CASES if kind == "model-exchange"]

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ..util import build_c_fmu, cli
+from ...util import build_c_fmu, cli
 
 KI, H = 2.0, 1e-3
 LOOP = """connections = ["integ.y -> lim.u", "lim.y -> integ.u"]

@@ -9,7 +9,7 @@ from cosim.master.execution.execution import Execution
 from cosim.master.execution.manipulators import Pulse, Ramp, SetValue, Sine, StepChange, from_event
 from cosim.master.system.spec import Connection, Experiment, System, SystemSpec
 
-from ..mock import MockSlave, counter_model, make_info, ramp_model, sink_model
+from ...mock import MockSlave, counter_model, make_info, ramp_model, sink_model
 
 SRC = make_info("src", outputs=("y",), no_feedthrough=("y",))
 SINK = make_info("sink", inputs=("u",), outputs=("seen",))

@@ -15,12 +15,12 @@ from cosim.master.execution.execution import Execution
 from cosim.master.results.trace import csv_text
 from cosim.master.system.spec import Connection, Event, Experiment, System, SystemSpec
 
-from ..util import KV_MAP, build_c_fmu
+from ...util import KV_MAP, build_c_fmu
 
 if isinstance(library(), str):
     pytest.skip(f"no stepping core here: {library()}", allow_module_level=True)
 
-REFERENCE = Path(__file__).resolve().parents[2] / "data" / "reference_fmus" / "fmi2"
+REFERENCE = Path(__file__).resolve().parents[3] / "data" / "reference_fmus" / "fmi2"
 
 
 @pytest.fixture(scope="module")
@@ -274,7 +274,7 @@ def test_a_session_on_the_core_kicks_like_the_python_loop(fmu_dir):
 
 
 def test_an_unknown_engine_is_a_configuration_error(fmus, tmp_path):
-    from ..util import cli
+    from ...util import cli
     sysfile = tmp_path / "s.toml"
     sysfile.write_text(f'[experiment]\nstop_s = 0.1\nengine = "fast"\n'
                        f'[components.f]\nfmu = "{fmus["feedthrough_fmu"]}"\n')

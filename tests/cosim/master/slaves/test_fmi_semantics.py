@@ -15,7 +15,7 @@ from cosim.master.slaves.fmi2 import Fmi2Slave
 from cosim.master.system.ssp import export_ssp
 from cosim.master.system.spec import Connection, Event, Experiment, System, SystemSpec
 
-from ..util import build_c_fmu, cli
+from ...util import build_c_fmu, cli
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from cosim.master.errors import ConfigError, FmuFileError
 from cosim.master.model.info import Variable, load_model_info
 from cosim.master.model.units import UnitDef, conversion, parse_quantity, parse_unit
 
-from ..util import DATA, build_c_fmu, cli
+from ...util import DATA, build_c_fmu, cli
 
 #: (unit, SI factor, exponents of kg m s A K mol cd rad): the issue's list and ours
 TABLE = [("N.m", 1.0, (1, 2, -2, 0, 0, 0, 0, 0)), ("N*m", 1.0, (1, 2, -2, 0, 0, 0, 0, 0)),

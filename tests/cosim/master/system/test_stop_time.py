@@ -6,7 +6,7 @@ import json
 import pandas as pd
 import pytest
 
-from ..util import build_c_fmu, cli
+from ...util import build_c_fmu, cli
 
 
 @pytest.fixture(scope="module")

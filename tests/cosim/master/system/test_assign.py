@@ -8,7 +8,7 @@ from cosim.master.system.assignments import (
 from cosim.master.errors import ConfigError
 from cosim.master.model.info import Variable
 
-from ..mock import make_info
+from ...mock import make_info
 
 
 def _var(name, type_="Real", unit=""):

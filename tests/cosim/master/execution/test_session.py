@@ -7,7 +7,7 @@ from cosim.master.errors import ConfigError, UnsupportedFmuError
 from cosim.master.execution.session import Session
 from cosim.master.system.spec import System
 
-from ..util import KV_MAP
+from ...util import KV_MAP
 
 
 def _session(fmu_dir, joint="joint_B.fmu", **changes):

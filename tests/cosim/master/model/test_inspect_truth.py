@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from ..util import DATA, build_c_fmu, cli, rewrite_fmu
+from ...util import DATA, build_c_fmu, cli, rewrite_fmu
 
 
 def test_problems_are_counted_once_on_stdout(kv_fmu, tmp_path):

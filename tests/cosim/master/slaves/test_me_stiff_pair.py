@@ -23,7 +23,7 @@ import pandas as pd
 import pytest
 from scipy.linalg import expm
 
-from ..util import build_c_fmu, cli
+from ...util import build_c_fmu, cli
 
 M1, K1, M2, KC, DC, MC, X20 = 1.0, 100.0, 1.0, 1e5, 100.0, 0.5, 0.01
 PAIR = """connections = ["mass.x -> coup.x1", "mass.v -> coup.v1", "mass.a -> coup.a1",

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ..util import cli, rewrite_fmu
+from ...util import cli, rewrite_fmu
 
 PROBLEM = "ModelStructure/InitialUnknowns does not contain the expected set of variables"
 

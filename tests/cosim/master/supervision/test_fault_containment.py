@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ..util import (HANG_ONLY_S, KV_MAP, cli, deadline_s, rewrite_fmu, tagged_env,
+from ...util import (HANG_ONLY_S, KV_MAP, cli, deadline_s, rewrite_fmu, tagged_env,
                     tagged_processes, timeout_for)
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
@@ -294,7 +294,7 @@ def test_an_isolated_fmu_that_prints_to_stdout_does_not_disturb_the_run(tmp_path
     the protocol) at every step runs isolated like in process and like fmpy; its text goes to
     its FMU log (on stderr with --verbose), never to the master's stdout."""
     import fmpy
-    from ..util import build_c_fmu
+    from ...util import build_c_fmu
     fmu = build_c_fmu(tmp_path, "chatty_fmu")
     results = {}
     for mode, verbose in (("always", "--verbose"), ("always", "--quiet"), ("never", "--quiet")):

@@ -10,7 +10,7 @@ from cosim.master.errors import FmuFileError, UnsupportedFmuError
 from cosim.master.model.info import load_model_info
 from cosim.master.procstat import running
 
-from ..util import DATA
+from ...util import DATA
 
 
 def _md(fmi="2.0", cs=True, me=False, doctype=False):

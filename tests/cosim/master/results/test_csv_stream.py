@@ -13,7 +13,7 @@ from cosim.master.execution.execution import Execution
 from cosim.master.results.csv_stream import CsvStream
 from cosim.master.system.spec import Connection, Experiment, System, SystemSpec
 
-from ..mock import MockSlave, counter_model, make_info, sink_model
+from ...mock import MockSlave, counter_model, make_info, sink_model
 
 SRC = make_info("src", outputs=("y",), no_feedthrough=("y",))
 SINK = make_info("sink", inputs=("u",), outputs=("seen",))

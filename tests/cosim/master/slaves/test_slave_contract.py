@@ -17,8 +17,8 @@ from cosim.master.slaves.fmi3 import Fmi3Slave
 from cosim.master.slaves.isolated import IsolatedSlave
 from cosim.master.slaves.model_exchange import ModelExchangeSlave
 
-from ..mock import MockSlave, make_info
-from ..util import DATA, build_c_fmu
+from ...mock import MockSlave, make_info
+from ...util import DATA, build_c_fmu
 
 REF = DATA / "reference_fmus"
 MEMBERS = sorted({n for n in vars(Slave) if not n.startswith("_")} | set(Slave.__annotations__))

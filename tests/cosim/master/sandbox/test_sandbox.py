@@ -255,7 +255,7 @@ def test_our_own_fmus_run_confined_under_on(fmu_dir, tmp_path):
 
 
 def _reference_cases():
-    from tests.cosim.master.test_reference_fmus import CASES
+    from tests.cosim.master.slaves.test_reference_fmus import CASES
     return CASES
 
 
@@ -264,7 +264,7 @@ def test_reference_fmus_run_confined_as_unconfined(tmp_path, version, model, kin
     """Every Reference FMU, FMI 2.0 and 3.0, co-simulation and Model Exchange: the same CSV
     (byte for byte) confined in a supervised child as unconfined in this process, and
     nothing refused (they try nothing)."""
-    from tests.cosim.master.test_reference_fmus import (FEED_STARTS, REF, SETTINGS,
+    from tests.cosim.master.slaves.test_reference_fmus import (FEED_STARTS, REF, SETTINGS,
                                                         _system_file, run_cli)
     stop, h = SETTINGS[model]
     starts = FEED_STARTS[version] if model == "Feedthrough" else {}

@@ -13,9 +13,9 @@ from cosim.master.execution.execution import Execution
 from cosim.master.system.ssp import export_ssp, import_ssp
 from cosim.master.system.spec import Connection, Experiment, System, SystemSpec
 
-from ..util import cli
+from ...util import cli
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[4]
 
 
 @pytest.fixture(scope="module")
