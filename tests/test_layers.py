@@ -125,6 +125,8 @@ def test_other_layers_use_only_the_masters_public_api():
                 if node.level:
                     mod = ".".join(name.split(".")[: -node.level + (path.name == "__init__.py")]
                                    + [mod])
+                if mod == "cosim.master.process" and name.startswith("cosim.cli"):
+                    continue                     # a command's process: the CLI's alone
                 if mod.startswith("cosim.master."):
                     pytest.fail(f"{name} imports {mod}: import from cosim.master instead")
                 if mod == "cosim.master":

@@ -59,7 +59,7 @@ def _interrupt(signum, frame):
     callback or a ``__del__`` (an import's module-lock callback, measured once in CI) is
     swallowed by the interpreter, and the noted request then stops the next run at its
     first step and the command with exit 130 (:func:`_unraisable` keeps it quiet)."""
-    from ..master import request_stop
+    from ..master.process import request_stop
     if not request_stop():                     # no run stepping: interrupt at once
         raise KeyboardInterrupt
 
@@ -75,8 +75,8 @@ def _unraisable(unraisable) -> None:
 def main(argv=None) -> int:
     """Run one command; return its exit code (errors are reported on stderr)."""
     args = build_parser().parse_args(argv)
-    from ..master import (ACCEPT_ENV, clear_stop_request, send_fmu_log_to,  # after --help:
-                          stop_requested)                                   # it needs none
+    from ..master.process import (ACCEPT_ENV, clear_stop_request,  # after --help: it
+                                  send_fmu_log_to, stop_requested)  # needs none
     PROGRESS["on"] = not args.quiet
     clear_stop_request()                 # (main may be called again in a process)
     signal.signal(signal.SIGTERM, _interrupt)      # SIGTERM ends a command like Ctrl-C
@@ -96,7 +96,8 @@ def main(argv=None) -> int:
 
 def entry() -> None:
     """Console entry point: :func:`main`, then the process ends through the PythonFMU rules."""
-    from ..master import abandoned_calls, exit_process
+    from ..master import exit_process
+    from ..master.process import abandoned_calls
     code = EXIT_INTERRUPTED
     try:
         code = main()

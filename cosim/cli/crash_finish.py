@@ -13,7 +13,8 @@ import sys
 
 
 def main(argv: list[str]) -> int:
-    from ..master import ChildEnd, call_in_arena, crash_state, remove_extractions
+    from ..master import remove_extractions
+    from ..master.process import ChildEnd, call_in_arena, crash_state
     from .dead_run import finish_dead_run
     try:
         state, arena = crash_state(argv[0])

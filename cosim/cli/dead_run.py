@@ -13,7 +13,8 @@ def finish_dead_run(end, out, system, plot=None, after="the run's process is gon
     """The run's process died (``end``: a ChildEnd): its partial pair finished (``plot``
     drawn from it), the reason said (``after``: what became of the process); exit 3, or 130
     if it was killed after a signal."""
-    from ..master import RunResult, finish_dead_pair, request_stop, spec_as_dict
+    from ..master import RunResult, finish_dead_pair, spec_as_dict
+    from ..master.process import request_stop
     from ..bus.run import versions
     if end.killed_by_us:
         status, code = "interrupted", EXIT_INTERRUPTED

@@ -21,12 +21,17 @@ room            what it holds                                         imports
                 compiled stepping core, the pool of case processes
 ``results/``    the files a run writes: CSV pair, CSV stream, Parquet execution, system,
                                                                       model, base
+``sandbox/``    confining a process that runs FMUs (Landlock,         base
+                seccomp, the parent's watcher of refusals)
+``supervision/`` a run's process watched, guarded and finished        every room
 ==============  ====================================================  ====================
 
 Other layers import only the names below (``from cosim.master import Execution``), which
 are loaded on first use so that ``import cosim.master`` stays light (the CLI imports it
-before its signal handlers are in place). ``tests/cosim/master/test_public_api.py`` freezes
-the list; ``tests/test_layers.py`` holds the arrows.
+before its signal handlers are in place); what only a command's process needs (the crash
+guard, a dead child's post-mortem, the stop request, the FMU log sink) is
+:mod:`cosim.master.process`, which only the CLI imports. ``tests/cosim/master/test_public_api.py``
+freezes both lists; ``tests/test_layers.py`` holds the arrows.
 """
 from __future__ import annotations
 
@@ -51,7 +56,6 @@ _EXPORTS = {
     "Variable": ("model.info", "Variable"),
     "load_model_info": ("model.info", "load_model_info"),
     "extracted": ("model.archive", "extracted"),
-    "ACCEPT_ENV": ("model.info", "ACCEPT_ENV"),
     "parse_quantity": ("model.units", "parse_quantity"),
     "parse_change": ("model.units", "parse_change"),
     "parse_range": ("model.units", "parse_range"),
@@ -63,7 +67,6 @@ _EXPORTS = {
     "built_by_us": ("slaves.factory", "built_by_us"),
     "STEP_RESULTS": ("slaves.contract", "STEP_RESULTS"),
     "STATUS": ("slaves.base", "STATUS"),
-    "send_fmu_log_to": ("slaves.base", "send_fmu_log_to"),
     "make_slave": ("slaves.factory", "make_slave"),
     "slave_factory": ("slaves.factory", "slave_factory"),
     "start_value_setter": ("slaves.fmi2", "start_value_setter"),
@@ -93,9 +96,6 @@ _EXPORTS = {
     # execution
     "Execution": ("execution.execution", "Execution"),
     "RunResult": ("execution.execution", "RunResult"),
-    "request_stop": ("execution.interrupt", "request_stop"),
-    "stop_requested": ("execution.interrupt", "stop_requested"),
-    "clear_stop_request": ("execution.interrupt", "clear_stop_request"),
     "Session": ("execution.session", "Session"),
     "GENERIC_EVENTS": ("execution.manipulators", "GENERIC_EVENTS"),
     "Pulse": ("execution.manipulators", "Pulse"),
@@ -103,17 +103,11 @@ _EXPORTS = {
     "StepChange": ("execution.manipulators", "StepChange"),
     "Observer": ("execution.observers", "Observer"),
     "ProgressObserver": ("execution.observers", "ProgressObserver"),
-    "abandoned_calls": ("execution.watchdog", "abandoned"),
     "drive_for": ("execution.core.drive", "drive_for"),
     "needs_fresh_process": ("execution.case_pool", "needs_fresh_process"),
-    "ChildEnd": ("supervision.supervisor", "ChildEnd"),
     "run_in_child": ("supervision.supervisor", "run_in_child"),
-    "call_in_arena": ("supervision.supervisor", "call_in_arena"),
-    "crash_guarded": ("supervision.crash_guard", "guarded"),
     "cache_dir": ("clib", "cache_dir"),
     "remove_extractions": ("model.archive", "remove_extractions"),
-    "crash_state": ("supervision.crash_guard", "crash_state"),
-    "CRASH_SIGNAL_SLOT": ("supervision.crash_guard", "SIGNAL_SLOT"),
     "warm_up": ("supervision.supervisor", "warm_up"),
     "confinement_for": ("supervision.supervisor", "confinement_for"),
     "SandboxSettings": ("sandbox.policy", "SandboxSettings"),

@@ -11,13 +11,13 @@ import pytest
 import cosim.master as master
 
 API = {
-    "ACCEPT_ENV", "Assignment", "CRASH_SIGNAL_SLOT", "ChildEnd", "ConfigError", "Connection", "CosimError", "CsvStream",
+    "Assignment", "ConfigError", "Connection", "CosimError", "CsvStream",
     "DEFAULT_TIMEOUT_S", "EVENTS_ANNOTATION", "Event", "Execution", "Experiment",
     "FmuFileError", "GENERIC_EVENTS", "ModelError", "ModelInfo",
     "Observer", "OutputError", "ProgressObserver", "Pulse", "RunResult", "STATUS", "STEP_RESULTS", "Session", "Sine", "Slave",
     "StepChange", "System", "SystemSpec", "SystemStructureError", "TerminationRequested",
-    "TraceTable", "UnsupportedFmuError", "Variable", "abandoned_calls", "atomic_path",
-    "atomic_write_text", "cache_dir", "call_in_arena", "cannot_run_here", "check_outputs", "compile_sources", "convert", "crash_guarded", "crash_state", "csv_row", "drive_for", "ensure_dir",
+    "TraceTable", "UnsupportedFmuError", "Variable", "atomic_path",
+    "atomic_write_text", "cache_dir", "cannot_run_here", "check_outputs", "compile_sources", "convert", "csv_row", "drive_for", "ensure_dir",
     "exit_process", "export_ssp", "extracted", "finish_dead_pair", "fmu_platforms", "import_ssp", "invocation", "is_parquet",
     "json_text",
     "load_model_info", "load_system", "make_slave", "n_steps", "name_problems",
@@ -25,13 +25,20 @@ API = {
     "parse_range", "read_toml", "remove_extractions", "run_cases", "run_in_child", "running", "slave_factory", "spec_as_dict",
     "split_assignment", "built_by_us", "supervised", "BuscosimWarning", "start_value_setter", "typed_values", "unit_conversion", "unit_definition", "warm_up",
     "variable_unit", "write_results", "group_members", "warnings_in",
-    "SandboxSettings", "confinement_for", "request_stop", "stop_requested",
-    "clear_stop_request", "send_fmu_log_to", "sandbox_mode_of", "sandbox_unavailable", "SANDBOX_POSSIBLE_CAUSE",
+    "SandboxSettings", "confinement_for",     "sandbox_mode_of", "sandbox_unavailable", "SANDBOX_POSSIBLE_CAUSE",
 }
+
+
+#: what only a command's process needs (cosim.master.process; only the CLI imports it)
+PROCESS = {"ACCEPT_ENV", "send_fmu_log_to", "request_stop", "stop_requested", "clear_stop_request", "abandoned_calls", "ChildEnd", "call_in_arena", "crash_guarded", "crash_state", "CRASH_SIGNAL_SLOT"}
 
 
 def test_the_public_names_are_the_frozen_list():
     assert set(master.__all__) == API
+    from cosim.master import process
+    assert set(process.__all__) == PROCESS and not PROCESS & API
+    for name in PROCESS:
+        assert getattr(process, name) is not None
 
 
 @pytest.mark.parametrize("name", sorted(API))
