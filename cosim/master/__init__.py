@@ -35,7 +35,7 @@ freezes both lists; ``tests/test_layers.py`` holds the arrows.
 """
 from __future__ import annotations
 
-import importlib
+from .lazy import lazy_getattr
 
 #: public name -> (module below cosim.master, attribute there)
 _EXPORTS = {
@@ -131,14 +131,7 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str):
-    try:
-        module, attr = _EXPORTS[name]
-    except KeyError:
-        raise AttributeError(f"module 'cosim.master' has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(f"{__name__}.{module}"), attr)
-    globals()[name] = value          # loaded once
-    return value
+__getattr__ = lazy_getattr(__name__, globals(), _EXPORTS)
 
 
 def __dir__():

@@ -6,7 +6,7 @@ the accept-problems switch its workers inherit. Only :mod:`cosim.cli` imports th
 """
 from __future__ import annotations
 
-import importlib
+from .lazy import lazy_getattr
 
 #: name -> (module below cosim.master, attribute there)
 _EXPORTS = {
@@ -26,12 +26,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str):
-    try:
-        module, attr = _EXPORTS[name]
-    except KeyError:
-        raise AttributeError(f"module 'cosim.master.process' has no attribute {name!r}") \
-            from None
-    value = getattr(importlib.import_module(f"cosim.master.{module}"), attr)
-    globals()[name] = value          # loaded once
-    return value
+__getattr__ = lazy_getattr(__name__, globals(), _EXPORTS)

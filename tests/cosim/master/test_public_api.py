@@ -61,4 +61,4 @@ def test_importing_the_master_loads_no_room():
             "print(sorted(m for m in sys.modules if m.startswith('cosim.master.')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
-    assert out.strip() == "[]"
+    assert out.strip() == "['cosim.master.lazy']"      # the loader of the names, nothing else
