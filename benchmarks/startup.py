@@ -58,7 +58,7 @@ ssp, out, ids = sys.argv[1], sys.argv[2], sys.argv[3].split(",")
 sim = ecospy.EcosSimulation(step_size=1e-3, ssp_path=ssp)
 sim.add_csv_writer(out, identifiers=ids)
 assert sim.init(parameter_set="start_values")
-sim.step_until(60.0)
+sim.step_until(float(sys.argv[4]))
 sim.terminate()
 """
 
@@ -80,13 +80,14 @@ def _versus_ecos(cli, fmus, tmp: Path) -> None:
                           "--export-ssp", str(ssp)], check=True, capture_output=True)
     with zipfile.ZipFile(ssp) as zf:
         zf.extractall(tmp / "ssp")
-    ours = cli + ["run", "--quiet", "--system", str(ssp), "--stop-time", "60", "--out",
+    stop = size(60, 2)                           # (quick: a smoke run of 2 s)
+    ours = cli + ["run", "--quiet", "--system", str(ssp), "--stop-time", str(stop), "--out",
                   str(tmp / "ours.csv")]
-    _wall(ours)
+    _wall(ours)                                  # the bytecode caches: not timed
     with open(tmp / "ours.csv", newline="") as fh:
         columns = next(csv.reader(fh))[1:]
     ecos = [sys.executable, "-c", _ECOS, str(tmp / "ssp"), str(tmp / "ecos.csv"),
-            ",".join(c.replace(".", "::", 1) for c in columns)]
+            ",".join(c.replace(".", "::", 1) for c in columns), str(stop)]
     _wall(ecos)
     walls = {"ours": [], "ecos": []}
     for _ in range(ROUNDS):
@@ -99,7 +100,7 @@ def _versus_ecos(cli, fmus, tmp: Path) -> None:
     print(f"the same run: max |θ_ours - θ_ecos| = {abs(a - b).max():.3g} rad of a "
           f"{abs(a).max():.3g} rad peak, {len(a)} and {len(b)} rows (ecos writes 6 decimals: "
           "its rounding)")
-    print(f"whole_run_60s_s: {med['ours']:.3f} (buscosim run of the exported SSP, "
+    print(f"whole_run_60s_s: {med['ours']:.3f} ({stop:g} s: buscosim run of the exported SSP, "
           f"{len(columns)} recorded columns as CSV)")
     print(f"whole_run_over_ecos: {med['ours'] / med['ecos']:.2f} (ecos {med['ecos']:.3f} s, "
           "the same SSP and columns, its own CSV writer, from Python)")
@@ -113,7 +114,7 @@ def main():
                      str(fmus / "vehicle.fmu"), "--stop-time", "0.001", "--gust-n", "0",
                      "--out", str(Path(tmp) / "one.csv")]
         _wall(run)                    # bytecode caches and the core's build: not timed
-        long = [a if a != "0.001" else "60" for a in run]
+        long = [a if a != "0.001" else str(size(60, 2)) for a in run]   # (quick: 2 s)
         helps, firsts, confined = [], [], {"on": [], "off": [], "on60": [], "off60": []}
         for _ in range(ROUNDS):
             helps.append(_wall(cli + ["--help"]))

@@ -168,10 +168,9 @@ def _confine() -> None:
     if text:
         import importlib
         from cosim.master.sandbox import Confinement
-        # what a slave imports on first use, here: fmpy's import runs ldconfig and gcc
-        # (ctypes.util.find_library), which the sandbox would refuse and name
-        for name in ("fmpy", "fmpy.fmi2", "fmpy.fmi3"):
-            importlib.import_module(name)
+        # fmpy's import runs ldconfig and gcc (ctypes.util.find_library), which the sandbox
+        # would refuse and name: here, before (its modules import later, reading only)
+        importlib.import_module("fmpy")
         Confinement.in_spawned(text).enter()
 
 

@@ -185,7 +185,7 @@ def test_sweep_points_are_confined_and_results_name_the_refusals(intruder, fmu_d
     a = _study_attempts(tmp_path)
     sweep = tmp_path / "s.toml"
     sweep.write_text(f'[sweep]\nvehicle_fmu = "{fmu_dir / "vehicle.fmu"}"\nanalysis = "gust"\n'
-                     f'stop_s = 4.0\n[axes]\njoint = ["{_intruder_fmu(intruder)}"]\n'
+                     f'stop_s = 2.0\n[axes]\njoint = ["{_intruder_fmu(intruder)}"]\n'
                      'speed_kmh = [40]\n')
     r = cli("sweep", sweep, "--out", a.out / "sw", "--workers", "1", env=a.env_vars)
     assert r.returncode == 0, r.stderr
@@ -194,10 +194,7 @@ def test_sweep_points_are_confined_and_results_name_the_refusals(intruder, fmu_d
     res = pd.read_csv(a.out / "sw" / "results.csv")
     assert list(res["status"]) == ["ok"]
     assert f"tried to connect to 127.0.0.1:{a.port}" in res["sandbox"].item()
-    off = cli("sweep", sweep, "--out", a.out / "sw_off", "--workers", "1", "--sandbox", "off",
-              env=a.env_vars)
-    assert off.returncode == 0, off.stderr
-    assert a.outside.exists() and a.connected()               # the FMU really tries
+    # (that the FMU really tries: test_off_lets_every_attempt_through_...)
 
 
 def test_the_python_api_confines_and_warns(intruder, fmu_dir, tmp_path):
