@@ -163,6 +163,7 @@ def _study_attempts(tmp_path):
     return a
 
 
+@pytest.mark.slow                 # a Dask study: the fast set has the run's cases
 def test_compare_cases_are_confined_and_the_report_names_each_refusal(intruder, fmu_dir,
                                                                       tmp_path):
     pytest.importorskip("distributed")
@@ -180,6 +181,7 @@ def test_compare_cases_are_confined_and_the_report_names_each_refusal(intruder, 
     assert "failed" not in summary.split("\n", 1)[1]          # the cases themselves ran
 
 
+@pytest.mark.slow                 # a Dask study: the fast set has the run's cases
 def test_sweep_points_are_confined_and_results_name_the_refusals(intruder, fmu_dir, tmp_path):
     pytest.importorskip("distributed")
     a = _study_attempts(tmp_path)
@@ -256,6 +258,7 @@ def _reference_cases():
     return CASES
 
 
+@pytest.mark.slow                 # 26 cases; the fast set has our FMUs confined under on
 @pytest.mark.parametrize("version, model, kind", _reference_cases())
 def test_reference_fmus_run_confined_as_unconfined(tmp_path, version, model, kind):
     """Every Reference FMU, FMI 2.0 and 3.0, co-simulation and Model Exchange: the same CSV
@@ -350,6 +353,7 @@ def test_a_memory_limit_holds_the_fmus_allocations(intruder, tmp_path):
     assert r.returncode == 2 and "--sandbox-memory-mb 10.0: give a size in MiB >= 64" in r.stderr
 
 
+@pytest.mark.slow                 # three commands twice; the run is in the fast set
 @pytest.mark.parametrize("command", ["linearize", "characteristic", "map"])
 def test_commands_that_drive_a_joint_alone_are_confined(intruder, tmp_path, command):
     """``linearize``, ``characteristic`` and ``map --fmu`` run a supplier's joint in a
