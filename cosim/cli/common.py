@@ -217,7 +217,17 @@ def sandbox_settings(args, base=None):
         allow_connect=base.allow_connect + tuple(args.sandbox_allow_connect),
         allow_exec=base.allow_exec or bool(args.sandbox_allow_exec),
         memory_mb=base.memory_mb if args.sandbox_memory_mb is None else
-        parse_quantity(args.sandbox_memory_mb, "", "--sandbox-memory-mb"))
+        _mebibytes(args.sandbox_memory_mb))
+
+
+def _mebibytes(text: str) -> float:
+    """``--sandbox-memory-mb``'s value: a number of MiB (ConfigError naming the option)."""
+    from ..master import ConfigError
+    try:
+        return float(text)
+    except ValueError:
+        raise ConfigError(f"--sandbox-memory-mb {text!r}: give a number of MiB, e.g. "
+                          "2048") from None
 
 
 class _JointOption(argparse.Action):

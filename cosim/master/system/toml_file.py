@@ -115,9 +115,12 @@ def _sandbox(table, base: Path, problems: list) -> SandboxSettings:
     """The ``[sandbox]`` table: mode, allow_read, allow_write (paths relative to the file's
     folder), allow_connect ("HOST:PORT"), allow_exec."""
     keys = {"mode", "allow_read", "allow_write", "allow_connect", "allow_exec", "memory_mb"}
-    if not isinstance(table, dict) or set(table) - keys:
+    if not isinstance(table, dict):
         problems.append(f"sandbox: a table of {', '.join(sorted(keys))}")
         return SandboxSettings()
+    if set(table) - keys:
+        problems.append(f"sandbox: unknown keys {sorted(set(table) - keys)}; allowed: "
+                        f"{', '.join(sorted(keys))}")
     lists = {}
     for key in ("allow_read", "allow_write", "allow_connect"):
         value = table.get(key, [])

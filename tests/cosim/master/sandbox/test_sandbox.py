@@ -332,6 +332,14 @@ def test_bad_sandbox_settings_are_named_together(tmp_path, intruder):
     assert r.returncode == 2
     assert "sandbox.mode = 'maybe': use auto, on or off" in r.stderr
     assert "sandbox.allow_exec: true or false" in r.stderr
+    worse = tmp_path / "worse.toml"
+    worse.write_text(intruder.read_text() + '[sandbox]\nmode = "x"\nextra = 1\n')
+    r = cli("run", "--system", worse, "--out", tmp_path / "w.csv")
+    assert r.returncode == 2 and "sandbox: unknown keys ['extra']" in r.stderr
+    assert "sandbox.mode = 'x'" in r.stderr                  # every problem at once
+    r = cli("run", "--system", intruder, "--out", tmp_path / "y.csv", "--sandbox-memory-mb",
+            "lots")
+    assert r.returncode == 2 and "--sandbox-memory-mb 'lots': give a number of MiB" in r.stderr
 
 
 def test_a_memory_limit_holds_the_fmus_allocations(intruder, tmp_path):
