@@ -82,11 +82,11 @@ def _warn(bus) -> None:
     doubt, each refusal of the sandbox."""
     import warnings
 
-    from ..master import BuscosimWarning
+    from ..master import BuscosimWarning, is_sandbox_refusal
     if bus.joint_check is not None and bus.joint_check.warning:
         warnings.warn(bus.joint_check.text, BuscosimWarning, stacklevel=4)
     for text in bus.outcome.notices:
-        if "refused by the sandbox" in text:
+        if is_sandbox_refusal(text):
             warnings.warn(text, BuscosimWarning, stacklevel=4)
 
 

@@ -1,4 +1,4 @@
-"""The commands that drive a joint FMU alone (``linearize``, ``map --fmu``,
+"""The commands that drive a joint FMU alone (``linearize``, ``map --joint``,
 ``characteristic``): in a supervised, confined child process where the sandbox says so (a
 supplier's FMU under ``--sandbox auto``, every FMU under ``on``), as ``buscosim run`` does."""
 from __future__ import annotations

@@ -113,6 +113,7 @@ _EXPORTS = {
     "SandboxSettings": ("sandbox.policy", "SandboxSettings"),
     "sandbox_unavailable": ("sandbox.confine", "unavailable"),
     "sandbox_mode_of": ("sandbox.confine", "mode_of"),
+    "is_sandbox_refusal": ("sandbox.watch", "is_refusal"),
     "SANDBOX_POSSIBLE_CAUSE": ("sandbox.confine", "POSSIBLE_CAUSE"),
     "run_cases": ("execution.case_pool", "run_cases"),
     # results

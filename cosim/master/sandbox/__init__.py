@@ -12,8 +12,8 @@ kernel's calls in :mod:`.kernel`.
 from .confine import (POSSIBLE_CAUSE, Confinement, confined, decide, mode_of, not_confined, record, refusal_notices,
                       sandbox_notices, unavailable, worker_ended, new_run)
 from .policy import MODES, Policy, SandboxSettings, parse_endpoint, resolve
-from .watch import refusal_text
+from .watch import is_refusal, refusal_text
 
 __all__ = ["POSSIBLE_CAUSE", "Confinement", "MODES", "Policy", "SandboxSettings", "confined", "decide", "mode_of",
-           "not_confined", "parse_endpoint", "record", "refusal_notices", "refusal_text",
+           "not_confined", "parse_endpoint", "record", "is_refusal", "refusal_notices", "refusal_text",
            "resolve", "sandbox_notices", "unavailable", "worker_ended", "new_run"]

@@ -175,7 +175,16 @@ def refusal_text(refusal: dict) -> str:
     times = f" ({refusal['count']} times)" if refusal.get("count", 1) > 1 else ""
     lift = (f"allow it with {refusal['option']}" if refusal.get("option") else
             "no option allows it but --sandbox off")
-    return f"{who} tried to {refusal['what']}{times}: refused by the sandbox; {lift}"
+    return f"{who} tried to {refusal['what']}{times}: {REFUSED}; {lift}"
+
+
+#: the words that mark a notice as a refusal of the sandbox (:func:`is_refusal`)
+REFUSED = "refused by the sandbox"
+
+
+def is_refusal(notice: str) -> bool:
+    """True if ``notice`` is one of :func:`refusal_text`'s sentences."""
+    return f": {REFUSED}; " in notice
 
 
 class _Memory:

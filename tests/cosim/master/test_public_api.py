@@ -25,7 +25,7 @@ API = {
     "parse_range", "read_toml", "remove_extractions", "run_cases", "run_in_child", "running", "slave_factory", "spec_as_dict",
     "split_assignment", "built_by_us", "supervised", "BuscosimWarning", "start_value_setter", "typed_values", "unit_conversion", "unit_definition", "warm_up",
     "variable_unit", "write_results", "group_members", "warnings_in",
-    "SandboxSettings", "confinement_for",     "sandbox_mode_of", "sandbox_unavailable", "SANDBOX_POSSIBLE_CAUSE",
+    "SandboxSettings", "confinement_for",     "sandbox_mode_of", "sandbox_unavailable", "is_sandbox_refusal", "SANDBOX_POSSIBLE_CAUSE",
 }
 
 
