@@ -82,6 +82,12 @@ def build_c_fmu(out_dir: Path, name: str = "kv_joint") -> Path:
     return fmu
 
 
+#: a system file's connections of the bus (vehicle <-> joint with standard names)
+BUS_CONNECTIONS = ('connections = ["vehicle.theta_rad -> joint.theta_rad",\n'
+                   '               "vehicle.theta_dot_radps -> joint.theta_dot_radps",\n'
+                   '               "joint.torque_nm -> vehicle.joint_torque_nm"]\n')
+
+
 KV_MAP = ("theta_rad=phi*0.017453292519943295,theta_dot_radps=phidot*0.017453292519943295,"
           "torque_nm=Mz*-1")
 

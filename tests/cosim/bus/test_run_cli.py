@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ..util import KV_MAP, cli
+from ..util import BUS_CONNECTIONS, KV_MAP, cli
 
 
 def _run(fmu_dir, out, *extra, joint="joint_A.fmu"):
@@ -117,10 +117,7 @@ def test_system_file_runs_like_default(fmu_dir, tmp_path):
     sys_file = tmp_path / "s.toml"
     sys_file.write_text(f'''
 record = ["vehicle.theta_rad", "joint.torque_nm"]
-connections = ["vehicle.theta_rad -> joint.theta_rad",
-               "vehicle.theta_dot_radps -> joint.theta_dot_radps",
-               "joint.torque_nm -> vehicle.joint_torque_nm"]
-[experiment]
+{BUS_CONNECTIONS}[experiment]
 stop_s = 1.0
 step_s = 1e-3
 [components.vehicle]

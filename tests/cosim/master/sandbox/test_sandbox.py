@@ -12,16 +12,13 @@ import socket
 import pytest
 
 from cosim.master.sandbox import unavailable
-from tests.cosim.util import build_c_fmu, cli
+from tests.cosim.util import BUS_CONNECTIONS, build_c_fmu, cli
 
 pytestmark = pytest.mark.skipif(unavailable() is not None, reason=f"{unavailable()}")
 
 PROBES = ("write", "read", "connect", "exec", "signal")
 SYSTEM = """record = ["joint.torque_nm", "vehicle.theta_rad", {probes}]
-connections = ["vehicle.theta_rad -> joint.theta_rad",
-               "vehicle.theta_dot_radps -> joint.theta_dot_radps",
-               "joint.torque_nm -> vehicle.joint_torque_nm"]
-[experiment]
+{connections}[experiment]
 stop_s = 1.0
 step_s = 1e-3
 [components.vehicle]
@@ -42,7 +39,8 @@ def intruder(tmp_path_factory, fmu_dir):
     fmu = build_c_fmu(folder, "intruder_joint")
     system = folder / "bus.toml"
     probes = ", ".join(f'"joint.probe_{p}"' for p in PROBES + ("tmp", "alloc"))
-    system.write_text(SYSTEM.format(probes=probes, vehicle=fmu_dir / "vehicle.fmu", joint=fmu))
+    system.write_text(SYSTEM.format(probes=probes, connections=BUS_CONNECTIONS,
+                                    vehicle=fmu_dir / "vehicle.fmu", joint=fmu))
     return system
 
 

@@ -12,8 +12,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ...util import (HANG_ONLY_S, KV_MAP, cli, deadline_s, rewrite_fmu, tagged_env,
-                    tagged_processes, timeout_for)
+from ...util import (BUS_CONNECTIONS, HANG_ONLY_S, KV_MAP, cli, deadline_s, rewrite_fmu,
+                    tagged_env, tagged_processes, timeout_for)
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
 
@@ -77,10 +77,7 @@ def test_isolated_and_in_process_runs_are_identical(fmu_dir, tmp_path):
     assert (tmp_path / "never.csv").read_bytes() == (tmp_path / "always.csv").read_bytes()
 
 
-_SYSTEM = """connections = ["vehicle.theta_rad -> joint.theta_rad",
-               "vehicle.theta_dot_radps -> joint.theta_dot_radps",
-               "joint.torque_nm -> vehicle.joint_torque_nm"]
-[experiment]
+_SYSTEM = BUS_CONNECTIONS + """[experiment]
 stop_s = 600.0
 step_s = 1e-3
 [components.vehicle]
