@@ -23,24 +23,33 @@ def test_a_child_that_ignores_sigterm_is_killed_after_the_grace_and_marked(monke
 
     main = threading.main_thread().ident
 
+    ended = threading.Event()
+
     def interrupt_when_ready():
         os.read(ready_r, 1)                  # the child has its SIGTERM ignored
-        # Ctrl-C at the parent, in its wait: to the main thread itself (a process-directed
-        # signal that the kernel hands to another thread would not interrupt its waitpid)
-        signal.pthread_kill(main, signal.SIGINT)
+        # Ctrl-C at the parent, in its wait, to the main thread, until the run has ended: a
+        # KeyboardInterrupt that lands in a __del__ or weakref callback is swallowed by the
+        # interpreter (the CLI's handler notes the request for that; this test's raises
+        # only), and the parent then waited for ever -- seen twice in the suite
+        while not ended.wait(0.5 if sent else 0.0):
+            signal.pthread_kill(main, signal.SIGINT)
+            sent.append(1)
+    sent: list = []
 
     def on_sigint(signum, frame):
-        raise KeyboardInterrupt
+        if not ended.is_set():               # (one sent as the run ended: nothing to stop)
+            raise KeyboardInterrupt
     old = signal.signal(signal.SIGINT, on_sigint)
     watcher = threading.Thread(target=interrupt_when_ready, daemon=True)
     watcher.start()
     try:
         end = supervisor.run_in_child(lambda: _stubborn_child(ready_w), [], 0.0, 1e-3)
     finally:
+        ended.set()
+        watcher.join()
         signal.signal(signal.SIGINT, old)
         os.close(ready_r)
         os.close(ready_w)
-    watcher.join()
     assert end.signal == signal.SIGKILL and end.exit_code is None
     assert end.killed_by_us                   # what makes the run 'interrupted', exit 130
 
