@@ -46,10 +46,10 @@ def test_a_child_that_ignores_sigterm_is_killed_after_the_grace_and_marked(monke
         end = supervisor.run_in_child(lambda: _stubborn_child(ready_w), [], 0.0, 1e-3)
     finally:
         ended.set()
+        os.close(ready_w)                    # a watcher still reading gets end of file
         watcher.join()
         signal.signal(signal.SIGINT, old)
         os.close(ready_r)
-        os.close(ready_w)
     assert end.signal == signal.SIGKILL and end.exit_code is None
     assert end.killed_by_us                   # what makes the run 'interrupted', exit 130
 
