@@ -30,15 +30,19 @@ def run_system_file(path, csv_path=None, plot_path=None) -> RunOutcome:
     Returns
     -------
     RunOutcome
-        ``.status`` ('ok', 'failed', 'interrupted'), ``.data()`` the recorded columns.
+        ``.status`` ('ok', 'failed', 'interrupted'), ``.data()`` the recorded columns; for a
+        bus system (the vehicle's θ recorded, a gust event) the verdict as ``buscosim run
+        --system`` gives it (``.word``, ``.sentence``, ``.verdict``), in the sidecar too.
     """
-    from .bus.run import run_system, system_from_file
+    from .analysis.verdict_run import RunOutputs, run_system_with_verdict
+    from .bus.run import plan_system, system_from_file
     from .master import System
-    return run_system(System(system_from_file(path)), csv_path, plot_path=plot_path)
+    plan = plan_system(System(system_from_file(path)))
+    return run_system_with_verdict(plan, RunOutputs(csv_path, plot_path))[0]
 
 
 def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None,
-            progress: bool = False, **changes) -> RunOutcome:
+            progress: bool = False, step_check: bool = False, **changes) -> RunOutcome:
     """Co-simulate the bus: vehicle FMU + joint FMU, a lateral gust on the trailer.
 
     Parameters
@@ -51,8 +55,14 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None,
     progress : bool
         A progress bar of simulated seconds (``tqdm.auto``: a widget in Jupyter, text on a
         terminal); off by default.
+    step_check : bool
+        ``buscosim run --step-check``: the case again at half the step before the sidecar is
+        written; how much σ, f and the peaks change in ``.step_check`` and the sidecar's
+        ``step_check`` (a :class:`cosim.master.BuscosimWarning` when the step is too coarse).
     **changes
-        Fields of :class:`RunOptions` to change, e.g. ``joint_fmu="fmus/joint_B.fmu"``.
+        Fields of :class:`RunOptions` to change, e.g. ``joint_fmu="fmus/joint_B.fmu"``;
+        ``step_s="auto"`` is ``--step auto`` (the largest 1 ms × 2^-k that passes the check)
+        and ``step_tolerance`` the change the check accepts (a fraction, default 0.01).
 
     Returns
     -------
@@ -79,8 +89,15 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None,
     if isinstance(changes.get("sandbox"), str):          # sandbox="on": the mode alone
         from .master import SandboxSettings
         changes["sandbox"] = SandboxSettings(changes["sandbox"])
+    from .analysis.step_check import STEP_TOLERANCE, StepChoice
+    from .analysis.verdict_run import RunOutputs
+    auto = isinstance(changes.get("step_s"), str) and changes["step_s"].strip().lower() == "auto"
+    if auto:
+        del changes["step_s"]
+    tolerance = changes.pop("step_tolerance", STEP_TOLERANCE)
+    step = StepChoice(bool(step_check), auto, tolerance) if step_check or auto else None
     opts = dataclasses.replace(options or RunOptions(), **changes)
-    return run_bus_api(opts, csv_path, plot_path, progress).outcome
+    return run_bus_api(opts, RunOutputs(csv_path, plot_path), progress, step).outcome
 
 
 def critical_speed(load: str = "empty", c=0.0, k=0.0, c3=None, sets=(),

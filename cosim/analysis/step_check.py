@@ -15,6 +15,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from ..master import ConfigError
 from .verdict import MARGINAL_PER_S
 from ..bus.metrics import FREQUENCY, GROWTH_RATE
 
@@ -33,6 +34,28 @@ NUMBERS = {GROWTH_RATE.name: (GROWTH_RATE.symbol, GROWTH_RATE.unit, MARGINAL_PER
            "peak_theta_deg": ("peak θ", "deg", 1e-6),
            "peak_torque_nm": ("peak torque", "N m", 1e-3),
            "peak_pressure_bar": ("peak pressure", "bar", 1e-3)}
+
+
+@dataclass(frozen=True)
+class StepChoice:
+    """What a bus run asks of its communication step (``--step-check``, ``--step auto``,
+    ``cosim.run_bus(step_check=True)`` or ``step_s="auto"``).
+
+    ``check``: the run again at h/2, each reported number's change and the verdict in the
+    sidecar's ``step_check``; ``auto``: the largest 1 ms × 2^-k that passes is the run's step
+    (implies ``check``); ``tolerance``: the change accepted, a fraction (0.01 = 1 %).
+    """
+
+    check: bool = False
+    auto: bool = False
+    tolerance: float = STEP_TOLERANCE
+
+    def __post_init__(self):
+        if not 0 < self.tolerance < 1:
+            raise ConfigError(f"step tolerance {self.tolerance!r}: give a fraction between 0 "
+                              "and 1, e.g. 0.01 for 1 %")
+        if self.auto and not self.check:
+            object.__setattr__(self, "check", True)
 
 
 def coupling_order(algorithm: str, extrapolate: bool) -> int:
@@ -281,3 +304,10 @@ def auto_step(opts, tolerance: float = STEP_TOLERANCE) -> tuple[float, list, str
             return h, checks, ""
         h, coarse = h / 2, fine
     return h, checks, f"no step down to {_ms(h)} passed"
+
+
+def auto_sentence(h_s: float, checks, limit: str) -> str:
+    """What ``--step auto`` says of its choice: the step, each check made, what limited it."""
+    return (f"--step auto: {_ms(h_s)} ("
+            + "; ".join([f"{_ms(c.step_s)}: {c.sentence()}" for c in checks]
+                        + ([limit] if limit else [])) + ")")

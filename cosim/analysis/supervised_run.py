@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import os
 import pickle
-import shutil
 import tempfile
 from pathlib import Path
 
@@ -35,11 +34,16 @@ def needs_supervision(opts: RunOptions, system: System) -> bool:
         any(not built_by_us(info) or info.once_per_process for info in system.infos.values())
 
 
-def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None, progress: bool = False):
+def run_bus_api(opts: RunOptions, outputs=None, progress: bool = False, step=None):
     """The API's bus run: supervised where ``buscosim run`` would supervise it
     (:func:`needs_supervision`), else in this process; a joint whose torque convention is in
-    doubt also warns (:class:`~cosim.master.BuscosimWarning`); ``progress``: a
-    ``tqdm.auto`` bar (:mod:`.progress`). A :class:`~cosim.analysis.verdict_run.BusRun`."""
+    doubt, a step too coarse and each sandbox refusal also warn
+    (:class:`~cosim.master.BuscosimWarning`). ``outputs``: a
+    :class:`~cosim.analysis.verdict_run.RunOutputs`; ``progress``: a ``tqdm.auto`` bar
+    (:mod:`.progress`); ``step``: a :class:`~cosim.analysis.step_check.StepChoice`.
+    A :class:`~cosim.analysis.verdict_run.BusRun`."""
+    from .verdict_run import RunOutputs
+    outputs = outputs or RunOutputs()
     from ..master import ProgressObserver, n_steps
     plan = plan_bus(opts)              # bound, loaded and planned once, for either place
     observers, bar = [], None
@@ -50,7 +54,7 @@ def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None, progress: bool 
                                       0.2)]
         bar = FollowingBar(shared, opts.stop_s)
     try:
-        bus = _run_where_due(opts, plan, csv_path, plot_path, observers)
+        bus = _run_where_due(opts, plan, outputs, observers, step)
     finally:
         if bar is not None:
             bar.close()
@@ -58,19 +62,19 @@ def run_bus_api(opts: RunOptions, csv_path=None, plot_path=None, progress: bool 
     return bus
 
 
-def _run_where_due(opts, plan, csv_path, plot_path, observers):
+def _run_where_due(opts, plan, outputs, observers, step):
     import warnings
 
     from ..master import BuscosimWarning
     from .verdict_run import run_with_verdict
     system = plan.system
     if needs_supervision(opts, system):
-        return run_bus_supervised(opts, system, csv_path, plot_path, plan, observers)
+        return run_bus_supervised(opts, system, outputs, plan, observers, step)
     # in this process: a notice if the sandbox would have held it
     notice = None if supervised() else confinement_for(
         opts.sandbox, list(system.infos.values()),
         isolate="always" if opts.isolate == "always" else "never")[1]
-    bus = run_with_verdict(opts, csv_path, observers, plot_path=plot_path, plan=plan)
+    bus = run_with_verdict(opts, outputs, observers, plan, step)
     if notice is not None:
         bus.outcome.notices.insert(0, notice)
         warnings.warn(notice, BuscosimWarning, stacklevel=4)
@@ -85,46 +89,47 @@ def _warn(bus) -> None:
     from ..master import BuscosimWarning, is_sandbox_refusal
     if bus.joint_check is not None and bus.joint_check.warning:
         warnings.warn(bus.joint_check.text, BuscosimWarning, stacklevel=4)
+    if bus.step_check is not None and not bus.step_check.fine:
+        warnings.warn(f"step check: {bus.step_check.sentence()}", BuscosimWarning,
+                      stacklevel=4)
     for text in bus.outcome.notices:
         if is_sandbox_refusal(text):
             warnings.warn(text, BuscosimWarning, stacklevel=4)
 
 
-def run_bus_supervised(opts: RunOptions, system: System, csv_path=None, plot_path=None,
-                       plan=None, observers=()):
+def run_bus_supervised(opts: RunOptions, system: System, outputs, plan=None, observers=(),
+                       step=None):
     """:func:`~cosim.analysis.verdict_run.run_with_verdict` of ``opts`` in a supervised
     child (``system``: the run's, built from ``opts``; ``plan``: its plan, which the fork
-    hands to the child): a :class:`~cosim.analysis.verdict_run.BusRun`."""
+    hands to the child; ``outputs``, ``step``: as there): a
+    :class:`~cosim.analysis.verdict_run.BusRun`."""
     from .verdict_run import BusRun, run_with_verdict
     exp = system.spec.experiment
-    # named like an extraction folder of this process: a stale one is removed by the next
-    folder = tempfile.mkdtemp(prefix=f"buscosim_fmu_{os.getpid()}_api_")
-    out = os.path.join(folder, "outcome.pickle")
-    try:
+    # the outcome comes back through a file without a name, open before the fork: the child
+    # writes to it (no path to allow in its sandbox, nothing to remove; a sidecar records
+    # what the run may write, not this)
+    with tempfile.TemporaryFile(prefix="buscosim_outcome_") as back:
         def child() -> int:
             try:
-                bus = run_with_verdict(opts, csv_path, observers, plot_path=plot_path,
-                                       plan=plan)
+                bus = run_with_verdict(opts, outputs, observers, plan, step)
                 payload = {"bus": _portable(bus)}
             except BaseException as exc:          # raised again in the caller, as it was
                 payload = {"error": exc}
-            with open(out, "wb") as fh:
+            with os.fdopen(os.dup(back.fileno()), "wb") as fh:
                 pickle.dump(payload, fh)
             return 0
         confinement, _ = confinement_for(exp.sandbox, list(system.infos.values()),
                                          [opts.joint_map] if opts.joint_map else [],
-                                         [folder] + [p for p in (csv_path, plot_path) if p])
+                                         [p for p in (outputs.csv_path, outputs.plot_path) if p])
         end = run_in_child(child, list(system.infos.items()), exp.start_s, exp.step_s,
                            confinement)
-        if end.exit_code == 0 and not end.killed_by_us and os.path.exists(out):
-            with open(out, "rb") as fh:
-                payload = pickle.load(fh)
+        if end.exit_code == 0 and not end.killed_by_us and back.seek(0, os.SEEK_END) > 0:
+            back.seek(0)
+            payload = pickle.load(back)
             if "error" in payload:
                 raise payload["error"]
             return _rebuilt(payload["bus"], system)
-        return _dead(end, system, csv_path, BusRun)
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
+        return _dead(end, system, outputs.csv_path, BusRun)
 
 
 def _portable(bus):
@@ -137,15 +142,16 @@ def _portable(bus):
             "table": dataclasses.replace(table, columns=columns) if table is not None
             else TraceTable(columns, {"time_s": "s"}, {}),
             "verdict": bus.verdict, "word": bus.word, "sentence": bus.sentence,
-            "joint_check": bus.joint_check}
+            "joint_check": bus.joint_check, "step_check": bus.step_check}
 
 
 def _rebuilt(p: dict, system: System):
     from .verdict_run import BusRun
     outcome = RunOutcome(p["result"], system, p["sidecar_path"], p["notices"], p["table"],
                          verdict=p["verdict"], word=p["word"], sentence=p["sentence"],
-                         joint_check=p["joint_check"])
-    return BusRun(outcome, p["verdict"], p["word"], p["sentence"], p["joint_check"])
+                         joint_check=p["joint_check"], step_check=p["step_check"])
+    return BusRun(outcome, p["verdict"], p["word"], p["sentence"], p["joint_check"],
+                  p["step_check"])
 
 
 def _dead(end, system: System, csv_path, bus_run):

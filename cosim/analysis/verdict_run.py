@@ -14,9 +14,12 @@ from dataclasses import dataclass
 
 from ..bus.conventions import JointProblem, fit_c_k, joint_problem
 from ..bus.interface import JOINT_TORQUE, VEHICLE_THETA, VEHICLE_THETA_DOT
-from ..bus.run import RunOutcome, execute_bus, execute_system
+from ..bus.run import RunOutcome, RunPlan, execute_plan, plan_bus
 from ..bus.scenario import GUST_AT_S, verdict_start_s
 from ..bus.system import RunOptions
+from ..master import ConfigError
+from .step_check import StepCheck, StepChoice, auto_sentence, auto_step, check_at_half, \
+    half_step_problem
 from .verdict import LINEAR_LIMIT_RAD, Verdict, run_words, verdict
 from ..bus.metrics import GROWTH_RATE
 
@@ -36,6 +39,19 @@ class BusRun:
     sentence: str
     #: what the trace says of the joint's conventions (a torque that drives, none at all)
     joint_check: JointProblem | None = None
+    #: the step check made (:class:`cosim.analysis.step_check.StepCheck`; None: none asked)
+    step_check: StepCheck | None = None
+
+
+@dataclass(frozen=True)
+class RunOutputs:
+    """Where a run writes (no ``csv_path``: nothing is written) and how: the plot's
+    title (default the CSV's name; the verdict is added below it), a units row in the CSV."""
+
+    csv_path: str | Path | None = None
+    plot_path: str | Path | None = None
+    plot_title: str | None = None
+    units_row: bool = False
 
 
 def judge(outcome: RunOutcome, opts: RunOptions) -> tuple[Verdict | None, str, str]:
@@ -65,11 +81,13 @@ def _verdict_entry(v: Verdict | None, word: str, sentence: str) -> dict:
             "frequency_hz": numbers.get("frequency_hz")}
 
 
-def run_system_with_verdict(system, csv_path=None, observers=(), plot_path=None,
-                            notices=()) -> tuple[RunOutcome, str | None]:
-    """A system file's run; when it is a bus (θ of the vehicle recorded, a gust event), the
-    verdict of ``buscosim run`` in the sidecar and plot title: (outcome, sentence or None)."""
-    outcome = execute_system(system, csv_path, observers, notices)
+def run_system_with_verdict(plan: RunPlan, outputs: RunOutputs = RunOutputs(),
+                            observers=()) -> tuple[RunOutcome, str | None]:
+    """A system file's run (``plan``: of :func:`cosim.bus.run.plan_system`); when it is a bus
+    (θ of the vehicle recorded, a gust event), the verdict of ``buscosim run`` in the sidecar
+    and plot title: (outcome, sentence or None)."""
+    system = plan.system
+    outcome = execute_plan(plan, outputs.csv_path, observers, outputs.units_row)
     gusts = [e for e in system.spec.events if e.kind == "gust"]
     sentence = None
     if VEHICLE_THETA in outcome.table.units and gusts:
@@ -78,10 +96,10 @@ def run_system_with_verdict(system, csv_path=None, observers=(), plot_path=None,
         outcome.verdict, outcome.word, outcome.sentence = v, word, sentence
         outcome.table = dataclasses.replace(outcome.table, extra={
             "verdict": _verdict_entry(v, word, sentence)})
-    if csv_path is not None:
-        title = f"{Path(csv_path).name}" + (f"\nverdict: {sentence}" if sentence else
-                                            f": status {outcome.status}")
-        outcome.write(csv_path, plot_path, title)
+    if outputs.csv_path is not None:
+        title = f"{Path(outputs.csv_path).name}" + (f"\nverdict: {sentence}" if sentence else
+                                                    f": status {outcome.status}")
+        outcome.write(outputs.csv_path, outputs.plot_path, title)
     return outcome, sentence
 
 
@@ -140,19 +158,64 @@ def _near_large(t, large):
     return np.cumsum(mark[:-1]) > 0
 
 
-def run_with_verdict(opts: RunOptions, csv_path=None, observers=(), plot_path=None,
-                     plot_title=None, units_row: bool = False, plan=None) -> BusRun:
-    """Co-simulate the default bus, judge θ(t), write CSV + sidecar (with the verdict) and
-    plot; ``plan``: the run's :class:`cosim.bus.run.RunPlan` if made before (of ``opts``)."""
-    outcome = execute_bus(opts, csv_path, observers, units_row, plan)
+def run_with_verdict(opts: RunOptions, outputs: RunOutputs = RunOutputs(), observers=(),
+                     plan=None, step: StepChoice | None = None) -> BusRun:
+    """Co-simulate the default bus, judge θ(t), check the step if asked, then write CSV and
+    sidecar (with the verdict and the step check: once, complete) and the plot.
+
+    ``plan``: the run's :class:`cosim.bus.run.RunPlan` if made before (of ``opts``); ``step``:
+    ``--step auto``'s trial runs come first (the chosen step's run is then a plan of its
+    own), ``--step-check``'s run at h/2 after the run, before anything is written.
+    """
+    made, chosen = (), None
+    if step is not None and step.auto:
+        h, made, limit = auto_step(opts, step.tolerance)
+        chosen = auto_sentence(h, made, limit)
+        if h != opts.step_s:
+            opts, plan = dataclasses.replace(opts, step_s=h), None
+    elif step is not None and step.check and half_step_problem(opts):
+        raise ConfigError(half_step_problem(opts))          # said before anything runs
+    outcome = execute_plan(plan or plan_bus(opts), outputs.csv_path, observers,
+                           outputs.units_row)
+    if chosen:
+        outcome.notices.insert(0, chosen)
     v, word, sentence = judge(outcome, opts)
-    check = check_joint(outcome, opts)
-    outcome.table = dataclasses.replace(outcome.table, extra={"joint_check": (
-        check.text if check and check.warning else None),
-        "verdict": _verdict_entry(v, word, sentence)})
-    outcome.verdict, outcome.word, outcome.sentence, outcome.joint_check = \
-        v, word, sentence, check
-    if csv_path is not None:         # the plot says the verdict too
-        title = f"{plot_title or Path(csv_path).name}\nverdict: {sentence}"
-        outcome.write(csv_path, plot_path, title)
-    return BusRun(outcome, v, word, sentence, check)
+    bus = BusRun(outcome, v, word, sentence, check_joint(outcome, opts))
+    try:
+        if step is not None and step.check:
+            bus = dataclasses.replace(bus, step_check=_step_check(opts, bus, step, made))
+    finally:                # an interrupted step check loses nothing of the run: written
+        _finish(bus, opts, outputs, made)
+    return bus
+
+
+def _step_check(opts: RunOptions, bus: BusRun, step: StepChoice, made: tuple):
+    """The run's step check (``--step auto``: the chosen step's, already made; None where
+    there is none to make: no finer step allowed, or the run at h/2 was interrupted)."""
+    if step.auto:
+        return made[-1] if made else None
+    check = check_at_half(opts, bus, step.tolerance)
+    if check.word_half == "interrupted":
+        bus.outcome.notices.append("the step check's run at h/2 was interrupted: no step "
+                                   "check in the sidecar")
+        return None
+    return check
+
+
+def _finish(bus: BusRun, opts: RunOptions, outputs: RunOutputs, made: tuple) -> None:
+    """The run's verdict, joint check and step check in its outcome and sidecar; the files."""
+    outcome, check = bus.outcome, bus.step_check
+    extra = {"joint_check": bus.joint_check.text if bus.joint_check and
+             bus.joint_check.warning else None,
+             "verdict": _verdict_entry(bus.verdict, bus.word, bus.sentence)}
+    if check is not None:
+        extra["step_check"] = check.as_dict()
+    if made:                                # --step auto: every check made, coarsest first
+        extra["step_auto"] = {"chosen_step_s": check.step_s if check and check.fine else None,
+                              "checks": [c.as_dict() for c in made]}
+    outcome.table = dataclasses.replace(outcome.table, extra=extra)
+    outcome.verdict, outcome.word, outcome.sentence = bus.verdict, bus.word, bus.sentence
+    outcome.joint_check, outcome.step_check = bus.joint_check, check
+    if outputs.csv_path is not None:         # the plot says the verdict too
+        title = f"{outputs.plot_title or Path(outputs.csv_path).name}\nverdict: {bus.sentence}"
+        outcome.write(outputs.csv_path, outputs.plot_path, title)

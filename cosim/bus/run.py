@@ -1,8 +1,9 @@
-"""One path for every bus co-simulation: system spec → System → Execution → CSV, sidecar, plot.
+"""One path for every co-simulation: a :class:`RunPlan` (made once) → :func:`execute_plan` →
+CSV, sidecar, plot (:meth:`RunOutcome.write`).
 
-``buscosim run``, the demo, the comparison and the paper manoeuvres all run
-through :func:`run_system` (a system file or the default bus system of
-:func:`cosim.bus.system.default_system`).
+``buscosim run`` (the default bus or a system file), the Python API, the demo, the studies'
+cases and the paper manoeuvres all run through :func:`execute_plan`; the verdict and the
+checks of a bus run are added by :mod:`cosim.analysis.verdict_run` before the one write.
 """
 from __future__ import annotations
 
@@ -31,13 +32,16 @@ class RunOutcome:
     table: TraceTable | None = None
     stream: CsvStream | None = None
     #: a bus run's verdict (:class:`cosim.analysis.verdict.Verdict`, None: not judged), its
-    #: word and sentence as ``buscosim run`` says them, and the joint's convention check
-    #: (:class:`cosim.bus.conventions.JointProblem` or None); set by
+    #: word and sentence as ``buscosim run`` says them, the joint's convention check
+    #: (:class:`cosim.bus.conventions.JointProblem` or None) and the step check; set by
     #: :func:`cosim.analysis.verdict_run.run_with_verdict`
     verdict: object = None
     word: str | None = None
     sentence: str | None = None
     joint_check: object = None
+    #: the step check made before the sidecar was written
+    #: (:class:`cosim.analysis.step_check.StepCheck`; None: none asked or none possible)
+    step_check: object = None
 
     @property
     def status(self) -> str:
@@ -63,6 +67,8 @@ class RunOutcome:
                 rows.append(("f [Hz]", f"{v.frequency_hz:.4f}"))
         if self.joint_check is not None:
             rows.append(("joint check", self.joint_check.text))
+        if self.step_check is not None:
+            rows.append(("step check", self.step_check.sentence()))
         if self.result.reason:
             rows.append(("reason", self.result.reason))
         if self.sidecar_path is not None:
@@ -98,24 +104,30 @@ class RunOutcome:
 
 @dataclass(frozen=True)
 class RunPlan:
-    """A bus run described once (:func:`plan_bus`): its options, the joint bound to the
-    standard interface (``ports``), the System loaded and validated and its Execution (the
-    start notices known). Executed once by :func:`execute_bus` — also in a supervised child,
-    which the fork hands it down to: nothing is bound, loaded or planned again."""
+    """A run described once: the System loaded and validated, its Execution (the start
+    notices known), and for a bus run (:func:`plan_bus`) its options and the joint bound to
+    the standard interface (``ports``); a system file's run (:func:`plan_system`) has
+    neither. Executed once by :func:`execute_plan` — also in a supervised child, which the
+    fork hands it down to: nothing is bound, loaded or planned again."""
 
-    opts: RunOptions
     system: System
-    ports: dict
     notices: tuple
     execution: Execution
+    opts: RunOptions | None = None
+    ports: dict | None = None
 
 
 def plan_bus(opts: RunOptions) -> RunPlan:
     """The plan of the default bus run of ``opts`` (every problem raised here, before it runs)."""
     spec, notices, ports = bus_spec(opts)
-    system = System(spec)
-    return RunPlan(opts, system, ports, tuple(notices),
-                   Execution(system, event_kinds=BUS_EVENTS))
+    return plan_system(System(spec), notices, opts, ports)
+
+
+def plan_system(system: System, notices=(), opts: RunOptions | None = None,
+                ports: dict | None = None) -> RunPlan:
+    """The plan of a validated system (a system file's; ``opts``, ``ports``: a bus run's)."""
+    return RunPlan(system, tuple(notices), Execution(system, event_kinds=BUS_EVENTS), opts,
+                   ports)
 
 
 def versions() -> dict:
@@ -131,72 +143,35 @@ def system_from_file(path) -> SystemSpec:
     return load_system(path)
 
 
-def validate(system: System) -> list[str]:
-    """Every check a run makes before instantiating anything (events included), for --dry-run;
-    the notices the run would give before its first step."""
-    return Execution(system, event_kinds=BUS_EVENTS).start_notices()
-
-
-def execute(system: System, observers=(), notices=(), execution=None) -> RunOutcome:
-    """Run a validated system with the bus events (on ``execution``, the system's planned
-    one, if given); nothing is written yet."""
+def execute_plan(plan: RunPlan, csv_path=None, observers=(),
+                 units_row: bool = False) -> RunOutcome:
+    """Run a plan; the CSV (if a path is given) is written while it runs (a fast Ctrl-C
+    loses nothing) and completed by :meth:`RunOutcome.write`; every column's unit and
+    source in the outcome's table, a bus run's standard joint columns among them."""
+    system = plan.system
+    table, derived = trace_table(system, plan.ports, units_row)
+    stream = CsvStream(csv_path, table.units, units_row, derived) \
+        if csv_path and not is_parquet(csv_path) else None
     timeout_s = system.spec.experiment.step_timeout_s
-    if execution is None:
-        execution = Execution(system, observers=observers, event_kinds=BUS_EVENTS)
-    else:
-        execution.extra_observers.extend(observers)
-    result = execution.run(watch_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s)
-    return RunOutcome(result, system, notices=list(notices) + result.notices)
-
-
-def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot_title=None,
-               notices=()) -> RunOutcome:
-    """Run a validated system; write the CSV + sidecar and the plot if asked.
-
-    ``plot_title`` defaults to the CSV name and the run's status. ``notices``
-    (e.g. of the joint binding) are kept with the run's own.
-    """
-    outcome = execute_system(system, csv_path, observers, notices)
-    if csv_path is not None:
-        outcome.write(csv_path, plot_path, plot_title)
-    return outcome
-
-
-def execute_system(system: System, csv_path=None, observers=(), notices=()) -> RunOutcome:
-    """Run a validated system, its CSV streamed while it runs (completed by
-    :meth:`RunOutcome.write`); every recorded column's unit and source in the table."""
-    table = system_table(system)
-    stream = CsvStream(csv_path, table.units) if csv_path is not None and \
-        not is_parquet(csv_path) else None
-    try:                          # the CSV is written while the run records (fast Ctrl-C)
-        outcome = execute(system, list(observers) + ([stream] if stream else []),
-                          list(notices) + (stream.notices if stream else []))
+    plan.execution.extra_observers.extend(list(observers) + ([stream] if stream else []))
+    try:
+        result = plan.execution.run(watch_s=DEFAULT_TIMEOUT_S if timeout_s is None
+                                    else timeout_s)
     except BaseException:
         if stream is not None:
             stream.discard()
         raise
-    outcome.table, outcome.stream = table, stream
-    return outcome
+    notices = list(plan.notices) + (stream.notices if stream else []) + result.notices
+    table = dataclasses.replace(table, columns=result.recorder.as_dict().with_derived(derived))
+    return RunOutcome(result, system, notices=notices, table=table, stream=stream)
 
 
-def system_table(system: System) -> TraceTable:
-    """Units and sources of a system's recorded columns (the FMUs' declared units)."""
-    units, sources = {"time_s": "s"}, {}
-    for label in system.recorded():
-        inst, _, var = label.partition(".")
-        info = system.infos.get(inst)
-        if info is not None and var in info.variables:
-            units[label] = variable_unit(info.variables[var])
-            sources[label] = f"FMU variable {label}"
-    return TraceTable(None, units, sources)
-
-
-def bus_table(system: System, ports: dict, units_row: bool = False) -> tuple:
-    """The bus CSV's derived standard joint columns and every column's unit and source
-    (known before the run; ``ports``: the joint's): (TraceTable without columns,
-    {label: (recorded, scale)})."""
+def trace_table(system: System, ports: dict | None = None, units_row: bool = False) -> tuple:
+    """Every recorded column's unit and source (the FMUs' declared units), known before the
+    run, and a bus run's derived standard joint columns (``ports``: the joint's; None: a
+    system file, none): (TraceTable without columns, {label: (recorded, scale)})."""
     labels = ["time_s"] + system.recorded()
-    derived, sources = standard_columns(labels, ports)
+    derived, sources = standard_columns(labels, ports) if ports is not None else ({}, {})
     units = {"time_s": "s"}
     for label in labels + list(derived):
         inst, _, var = label.partition(".")
@@ -204,38 +179,28 @@ def bus_table(system: System, ports: dict, units_row: bool = False) -> tuple:
         if info is not None and var in info.variables:
             units[label] = variable_unit(info.variables[var])
             sources.setdefault(label, f"FMU variable {label}")
-    units.update({f"{JOINT}.{k}": u for k, u in STANDARD_COLUMNS.items()})
+    if ports is not None:
+        units.update({f"{JOINT}.{k}": u for k, u in STANDARD_COLUMNS.items()})
     return TraceTable(None, units, sources, units_row), derived
 
 
-def execute_bus(opts: RunOptions, csv_path=None, observers=(), units_row: bool = False,
-                plan: RunPlan | None = None):
-    """Run the default bus system of ``opts`` (``plan``: its plan, made before; else made
-    here); the CSV (if a path is given) is written while it runs and completed by
-    :meth:`RunOutcome.write`."""
-    plan = plan or plan_bus(opts)
-    system = plan.system
-    table, derived = bus_table(system, plan.ports, units_row)
-    stream = CsvStream(csv_path, table.units, units_row, derived) \
-        if csv_path and not is_parquet(csv_path) else None
-    try:
-        outcome = execute(system, list(observers) + ([stream] if stream else []),
-                          list(plan.notices) + (stream.notices if stream else []),
-                          plan.execution)
-    except BaseException:
-        if stream is not None:
-            stream.discard()
-        raise
-    outcome.table = dataclasses.replace(
-        table, columns=outcome.result.recorder.as_dict().with_derived(derived))
-    outcome.stream = stream
-    return outcome
-
-
-def run_bus(opts: RunOptions, csv_path=None, observers=(), plot_path=None, plot_title=None,
-            units_row: bool = False) -> RunOutcome:
-    """Co-simulate the default bus system of ``opts``; the CSV carries the standard columns."""
-    outcome = execute_bus(opts, csv_path, observers, units_row)
+def run_plan(plan: RunPlan, csv_path=None, observers=(), plot_path=None,
+             plot_title=None) -> RunOutcome:
+    """Run a plan; write the CSV + sidecar and the plot if asked (``plot_title`` defaults to
+    the CSV name and the run's status)."""
+    outcome = execute_plan(plan, csv_path, observers)
     if csv_path is not None:
         outcome.write(csv_path, plot_path, plot_title)
     return outcome
+
+
+def run_system(system: System, csv_path=None, observers=(), plot_path=None, plot_title=None,
+               notices=()) -> RunOutcome:
+    """Run a validated system file's system (``notices``: kept with the run's own)."""
+    return run_plan(plan_system(system, notices), csv_path, observers, plot_path, plot_title)
+
+
+def run_bus(opts: RunOptions, csv_path=None, observers=(), plot_path=None,
+            plot_title=None) -> RunOutcome:
+    """Co-simulate the default bus system of ``opts``; the CSV carries the standard columns."""
+    return run_plan(plan_bus(opts), csv_path, observers, plot_path, plot_title)

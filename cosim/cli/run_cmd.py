@@ -123,22 +123,20 @@ def _experiment_options(args) -> dict:
 
 
 def cmd_run(args) -> int:
-    from ..bus.run import plan_bus, system_from_file, validate
+    from ..bus.run import plan_bus, plan_system, system_from_file
     from ..master import EVENTS_ANNOTATION, System, check_outputs, export_ssp
     from .step_check_cli import step_choice
     step_choice(args)                        # its options checked before anything is read
-    plan = None
-    if args.system:
+    if args.system:                 # the system loaded and planned once, as the bus is
         spec = system_from_file(args.system)
         spec, notices = _file_overrides(spec, args)
         spec = dataclasses.replace(spec, experiment=_experiment_overrides(spec.experiment,
                                                                           args))
-        system = System(spec)
-        start_notices = validate(system)
+        plan = plan_system(System(spec), notices)
     else:                           # the joint bound, the system loaded and planned once
         plan = plan_bus(_run_options(args))
-        spec, system, notices = plan.system.spec, plan.system, list(plan.notices)
-        start_notices = plan.execution.start_notices()
+    spec, system = plan.system.spec, plan.system
+    start_notices = plan.execution.start_notices()
     check_distinct_outputs({"--out": args.out, "--out's sidecar": Path(args.out).with_suffix(
         ".json"), "--plot": args.plot, "--export-ssp": args.export_ssp,
         "--system": args.system})
@@ -159,8 +157,8 @@ def cmd_run(args) -> int:
                   f"{len(spec.connections)} connections")
         return EXIT_OK
     check_outputs(system, args.out, args.plot, [args.system] if args.system else [])
-    confinement = _confinement(args, system, notices)
-    run_here = lambda: _run(args, spec, system, notices, plan)          # noqa: E731
+    confinement = _confinement(args, system)
+    run_here = lambda: _run(args, plan)          # noqa: E731
     if spec.experiment.isolate == "auto":        # the whole run in a supervised process
         return run_supervised(args.out, system, run_here, args.plot, confinement)
     if spec.experiment.isolate == "never":       # in this process, under the crash guard
@@ -168,9 +166,10 @@ def cmd_run(args) -> int:
     return run_here()
 
 
-def _confinement(args, system, notices):
+def _confinement(args, system):
     """The sandbox of the run's process (None: not confined; a notice then says why, where
-    ``--sandbox auto`` would have confined it)."""
+    ``--sandbox auto`` would have confined it: said now, before the run; the sidecar's
+    ``sandbox`` records it)."""
     from ..master import confinement_for
     exp = system.spec.experiment
     inputs = [p for p in (args.system, args.joint_map) if p]
@@ -179,38 +178,30 @@ def _confinement(args, system, notices):
                                           outputs, exp.isolate)
     if notice is not None:
         note(notice)
-        notices.append(notice)
     return confinement
 
 
-def _run(args, spec, system, notices, plan=None) -> int:
+def _run(args, plan) -> int:
     """The run of ``buscosim run`` and its report: the exit code."""
-    from ..analysis.verdict_run import run_system_with_verdict, run_with_verdict
+    from ..analysis.verdict_run import RunOutputs, run_system_with_verdict, run_with_verdict
     from ..master import ProgressObserver, n_steps
-    exp = spec.experiment            # the bar counts simulated seconds (its rate: × real time)
+    exp = plan.system.spec.experiment    # the bar counts simulated seconds (× real time)
     bar = Progress("co-simulation", round(exp.stop_s - exp.start_s, 6), " s simulated")
-    observers = [ProgressObserver(bar.fraction, n_steps(spec.experiment), 0.5)]
+    observers = [ProgressObserver(bar.fraction, n_steps(exp), 0.5)]
     words = step_line = None
-    if args.system:
-        run, words = run_system_with_verdict(system, args.out, observers, args.plot, notices)
+    if plan.opts is None:                # a system file's run
+        outputs = RunOutputs(args.out, args.plot, units_row=args.units_row)
+        run, words = run_system_with_verdict(plan, outputs, observers)
     else:
-        from .step_check_cli import choose_step, keep_step_check, step_choice
+        from ..analysis.step_check import StepChoice
+        from .step_check_cli import step_choice
         auto, checking, tol = step_choice(args)
-        opts, check, checks = plan.opts, None, []
-        if auto:                                 # the step chosen: a run of another plan
-            opts, check, checks = choose_step(opts, tol)
-            plan = plan if opts == plan.opts else None
-        elif checking:
-            from ..analysis.step_check import half_step_problem
-            if half_step_problem(opts):          # said before anything runs
-                raise ConfigError(half_step_problem(opts))
-        bus = run_with_verdict(opts, args.out, observers, args.plot, _plot_title(args, opts),
-                               args.units_row, plan)
+        outputs = RunOutputs(args.out, args.plot, _plot_title(args, plan.opts), args.units_row)
+        bus = run_with_verdict(plan.opts, outputs, observers, plan,
+                               StepChoice(checking, auto, tol) if checking else None)
         run, words = bus.outcome, bus.sentence
-        if checking and (check is not None or not auto):
-            from ..analysis.step_check import check_at_half
-            step_line = keep_step_check(check or check_at_half(opts, bus, tol),
-                                        run.sidecar_path, checks)
+        if bus.step_check is not None:
+            step_line = f"step check: {bus.step_check.sentence()}"
         if bus.joint_check:
             info(("warning: " if bus.joint_check.warning else "note: ") + bus.joint_check.text)
     bar.close()

@@ -1,13 +1,9 @@
-"""``--step-check``, ``--step auto`` and ``--step-tolerance`` of ``buscosim run``: what they
-parse, and how their result is said (stdout) and kept (the sidecar's ``step_check``)."""
+"""``--step-check``, ``--step auto`` and ``--step-tolerance`` of ``buscosim run``: the options
+and what they parse (the check itself is made by the run, before its sidecar is written:
+:func:`cosim.analysis.verdict_run.run_with_verdict`)."""
 from __future__ import annotations
 
-import dataclasses
-import json
-from pathlib import Path
-
-from ..master import ConfigError, atomic_write_text, json_text, parse_quantity
-from .common import info
+from ..master import ConfigError, parse_quantity
 
 
 def add_step_check_options(p) -> None:
@@ -34,28 +30,3 @@ def step_choice(args) -> tuple[bool, bool, float]:
     if problems:
         raise ConfigError("; ".join(problems))
     return auto, args.step_check or auto, tol
-
-
-def choose_step(opts, tol: float):
-    """``--step auto``: (the options at the chosen step, its check, every check made)."""
-    from ..analysis.step_check import auto_step
-    h, checks, limit = auto_step(opts, tol)
-    info(f"--step auto: {h * 1e3:g} ms (" + "; ".join(
-        [f"{c.step_s * 1e3:g} ms: {c.sentence()}" for c in checks] + ([limit] if limit else []))
-        + ")")
-    return dataclasses.replace(opts, step_s=h), (checks[-1] if checks else None), checks
-
-
-def keep_step_check(check, sidecar_path, checks=()) -> str:
-    """Add the check to the run's sidecar (``step_check``; with ``--step auto`` also
-    ``step_auto``: every check made, coarsest first); the line to say."""
-    line = f"step check: {check.sentence()}"
-    if sidecar_path is None or not Path(sidecar_path).is_file():
-        return line
-    side = json.loads(Path(sidecar_path).read_text(encoding="utf-8"))
-    side["step_check"] = check.as_dict()
-    if checks:
-        side["step_auto"] = {"chosen_step_s": check.step_s if check.fine else None,
-                             "checks": [c.as_dict() for c in checks]}
-    atomic_write_text(sidecar_path, json_text(side, indent=2) + "\n")
-    return line

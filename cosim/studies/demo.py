@@ -7,7 +7,7 @@ from pathlib import Path
 from ..analysis.cases import build_case, family
 from ..analysis.maps import Family, MapGrid, compute, plot, write_csv
 from ..bus.build import build_all
-from ..analysis.verdict_run import run_with_verdict
+from ..analysis.verdict_run import RunOutputs, run_with_verdict
 from ..bus.scenario import GUST_AT_S, GUST_FORCE_N
 from ..bus.system import RunOptions
 from ..master import (
@@ -36,9 +36,10 @@ def _cosimulation(job) -> tuple[str, str, str]:
                       stop_s=DEMO_STOP_S)
     observers = [ProgressObserver(progress, int(round(DEMO_STOP_S / opts.step_s)), 2.0)] \
         if progress else []     # (the progress callback is picklable for a child process)
-    bus = run_with_verdict(opts, Path(out) / "traces.csv", observers, Path(out) / "traces.png",
-                           f"empty bus, 40 km/h, joint design A, {GUST_FORCE_N:g} N gust at "
-                           f"{GUST_AT_S:g} s")
+    outputs = RunOutputs(Path(out) / "traces.csv", Path(out) / "traces.png",
+                         f"empty bus, 40 km/h, joint design A, {GUST_FORCE_N:g} N gust at "
+                         f"{GUST_AT_S:g} s")
+    bus = run_with_verdict(opts, outputs, observers)
     return bus.outcome.status, bus.outcome.result.reason, bus.sentence
 
 

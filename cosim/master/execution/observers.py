@@ -3,6 +3,7 @@ numpy buffers, and progress reports."""
 from __future__ import annotations
 
 import time
+import weakref
 from array import array as _array
 from collections.abc import Mapping
 
@@ -113,6 +114,9 @@ class TimeSeriesRecorder:
         # full rate (13 MB a minute at 1 ms) wrote gigabytes to the disk and back
         self._file = tempfile.SpooledTemporaryFile(SPOOL_MEMORY_BYTES, prefix="buscosim_trace_",
                                                    dir=spool_dir)
+        # closed when the recorder goes (a run's outcome dropped unwritten, in a notebook),
+        # not left to the file's own deallocation, which warns (ResourceWarning)
+        self._closer = weakref.finalize(self, self._file.close)
         self._in_chunk = 0
         self._spilled = 0                            # rows in the file
         self.n = 0
@@ -277,7 +281,7 @@ class TimeSeriesRecorder:
 
     def close(self) -> None:
         """Delete the spool file."""
-        self._file.close()
+        self._closer()
 
 
 class Observer:

@@ -6,6 +6,7 @@ DOCTYPE or ENTITY declaration.
 """
 from __future__ import annotations
 
+import atexit
 import stat
 import tempfile
 import zipfile
@@ -132,6 +133,17 @@ def adopt_inherited_extractions() -> None:
     pythonfmu.forget_hard_exit_cleanups()
 
 
+def _remove_extractions() -> None:
+    """At a normal exit: this process's extraction folders removed (quietly: left to their
+    finalizers, each says ResourceWarning "Implicitly cleaning up" under ``-W always``)."""
+    import os
+    mine = f"buscosim_fmu_{os.getpid()}_"       # a forked child's inherited ones: the parent's
+    for sha, tmp in list(_UNZIPPED.items()):
+        if Path(tmp.name).name.startswith(mine):
+            tmp.cleanup()
+            del _UNZIPPED[sha]
+
+
 def extracted(info) -> str:
     """Folder with the extracted FMU, one per FMU content for the whole process.
 
@@ -149,6 +161,8 @@ def extracted(info) -> str:
         except (zipfile.BadZipFile, OSError, zlib.error) as exc:   # e.g. a bad CRC
             tmp.cleanup()
             raise FmuFileError(f"{info.path}: cannot extract the archive ({exc})") from None
+        if not _UNZIPPED:              # after the first TemporaryDirectory: runs before
+            atexit.register(_remove_extractions)        # the finalizers, which would warn
         _UNZIPPED[info.sha256] = tmp
         pythonfmu.on_hard_exit(tmp.cleanup)     # normal exits clean up by the finalizer
     return _UNZIPPED[info.sha256].name

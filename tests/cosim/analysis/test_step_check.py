@@ -207,3 +207,29 @@ def test_a_pythonfmu_joint_gets_its_half_step_run_in_a_fresh_process(tmp_path):
     row = pd.read_csv(tmp_path / "cmp" / "summary.csv").iloc[0]
     assert row["status"] == "ok" and row["step_fine"] and row["verdict"] == "stable", row
     assert "all 1 gust cases step fine" in (tmp_path / "cmp" / "report.md").read_text()
+
+
+def test_the_api_checks_and_chooses_the_step_as_the_cli_does(fmu_dir, tmp_path):
+    """`cosim.run_bus(step_check=True)` at 64 ms: the coarse step is a BuscosimWarning and
+    the outcome's check; `step_s="auto"` chooses the step the CLI chooses (the truth: the
+    same case's `buscosim run --step auto`, above: 0.5 ms at 0.05 %)."""
+    import warnings
+
+    import cosim
+    from cosim.master import BuscosimWarning, ConfigError
+    common = dict(joint_fmu=str(fmu_dir / "joint_linear.fmu"),
+                  vehicle_fmu=str(fmu_dir / "vehicle.fmu"), speed_mps=SPEED_KMH / 3.6,
+                  stop_s=32.0, params=(f"joint.c_nms_per_rad={C}", f"joint.k_nm_per_rad={K}"))
+    with pytest.warns(BuscosimWarning, match=r"step check: \*\*step too coarse\*\*"):
+        coarse = cosim.run_bus(step_s=0.064, step_check=True, **common)
+    assert not coarse.step_check.fine and coarse.step_check.step_s == 0.064
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BuscosimWarning)
+        auto = cosim.run_bus(step_s="auto", step_tolerance=0.0005, csv_path=tmp_path / "a.csv",
+                             **common)
+    side = json.loads((tmp_path / "a.json").read_text())
+    assert side["step_auto"]["chosen_step_s"] == 5e-4 and auto.step_check.fine
+    assert side["configuration"]["experiment"]["step_s"] == 5e-4
+    assert any(n.startswith("--step auto: 0.5 ms") for n in auto.notices)
+    with pytest.raises(ConfigError, match="step tolerance"):
+        cosim.run_bus(step_check=True, step_tolerance=2.0, **common)

@@ -131,3 +131,23 @@ def test_the_api_progress_bar_follows_the_run_in_this_process_and_in_the_child(
         assert r.returncode == 0 and r.stdout.strip().endswith("ok"), r.stderr
         assert ("co-simulation: 100%" in r.stderr and "3.0/3.0" in r.stderr) == progress, \
             r.stderr
+
+
+def test_a_notebook_run_leaves_no_resource_warning(fmu_dir, kv_fmu, tmp_path):
+    """`python -W always`: runs whose outcomes are dropped unwritten (ours in this process,
+    a supplier's supervised, a step check's run at h/2) leave no unclosed spool file and no
+    extraction folder for the interpreter's exit to clean up (each said ResourceWarning)."""
+    script = textwrap.dedent(f"""
+        import cosim
+        kw = dict(vehicle_fmu={str(fmu_dir / "vehicle.fmu")!r}, stop_s=2.0)
+        cosim.run_bus(joint_fmu={str(fmu_dir / "joint_A.fmu")!r}, step_check=True, **kw)
+        cosim.run_bus(joint_fmu={str(kv_fmu)!r}, joint_map={KV_MAP!r}, params={PARAMS!r},
+                      **kw)
+        print("ran")
+    """)
+    env = dict(os.environ, TMPDIR=str(tmp_path))
+    r = subprocess.run([sys.executable, "-W", "always", "-c", script], capture_output=True,
+                       text=True, env=env)
+    assert r.returncode == 0 and "ran" in r.stdout, r.stderr
+    assert "ResourceWarning" not in r.stderr, r.stderr
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith("buscosim_")]
