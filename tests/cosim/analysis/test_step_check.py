@@ -233,3 +233,31 @@ def test_the_api_checks_and_chooses_the_step_as_the_cli_does(fmu_dir, tmp_path):
     assert any(n.startswith("--step auto: 0.5 ms") for n in auto.notices)
     with pytest.raises(ConfigError, match="step tolerance"):
         cosim.run_bus(step_check=True, step_tolerance=2.0, **common)
+
+
+def test_an_interrupted_step_check_loses_nothing_of_the_run(fmu_dir, tmp_path, monkeypatch):
+    """A Ctrl-C in the run at h/2 (a KeyboardInterrupt here; in a supervised child the
+    run's stop, which ends the h/2 run 'interrupted'): the run's pair is written, complete
+    but for the check, and the interrupt goes on (or a notice says the check is missing)."""
+    import cosim.analysis.verdict_run as vr
+    from cosim.analysis.step_check import StepChoice
+    from cosim.bus.system import RunOptions
+    opts = RunOptions(joint_fmu=str(fmu_dir / "joint_A.fmu"),
+                      vehicle_fmu=str(fmu_dir / "vehicle.fmu"), stop_s=3.0)
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(vr, "check_at_half", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        vr.run_with_verdict(opts, vr.RunOutputs(tmp_path / "k.csv"), step=StepChoice(True))
+    side = json.loads((tmp_path / "k.json").read_text())
+    assert side["status"] == "ok" and "step_check" not in side and "verdict" in side
+    assert len(pd.read_csv(tmp_path / "k.csv")) == 3001
+
+    def stopped(opts, run, tol):
+        return StepCheck(opts.step_s, 1, {}, {}, run.word, "interrupted", tol)
+    monkeypatch.setattr(vr, "check_at_half", stopped)
+    bus = vr.run_with_verdict(opts, vr.RunOutputs(tmp_path / "s.csv"), step=StepChoice(True))
+    assert bus.step_check is None and "step_check" not in json.loads(
+        (tmp_path / "s.json").read_text())
+    assert any("h/2 was interrupted" in n for n in bus.outcome.notices)
