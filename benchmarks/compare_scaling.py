@@ -1,7 +1,7 @@
 """`compare` scaling: the same comparison (joints A and D, load full, 8 speeds, 30 s per
-case: 2 identifications + 16 gust runs) on 1 and 2 local Dask workers, side by side in one run.
+case: 2 identifications + 16 gust runs) on 1 and 2 local workers, side by side in one run.
 
-The times include starting and closing the LocalCluster and writing the report; that fixed
+The times include starting and closing the workers and writing the report; that fixed
 cost is measured with a small compare (one joint, one speed, 12 s: two cases side by side on
 two workers) minus its cases' own compute times, and subtracted.
 Per-case overhead: wall time on 1 worker minus the cases' own compute times (``wall_s`` in

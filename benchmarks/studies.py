@@ -6,8 +6,10 @@ Each command in a fresh process, wall time on this machine's cores (2 workers he
 - ``buscosim postcritical --joint fmus/joint_A.fmu`` with its defaults (41 + 6 speeds);
 - ``buscosim compare`` of the six joint FMUs in fmus/ with its defaults (96 cases).
 
-Prints ``postcritical_s:`` (goal <= 40), ``compare_s:`` (goal <= 15) and the Python-loop
-figures ``postcritical_python_s:``, ``compare_python_s:``; the two engines' result tables are
+Prints ``postcritical_s:`` (goal <= 10), ``compare_s:`` (goal <= 5) and the Python-loop
+figures ``postcritical_python_s:``, ``compare_python_s:``; ``compare_floor_s:`` (the sum of the
+compare cases' own step-loop CPU time over the cores) and ``compare_over_floor:`` (goal <= 1.5,
+issue 42); the two engines' result tables are
 compared (``same_results:``). And ``buscosim linearize`` of joint A as its co-simulation FMU
 and as its Model Exchange build (the same circuit integrated by CVODE), the fastest of
 three alternating runs each: ``linearize_cs_s:``, ``linearize_me_s:`` and
@@ -64,16 +66,29 @@ def main():
         for name in ("post_{}/branches.csv", "post_{}/safe_gust.csv", "cmp_{}/summary.csv"):
             a, b = (_table(tmp / name.format(e)) for e in ("core", "python"))
             same &= a == b
+        floor = _floor_s(tmp / "cmp_core" / "points")
         out |= _linearize_times(fmus, tmp)
     print(f"fresh processes, {os.cpu_count()} cores, wall time")
     print(f"postcritical_s: {out['postcritical_core']:.1f}")
     print(f"postcritical_python_s: {out['postcritical_python']:.1f}")
     print(f"compare_s: {out['compare_core']:.1f}")
     print(f"compare_python_s: {out['compare_python']:.1f}")
+    print(f"compare_floor_s: {floor:.1f}")
+    print(f"compare_over_floor: {out['compare_core'] / floor:.2f}")
     print(f"same_results: {same}")
     print(f"linearize_cs_s: {out['linearize_cs']:.2f}")
     print(f"linearize_me_s: {out['linearize_me']:.2f}")
     print(f"linearize_me_over_cs: {out['linearize_me'] / out['linearize_cs']:.2f}")
+
+
+def _floor_s(points: Path) -> float:
+    """The compare's floor: the sum of its cases' own step-loop CPU time (each case's
+    ``loop_cpu_s``: the thread that stepped its runs, the step check's run at h/2 included)
+    divided by the cores. A case without co-simulation (the joints' identification) adds
+    nothing, so the floor is low and the ratio strict."""
+    import json
+    cpu = sum(json.loads(f.read_text()).get("loop_cpu_s") or 0.0 for f in points.glob("*.json"))
+    return cpu / (os.cpu_count() or 1)
 
 
 def _linearize_times(fmus: Path, tmp: Path) -> dict:

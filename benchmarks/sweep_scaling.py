@@ -1,7 +1,7 @@
-"""Sweep engine scaling: the same 16-point gust sweep on 1 and 2 Dask workers, and the
+"""Sweep engine scaling: the same 16-point gust sweep on 1 and 2 local workers, and the
 per-point overhead of the engine on an analysis that does nothing.
 
-Side by side in one run. The times include starting the LocalCluster (measured alone with a
+Side by side in one run. The times include starting the workers (measured alone with a
 one-point no-op sweep and subtracted). Last lines: ``per_point_overhead_ms: <n>`` (goal <= 20)
 and ``efficiency: <t1 / (2 t2)>`` (goal >= 0.8 with native FMUs).
 """
@@ -49,7 +49,7 @@ def main():
         t1 = _time(gust, Path(tmp) / "g1", 1) - startup
         t2 = _time(gust, Path(tmp) / "g2", 2) - startup
     overhead = (t_noop - startup) / len(noop.points) * 1e3
-    print(f"cluster start + teardown: {startup:.2f} s")
+    print(f"workers start + teardown: {startup:.2f} s")
     print(f"no-op sweep, {len(noop.points)} points on 2 workers: {t_noop:.2f} s")
     print(f"gust sweep, {len(gust.points)} points x {STOP_S:g} s: 1 worker {t1:.2f} s, "
           f"2 workers {t2:.2f} s (cluster start subtracted)")

@@ -101,8 +101,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="joint FMU parameter with optional unit; repeatable")
     p.add_argument("--vehicle", default="fmus/vehicle.fmu", help="vehicle FMU")
-    p.add_argument("--workers", type=int, default=None, help="local Dask worker processes; "
-                   "None: the cores")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes, forked "
+                   "from this one; default: the cores")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the speeds on an existing Dask cluster, e.g. tcp://host:8786 "
                         "(FMUs travel through Dask: no shared folder needed)")

@@ -64,7 +64,7 @@ def cmd_compare(args) -> int:
     try:                      # (a signal may arrive while the first line is being written)
         info(f"{study.n_cases} cases on " + (f"the Dask cluster at {args.scheduler}"
                                               if args.scheduler else
-                                              f"{args.jobs or os.cpu_count()} local Dask workers"))
+                                              f"{args.jobs or os.cpu_count()} local workers"))
         rows = run_compare(study, args.out, progress=bar, fresh=args.fresh, counts=counts)
     except KeyboardInterrupt:
         bar.close()
@@ -229,8 +229,8 @@ def add_parsers(sub) -> None:
                    help="record every N-th 1 ms step of each gust run (and the last): its "
                         "trace, and the metrics judged from it; 1: every step (10 times the "
                         "bytes, about 1 GB for our six joint FMUs)")
-    p.add_argument("--jobs", type=int, default=None, help="local Dask worker processes "
-                   "(default: the cores)")
+    p.add_argument("--jobs", type=int, default=None, help="local worker processes, forked "
+                   "from this one (default: the cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the cases on an existing Dask cluster, e.g. tcp://host:8786 "
                         "(FMUs and traces travel through Dask: no shared folder needed)")

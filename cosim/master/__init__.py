@@ -96,6 +96,7 @@ _EXPORTS = {
     # execution
     "Execution": ("execution.execution", "Execution"),
     "RunResult": ("execution.execution", "RunResult"),
+    "loop_cpu_total": ("execution.cpu", "loop_cpu_total"),
     "Session": ("execution.session", "Session"),
     "GENERIC_EVENTS": ("execution.manipulators", "GENERIC_EVENTS"),
     "Pulse": ("execution.manipulators", "Pulse"),

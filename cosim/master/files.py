@@ -70,7 +70,10 @@ def json_text(obj, indent: int | None = None) -> str:
     """``obj`` as JSON text (RFC 8259): NaN and ±inf, which JSON has no word for (browsers and
     most languages refuse Python's ``NaN``), are written as null; other objects as ``str``."""
     import json
-    return json.dumps(_finite(obj), indent=indent, default=str, allow_nan=False)
+    try:                 # most objects hold no NaN: one pass of the C encoder
+        return json.dumps(obj, indent=indent, default=str, allow_nan=False)
+    except ValueError:   # "Out of range float values are not JSON compliant": nulls
+        return json.dumps(_finite(obj), indent=indent, default=str, allow_nan=False)
 
 
 def _finite(x):

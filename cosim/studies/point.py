@@ -1,5 +1,5 @@
 """One task of the engine (a sweep point, a compare case, …): its analysis on local FMU files
-(run on a Dask worker, or in a child process).
+(run on a local or Dask worker, or in a child process).
 
 ``python -m cosim.studies.point`` reads ``{"payload": …}`` JSON on stdin and writes the
 result JSON on stdout: the isolated form used with ``--point-timeout`` (a crash or a hang of an
@@ -49,7 +49,8 @@ SWEEP_MAP_OPTION = "the sweep file's joint_map"
 
 def evaluate(payload: dict) -> dict:
     """The analysis of one point; ``payload`` has the point, options and local FMU paths."""
-    t0 = time.perf_counter()
+    from ..master import loop_cpu_total
+    t0, cpu0 = time.perf_counter(), loop_cpu_total()
     payload = resolved(payload)
     analysis = payload["analysis"]
     out = {"status": "ok", "worker": f"{socket.gethostname()}:{os.getpid()}"}
@@ -66,6 +67,7 @@ def evaluate(payload: dict) -> dict:
     except Exception as exc:                       # recorded as the point's failure
         out.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     out["wall_s"] = time.perf_counter() - t0
+    out["loop_cpu_s"] = loop_cpu_total() - cpu0     # its runs' step loops (the study's floor)
     return out
 
 
@@ -128,7 +130,7 @@ def _linearize(payload, opts, p, with_vcrit: bool) -> dict:
 
 
 def _die_with_parent() -> None:
-    """Linux: the kernel ends this point's process when its Dask worker ends (this process is
+    """Linux: the kernel ends this point's process when its worker ends (this process is
     in a session of its own, so no signal of the cluster's reaches it otherwise)."""
     import ctypes
     import signal

@@ -1,12 +1,12 @@
-"""The task engine of sweeps and comparisons: keyed tasks on Dask, one atomic result file each.
+"""The task engine of sweeps and comparisons: keyed tasks, one atomic result file each.
 
 A task is a JSON payload (``payload["analysis"]`` names what :func:`.point.evaluate`
 runs) with a key that hashes everything its result depends on. Its result is the atomic
 file ``points/<key>.json``; a rerun skips every task with a valid file (and the files its
-record lists under ``"files"``) and computes the rest. Tasks run on a
-``dask.distributed.LocalCluster`` or on a cluster by address. FMUs travel to remote workers
-by content (scattered once, written to a sha256-named file in the worker's temp folder);
-local runs may keep the paths. A task that fails, whose worker dies (a crashing FMU) or that
+record lists under ``"files"``) and computes the rest. Tasks run on local workers forked from
+this process (:mod:`.forkpool`) or on a Dask cluster by address. FMUs travel to remote
+workers by content (scattered once, written to a sha256-named file in the worker's temp
+folder); local runs keep the paths. A task that fails, whose worker dies (a crashing FMU) or that
 runs past ``point_timeout_s`` (then each task runs in a child process on its worker) is
 recorded ``failed`` with the reason; the others go on.
 """
@@ -149,91 +149,9 @@ def _run_isolated(payload: dict, timeout_s: float | None) -> dict:
 
 
 def _client(engine: Engine, scratch: Path):
-    import warnings
-
-    import dask
-    from distributed import Client, LocalCluster
-    # another cluster on this machine holds the default HTTP port: ours takes any, say nothing
-    warnings.filterwarnings("ignore", message="Port .* is already in use")
-    dask.config.set({"distributed.scheduler.allowed-failures": 1,    # a crash: fail the point
-                     "distributed.worker.daemon": False,
-                     # the statistical profiler (every 10 ms) and the GIL monitor interrupt a
-                     # pure-Python co-simulation loop: 15-30 % longer points measured
-                     # (benchmarks/sweep_scaling.py); local workers run without them
-                     "distributed.worker.profile.enabled": False,
-                     "distributed.admin.system-monitor.gil.enabled": False,
-                     # the scheduler's and workers' scratch space: this run's folder, removed
-                     # at its end (not a dask-scratch-space/ left in the temp folder)
-                     "temporary-directory": str(scratch),
-                     # Dask's workers trim the heap at 64 KiB, which also pins glibc's mmap
-                     # threshold at 128 KiB: every full-rate column of a case (0.5-1 MB) was
-                     # mmap'd, page-faulted and unmapped again (a third of a compare's time in
-                     # the kernel); columns up to 32 MiB now come from a heap kept up to 64 MiB
-                     "distributed.nanny.pre-spawn-environ": {
-                         **dask.config.get("distributed.nanny.pre-spawn-environ", {}),
-                         "MALLOC_TRIM_THRESHOLD_": 64 << 20, "MALLOC_MMAP_THRESHOLD_": 32 << 20}})
-    if engine.scheduler:
-        return connect_scheduler(engine.scheduler, engine.scheduler_timeout_s), None
-    try:
-        cluster = _deaf_to_ctrl_c(lambda: LocalCluster(
-            n_workers=engine.workers or os.cpu_count() or 1, threads_per_worker=1,
-            processes=True, dashboard_address=None, silence_logs=50,
-            local_directory=str(scratch)))
-    except BaseException:            # Ctrl-C while the workers start: end them, quietly
-        _end_half_started_clusters()
-        raise
-    return Client(cluster), cluster
-
-
-def _deaf_to_ctrl_c(start):
-    """``start()`` in a thread that blocks SIGINT; its result.
-
-    Ctrl-C on a terminal signals the whole process group, Dask's worker processes too: each
-    printed a KeyboardInterrupt traceback, died, and its nanny started a new one that the
-    driver's close then had to wait for (30 s measured on a busy CI machine). The cluster's
-    event-loop thread is created by this thread and inherits its signal mask, so do the
-    threads that spawn the workers, and the workers (a blocked signal stays blocked across
-    fork and exec): they never see Ctrl-C, and the driver alone ends them. The calling thread
-    keeps taking Ctrl-C while the workers start.
-    """
-    import threading
-    from multiprocessing import resource_tracker
-    box: dict = {}
-
-    def run() -> None:
-        # the first spawn starts multiprocessing's resource tracker, which unblocks SIGINT
-        # in the spawning thread (SIG_UNBLOCK, not the mask it found): started here first
-        resource_tracker.ensure_running()
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            box["result"] = start()
-        except BaseException as exc:        # handed to the caller
-            box["error"] = exc
-
-    thread = threading.Thread(target=run, name="buscosim cluster start", daemon=True)
-    thread.start()
-    thread.join()
-    if "error" in box:
-        raise box["error"]
-    return box["result"]
-
-
-def _end_half_started_clusters() -> None:
-    """Close clusters whose start was interrupted and end their worker processes, so that
-    Dask's own exit hook has nothing left to trip over (it would print a traceback)."""
-    import atexit
-    import multiprocessing
-
-    from distributed.deploy import spec
-    for cluster in list(spec.SpecCluster._instances):
-        try:
-            cluster.close(timeout=5)
-        except BaseException:
-            pass
-    atexit.unregister(spec.close_clusters)
-    for child in multiprocessing.active_children():
-        child.terminate()
-        child.join(timeout=5)
+    """The Dask client of the cluster at ``engine.scheduler`` (``scratch``: this run's
+    folder, named on the workers for the FMUs shipped to them)."""
+    return connect_scheduler(engine.scheduler, engine.scheduler_timeout_s)
 
 
 def _remove_stale_temp_files(points: Path, age_s: float = 60.0) -> None:
@@ -274,13 +192,15 @@ def run_tasks(tasks: list, points_dir, engine: Engine = Engine(), progress=None,
 
 
 class Pool:
-    """The cluster of one run, kept for several rounds of tasks: started by the first round
-    with work to do, ended (and this run's files on every worker removed) by :meth:`close`
-    or at the end of a ``with`` block."""
+    """The workers of one run, kept for several rounds of tasks: started by the first round
+    with work to do, ended by :meth:`close` or at the end of a ``with`` block. Local workers
+    are forked from this process (:mod:`.forkpool`); a cluster by address is Dask's (this
+    run's files on every worker removed at the end)."""
 
     def __init__(self, engine: Engine = Engine()):
         self.engine = engine
-        self._open = None            # (client, cluster, scratch) once started
+        self._open = None            # Dask: (client, scratch) once started
+        self._local = None           # local: the ForkPool once started
         self._shipped: dict = {}     # sha256 -> the scattered FMU's future
 
     def __enter__(self) -> "Pool":
@@ -289,15 +209,50 @@ class Pool:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def submit(self, todo) -> dict:
-        """Submit the tasks ``todo``; the futures -> task."""
+    def results(self, todo):
+        """Run the tasks ``todo``: ``(task, result)`` as each finishes (a task whose worker
+        died is a failed result naming it)."""
+        if self.engine.scheduler:
+            yield from self._cluster_results(todo)
+            return
+        if self._local is None:
+            from .forkpool import ForkPool
+            self._local = ForkPool(self._local_point, self.engine.workers or os.cpu_count()
+                                   or 1)
+        for task, (kind, value) in self._local.run(todo):
+            yield task, value if kind == "ok" else {"status": "failed", "error": value}
+
+    def _local_point(self, task: "Task") -> dict:
+        """A task on a local worker: the FMUs at their paths (this machine's files)."""
+        payload = dict(task.payload, sandbox=dataclasses.asdict(self.engine.sandbox))
+        return run_point(payload, {}, self.engine.point_timeout_s, self.engine.isolate)
+
+    def _cluster_results(self, todo):
+        from distributed import as_completed
+        futures: dict = {}
+        try:
+            futures = self._submit(todo)
+            for fut in as_completed(futures):
+                try:
+                    res = fut.result()
+                except Exception as exc:        # KilledWorker: the FMU took its process down
+                    res = {"status": "failed", "error": f"the worker process died "
+                           f"({type(exc).__name__}): an FMU crashed it"}
+                yield futures[fut], res
+        except BaseException:            # Ctrl-C: this run's tasks end, the cluster stays up
+            try:
+                self._open[0].cancel(list(futures))
+            except Exception:
+                pass
+            raise
+
+    def _submit(self, todo) -> dict:
+        """Submit the tasks ``todo`` to the cluster; the futures -> task."""
         if self._open is None:
             scratch = _scratch_root()
-            client, cluster = _client(self.engine, scratch)
-            self._open = (client, cluster, scratch)
-        client, _, scratch = self._open
-        fmus = ({sha: p for t in todo for p, sha in t.fmus.items() if sha not in self._shipped}
-                if self.engine.scheduler else {})
+            self._open = (_client(self.engine, scratch), scratch)
+        client, scratch = self._open
+        fmus = {sha: p for t in todo for p, sha in t.fmus.items() if sha not in self._shipped}
         if fmus:                     # workers need not share our filesystem: FMUs by content
             self._shipped |= client.scatter({sha: Path(p).read_bytes() for sha, p in fmus.items()},
                                             broadcast=True)
@@ -311,41 +266,24 @@ class Pool:
             futures[fut] = task
         return futures
 
-    def cancel(self, futures) -> None:
-        if self._open is not None:
-            try:
-                self._open[0].cancel(list(futures))
-            except Exception:
-                pass
-
     def close(self) -> None:
+        if self._local is not None:
+            local, self._local = self._local, None
+            local.close()
         if self._open is not None:
             opened, self._open = self._open, None
             _close(*opened)
 
 
 def _run(todo, points: Path, pool: Pool, counts: dict, progress) -> None:
-    from distributed import as_completed
-    futures: dict = {}
-    try:
-        futures = pool.submit(todo)
-        for done, fut in enumerate(as_completed(futures), 1):
-            task = futures[fut]
-            try:
-                res = fut.result()
-            except Exception as exc:            # KilledWorker: the FMU took its process down
-                res = {"status": "failed", "error": f"the worker process died ({type(exc).__name__}"
-                       "): an FMU crashed it"}
-            res = _write_files(res, points.parent)
-            counts["computed"] += 1
-            counts["failed"] += res.get("status") != "ok"
-            record = {"key": task.key, **res}
-            atomic_write_text(points / f"{task.key}.json", json_text(record) + "\n")
-            if progress:
-                progress(done, len(futures), counts["failed"])
-    except BaseException:            # Ctrl-C: this run's tasks end, a cluster stays up
-        pool.cancel(futures)
-        raise
+    for done, (task, res) in enumerate(pool.results(todo), 1):
+        res = _write_files(res, points.parent)
+        counts["computed"] += 1
+        counts["failed"] += res.get("status") != "ok"
+        record = {"key": task.key, **res}
+        atomic_write_text(points / f"{task.key}.json", json_text(record) + "\n")
+        if progress:
+            progress(done, len(todo), counts["failed"])
 
 
 def pack_file(path) -> str:
@@ -377,7 +315,7 @@ def _write_files(res: dict, root: Path) -> dict:
     return res
 
 
-def _close(client, cluster, scratch: Path) -> None:
+def _close(client, scratch: Path) -> None:
     """End the run's use of the cluster and remove what it made on every worker."""
     import shutil
     try:
@@ -385,7 +323,5 @@ def _close(client, cluster, scratch: Path) -> None:
     except Exception:        # a worker gone or a cluster shutting down: best effort
         pass
     client.close()
-    if cluster is not None:
-        cluster.close()
     shutil.rmtree(scratch, ignore_errors=True)
     _remove_scratch(scratch.name + "_fmus")

@@ -5,11 +5,13 @@ outputs; observers sample at t + h. The run's notices end with the sandbox's ref
 from __future__ import annotations
 
 import threading
+import time
 from dataclasses import dataclass, field
 
 from .algorithm import FixedStepAlgorithm, Link
 from cosim.master.errors import ConfigError, ModelError, TerminationRequested
 from cosim.master.model.types import FAMILY, TEXT, WIDE_INTEGERS, typed_start
+from .cpu import count_loop_cpu
 from .instance import Instance
 from cosim.master.slaves.fmi2 import start_value_setter
 from .manipulators import SetValue, from_event
@@ -36,6 +38,9 @@ class RunResult:
     steps_done: int = 0
     solver_stats: dict = field(default_factory=dict)   # instance -> Model Exchange counts
     engine: str = "python"       # the stepping loop that ran: "core" (compiled) or "python"
+    #: CPU time [s] of the thread that stepped, from step 0 to the last (the FMUs' own work
+    #: in this process and the loop's; an out-of-process FMU's is its worker's)
+    loop_cpu_s: float = 0.0
 
 
 class Execution:
@@ -274,12 +279,15 @@ class Execution:
                 for ob in observers:
                     ob.sample(0, instances)
             INTERRUPT["running"] += 1
+            cpu0 = time.thread_time()
             core = self._core_loop(instances, observers, result)
             if core is not None:
                 self._core_steps(core, instances, observers)
             else:
                 self._python_steps(instances, observers)
             result.steps_done = self.n
+            result.loop_cpu_s = time.thread_time() - cpu0
+            count_loop_cpu(result.loop_cpu_s)
             result.notices += frozen_output_notices(self.system, self.recorded_columns, rec,
                                                     self.stop_s)
         except TerminationRequested as exc:

@@ -15,36 +15,45 @@ from ..panels import Panel, draw_grid
 from ..report_html import md_cell
 from ...bus.metrics import GROWTH_RATE
 
-def overlays(rows, loads, speeds, out: Path) -> dict:
+def overlays(rows, loads, speeds, out: Path, draw=None) -> dict:
     """θ(t) per load: one panel per speed (rows) and design (columns), each with its own
     y-scale, so that a slow growth is not flattened by a large response next to it; the
-    same series in ``overlay_<load>.csv``."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    same series in ``overlay_<load>.csv``. ``draw(fn, what)``: where each figure is drawn
+    (:class:`cosim.studies.aside.Aside`; default: here, now). load -> the PNG's name."""
     figures = {}
-    designs = list(dict.fromkeys(r["design"] for r in rows))
     for load in loads:
-        grid = []
-        for v in speeds:
-            grid.append([])
-            for j, d in enumerate(designs):
-                r = next((r for r in rows if r["load"] == load and r["speed_kmh"] == float(v)
-                          and r["design"] == d and "_trace" in r), None)
-                title = f"{d}, {v:g} km/h" + (f": {_word(r)}" if r else "")
-                grid[-1].append(Panel(title, *r["_trace"], color=f"C{j}") if r else
-                                Panel(title))
-        fig = plt.figure(figsize=(2.6 * len(designs) + 1, 1.9 * len(speeds) + 0.8), dpi=90)
-        draw_grid(fig, grid, "time [s]", "θ [deg]",
-                  f"gust response θ(t), load {load} (each panel its own θ scale)")
         name = f"overlay_{load}.png"
-        save_figure(fig, out / name, tight=False)
-        plt.close(fig)
+        (draw or _now)(lambda load=load, name=name: _overlay_png(rows, load, speeds,
+                                                                 out / name), name)
         figures[load] = name
         _overlay_csv([r for r in rows if r["load"] == load and "_trace" in r],
                      out / f"overlay_{load}.csv")
     return figures
+
+
+def _now(fn, what: str) -> None:
+    fn()
+
+
+def _overlay_png(rows, load: str, speeds, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    designs = list(dict.fromkeys(r["design"] for r in rows))
+    grid = []
+    for v in speeds:
+        grid.append([])
+        for j, d in enumerate(designs):
+            r = next((r for r in rows if r["load"] == load and r["speed_kmh"] == float(v)
+                      and r["design"] == d and "_trace" in r), None)
+            title = f"{d}, {v:g} km/h" + (f": {_word(r)}" if r else "")
+            grid[-1].append(Panel(title, *r["_trace"], color=f"C{j}") if r else
+                            Panel(title))
+    fig = plt.figure(figsize=(2.6 * len(designs) + 1, 1.9 * len(speeds) + 0.8), dpi=90)
+    draw_grid(fig, grid, "time [s]", "θ [deg]",
+              f"gust response θ(t), load {load} (each panel its own θ scale)")
+    save_figure(fig, path, tight=False)
+    plt.close(fig)
 
 
 def _overlay_csv(mine, path: Path) -> None:
@@ -61,8 +70,15 @@ def _overlay_csv(mine, path: Path) -> None:
     atomic_write_text(path, "\n".join(lines) + "\n")
 
 
-def growth_plot(rows, joints, loads, out: Path) -> str:
-    """σ over speed per design (one panel per load), V_crit of the map marked."""
+def growth_plot(rows, joints, loads, out: Path, draw=None) -> str:
+    """σ over speed per design (one panel per load), V_crit of the map marked (``draw``: as
+    for :func:`overlays`); the PNG's name."""
+    (draw or _now)(lambda: _growth_png(rows, joints, loads, out / "growth_rate.png"),
+                   "growth_rate.png")
+    return "growth_rate.png"
+
+
+def _growth_png(rows, joints, loads, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -89,9 +105,8 @@ def growth_plot(rows, joints, loads, out: Path) -> str:
     axes[0, 0].set_ylabel("growth rate σ [1/s]")
     legend_outside(axes[0, -1], title="design (dotted: V_crit of the map)", title_fontsize=7)
     fig.tight_layout()
-    save_figure(fig, out / "growth_rate.png")
+    save_figure(fig, path)
     plt.close(fig)
-    return "growth_rate.png"
 
 
 def _cell(rows, design, load, v) -> str:

@@ -4,7 +4,7 @@ Per design × load: the equivalent (c, k) at the critical-mode frequency and the
 critical speed of the map with them. Per design × load × speed: a gust
 co-simulation with peak |θ|, verdict (growth rate or settling time), peak joint
 torque and dissipated energy. The cases are tasks of the sweep engine
-(:mod:`.tasks`, :mod:`cosim.studies.taskpool`): ``jobs`` local Dask workers, each finished
+(:mod:`.tasks`, :mod:`cosim.studies.taskpool`): ``jobs`` local workers, each finished
 case kept in ``points/`` (a rerun resumes); a failing case is reported in the table and
 does not stop the others.
 """
@@ -20,6 +20,7 @@ from ...analysis.linearize import critical_mode_frequency
 from ...master import atomic_write_text, ensure_dir, load_model_info, needs_fresh_process
 from .cases import CompareStudy
 from ..kernel import ID_SPEED_KMH, file_label, joint_payload, map_rows, outcome
+from ..aside import Aside
 from .report import growth_plot, overlays, report, step_check_lines
 from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
@@ -97,18 +98,20 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     rows = _rows(study, out, ids, gust_records,
                  {j["path"]: j["sha256"] for j in inputs["joints"]})
     _write_summary(rows, out / "summary.csv")
-    figures = overlays(rows, study.loads, study.speeds_kmh, out)
-    figures["_growth"] = growth_plot(rows, study.joints, study.loads, out)
-    report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md", ids)
-    judged = judge_refs(study.refs, rows, out)
-    extra = report_lines(judged) + sandbox_lines(ids + gust_records)
-    if study.postcritical:
-        from .post import run_section
-        extra += run_section(study, rows, out, engine, progress)
-    _finish_report(out / "report.md", extra, rows, study.decimation, inputs)
-    charts = overlay_charts(rows, study.loads, study.speeds_kmh, overlay_series(judged))
-    charts["growth_rate.png"] = [growth_chart(rows, study.joints, study.loads)]
-    html_report(out / "report.md", out / "report.html", charts=charts)
+    with Aside() as aside:          # the PNGs drawn on every core while the report is written
+        figures = overlays(rows, study.loads, study.speeds_kmh, out, aside.draw)
+        figures["_growth"] = growth_plot(rows, study.joints, study.loads, out, aside.draw)
+        report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md",
+               ids)
+        judged = judge_refs(study.refs, rows, out)
+        extra = report_lines(judged) + sandbox_lines(ids + gust_records)
+        if study.postcritical:
+            from .post import run_section
+            extra += run_section(study, rows, out, engine, progress)
+        _finish_report(out / "report.md", extra, rows, study.decimation, inputs)
+        charts = overlay_charts(rows, study.loads, study.speeds_kmh, overlay_series(judged))
+        charts["growth_rate.png"] = [growth_chart(rows, study.joints, study.loads)]
+    html_report(out / "report.md", out / "report.html", charts=charts)   # the PNGs in it
     return rows
 
 

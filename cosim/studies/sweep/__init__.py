@@ -1,4 +1,4 @@
-"""Sweeps of a sweep file's points on the engine (a LocalCluster or a cluster by address).
+"""Sweeps of a sweep file's points on the engine (local forked workers or a Dask cluster by address).
 
 ``study`` runs them (:func:`run_sweep`), ``file`` reads and checks the sweep file,
 ``results`` writes ``results.csv``/``.json`` and the plot from the point files.

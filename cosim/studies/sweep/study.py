@@ -1,4 +1,4 @@
-"""Sweeps on Dask: every point of a sweep file on a LocalCluster or a cluster by address.
+"""Sweeps: every point of a sweep file on local forked workers or a Dask cluster by address.
 
 FMUs travel to the workers by content (scattered once, written to a sha256-named file in the
 worker's temp folder), so workers need no shared filesystem. Each finished point is one

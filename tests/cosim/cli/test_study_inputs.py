@@ -22,7 +22,7 @@ def test_compare_refuses_bad_outputs_and_inputs_before_any_worker(fmu_dir, tmp_p
     r = cli("compare", "--no-step-check", fmu_dir / "joint_B.fmu", "--vehicle", vehicle, "--loads", "full",
             "--speeds-kmh", "60", "--stop-time", "20", "--out", out)
     assert r.returncode == 2, r.stderr
-    assert "local Dask workers" not in r.stderr               # nothing started
+    assert "local workers" not in r.stderr               # nothing started
     words = "is a file, not a folder" if case == "out-is-a-file" else \
         "missing.fmu: no such FMU file (--vehicle"
     assert words in r.stderr
@@ -46,7 +46,7 @@ def test_ctrl_c_while_the_cluster_starts_is_one_line_and_leaves_no_process(fmu_d
                              str(tmp_path / "cmp")], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=tagged_env(str(tmp_path)))
     first = proc.stderr.readline()
-    assert "local Dask workers" in first
+    assert "local workers" in first
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err

@@ -1,4 +1,5 @@
-"""`buscosim sweep` on a real Dask LocalCluster of 2 worker processes (issue 13)."""
+"""`buscosim sweep` on 2 local worker processes (issue 13; forked since issue 42, a Dask
+cluster by address: tests/cosim/studies/test_cluster.py)."""
 import importlib.util
 import json
 import os

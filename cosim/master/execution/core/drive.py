@@ -8,10 +8,12 @@ the caller then raises what its own loop raises.
 from __future__ import annotations
 
 import ctypes
+import time
 
 import numpy as np
 
 from cosim.master.execution.core import library
+from cosim.master.execution.cpu import count_loop_cpu
 from .loop import inst_record
 
 WHY = {1: "fmi2SetReal", 2: "fmi2DoStep", 3: "fmi2GetReal", 4: "non-finite"}
@@ -44,9 +46,11 @@ class Drive:
         times = np.ascontiguousarray(times, dtype=np.float64)
         out = np.empty((n, max(1, self.n_out)))
         why, status = ctypes.c_int(0), ctypes.c_int(0)
+        cpu0 = time.thread_time()
         done = self.lib.core_drive(ctypes.byref(self._inst), ctypes.c_long(n),
                                    ctypes.c_void_p(inputs.ctypes.data),
                                    ctypes.c_void_p(times.ctypes.data), ctypes.c_double(dt),
                                    ctypes.c_void_p(out.ctypes.data), ctypes.byref(why),
                                    ctypes.byref(status))
+        count_loop_cpu(time.thread_time() - cpu0)
         return out[:done, :self.n_out], int(done), why.value, status.value
