@@ -1,0 +1,72 @@
+"""The studies' local workers (cosim/studies/forkpool.py) and figures drawn aside
+(cosim/studies/aside.py): results complete and each the item's own (the truth: the same
+function called here), a worker that dies fails its item only and is replaced, an
+exception is the item's error, and nothing outlives the pool."""
+import os
+import signal
+
+import pytest
+
+from cosim.master import OutputError, running
+from cosim.studies.aside import Aside
+from cosim.studies.forkpool import ForkPool
+
+
+def _work(item):
+    if item == "crash":                 # as an FMU's segfault (pytest's dump of it: off)
+        import faulthandler
+        faulthandler.disable()
+        os.kill(os.getpid(), signal.SIGSEGV)
+    if item == "raise":
+        raise ValueError("a bad item")
+    return item * item, os.getpid()
+
+
+def test_every_item_is_done_once_and_a_death_costs_its_item_only():
+    items = list(range(12)) + ["crash", "raise"] + list(range(12, 20))
+    with ForkPool(_work, 2) as pool:
+        seen = dict(pool.run(items))
+        pids = {value[1] for kind, value in seen.values() if kind == "ok"}
+        again = dict(pool.run([3, 4, 5, 6]))      # a second round, the replacement too
+    assert sorted(k for k in seen if k not in ("crash", "raise")) == list(range(20))
+    assert all(seen[i] == ("ok", (i * i, seen[i][1][1])) for i in range(20))
+    assert seen["crash"] == ("died", "the worker process died (SIGSEGV): an FMU crashed it")
+    assert seen["raise"] == ("error", "ValueError: a bad item")
+    assert os.getpid() not in pids and 2 <= len(pids) <= 3   # 3: the replacement worked too
+    assert all(again[i] == ("ok", (i * i, again[i][1][1])) for i in (3, 4, 5, 6))
+    ended = pids | {v[1] for _, v in again.values()}
+    assert not [p for p in ended if running(p)]            # closed: every worker ended
+
+
+def test_a_generator_left_early_ends_the_busy_workers():
+    import multiprocessing
+    pool = ForkPool(_work, 2)
+    run = pool.run(range(10))
+    first, _ = next(run)
+    workers = [p for p in multiprocessing.active_children() if p.name == "buscosim worker"]
+    run.close()                                   # e.g. Ctrl-C in the study's loop
+    pool.close()
+    assert first in range(10) and len(workers) == 2
+    assert not [p for p in workers if p.is_alive()]
+
+
+def _png(path):
+    import matplotlib.pyplot as plt
+    fig = plt.figure(figsize=(1, 1))
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _broken():
+    raise RuntimeError("no such font")
+
+
+def test_figures_drawn_aside_are_written_and_a_failure_is_named(tmp_path):
+    with Aside() as aside:
+        aside.draw(lambda: _png(tmp_path / "a.png"), "a.png")
+    assert (tmp_path / "a.png").read_bytes().startswith(b"\x89PNG")
+    with pytest.raises(OutputError, match=r"cannot draw b\.png: RuntimeError: no such font"):
+        with Aside() as aside:
+            aside.draw(_broken, "b.png")
+            aside.draw(lambda: _png(tmp_path / "c.png"), "c.png")
+    assert (tmp_path / "c.png").is_file()         # the others are drawn still
