@@ -6,7 +6,8 @@ process writes the report. The forks inherit the loaded matplotlib; each draws i
 and ends (``os._exit``: nothing of the study's process runs at its exit).
 
 Contract: ``with Aside() as aside: aside.draw(fn, what)`` … — each ``fn()`` runs in a child
-at once; leaving the block waits for all of them and raises
+at once (``aside.compute(fn, what)`` too: its picklable value is ``aside.result(what)``,
+which waits for that one); leaving the block waits for all of them and raises
 :class:`~cosim.master.OutputError` naming each figure that failed and why (leaving it by an
 exception, Ctrl-C too, ends them instead).
 """
@@ -22,6 +23,7 @@ class Aside:
         import multiprocessing
         self._context = multiprocessing.get_context("fork")
         self._started: list = []            # (what, process, connection)
+        self.results: dict = {}             # what -> the value of a child that ended
 
     def __enter__(self) -> "Aside":
         import matplotlib
@@ -31,6 +33,10 @@ class Aside:
 
     def draw(self, fn, what: str) -> None:
         """``fn()`` (it writes a figure: ``what`` names it) in a child, now."""
+        self.compute(fn, what)
+
+    def compute(self, fn, what: str) -> None:
+        """``fn()`` in a child, now; its value from :meth:`result`."""
         mine, theirs = self._context.Pipe(duplex=False)
         proc = self._context.Process(target=_child, args=(fn, theirs), name=f"draw {what}",
                                      daemon=True)
@@ -38,33 +44,50 @@ class Aside:
         theirs.close()
         self._started.append((what, proc, mine))
 
+    def result(self, what: str):
+        """The value of the child ``what`` (waited for now); OutputError if it failed."""
+        entry = next(e for e in self._started if e[0] == what)
+        self._started.remove(entry)
+        problem = self._finish(entry, True)
+        if problem:
+            from ..master import OutputError
+            raise OutputError(f"cannot make {problem}")
+        return self.results.pop(what)
+
     def __exit__(self, kind, exc, tb) -> None:
-        failed = []
-        for what, proc, conn in self._started:
-            if kind is not None:            # the study failed or was interrupted: no wait
-                proc.kill()
-            try:
-                why = conn.recv() if kind is None else None
-            except EOFError:
-                why = None
-            proc.join()
-            conn.close()
-            if kind is None and (why or proc.exitcode):
-                failed.append(f"{what}: {why or f'its process ended with {proc.exitcode}'}")
+        started, self._started = self._started, []
+        failed = [p for p in (self._finish(e, kind is None) for e in started) if p]
         if failed:
             from ..master import OutputError
             raise OutputError("cannot draw " + "; ".join(failed))
+
+    def _finish(self, entry, wait: bool) -> str:
+        """Wait for (or, ``wait`` False, end) one child: '' or what failed and why."""
+        what, proc, conn = entry
+        if not wait:                        # the study failed or was interrupted
+            proc.kill()
+        try:
+            why, value = conn.recv() if wait else (None, None)
+        except EOFError:
+            why, value = None, None
+        proc.join()
+        conn.close()
+        if wait and (why or proc.exitcode):
+            return f"{what}: {why or f'its process ended with {proc.exitcode}'}"
+        if wait:
+            self.results[what] = value
+        return ""
 
 
 def _child(fn, conn) -> None:
     import signal
     signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the study's: it ends us
-    why = ""
+    why, value = "", None
     try:
-        fn()
+        value = fn()
     except Exception as exc:                # said by the parent, with the figure's name
         why = f"{type(exc).__name__}: {exc}"
     try:
-        conn.send(why)
+        conn.send((why, value))
     finally:
         os._exit(0)

@@ -9,9 +9,11 @@ count). Saving needs every FMU to declare ``canGetAndSetFMUstate``; all run in t
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 from cosim.master.errors import ConfigError, UnsupportedFmuError
+from .cpu import count_loop_cpu
 from .execution import Execution
 from cosim.master.slaves.factory import make_slave
 from cosim.master.system.spec import System, split_name
@@ -108,10 +110,13 @@ class Session:
             if error is not None:
                 raise error
             return
-        ex = self.execution
-        for k in range(self.k, self.k + n_steps):
-            ex.advance(k)
-            self.k = k + 1
+        ex, cpu0 = self.execution, time.thread_time()
+        try:
+            for k in range(self.k, self.k + n_steps):
+                ex.advance(k)
+                self.k = k + 1
+        finally:
+            count_loop_cpu(time.thread_time() - cpu0)
 
     def advance_recorded(self, n_steps: int, names) -> tuple:
         """``n_steps`` steps and the outputs ``names`` after each: (rows: steps done ×
@@ -125,9 +130,10 @@ class Session:
         if core is None:
             return self._python_recorded(n_steps, names)
         core.load()
-        blocks = []
+        blocks, cpu0 = [], time.thread_time()
         k = core.run(self.k, lambda b: blocks.append(b.copy()), lambda k: False,
                      k_end=self.k + n_steps)
+        count_loop_cpu(time.thread_time() - cpu0)
         self.k, error = k, None
         if core.failure is not None:
             try:
@@ -142,7 +148,7 @@ class Session:
 
         from cosim.master.errors import ModelError, TerminationRequested
         readers = [self.reader(n) for n in names]
-        rows = []
+        rows, cpu0 = [], time.thread_time()
         try:
             for _ in range(n_steps):
                 self.execution.advance(self.k)
@@ -150,6 +156,8 @@ class Session:
                 rows.append([self.k] + [read() for read in readers])
         except (ModelError, TerminationRequested) as exc:
             return np.array(rows).reshape(-1, 1 + len(names)), exc
+        finally:
+            count_loop_cpu(time.thread_time() - cpu0)
         return np.array(rows).reshape(-1, 1 + len(names)), None
 
     def _core(self, names: tuple):

@@ -155,8 +155,9 @@ def _verdict_text(r: dict) -> str:
             f"{stopped})")
 
 
-def _coupled_section(joints, loads, speeds) -> list[str]:
-    """Coupled vs (c, k)-reduced least-stable eigenvalue for designs that are ours."""
+def coupled_section(joints, loads, speeds) -> list[str]:
+    """Coupled vs (c, k)-reduced least-stable eigenvalue for designs that are ours (the
+    report's section; it needs no case: computed beside them)."""
     from joint_model import shipped_designs
     from vehicle_model.params import load_case
 
@@ -305,7 +306,8 @@ def _summary(rows, joints, loads, key_speeds) -> list[str]:
     return lines + [""]
 
 
-def report(rows, joints, loads, speeds, figures, path, idents=()) -> None:
+def report(rows, joints, loads, speeds, figures, path, idents=(), coupled=None) -> None:
+    """report.md (``coupled``: :func:`coupled_section`'s lines if made before)."""
     lines = ["# Joint comparison", "",
              f"Gust 1000 N on the trailer for 0.2 s at {GUST_AT_S:g} s; verdicts from θ(t) after "
              f"{verdict_start_s(GUST_AT_S):g} s (growth rate σ of the dominant mode). Equivalent c, k identified "
@@ -333,7 +335,7 @@ def report(rows, joints, loads, speeds, figures, path, idents=()) -> None:
         lines += ["", _agreement(rows, j.name, j.params), ""]
     if idents:
         lines += _amplitude_section(joints, idents, loads[0])
-    lines += _coupled_section(joints, loads, key_speeds)
+    lines += coupled_section(joints, loads, key_speeds) if coupled is None else coupled
     growth = figures.pop("_growth", None)
     if growth:
         lines += ["## Growth rate over speed", "", "σ of θ(t) after the gust per design and load "

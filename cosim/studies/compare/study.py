@@ -21,7 +21,7 @@ from ...master import atomic_write_text, ensure_dir, load_model_info, needs_fres
 from .cases import CompareStudy
 from ..kernel import ID_SPEED_KMH, file_label, joint_payload, map_rows, outcome
 from ..aside import Aside
-from .report import growth_plot, overlays, report, step_check_lines
+from .report import coupled_section, growth_plot, overlays, report, step_check_lines
 from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 from ..report_html import html_report, md_text
@@ -98,11 +98,13 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     rows = _rows(study, out, ids, gust_records,
                  {j["path"]: j["sha256"] for j in inputs["joints"]})
     _write_summary(rows, out / "summary.csv")
-    with Aside() as aside:          # the PNGs drawn on every core while the report is written
+    with Aside() as aside:      # beside the report: the coupled linearizations, the PNGs
+        aside.compute(lambda: coupled_section(study.joints, study.loads, study.speeds_kmh),
+                      "the coupled linearization")
         figures = overlays(rows, study.loads, study.speeds_kmh, out, aside.draw)
         figures["_growth"] = growth_plot(rows, study.joints, study.loads, out, aside.draw)
         report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md",
-               ids)
+               ids, aside.result("the coupled linearization"))
         judged = judge_refs(study.refs, rows, out)
         extra = report_lines(judged) + sandbox_lines(ids + gust_records)
         if study.postcritical:

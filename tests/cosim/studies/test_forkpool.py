@@ -70,3 +70,12 @@ def test_figures_drawn_aside_are_written_and_a_failure_is_named(tmp_path):
             aside.draw(_broken, "b.png")
             aside.draw(lambda: _png(tmp_path / "c.png"), "c.png")
     assert (tmp_path / "c.png").is_file()         # the others are drawn still
+
+
+def test_a_value_computed_aside_comes_back_and_its_failure_is_named():
+    with Aside() as aside:
+        aside.compute(lambda: sum(i * i for i in range(10)), "squares")
+        aside.compute(_broken, "broken")
+        assert aside.result("squares") == 285          # the truth: the same sum, here
+        with pytest.raises(OutputError, match="cannot make broken: RuntimeError"):
+            aside.result("broken")
