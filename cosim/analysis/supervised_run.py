@@ -156,15 +156,7 @@ def _rebuilt(p: dict, system: System):
 
 def _dead(end, system: System, csv_path, bus_run):
     """The child died (or was killed after a Ctrl-C): a failed/interrupted outcome."""
-    if end.killed_by_us:
-        status = "interrupted"
-        reason = "interrupted; the run's process did not end in time and was killed"
-    elif end.signal is not None:
-        reason = (end.death() + ("" if end.call else " outside any FMU call")
-                  + "; the run's process is gone (the caller's is not)")
-        status = "failed"
-    else:
-        status, reason = "failed", f"the run's process ended with exit code {end.exit_code}"
+    status, reason = end.verdict(after="the run's process is gone (the caller's is not)")
     result = RunResult(status, None, reason=reason, engine="core")
     side, columns = None, {}
     if csv_path is not None:

@@ -16,13 +16,9 @@ def finish_dead_run(end, out, system, plot=None, after="the run's process is gon
     from ..master import RunResult, finish_dead_pair, spec_as_dict
     from ..master.process import request_stop
     from ..bus.run import versions
-    if end.killed_by_us:
-        status, code = "interrupted", EXIT_INTERRUPTED
-        reason = ("interrupted by the user; the run's process did not end in time after the "
-                  "signal and was killed")
-    else:
-        status, code = "failed", EXIT_MODEL
-        reason = _crash_reason(end, system, after)
+    status, reason = end.verdict(after=after, suspects=", ".join(
+        f"{n}: {i.path.name}" for n, i in system.infos.items()))
+    code = EXIT_INTERRUPTED if status == "interrupted" else EXIT_MODEL
     result = RunResult(status, None, reason=reason, engine="core")
     side, rows = finish_dead_pair(out, end.pid, result, system, spec_as_dict(system.spec),
                                   versions(), end.arena)
@@ -50,10 +46,3 @@ def _plot_from_csv(csv_path, plot, title) -> None:
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         sources = {}
     TracePlot({"run": {k: frame[k].to_numpy() for k in frame.columns}}, sources).save(plot, title)
-
-
-def _crash_reason(end, system, after: str) -> str:
-    if end.call is not None:
-        return f"{end.death()}; {after}"
-    return (f"{end.death()} outside any FMU call; " +
-            ", ".join(f"{n} ({i.path.name})" for n, i in system.infos.items()))

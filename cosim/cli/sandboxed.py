@@ -34,8 +34,7 @@ def in_sandbox(args, fmu, work, outputs=(), inputs=()) -> int:
         info("interrupted")
         return EXIT_INTERRUPTED
     if end.signal is not None:
-        info(f"model error: {end.death('the command’s process')}; the command's process "
-             "is gone")
+        info("model error: " + end.verdict("the command's process")[1])
         return EXIT_MODEL
     if end.exit_code == EXIT_MODEL:
         note(SANDBOX_POSSIBLE_CAUSE)

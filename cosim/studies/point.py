@@ -214,10 +214,7 @@ def run_forked(payload: dict) -> dict:
             if said:
                 result["sandbox_notices"] = said
             return result
-        if end.signal is not None:
-            error = end.death("the case's process") + "; the case's process is gone"
-        else:
-            error = f"the case's process ended with exit code {end.exit_code}"
+        error = end.verdict("the case's process")[1]
         return {"status": "failed", "error": error, "wall_s": time.perf_counter() - t0,
                 **({"sandbox_notices": said} if said else {})}
     finally:

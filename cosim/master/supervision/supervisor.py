@@ -64,6 +64,22 @@ class ChildEnd:
             return self.call.replace(": ", f": the FMU crashed with {self.signal_text()} in ", 1)
         return f"{process} died by {self.signal_text()}"
 
+    def verdict(self, process: str = "the run's process", after: str = "",
+                suspects: str = "") -> tuple[str, str]:
+        """(status, reason) of a child that did not end by itself, in the words every caller
+        says: ``interrupted`` when the parent killed it after a signal; else ``failed`` — by
+        a signal (the FMU call named, or "outside any FMU call" and the ``suspects``), or by
+        its exit code. ``process``: what the child was; ``after``: what the caller adds
+        (default "<process> is gone")."""
+        if self.killed_by_us:
+            return "interrupted", (f"interrupted by the user; {process} did not end in time "
+                                   "after the signal and was killed")
+        if self.signal is None:
+            return "failed", f"{process} ended with exit code {self.exit_code}"
+        where = "" if self.call is not None else " outside any FMU call" + (
+            f" ({suspects})" if suspects else "")
+        return "failed", f"{self.death(process)}{where}; {after or process + ' is gone'}"
+
 
 def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float,
                  confinement=None) -> ChildEnd:

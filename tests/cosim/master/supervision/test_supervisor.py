@@ -69,3 +69,21 @@ def test_the_cli_calls_a_child_killed_by_us_interrupted_exit_130(tmp_path, fmu_d
     end = supervisor.ChildEnd(os.getpid() + 1_000_000, None, signal.SIGKILL, None,
                               killed_by_us=True, arena=None)
     assert finish_dead_run(end, tmp_path / "r.csv", System(spec)) == EXIT_INTERRUPTED
+
+
+def test_a_dead_childs_words_are_one_rule_for_every_caller():
+    """`ChildEnd.verdict`: the status and reason `run`, the API, a study's case and a
+    sandboxed command all say (they composed them in four places, in four wordings)."""
+    from cosim.master.supervision.supervisor import ChildEnd
+    call = "joint (kv.fmu): fmi2DoStep(t = 2 s, h = 0.001 s)"
+    assert ChildEnd(1, None, signal.SIGSEGV, call).verdict() == (
+        "failed", "joint (kv.fmu): the FMU crashed with signal 11 (SIGSEGV) in "
+                  "fmi2DoStep(t = 2 s, h = 0.001 s); the run's process is gone")
+    assert ChildEnd(1, None, signal.SIGABRT).verdict("the case's process", "",
+                                                     "joint: kv.fmu") == (
+        "failed", "the case's process died by signal 6 (SIGABRT) outside any FMU call "
+                  "(joint: kv.fmu); the case's process is gone")
+    assert ChildEnd(1, 7, None).verdict() == ("failed", "the run's process ended with exit "
+                                                        "code 7")
+    status, reason = ChildEnd(1, None, signal.SIGKILL, killed_by_us=True).verdict()
+    assert status == "interrupted" and "did not end in time after the signal" in reason
