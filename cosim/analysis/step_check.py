@@ -229,9 +229,12 @@ def judged_at(opts) -> tuple[dict, str]:
 
 
 def _judged_here(opts) -> tuple[dict, str]:
-    from .verdict_run import run_with_verdict
-    run = run_with_verdict(opts)
-    return numbers_of(run), run.word
+    """The run of ``opts`` (no files) and its verdict, as ``buscosim run`` judges it."""
+    from ..bus.run import execute_plan, plan_bus
+    from .verdict import judge_outcome
+    outcome = execute_plan(plan_bus(opts))
+    v, word, _ = judge_outcome(outcome, opts.gust_at_s if opts.gust_n else None)
+    return trace_numbers(outcome.data(), v), word
 
 
 def half_step(opts):

@@ -153,3 +153,18 @@ def describe(v: Verdict) -> str:
             if v.marginal else "")
     return f"{v.word} {_mode_words(v)}{near}"
 
+
+def judge_outcome(outcome, gust_at_s: float | None) -> tuple:
+    """(verdict or None, word, sentence) of a finished bus run's outcome
+    (:class:`cosim.bus.run.RunOutcome`; ``gust_at_s``: its gust, None: no gust to judge).
+
+    A short run is judged too: the window then says why it cannot decide (its periods), the
+    same words as compare's."""
+    from ..bus.scenario import verdict_start_s
+    from ..bus.interface import VEHICLE_THETA
+    res, v = outcome.result, None
+    if gust_at_s is not None and res.status in ("ok", "terminated"):
+        data = outcome.data()
+        v = verdict(data["time_s"], data[VEHICLE_THETA], verdict_start_s(gust_at_s))
+    word, sentence = run_words(res.status, res.reason, v, res.failed_at_s)
+    return v, word, sentence

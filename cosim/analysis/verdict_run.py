@@ -15,12 +15,12 @@ from dataclasses import dataclass
 from ..bus.conventions import JointProblem, fit_c_k, joint_problem
 from ..bus.interface import JOINT_TORQUE, VEHICLE_THETA, VEHICLE_THETA_DOT
 from ..bus.run import RunOutcome, RunPlan, execute_plan, plan_bus
-from ..bus.scenario import GUST_AT_S, verdict_start_s
+from ..bus.scenario import GUST_AT_S
 from ..bus.system import RunOptions
 from ..master import ConfigError
 from .step_check import StepCheck, StepChoice, auto_sentence, auto_step, check_at_half, \
     half_step_problem
-from .verdict import LINEAR_LIMIT_RAD, Verdict, run_words, verdict
+from .verdict import LINEAR_LIMIT_RAD, Verdict, judge_outcome
 from ..bus.metrics import GROWTH_RATE
 
 #: the convention fit reads no sample this close [s] to one beyond the linear limit
@@ -56,20 +56,7 @@ class RunOutputs:
 
 def judge(outcome: RunOutcome, opts: RunOptions) -> tuple[Verdict | None, str, str]:
     """The verdict of a finished run of ``opts`` and its words."""
-    return _judge(outcome, opts.gust_at_s if opts.gust_n else None)
-
-
-def _judge(outcome: RunOutcome, gust_at_s: float | None):
-    res = outcome.result
-    v = None
-    t_from = verdict_start_s(gust_at_s or 0.0)
-    # a short run is judged too: the window then says why it cannot decide (its periods),
-    # the same words as compare's
-    if gust_at_s is not None and res.status in ("ok", "terminated"):
-        data = outcome.data()
-        v = verdict(data["time_s"], data[VEHICLE_THETA], t_from)
-    word, sentence = run_words(res.status, res.reason, v, res.failed_at_s)
-    return v, word, sentence
+    return judge_outcome(outcome, opts.gust_at_s if opts.gust_n else None)
 
 
 def _verdict_entry(v: Verdict | None, word: str, sentence: str) -> dict:
@@ -92,7 +79,7 @@ def run_system_with_verdict(plan: RunPlan, outputs: RunOutputs = RunOutputs(),
     sentence = None
     if VEHICLE_THETA in outcome.table.units and gusts:
         gust_at_s = float(gusts[0].params.get("start_s", GUST_AT_S))
-        v, word, sentence = _judge(outcome, gust_at_s)
+        v, word, sentence = judge_outcome(outcome, gust_at_s)
         outcome.verdict, outcome.word, outcome.sentence = v, word, sentence
         outcome.table = dataclasses.replace(outcome.table, extra={
             "verdict": _verdict_entry(v, word, sentence)})

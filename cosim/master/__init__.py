@@ -109,6 +109,7 @@ _EXPORTS = {
     "run_in_child": ("supervision.supervisor", "run_in_child"),
     "cache_dir": ("clib", "cache_dir"),
     "remove_extractions": ("model.archive", "remove_extractions"),
+    "adopt_inherited_extractions": ("model.archive", "adopt_inherited_extractions"),
     "warm_up": ("supervision.supervisor", "warm_up"),
     "confinement_for": ("supervision.supervisor", "confinement_for"),
     "SandboxSettings": ("sandbox.policy", "SandboxSettings"),

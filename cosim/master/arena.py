@@ -17,12 +17,14 @@ from __future__ import annotations
 import ctypes
 import mmap
 
-RECORDS_AT, RECORD_BYTES, MAX_RECORDS = 64, 32, 256
-CORE_AT = RECORDS_AT + MAX_RECORDS * RECORD_BYTES          # the core's run record
-PLAN_AT = CORE_AT + 4096                                   # the CSV's column plan
-MAX_PLAN = 1024
-ROWS_AT = PLAN_AT + 16 + MAX_PLAN * 16                     # the core's rows of a chunk
-ARENA_BYTES = ROWS_AT + 16 * 1024 * 1024                   # pages are used only if touched
+# The layout is this module's alone: the slaves, the core and the CSV stream write through
+# the functions below, the supervision room reads through them.
+_RECORDS_AT, _RECORD_BYTES, MAX_RECORDS = 64, 32, 256
+_CORE_AT = _RECORDS_AT + MAX_RECORDS * _RECORD_BYTES       # the core's run record
+_PLAN_AT = _CORE_AT + 4096                                 # the CSV's column plan
+_MAX_PLAN = 1024
+_ROWS_AT = _PLAN_AT + 16 + _MAX_PLAN * 16                  # the core's rows of a chunk
+ARENA_BYTES = _ROWS_AT + 16 * 1024 * 1024                  # pages are used only if touched
 
 _ARENA: dict = {"buf": None, "names": (), "claimed": set()}
 
@@ -77,10 +79,27 @@ def record_at(name: str):
     buf, names = _ARENA["buf"], _ARENA["names"]
     if buf is None or name not in names or names.index(name) >= MAX_RECORDS:
         return None
-    return buf, RECORDS_AT + names.index(name) * RECORD_BYTES
+    return buf, _RECORDS_AT + names.index(name) * _RECORD_BYTES
 
 
-def claim(ctype, at: int, size: int | None = None):
+def call_slots(buf, n: int) -> list:
+    """(buffer, offset) of the first ``n`` instances' call records in the arena ``buf`` (a
+    dead child's: what :mod:`cosim.master.slaves.calls` reads back)."""
+    return [(buf, _RECORDS_AT + i * _RECORD_BYTES) for i in range(min(n, MAX_RECORDS))]
+
+
+def core_record(ctype):
+    """The stepping core's run record (a ``ctype`` structure) in this process's arena, once;
+    None without an arena (or claimed before)."""
+    return _claim(ctype, _CORE_AT)
+
+
+def core_record_left(buf, ctype):
+    """A copy of the core's run record that a dead child left in the arena ``buf``."""
+    return ctype.from_buffer_copy(buf, _CORE_AT)
+
+
+def _claim(ctype, at: int, size: int | None = None):
     """``ctype`` placed at offset ``at`` of the arena, once per offset; else None."""
     buf = _ARENA["buf"]
     if buf is None or at in _ARENA["claimed"] or (size or ctypes.sizeof(ctype)) > \
@@ -93,14 +112,14 @@ def claim(ctype, at: int, size: int | None = None):
 def core_rows(width: int):
     """(rows array of 4096 x ``width`` doubles, its count: a c_long) in the arena, or None."""
     import numpy as np
-    count = claim(ctypes.c_long, ROWS_AT - 16)
+    count = _claim(ctypes.c_long, _ROWS_AT - 16)
     if count is None:
         return None
-    if 4096 * width * 8 > ARENA_BYTES - ROWS_AT:
+    if 4096 * width * 8 > ARENA_BYTES - _ROWS_AT:
         return None
     rows = np.frombuffer(_ARENA["buf"], dtype=np.float64, count=4096 * width,
-                         offset=ROWS_AT).reshape(4096, width)
-    ctypes.c_long.from_buffer(_ARENA["buf"], ROWS_AT - 8).value = width
+                         offset=_ROWS_AT).reshape(4096, width)
+    ctypes.c_long.from_buffer(_ARENA["buf"], _ROWS_AT - 8).value = width
     return rows, count
 
 
@@ -108,25 +127,25 @@ def publish_csv_plan(columns) -> None:
     """The CSV's columns as (source, scale) pairs: source -1 is the time t0 + k h, source j
     >= 1 is column j of the core's rows (k first), times scale."""
     buf = _ARENA["buf"]
-    if buf is None or len(columns) > MAX_PLAN:
+    if buf is None or len(columns) > _MAX_PLAN:
         return
-    ctypes.c_long.from_buffer(buf, PLAN_AT).value = len(columns)
+    ctypes.c_long.from_buffer(buf, _PLAN_AT).value = len(columns)
     for i, (src, scale) in enumerate(columns):
-        ctypes.c_long.from_buffer(buf, PLAN_AT + 16 + 16 * i).value = src
-        ctypes.c_double.from_buffer(buf, PLAN_AT + 24 + 16 * i).value = scale
+        ctypes.c_long.from_buffer(buf, _PLAN_AT + 16 + 16 * i).value = src
+        ctypes.c_double.from_buffer(buf, _PLAN_AT + 24 + 16 * i).value = scale
 
 
 def rows_left(buf):
     """(CSV plan, rows of the core's chunk in progress) a dead child left, or None."""
     import numpy as np
-    n_plan = ctypes.c_long.from_buffer_copy(buf, PLAN_AT).value
-    count = ctypes.c_long.from_buffer_copy(buf, ROWS_AT - 16).value
-    width = ctypes.c_long.from_buffer_copy(buf, ROWS_AT - 8).value
+    n_plan = ctypes.c_long.from_buffer_copy(buf, _PLAN_AT).value
+    count = ctypes.c_long.from_buffer_copy(buf, _ROWS_AT - 16).value
+    width = ctypes.c_long.from_buffer_copy(buf, _ROWS_AT - 8).value
     if not n_plan or not count or not width:
         return None
-    plan = [(ctypes.c_long.from_buffer_copy(buf, PLAN_AT + 16 + 16 * i).value,
-             ctypes.c_double.from_buffer_copy(buf, PLAN_AT + 24 + 16 * i).value)
+    plan = [(ctypes.c_long.from_buffer_copy(buf, _PLAN_AT + 16 + 16 * i).value,
+             ctypes.c_double.from_buffer_copy(buf, _PLAN_AT + 24 + 16 * i).value)
             for i in range(n_plan)]
     rows = np.frombuffer(buf, dtype=np.float64, count=count * width,
-                         offset=ROWS_AT).reshape(count, width).copy()
+                         offset=_ROWS_AT).reshape(count, width).copy()
     return plan, rows

@@ -3,7 +3,7 @@
 Drawing a PNG is matplotlib's work in one thread (a six-FMU compare's four figures: 2.4 s of
 its 3.6 s of reporting, after the cases); forked, they are drawn on every core while this
 process writes the report. The forks inherit the loaded matplotlib; each draws its figure
-and ends (``os._exit``: nothing of the study's process runs at its exit).
+and ends hard (nothing of the study's process runs at its exit).
 
 Contract: ``with Aside() as aside: aside.draw(fn, what)`` … — each ``fn()`` runs in a child
 at once (``aside.compute(fn, what)`` too: its picklable value is ``aside.result(what)``,
@@ -13,7 +13,6 @@ exception, Ctrl-C too, ends them instead).
 """
 from __future__ import annotations
 
-import os
 
 
 class Aside:
@@ -81,7 +80,10 @@ class Aside:
 
 def _child(fn, conn) -> None:
     import signal
+
+    from ..master import adopt_inherited_extractions, exit_process
     signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the study's: it ends us
+    adopt_inherited_extractions()          # the study's extracted FMUs stay the study's
     why, value = "", None
     try:
         value = fn()
@@ -90,4 +92,4 @@ def _child(fn, conn) -> None:
     try:
         conn.send((why, value))
     finally:
-        os._exit(0)
+        exit_process(0, hard=True)

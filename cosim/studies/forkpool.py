@@ -16,7 +16,6 @@ FMU that crashed it): the worker is replaced and the other items go on.
 from __future__ import annotations
 
 import multiprocessing
-import os
 import signal
 from collections import deque
 from multiprocessing.connection import wait
@@ -105,7 +104,7 @@ def _serve(conn, parents_ends, fn) -> None:
     for end in parents_ends:
         end.close()
     _die_with_parent()
-    from ..master.model.archive import adopt_inherited_extractions
+    from ..master import adopt_inherited_extractions, exit_process
     adopt_inherited_extractions()           # the study's extractions stay the study's
     while True:
         try:
@@ -118,7 +117,7 @@ def _serve(conn, parents_ends, fn) -> None:
             outcome = ("error", f"{type(exc).__name__}: {exc}")
         conn.send(outcome)
     conn.close()
-    os._exit(0)                             # nothing of the study's process runs at exit
+    exit_process(0, hard=True)              # nothing of the study's process runs at exit
 
 
 def _die_with_parent() -> None:
@@ -143,7 +142,7 @@ def _death(exitcode) -> str:
 
 def _kill(proc) -> None:
     """End a worker (if it has not) and remove what it extracted (its FMUs' folders are
-    named after it; it cannot remove them when killed, nor does its ``os._exit``)."""
+    named after it; it cannot remove them when killed, nor at its hard exit)."""
     from ..master import remove_extractions
     if proc.is_alive():
         proc.kill()

@@ -9,9 +9,10 @@ from __future__ import annotations
 _TOTAL = [0.0]
 
 
-def count_loop_cpu(seconds: float) -> None:
-    """Add a step loop's CPU time [s]."""
+def count_loop_cpu(seconds: float) -> float:
+    """Add a step loop's CPU time [s]; returns it."""
     _TOTAL[0] += seconds
+    return seconds
 
 
 def loop_cpu_total() -> float:

@@ -17,11 +17,10 @@ from cosim.master.slaves.fmi2 import start_value_setter
 from .manipulators import SetValue, from_event
 from cosim.master.slaves.factory import slave_factory as remote_factory
 from .observers import TimeSeriesRecorder
-from .interrupt import INTERRUPT
+from .interrupt import stepping_ended, stepping_started, stop_requested
 from .symptoms import frozen_output_notices
 from cosim.master.sandbox import new_run, sandbox_notices
 from cosim.master.system.spec import System, n_steps, split_name
-
 
 
 
@@ -38,9 +37,7 @@ class RunResult:
     steps_done: int = 0
     solver_stats: dict = field(default_factory=dict)   # instance -> Model Exchange counts
     engine: str = "python"       # the stepping loop that ran: "core" (compiled) or "python"
-    #: CPU time [s] of the thread that stepped, from step 0 to the last (the FMUs' own work
-    #: in this process and the loop's; an out-of-process FMU's is its worker's)
-    loop_cpu_s: float = 0.0
+    loop_cpu_s: float = 0.0      # CPU [s] of the stepping thread (an isolated FMU's: not in it)
 
 
 class Execution:
@@ -198,8 +195,7 @@ class Execution:
                 "are used"]
 
     def start(self, instances: list) -> list:
-        """Instantiate and initialize into ``instances`` (the caller closes them); return the
-        notices of initialization. :meth:`run` and :class:`cosim.master.execution.session.Session`."""
+        """Instantiate and initialize ``instances`` (the caller closes them): the notices."""
         new_run()                       # (the sandboxed workers of an earlier run are not ours)
         self._instantiate(instances)
         self.algorithm.setup(instances, self._links, self._order)
@@ -232,7 +228,7 @@ class Execution:
         if watch_s is None:
             return self._run_steps()
         from .watchdog import watch
-        return watch(self, watch_s, INTERRUPT)
+        return watch(self, watch_s)
 
     def start_notices(self) -> list[str]:
         """What a run says before its first step (also ``--dry-run``): the system's notices
@@ -278,7 +274,7 @@ class Execution:
             with lock:
                 for ob in observers:
                     ob.sample(0, instances)
-            INTERRUPT["running"] += 1
+            stepping_started()
             cpu0 = time.thread_time()
             core = self._core_loop(instances, observers, result)
             if core is not None:
@@ -286,8 +282,7 @@ class Execution:
             else:
                 self._python_steps(instances, observers)
             result.steps_done = self.n
-            result.loop_cpu_s = time.thread_time() - cpu0
-            count_loop_cpu(result.loop_cpu_s)
+            result.loop_cpu_s = count_loop_cpu(time.thread_time() - cpu0)
             result.notices += frozen_output_notices(self.system, self.recorded_columns, rec,
                                                     self.stop_s)
         except TerminationRequested as exc:
@@ -308,7 +303,7 @@ class Execution:
             result.status, result.reason = "interrupted", "interrupted by the user"
             result.failed_at_s = self.t0 + result.steps_done * self.h
         finally:
-            INTERRUPT["running"] = max(0, INTERRUPT["running"] - 1)
+            stepping_ended()
             self._close(instances, result)
             result.notices += sandbox_notices(result.status != "ok")
         return result
@@ -323,7 +318,7 @@ class Execution:
             with lock:
                 for ob in observers:
                     ob.sample(k + 1, instances)
-            if INTERRUPT["requested"]:   # a signal asked to stop: here, between steps
+            if stop_requested():         # a signal asked to stop: here, between steps
                 raise KeyboardInterrupt
 
     def _core_loop(self, instances, observers, result):
@@ -353,7 +348,7 @@ class Execution:
             with lock:
                 for ob in rest:
                     ob.sample_chunk(k)
-            return INTERRUPT["requested"]
+            return stop_requested()
         k = core.run(0, rows, chunk_done, rec.fill_step)
         result.steps_done = k
         if core.failure is not None:

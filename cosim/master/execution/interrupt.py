@@ -4,21 +4,32 @@ functions. A run that is stepping ends at its next step boundary, never inside a
 with no run stepping, the handler may raise at once."""
 from __future__ import annotations
 
-#: "requested": a stop was asked for; "running": how many runs are stepping now
-INTERRUPT = {"requested": False, "running": 0}
+#: "requested": a stop was asked for; "running": how many runs are stepping now (read and
+#: changed only through the functions below)
+_STATE = {"requested": False, "running": 0}
 
 
 def request_stop() -> bool:
     """Ask the runs of this process to stop; True if one is stepping (it stops itself at its
     next step boundary), False if none is (the caller may interrupt at once)."""
-    INTERRUPT["requested"] = True
-    return INTERRUPT["running"] > 0
+    _STATE["requested"] = True
+    return _STATE["running"] > 0
 
 
 def stop_requested() -> bool:
-    return INTERRUPT["requested"]
+    return _STATE["requested"]
 
 
 def clear_stop_request() -> None:
     """Forget an earlier request (a new command in a process that ran one before)."""
-    INTERRUPT["requested"] = False
+    _STATE["requested"] = False
+
+
+def stepping_started() -> None:
+    """A run of this process begins to step (a request then waits for its step boundary)."""
+    _STATE["running"] += 1
+
+
+def stepping_ended() -> None:
+    """A run of this process has stopped stepping."""
+    _STATE["running"] = max(0, _STATE["running"] - 1)

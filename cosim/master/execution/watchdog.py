@@ -25,6 +25,7 @@ import threading
 import time
 
 from cosim.master.slaves.base import slaves_of_thread
+from .interrupt import request_stop, stop_requested
 
 #: after a signal, how long a stuck step may go on before the run is abandoned
 SIGNAL_GRACE_S = 0.5
@@ -37,9 +38,9 @@ def abandoned() -> list:
     return list(_ABANDONED)
 
 
-def watch(execution, timeout_s: float, interrupt: dict):
+def watch(execution, timeout_s: float):
     """Run ``execution`` (its ``_run_steps``) in a thread; return its RunResult, or the
-    abandoned one (see the module's text). ``interrupt``: the master's signal flags."""
+    abandoned one (see the module's text)."""
     box: dict = {}
     done = threading.Event()
 
@@ -53,8 +54,8 @@ def watch(execution, timeout_s: float, interrupt: dict):
     thread = threading.Thread(target=target, name="buscosim-run", daemon=True)
     thread.start()
     beat, since, signalled = execution.beat(), time.monotonic(), None
-    while not _wait(done, interrupt):
-        if interrupt["requested"] and signalled is None:
+    while not _wait(done):
+        if stop_requested() and signalled is None:
             signalled = time.monotonic()
         now, current = time.monotonic(), execution.beat()
         if current != beat:
@@ -89,13 +90,13 @@ def _timeout_reason(stuck: str, timeout_s: float) -> str:
             "stopped; --step-timeout; --isolate always can kill a hung FMU)")
 
 
-def _wait(done: threading.Event, interrupt: dict) -> bool:
+def _wait(done: threading.Event) -> bool:
     """Wait a poll period; a KeyboardInterrupt here (a signal outside the step loop) asks the
     run to stop like the handler does during stepping."""
     try:
         return done.wait(_POLL_S)
     except KeyboardInterrupt:
-        interrupt["requested"] = True
+        request_stop()
         return done.is_set()
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import ctypes
 
-from cosim.master.arena import MAX_RECORDS, RECORD_BYTES, RECORDS_AT, record_at
+from cosim.master.arena import call_slots, record_at
 
 #: the calls a record names (index = code; 0: none); FMI 2.0 names, as call_name() takes them
 CALLS = ("", "DoStep", "Instantiate", "SetReal", "GetReal", "Terminate", "FreeInstance",
@@ -24,7 +24,7 @@ STEP_CODE, OTHER_CODE = CODE["DoStep"], CODE["an FMU call"]
 
 class CallRecord(ctypes.Structure):
     """``call``: a code of :data:`CALLS` (0: not in a call); ``t``, ``h``: of a step
-    (24 bytes: a slot of the arena holds RECORD_BYTES)."""
+    (24 bytes: a slot of the arena holds 32)."""
     _fields_ = [("call", ctypes.c_int), ("t", ctypes.c_double), ("h", ctypes.c_double)]
 
 
@@ -41,5 +41,5 @@ def new_record(name: str) -> CallRecord:
 
 def records_of(buf, n: int) -> list[tuple[int, float, float]]:
     """(call code, t, h) of the first ``n`` instances' records in the arena ``buf``."""
-    return [(r.call, r.t, r.h) for r in (CallRecord.from_buffer_copy(
-        buf, RECORDS_AT + i * RECORD_BYTES) for i in range(min(n, MAX_RECORDS)))]
+    return [(r.call, r.t, r.h) for r in (CallRecord.from_buffer_copy(*slot)
+                                         for slot in call_slots(buf, n))]

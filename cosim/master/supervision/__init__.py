@@ -9,5 +9,8 @@
   holds, the sidecar saying how it ended).
 
 The memory the child shares with its parent is the post-mortem arena
-(:mod:`cosim.master.arena`), which the slaves and the stepping core write into.
+(:mod:`cosim.master.arena`): the slaves' call records, the core's run record and rows and
+the CSV's column plan are written through its functions (its byte layout is its own). It
+stays a base module, below this room, because the slaves, the core and the CSV stream —
+rooms this one imports — write into it; this room makes it, shares it and reads it.
 """

@@ -17,7 +17,7 @@ import numpy as np
 from cosim.master.execution.manipulators import (
     Pulse, SetValue, StepChange, step_window, step_index)
 from cosim.master.execution.core import MAX_INSTANCES, library
-from cosim.master.arena import CORE_AT, claim, core_rows
+from cosim.master.arena import core_record, core_record_left, core_rows
 
 _D = POINTER(c_double)
 _I = POINTER(c_int)
@@ -161,7 +161,7 @@ class CoreLoop:
                  execution.step_size(execution.n - 1))
         self._keep += [insts, link_arr, r.link_start, r.order, r.over_inst, r.over_slot,
                        r.over_linked, r.over_last, r.col_inst, r.col_out, r.col_slot]
-        shared = claim(_Run, CORE_AT)     # a supervised run: where its parent can read it
+        shared = core_record(_Run)        # a supervised run: where its parent can read it
         if shared is not None:
             ctypes.memmove(ctypes.addressof(shared), ctypes.addressof(r), ctypes.sizeof(_Run))
             self._keep.append(r)           # it keeps the arrays its pointers point to
@@ -268,7 +268,7 @@ def core_call(r, named_infos, t0: float, h: float) -> str | None:
 
 def core_call_in(buf, named_infos, t0: float, h: float) -> str | None:
     """:func:`core_call` of the run record a supervised child left in the arena ``buf``."""
-    return core_call(_Run.from_buffer_copy(buf, CORE_AT), named_infos, t0, h)
+    return core_call(core_record_left(buf, _Run), named_infos, t0, h)
 
 
 def finish_step(ex, instances, k: int, failure) -> None:

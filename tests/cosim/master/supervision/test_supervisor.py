@@ -57,8 +57,7 @@ def test_a_child_that_ignores_sigterm_is_killed_after_the_grace_and_marked(monke
 def test_the_cli_calls_a_child_killed_by_us_interrupted_exit_130(tmp_path, fmu_dir, monkeypatch):
     """finish_dead_run's words for such a child: status interrupted, exit 130, the trace of
     the rows it left kept (here: none written yet, so no pair)."""
-    from cosim.master.execution.interrupt import INTERRUPT
-    monkeypatch.setitem(INTERRUPT, "requested", False)      # it sets the process's flag
+    from cosim.master.execution.interrupt import clear_stop_request
     from cosim.bus.run import RunOptions
     from cosim.bus.system import default_system
     from cosim.cli.common import EXIT_INTERRUPTED
@@ -68,7 +67,10 @@ def test_the_cli_calls_a_child_killed_by_us_interrupted_exit_130(tmp_path, fmu_d
                                         vehicle_fmu=str(fmu_dir / "vehicle.fmu")))
     end = supervisor.ChildEnd(os.getpid() + 1_000_000, None, signal.SIGKILL, None,
                               killed_by_us=True, arena=None)
-    assert finish_dead_run(end, tmp_path / "r.csv", System(spec)) == EXIT_INTERRUPTED
+    try:
+        assert finish_dead_run(end, tmp_path / "r.csv", System(spec)) == EXIT_INTERRUPTED
+    finally:
+        clear_stop_request()                # it asks this process to stop, as the CLI's
 
 
 def test_a_dead_childs_words_are_one_rule_for_every_caller():
