@@ -86,17 +86,6 @@ def outcome(row: dict) -> str:
     return {"stable": "stable", "undetermined": "undetermined"}.get(kind, "unstable")
 
 
-def joint_payload(joint) -> dict:
-    """A :class:`Joint` as JSON (a task payload's ``joint``)."""
-    return {"name": joint.name, "fmu": joint.fmu, "joint_map": joint.joint_map,
-            "params": list(joint.params)}
-
-
-def joint_spec(j: dict) -> JointSpec:
-    """The :class:`JointSpec` of a joint payload (:func:`joint_payload`)."""
-    return JointSpec(j["fmu"], j["joint_map"], tuple(j["params"]), f"--param {j['name']}")
-
-
 def _identify_at(drv, speed_kmh: float, experiments: list) -> list:
     """Trim once at ``speed_kmh``; identify (c, k, f) for each (f [Hz], amplitude [deg])."""
     u = speed_kmh / 3.6

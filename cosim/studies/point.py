@@ -1,9 +1,10 @@
 """One task of the engine (a sweep point, a compare case, …): its analysis on local FMU files
-(run on a local or Dask worker, or in a child process).
+(run on a local or Dask worker, or in a child process); the task is a
+:class:`cosim.studies.case.Case`.
 
-``python -m cosim.studies.point`` reads ``{"payload": …}`` JSON on stdin and writes the
-result JSON on stdout: the isolated form used with ``--point-timeout`` (a crash or a hang of an
-FMU then costs that point only).
+``python -m cosim.studies.point`` reads the case as JSON (:meth:`Case.as_dict`) on stdin and
+writes the result JSON on stdout: the isolated form used with ``--point-timeout`` (a crash or
+a hang of an FMU then costs that point only).
 """
 from __future__ import annotations
 
@@ -24,46 +25,31 @@ TASKS = {"compare-identify": ".compare.tasks:identify_task",
          "tune-trial": ".tune.trial:trial_task"}
 
 
-def resolved(payload: dict) -> dict:
-    """``payload`` with its FMUs' paths those of the copies shipped with it (if any)."""
-    paths = payload.get("fmu_paths") or {}
-    payload = dict(payload, joint_fmu=paths.get(payload.get("joint_sha"), payload.get("joint_fmu")),
-                   vehicle_fmu=paths.get(payload.get("vehicle_sha"), payload.get("vehicle_fmu")))
-    joint = payload.get("joint")
-    if isinstance(joint, dict) and joint.get("sha256") in paths:   # the studies' joint
-        payload["joint"] = dict(joint, fmu=paths[joint["sha256"]])
-    return payload
-
-
-def fmu_files(payload: dict) -> list[str]:
-    """The FMU files a (resolved) payload runs: its joint's and its vehicle's."""
-    joint = payload.get("joint")
-    found = [payload.get("joint_fmu"), payload.get("vehicle_fmu"),
-             joint.get("fmu") if isinstance(joint, dict) else None]
-    return [str(p) for p in dict.fromkeys(found) if p]
+def fmu_files(case) -> list[str]:
+    """The FMU files a case runs: its joint's and its vehicle's."""
+    return [str(p) for p in dict.fromkeys(f.path for f in case.fmus())]
 
 
 #: where a sweep's joint map is written (said by the convention checks)
 SWEEP_MAP_OPTION = "the sweep file's joint_map"
 
 
-def evaluate(payload: dict) -> dict:
-    """The analysis of one point; ``payload`` has the point, options and local FMU paths."""
+def evaluate(case) -> dict:
+    """The analysis of one case (:class:`cosim.studies.case.Case`, its FMUs' paths local)."""
     from ..master import loop_cpu_total
     t0, cpu0 = time.perf_counter(), loop_cpu_total()
-    payload = resolved(payload)
-    analysis = payload["analysis"]
+    analysis = case.analysis
     out = {"status": "ok", "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
         if analysis == "gust":
-            out.update(_gust(payload, payload["options"], payload["point"]))
+            out.update(_gust(case, case.inputs["options"], case.inputs["point"]))
         elif analysis in ("linearize", "critical-speed"):
-            out.update(_linearize(payload, payload["options"], payload["point"],
+            out.update(_linearize(case, case.inputs["options"], case.inputs["point"],
                                   analysis == "critical-speed"))
         elif analysis in TASKS:
             import importlib
             module, func = TASKS[analysis].split(":")
-            out.update(getattr(importlib.import_module(module, __package__), func)(payload))
+            out.update(getattr(importlib.import_module(module, __package__), func)(case))
     except Exception as exc:                       # recorded as the point's failure
         out.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     out["wall_s"] = time.perf_counter() - t0
@@ -75,11 +61,11 @@ def _params(p: dict) -> tuple:
     return tuple(f"{k}={v}" for k, v in p["params"].items())
 
 
-def _gust(payload, opts, p) -> dict:
+def _gust(case, opts, p) -> dict:
     from ..analysis.verdict_run import run_with_verdict
     from ..bus.system import RunOptions
-    ro = RunOptions(joint_fmu=payload["joint_fmu"], vehicle_fmu=payload["vehicle_fmu"],
-                    joint_map=payload["joint_map"], joint_map_option=SWEEP_MAP_OPTION,
+    ro = RunOptions(joint_fmu=case.joint.fmu.path, vehicle_fmu=case.vehicle.path,
+                    joint_map=case.joint.joint_map, joint_map_option=SWEEP_MAP_OPTION,
                     load=p["load"],
                     speed_mps=p["speed_kmh"] / 3.6, stop_s=opts["stop_s"], step_s=opts["step_s"],
                     gust_n=opts["gust_n"], gust_at_s=opts["gust_at_s"],
@@ -105,19 +91,19 @@ def _gust(payload, opts, p) -> dict:
     return res
 
 
-def _linearize(payload, opts, p, with_vcrit: bool) -> dict:
+def _linearize(case, opts, p, with_vcrit: bool) -> dict:
     from ..analysis.cases import identified_case
     from ..analysis.linearize import linearize_fmu
     from ..analysis.stability import critical_speed
     from ..bus.conventions import joint_problem
     from ..bus.jointdrive import JointSpec
-    joint = JointSpec(payload["joint_fmu"], payload["joint_map"], _params(p))
+    joint = JointSpec(case.joint.fmu.path, case.joint.joint_map, _params(p))
     lin = linearize_fmu(joint, p["load"], p["speed_kmh"], (0.05, 2.0), [opts["amp_deg"]])
     eq = lin.linearization.equivalent()
     res = {"c_nms_per_rad": eq.c_nms_per_rad, "k_nm_per_rad": eq.k_nm_per_rad,
            "f_eq_hz": eq.frequency_hz}
-    check = joint_problem(Path(payload["joint_fmu"]).name, eq.c_nms_per_rad, eq.k_nm_per_rad,
-                          payload["joint_map"], SWEEP_MAP_OPTION)
+    check = joint_problem(Path(case.joint.fmu.path).name, eq.c_nms_per_rad, eq.k_nm_per_rad,
+                          case.joint.joint_map, SWEEP_MAP_OPTION)
     if check and check.warning:
         res["joint_check"] = check.text
     if with_vcrit:
@@ -161,29 +147,29 @@ def _info(path):
     return _INFOS[path]
 
 
-def sandbox_of(payload: dict):
-    """The case's sandbox settings (the engine's, sent with the payload)."""
+def sandbox_of(case):
+    """The case's sandbox settings (the engine's, sent with the case)."""
     from ..master import SandboxSettings
-    given = payload.get("sandbox") or {}
+    given = case.sandbox or {}
     return SandboxSettings(**{k: tuple(v) if isinstance(v, list) else v
                               for k, v in given.items()})
 
 
-def needs_fork(payload: dict) -> bool:
+def needs_fork(case) -> bool:
     """True if the case runs an FMU we did not build (``--isolate auto``'s rule), or every
     case is to be confined (``--sandbox on``)."""
     from ..master import built_by_us, sandbox_mode_of
-    if sandbox_mode_of(sandbox_of(payload)) == "on":
+    if sandbox_mode_of(sandbox_of(case)) == "on":
         return True
-    for path in fmu_files(resolved(payload)):
+    for path in fmu_files(case):
         info = _info(path)
         if info is not None and not built_by_us(info):
             return True
     return False
 
 
-def run_forked(payload: dict) -> dict:
-    """:func:`evaluate` of ``payload`` in a supervised child; its result, or the failure."""
+def run_forked(case) -> dict:
+    """:func:`evaluate` of ``case`` in a supervised child; its result, or the failure."""
     import pickle
     import tempfile
 
@@ -195,17 +181,18 @@ def run_forked(payload: dict) -> dict:
     out = os.path.join(folder, "result.pickle")
     try:
         def child() -> int:
-            result = evaluate(payload)
+            result = evaluate(case)
             with open(out, "wb") as fh:
                 pickle.dump(result, fh)
             return 0
-        named = _named_infos(payload)
+        named = _named_infos(case)
         for _, info in named:                  # once in the worker, not in every child
             extracted(info)
-        _warm_up(payload)
-        confinement, notice = confinement_for(sandbox_of(payload), [i for _, i in named],
-                                              _payload_files(payload), [folder, *_writes(payload)])
-        end = run_in_child(child, named, 0.0, _step_s(payload), confinement)
+        _warm_up(case)
+        writes = [folder] + ([case.trace] if case.trace else [])   # its trace, if it writes one
+        confinement, notice = confinement_for(sandbox_of(case), [i for _, i in named],
+                                              case.files_read(), writes)
+        end = run_in_child(child, named, 0.0, _step_s(case), confinement)
         said = [notice] if notice else []
         said += list(end.refusals)
         if end.exit_code == 0:
@@ -222,61 +209,42 @@ def run_forked(payload: dict) -> dict:
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def _payload_files(payload: dict) -> list[str]:
-    """Every existing file a payload names (maps, design files, FMUs): what its case reads."""
-    found, todo = [], [resolved(payload)]
-    while todo:
-        item = todo.pop()
-        values = item.values() if isinstance(item, dict) else item
-        for value in values:
-            if isinstance(value, (dict, list, tuple)):
-                todo.append(value)
-            elif isinstance(value, str) and len(value) < 4096 and os.path.isfile(value):
-                found.append(os.path.abspath(value))
-    return found
-
-
-def _writes(payload: dict) -> list[str]:
-    """The folders a case writes into: its trace's (a study's traces/ folder)."""
-    return [str(payload["trace"])] if payload.get("trace") else []
-
-
-def _warm_up(payload: dict) -> None:
+def _warm_up(case) -> None:
     """The modules the case's analysis imports and the master's warm-up, in the worker
     (our code only), so that each forked child starts warm."""
     import importlib
 
     from ..master import load_model_info, warm_up
     warm_up()
-    for path in fmu_files(resolved(payload)):   # the model descriptions, as the run reads them
+    for path in fmu_files(case):            # the model descriptions, as the run reads them
         try:
             load_model_info(path)
         except Exception:                        # the case itself says what is wrong
             pass
-    analysis = payload.get("analysis")
+    analysis = case.analysis
     modules = [TASKS[analysis].split(":")[0]] if analysis in TASKS else []
     for name in ["..analysis.verdict_run", "..analysis.linearize", "..bus.run"] + modules:
         importlib.import_module(name, __package__)
 
 
-def _named_infos(payload: dict) -> list:
+def _named_infos(case) -> list:
     from ..bus.interface import JOINT, VEHICLE
-    p = resolved(payload)
-    joint = p.get("joint")
-    files = {VEHICLE: p.get("vehicle_fmu"),
-             JOINT: joint.get("fmu") if isinstance(joint, dict) else p.get("joint_fmu")}
+    files = {VEHICLE: case.vehicle and case.vehicle.path,
+             JOINT: case.joint and case.joint.fmu.path}
     return [(name, _info(path)) for name, path in files.items() if path and _info(path)]
 
 
-def _step_s(payload: dict) -> float:
-    options = payload.get("options") or {}
-    return float(options.get("step_s") or 1e-3)
+def _step_s(case) -> float:
+    """The case's step (a sweep's options, a post-critical step check's; default 1 ms)."""
+    options = case.inputs.get("options") or {}
+    return float(options.get("step_s") or case.inputs.get("step_s") or 1e-3)
 
 
 def main() -> None:
     _die_with_parent()
-    payload = json.loads(sys.stdin.read())
-    result = run_forked(payload) if needs_fork(payload) else evaluate(payload)
+    from .case import Case
+    case = Case.from_dict(json.loads(sys.stdin.read()))
+    result = run_forked(case) if needs_fork(case) else evaluate(case)
     sys.stdout.write(json.dumps(result, default=lambda x: None if x != x else x))
     sys.stdout.flush()
     from ..master import exit_process

@@ -21,11 +21,12 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from .._version import __version__
 from ..master import SandboxSettings, atomic_write_text, ensure_dir, json_text, running
+from .case import Case
 from .point import evaluate
 from .scheduler import connect_scheduler
 
@@ -52,15 +53,20 @@ class Engine:
 
 @dataclass(frozen=True)
 class Task:
-    """One unit of work: its key, its payload and the FMUs (path -> sha256) to ship.
+    """One unit of work: its key and its case (:class:`cosim.studies.case.Case`).
 
-    Shipped FMUs reach :func:`.point.evaluate` as ``payload["fmu_paths"]`` (sha256 ->
-    local path); tasks without ``fmus`` use the paths in their payload (a shared filesystem).
+    The FMUs with a sha256 in the case go to a cluster's workers by content and reach
+    :func:`.point.evaluate` at their copies' paths (:meth:`Case.resolved`); local workers
+    use the paths as they are (a shared filesystem).
     """
 
     key: str
-    payload: dict
-    fmus: dict = field(default_factory=dict)
+    payload: "Case"
+
+    @property
+    def fmus(self) -> dict:
+        """path -> sha256 of the FMUs to ship."""
+        return self.payload.shipped()
 
 
 def task_key(identity: dict) -> str:
@@ -95,16 +101,17 @@ def _materialize(sha: str, blob: bytes, scratch: str) -> str:
     return str(path)
 
 
-def run_point(payload: dict, blobs: dict, timeout_s: float | None, isolate: bool,
+def run_point(case, blobs: dict, timeout_s: float | None, isolate: bool,
               scratch: str = "") -> dict:
-    """A Dask task: materialize shipped FMUs, run the payload (isolated if asked or timed)."""
+    """A task on a worker: the FMUs shipped with it materialized, its case run (isolated if
+    asked or timed). ``case``: a :class:`~cosim.studies.case.Case`."""
     if blobs:
-        paths = {sha: _materialize(sha, blob, scratch) for sha, blob in blobs.items()}
-        payload = dict(payload, fmu_paths=paths)
+        case = case.resolved({sha: _materialize(sha, blob, scratch)
+                              for sha, blob in blobs.items()})
     if timeout_s is None and not isolate:
         from .point import needs_fork, run_forked
-        return run_forked(payload) if needs_fork(payload) else evaluate(payload)
-    return _run_isolated(payload, timeout_s)
+        return run_forked(case) if needs_fork(case) else evaluate(case)
+    return _run_isolated(case, timeout_s)
 
 
 def _remove_scratch(scratch: str) -> None:
@@ -124,13 +131,13 @@ def _scratch_root() -> Path:
     return Path(tempfile.mkdtemp(prefix=f"buscosim_sweep_{os.getpid()}_"))
 
 
-def _run_isolated(payload: dict, timeout_s: float | None) -> dict:
+def _run_isolated(case, timeout_s: float | None) -> dict:
     t0 = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-m", "cosim.studies.point"],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
     try:
-        stdout, stderr = proc.communicate(json.dumps(payload), timeout=timeout_s)
+        stdout, stderr = proc.communicate(json.dumps(case.as_dict()), timeout=timeout_s)
     except subprocess.TimeoutExpired:
         from ..master import group_members, remove_extractions
         members = set(group_members(proc.pid)) | {proc.pid}
@@ -224,8 +231,8 @@ class Pool:
 
     def _local_point(self, task: "Task") -> dict:
         """A task on a local worker: the FMUs at their paths (this machine's files)."""
-        payload = dict(task.payload, sandbox=dataclasses.asdict(self.engine.sandbox))
-        return run_point(payload, {}, self.engine.point_timeout_s, self.engine.isolate)
+        case = dataclasses.replace(task.payload, sandbox=dataclasses.asdict(self.engine.sandbox))
+        return run_point(case, {}, self.engine.point_timeout_s, self.engine.isolate)
 
     def _cluster_results(self, todo):
         from distributed import as_completed
@@ -259,8 +266,8 @@ class Pool:
         futures = {}
         for task in todo:
             blobs = {sha: self._shipped[sha] for sha in task.fmus.values() if sha in self._shipped}
-            payload = dict(task.payload, sandbox=dataclasses.asdict(self.engine.sandbox))
-            fut = client.submit(run_point, payload, blobs, self.engine.point_timeout_s,
+            case = dataclasses.replace(task.payload, sandbox=dataclasses.asdict(self.engine.sandbox))
+            fut = client.submit(run_point, case, blobs, self.engine.point_timeout_s,
                                 self.engine.isolate, scratch.name + "_fmus",
                                 key=f"point-{task.key}", pure=False)
             futures[fut] = task

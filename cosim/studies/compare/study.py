@@ -19,7 +19,8 @@ from ...bus.conventions import joint_problem
 from ...analysis.linearize import critical_mode_frequency
 from ...master import atomic_write_text, ensure_dir, load_model_info, needs_fresh_process
 from .cases import CompareStudy
-from ..kernel import ID_SPEED_KMH, file_label, joint_payload, map_rows, outcome
+from ..case import Case, Fmu, case_joint
+from ..kernel import ID_SPEED_KMH, file_label, map_rows, outcome
 from ..aside import Aside
 from .report import coupled_section, growth_plot, overlays, report, step_check_lines
 from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
@@ -43,32 +44,31 @@ def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
     shas = {p: load_model_info(p).sha256 for p in {j.fmu for j in study.joints}
             | {study.vehicle_fmu}}
     ids, gusts = [], []
+    vehicle = Fmu(study.vehicle_fmu, shas[study.vehicle_fmu])
     for j in study.joints:
-        joint = dict(joint_payload(j), sha256=shas[j.fmu])
-        fmus = {j.fmu: shas[j.fmu], study.vehicle_fmu: shas[study.vehicle_fmu]}
+        joint = case_joint(j, shas[j.fmu])
         ident = {"joint": shas[j.fmu], "joint_map": j.joint_map, "params": list(j.params)}
-        payload = {"analysis": "compare-identify", "joint": joint,
-                   "loads_f": [[load, f_crit[load]] for load in study.loads],
-                   "per_speed": per_speed}
-        ids.append(Task(task_key(dict(ident, analysis=payload["analysis"],
-                                      loads_f=payload["loads_f"], per_speed=per_speed)), payload,
-                        fmus))
+        loads_f = [[load, f_crit[load]] for load in study.loads]
+        ids.append(Task(task_key(dict(ident, analysis="compare-identify", loads_f=loads_f,
+                                      per_speed=per_speed)),
+                        Case("compare-identify", joint, vehicle,
+                             {"loads_f": loads_f, "per_speed": per_speed})))
         for load in study.loads:
             for v in study.speeds_kmh:
                 trace = traces / f"{file_label(j.name)}_{load}_{float(v):g}.csv"
-                payload = {"analysis": "compare-gust", "joint": joint, "load": load,
-                           "speed_kmh": float(v), "vehicle_fmu": study.vehicle_fmu,
-                           "vehicle_sha": shas[study.vehicle_fmu], "stop_s": study.stop_s,
-                           "decimation": study.decimation, "step_check": study.step_check,
-                           **({"trace_name": f"traces/{trace.name}"} if study.scheduler
-                              else {"trace": str(trace)})}
-                key = task_key(dict(ident, analysis=payload["analysis"], load=load,
+                # on a cluster the trace comes back with the result: named, not a path
+                case = Case("compare-gust", joint, vehicle, {
+                    "load": load, "speed_kmh": float(v), "stop_s": study.stop_s,
+                    "decimation": study.decimation, "step_check": study.step_check,
+                    **({"trace_name": f"traces/{trace.name}"} if study.scheduler else {})},
+                    trace=None if study.scheduler else str(trace))
+                key = task_key(dict(ident, analysis=case.analysis, load=load,
                                     speed_kmh=float(v), vehicle=shas[study.vehicle_fmu],
                                     stop_s=study.stop_s, trace=trace.name,
                                     **({"decimation": study.decimation}
                                        if study.decimation != 1 else {}),
                                     **({"step_check": True} if study.step_check else {})))
-                gusts.append(Task(key, payload, fmus))
+                gusts.append(Task(key, case))
     return ids, gusts
 
 

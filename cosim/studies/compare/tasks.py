@@ -1,7 +1,7 @@
 """The tasks of a joint comparison, run by the sweep engine (:mod:`cosim.studies.taskpool`).
 
-Two kinds, each a JSON payload in and a JSON result out (a task's result is one point
-file, so a rerun of ``buscosim compare`` skips every finished case):
+Two kinds, each a :class:`~cosim.studies.case.Case` in and a JSON result out (a task's
+result is one point file, so a rerun of ``buscosim compare`` skips every finished case):
 
 - ``compare-identify``: per joint, the equivalent (c, k, f) at the critical-mode frequency
   of each load, an amplitude sweep and, for a speed-scheduled valve, (c, k) per speed;
@@ -18,38 +18,38 @@ from pathlib import Path
 from ...bus.run import run_bus
 from ...bus.scenario import GUST_AT_S
 from ...bus.system import RunOptions
-from ..kernel import gust_metrics, half_step_check, identify_joint, joint_spec
+from ..kernel import gust_metrics, half_step_check, identify_joint
 from ..taskpool import pack_file
 from ...bus.metrics import GROWTH_RATE
 
 
-def identify_task(payload: dict) -> dict:
+def identify_task(case) -> dict:
     """Equivalent (c, k, f) of one joint; see :func:`identify_joint`."""
-    return identify_joint(joint_spec(payload["joint"]), payload["loads_f"], payload["per_speed"])
+    return identify_joint(case.joint.spec, case.inputs["loads_f"], case.inputs["per_speed"])
 
 
-def gust_task(payload: dict) -> dict:
+def gust_task(case) -> dict:
     """Gust co-simulation of one joint × load × speed: metrics, a decimated θ(t), its trace.
 
     The case is recorded at every step and judged on that full-rate trace (the verdict, the
     peaks, the step check: the same numbers as ``buscosim run``); the trace CSV holds every
     ``decimation``-th step and the last, as the study asks."""
-    j, load, v_kmh = payload["joint"], payload["load"], payload["speed_kmh"]
-    spec = joint_spec(j)
-    opts = RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
-                      joint_map=j["joint_map"], load=load, speed_mps=v_kmh / 3.6,
-                      stop_s=payload["stop_s"], gust_at_s=GUST_AT_S, params=spec.run_params())
-    remote = "trace" not in payload        # on a cluster: the trace goes back through Dask
+    given, spec = case.inputs, case.joint.spec
+    load, v_kmh = given["load"], given["speed_kmh"]
+    opts = RunOptions(joint_fmu=spec.fmu, vehicle_fmu=case.vehicle.path,
+                      joint_map=spec.joint_map, load=load, speed_mps=v_kmh / 3.6,
+                      stop_s=given["stop_s"], gust_at_s=GUST_AT_S, params=spec.run_params())
+    remote = case.trace is None            # on a cluster: the trace goes back through Dask
     tmp = tempfile.mkdtemp(prefix="buscosim_trace_") if remote else None
-    path = Path(tmp) / Path(payload["trace_name"]).name if remote else Path(payload["trace"])
+    path = Path(tmp) / Path(given["trace_name"]).name if remote else Path(case.trace)
     try:
         outcome = run_bus(opts)
         out = gust_metrics(outcome.result, outcome.data())
-        if payload.get("step_check"):
+        if given.get("step_check"):
             out.update(_step_check(opts, out))
-        _write_every(outcome, path, payload.get("decimation", 1))
+        _write_every(outcome, path, given.get("decimation", 1))
         if remote:
-            name = payload["trace_name"]
+            name = given["trace_name"]
             out.update(csv=name, files=[], files_out={
                 name: pack_file(path), str(Path(name).with_suffix(".json")):
                 pack_file(path.with_suffix(".json"))})

@@ -22,7 +22,8 @@ from ...analysis.lyapunov import hopf_point
 from ...analysis.periodic import Shooter, find_orbits, gust_grid
 from ...bus.system import DEFAULT_VEHICLE_FMU, RunOptions
 from ...master import ConfigError, ensure_dir, load_model_info
-from ..kernel import Joint, joint_payload
+from ..case import Case, Fmu, case_joint
+from ..kernel import Joint
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 
 #: offsets from V_crit [km/h] added to the speeds: the branch near its start
@@ -88,20 +89,19 @@ def hopf_of(study: PostcriticalStudy) -> dict:
                 lyapunov_1=hp.lyapunov_1, kind=hp.kind)
 
 
-def _shooter(payload: dict, v_kmh: float) -> Shooter:
-    j = payload["joint"]
-    joint = Joint(j["name"], j["fmu"], j["joint_map"], tuple(j["params"]))
-    return Shooter(RunOptions(joint_fmu=j["fmu"], vehicle_fmu=payload["vehicle_fmu"],
-                              joint_map=j["joint_map"], load=payload["load"],
-                              speed_mps=v_kmh / 3.6, params=joint.spec.run_params()
-                              + tuple(payload["vehicle_params"]),
-                              step_s=payload.get("step_s", 1e-3)))
+def _shooter(case, v_kmh: float) -> Shooter:
+    spec, given = case.joint.spec, case.inputs
+    return Shooter(RunOptions(joint_fmu=spec.fmu, vehicle_fmu=case.vehicle.path,
+                              joint_map=spec.joint_map, load=given["load"],
+                              speed_mps=v_kmh / 3.6, params=spec.run_params()
+                              + tuple(given["vehicle_params"]),
+                              step_s=given.get("step_s", 1e-3)))
 
 
-def speed_task(payload: dict) -> dict:
+def speed_task(case) -> dict:
     """The orbits and the safe gust at one speed (a task of the engine)."""
-    with _shooter(payload, payload["speed_kmh"]) as sh:
-        orbits, kicks = find_orbits(sh, gust_grid(*payload["grid"]))
+    with _shooter(case, case.inputs["speed_kmh"]) as sh:
+        orbits, kicks = find_orbits(sh, gust_grid(*case.inputs["grid"]))
         unstable = [o.gust_n for o in orbits if not o.stable]
         safe = safe_gust(sh, kicks, hint_n=min(unstable) if unstable else None)
         restores = sh.restores_state
@@ -110,15 +110,15 @@ def speed_task(payload: dict) -> dict:
             "kicks": [[k.gust_n, k.growth(), k.end] for k in kicks]}
 
 
-def fold_task(payload: dict) -> dict:
+def fold_task(case) -> dict:
     """A fold of the branches between two speeds whose orbit counts differ by two: bisection
     in speed (natural-parameter steps) to ``tol_kmh``; the orbits at the side that has them."""
-    (lo, n_lo), (hi, n_hi) = payload["bracket"]
+    (lo, n_lo), (hi, n_hi) = case.inputs["bracket"]
     last = []
-    while hi - lo > payload["tol_kmh"]:
+    while hi - lo > case.inputs["tol_kmh"]:
         mid = 0.5 * (lo + hi)
-        with _shooter(payload, mid) as sh:
-            orbits = find_orbits(sh, gust_grid(*payload["grid"]))[0]
+        with _shooter(case, mid) as sh:
+            orbits = find_orbits(sh, gust_grid(*case.inputs["grid"]))[0]
         if len(orbits) == n_lo:
             lo = mid
         else:
@@ -128,28 +128,22 @@ def fold_task(payload: dict) -> dict:
     return {"v_fold_kmh": 0.5 * (lo + hi), "bracket_kmh": [lo, hi], "orbits": last}
 
 
-def _task(payload: dict, shas: dict) -> Task:
-    """A task keyed by its payload with the FMU paths replaced by their sha256; the FMUs go
-    with it by content to a cluster's workers."""
-    j = payload["joint"]
-    ident = {k: v for k, v in payload.items() if k not in ("joint", "vehicle_fmu",
-                                                           "vehicle_sha")}
-    ident |= {"joint": shas[j["fmu"]], "joint_map": j["joint_map"], "params": j["params"],
-              "vehicle": shas[payload["vehicle_fmu"]]}
-    payload = dict(payload, joint=dict(j, sha256=shas[j["fmu"]]),
-                   vehicle_sha=shas[payload["vehicle_fmu"]])
-    return Task(task_key(ident), payload, {j["fmu"]: shas[j["fmu"]],
-                                           payload["vehicle_fmu"]: payload["vehicle_sha"]})
+def _task(analysis: str, joint: Joint, vehicle_fmu: str, inputs: dict, shas: dict) -> Task:
+    """A task keyed by its inputs and its FMUs' sha256 (the FMUs go with it by content to a
+    cluster's workers)."""
+    ident = dict(inputs, analysis=analysis, joint=shas[joint.fmu], joint_map=joint.joint_map,
+                 params=list(joint.params), vehicle=shas[vehicle_fmu])
+    return Task(task_key(ident), Case(analysis, case_joint(joint, shas[joint.fmu]),
+                                      Fmu(vehicle_fmu, shas[vehicle_fmu]), inputs))
 
 
 def speed_task_for(joint: Joint, vehicle_fmu: str, load: str, v_kmh: float,
                    vehicle_params, grid, shas: dict, step_s: float | None = None) -> Task:
     """The engine task of :func:`speed_task` (``shas``: FMU path -> sha256; ``step_s``: a
     step other than the default 1 ms, for a step check)."""
-    return _task({"analysis": "postcritical-speed", "joint": joint_payload(joint),
-                  "vehicle_fmu": vehicle_fmu, "load": load, "speed_kmh": float(v_kmh),
-                  "vehicle_params": list(vehicle_params), "grid": list(grid),
-                  **({"step_s": step_s} if step_s else {})}, shas)
+    return _task("postcritical-speed", joint, vehicle_fmu, {
+        "load": load, "speed_kmh": float(v_kmh), "vehicle_params": list(vehicle_params),
+        "grid": list(grid), **({"step_s": step_s} if step_s else {})}, shas)
 
 
 def study_speeds(study: PostcriticalStudy, hopf: dict) -> list[float]:
@@ -171,8 +165,9 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
                             study.vehicle_params(), study.gusts, shas)
              for v in study_speeds(study, hopf)]
     counts = run_tasks(tasks, out / "points", engine, progress)
-    results = [(t.payload["speed_kmh"], read_record(out / "points", t.key)) for t in tasks]
-    folds = _folds(results, tasks[0].payload, shas, out, engine)
+    results = [(t.payload.inputs["speed_kmh"], read_record(out / "points", t.key))
+               for t in tasks]
+    folds = _folds(results, study, tasks[0].payload.inputs, shas, out, engine)
     checks, half = (_step_checks(study, hopf, results, shas, out, engine)
                     if study.step_check else ((), ()))
     summary = write_outputs(study, hopf, results, Path(out), folds, checks, half)
@@ -218,18 +213,18 @@ def _cycles(rec: dict) -> str:
 FOLD_TOL_KMH = 0.05
 
 
-def _folds(results, payload: dict, shas: dict, out: Path, engine: Engine) -> list[dict]:
-    """Refine every fold bracketed by neighbouring speeds (tasks, resumable)."""
+def _folds(results, study, inputs: dict, shas: dict, out: Path, engine: Engine) -> list[dict]:
+    """Refine every fold bracketed by neighbouring speeds (tasks, resumable; ``inputs``: a
+    speed task's, whose speed the bracket replaces)."""
     n = [(v, len(r["orbits"])) for v, r in results if r and r.get("status") == "ok"]
-    base = {k: v for k, v in payload.items() if k not in ("speed_kmh", "vehicle_sha")}
-    base["joint"] = {k: v for k, v in base["joint"].items() if k != "sha256"}
-    tasks = [_task(dict(base, analysis="postcritical-fold", bracket=[[a, na], [b, nb]],
-                        tol_kmh=FOLD_TOL_KMH), shas)
+    base = {k: v for k, v in inputs.items() if k != "speed_kmh"}
+    tasks = [_task("postcritical-fold", study.joint, study.vehicle_fmu,
+                   dict(base, bracket=[[a, na], [b, nb]], tol_kmh=FOLD_TOL_KMH), shas)
              for (a, na), (b, nb) in zip(n, n[1:]) if abs(na - nb) == 2]
     if tasks:
         run_tasks(tasks, out / "points", engine)
     return [read_record(out / "points", t.key)
-            or {"status": "failed", "bracket_kmh": [x[0] for x in t.payload["bracket"]]}
+            or {"status": "failed", "bracket_kmh": [x[0] for x in t.payload.inputs["bracket"]]}
             for t in tasks]
 
 

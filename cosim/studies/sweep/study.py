@@ -15,6 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ...master import ensure_dir, needs_fresh_process
+from ..case import Case, CaseJoint, Fmu
 from ..taskpool import Engine, Task, run_tasks
 from .file import SweepSpec, point_key, sha256_of
 from .results import write_results
@@ -28,14 +29,13 @@ def sweep_tasks(spec: SweepSpec) -> list[Task]:
     if spec.analysis == "gust":
         shas[spec.vehicle_fmu] = sha256_of(spec.vehicle_fmu)
     tasks = []
+    ship = spec.analysis != "noop"           # a no-op point needs no FMU on the worker
     for point in spec.points:
-        payload = {"analysis": spec.analysis, "options": spec.options, "point": point,
-                   "joint_map": spec.joint_map, "joint_sha": shas.get(point["joint"]),
-                   "vehicle_sha": shas.get(spec.vehicle_fmu), "joint_fmu": point["joint"],
-                   "vehicle_fmu": spec.vehicle_fmu}
-        fmus = {} if spec.analysis == "noop" else \
-            {p: shas[p] for p in (point["joint"], spec.vehicle_fmu) if p in shas}
-        tasks.append(Task(point_key(spec, point, shas), payload, fmus))
+        joint = CaseJoint(Path(point["joint"]).stem, Fmu(point["joint"], shas.get(
+            point["joint"]) if ship else None), spec.joint_map)
+        vehicle = Fmu(spec.vehicle_fmu, shas.get(spec.vehicle_fmu) if ship else None)
+        case = Case(spec.analysis, joint, vehicle, {"options": spec.options, "point": point})
+        tasks.append(Task(point_key(spec, point, shas), case))
     return tasks
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...master import ConfigError, load_model_info
+from ..case import Case, CaseJoint, Fmu
 from ..taskpool import Engine, Pool, Task, read_record, run_tasks, task_key
 from ..kernel import ID_SPEED_KMH
 from .spec import METRICS, V_MAX_KMH, TuneSpec
@@ -68,19 +69,18 @@ class Evaluator:
     def task(self, values: dict) -> Task:
         s = self.spec
         params = list(s.fixed) + [f"{n}={v!r}" for n, v in values.items()]
-        payload = {"analysis": "tune-trial", "loads_f": self.loads_f,
-                   "joint": {"name": "trial", "fmu": s.joint_fmu, "joint_map": s.joint_map,
-                             "params": params, "sha256": self.shas[s.joint_fmu]},
-                   "vehicle_fmu": s.vehicle_fmu, "vehicle_sha": self.shas[s.vehicle_fmu],
-                   "gust_kmh": list(s.speeds("gust")), "safe_gust_kmh": list(s.speeds("safe_gust")),
-                   "identify": bool([m for m in self.metric_names() if METRICS[m].source == "id"]),
-                   "gust_n": s.gust_n, "stop_s": s.stop_s,
-                   # only when a requirement asks: the trials of earlier tunings keep their keys
-                   **({"step_check": True} if "step_change" in self.metric_names() else {})}
-        ident = {k: v for k, v in payload.items() if k not in ("joint", "vehicle_fmu")}
-        ident |= {"joint": self.shas[s.joint_fmu], "joint_map": s.joint_map, "params": params}
-        fmus = {s.joint_fmu: self.shas[s.joint_fmu], s.vehicle_fmu: self.shas[s.vehicle_fmu]}
-        return Task(task_key(ident), payload, fmus)
+        inputs = {"loads_f": self.loads_f, "gust_kmh": list(s.speeds("gust")),
+                  "safe_gust_kmh": list(s.speeds("safe_gust")),
+                  "identify": bool([m for m in self.metric_names() if METRICS[m].source == "id"]),
+                  "gust_n": s.gust_n, "stop_s": s.stop_s,
+                  # only when a requirement asks: the trials of earlier tunings keep their keys
+                  **({"step_check": True} if "step_change" in self.metric_names() else {})}
+        ident = dict(inputs, analysis="tune-trial", vehicle_sha=self.shas[s.vehicle_fmu],
+                     joint=self.shas[s.joint_fmu], joint_map=s.joint_map, params=params)
+        case = Case("tune-trial", CaseJoint("trial", Fmu(s.joint_fmu, self.shas[s.joint_fmu]),
+                                            s.joint_map, tuple(params)),
+                    Fmu(s.vehicle_fmu, self.shas[s.vehicle_fmu]), inputs)
+        return Task(task_key(ident), case)
 
     def metric_names(self) -> set:
         return {r.metric for r in self.spec.requirements} | {self.spec.objective}

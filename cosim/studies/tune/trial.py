@@ -41,15 +41,16 @@ def metric_key(metric: str, at_kmh: float | None) -> str:
     return metric if at_kmh is None else f"{metric}@{at_kmh:g}"
 
 
-def trial_task(payload: dict) -> dict:
+def trial_task(case) -> dict:
     """``{"values": {load: {metric_key: value}}, "notes": [...]}`` of one trial.
 
-    ``payload``: ``joint`` (name, fmu, joint_map, params), ``vehicle_fmu``, ``loads_f``
-    (``[[load, f_hz]]``), ``gust_kmh`` and ``safe_gust_kmh`` (speeds), ``gust_n``, ``stop_s``.
+    ``case``: a :class:`~cosim.studies.case.Case`: the trial's joint (its parameters the
+    trial's values) and vehicle; its inputs ``loads_f`` (``[[load, f_hz]]``), ``gust_kmh``
+    and ``safe_gust_kmh`` (speeds), ``gust_n``, ``stop_s``, ``identify``, ``step_check``.
     A value is None where its computation failed; ``notes`` say why.
     """
-    j = payload["joint"]
-    spec = JointSpec(j["fmu"], j["joint_map"], tuple(j["params"]), "free/fixed")
+    j, payload = case.joint, dict(case.inputs, vehicle_fmu=case.vehicle.path)
+    spec = JointSpec(j.fmu.path, j.joint_map, tuple(j.params), "free/fixed")
     loads = [load for load, _ in payload["loads_f"]]
     values: dict = {load: {} for load in loads}
     notes: list = []

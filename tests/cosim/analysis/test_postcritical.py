@@ -267,18 +267,19 @@ def test_a_postcritical_cell_says_each_cycle_s_stability_and_the_gust_s_scale():
 def test_a_fold_of_stable_and_unstable_cycles_is_located(fmu_dir, v_crit, tmp_path):
     """Cubic damping: the stable branch grows until it meets an unstable cycle (the geometric
     nonlinearity) and both vanish; the fold task's bisection in speed brackets that speed."""
-    from cosim.studies.kernel import Joint, joint_payload
+    from cosim.studies.case import Case, Fmu, case_joint
+    from cosim.studies.kernel import Joint
     from cosim.studies.postcritical import fold_task
     FOLD_GRID = (8, 1e5, 1.5e6)                # both cycles need kicks of 0.3–0.6 MN here
     fmu = build_c_fmu(tmp_path, "cubic_joint")
     params = ("joint.c3_nms3_per_rad3=1e5",)
-    payload = {"joint": joint_payload(Joint("cubic", str(fmu), "", ("c3_nms3_per_rad3=1e5",))),
-               "vehicle_fmu": str(fmu_dir / "vehicle.fmu"), "load": "empty",
-               "vehicle_params": [], "grid": list(FOLD_GRID)}
+    joint = case_joint(Joint("cubic", str(fmu), "", ("c3_nms3_per_rad3=1e5",)))
+    inputs = {"load": "empty", "vehicle_params": [], "grid": list(FOLD_GRID)}
     lo, hi = v_crit + 14.5, v_crit + 16.5
     n = {v: len(_orbits(fmu_dir, fmu, [v], params, gust_grid(*FOLD_GRID))[v]) for v in (lo, hi)}
     assert n == {lo: 2, hi: 0}                 # a stable + an unstable cycle, then none
-    fold = fold_task(dict(payload, bracket=[[lo, 2], [hi, 0]], tol_kmh=0.25))
+    fold = fold_task(Case("postcritical-fold", joint, Fmu(str(fmu_dir / "vehicle.fmu")),
+                          dict(inputs, bracket=[[lo, 2], [hi, 0]], tol_kmh=0.25)))
     a, b = fold["bracket_kmh"]
     assert lo < a < b < hi and b - a <= 0.25
     stable = sorted(o["stable"] for o in fold["orbits"])

@@ -120,10 +120,13 @@ def test_coupled_match_is_never_a_structural_zero():
 
 def test_speed_scheduled_joint_is_detected_and_identified_per_speed(fmu_dir):
     from cosim.studies.compare.tasks import identify_task
-    from cosim.studies.kernel import Joint, joint_payload
+    from cosim.studies.case import Case, case_joint
+    from cosim.studies.kernel import Joint
     per_speed = [["empty", 30.0, 0.18], ["empty", 80.0, 0.17]]
-    c_res, a_res = (identify_task({"joint": joint_payload(Joint(n, str(fmu_dir / f"{n}.fmu"))),
-                                   "loads_f": [["empty", 0.18]], "per_speed": per_speed})
+    c_res, a_res = (identify_task(Case("compare-identify",
+                                       case_joint(Joint(n, str(fmu_dir / f"{n}.fmu"))),
+                                       inputs={"loads_f": [["empty", 0.18]],
+                                               "per_speed": per_speed}))
                     for n in ("joint_C", "joint_A"))
     assert a_res["scheduled"] is None                    # A ignores the speed
     sched = {(load, v): (c, k, f) for load, v, c, k, f in c_res["scheduled"]}

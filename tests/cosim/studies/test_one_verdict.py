@@ -62,11 +62,11 @@ def _sweep(fmu_dir, joint, tmp_path):
 
 def _tune(fmu_dir, joint):
     """A tune trial's gust metric, computed as a worker computes it."""
+    from cosim.studies.case import Case, CaseJoint, Fmu
     from cosim.studies.tune.trial import metric_key, trial_task
-    payload = {"joint": {"name": "B", "fmu": str(joint), "joint_map": "", "params": []},
-               "vehicle_fmu": str(fmu_dir / "vehicle.fmu"), "loads_f": [[LOAD, 0.185]],
-               "gust_kmh": [SPEED_KMH], "safe_gust_kmh": [], "gust_n": 1000.0,
-               "stop_s": STOP_S, "identify": False}
-    values = trial_task(payload)["values"][LOAD]
+    case = Case("tune-trial", CaseJoint("B", Fmu(str(joint))), Fmu(str(fmu_dir / "vehicle.fmu")),
+                {"loads_f": [[LOAD, 0.185]], "gust_kmh": [SPEED_KMH], "safe_gust_kmh": [],
+                 "gust_n": 1000.0, "stop_s": STOP_S, "identify": False})
+    values = trial_task(case)["values"][LOAD]
     sigma = values[metric_key("growth_rate_per_s", SPEED_KMH)]
     return ("stable" if sigma < 0 else "unstable"), sigma, None

@@ -325,16 +325,20 @@ def test_a_trial_of_a_joint_with_a_flipped_torque_fails_naming_it(fmu_dir):
     convention check's sentence, as a configuration error, so that tune stops after
     GIVE_UP_AFTER such trials."""
     from cosim.master.errors import ConfigError
+    import dataclasses
+
+    from cosim.studies.case import Case, CaseJoint, Fmu
     from cosim.studies.tune.trial import trial_task
-    payload = {"joint": {"name": "lin", "fmu": str(fmu_dir / "joint_linear.fmu"),
-                         "joint_map": "torque_nm=torque_nm*-1",
-                         "params": ["joint.c_nms_per_rad=15000"]},
-               "vehicle_fmu": str(fmu_dir / "vehicle.fmu"), "loads_f": [["empty", 0.185]],
-               "gust_kmh": [], "safe_gust_kmh": [], "gust_n": 1000.0, "stop_s": 20.0}
+    case = Case("tune-trial", CaseJoint("lin", Fmu(str(fmu_dir / "joint_linear.fmu")),
+                                        "torque_nm=torque_nm*-1",
+                                        ("joint.c_nms_per_rad=15000",)),
+                Fmu(str(fmu_dir / "vehicle.fmu")),
+                {"loads_f": [["empty", 0.185]], "gust_kmh": [], "safe_gust_kmh": [],
+                 "gust_n": 1000.0, "stop_s": 20.0})
     with pytest.raises(ConfigError, match="convention check.*drives the articulation.*"
                        "drop the \\*-1 of torque_nm in tune.joint_map"):
-        trial_task(payload)
-    ok = dict(payload, joint=dict(payload["joint"], joint_map=""))
+        trial_task(case)
+    ok = dataclasses.replace(case, joint=dataclasses.replace(case.joint, joint_map=""))
     values = trial_task(ok)["values"]["empty"]
     assert values["c_eq_nms_per_rad"] == pytest.approx(15000, rel=1e-3)
 
