@@ -119,7 +119,9 @@ def joint_check_on(data, gust_at_s: float, label: str, joint_map: str = "",
     after = t >= gust_at_s
     small = after & ~_near_large(t, np.abs(theta) > LINEAR_LIMIT_RAD)
     if np.count_nonzero(small) < MIN_LINEAR_SAMPLES:
-        peak = float(np.degrees(np.max(np.abs(theta[after])))) if after.any() else 0.0
+        if not (np.abs(theta[after]) > LINEAR_LIMIT_RAD).any():
+            return None       # too few samples after the gust, none large: nothing to judge
+        peak = float(np.degrees(np.max(np.abs(theta[after]))))
         return JointProblem("nonlinear", (
             f"{label}: no convention check: the articulation left the linear range "
             f"(|θ| up to {peak:.2f}°, beyond {math.degrees(LINEAR_LIMIT_RAD):g}° for most of "

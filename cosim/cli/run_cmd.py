@@ -34,12 +34,14 @@ def _experiment_overrides(exp, args):
 def _file_overrides(spec, args):
     """A system file's experiment with the --stop-time, --step, --algorithm and --extrapolate
     given on the command line instead, each said in a notice (never ignored)."""
+    from .step_check_cli import given_step_s
     exp, notices, changes = spec.experiment, [], {}
-    for option, field, text in (("--stop-time", "stop_s", args.stop_time),
-                                ("--step", "step_s", args.step)):
-        if text is None:
+    stop_s = None if args.stop_time is None else parse_quantity(args.stop_time, "s",
+                                                                "--stop-time")
+    for option, field, value in (("--stop-time", "stop_s", stop_s),
+                                 ("--step", "step_s", given_step_s(args))):
+        if value is None:
             continue
-        value = parse_quantity(text, "s", option)
         if value != getattr(exp, field):
             changes[field] = value
             notices.append(f"{option} {value:g} s replaces the system file's {field} = "
@@ -100,13 +102,13 @@ def _vehicle_options(args) -> tuple[float, str, tuple]:
 
 def _run_options(args):
     from ..bus.system import RunOptions
+    from .step_check_cli import given_step_s
     speed_mps, load, params = _vehicle_options(args)
     return RunOptions(
         joint_fmu=args.joint, vehicle_fmu=args.vehicle, joint_map=args.joint_map, load=load,
         speed_mps=speed_mps,
         stop_s=parse_quantity(args.stop_time or "60", "s", "--stop-time"),
-        step_s=1e-3 if str(args.step).lower() == "auto" else
-        parse_quantity(args.step or "1e-3", "s", "--step"),
+        step_s=1e-3 if given_step_s(args) is None else given_step_s(args),  # auto: 1 ms first
         gust_n=parse_quantity(args.gust_n, "N", "--gust-n"),
         gust_at_s=parse_quantity(args.gust_at, "s", "--gust-at"),
         params=params, algorithm=args.algorithm or "gauss-seidel",

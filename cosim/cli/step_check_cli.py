@@ -16,9 +16,21 @@ def add_step_check_options(p) -> None:
                         "--step auto's")
 
 
+def is_auto(args) -> bool:
+    return str(args.step).strip().lower() == "auto"
+
+
+def given_step_s(args) -> float | None:
+    """``--step`` in seconds: the one parse of it (None: not given, or ``auto``: the run
+    chooses its step, starting at 1 ms)."""
+    if args.step is None or is_auto(args):
+        return None
+    return parse_quantity(args.step, "s", "--step")
+
+
 def step_choice(args) -> tuple[bool, bool, float]:
     """(--step auto, --step-check (or auto), the tolerance); ConfigError for what cannot be."""
-    auto = str(args.step).strip().lower() == "auto"
+    auto = is_auto(args)
     tol = parse_quantity(args.step_tolerance, "1", "--step-tolerance")
     problems = []
     if not 0 < tol < 1:

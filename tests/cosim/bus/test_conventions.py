@@ -175,3 +175,15 @@ def test_a_trace_that_never_is_small_is_a_nonlinearity_not_a_sign():
     found = joint_check_on(data, 1.0, "x.fmu")
     assert found.kind == "nonlinear" and not found.warning
     assert "left the linear range (|θ| up to 30.00°" in found.text
+
+
+def test_a_run_too_short_after_its_gust_has_no_check_rather_than_a_false_one():
+    """The gust after the stop time, or too few samples after it, none large: nothing to
+    judge (it said "left the linear range (|θ| up to 0.00°, beyond 1°…)")."""
+    from cosim.analysis.verdict_run import joint_check_on
+    t = np.arange(0.0, 1.0, 1e-3)
+    theta = 1e-4 * np.sin(2 * np.pi * t)
+    data = {"time_s": t, "vehicle.theta_rad": theta, "vehicle.theta_dot_radps":
+            np.gradient(theta, t), "joint.torque_nm": 1e4 * theta}
+    assert joint_check_on(data, 5.0, "x.fmu") is None           # the gust never acted
+    assert joint_check_on(data, 0.9, "x.fmu") is None           # 100 samples after it
