@@ -74,11 +74,34 @@ def _run_where_due(opts, plan, outputs, observers, step):
     notice = None if supervised() else confinement_for(
         opts.sandbox, list(system.infos.values()),
         isolate="always" if opts.isolate == "always" else "never")[1]
-    bus = run_with_verdict(opts, outputs, observers, plan, step)
+    if opts.isolate == "never" and not supervised():
+        bus = _guarded(system, outputs, lambda: run_with_verdict(opts, outputs, observers,
+                                                                 plan, step))
+    else:
+        bus = run_with_verdict(opts, outputs, observers, plan, step)
     if notice is not None:
         bus.outcome.notices.insert(0, notice)
         warnings.warn(notice, BuscosimWarning, stacklevel=4)
     return bus
+
+
+def _guarded(system: System, outputs, run):
+    """``isolate="never"``: ``run()`` in this interpreter under the crash guard, as
+    ``buscosim run --isolate never``. An FMU that crashes ends this process — nothing can
+    keep a process whose memory a crash has corrupted — but first the guard's finisher
+    finishes the partial pair (``failed``, the call named), removes what the run extracted
+    and says why; ``isolate="auto"`` keeps the interpreter alive instead."""
+    import sys
+
+    from ..master import CRASH_SIGNAL_SLOT, crash_guarded
+    finisher = [sys.executable, "-m", "cosim.cli.crash_finish", "{state}", CRASH_SIGNAL_SLOT]
+    state = {"out": None if outputs.csv_path is None else str(outputs.csv_path),
+             "plot": None if outputs.plot_path is None else str(outputs.plot_path),
+             "system": system}
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()                     # what is said before the run outlives a crash
+    with crash_guarded(list(system.infos), state, finisher):
+        return run()
 
 
 def _warn(bus) -> None:

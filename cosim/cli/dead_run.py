@@ -20,10 +20,11 @@ def finish_dead_run(end, out, system, plot=None, after="the run's process is gon
         f"{n}: {i.path.name}" for n, i in system.infos.items()))
     code = EXIT_INTERRUPTED if status == "interrupted" else EXIT_MODEL
     result = RunResult(status, None, reason=reason, engine="core")
-    side, rows = finish_dead_pair(out, end.pid, result, system, spec_as_dict(system.spec),
-                                  versions(), end.arena)
+    side, rows = (None, 0) if out is None else finish_dead_pair(   # (an API run without CSV)
+        out, end.pid, result, system, spec_as_dict(system.spec), versions(), end.arena)
     kept = (f"traces {out} ({rows} rows, up to t = {result.failed_at_s:.6g} s), sidecar {side}"
-            if side is not None else "no trace: the run died before its first row")
+            if side is not None else "no trace: none was asked for" if out is None else
+            "no trace: the run died before its first row")
     if side is not None and plot:
         _plot_from_csv(out, plot, f"{Path(out).name}: status {status}")
         kept += f", plot {plot}"

@@ -248,7 +248,7 @@ def run_guarded(out, system, run_here, plot=None) -> int:
     """``run_here()`` in this process under the crash guard: a fatal signal becomes the
     finisher (:mod:`.crash_finish`), which does what :func:`run_supervised`'s parent does."""
     import sys
-    from ..master.process import CRASH_SIGNAL_SLOT, crash_guarded
+    from ..master import CRASH_SIGNAL_SLOT, crash_guarded
     finisher = [sys.executable, "-m", "cosim.cli.crash_finish", "{state}", CRASH_SIGNAL_SLOT]
     state = {"out": str(out), "plot": None if plot is None else str(plot), "system": system}
     for stream in (sys.stdout, sys.stderr):

@@ -107,6 +107,8 @@ _EXPORTS = {
     "drive_for": ("execution.core.drive", "drive_for"),
     "needs_fresh_process": ("execution.case_pool", "needs_fresh_process"),
     "run_in_child": ("supervision.supervisor", "run_in_child"),
+    "crash_guarded": ("supervision.crash_guard", "guarded"),
+    "CRASH_SIGNAL_SLOT": ("supervision.crash_guard", "SIGNAL_SLOT"),
     "cache_dir": ("clib", "cache_dir"),
     "remove_extractions": ("model.archive", "remove_extractions"),
     "adopt_inherited_extractions": ("model.archive", "adopt_inherited_extractions"),

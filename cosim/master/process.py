@@ -18,9 +18,7 @@ _EXPORTS = {
     "abandoned_calls": ("execution.watchdog", "abandoned"),
     "ChildEnd": ("supervision.supervisor", "ChildEnd"),
     "call_in_arena": ("supervision.supervisor", "call_in_arena"),
-    "crash_guarded": ("supervision.crash_guard", "guarded"),
     "crash_state": ("supervision.crash_guard", "crash_state"),
-    "CRASH_SIGNAL_SLOT": ("supervision.crash_guard", "SIGNAL_SLOT"),
 }
 
 __all__ = sorted(_EXPORTS)

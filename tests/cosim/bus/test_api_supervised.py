@@ -54,9 +54,12 @@ def test_a_suppliers_joint_runs_supervised_with_the_in_process_result(fmu_dir, k
     assert (tmp_path / "cli.csv").read_bytes() == (tmp_path / "api.csv").read_bytes()
 
 
-def test_a_segfaulting_suppliers_fmu_fails_the_run_not_the_caller(fmu_dir, kv_fmu, tmp_path):
+@pytest.mark.parametrize("isolate", ["auto", "always"])
+def test_a_segfaulting_suppliers_fmu_fails_the_run_not_the_caller(fmu_dir, kv_fmu, tmp_path,
+                                                                 isolate):
     """In a fresh interpreter (its TMPDIR our own): the crash at 2 s is a failed outcome that
-    names fmi2DoStep, the partial trace is finished, the interpreter prints after it."""
+    names fmi2DoStep, the partial trace is finished, the interpreter prints after it (the
+    whole run in a supervised process, or the FMU in its worker)."""
     tmp = tmp_path / "tmp"
     tmp.mkdir()
     script = textwrap.dedent(f"""
@@ -64,7 +67,7 @@ def test_a_segfaulting_suppliers_fmu_fails_the_run_not_the_caller(fmu_dir, kv_fm
         from cosim.bus.system import RunOptions
         opts = RunOptions(joint_fmu={str(kv_fmu)!r}, joint_map={KV_MAP!r},
                           vehicle_fmu={str(fmu_dir / "vehicle.fmu")!r}, stop_s=12.0,
-                          params={PARAMS + ("joint.crash_at_s=2",)!r})
+                          params={PARAMS + ("joint.crash_at_s=2",)!r}, isolate={isolate!r})
         out = cosim.run_bus(opts, csv_path={str(tmp_path / "crash.csv")!r})
         print("STATUS", out.status, out.word)
         print("REASON", out.result.reason)
@@ -81,6 +84,33 @@ def test_a_segfaulting_suppliers_fmu_fails_the_run_not_the_caller(fmu_dir, kv_fm
     assert 1500 <= rows <= 2001                       # up to the crash at 2 s
     assert (tmp_path / "crash.json").is_file()
     assert list(tmp.iterdir()) == []                  # nothing extracted is left
+
+
+def test_under_never_a_crash_ends_the_interpreter_after_the_guard_finished_the_pair(
+        fmu_dir, kv_fmu, tmp_path):
+    """``isolate="never"``: the FMU runs in the caller's process, which its crash ends — but
+    as ``buscosim run --isolate never`` does, under the crash guard: the partial pair is
+    finished ``failed`` naming fmi2DoStep, exit 3, nothing left in TMPDIR (it left the
+    partial pair and the extracted FMUs there, and died by SIGSEGV)."""
+    import json
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    script = textwrap.dedent(f"""
+        import cosim, warnings
+        warnings.simplefilter("ignore")
+        cosim.run_bus(joint_fmu={str(kv_fmu)!r}, joint_map={KV_MAP!r},
+                      vehicle_fmu={str(fmu_dir / "vehicle.fmu")!r}, stop_s=12.0,
+                      params={PARAMS + ("joint.crash_at_s=2",)!r}, isolate="never",
+                      csv_path={str(tmp_path / "crash.csv")!r})
+        print("NOT REACHED")
+    """)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       env={**os.environ, "TMPDIR": str(tmp)})
+    assert r.returncode == 3 and "NOT REACHED" not in r.stdout, r.stdout + r.stderr
+    side = json.loads((tmp_path / "crash.json").read_text())
+    assert side["status"] == "failed" and "fmi2DoStep(t = 2 s" in side["reason"]
+    assert (tmp_path / "crash.csv").is_file()
+    assert list(tmp.iterdir()) == []
 
 
 def test_a_convention_warning_reaches_the_caller_as_a_python_warning(fmu_dir, kv_fmu):

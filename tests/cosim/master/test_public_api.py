@@ -27,11 +27,13 @@ API = {
     "variable_unit", "write_results", "group_members", "warnings_in",
     "SandboxSettings", "confinement_for",     "sandbox_mode_of", "sandbox_unavailable", "is_sandbox_refusal", "SANDBOX_POSSIBLE_CAUSE",
     "loop_cpu_total", "adopt_inherited_extractions",
+    # the guard of an in-process run: the CLI's --isolate never and the API's isolate="never"
+    "crash_guarded", "CRASH_SIGNAL_SLOT",
 }
 
 
 #: what only a command's process needs (cosim.master.process; only the CLI imports it)
-PROCESS = {"ACCEPT_ENV", "send_fmu_log_to", "request_stop", "stop_requested", "clear_stop_request", "abandoned_calls", "ChildEnd", "call_in_arena", "crash_guarded", "crash_state", "CRASH_SIGNAL_SLOT"}
+PROCESS = {"ACCEPT_ENV", "send_fmu_log_to", "request_stop", "stop_requested", "clear_stop_request", "abandoned_calls", "ChildEnd", "call_in_arena", "crash_state"}
 
 
 def test_the_public_names_are_the_frozen_list():

@@ -4,7 +4,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from cosim.master.process import crash_guarded
+from cosim.master import crash_guarded
 
 FINISHER = ["python", "{state}", "{signal}"]
 
