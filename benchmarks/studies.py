@@ -27,7 +27,7 @@ from pathlib import Path
 from _bench import fmu_folder, size
 
 JOINTS = size(("joint_A", "joint_B", "joint_Bhi", "joint_C", "joint_D", "joint_linear"),
-              ("joint_A", "joint_linear"))
+              ("joint_linear",))
 #: the studies' own sizes in quick mode (default: theirs)
 POST_QUICK = size((), ("--speeds-kmh", "60", "--gusts-n", "1e4:1e5:2"))
 #: the joint of the postcritical study (quick: the linear joint, its cheapest)
