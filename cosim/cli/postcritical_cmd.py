@@ -21,7 +21,7 @@ def _speeds(text: str) -> tuple:
 
 
 def cmd_postcritical(args) -> int:
-    from ..studies.kernel import Joint
+    from ..studies.case import Joint
     from ..studies.taskpool import Engine
     from ..studies.postcritical import PostcriticalStudy, run_postcritical
     params = tuple(p[len("joint."):] if p.startswith("joint.") else p for p in args.param)

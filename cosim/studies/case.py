@@ -1,7 +1,7 @@
 """A study's case as it travels to a worker: one typed, frozen payload for every study.
 
-Each FMU is named once, with its content: the joint's (:class:`CaseJoint`: its label, FMU,
-map and parameters) and the vehicle's (:class:`Fmu`), so that a worker that received copies
+Each FMU is named once, with its content: the joint's (:class:`Joint`: its label, FMU,
+map and parameters, the study's own joint) and the vehicle's (:class:`Fmu`), so that a worker that received copies
 by content (a Dask cluster) and one that shares our files (local workers) read the same
 field (it was ``joint_fmu``, ``joint["fmu"]`` or ``fmu_paths[joint_sha]`` by study). The
 analysis's own inputs (a load, a speed, a grid of gusts …) are ``inputs``; the files the
@@ -26,20 +26,22 @@ class Fmu:
 
 
 @dataclass(frozen=True)
-class CaseJoint:
-    """The joint of a case: its label, FMU, joint map and ``NAME=VALUE`` parameters."""
+class Joint:
+    """A study's joint: its label (the FMU's shortest unique path), FMU, joint map and
+    ``NAME=VALUE`` parameters; ``sha256``: the FMU's content, in a case that ships it to a
+    cluster's workers (None: not shipped)."""
 
     name: str
-    fmu: Fmu
+    fmu: str
     joint_map: str = ""
     params: tuple = ()
+    sha256: str | None = None
 
     @property
     def spec(self):
         """The joint as the analysis drives it (:class:`cosim.bus.jointdrive.JointSpec`)."""
         from ..bus.jointdrive import JointSpec
-        return JointSpec(self.fmu.path, self.joint_map, tuple(self.params),
-                         f"--param {self.name}")
+        return JointSpec(self.fmu, self.joint_map, tuple(self.params), f"--param {self.name}")
 
 
 @dataclass(frozen=True)
@@ -51,7 +53,7 @@ class Case:
     a dict), set by the engine."""
 
     analysis: str
-    joint: CaseJoint | None = None
+    joint: Joint | None = None
     vehicle: Fmu | None = None
     inputs: dict = field(default_factory=dict)
     trace: str | None = None
@@ -60,7 +62,8 @@ class Case:
 
     def fmus(self) -> list[Fmu]:
         """The case's FMUs: its joint's and its vehicle's."""
-        return [f for f in (self.joint and self.joint.fmu, self.vehicle) if f is not None]
+        joint = self.joint and Fmu(self.joint.fmu, self.joint.sha256)
+        return [f for f in (joint, self.vehicle) if f is not None]
 
     def shipped(self) -> dict:
         """path -> sha256 of the FMUs that go to a cluster's workers by content."""
@@ -69,11 +72,12 @@ class Case:
     def resolved(self, paths: dict) -> "Case":
         """The case with each FMU's path that of its copy here (``paths``: sha256 -> path of
         the copies shipped with it); unchanged for FMUs not shipped."""
-        def moved(f):
-            return f if f is None or f.sha256 not in paths else \
-                dataclasses.replace(f, path=paths[f.sha256])
-        joint = self.joint and dataclasses.replace(self.joint, fmu=moved(self.joint.fmu))
-        return dataclasses.replace(self, joint=joint, vehicle=moved(self.vehicle))
+        joint, vehicle = self.joint, self.vehicle
+        if joint is not None and joint.sha256 in paths:
+            joint = dataclasses.replace(joint, fmu=paths[joint.sha256])
+        if vehicle is not None and vehicle.sha256 in paths:
+            vehicle = dataclasses.replace(vehicle, path=paths[vehicle.sha256])
+        return dataclasses.replace(self, joint=joint, vehicle=vehicle)
 
     def files_read(self) -> list[str]:
         """Every file the case reads: its FMUs, its ``reads``, a joint map given as a file."""
@@ -91,12 +95,7 @@ class Case:
         joint = d.get("joint")
         vehicle = d.get("vehicle")
         return cls(d["analysis"],
-                   CaseJoint(joint["name"], Fmu(**joint["fmu"]), joint.get("joint_map", ""),
-                             tuple(joint.get("params", ()))) if joint else None,
+                   Joint(**dict(joint, params=tuple(joint.get("params", ())))) if joint
+                   else None,
                    Fmu(**vehicle) if vehicle else None, dict(d.get("inputs") or {}),
                    d.get("trace"), tuple(d.get("reads") or ()), d.get("sandbox"))
-
-
-def case_joint(joint, sha256: str | None = None) -> CaseJoint:
-    """A study's :class:`cosim.studies.kernel.Joint` as a case's joint."""
-    return CaseJoint(joint.name, Fmu(joint.fmu, sha256), joint.joint_map, tuple(joint.params))

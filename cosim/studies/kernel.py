@@ -1,6 +1,6 @@
 """The study kernel: what every study's cases share — compare, sweep, tune, postcritical.
 
-The joint of a case (:class:`Joint`, its labels and task payload), its identification (the
+A case's joint's labels (the joint itself and the task: :mod:`.case`), its identification (the
 equivalent c, k, f at the critical-mode frequency per load, an amplitude sweep, a speed
 schedule), the metrics and verdict of a gust case and their step check, the words of a
 case's outcome, and the map's rows of an identified joint. The studies import these from
@@ -9,7 +9,6 @@ here and never from each other.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -30,20 +29,6 @@ ID_SPEED_KMH = 40.0
 SCHEDULE_RTOL = 0.01        # |ΔK(jω)| / |K(jω)| that marks a speed-scheduled joint
 SWEEP_AMPS_DEG = (1.0, 5.0)  # amplitude sweep beyond the 0.1° of the equivalent c, k
 MIN_STOP_S = GUST_AT_S + 13.0
-
-
-@dataclass(frozen=True)
-class Joint:
-    """A joint FMU to compare: name (file stem), path, joint map, ``NAME=VALUE`` parameters."""
-
-    name: str
-    fmu: str
-    joint_map: str = ""
-    params: tuple = ()
-
-    @property
-    def spec(self) -> JointSpec:
-        return JointSpec(self.fmu, self.joint_map, self.params, f"--param {self.name}")
 
 
 def file_label(label: str) -> str:

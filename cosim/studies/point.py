@@ -64,7 +64,7 @@ def _params(p: dict) -> tuple:
 def _gust(case, opts, p) -> dict:
     from ..analysis.verdict_run import run_with_verdict
     from ..bus.system import RunOptions
-    ro = RunOptions(joint_fmu=case.joint.fmu.path, vehicle_fmu=case.vehicle.path,
+    ro = RunOptions(joint_fmu=case.joint.fmu, vehicle_fmu=case.vehicle.path,
                     joint_map=case.joint.joint_map, joint_map_option=SWEEP_MAP_OPTION,
                     load=p["load"],
                     speed_mps=p["speed_kmh"] / 3.6, stop_s=opts["stop_s"], step_s=opts["step_s"],
@@ -97,12 +97,12 @@ def _linearize(case, opts, p, with_vcrit: bool) -> dict:
     from ..analysis.stability import critical_speed
     from ..bus.conventions import joint_problem
     from ..bus.jointdrive import JointSpec
-    joint = JointSpec(case.joint.fmu.path, case.joint.joint_map, _params(p))
+    joint = JointSpec(case.joint.fmu, case.joint.joint_map, _params(p))
     lin = linearize_fmu(joint, p["load"], p["speed_kmh"], (0.05, 2.0), [opts["amp_deg"]])
     eq = lin.linearization.equivalent()
     res = {"c_nms_per_rad": eq.c_nms_per_rad, "k_nm_per_rad": eq.k_nm_per_rad,
            "f_eq_hz": eq.frequency_hz}
-    check = joint_problem(Path(case.joint.fmu.path).name, eq.c_nms_per_rad, eq.k_nm_per_rad,
+    check = joint_problem(Path(case.joint.fmu).name, eq.c_nms_per_rad, eq.k_nm_per_rad,
                           case.joint.joint_map, SWEEP_MAP_OPTION)
     if check and check.warning:
         res["joint_check"] = check.text
@@ -230,7 +230,7 @@ def _warm_up(case) -> None:
 def _named_infos(case) -> list:
     from ..bus.interface import JOINT, VEHICLE
     files = {VEHICLE: case.vehicle and case.vehicle.path,
-             JOINT: case.joint and case.joint.fmu.path}
+             JOINT: case.joint and case.joint.fmu}
     return [(name, _info(path)) for name, path in files.items() if path and _info(path)]
 
 

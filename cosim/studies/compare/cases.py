@@ -14,7 +14,8 @@ from ...bus.system import DEFAULT_VEHICLE_FMU
 from ...master import SandboxSettings
 from ...master import ConfigError, CosimError, parse_assignment
 from ..defaults import TRACE_DECIMATION
-from ..kernel import MIN_STOP_S, Joint, unique_labels
+from ..case import Joint
+from ..kernel import MIN_STOP_S, unique_labels
 
 
 __all__ = ["CompareStudy", "make_joints"]

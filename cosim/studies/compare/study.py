@@ -11,6 +11,7 @@ does not stop the others.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from ...bus.conventions import joint_problem
 from ...analysis.linearize import critical_mode_frequency
 from ...master import atomic_write_text, ensure_dir, load_model_info, needs_fresh_process
 from .cases import CompareStudy
-from ..case import Case, Fmu, case_joint
+from ..case import Case, Fmu
 from ..kernel import ID_SPEED_KMH, file_label, map_rows, outcome
 from ..aside import Aside
 from .report import coupled_section, growth_plot, overlays, report, step_check_lines
@@ -46,7 +47,7 @@ def compare_tasks(study: CompareStudy, traces: Path) -> tuple[list, list]:
     ids, gusts = [], []
     vehicle = Fmu(study.vehicle_fmu, shas[study.vehicle_fmu])
     for j in study.joints:
-        joint = case_joint(j, shas[j.fmu])
+        joint = dataclasses.replace(j, sha256=shas[j.fmu])
         ident = {"joint": shas[j.fmu], "joint_map": j.joint_map, "params": list(j.params)}
         loads_f = [[load, f_crit[load]] for load in study.loads]
         ids.append(Task(task_key(dict(ident, analysis="compare-identify", loads_f=loads_f,

@@ -22,8 +22,7 @@ from ...analysis.lyapunov import hopf_point
 from ...analysis.periodic import Shooter, find_orbits, gust_grid
 from ...bus.system import DEFAULT_VEHICLE_FMU, RunOptions
 from ...master import ConfigError, ensure_dir, load_model_info
-from ..case import Case, Fmu, case_joint
-from ..kernel import Joint
+from ..case import Case, Fmu, Joint
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 
 #: offsets from V_crit [km/h] added to the speeds: the branch near its start
@@ -133,7 +132,7 @@ def _task(analysis: str, joint: Joint, vehicle_fmu: str, inputs: dict, shas: dic
     cluster's workers)."""
     ident = dict(inputs, analysis=analysis, joint=shas[joint.fmu], joint_map=joint.joint_map,
                  params=list(joint.params), vehicle=shas[vehicle_fmu])
-    return Task(task_key(ident), Case(analysis, case_joint(joint, shas[joint.fmu]),
+    return Task(task_key(ident), Case(analysis, dataclasses.replace(joint, sha256=shas[joint.fmu]),
                                       Fmu(vehicle_fmu, shas[vehicle_fmu]), inputs))
 
 

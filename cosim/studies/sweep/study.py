@@ -15,7 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ...master import ensure_dir, needs_fresh_process
-from ..case import Case, CaseJoint, Fmu
+from ..case import Case, Fmu, Joint
 from ..taskpool import Engine, Task, run_tasks
 from .file import SweepSpec, point_key, sha256_of
 from .results import write_results
@@ -31,8 +31,8 @@ def sweep_tasks(spec: SweepSpec) -> list[Task]:
     tasks = []
     ship = spec.analysis != "noop"           # a no-op point needs no FMU on the worker
     for point in spec.points:
-        joint = CaseJoint(Path(point["joint"]).stem, Fmu(point["joint"], shas.get(
-            point["joint"]) if ship else None), spec.joint_map)
+        joint = Joint(Path(point["joint"]).stem, point["joint"], spec.joint_map,
+                      sha256=shas.get(point["joint"]) if ship else None)
         vehicle = Fmu(spec.vehicle_fmu, shas.get(spec.vehicle_fmu) if ship else None)
         case = Case(spec.analysis, joint, vehicle, {"options": spec.options, "point": point})
         tasks.append(Task(point_key(spec, point, shas), case))

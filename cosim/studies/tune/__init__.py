@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ...master import atomic_write_text, ensure_dir
-from ..kernel import Joint
+from ..case import Joint
 from ..taskpool import Engine, Pool
 from ..provenance import inputs_section, study_inputs, write_inputs
 from ..report_html import html_report

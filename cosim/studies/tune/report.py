@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from ..compare.cases import CompareStudy
-from ..kernel import Joint, outcome
+from ..case import Joint
+from ..kernel import outcome
 from .outputs import influential, misses, spread
 from .search import Evaluator, Trial, metric_value, best_trial
 from .spec import METRICS

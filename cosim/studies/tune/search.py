@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...master import ConfigError, load_model_info
-from ..case import Case, CaseJoint, Fmu
+from ..case import Case, Fmu, Joint
 from ..taskpool import Engine, Pool, Task, read_record, run_tasks, task_key
 from ..kernel import ID_SPEED_KMH
 from .spec import METRICS, V_MAX_KMH, TuneSpec
@@ -77,8 +77,8 @@ class Evaluator:
                   **({"step_check": True} if "step_change" in self.metric_names() else {})}
         ident = dict(inputs, analysis="tune-trial", vehicle_sha=self.shas[s.vehicle_fmu],
                      joint=self.shas[s.joint_fmu], joint_map=s.joint_map, params=params)
-        case = Case("tune-trial", CaseJoint("trial", Fmu(s.joint_fmu, self.shas[s.joint_fmu]),
-                                            s.joint_map, tuple(params)),
+        case = Case("tune-trial", Joint("trial", s.joint_fmu, s.joint_map, tuple(params),
+                                         self.shas[s.joint_fmu]),
                     Fmu(s.vehicle_fmu, self.shas[s.vehicle_fmu]), inputs)
         return Task(task_key(ident), case)
 

@@ -50,7 +50,7 @@ def trial_task(case) -> dict:
     A value is None where its computation failed; ``notes`` say why.
     """
     j, payload = case.joint, dict(case.inputs, vehicle_fmu=case.vehicle.path)
-    spec = JointSpec(j.fmu.path, j.joint_map, tuple(j.params), "free/fixed")
+    spec = JointSpec(j.fmu, j.joint_map, tuple(j.params), "free/fixed")
     loads = [load for load, _ in payload["loads_f"]]
     values: dict = {load: {} for load in loads}
     notes: list = []

@@ -104,7 +104,7 @@ def test_linear_joint_branch_starts_at_vcrit_like_sqrt_and_matches_lyapunov(fmu_
 
 @pytest.mark.slow
 def test_hydraulic_design_branch_direction_agrees_with_lyapunov(fmu_dir):
-    from cosim.studies.kernel import Joint
+    from cosim.studies.case import Joint
     from cosim.studies.postcritical import PostcriticalStudy, hopf_of
     joint = Joint("joint_A", str(fmu_dir / "joint_A.fmu"))
     hopf = hopf_of(PostcriticalStudy(joint, vehicle_fmu=str(fmu_dir / "vehicle.fmu")))
@@ -267,13 +267,13 @@ def test_a_postcritical_cell_says_each_cycle_s_stability_and_the_gust_s_scale():
 def test_a_fold_of_stable_and_unstable_cycles_is_located(fmu_dir, v_crit, tmp_path):
     """Cubic damping: the stable branch grows until it meets an unstable cycle (the geometric
     nonlinearity) and both vanish; the fold task's bisection in speed brackets that speed."""
-    from cosim.studies.case import Case, Fmu, case_joint
-    from cosim.studies.kernel import Joint
+    from cosim.studies.case import Case, Fmu
+    from cosim.studies.case import Joint
     from cosim.studies.postcritical import fold_task
     FOLD_GRID = (8, 1e5, 1.5e6)                # both cycles need kicks of 0.3–0.6 MN here
     fmu = build_c_fmu(tmp_path, "cubic_joint")
     params = ("joint.c3_nms3_per_rad3=1e5",)
-    joint = case_joint(Joint("cubic", str(fmu), "", ("c3_nms3_per_rad3=1e5",)))
+    joint = Joint("cubic", str(fmu), "", ("c3_nms3_per_rad3=1e5",))
     inputs = {"load": "empty", "vehicle_params": [], "grid": list(FOLD_GRID)}
     lo, hi = v_crit + 14.5, v_crit + 16.5
     n = {v: len(_orbits(fmu_dir, fmu, [v], params, gust_grid(*FOLD_GRID))[v]) for v in (lo, hi)}

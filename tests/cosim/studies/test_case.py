@@ -6,13 +6,13 @@ import json
 
 import pytest
 
-from cosim.studies.case import Case, CaseJoint, Fmu
+from cosim.studies.case import Case, Fmu, Joint
 
 
 def _case(tmp_path):
     (tmp_path / "map.txt").write_text("torque_nm=Mz*-1")
-    return Case("compare-gust", CaseJoint("s1/joint", Fmu("/a/joint.fmu", "aa"),
-                                          str(tmp_path / "map.txt"), ("joint.c=5e3",)),
+    return Case("compare-gust", Joint("s1/joint", "/a/joint.fmu", str(tmp_path / "map.txt"),
+                                      ("joint.c=5e3",), "aa"),
                 Fmu("/a/vehicle.fmu", "vv"), {"load": "full", "speed_kmh": 60.0},
                 trace=str(tmp_path / "t.csv"))
 
@@ -29,7 +29,8 @@ def test_shipped_fmus_and_their_copies(tmp_path):
     case = _case(tmp_path)
     assert case.shipped() == {"/a/joint.fmu": "aa", "/a/vehicle.fmu": "vv"}
     here = case.resolved({"aa": "/w/aa.fmu"})
-    assert here.joint.fmu == Fmu("/w/aa.fmu", "aa") and here.vehicle == case.vehicle
+    assert (here.joint.fmu, here.joint.sha256) == ("/w/aa.fmu", "aa")
+    assert here.vehicle == case.vehicle
     assert here.joint.spec.fmu == "/w/aa.fmu" and here.joint.spec.params == ("joint.c=5e3",)
     # what the case reads, named by its fields (a joint map file among them), not found
     assert case.files_read() == ["/a/joint.fmu", "/a/vehicle.fmu",

@@ -122,12 +122,12 @@ def test_a_gust_case_that_fails_is_no_verdict(fmu_dir, kv_fmu, tmp_path):
     reason and no growth rate, never 'stable, σ = 0' (issue 21, item 9)."""
     from cosim.studies.compare.cases import make_joints
     from cosim.studies.compare.tasks import gust_task
-    from cosim.studies.case import Case, Fmu, case_joint
+    from cosim.studies.case import Case, Fmu
     from cosim.studies.kernel import outcome
     from tests.cosim.util import KV_MAP
     [joint] = make_joints([str(kv_fmu)], [f"kv_joint={KV_MAP}"],
                           ["kv_joint.c=5e3", "kv_joint.k=2e4", "kv_joint.fail_at_s=2"])
-    res = gust_task(Case("compare-gust", case_joint(joint), Fmu(str(fmu_dir / "vehicle.fmu")),
+    res = gust_task(Case("compare-gust", joint, Fmu(str(fmu_dir / "vehicle.fmu")),
                          {"load": "full", "speed_kmh": 60.0, "stop_s": 12.0},
                          trace=str(tmp_path / "g.csv")))
     assert res["run_status"] == "failed" and "fail_at_s" in res["error"]

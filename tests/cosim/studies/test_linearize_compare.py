@@ -120,11 +120,11 @@ def test_coupled_match_is_never_a_structural_zero():
 
 def test_speed_scheduled_joint_is_detected_and_identified_per_speed(fmu_dir):
     from cosim.studies.compare.tasks import identify_task
-    from cosim.studies.case import Case, case_joint
-    from cosim.studies.kernel import Joint
+    from cosim.studies.case import Case
+    from cosim.studies.case import Joint
     per_speed = [["empty", 30.0, 0.18], ["empty", 80.0, 0.17]]
     c_res, a_res = (identify_task(Case("compare-identify",
-                                       case_joint(Joint(n, str(fmu_dir / f"{n}.fmu"))),
+                                       Joint(n, str(fmu_dir / f"{n}.fmu")),
                                        inputs={"loads_f": [["empty", 0.18]],
                                                "per_speed": per_speed}))
                     for n in ("joint_C", "joint_A"))
@@ -136,7 +136,7 @@ def test_speed_scheduled_joint_is_detected_and_identified_per_speed(fmu_dir):
 
 
 def test_amplitude_section_handles_zero_small_signal_values():
-    from cosim.studies.kernel import Joint
+    from cosim.studies.case import Joint
     from cosim.studies.compare.report import _amplitude_section
     idents = [{"amplitude": [(0.1, 0.0, 0.0), (1.0, 0.0, 0.0), (5.0, 0.0, 0.0)]},
               {"amplitude": [(0.1, 1e4, 2e4), (1.0, 9e3, 2e4), (5.0, 5e3, 1e4)]},

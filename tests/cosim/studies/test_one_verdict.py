@@ -62,9 +62,9 @@ def _sweep(fmu_dir, joint, tmp_path):
 
 def _tune(fmu_dir, joint):
     """A tune trial's gust metric, computed as a worker computes it."""
-    from cosim.studies.case import Case, CaseJoint, Fmu
+    from cosim.studies.case import Case, Fmu, Joint
     from cosim.studies.tune.trial import metric_key, trial_task
-    case = Case("tune-trial", CaseJoint("B", Fmu(str(joint))), Fmu(str(fmu_dir / "vehicle.fmu")),
+    case = Case("tune-trial", Joint("B", str(joint)), Fmu(str(fmu_dir / "vehicle.fmu")),
                 {"loads_f": [[LOAD, 0.185]], "gust_kmh": [SPEED_KMH], "safe_gust_kmh": [],
                  "gust_n": 1000.0, "stop_s": STOP_S, "identify": False})
     values = trial_task(case)["values"][LOAD]

@@ -12,7 +12,7 @@ import pytest
 
 from cosim.studies.charts import MAX_POINTS, VERDICT_COLOURS, envelope
 from cosim.studies.compare.charts import growth_chart, overlay_charts
-from cosim.studies.kernel import Joint
+from cosim.studies.case import Joint
 from cosim.studies.compare.report import _cell
 from cosim.studies.report_html import html_report
 from tests.browser import browser_problem, opened

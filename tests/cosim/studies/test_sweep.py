@@ -329,9 +329,9 @@ joint = ["{modelica}"]
 def test_a_sweep_with_a_step_check_says_it_per_point(fmu_dir, tmp_path):
     """step_check = true (issue 35): each gust point again at half the step (the point's
     function, as a worker runs it; the file's option checked by the sweep command)."""
-    from cosim.studies.case import Case, CaseJoint, Fmu
+    from cosim.studies.case import Case, Fmu, Joint
     from cosim.studies.point import evaluate
-    case = Case("gust", CaseJoint("joint_linear", Fmu(str(fmu_dir / "joint_linear.fmu"))),
+    case = Case("gust", Joint("joint_linear", str(fmu_dir / "joint_linear.fmu")),
                 Fmu(str(fmu_dir / "vehicle.fmu")),
                 {"options": {"stop_s": 20.0, "gust_n": 1000.0, "gust_at_s": 5.0,
                              "step_s": 1e-3, "step_check": 1.0},

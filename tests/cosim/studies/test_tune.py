@@ -327,11 +327,10 @@ def test_a_trial_of_a_joint_with_a_flipped_torque_fails_naming_it(fmu_dir):
     from cosim.master.errors import ConfigError
     import dataclasses
 
-    from cosim.studies.case import Case, CaseJoint, Fmu
+    from cosim.studies.case import Case, Fmu, Joint
     from cosim.studies.tune.trial import trial_task
-    case = Case("tune-trial", CaseJoint("lin", Fmu(str(fmu_dir / "joint_linear.fmu")),
-                                        "torque_nm=torque_nm*-1",
-                                        ("joint.c_nms_per_rad=15000",)),
+    case = Case("tune-trial", Joint("lin", str(fmu_dir / "joint_linear.fmu"),
+                                    "torque_nm=torque_nm*-1", ("joint.c_nms_per_rad=15000",)),
                 Fmu(str(fmu_dir / "vehicle.fmu")),
                 {"loads_f": [["empty", 0.185]], "gust_kmh": [], "safe_gust_kmh": [],
                  "gust_n": 1000.0, "stop_s": 20.0})
