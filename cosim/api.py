@@ -95,6 +95,10 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None,
     from .analysis.step_check import STEP_TOLERANCE, StepChoice
     from .analysis.verdict_run import RunOutputs
     auto = isinstance(changes.get("step_s"), str) and changes["step_s"].strip().lower() == "auto"
+    if isinstance(changes.get("step_s"), str) and not auto:
+        from .master import ConfigError
+        raise ConfigError(f"step_s = {changes['step_s']!r}: give the step in seconds (a number) "
+                          "or 'auto' (the largest 1 ms x 2^-k that passes the step check)")
     if auto:
         del changes["step_s"]
     tolerance = changes.pop("step_tolerance", STEP_TOLERANCE)

@@ -51,11 +51,38 @@ class RunOptions:
 
     def __post_init__(self):
         from vehicle_model.params import LOAD_CASES
+        problems = _type_problems(self)
         if self.load not in LOAD_CASES:
             near = [c for c in LOAD_CASES if c.lower() == str(self.load).lower()]
-            raise ConfigError(f"--load {self.load!r}: no such load case"
-                              + (f" (did you mean {near[0]!r}? names are lower case)" if near
-                                 else "") + f"; valid: {', '.join(LOAD_CASES)}")
+            problems.append(f"--load {self.load!r}: no such load case"
+                            + (f" (did you mean {near[0]!r}? names are lower case)" if near
+                               else "") + f"; valid: {', '.join(LOAD_CASES)}")
+        if problems:
+            raise ConfigError("; ".join(problems))
+
+
+#: the options that are numbers in SI units (a script's ``speed_mps="50"`` is said, not a
+#: TypeError deep in the run), and those that are whole numbers
+_NUMBERS = ("speed_mps", "stop_s", "step_s", "gust_n", "gust_at_s", "gust_duration_s")
+_OPTIONAL_NUMBERS = ("step_timeout_s", "tolerance")
+
+
+def _type_problems(opts) -> list[str]:
+    """Every option of ``opts`` whose value is not of its kind, each named with a fix."""
+    import numbers
+
+    def real(x):
+        return isinstance(x, numbers.Real) and not isinstance(x, bool)
+    problems = [f"{name} = {getattr(opts, name)!r}: give a number (SI units: "
+                f"{'m/s' if name == 'speed_mps' else 'N' if name == 'gust_n' else 's'})"
+                for name in _NUMBERS if not real(getattr(opts, name))]
+    problems += [f"{name} = {getattr(opts, name)!r}: give a number or None"
+                 for name in _OPTIONAL_NUMBERS
+                 if getattr(opts, name) is not None and not real(getattr(opts, name))]
+    if not isinstance(opts.decimation, numbers.Integral) or isinstance(opts.decimation, bool) \
+            or opts.decimation < 1:
+        problems.append(f"decimation = {opts.decimation!r}: give a whole number >= 1")
+    return problems
 
 
 def bus_fmu_info(path, option: str):

@@ -2,6 +2,8 @@
 33, item 11): exit 2, the message names both places or the range, nothing written."""
 import json
 
+import pytest
+
 from ..util import cli
 
 
@@ -65,3 +67,20 @@ def test_a_reader_that_closes_the_pipe_early_is_no_failure(fmu_dir):
     err = proc.stderr.read().decode()
     assert proc.wait() == 0, err
     assert "Traceback" not in err and "error" not in err
+
+
+def test_a_scripts_options_of_the_wrong_kind_are_named_all_at_once():
+    """`cosim.run_bus(speed_mps="50")` was a TypeError from deep in the run ("must be real
+    number, not str"); every such option is now one ConfigError that names it and its unit,
+    before anything is loaded (no FMU is needed to say it)."""
+    import cosim
+    from cosim.master import ConfigError
+    with pytest.raises(ConfigError) as err:
+        cosim.run_bus(speed_mps="50", stop_s=None, decimation=2.5, gust_n=True, load="Full")
+    text = str(err.value)
+    for said in ("speed_mps = '50': give a number (SI units: m/s)",
+                 "stop_s = None: give a number", "decimation = 2.5: give a whole number",
+                 "gust_n = True: give a number (SI units: N)", "did you mean 'full'?"):
+        assert said in text, text
+    with pytest.raises(ConfigError, match="step_s = 'fast': give the step in seconds"):
+        cosim.run_bus(step_s="fast")
