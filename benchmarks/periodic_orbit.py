@@ -17,7 +17,7 @@ from cosim.analysis.periodic import Shooter, find_orbits, gust_grid
 from cosim.analysis.stability import critical_speed
 from cosim.bus.build import build_all
 from cosim.bus.system import RunOptions
-from cosim.studies.kernel import Joint
+from cosim.studies.case import Joint
 from cosim.studies.postcritical import GRID, PostcriticalStudy, hopf_of
 
 
