@@ -15,6 +15,7 @@ from .._version import __version__
 from ..master import (
     CsvStream, DEFAULT_TIMEOUT_S, Execution, RunResult, System, SystemSpec, TraceTable,
     import_ssp, is_parquet, load_system, spec_as_dict, variable_unit, write_results)
+from .metrics import GROWTH_RATE
 from .plots import TracePlot
 from .scenario import BUS_EVENTS
 from .interface import JOINT, STANDARD_COLUMNS, standard_columns
@@ -62,7 +63,8 @@ class RunOutcome:
         v = self.verdict
         rows = [("status", self.status), ("verdict", self.sentence or self.word or "—")]
         if v is not None and v.growth_rate_per_s is not None:
-            rows.append(("σ [1/s]", f"{v.growth_rate_per_s:+.4f}"))
+            rows.append((f"{GROWTH_RATE.symbol} [{GROWTH_RATE.unit}]",
+                         f"{v.growth_rate_per_s:+.4f}"))
             if v.frequency_hz:
                 rows.append(("f [Hz]", f"{v.frequency_hz:.4f}"))
         if self.joint_check is not None:

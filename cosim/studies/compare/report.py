@@ -148,10 +148,10 @@ def _verdict_text(r: dict) -> str:
         how = "" if r.get("mode") != "non-oscillatory" else " (non-oscillatory)"
         return f"stable{how}{near}, " + (f"settles (5 %) in {r['settling_time_s']:.1f} s"
                                          if r["settling_time_s"] is not None else
-                                         f"decays, σ = {r['growth_rate_per_s']:+.3f} 1/s")
+                                         f"decays, σ = {r[GROWTH_RATE.name]:+.3f} 1/s")
     mode = r.get("mode") or "oscillatory"
     freq = f", f = {r['frequency_hz']:.3f} Hz" if r.get("frequency_hz") else ""
-    return (f"**unstable** ({mode}{near}, σ = {r['growth_rate_per_s']:+.3f} 1/s{freq}"
+    return (f"**unstable** ({mode}{near}, σ = {r[GROWTH_RATE.name]:+.3f} 1/s{freq}"
             f"{stopped})")
 
 
