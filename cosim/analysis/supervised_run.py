@@ -165,14 +165,16 @@ def _portable(bus):
             "table": dataclasses.replace(table, columns=columns) if table is not None
             else TraceTable(columns, {"time_s": "s"}, {}),
             "verdict": bus.verdict, "word": bus.word, "sentence": bus.sentence,
-            "joint_check": bus.joint_check, "step_check": bus.step_check}
+            "joint_check": bus.joint_check, "step_check": bus.step_check,
+            "plot_path": outcome.plot_path}
 
 
 def _rebuilt(p: dict, system: System):
     from .verdict_run import BusRun
     outcome = RunOutcome(p["result"], system, p["sidecar_path"], p["notices"], p["table"],
                          verdict=p["verdict"], word=p["word"], sentence=p["sentence"],
-                         joint_check=p["joint_check"], step_check=p["step_check"])
+                         joint_check=p["joint_check"], step_check=p["step_check"],
+                         plot_path=p["plot_path"])
     return BusRun(outcome, p["verdict"], p["word"], p["sentence"], p["joint_check"],
                   p["step_check"])
 

@@ -43,6 +43,8 @@ class RunOutcome:
     #: the step check made before the sidecar was written
     #: (:class:`cosim.analysis.step_check.StepCheck`; None: none asked or none possible)
     step_check: object = None
+    #: the plot written with the run's files (None: none)
+    plot_path: Path | None = None
 
     @property
     def status(self) -> str:
@@ -58,7 +60,8 @@ class RunOutcome:
         return frame
 
     def _repr_html_(self) -> str:
-        """A notebook's summary: status, the verdict's word, σ and f, the joint check."""
+        """A notebook's summary: status, the verdict, σ and f, the joint and step checks,
+        and the run's plot."""
         import html
         v = self.verdict
         rows = [("status", self.status), ("verdict", self.sentence or self.word or "—")]
@@ -78,7 +81,30 @@ class RunOutcome:
         cells = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th>"
                         f"<td style='text-align:left'>{html.escape(str(x))}</td></tr>"
                         for k, x in rows)
-        return f"<table>{cells}</table>"
+        return f"<table>{cells}</table>" + self._plot_html()
+
+    def _plot_html(self) -> str:
+        """The run's plot as an inline PNG: the one written with its files, else drawn now
+        (the same panels; nothing when the run recorded fewer than two rows)."""
+        import base64
+        if self.plot_path is not None and Path(self.plot_path).is_file():
+            png = Path(self.plot_path).read_bytes()
+        else:
+            data = self.data()
+            if len(data.get("time_s", ())) < 2:
+                return ""
+            import os
+            import tempfile
+            fd, tmp = tempfile.mkstemp(prefix="buscosim_repr_", suffix=".png")
+            os.close(fd)
+            try:
+                sources = self.table.sources if self.table is not None else {}
+                TracePlot({"run": data}, sources).save(tmp, self.sentence or self.status)
+                png = Path(tmp).read_bytes()
+            finally:
+                os.unlink(tmp)
+        return (f"<img alt='the run' style='max-width:720px' src='data:image/png;base64,"
+                f"{base64.b64encode(png).decode('ascii')}'>")
 
     def data(self) -> dict:
         """The CSV's columns (``time_s`` first) as numpy arrays."""
@@ -101,6 +127,7 @@ class RunOutcome:
             title = plot_title or f"{Path(csv_path).name}: status {self.status}"
             sources = self.table.sources if self.table is not None else {}
             TracePlot({"run": self.data()}, sources).save(plot_path, title)
+            self.plot_path = Path(plot_path)
         return self.sidecar_path
 
 

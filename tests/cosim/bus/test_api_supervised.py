@@ -47,6 +47,10 @@ def test_a_suppliers_joint_runs_supervised_with_the_in_process_result(fmu_dir, k
     assert frame.attrs["units"]["vehicle.theta_rad"] == "rad"
     summary = away._repr_html_()
     assert away.word in summary and f"{away.verdict.growth_rate_per_s:+.4f}" in summary
+    import base64
+    import re
+    png = re.search(r"data:image/png;base64,([A-Za-z0-9+/=]+)", summary)   # the run's plot
+    assert png and base64.b64decode(png.group(1)).startswith(b"\x89PNG")
     r = cli("run", "--joint", kv_fmu, "--joint-map", KV_MAP, "--vehicle", fmu_dir / "vehicle.fmu",
             *[a for p in PARAMS for a in ("--param", p)], "--stop-time", 12,
             "--out", tmp_path / "cli.csv", "--quiet")

@@ -142,3 +142,18 @@ def test_the_cli_and_the_api_write_the_same_run(fmu_dir, tmp_path, joint):
     assert (tmp_path / "cli.csv").read_bytes() == (tmp_path / "api.csv").read_bytes()
     assert _sidecar_without_the_command(tmp_path / "cli.json") == \
         _sidecar_without_the_command(tmp_path / "api.json")
+
+
+def test_a_notebooks_summary_shows_the_runs_plot(fmu_dir, tmp_path):
+    """`_repr_html_`: the verdict, σ and the plot written with the run (the same PNG bytes)."""
+    import base64
+    import re
+
+    import cosim
+    out = cosim.run_bus(joint_fmu=str(fmu_dir / "joint_A.fmu"),
+                        vehicle_fmu=str(fmu_dir / "vehicle.fmu"), stop_s=20.0,
+                        csv_path=tmp_path / "a.csv", plot_path=tmp_path / "a.png")
+    summary = out._repr_html_()
+    png = re.search(r"data:image/png;base64,([A-Za-z0-9+/=]+)", summary)
+    assert out.word in summary and "σ [1/s]" in summary
+    assert png and base64.b64decode(png.group(1)) == (tmp_path / "a.png").read_bytes()
