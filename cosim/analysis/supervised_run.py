@@ -91,16 +91,34 @@ def _guarded(system: System, outputs, run):
     keep a process whose memory a crash has corrupted — but first the guard's finisher
     finishes the partial pair (``failed``, the call named), removes what the run extracted
     and says why; ``isolate="auto"`` keeps the interpreter alive instead."""
+    import warnings
+
+    from ..master import BuscosimWarning
+
+    def unguarded(why: str) -> None:
+        warnings.warn(f'isolate="never" without the crash guard ({why}): a crash of an FMU '
+                      "ends this interpreter and leaves its partial trace", BuscosimWarning,
+                      stacklevel=6)
+    return run_guarded(system, outputs.csv_path, outputs.plot_path, run, unguarded)
+
+
+def run_guarded(system: System, csv_path, plot_path, run, unguarded):
+    """``run()`` in this process under the crash guard (``--isolate never`` and the API's
+    ``isolate="never"``): a fatal signal makes the process the finisher
+    (``cosim.cli.crash_finish``), which finishes the partial pair at ``csv_path`` (None:
+    none), draws ``plot_path`` and says the call it died in. ``unguarded(why)``: said when
+    the guard cannot be installed (no C compiler). What ``run()`` returns."""
     import sys
 
     from ..master import CRASH_SIGNAL_SLOT, crash_guarded
     finisher = [sys.executable, "-m", "cosim.cli.crash_finish", "{state}", CRASH_SIGNAL_SLOT]
-    state = {"out": None if outputs.csv_path is None else str(outputs.csv_path),
-             "plot": None if outputs.plot_path is None else str(outputs.plot_path),
-             "system": system}
+    state = {"out": None if csv_path is None else str(csv_path),
+             "plot": None if plot_path is None else str(plot_path), "system": system}
     for stream in (sys.stdout, sys.stderr):
         stream.flush()                     # what is said before the run outlives a crash
-    with crash_guarded(list(system.infos), state, finisher):
+    with crash_guarded(list(system.infos), state, finisher) as why:
+        if why is not None:
+            unguarded(why)
         return run()
 
 

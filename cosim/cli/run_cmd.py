@@ -247,17 +247,10 @@ def run_supervised(out, system, run_here, plot=None, confinement=None) -> int:
 def run_guarded(out, system, run_here, plot=None) -> int:
     """``run_here()`` in this process under the crash guard: a fatal signal becomes the
     finisher (:mod:`.crash_finish`), which does what :func:`run_supervised`'s parent does."""
-    import sys
-    from ..master import CRASH_SIGNAL_SLOT, crash_guarded
-    finisher = [sys.executable, "-m", "cosim.cli.crash_finish", "{state}", CRASH_SIGNAL_SLOT]
-    state = {"out": str(out), "plot": None if plot is None else str(plot), "system": system}
-    for stream in (sys.stdout, sys.stderr):
-        stream.flush()                     # what is said before the run outlives a crash
-    with crash_guarded(list(system.infos), state, finisher) as why:
-        if why is not None:
-            note(f"--isolate never without the crash guard ({why}): a crash of an FMU ends "
-                 "the master, its trace left as <out>.partial-<pid>.csv")
-        return run_here()
+    from ..analysis.supervised_run import run_guarded as guarded
+    return guarded(system, out, plot, run_here, lambda why: note(
+        f"--isolate never without the crash guard ({why}): a crash of an FMU ends the "
+        "master, its trace left as <out>.partial-<pid>.csv"))
 
 
 def _child(run_here) -> int:

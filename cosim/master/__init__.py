@@ -112,6 +112,7 @@ _EXPORTS = {
     "cache_dir": ("clib", "cache_dir"),
     "remove_extractions": ("model.archive", "remove_extractions"),
     "adopt_inherited_extractions": ("model.archive", "adopt_inherited_extractions"),
+    "die_with_parent": ("procstat", "die_with_parent"),
     "warm_up": ("supervision.supervisor", "warm_up"),
     "confinement_for": ("supervision.supervisor", "confinement_for"),
     "SandboxSettings": ("sandbox.policy", "SandboxSettings"),

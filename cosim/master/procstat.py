@@ -1,5 +1,6 @@
 """What Linux's /proc says of a process: one reader for the master's clean-ups of what
-ended runs left (partial trace pairs, extracted FMUs, a sweep's scratch folders)."""
+ended runs left (partial trace pairs, extracted FMUs, a sweep's scratch folders); and the
+one rule that ties a child's life to its parent's (:func:`die_with_parent`)."""
 from __future__ import annotations
 
 import os
@@ -47,3 +48,15 @@ def group_members(pgid: int) -> list[int]:
             if fields is not None and len(fields) > 3 and fields[3] == str(pgid):
                 out.append(int(entry.name))
     return out
+
+
+def die_with_parent() -> None:
+    """The calling process ends (SIGKILL) when its parent does, however the parent ends — a
+    supervised run's child, a study's worker, an isolated point: a hung FMU in an orphan
+    would otherwise run on (Linux ``prctl(PR_SET_PDEATHSIG)``; elsewhere nothing changes)."""
+    import ctypes
+    import signal
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))   # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass

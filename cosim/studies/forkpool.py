@@ -101,10 +101,10 @@ def _serve(conn, parents_ends, fn) -> None:
     """A worker: items from ``conn`` until it closes; never Ctrl-C (the study ends it), and
     ended by the kernel when the study's process ends."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from ..master import adopt_inherited_extractions, die_with_parent, exit_process
     for end in parents_ends:
         end.close()
-    _die_with_parent()
-    from ..master import adopt_inherited_extractions, exit_process
+    die_with_parent()
     adopt_inherited_extractions()           # the study's extractions stay the study's
     while True:
         try:
@@ -118,16 +118,6 @@ def _serve(conn, parents_ends, fn) -> None:
         conn.send(outcome)
     conn.close()
     exit_process(0, hard=True)              # nothing of the study's process runs at exit
-
-
-def _die_with_parent() -> None:
-    """Linux: the kernel kills this worker when the study's process ends (prctl
-    PR_SET_PDEATHSIG), also when that process is killed."""
-    import ctypes
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGKILL))
-    except (OSError, AttributeError):
-        pass
 
 
 def _death(exitcode) -> str:

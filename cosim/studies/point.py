@@ -115,17 +115,6 @@ def _linearize(case, opts, p, with_vcrit: bool) -> dict:
     return res
 
 
-def _die_with_parent() -> None:
-    """Linux: the kernel ends this point's process when its worker ends (this process is
-    in a session of its own, so no signal of the cluster's reaches it otherwise)."""
-    import ctypes
-    import signal
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGKILL))  # PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
 # ---------------------------------------------------------------- a supplier's case, forked
 # A case of an FMU we did not build runs in a supervised fork (cosim.master's run_in_child),
 # every FMU in it on the stepping core: its crash or hang fails that case -- "joint (x.fmu):
@@ -241,7 +230,8 @@ def _step_s(case) -> float:
 
 
 def main() -> None:
-    _die_with_parent()
+    from ..master import die_with_parent
+    die_with_parent()                # it is in a session of its own: no signal reaches it
     from .case import Case
     case = Case.from_dict(json.loads(sys.stdin.read()))
     result = run_forked(case) if needs_fork(case) else evaluate(case)

@@ -88,6 +88,25 @@ BUS_CONNECTIONS = ('connections = ["vehicle.theta_rad -> joint.theta_rad",\n'
                    '               "joint.torque_nm -> vehicle.joint_torque_nm"]\n')
 
 
+def bus_system_toml(vehicle, joint, stop_s: float, gust_at_s: float, gust_n: float,
+                    head: str = "") -> str:
+    """A system file of the bus (vehicle <-> joint by standard names, 1 ms) with one gust
+    of 0.2 s; ``head``: lines before the connections (e.g. ``record = [...]``)."""
+    return head + BUS_CONNECTIONS + f"""[experiment]
+stop_s = {stop_s!r}
+step_s = 1e-3
+[components.vehicle]
+fmu = "{vehicle}"
+[components.joint]
+fmu = "{joint}"
+[[events]]
+type = "gust"
+start_s = {gust_at_s!r}
+duration_s = 0.2
+force_n = {gust_n!r}
+"""
+
+
 KV_MAP = ("theta_rad=phi*0.017453292519943295,theta_dot_radps=phidot*0.017453292519943295,"
           "torque_nm=Mz*-1")
 

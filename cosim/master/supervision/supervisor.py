@@ -94,13 +94,14 @@ def run_in_child(child: Callable[[], int], named_infos, t0: float, h: float,
     """
     from cosim.master.model.archive import remove_extractions
     from cosim.master.arena import new_arena
+    from cosim.master.procstat import die_with_parent
     arena = new_arena()
     for stream in (sys.stdout, sys.stderr):
         stream.flush()                     # nothing buffered is written twice
     parent = os.getpid()
     pid = os.fork()
     if pid == 0:                           # the child: never returns
-        _die_with_parent()
+        die_with_parent()     # (a parent already gone is noticed in _child_main)
         _child_main(child, arena, [name for name, _ in named_infos], parent, confinement)
     refusals: list = []
     try:
@@ -166,17 +167,6 @@ def warm_up() -> None:
 
 
 _WARM: list = []
-
-
-def _die_with_parent() -> None:
-    """The child ends (SIGKILL) when its parent does, however the parent ends: a hung FMU
-    in an orphaned child would otherwise run on until its own step timeout (Linux
-    ``prctl(PR_SET_PDEATHSIG)``; a parent already gone is noticed in :func:`_child_main`)."""
-    import ctypes
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):        # not Linux: the parent's own rules stay
-        pass
 
 
 def _child_main(child, arena, names, parent: int, confinement) -> None:

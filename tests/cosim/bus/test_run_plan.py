@@ -44,19 +44,9 @@ def test_a_system_files_run_builds_its_run_once(fmu_dir, tmp_path, counts, capsy
     40 km/h is stable: docs/paper-claims)."""
     import json
 
-    from tests.cosim.util import BUS_CONNECTIONS
-    (tmp_path / "bus.toml").write_text(BUS_CONNECTIONS + f"""[experiment]
-stop_s = 20.0
-[components.vehicle]
-fmu = "{fmu_dir / 'vehicle.fmu'}"
-[components.joint]
-fmu = "{fmu_dir / 'joint_A.fmu'}"
-[[events]]
-type = "gust"
-start_s = 1.0
-duration_s = 0.2
-force_n = 30000.0
-""")
+    from tests.cosim.util import bus_system_toml
+    (tmp_path / "bus.toml").write_text(bus_system_toml(
+        fmu_dir / "vehicle.fmu", fmu_dir / "joint_A.fmu", 20.0, 1.0, 30000.0))
     r = cli_here(capsys, "run", "--system", tmp_path / "bus.toml", "--isolate", "never",
                  "--out", tmp_path / "s.csv")
     assert r.returncode == 0, r.stderr

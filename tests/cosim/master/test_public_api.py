@@ -26,7 +26,7 @@ API = {
     "split_assignment", "built_by_us", "supervised", "BuscosimWarning", "start_value_setter", "typed_values", "unit_conversion", "unit_definition", "warm_up",
     "variable_unit", "write_results", "group_members", "warnings_in",
     "SandboxSettings", "confinement_for",     "sandbox_mode_of", "sandbox_unavailable", "is_sandbox_refusal", "SANDBOX_POSSIBLE_CAUSE",
-    "loop_cpu_total", "adopt_inherited_extractions",
+    "loop_cpu_total", "adopt_inherited_extractions", "die_with_parent",
     # the guard of an in-process run: the CLI's --isolate never and the API's isolate="never"
     "crash_guarded", "CRASH_SIGNAL_SLOT",
 }

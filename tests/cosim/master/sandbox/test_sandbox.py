@@ -12,35 +12,20 @@ import socket
 import pytest
 
 from cosim.master.sandbox import unavailable
-from tests.cosim.util import BUS_CONNECTIONS, build_c_fmu, cli
+from tests.cosim.util import build_c_fmu, bus_system_toml, cli
 
 pytestmark = pytest.mark.skipif(unavailable() is not None, reason=f"{unavailable()}")
 
 PROBES = ("write", "read", "connect", "exec", "signal")
-SYSTEM = """record = ["joint.torque_nm", "vehicle.theta_rad", {probes}]
-{connections}[experiment]
-stop_s = 1.0
-step_s = 1e-3
-[components.vehicle]
-fmu = "{vehicle}"
-[components.joint]
-fmu = "{joint}"
-[[events]]
-type = "gust"
-start_s = 0.2
-duration_s = 0.2
-force_n = 2000.0
-"""
-
-
 @pytest.fixture(scope="module")
 def intruder(tmp_path_factory, fmu_dir):
     folder = tmp_path_factory.mktemp("intruder")
     fmu = build_c_fmu(folder, "intruder_joint")
     system = folder / "bus.toml"
     probes = ", ".join(f'"joint.probe_{p}"' for p in PROBES + ("tmp", "alloc"))
-    system.write_text(SYSTEM.format(probes=probes, connections=BUS_CONNECTIONS,
-                                    vehicle=fmu_dir / "vehicle.fmu", joint=fmu))
+    system.write_text(bus_system_toml(fmu_dir / "vehicle.fmu", fmu, 1.0, 0.2, 2000.0,
+                                      f'record = ["joint.torque_nm", "vehicle.theta_rad", '
+                                      f'{probes}]\n'))
     return system
 
 

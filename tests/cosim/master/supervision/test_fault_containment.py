@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ...util import (BUS_CONNECTIONS, HANG_ONLY_S, KV_MAP, cli, deadline_s, rewrite_fmu,
+from ...util import (HANG_ONLY_S, bus_system_toml, KV_MAP, cli, deadline_s, rewrite_fmu,
                     tagged_env, tagged_processes, timeout_for)
 
 KV = ("--joint-map", KV_MAP, "--param", "joint.c=5e3", "--param", "joint.k=2e4")
@@ -77,21 +77,6 @@ def test_isolated_and_in_process_runs_are_identical(fmu_dir, tmp_path):
     assert (tmp_path / "never.csv").read_bytes() == (tmp_path / "always.csv").read_bytes()
 
 
-_SYSTEM = BUS_CONNECTIONS + """[experiment]
-stop_s = 600.0
-step_s = 1e-3
-[components.vehicle]
-fmu = "{vehicle}"
-[components.joint]
-fmu = "{joint}"
-[[events]]
-type = "gust"
-start_s = 0.5
-duration_s = 0.2
-force_n = 1000.0
-"""
-
-
 def _wait_until_recording(proc, folder, stem, rows: int = 8192, timeout_s: float = 120) -> None:
     """The child's readiness: its partial sidecar says ``rows`` rows are written."""
     deadline = time.monotonic() + timeout_s
@@ -114,8 +99,8 @@ def test_a_signal_ends_a_long_run_with_exit_130_and_the_trace_so_far(fmu_dir, tm
     if how == "system":
         (tmp_path / "sys").mkdir()
         system = tmp_path / "sys" / "bus.toml"
-        system.write_text(_SYSTEM.format(vehicle=fmu_dir / "vehicle.fmu",
-                                         joint=fmu_dir / "joint_A.fmu"))
+        system.write_text(bus_system_toml(fmu_dir / "vehicle.fmu", fmu_dir / "joint_A.fmu",
+                                          600.0, 0.5, 1000.0))
         what = ["--system", str(system)]
     else:
         what = ["--vehicle", str(fmu_dir / "vehicle.fmu"), "--joint", str(fmu_dir / "joint_A.fmu"),
