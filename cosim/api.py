@@ -101,6 +101,10 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None,
                           "or 'auto' (the largest 1 ms x 2^-k that passes the step check)")
     if auto:
         del changes["step_s"]
+    if "step_tolerance" in changes and not (step_check or auto):
+        from .master import ConfigError
+        raise ConfigError(f"step_tolerance = {changes['step_tolerance']!r} without a step "
+                          "check: add step_check=True (or step_s='auto'), or leave it out")
     tolerance = changes.pop("step_tolerance", STEP_TOLERANCE)
     step = StepChoice(bool(step_check), auto, tolerance) if step_check or auto else None
     opts = dataclasses.replace(options or RunOptions(), **changes)

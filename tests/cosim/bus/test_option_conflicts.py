@@ -84,3 +84,5 @@ def test_a_scripts_options_of_the_wrong_kind_are_named_all_at_once():
         assert said in text, text
     with pytest.raises(ConfigError, match="step_s = 'fast': give the step in seconds"):
         cosim.run_bus(step_s="fast")
+    with pytest.raises(ConfigError, match="step_tolerance = 0.005 without a step check"):
+        cosim.run_bus(step_tolerance=0.005)         # it would be ignored: said instead
