@@ -174,7 +174,7 @@ def run_with_verdict(opts: RunOptions, outputs: RunOutputs = RunOutputs(), obser
         if step is not None and step.check:
             bus = dataclasses.replace(bus, step_check=_step_check(opts, bus, step, made))
     finally:                # an interrupted step check loses nothing of the run: written
-        _finish(bus, opts, outputs, made)
+        _finish(bus, outputs, made)
     return bus
 
 
@@ -191,7 +191,7 @@ def _step_check(opts: RunOptions, bus: BusRun, step: StepChoice, made: tuple):
     return check
 
 
-def _finish(bus: BusRun, opts: RunOptions, outputs: RunOutputs, made: tuple) -> None:
+def _finish(bus: BusRun, outputs: RunOutputs, made: tuple) -> None:
     """The run's verdict, joint check and step check in its outcome and sidecar; the files."""
     outcome, check = bus.outcome, bus.step_check
     extra = {"joint_check": bus.joint_check.text if bus.joint_check and
