@@ -8,7 +8,6 @@
 
 #include "model.h"
 
-typedef struct { double alpha1, alpha2, alpha3, Fy1, Fy2, Fy3; } Axles;
 typedef struct { double steer, torque, gust; } Inputs;
 
 /* physics.magic_force_n: Magic Formula with slope `stiffness` at zero slip, peak mu*Fz */
@@ -30,10 +29,10 @@ static void axle_loads(VehicleParams *p) {
     p->Fz[2] = fz3;
 }
 
-static Axles axle_forces(const double *x, double steer, const VehicleParams *p) {
+static Axles axle_forces(const double *x, double steer, double sth, double cth,
+                         const VehicleParams *p) {
     Axles a;
-    double th = x[3], u = x[4], v = x[5], r = x[6], s = x[7];
-    double sth = sin(th), cth = cos(th);
+    double u = x[4], v = x[5], r = x[6], s = x[7];
     a.alpha1 = steer - atan2(v + p->a_F * r, u);
     a.alpha2 = -atan2(v - p->b_F * r, u);
     double u3 = u * cth - v * sth + p->d * r * sth;
@@ -49,6 +48,34 @@ static Axles axle_forces(const double *x, double steer, const VehicleParams *p) 
     a.Fy2 = p->C2 * a.alpha2;
     a.Fy3 = p->C3 * a.alpha3;
     return a;
+}
+
+/* What the derivative takes from the state and the steering angle alone (not from the
+ * joint torque or the gust): their sines and cosines and the axle forces. Computed once
+ * per state: a step's first stage is the state published after the step before, at the
+ * same steering angle (pose_at), so its 2 sincos and 3 atan2 are not computed again. The
+ * same functions of the same numbers: the values are the same to the bit. */
+static Pose pose_of(const double *x, double steer, double sd, double cd,
+                    const VehicleParams *p) {
+    Pose q;
+    q.sth = sin(x[3]); q.cth = cos(x[3]);
+    q.spsi = sin(x[2]); q.cpsi = cos(x[2]);
+    q.sd = sd; q.cd = cd;
+    q.ax = axle_forces(x, steer, q.sth, q.cth, p);
+    return q;
+}
+
+/* the pose of the state x at the steering angle steer: the one kept if it is of the same
+ * numbers (bit for bit), else computed and kept */
+static const Pose *pose_at(ModelData *m, const double *x, double steer) {
+    int same_steer = m->has_pose && memcmp(&m->pose_steer, &steer, sizeof steer) == 0;
+    if (same_steer && memcmp(m->pose_x, x, sizeof m->pose_x) == 0) return &m->pose;
+    double sd = same_steer ? m->pose.sd : sin(steer), cd = same_steer ? m->pose.cd : cos(steer);
+    m->pose = pose_of(x, steer, sd, cd, &m->p);
+    memcpy(m->pose_x, x, sizeof m->pose_x);
+    m->pose_steer = steer;
+    m->has_pose = 1;
+    return &m->pose;
 }
 
 /* held speed: u' = 0, unknowns (F_x3, v', r', s') by Cramer's rule (see physics._solve_held) */
@@ -100,11 +127,11 @@ static int solve4(double a[4][4], const double *b, double *x) {
 }
 
 /* state derivative; also the axle forces and the traction (physics.evaluate) */
-static void evaluate(const double *x, Inputs in, const VehicleParams *p, int held, double traction_in,
-                     double *deriv, Axles *ax_out, double *traction_out) {
-    double psi = x[2], th = x[3], u = x[4], v = x[5], r = x[6], s = x[7];
-    Axles ax = axle_forces(x, in.steer, p);
-    double sth = sin(th), cth = cos(th), sd = sin(in.steer), cd = cos(in.steer);
+static void evaluate(const double *x, const Pose *q, Inputs in, const VehicleParams *p, int held,
+                     double traction_in, double *deriv, double *traction_out) {
+    double u = x[4], v = x[5], r = x[6], s = x[7];
+    Axles ax = q->ax;
+    double sth = q->sth, cth = q->cth, sd = q->sd, cd = q->cd;
     double mR = p->m_R, aR = p->a_R, d = p->d, m = p->m_F + mR;
     double drag = 0.5 * p->rho_air * p->S * p->Cx * u * fabs(u);
     double Fg = in.gust, Fy1 = ax.Fy1, Fy2 = ax.Fy2, Fy3 = ax.Fy3;
@@ -140,7 +167,7 @@ static void evaluate(const double *x, Inputs in, const VehicleParams *p, int hel
         if (solve4(mat, rhs, sol)) sol[0] = sol[1] = sol[2] = sol[3] = NAN;
         du = sol[0];
     }
-    double cpsi = cos(psi), spsi = sin(psi);
+    double cpsi = q->cpsi, spsi = q->spsi;
     deriv[0] = u * cpsi - v * spsi;
     deriv[1] = u * spsi + v * cpsi;
     deriv[2] = r;
@@ -149,26 +176,32 @@ static void evaluate(const double *x, Inputs in, const VehicleParams *p, int hel
     deriv[5] = sol[1];
     deriv[6] = sol[2];
     deriv[7] = sol[3];
-    if (ax_out) *ax_out = ax;
     if (traction_out) *traction_out = traction;
 }
 
-static void rk4(double *x, Inputs in, const VehicleParams *p, double h, int held) {
+/* one RK4 step of h from x (in place); q1: the pose of x (the stages' poses are computed) */
+static void rk4(double *x, const Pose *q1, Inputs in, const VehicleParams *p, double h,
+                int held) {
     double k1[8], k2[8], k3[8], k4[8], y[8];
-    evaluate(x, in, p, held, 0.0, k1, NULL, NULL);
+    Pose q;
+    evaluate(x, q1, in, p, held, 0.0, k1, NULL);
     for (int i = 0; i < 8; i++) y[i] = x[i] + 0.5 * h * k1[i];
-    evaluate(y, in, p, held, 0.0, k2, NULL, NULL);
+    q = pose_of(y, in.steer, q1->sd, q1->cd, p);
+    evaluate(y, &q, in, p, held, 0.0, k2, NULL);
     for (int i = 0; i < 8; i++) y[i] = x[i] + 0.5 * h * k2[i];
-    evaluate(y, in, p, held, 0.0, k3, NULL, NULL);
+    q = pose_of(y, in.steer, q1->sd, q1->cd, p);
+    evaluate(y, &q, in, p, held, 0.0, k3, NULL);
     for (int i = 0; i < 8; i++) y[i] = x[i] + h * k3[i];
-    evaluate(y, in, p, held, 0.0, k4, NULL, NULL);
+    q = pose_of(y, in.steer, q1->sd, q1->cd, p);
+    evaluate(y, &q, in, p, held, 0.0, k4, NULL);
     for (int i = 0; i < 8; i++) x[i] = x[i] + h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
 }
 
-static double trailer_ay(const double *x, const double *dx, const VehicleParams *p) {
-    double th = x[3], u = x[4], v = x[5], r = x[6], s = x[7];
+static double trailer_ay(const double *x, const Pose *q, const double *dx,
+                         const VehicleParams *p) {
+    double u = x[4], v = x[5], r = x[6], s = x[7];
     double du = dx[4], dv = dx[5], dr = dx[6], ds = dx[7];
-    double w = r - s, dw = dr - ds, sth = sin(th), cth = cos(th);
+    double w = r - s, dw = dr - ds, sth = q->sth, cth = q->cth;
     double vx = u - p->a_R * sth * w;
     double vy = v - r * p->d - p->a_R * cth * w;
     double dvx = du - p->a_R * (cth * s * w + sth * dw);
@@ -185,14 +218,16 @@ static Inputs inputs(const Values *v) {
 static void publish(Values *v) {
     const double *x = v->m.x;
     double d[8], traction;
-    Axles ax;
-    evaluate(x, inputs(v), &v->m.p, v->i[VR_held_speed] != 0, 0.0, d, &ax, &traction);
+    Inputs in = inputs(v);
+    const Pose *q = pose_at(&v->m, x, in.steer);
+    const Axles ax = q->ax;
+    evaluate(x, q, in, &v->m.p, v->i[VR_held_speed] != 0, 0.0, d, &traction);
     v->r[VR_x_m] = x[0]; v->r[VR_y_m] = x[1]; v->r[VR_psi_rad] = x[2];
     v->r[VR_theta_rad] = x[3]; v->r[VR_speed_mps] = x[4]; v->r[VR_v_mps] = x[5];
     v->r[VR_yaw_rate_radps] = x[6]; v->r[VR_theta_dot_radps] = x[7];
     v->r[VR_trailer_yaw_rate_radps] = x[6] - x[7];
     v->r[VR_ay_front_mps2] = d[5] + x[4] * x[6];
-    v->r[VR_ay_trailer_mps2] = trailer_ay(x, d, &v->m.p);
+    v->r[VR_ay_trailer_mps2] = trailer_ay(x, q, d, &v->m.p);
     v->r[VR_alpha1_rad] = ax.alpha1; v->r[VR_alpha2_rad] = ax.alpha2;
     v->r[VR_alpha3_rad] = ax.alpha3;
     v->r[VR_fy1_n] = ax.Fy1; v->r[VR_fy2_n] = ax.Fy2; v->r[VR_fy3_n] = ax.Fy3;
@@ -278,6 +313,7 @@ int model_initialize(Values *v, char *msg) {
     }
     double x0[8] = {0.0, 0.0, 0.0, v->r[VR_theta0_rad], v->r[VR_speed0_mps], 0.0, 0.0, 0.0};
     memcpy(v->m.x, x0, sizeof x0);
+    v->m.has_pose = 0;
     publish(v);
     return 0;
 }
@@ -293,7 +329,8 @@ int model_step(Values *v, double t, double h_comm, char *msg) {
     int n = ratio > 1 ? (int)ratio : 1;
     double h = h_comm / n, x[8];
     memcpy(x, v->m.x, sizeof x);
-    for (int k = 0; k < n; k++) rk4(x, in, &v->m.p, h, v->i[VR_held_speed] != 0);
+    for (int k = 0; k < n; k++)
+        rk4(x, pose_at(&v->m, x, in.steer), in, &v->m.p, h, v->i[VR_held_speed] != 0);
     for (int k = 0; k < 8; k++)
         if (!isfinite(x[k])) {
             snprintf(msg, MSG_LEN, "state became non-finite");

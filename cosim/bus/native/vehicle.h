@@ -5,7 +5,18 @@ typedef struct {
     double mu, tyre_C, tyre_E, Fz[3];
 } VehicleParams;
 
+typedef struct { double alpha1, alpha2, alpha3, Fy1, Fy2, Fy3; } Axles;
+
+/* the functions of the state and the steering angle in the derivative (vehicle.c pose_of) */
+typedef struct {
+    double sth, cth, spsi, cpsi, sd, cd;   /* sin, cos of theta, psi and the steering angle */
+    Axles ax;
+} Pose;
+
 typedef struct {
     VehicleParams p;
     double x[8];              /* X, Y, psi, theta, u, v, r, s */
+    Pose pose;                /* the pose of pose_x at pose_steer, if has_pose */
+    double pose_x[8], pose_steer;
+    int has_pose;
 } ModelData;
