@@ -53,11 +53,7 @@ def identify(driver, frequency_hz: float, amplitude_rad: float | None = None,
     n_total = n_settle + int(round(fit_periods / frequency_hz / dt))
     if not driver.started:
         driver.start(0.0, speed_mps)
-    # phase time of the sinusoid, from the start of this experiment (math.sin: the same
-    # numbers whichever way the driver steps)
-    ts = [k * dt for k in range(n_total + 1)]
-    theta = [amp * math.sin(w * t) for t in ts]
-    rate = [amp * w * math.cos(w * t) for t in ts]
+    theta, rate = _sinusoid(amp, w, dt, n_total + 1)
     torque = _torques(driver, theta[:-1], rate[:-1], speed_mps, dt)
     data = np.column_stack([theta[n_settle + 1:], rate[n_settle + 1:], torque[n_settle:]])
     design = np.column_stack([data[:, 0], data[:, 1], np.ones(len(data))])
@@ -66,6 +62,17 @@ def identify(driver, frequency_hz: float, amplitude_rad: float | None = None,
     spread = np.std(data[:, 2]) or 1.0
     return Identification(frequency_hz, amp, float(coef[0]), float(coef[1]), float(coef[2]),
                           float(np.sqrt(np.mean(resid ** 2)) / spread))
+
+
+def _sinusoid(amp: float, w: float, dt: float, n: int) -> tuple:
+    """θ_k = amp sin(w t_k) and s_k = (amp w) cos(w t_k) at t_k = k dt, k < n.
+
+    The phase time is from the start of the experiment. The sines are math.sin's (libm's),
+    not numpy's, whose own vectorised sin may differ in the last bit: the same numbers
+    whichever way the driver steps. The products are numpy's, the same IEEE products."""
+    wt = (np.arange(n, dtype=float) * dt * w).tolist()
+    return (amp * np.fromiter(map(math.sin, wt), float, n),
+            amp * w * np.fromiter(map(math.cos, wt), float, n))
 
 
 def _torques(driver, theta, rate, speed_mps: float, dt: float) -> np.ndarray:
