@@ -91,6 +91,7 @@ class Shooter:
         self.opts = opts
         self.session = Session(System(spec), driven=(VEHICLE_GUST_INPUT,))
         self._trim = None
+        self._kicks: dict = {}      # (gust, max_periods, period guess) -> the Kick followed
 
     def __enter__(self):
         self._to_trim()
@@ -126,7 +127,23 @@ class Shooter:
 
     def kick(self, gust_n: float, crossings: int = CROSSINGS, max_periods: float = 12.0,
              period_guess_s: float = 6.0) -> Kick:
-        """Restore straight running, apply the gust pulse, follow ``crossings`` crossings."""
+        """Restore straight running, apply the gust pulse, follow ``crossings`` crossings.
+
+        A kick asked for again (the same gust and time limit; Brent's method evaluates the
+        ends of its bracket, the safe-gust search the grid's gusts) is the one followed
+        before, or its first ``crossings`` crossings if it was followed further: every kick
+        starts from the same saved straight running, so it is the same motion."""
+        key = (float(gust_n), float(max_periods), float(period_guess_s))
+        known = self._kicks.get(key) if self.restores_state else None
+        if known is not None and (known.end != "crossings" or len(known.times_s) >= crossings):
+            return _first_crossings(known, crossings)
+        kick = self._follow(gust_n, crossings, max_periods, period_guess_s)
+        if self.restores_state:
+            self._kicks[key] = kick
+        return kick
+
+    def _follow(self, gust_n: float, crossings: int, max_periods: float,
+                period_guess_s: float) -> Kick:
         s = self.session
         self._to_trim()
         h = s.step_s
@@ -148,6 +165,15 @@ class Shooter:
             s.set(VEHICLE_GUST_INPUT, 0.0)
         return Kick(float(gust_n), tuple(follow.times), tuple(follow.rates),
                     tuple(follow.peaks), follow.end or "died out")
+
+
+def _first_crossings(kick: Kick, crossings: int) -> Kick:
+    """The kick as a following stopped at its ``crossings``-th crossing would give it (the
+    crossings before, the peaks between them; as it is if it ended before)."""
+    if len(kick.times_s) < crossings:
+        return kick
+    return Kick(kick.gust_n, kick.times_s[:crossings], kick.rates_radps[:crossings],
+                kick.peaks_rad[:crossings - 1], "crossings")
 
 
 #: steps advanced at a time while a kick is followed (a few past its end are not looked at)

@@ -313,3 +313,22 @@ def test_postcritical_step_check_near_the_hopf_point(fmu_dir, tmp_path):
     assert amp and all(c["changes"]["amplitude_deg"] > 0 for c in amp)
     assert r.stdout.count("step check: ") == 5            # four speeds and the Hopf point
     assert "**Step check:**" in (out / "report.md").read_text().split("## What it means")[0]
+
+
+def test_a_kick_asked_again_is_the_motion_followed_before(fmu_dir, v_crit):
+    """The shooter's kicks asked for again (fewer crossings, the same gust and time limit)
+    come from the motion already followed, without a step, and equal a fresh shooter's."""
+    params, v = LIN, v_crit - 1.0
+    gusts = (3e4, 2e6)              # one that returns, one that escapes (a 60° jackknife)
+    with Shooter(_opts(fmu_dir, fmu_dir / "joint_linear.fmu", v, params)) as sh:
+        long = [sh.kick(g, crossings=10, max_periods=12.0) for g in gusts]
+        k = sh.session.k
+        again = [sh.kick(g, crossings=4, max_periods=12.0) for g in gusts]
+        assert sh.session.k == k                        # no step: the kicks were known
+        assert sh.kick(gusts[0], crossings=4, max_periods=6.0) is not again[0]
+        assert sh.session.k != k                        # another time limit: followed
+    with Shooter(_opts(fmu_dir, fmu_dir / "joint_linear.fmu", v, params)) as fresh:
+        assert again == [fresh.kick(g, crossings=4, max_periods=12.0) for g in gusts]
+        assert long == [fresh.kick(g, crossings=10, max_periods=12.0) for g in gusts]
+    assert again[0].end == "crossings" and len(again[0].times_s) == 4
+    assert long[1].end == again[1].end == "escaped"
