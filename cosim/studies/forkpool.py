@@ -106,6 +106,7 @@ def _serve(conn, parents_ends, fn) -> None:
         end.close()
     die_with_parent()
     adopt_inherited_extractions()           # the study's extractions stay the study's
+    keep_freed_memory()
     while True:
         try:
             item = conn.recv()
@@ -118,6 +119,29 @@ def _serve(conn, parents_ends, fn) -> None:
         conn.send(outcome)
     conn.close()
     exit_process(0, hard=True)              # nothing of the study's process runs at exit
+
+
+#: a freed block up to this size stays in the worker's heap for the next case [bytes]
+KEEP_FREED_BYTES = 256 << 20
+
+
+def keep_freed_memory() -> None:
+    """Let glibc's malloc keep freed memory in the heap for the next case (where it is glibc's).
+
+    A case's recording and analysis arrays (a 30 s gust case at 1 ms: 26 columns, 6 MB) are
+    each mapped fresh from the kernel and unmapped when freed; the next case's first touch
+    of every page is a page fault: 0.7 s of a six-FMU compare's 1.8 s of system time. With
+    the thresholds raised the pages are reused. The worker's peak memory is unchanged; what
+    it keeps after a case is at most its peak. Elsewhere (another C library) nothing changes.
+    """
+    import ctypes
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return
+    m_trim_threshold, m_mmap_threshold = -1, -3          # glibc's malloc.h
+    mallopt(m_mmap_threshold, ctypes.c_int(KEEP_FREED_BYTES))
+    mallopt(m_trim_threshold, ctypes.c_int(2 * KEEP_FREED_BYTES))
 
 
 def _death(exitcode) -> str:

@@ -79,3 +79,33 @@ def test_a_value_computed_aside_comes_back_and_its_failure_is_named():
         assert aside.result("squares") == 285          # the truth: the same sum, here
         with pytest.raises(OutputError, match="cannot make broken: RuntimeError"):
             aside.result("broken")
+
+
+_FREED_RSS = """
+import ctypes, sys
+import numpy as np
+if sys.argv[1] == "keep":
+    from cosim.studies.forkpool import keep_freed_memory
+    keep_freed_memory()
+def rss_pages():
+    return int(open("/proc/self/statm").read().split()[1])
+for _ in range(3):                 # a case's arrays, freed at its end
+    a = np.ones(8 << 20)           # 64 MB
+    del a
+print(rss_pages())
+"""
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/statm") or os.uname().sysname != "Linux",
+                    reason="glibc on Linux")
+def test_a_worker_keeps_freed_case_memory_for_the_next_case():
+    """glibc's malloc maps an array of 64 MB fresh and unmaps it when freed; a worker keeps
+    it (the next case's pages are not faulted in again): the process's resident memory
+    after the arrays are freed holds them in the worker, not without the call."""
+    import subprocess
+    import sys
+    rss = {how: int(subprocess.run([sys.executable, "-c", _FREED_RSS, how], check=True,
+                                   capture_output=True, text=True).stdout)
+           for how in ("keep", "default")}
+    pages_64mb = (64 << 20) // os.sysconf("SC_PAGE_SIZE")
+    assert rss["keep"] - rss["default"] > 0.9 * pages_64mb
