@@ -78,9 +78,12 @@ def run_bus(options: RunOptions | None = None, csv_path=None, plot_path=None,
     FMU we did not build goes whole to a supervised child process on the stepping core; a
     crash of that FMU is ``status == "failed"`` with the call named, never a dead
     interpreter (``isolate="always"``: each such FMU in a worker process, the same).
-    ``isolate="never"`` runs every FMU in this interpreter, under the crash guard of
-    ``buscosim run --isolate never``: a crash then ends the interpreter, after the partial
-    pair is finished (``failed``, the call named) and what was extracted removed. A joint whose torque convention is in doubt also warns
+    ``isolate="never"`` runs every FMU in this interpreter: a crash in the stepping core's
+    FMU calls is recovered (:func:`cosim.master.recover_crashes`): ``status == "failed"``
+    with the call named and a ``BuscosimWarning`` that the FMU may have damaged this
+    interpreter's memory; a crash elsewhere (loading, initialization, the Python loop) is
+    the crash guard's of ``buscosim run --isolate never``: the partial pair is finished and
+    the interpreter ends. A joint whose torque convention is in doubt also warns
     (:class:`cosim.master.BuscosimWarning`). The sandbox as ``buscosim run --sandbox``:
     ``sandbox="auto"`` (default), ``"on"``, ``"off"``, or a
     :class:`cosim.master.SandboxSettings` with allowances; each refusal is a notice and a

@@ -86,20 +86,30 @@ def _run_where_due(opts, plan, outputs, observers, step):
 
 
 def _guarded(system: System, outputs, run):
-    """``isolate="never"``: ``run()`` in this interpreter under the crash guard, as
-    ``buscosim run --isolate never``. An FMU that crashes ends this process — nothing can
-    keep a process whose memory a crash has corrupted — but first the guard's finisher
-    finishes the partial pair (``failed``, the call named), removes what the run extracted
-    and says why; ``isolate="auto"`` keeps the interpreter alive instead."""
+    """``isolate="never"``: ``run()`` in this interpreter, its stepping on the compiled core
+    under crash recovery (:func:`cosim.master.recover_crashes`): an FMU call that crashes
+    there fails the run naming the call, the pair is written as for any failed run, and the
+    interpreter goes on, told (a BuscosimWarning) that the FMU may have damaged its memory.
+    A crash elsewhere (loading, initialization, the Python loop) is the crash guard's, as in
+    ``buscosim run --isolate never``: it finishes the partial pair (``failed``, the call
+    named), removes what the run extracted and ends this process. ``isolate="auto"`` keeps
+    every crash out of the interpreter."""
     import warnings
 
-    from ..master import BuscosimWarning
+    from ..master import BuscosimWarning, recover_crashes
 
     def unguarded(why: str) -> None:
         warnings.warn(f'isolate="never" without the crash guard ({why}): a crash of an FMU '
                       "ends this interpreter and leaves its partial trace", BuscosimWarning,
                       stacklevel=6)
-    return run_guarded(system, outputs.csv_path, outputs.plot_path, run, unguarded)
+
+    def recovering():
+        with recover_crashes() as guard:
+            bus = run()
+        if guard.crashes:
+            warnings.warn(f"{bus.outcome.result.reason}", BuscosimWarning, stacklevel=6)
+        return bus
+    return run_guarded(system, outputs.csv_path, outputs.plot_path, recovering, unguarded)
 
 
 def run_guarded(system: System, csv_path, plot_path, run, unguarded):

@@ -109,6 +109,7 @@ _EXPORTS = {
     "run_in_child": ("supervision.supervisor", "run_in_child"),
     "crash_guarded": ("supervision.crash_guard", "guarded"),
     "CRASH_SIGNAL_SLOT": ("supervision.crash_guard", "SIGNAL_SLOT"),
+    "recover_crashes": ("execution.core.loop", "recover_crashes"),
     "cache_dir": ("clib", "cache_dir"),
     "remove_extractions": ("model.archive", "remove_extractions"),
     "adopt_inherited_extractions": ("model.archive", "adopt_inherited_extractions"),

@@ -29,6 +29,23 @@ class CallRecord(ctypes.Structure):
 
 
 
+def signal_text(number: int) -> str:
+    """``signal 11 (SIGSEGV)``."""
+    import signal
+    try:
+        name = signal.Signals(number).name
+    except ValueError:
+        name = "unknown"
+    return f"signal {number} ({name})"
+
+
+def crash_words(call: str, number: int) -> str:
+    """The crash of the FMU call ``call`` (:func:`~cosim.master.slaves.base.describe_call`'s
+    ``joint (x.fmu): fmi2DoStep(…)``) by signal ``number``, in the words every caller says:
+    ``joint (x.fmu): the FMU crashed with signal 11 (SIGSEGV) in fmi2DoStep(…)``."""
+    return call.replace(": ", f": the FMU crashed with {signal_text(number)} in ", 1)
+
+
 def code_of(call: str) -> int:
     return CODE.get(call, OTHER_CODE)
 

@@ -48,11 +48,8 @@ class ChildEnd:
 
     def signal_text(self) -> str:
         """``signal 11 (SIGSEGV)``."""
-        try:
-            name = signal.Signals(self.signal).name
-        except ValueError:
-            name = "unknown"
-        return f"signal {self.signal} ({name})"
+        from cosim.master.slaves.calls import signal_text
+        return signal_text(self.signal)
 
     def death(self, process: str = "the run's process") -> str | None:
         """How a child killed by a signal died, the FMU call named where it was in one
@@ -61,7 +58,8 @@ class ChildEnd:
         if self.signal is None:
             return None
         if self.call is not None:
-            return self.call.replace(": ", f": the FMU crashed with {self.signal_text()} in ", 1)
+            from cosim.master.slaves.calls import crash_words
+            return crash_words(self.call, self.signal)
         return f"{process} died by {self.signal_text()}"
 
     def verdict(self, process: str = "the run's process", after: str = "",

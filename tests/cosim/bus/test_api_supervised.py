@@ -90,27 +90,37 @@ def test_a_segfaulting_suppliers_fmu_fails_the_run_not_the_caller(fmu_dir, kv_fm
     assert list(tmp.iterdir()) == []                  # nothing extracted is left
 
 
-def test_under_never_a_crash_ends_the_interpreter_after_the_guard_finished_the_pair(
+def test_under_never_a_crash_in_the_stepping_fails_the_run_and_the_interpreter_goes_on(
         fmu_dir, kv_fmu, tmp_path):
-    """``isolate="never"``: the FMU runs in the caller's process, which its crash ends — but
-    as ``buscosim run --isolate never`` does, under the crash guard: the partial pair is
-    finished ``failed`` naming fmi2DoStep, exit 3, nothing left in TMPDIR (it left the
-    partial pair and the extracted FMUs there, and died by SIGSEGV)."""
+    """``isolate="never"``: the FMU runs in the caller's process. Its crash in the core's
+    stepping is recovered (cosim.master.recover_crashes): the outcome is ``failed`` naming
+    fmi2DoStep in the supervised run's words, the pair is finished, a BuscosimWarning says
+    the FMU may have damaged the process's memory, TMPDIR is left empty and the interpreter
+    runs the next case (before: it died, by SIGSEGV, later by the crash guard's exit 3)."""
     import json
     tmp = tmp_path / "tmp"
     tmp.mkdir()
     script = textwrap.dedent(f"""
         import cosim, warnings
-        warnings.simplefilter("ignore")
-        cosim.run_bus(joint_fmu={str(kv_fmu)!r}, joint_map={KV_MAP!r},
-                      vehicle_fmu={str(fmu_dir / "vehicle.fmu")!r}, stop_s=12.0,
-                      params={PARAMS + ("joint.crash_at_s=2",)!r}, isolate="never",
-                      csv_path={str(tmp_path / "crash.csv")!r})
-        print("NOT REACHED")
+        kw = dict(joint_fmu={str(kv_fmu)!r}, joint_map={KV_MAP!r},
+                  vehicle_fmu={str(fmu_dir / "vehicle.fmu")!r}, stop_s=12.0, isolate="never")
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            out = cosim.run_bus(params={PARAMS + ("joint.crash_at_s=2",)!r},
+                                csv_path={str(tmp_path / "crash.csv")!r}, **kw)
+        print("STATUS", out.status, out.word)
+        print("REASON", out.result.reason)
+        print("WARNED", any("may have damaged" in str(w.message) for w in seen))
+        again = cosim.run_bus(params={PARAMS!r}, **kw)
+        print("AGAIN", again.status, again.word)
     """)
     r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                        env={**os.environ, "TMPDIR": str(tmp)})
-    assert r.returncode == 3 and "NOT REACHED" not in r.stdout, r.stdout + r.stderr
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "STATUS failed failed" in r.stdout and "WARNED True" in r.stdout
+    reason = next(line for line in r.stdout.splitlines() if line.startswith("REASON"))
+    assert "crashed with signal 11 (SIGSEGV) in fmi2DoStep(t = 2 s" in reason, reason
+    assert "AGAIN ok stable" in r.stdout, r.stdout
     side = json.loads((tmp_path / "crash.json").read_text())
     assert side["status"] == "failed" and "fmi2DoStep(t = 2 s" in side["reason"]
     assert (tmp_path / "crash.csv").is_file()

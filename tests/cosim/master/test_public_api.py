@@ -29,6 +29,8 @@ API = {
     "loop_cpu_total", "adopt_inherited_extractions", "die_with_parent",
     # the guard of an in-process run: the CLI's --isolate never and the API's isolate="never"
     "crash_guarded", "CRASH_SIGNAL_SLOT",
+    # the API's isolate="never": a crash in the core's stepping fails the run, not the caller
+    "recover_crashes",
 }
 
 

@@ -6,9 +6,13 @@
  * and hands control back to Python at the end of a chunk or at the first step that is not
  * plain (a status other than OK/Warning, a non-finite output): Python then finishes that step
  * with the master's own rules, so messages and FMI status semantics stay in one place. */
+#define _GNU_SOURCE
 #include <math.h>
+#include <setjmp.h>
+#include <signal.h>
 #include <stdbool.h>
 #include <stddef.h>
+#include <string.h>
 
 typedef int (*do_step_t)(void *, double, double, int);
 typedef int (*get_real_t)(void *, const unsigned *, size_t, double *);
@@ -80,9 +84,11 @@ typedef struct {
     volatile long k;
     volatile int at;               /* instance being called, -1 between calls */
     volatile int call;             /* 0 none, 1 set, 2 step, 3 get */
-    /* why the core stopped early: 0 chunk done, 1 set, 2 step, 3 get failed, 4 non-finite */
+    /* why the core stopped early: 0 chunk done, 1 set, 2 step, 3 get failed, 4 non-finite,
+     * 5 an FMU call crashed (recovery on): fail_status is the signal, call the call */
     int why, fail_inst, fail_pos, fail_status, fail_slot;
     double h_last;                 /* the last step's size: t0 + (n-1) h + h_last == stop */
+    int fail_call;                 /* why = 5: the call that crashed (1 set, 2 step, 3 get) */
 } core_run;
 
 static void set_inputs(core_run *r, int i, long k, long row, const int *stepped) {
@@ -173,10 +179,93 @@ static void record(core_run *r, long k, double *rows, long *n_rows) {
     (*n_rows)++;
 }
 
+/* ---- crash recovery (core_recover_install): an FMU call's fatal signal ends the chunk ----
+ * A run in the caller's own process (the Python API's isolate="never") need not take the
+ * interpreter down with a crashing FMU: while this thread steps a chunk, a fatal signal of
+ * its FMU calls jumps back to the chunk's start (siglongjmp), which returns why = 5 naming
+ * the instance, the call and the signal. The instance is not called again (not even freed):
+ * its memory, and possibly the process's, may be damaged, which the caller is told. A
+ * signal in another thread, or outside a chunk, goes to the handler there was before (the
+ * crash guard's finisher, Python's faulthandler, or the default: the process dies). */
+static const int CRASH_SIGNALS[] = {SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGABRT};
+#define N_CRASH_SIGNALS (int)(sizeof CRASH_SIGNALS / sizeof CRASH_SIGNALS[0])
+static struct sigaction g_before[N_CRASH_SIGNALS];
+static int g_recover;
+static volatile long g_recovered;              /* crashes recovered (core_recovered) */
+static __thread sigjmp_buf *t_jump;           /* armed while this thread steps a chunk */
+static __thread volatile sig_atomic_t t_signal;
+
+static void on_crash(int sig, siginfo_t *info, void *context) {
+    if (t_jump) {
+        t_signal = sig;
+        siglongjmp(*t_jump, 1);
+    }
+    for (int i = 0; i < N_CRASH_SIGNALS; i++) {
+        if (CRASH_SIGNALS[i] != sig) continue;
+        struct sigaction *before = &g_before[i];
+        if (before->sa_flags & SA_SIGINFO) {
+            before->sa_sigaction(sig, info, context);
+            return;
+        }
+        if (before->sa_handler != SIG_DFL && before->sa_handler != SIG_IGN) {
+            before->sa_handler(sig);
+            return;
+        }
+    }
+    signal(sig, SIG_DFL);                      /* as without recovery: die by the signal */
+    raise(sig);
+}
+
+/* Crash recovery on (the handlers there were are kept, for signals it does not take); 0 on
+ * success. core_recover_remove() puts them back. */
+int core_recover_install(void) {
+    if (g_recover) return 0;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_sigaction = on_crash;
+    sa.sa_flags = SA_SIGINFO | SA_NODEFER | SA_ONSTACK;
+    sigemptyset(&sa.sa_mask);
+    for (int i = 0; i < N_CRASH_SIGNALS; i++)
+        if (sigaction(CRASH_SIGNALS[i], &sa, &g_before[i])) return 1;
+    g_recover = 1;
+    return 0;
+}
+
+long core_recovered(void) { return g_recovered; }
+
+void core_recover_remove(void) {
+    if (!g_recover) return;
+    for (int i = 0; i < N_CRASH_SIGNALS; i++) sigaction(CRASH_SIGNALS[i], &g_before[i], NULL);
+    g_recover = 0;
+}
+
+static long steps_loop(core_run *r, long k0, long k1, double *rows, long *n_rows);
+
 /* Steps k0 .. k1-1 (event values: row k - k0 of over_values); rows of the recorded samples
  * k + 1 go to ``rows``. Returns the number of steps completed; r->why says why it stopped
  * early (then r->fail_pos is the failing instance's position in the order). */
 long core_steps(core_run *r, long k0, long k1, double *rows, long *n_rows) {
+    if (!g_recover) return steps_loop(r, k0, k1, rows, n_rows);
+    sigjmp_buf jump;
+    if (sigsetjmp(jump, 1)) {                  /* an FMU call crashed: r->at, r->call say which */
+        t_jump = NULL;
+        g_recovered++;
+        r->why = 5;
+        r->fail_inst = r->at;
+        r->fail_call = r->call;
+        r->fail_status = (int)t_signal;
+        r->fail_pos = 0;
+        for (int n = 0; n < r->n_inst; n++)
+            if (r->order[n] == r->at) r->fail_pos = n;
+        return r->k - k0;
+    }
+    t_jump = &jump;
+    long done = steps_loop(r, k0, k1, rows, n_rows);
+    t_jump = NULL;
+    return done;
+}
+
+static long steps_loop(core_run *r, long k0, long k1, double *rows, long *n_rows) {
     int stepped[64];
     r->why = 0;
     *n_rows = 0;

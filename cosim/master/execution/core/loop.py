@@ -22,6 +22,8 @@ from cosim.master.arena import core_record, core_record_left, core_rows
 _D = POINTER(c_double)
 _I = POINTER(c_int)
 CALLS = {1: "SetReal", 2: "DoStep", 3: "GetReal"}
+#: the core's ``why`` when an FMU call crashed under :func:`recover_crashes`
+CRASHED = 5
 
 
 class _Inst(Structure):
@@ -46,7 +48,8 @@ class _Run(Structure):
                 ("col_out", _I), ("col_slot", _I), ("decimation", c_long), ("n_steps", c_long),
                 ("t0", c_double), ("h", c_double), ("k", c_long), ("at", c_int), ("call", c_int),
                 ("why", c_int), ("fail_inst", c_int), ("fail_pos", c_int),
-                ("fail_status", c_int), ("fail_slot", c_int), ("h_last", c_double)]
+                ("fail_status", c_int), ("fail_slot", c_int), ("h_last", c_double),
+                ("fail_call", c_int)]
 
 
 def inst_record(slave, out_refs, in_refs, keep: list, bufs=(None,) * 4) -> _Inst:
@@ -199,7 +202,7 @@ class CoreLoop:
                 got.value = 0
             if done < k1 - k:
                 self.failure = (r.why, r.fail_inst, r.fail_pos, r.fail_status, r.fail_slot,
-                                values[done] if values is not None else None)
+                                values[done] if values is not None else None, r.fail_call)
                 self.sync()
                 return k + done
             k = k1
@@ -271,15 +274,59 @@ def core_call_in(buf, named_infos, t0: float, h: float) -> str | None:
     return core_call(core_record_left(buf, _Run), named_infos, t0, h)
 
 
+class recover_crashes:
+    """``with recover_crashes() as guard:`` … ``guard.crashes`` (after the block): while in
+    it, a fatal signal (SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGABRT) in an FMU
+    call of the compiled core's chunk fails the run naming the call, and the process goes
+    on (core.c: crash recovery); elsewhere the handlers there were act as before.
+
+    The crashed instance is never called again (its health is fatal: not even freed). What
+    the FMU damaged before it crashed may damage the process later: for a caller that
+    must go on (a notebook's ``isolate="never"``), not for a run that can be supervised."""
+
+    def __enter__(self):
+        lib = library()
+        self._lib = None if isinstance(lib, str) or lib.core_recover_install() else lib
+        self._before = self._lib.core_recovered() if self._lib is not None else 0
+        self.crashes = 0
+        return self
+
+    @property
+    def on(self) -> bool:
+        """False: no core (no C compiler) or its handlers could not be installed."""
+        return self._lib is not None
+
+    def __exit__(self, *exc):
+        if self._lib is not None:
+            self.crashes = self._lib.core_recovered() - self._before
+            self._lib.core_recover_remove()
+
+
+def crashed_error(inst, call: str, t: float, h: float, number: int):
+    """The ModelError of instance ``inst``'s ``call`` that crashed by signal ``number``; the
+    instance is marked fatal (nothing is called on it again)."""
+    from cosim.master.errors import ModelError
+    from cosim.master.slaves.base import describe_call
+    from cosim.master.slaves.calls import CODE, crash_words
+    inst.slave.note_status(4)
+    what = describe_call(inst.name, inst.info, CODE[call], t, h)
+    return ModelError(f"{crash_words(what, number)}; the process went on, but the FMU may "
+                      "have damaged its memory before it crashed: restart it before "
+                      "trusting what it computes next (isolate='auto' keeps an FMU's crash "
+                      "out of this process)")
+
+
 def finish_step(ex, instances, k: int, failure) -> None:
     """Step ``k``, where the core stopped, finished by the master's own rules: raises what
     the Python loop raises there (ModelError, TerminationRequested …)."""
     from cosim.master.errors import TerminationRequested
     from cosim.master.slaves.base import STATUS
-    why, i, pos, status, _slot, row = failure
+    why, i, pos, status, _slot, row, call = failure
     algo = ex.algorithm
     algo.k = k
     t, h, inst = ex.t0 + k * ex.h, ex.step_size(k), instances[i]
+    if why == CRASHED:
+        raise crashed_error(inst, CALLS[call], t, h, status)
     if why in (1, 3):                        # as the prebound reader and writer raise
         inst.slave.note_status(status)
         from cosim.master.slaves.base import call_name
