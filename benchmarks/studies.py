@@ -10,8 +10,10 @@ Prints ``postcritical_s:`` (goal <= 10), ``compare_s:`` (goal <= 5) and the Pyth
 figures ``postcritical_python_s:``, ``compare_python_s:``; ``compare_floor_s:`` (the sum of the
 compare cases' own step-loop CPU time over the cores) and ``compare_over_floor:`` (goal <= 1.5,
 issue 42); the two engines' result tables are
-compared (``same_results:``). And ``buscosim linearize`` of joint A as its co-simulation FMU
-and as its Model Exchange build (the same circuit integrated by CVODE), the fastest of
+compared (``same_results:``). ``postcritical_floor_s:`` and ``postcritical_over_floor:`` are
+the same floor and ratio for postcritical (its speeds' kicks; no goal of their own: what
+``postcritical_s`` can reach without faster steps). And ``buscosim linearize`` of joint A as
+its co-simulation FMU and as its Model Exchange build (the same circuit integrated by CVODE), the fastest of
 three alternating runs each: ``linearize_cs_s:``, ``linearize_me_s:`` and
 ``linearize_me_over_cs:`` (goal <= 2, issue 31). Needs the FMUs (``buscosim build``); takes
 about 10 minutes.
@@ -67,10 +69,13 @@ def main():
             a, b = (_table(tmp / name.format(e)) for e in ("core", "python"))
             same &= a == b
         floor = _floor_s(tmp / "cmp_core" / "points")
+        post_floor = _floor_s(tmp / "post_core" / "points")
         out |= _linearize_times(fmus, tmp)
     print(f"fresh processes, {os.cpu_count()} cores, wall time")
     print(f"postcritical_s: {out['postcritical_core']:.1f}")
     print(f"postcritical_python_s: {out['postcritical_python']:.1f}")
+    print(f"postcritical_floor_s: {post_floor:.1f}")
+    print(f"postcritical_over_floor: {out['postcritical_core'] / post_floor:.2f}")
     print(f"compare_s: {out['compare_core']:.1f}")
     print(f"compare_python_s: {out['compare_python']:.1f}")
     print(f"compare_floor_s: {floor:.1f}")
@@ -82,7 +87,7 @@ def main():
 
 
 def _floor_s(points: Path) -> float:
-    """The compare's floor: the sum of its cases' own step-loop CPU time (each case's
+    """A study's floor (compare's, postcritical's): the sum of its cases' own step-loop CPU time (each case's
     ``loop_cpu_s``: the thread that stepped its runs, the step check's run at h/2 included)
     divided by the cores. A case without co-simulation (the joints' identification) adds
     nothing, so the floor is low and the ratio strict."""
