@@ -107,7 +107,7 @@ def _guarded(system: System, outputs, run):
         with recover_crashes() as guard:
             bus = run()
         if guard.crashes:
-            warnings.warn(f"{bus.outcome.result.reason}", BuscosimWarning, stacklevel=6)
+            warnings.warn(bus.outcome.result.reason, BuscosimWarning, stacklevel=7)
         return bus
     return run_guarded(system, outputs.csv_path, outputs.plot_path, recovering, unguarded)
 

@@ -22,7 +22,7 @@ from .interface import JOINT, STANDARD_COLUMNS, standard_columns
 from .system import RunOptions, bus_spec
 
 
-@dataclass
+@dataclass(repr=False)
 class RunOutcome:
     """A finished run: the master's result, the system, the trace table, where it went."""
 
@@ -58,6 +58,13 @@ class RunOutcome:
         frame = pd.DataFrame({k: v for k, v in self.data().items()})
         frame.attrs["units"] = dict(self.table.units) if self.table is not None else {}
         return frame
+
+    def __repr__(self) -> str:
+        """What a print() or a console shows: the status, the verdict's sentence, the files
+        (the system, the trace and the notices are in the attributes)."""
+        where = f", sidecar={str(self.sidecar_path)!r}" if self.sidecar_path is not None else ""
+        return (f"RunOutcome(status={self.status!r}, word={self.word!r}, "
+                f"sentence={self.sentence or self.result.reason!r}{where})")
 
     def _repr_html_(self) -> str:
         """A notebook's summary: status, the verdict, σ and f, the joint and step checks,

@@ -45,6 +45,8 @@ def test_a_suppliers_joint_runs_supervised_with_the_in_process_result(fmu_dir, k
     frame = away.frame                             # a notebook's view of the same numbers
     assert list(frame.columns) == list(a) and np.array_equal(frame["time_s"], a["time_s"])
     assert frame.attrs["units"]["vehicle.theta_rad"] == "rad"
+    assert repr(away) == (f"RunOutcome(status='ok', word={away.word!r}, sentence="
+                          f"{away.sentence!r}, sidecar={str(away.sidecar_path)!r})")
     summary = away._repr_html_()
     assert away.word in summary and f"{away.verdict.growth_rate_per_s:+.4f}" in summary
     import base64

@@ -310,10 +310,10 @@ def crashed_error(inst, call: str, t: float, h: float, number: int):
     from cosim.master.slaves.calls import CODE, crash_words
     inst.slave.note_status(4)
     what = describe_call(inst.name, inst.info, CODE[call], t, h)
-    return ModelError(f"{crash_words(what, number)}; the process went on, but the FMU may "
-                      "have damaged its memory before it crashed: restart it before "
-                      "trusting what it computes next (isolate='auto' keeps an FMU's crash "
-                      "out of this process)")
+    return ModelError(f"{crash_words(what, number)}; this process went on, but the FMU "
+                      "may have damaged its memory before it crashed: restart the process "
+                      "(a notebook: its kernel) before trusting what it computes next "
+                      "(isolate='auto' keeps an FMU's crash out of the caller's process)")
 
 
 def finish_step(ex, instances, k: int, failure) -> None:
