@@ -183,7 +183,8 @@ static void record(core_run *r, long k, double *rows, long *n_rows) {
  * A run in the caller's own process (the Python API's isolate="never") need not take the
  * interpreter down with a crashing FMU: while this thread steps a chunk, a fatal signal of
  * its FMU calls jumps back to the chunk's start (siglongjmp), which returns why = 5 naming
- * the instance, the call and the signal. The instance is not called again (not even freed):
+ * the instance, the call and the signal (a signal in the core's own code between calls is
+ * not taken: it is a bug of ours, not an FMU's). The instance is not called again (not even freed):
  * its memory, and possibly the process's, may be damaged, which the caller is told. A
  * signal in another thread, or outside a chunk, goes to the handler there was before (the
  * crash guard's finisher, Python's faulthandler, or the default: the process dies). */
@@ -193,10 +194,11 @@ static struct sigaction g_before[N_CRASH_SIGNALS];
 static int g_recover;
 static volatile long g_recovered;              /* crashes recovered (core_recovered) */
 static __thread sigjmp_buf *t_jump;           /* armed while this thread steps a chunk */
+static __thread core_run *t_run;              /* the run of that chunk */
 static __thread volatile sig_atomic_t t_signal;
 
 static void on_crash(int sig, siginfo_t *info, void *context) {
-    if (t_jump) {
+    if (t_jump && t_run->at >= 0) {           /* in an FMU call (not in the core's own code) */
         t_signal = sig;
         siglongjmp(*t_jump, 1);
     }
@@ -259,6 +261,7 @@ long core_steps(core_run *r, long k0, long k1, double *rows, long *n_rows) {
             if (r->order[n] == r->at) r->fail_pos = n;
         return r->k - k0;
     }
+    t_run = r;
     t_jump = &jump;
     long done = steps_loop(r, k0, k1, rows, n_rows);
     t_jump = NULL;
