@@ -140,6 +140,7 @@ def test_two_hydraulic_parameters_make_an_infeasible_start_design_feasible(fmu_d
     assert "## Check run" in (out / "report.md").read_text()
 
 
+@pytest.mark.slow          # 7-9 s: a worker's own deadline / a whole tune round
 def test_no_feasible_design_is_exit_3_with_the_closest_trial(fmu_dir, tmp_path, cluster):
     """On a cluster of separate processes (tests/conftest.py): the FMUs go by content."""
     addr, worker_procs = cluster

@@ -49,6 +49,7 @@ def test_a_hanging_or_crashing_third_party_fmu_fails_the_run_not_the_master(
     assert _workers_left(tmp_path) == 0
 
 
+@pytest.mark.slow          # 7-9 s: a worker's own deadline / a whole tune round
 def test_a_hang_in_an_isolated_worker_ends_at_that_calls_own_deadline(fmu_dir, kv_fmu,
                                                                      tmp_path):
     """--isolate always: each FMU in a worker, each call with a deadline of its own (the
