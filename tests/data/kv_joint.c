@@ -4,7 +4,8 @@
  * Convention of buscosim's linear joint with input_order = 1: inputs held, the torque
  * reported at the step end belongs to theta_k + s_k h and s_k.
  * Test hooks: fail_at_s (doStep returns fmi2Error from then on), nan_at_s (Mz = NaN),
- * crash_at_s (doStep dereferences NULL: the process dies with SIGSEGV), hang_at_s (doStep
+ * crash_at_s (doStep dereferences NULL: the process dies with SIGSEGV), abort_at_s (doStep
+ * calls abort(): SIGABRT, as glibc does on a corrupted heap), hang_at_s (doStep
  * never returns), hang_in_terminate (> 0: fmi2Terminate never returns), print_per_step (that
  * many lines to stdout in every doStep, as chatty tools' FMUs do) and the environment variable
  * KV_JOINT_HANG_IN_INSTANTIATE (set: fmi2Instantiate never returns). A hang in doStep says so
@@ -16,7 +17,7 @@
 #include "fmi2Functions.h"
 
 #define DEG (3.14159265358979323846 / 180.0)
-enum { VR_PHI, VR_PHIDOT, VR_MZ, VR_C, VR_K, VR_FAIL, VR_NAN, VR_CRASH, VR_HANG, VR_HANG_TERM, VR_PRINT, NVR };
+enum { VR_PHI, VR_PHIDOT, VR_MZ, VR_C, VR_K, VR_FAIL, VR_NAN, VR_CRASH, VR_HANG, VR_HANG_TERM, VR_PRINT, VR_ABORT, NVR };
 
 typedef struct {
     double v[NVR];
@@ -45,6 +46,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     c->v[VR_NAN] = 1e300;
     c->v[VR_CRASH] = 1e300;
     c->v[VR_HANG] = 1e300;
+    c->v[VR_ABORT] = 1e300;
     return c;
 }
 void fmi2FreeInstance(fmi2Component c) { free(c); }
@@ -87,6 +89,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no) {
     Comp *p = c;
     if (t >= p->v[VR_CRASH]) *(volatile int *)0 = 1;
+    if (t >= p->v[VR_ABORT]) abort();
     if (t >= p->v[VR_HANG]) {
         fprintf(stderr, "kv_joint: hanging in fmi2DoStep at t = %g s\n", t);   /* readiness */
         fflush(stderr);

@@ -129,6 +129,31 @@ def test_under_never_a_crash_in_the_stepping_fails_the_run_and_the_interpreter_g
     assert list(tmp.iterdir()) == []
 
 
+def test_under_never_an_abort_is_left_to_the_crash_guard(fmu_dir, kv_fmu, tmp_path):
+    """SIGABRT is not recovered (glibc aborts with its allocator's lock held on a heap the
+    FMU corrupted: the next allocation would wait for ever): the crash guard finishes the
+    pair ``failed`` naming the call and the signal, exit 3, TMPDIR empty."""
+    import json
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    script = textwrap.dedent(f"""
+        import cosim, warnings
+        warnings.simplefilter("ignore")
+        cosim.run_bus(joint_fmu={str(kv_fmu)!r}, joint_map={KV_MAP!r},
+                      vehicle_fmu={str(fmu_dir / "vehicle.fmu")!r}, stop_s=6.0,
+                      params={PARAMS + ("joint.abort_at_s=2",)!r}, isolate="never",
+                      csv_path={str(tmp_path / "abort.csv")!r})
+        print("NOT REACHED")
+    """)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       env={**os.environ, "TMPDIR": str(tmp)})
+    assert r.returncode == 3 and "NOT REACHED" not in r.stdout, r.stdout + r.stderr
+    side = json.loads((tmp_path / "abort.json").read_text())
+    assert side["status"] == "failed"
+    assert "signal 6 (SIGABRT) in fmi2DoStep(t = 2 s" in side["reason"], side["reason"]
+    assert list(tmp.iterdir()) == []
+
+
 def test_a_convention_warning_reaches_the_caller_as_a_python_warning(fmu_dir, kv_fmu):
     import cosim
     from cosim.master import BuscosimWarning

@@ -188,7 +188,10 @@ static void record(core_run *r, long k, double *rows, long *n_rows) {
  * its memory, and possibly the process's, may be damaged, which the caller is told. A
  * signal in another thread, or outside a chunk, goes to the handler there was before (the
  * crash guard's finisher, Python's faulthandler, or the default: the process dies). */
-static const int CRASH_SIGNALS[] = {SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGABRT};
+/* not SIGABRT: glibc aborts from inside malloc on a heap the FMU corrupted, with the arena's
+ * lock held; jumping out of that would leave the next allocation of this thread waiting for
+ * ever. An abort goes to the crash guard, whose execve starts afresh. */
+static const int CRASH_SIGNALS[] = {SIGSEGV, SIGBUS, SIGILL, SIGFPE};
 #define N_CRASH_SIGNALS (int)(sizeof CRASH_SIGNALS / sizeof CRASH_SIGNALS[0])
 static struct sigaction g_before[N_CRASH_SIGNALS];
 static int g_recover;

@@ -276,13 +276,16 @@ def core_call_in(buf, named_infos, t0: float, h: float) -> str | None:
 
 class recover_crashes:
     """``with recover_crashes() as guard:`` … ``guard.crashes`` (after the block): while in
-    it, a fatal signal (SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGABRT) in an FMU
-    call of the compiled core's chunk fails the run naming the call, and the process goes
-    on (core.c: crash recovery); elsewhere the handlers there were act as before.
+    it, a fatal signal (SIGSEGV, SIGBUS, SIGILL, SIGFPE) in an FMU call of the compiled
+    core's chunk fails the run naming the call, and the process goes on (core.c: crash
+    recovery); elsewhere, and for SIGABRT (glibc aborts with its allocator's lock held), the
+    handlers there were act as before.
 
     The crashed instance is never called again (its health is fatal: not even freed). What
-    the FMU damaged before it crashed may damage the process later: for a caller that
-    must go on (a notebook's ``isolate="never"``), not for a run that can be supervised."""
+    the FMU damaged before it crashed may damage the process later (a crash inside the C
+    library on a heap the FMU corrupted can leave a lock held, and the process hang): for a
+    caller that must go on (a notebook's ``isolate="never"``), not for a run that can be
+    supervised."""
 
     def __enter__(self):
         lib = library()
