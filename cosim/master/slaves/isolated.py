@@ -12,13 +12,13 @@ builds, else as pickles on the pipes.
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import time
 
 from cosim.master.errors import ConfigError, FmuFileError, ModelError, UnsupportedFmuError
 from .base import call_name, step_name
+from .calls import signal_text
 from . import channel as _channel
 from .transport import FmuOutput, receive, send
 
@@ -190,8 +190,7 @@ class IsolatedSlave:
         except (EOFError, BrokenPipeError, OSError):
             code = self._proc.wait()
             self._kill()                           # gone already: its extraction is removed
-            how = (f"signal {-code} ({signal.Signals(-code).name})" if code < 0
-                   else f"exit code {code}")
+            how = signal_text(-code) if code < 0 else f"exit code {code}"
             raise ModelError(f"{self.name} ({self.info.path.name}): the FMU crashed with {how} in "
                              f"{what}{self._at(what)}; its worker process is gone"
                              + self._said()) from None

@@ -262,11 +262,10 @@ def core_call(r, named_infos, t0: float, h: float) -> str | None:
     at, call = r.at, r.call
     if at < 0 or not call or at >= len(named_infos):
         return None
-    from cosim.master.slaves.base import call_name, step_name
+    from cosim.master.slaves.base import describe_call
+    from cosim.master.slaves.calls import CODE
     name, info = named_infos[at]
-    text = (f"{step_name(info)}(t = {t0 + r.k * h:.6g} s, h = {h:.3g} s)" if call == 2
-            else call_name(info, CALLS[call]))
-    return f"{name} ({info.path.name}): {text}"
+    return describe_call(name, info, CODE[CALLS[call]], t0 + r.k * h, h)
 
 
 def core_call_in(buf, named_infos, t0: float, h: float) -> str | None:
