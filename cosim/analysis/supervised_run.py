@@ -156,31 +156,40 @@ def run_bus_supervised(opts: RunOptions, system: System, outputs, plan=None, obs
     :class:`~cosim.analysis.verdict_run.BusRun`."""
     from .verdict_run import BusRun, run_with_verdict
     exp = system.spec.experiment
-    # the outcome comes back through a file without a name, open before the fork: the child
-    # writes to it (no path to allow in its sandbox, nothing to remove; a sidecar records
-    # what the run may write, not this)
+    confinement, _ = confinement_for(exp.sandbox, list(system.infos.values()),
+                                     [opts.joint_map] if opts.joint_map else [],
+                                     [p for p in (outputs.csv_path, outputs.plot_path) if p])
+    end, bus = in_supervised_child(
+        lambda: _portable(run_with_verdict(opts, outputs, observers, plan, step)),
+        list(system.infos.items()), exp.start_s, exp.step_s, confinement)
+    if bus is not None:
+        return _rebuilt(bus, system)
+    return _dead(end, system, outputs.csv_path, BusRun)
+
+
+def in_supervised_child(compute, named_infos, t0: float, h: float, confinement=None):
+    """``compute()`` in a supervised child (:func:`cosim.master.run_in_child`, the same
+    arguments): (its ChildEnd, its picklable value; None when the child did not end by
+    itself with one: it died, or was killed). An exception of ``compute`` is raised here
+    again, as it was. The value comes back through a file without a name, open before the
+    fork: no path to allow in the child's sandbox, nothing to remove afterwards."""
     with tempfile.TemporaryFile(prefix="buscosim_outcome_") as back:
         def child() -> int:
             try:
-                bus = run_with_verdict(opts, outputs, observers, plan, step)
-                payload = {"bus": _portable(bus)}
+                payload = {"value": compute()}
             except BaseException as exc:          # raised again in the caller, as it was
                 payload = {"error": exc}
             with os.fdopen(os.dup(back.fileno()), "wb") as fh:
                 pickle.dump(payload, fh)
             return 0
-        confinement, _ = confinement_for(exp.sandbox, list(system.infos.values()),
-                                         [opts.joint_map] if opts.joint_map else [],
-                                         [p for p in (outputs.csv_path, outputs.plot_path) if p])
-        end = run_in_child(child, list(system.infos.items()), exp.start_s, exp.step_s,
-                           confinement)
+        end = run_in_child(child, named_infos, t0, h, confinement)
         if end.exit_code == 0 and not end.killed_by_us and back.seek(0, os.SEEK_END) > 0:
             back.seek(0)
             payload = pickle.load(back)
             if "error" in payload:
                 raise payload["error"]
-            return _rebuilt(payload["bus"], system)
-        return _dead(end, system, outputs.csv_path, BusRun)
+            return end, payload["value"]
+        return end, None
 
 
 def _portable(bus):

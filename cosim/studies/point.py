@@ -159,43 +159,27 @@ def needs_fork(case) -> bool:
 
 def run_forked(case) -> dict:
     """:func:`evaluate` of ``case`` in a supervised child; its result, or the failure."""
-    import pickle
-    import tempfile
-
-    from ..master import confinement_for, extracted, run_in_child
+    from ..analysis.supervised_run import in_supervised_child
+    from ..master import confinement_for, extracted
     t0 = time.perf_counter()
-    # named like an extraction folder of this process: removed by the next process if this
-    # one is killed (cosim.master's stale-extraction rule)
-    folder = tempfile.mkdtemp(prefix=f"buscosim_fmu_{os.getpid()}_case_")
-    out = os.path.join(folder, "result.pickle")
-    try:
-        def child() -> int:
-            result = evaluate(case)
-            with open(out, "wb") as fh:
-                pickle.dump(result, fh)
-            return 0
-        named = _named_infos(case)
-        for _, info in named:                  # once in the worker, not in every child
-            extracted(info)
-        _warm_up(case)
-        writes = [folder] + ([case.trace] if case.trace else [])   # its trace, if it writes one
-        confinement, notice = confinement_for(sandbox_of(case), [i for _, i in named],
-                                              case.files_read(), writes)
-        end = run_in_child(child, named, 0.0, _step_s(case), confinement)
-        said = [notice] if notice else []
-        said += list(end.refusals)
-        if end.exit_code == 0:
-            with open(out, "rb") as fh:
-                result = pickle.load(fh)
-            if said:
-                result["sandbox_notices"] = said
-            return result
-        error = end.verdict("the case's process")[1]
-        return {"status": "failed", "error": error, "wall_s": time.perf_counter() - t0,
-                **({"sandbox_notices": said} if said else {})}
-    finally:
-        import shutil
-        shutil.rmtree(folder, ignore_errors=True)
+    named = _named_infos(case)
+    for _, info in named:                  # once in the worker, not in every child
+        extracted(info)
+    _warm_up(case)
+    writes = [case.trace] if case.trace else []        # its trace, if it writes one
+    confinement, notice = confinement_for(sandbox_of(case), [i for _, i in named],
+                                          case.files_read(), writes)
+    end, result = in_supervised_child(lambda: evaluate(case), named, 0.0, _step_s(case),
+                                      confinement)
+    said = [notice] if notice else []
+    said += list(end.refusals)
+    if result is not None:
+        if said:
+            result["sandbox_notices"] = said
+        return result
+    error = end.verdict("the case's process")[1]
+    return {"status": "failed", "error": error, "wall_s": time.perf_counter() - t0,
+            **({"sandbox_notices": said} if said else {})}
 
 
 def _warm_up(case) -> None:
