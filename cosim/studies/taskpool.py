@@ -155,12 +155,6 @@ def _run_isolated(case, timeout_s: float | None) -> dict:
     return json.loads(stdout)
 
 
-def _client(engine: Engine, scratch: Path):
-    """The Dask client of the cluster at ``engine.scheduler`` (``scratch``: this run's
-    folder, named on the workers for the FMUs shipped to them)."""
-    return connect_scheduler(engine.scheduler, engine.scheduler_timeout_s)
-
-
 def _remove_stale_temp_files(points: Path, age_s: float = 60.0) -> None:
     """Temp files of point writes cut short (a driver killed while it wrote one)."""
     now = time.time()
@@ -257,7 +251,9 @@ class Pool:
         """Submit the tasks ``todo`` to the cluster; the futures -> task."""
         if self._open is None:
             scratch = _scratch_root()
-            self._open = (_client(self.engine, scratch), scratch)
+            client = connect_scheduler(self.engine.scheduler,
+                                       self.engine.scheduler_timeout_s)
+            self._open = (client, scratch)
         client, scratch = self._open
         fmus = {sha: p for t in todo for p, sha in t.fmus.items() if sha not in self._shipped}
         if fmus:                     # workers need not share our filesystem: FMUs by content
