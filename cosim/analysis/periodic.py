@@ -91,7 +91,8 @@ class Shooter:
         self.opts = opts
         self.session = Session(System(spec), driven=(VEHICLE_GUST_INPUT,))
         self._trim = None
-        self._kicks: dict = {}      # (gust, max_periods, period guess) -> the Kick followed
+        self._kicks: dict = {}      # (gust, max_periods, period guess) -> _Followed
+        self._resumable: list = []  # the keys of the kicks that keep their end state
 
     def __enter__(self):
         self._to_trim()
@@ -131,40 +132,94 @@ class Shooter:
 
         A kick asked for again (the same gust and time limit; Brent's method evaluates the
         ends of its bracket, the safe-gust search the grid's gusts) is the one followed
-        before, or its first ``crossings`` crossings if it was followed further: every kick
-        starts from the same saved straight running, so it is the same motion."""
+        before: its first ``crossings`` crossings if it was followed further, else the same
+        following carried on from where it stopped (the saved state of the FMUs there).
+        Every kick starts from the same saved straight running, so it is the same motion,
+        step for step."""
         key = (float(gust_n), float(max_periods), float(period_guess_s))
         known = self._kicks.get(key) if self.restores_state else None
-        if known is not None and (known.end != "crossings" or len(known.times_s) >= crossings):
-            return _first_crossings(known, crossings)
-        kick = self._follow(gust_n, crossings, max_periods, period_guess_s)
+        if known is not None and (known.kick.end != "crossings"
+                                  or len(known.kick.times_s) >= crossings):
+            return _first_crossings(known.kick, crossings)
+        followed = self._follow(gust_n, crossings, max_periods, period_guess_s,
+                                known.resume if known is not None else None)
         if self.restores_state:
-            self._kicks[key] = kick
-        return kick
+            self._kicks[key] = followed
+            self._keep_resumable(key, followed)
+        return followed.kick
+
+    def _keep_resumable(self, key, followed: "_Followed") -> None:
+        """At most :data:`RESUMABLE` kicks keep their end state (a hostile FMU's state can
+        be large); the oldest gives its up."""
+        if key in self._resumable:
+            self._resumable.remove(key)
+        if followed.resume is not None:
+            self._resumable.append(key)
+        if len(self._resumable) > RESUMABLE:
+            self._kicks[self._resumable.pop(0)].resume = None
 
     def _follow(self, gust_n: float, crossings: int, max_periods: float,
-                period_guess_s: float) -> Kick:
+                period_guess_s: float, resume) -> "_Followed":
         s = self.session
-        self._to_trim()
         h = s.step_s
         pulse = int(round(GUST_DURATION_S / h))
-        s.set(VEHICLE_GUST_INPUT, float(gust_n))
-        follow = _Follow(self._theta(), s.time_s + max_periods * period_guess_s, crossings, h)
-        n_max, done = int(max_periods * period_guess_s / h), 0
+        n_max = int(max_periods * period_guess_s / h)
+        if resume is None:
+            self._to_trim()
+            s.set(VEHICLE_GUST_INPUT, float(gust_n))
+            follow = _Follow(self._theta(), s.time_s + max_periods * period_guess_s,
+                             crossings, h)
+            done, rest = 0, None
+        else:
+            s.restore(resume.snapshot)
+            follow, done, rest = resume.follow.carried_on(crossings), resume.done, resume.rest
         try:
+            if rest is not None and follow.end is None:
+                done += follow.feed(rest, s.execution.t0)
             while done < n_max and follow.end is None:
                 on = pulse - (s.k - self._k_trim)
                 if on == 0:
                     s.set(VEHICLE_GUST_INPUT, 0.0)
                 n = min(n_max - done, on if on > 0 else FOLLOW_CHUNK)
                 rows, error = s.advance_recorded(n, (VEHICLE_THETA, f"{VEHICLE}.theta_dot_radps"))
-                done += follow.feed(rows, s.execution.t0)
+                used = follow.feed(rows, s.execution.t0)
+                done += used
                 if error is not None and follow.end is None:
                     follow.end = "escaped"             # the vehicle jackknifed
+                if follow.end == "crossings" and error is None and on <= 0 \
+                        and self.restores_state:
+                    resume = _Resume(s.save(), follow.copy(), rows[used:], done)
+                    break
+            else:
+                resume = None
         finally:
             s.set(VEHICLE_GUST_INPUT, 0.0)
-        return Kick(float(gust_n), tuple(follow.times), tuple(follow.rates),
+        kick = Kick(float(gust_n), tuple(follow.times), tuple(follow.rates),
                     tuple(follow.peaks), follow.end or "died out")
+        return _Followed(kick, resume if kick.end == "crossings" else None)
+
+
+#: kicks of one shooter that keep the state where their following stopped
+RESUMABLE = 64
+
+
+@dataclass(frozen=True)
+class _Resume:
+    """Where a following stopped at its last crossing: the session's state after the steps
+    advanced, the follower then, the recorded rows it had not looked at, the rows used."""
+
+    snapshot: object
+    follow: "_Follow"
+    rest: object
+    done: int
+
+
+@dataclass
+class _Followed:
+    """A kick and, while it is kept, where its following can be carried on."""
+
+    kick: Kick
+    resume: _Resume | None
 
 
 def _first_crossings(kick: Kick, crossings: int) -> Kick:
@@ -214,6 +269,7 @@ class _Follow:
                 self.peak = max(self.peak, float(absth[start:j + 1].max()))
                 if self._crossing(float(prev[j]), float(th[j]), float(rate[j]),
                                   t0 + int(k[j]) * self.h):
+                    self.th_prev = float(th[j])      # where rows[j + 1:] would go on from
                     return j + 1
                 start = j + 1
             if stops.get(j) == "late":
@@ -223,6 +279,22 @@ class _Follow:
             self.peak = max(self.peak, float(absth[start:].max()))
         self.th_prev = float(th[-1])
         return n
+
+    def copy(self) -> "_Follow":
+        new = _Follow(self.th_prev, self.t_end, self.crossings, self.h)
+        new.times, new.rates, new.peaks = list(self.times), list(self.rates), list(self.peaks)
+        new.peak, new.end = self.peak, self.end
+        return new
+
+    def carried_on(self, crossings: int) -> "_Follow":
+        """A copy that, stopped by its last crossing, follows on to ``crossings``: what a
+        following of ``crossings`` would have been at that crossing (the slow-crossing check
+        the stop came before)."""
+        new = self.copy()
+        new.crossings, new.end = crossings, None
+        if new.rates[-1] < MIN_RATE_RADPS:
+            new.end = "died out"
+        return new
 
     def _crossing(self, th_prev: float, th: float, rate: float, time_s: float) -> bool:
         """An upward crossing of θ = 0 in the step ending at ``time_s``; True: stop."""
@@ -265,8 +337,9 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
     F jumps to +clip where the motion escapes: a bracket whose upper end escaped is narrowed
     to the escape edge (bisection to 5 %) and sampled at two more kicks below it; each sign
     change of F among them is refined, and so is the edge itself where F < 0 just below it
-    (a strongly repelling cycle, multiplier ≫ 1, lies within the last per cent). A candidate counts only where its own kick returns
-    with |F| < 1e-4 and the map's slope there is positive.
+    (a strongly repelling cycle, multiplier ≫ 1, lies within the last per cent; the edge's
+    bracket is given up where F jumps there, :func:`_root_kick`). A candidate counts only
+    where its own kick returns with |F| < 1e-4 and the map's slope there is positive.
     """
     kicks = [shooter.kick(g) for g in sorted(gusts_n)]
     brackets = []
@@ -284,20 +357,54 @@ def find_orbits(shooter: Shooter, gusts_n) -> tuple[list[Orbit], list[Kick]]:
             brackets.append((a, b))
     orbits = []
     for a, b in brackets:
-        seen: dict = {}
-
-        def growth(lg: float) -> float:
-            seen[lg] = shooter.kick(math.exp(lg))
-            return seen[lg].growth()
-        lg = brentq(growth, math.log(a.gust_n), math.log(b.gust_n), xtol=1e-6)
-        k = seen.get(lg) or shooter.kick(math.exp(lg))
-        if len(k.peaks_rad) >= SKIPPED_CYCLES + 2 and abs(k.growth()) < 1e-4:
+        k = _root_kick(shooter, a, b)
+        if k is not None and len(k.peaks_rad) >= SKIPPED_CYCLES + 2 and abs(k.growth()) < 1e-4:
             orbit = _orbit_at(shooter, k)
             # the return map of a flow on a two-dimensional manifold increases: a slope ≤ 0
             # means the motion left the manifold (it turns on its way out, near the escape)
             if orbit.floquet > 0:
                 orbits.append(orbit)
     return orbits, kicks
+
+
+#: the escape edge is a jump of F, not a cycle, once the bracket is this narrow in ln g ...
+JUMP_WIDTH = 1e-4
+#: ... while F of the last kick that returns is still below minus this
+JUMP_F = 0.5
+
+
+class _Jump(Exception):
+    """Brent's bracket closed on the escape edge with F far from 0 on its returning side."""
+
+
+def _root_kick(shooter: Shooter, a: Kick, b: Kick) -> Kick | None:
+    """The kick at F's root between ``a`` and ``b`` (Brent's method in ln g to 1e-6), or
+    None where ``b`` escaped and F jumps there: the bracket narrowed to :data:`JUMP_WIDTH`
+    with F ≤ −:data:`JUMP_F` just below the edge. A cycle in that last sliver would have a
+    slope dF/d ln g above 5000, which the |F| < 1e-4 test rejects at Brent's tolerance; the
+    rule ends a bisection of the jump (about 10 of its 20 kicks) that cannot find one."""
+    # the bracket's ends are kicks already followed: exp(log(g)) may differ from g in
+    # its last bit, so Brent's first two evaluations are looked up by their logarithm
+    seen: dict = {math.log(a.gust_n): a, math.log(b.gust_n): b}
+    edge = [math.log(a.gust_n), math.log(b.gust_n)] if b.end == "escaped" else None
+
+    def growth(lg: float) -> float:
+        if lg not in seen:
+            seen[lg] = shooter.kick(math.exp(lg))
+        k = seen[lg]
+        if edge is not None:
+            if k.end == "escaped":
+                edge[1] = min(edge[1], lg)
+            elif k.growth() < 0:
+                edge[0] = max(edge[0], lg)
+            if edge[1] - edge[0] < JUMP_WIDTH and seen[edge[0]].growth() <= -JUMP_F:
+                raise _Jump
+        return k.growth()
+    try:
+        lg = brentq(growth, math.log(a.gust_n), math.log(b.gust_n), xtol=1e-6)
+    except _Jump:
+        return None
+    return seen.get(lg) or shooter.kick(math.exp(lg))
 
 
 def _escape_edge(shooter: Shooter, lo: Kick, hi: Kick, rtol: float = 0.05):

@@ -332,3 +332,72 @@ def test_a_kick_asked_again_is_the_motion_followed_before(fmu_dir, v_crit):
         assert long == [fresh.kick(g, crossings=10, max_periods=12.0) for g in gusts]
     assert again[0].end == "crossings" and len(again[0].times_s) == 4
     assert long[1].end == again[1].end == "escaped"
+
+
+def test_a_kick_asked_for_more_crossings_goes_on_from_where_it_stopped(fmu_dir, v_crit):
+    """A kick followed to 4 crossings, then asked for 10, is carried on from the saved state
+    at its stop: the fresh shooter's 10-crossing kick, for fewer steps than following it."""
+    params, v = LIN, v_crit - 1.0
+    gusts = (3e4, 2e6)              # one that returns, one that escapes
+    opts = _opts(fmu_dir, fmu_dir / "joint_linear.fmu", v, params)
+    with Shooter(opts) as sh, Shooter(opts) as fresh:
+        short = [sh.kick(g, crossings=4) for g in gusts]
+        steps = []
+        for g in gusts:
+            k0, f0 = sh.session.k, fresh.session.k
+            assert sh.kick(g, crossings=10) == fresh.kick(g, crossings=10)
+            steps.append((sh.session.k - k0, fresh.session.k - f0))
+    assert short[0].end == "crossings" and short[1].end == "escaped"
+    # the returning kick: only the steps after the 4th crossing's chunk are new (restore
+    # counts k from the saved state, so the carried-on kick's k moved less than the fresh one)
+    carried, followed = steps[0]
+    assert 0 < carried < followed
+    assert steps[1][0] == 0         # the escape is known: no step at all
+
+
+class _FakeShooter:
+    """F(ln g) from a formula: the growth of a kick is F where it returns, +clip where it
+    escapes (g ≥ ``escape_n``); counts the kicks."""
+
+    def __init__(self, f, escape_n):
+        self.f, self.escape_n, self.kicks, self.speed_kmh = f, escape_n, [], 40.0
+
+    def kick(self, g, crossings=4, **_):
+        from cosim.analysis.periodic import Kick
+        self.kicks.append(g)
+        if g >= self.escape_n:
+            return Kick(g, (), (), (), "escaped")
+        a2 = 0.1
+        return Kick(g, (0.0, 5.0, 10.0, 15.0), (1.0, 1.0, 1.0), (0.2, a2, a2 * math.exp(self.f(
+            math.log(g)))), "crossings")
+
+
+def test_the_escape_edge_as_a_jump_of_f_ends_the_bracket_early():
+    """Where F stays at −1 up to the escape (a jump, no cycle), the edge bracket is given up
+    once it is 1e-4 wide in ln g (Brent on the jump takes 20 kicks to 1e-6); a steep but
+    continuous root just below the escape (slope 50 per ln g) is still found to |F| < 1e-4."""
+    from cosim.analysis.periodic import JUMP_WIDTH, _root_kick
+    edge = 6.5e5
+    jump = _FakeShooter(lambda lg: -1.0, edge)
+    lo, hi = jump.kick(edge * 0.97), jump.kick(edge * 1.01)
+    assert _root_kick(jump, lo, hi) is None
+    assert len(jump.kicks) - 2 < 14
+    assert math.log(min(g for g in jump.kicks if g >= edge)) \
+        - math.log(max(g for g in jump.kicks if g < edge)) < JUMP_WIDTH
+    g_star = edge * 0.995
+    steep = _FakeShooter(lambda lg: 50.0 * (lg - math.log(g_star)), edge)
+    k = _root_kick(steep, steep.kick(edge * 0.97), steep.kick(edge * 1.01))
+    assert k is not None and abs(k.growth()) < 1e-4
+    assert k.gust_n == pytest.approx(g_star, rel=1e-6)    # Brent's xtol in ln g
+
+
+def test_find_orbits_follows_no_kick_twice(fmu_dir, v_crit):
+    """Brent's first evaluations are its bracket's ends: the kicks already followed (their
+    gusts through exp(log(g)) are not followed again)."""
+    with Shooter(_opts(fmu_dir, fmu_dir / "joint_linear.fmu", v_crit - 0.3, LIN)) as sh:
+        followed = []
+        follow = sh._follow
+        sh._follow = lambda g, *a: followed.append(g) or follow(g, *a)
+        orbits, _ = find_orbits(sh, GRID)
+    assert orbits                                   # a bracket was refined
+    assert len(followed) == len(set(followed))
