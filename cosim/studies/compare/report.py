@@ -104,7 +104,9 @@ def _growth_png(rows, joints, loads, path: Path) -> None:
         ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel("growth rate σ [1/s]")
     legend_outside(axes[0, -1], title="design (dotted: V_crit of the map)", title_fontsize=7)
-    fig.tight_layout()
+    # fixed margins, not tight_layout (a drawing of its own): the saved picture's tight box
+    # takes in the legend at the right and the labels
+    fig.subplots_adjust(left=0.07, right=0.98, top=0.9, bottom=0.14, wspace=0.08)
     save_figure(fig, path)
     plt.close(fig)
 

@@ -162,7 +162,9 @@ def _plot(study, hopf, branches, safe, path: Path, folds=()) -> None:
     ax.set_title(f"{study.joint.name}, {study.load}, {study.tyre} tyres: limit cycles")
     legend_outside(ax, below=True, fontsize=8)
     _safe_gusts(bx, safe)
-    fig.tight_layout()
+    # fixed margins, not tight_layout (a drawing of its own, 0.4 s): the saved picture's
+    # tight box takes in the legends below and the labels
+    fig.subplots_adjust(left=0.06, right=0.98, top=0.93, bottom=0.1, wspace=0.2)
     save_figure(fig, path)
     plt.close(fig)
 
