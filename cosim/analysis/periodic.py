@@ -180,7 +180,7 @@ class Shooter:
                 on = pulse - (s.k - self._k_trim)
                 if on == 0:
                     s.set(VEHICLE_GUST_INPUT, 0.0)
-                n = min(n_max - done, on if on > 0 else FOLLOW_CHUNK)
+                n = min(n_max - done, on if on > 0 else follow.steps_to_end(s.time_s))
                 rows, error = s.advance_recorded(n, (VEHICLE_THETA, f"{VEHICLE}.theta_dot_radps"))
                 used = follow.feed(rows, s.execution.t0)
                 done += used
@@ -233,6 +233,8 @@ def _first_crossings(kick: Kick, crossings: int) -> Kick:
 
 #: steps advanced at a time while a kick is followed (a few past its end are not looked at)
 FOLLOW_CHUNK = 1024
+#: the shortest chunk once the last crossing is near (a chunk costs about 70 steps' time)
+LAST_CHUNK = 64
 
 
 class _Follow:
@@ -279,6 +281,17 @@ class _Follow:
             self.peak = max(self.peak, float(absth[start:].max()))
         self.th_prev = float(th[-1])
         return n
+
+    def steps_to_end(self, time_s: float) -> int:
+        """Steps to advance from ``time_s``: :data:`FOLLOW_CHUNK`, or fewer once two
+        crossings give the period, up to just past the last crossing wanted at that period
+        (the steps past it are not looked at; where they end changes no result)."""
+        if len(self.times) < 2:
+            return FOLLOW_CHUNK
+        period = self.times[-1] - self.times[-2]
+        last = self.times[-1] + (self.crossings - len(self.times)) * period
+        ahead = math.ceil((last - time_s + 0.02 * period) / self.h) + 16
+        return min(FOLLOW_CHUNK, max(LAST_CHUNK, ahead))
 
     def copy(self) -> "_Follow":
         new = _Follow(self.th_prev, self.t_end, self.crossings, self.h)

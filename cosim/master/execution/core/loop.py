@@ -138,6 +138,10 @@ class CoreLoop:
         self.ex, self.instances = execution, instances
         self.lib = library()
         self._keep = []
+        # steps per chunk: short at first (Ctrl-C and beats stay quick with a slow FMU),
+        # doubled while a chunk takes < 20 ms; kept for the next run() of this plan (a
+        # session's many short runs start at the size learnt)
+        self.chunk = 256
         algo = execution.algorithm
         insts = (_Inst * len(instances))()
         for i, inst in enumerate(instances):
@@ -185,17 +189,17 @@ class CoreLoop:
         the step at which the core stopped (the end, or the step a failure interrupted: then
         :attr:`failure` is set). ``limit(k)``: the step a chunk from ``k`` may not pass;
         ``k_end``: the step to stop at (default: the experiment's end)."""
-        r, k, chunk = self.run_struct, k0, 256
+        r, k = self.run_struct, k0
         n = self.ex.n if k_end is None else k_end
         shared = core_rows(self.width)       # a supervised run: where its parent can read them
         rows, got = shared if shared is not None else (np.empty((4096, self.width)), c_long(0))
         self._rows, self._got = rows, got
         self.failure = None
         while k < n:
-            k1 = min(n, k + chunk, limit(k) if limit else n)
+            k1 = min(n, k + self.chunk, limit(k) if limit else n)
             values = self._events(k, k1)
             r.over_values = values.ctypes.data_as(_D) if values is not None else None
-            t_start = time.perf_counter()
+            t_start, full = time.perf_counter(), k1 - k >= self.chunk
             done = self.lib.core_steps(ctypes.byref(r), k, k1, rows.ctypes.data, ctypes.byref(got))
             if got.value:
                 on_rows(rows[:got.value])
@@ -209,8 +213,8 @@ class CoreLoop:
             if chunk_done(k):
                 self.sync()
                 raise KeyboardInterrupt
-            if time.perf_counter() - t_start < 0.02 and chunk < 4096:
-                chunk *= 2                   # short chunks at first: Ctrl-C and beats stay quick
+            if full and time.perf_counter() - t_start < 0.02 and self.chunk < 4096:
+                self.chunk *= 2                  # a full chunk was fast
         self.sync()
         return n
 
