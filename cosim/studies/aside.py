@@ -13,6 +13,57 @@ exception, Ctrl-C too, ends them instead).
 """
 from __future__ import annotations
 
+import os
+import threading
+
+_LOADING: list = []          # the thread of load_soon, once started in this process
+
+
+def load_soon(*modules: str) -> None:
+    """Import matplotlib (Agg) and ``modules`` in a thread of this process, once.
+
+    For a study whose cases run in its worker processes: this process waits for them, so
+    its report (figures, markdown) starts with the imports done (0.4-1 s of matplotlib's)
+    instead of making them after the last case. A fork of this process waits for the thread
+    first (:func:`loaded`), so that no child inherits an import half done."""
+    if _LOADING:
+        return
+    thread = threading.Thread(target=_load, args=(modules,), name="buscosim loading",
+                              daemon=True)
+    _LOADING.append(thread)
+    thread.start()
+
+
+def _load(modules) -> None:
+    import importlib
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        for name in ("matplotlib.pyplot", *modules):
+            importlib.import_module(name)
+    except Exception:           # the report imports them again, and says what is wrong
+        pass
+
+
+def loaded() -> None:
+    """Wait until :func:`load_soon`'s imports are done (before a fork, or the report's own
+    imports: two threads importing at once could wait on each other)."""
+    for thread in _LOADING:
+        if thread is not threading.current_thread():
+            thread.join()
+
+
+def load_at_first(progress, *modules: str):
+    """``progress`` of a study's cases that calls :func:`load_soon` when the first case is
+    done (its workers are forked by then)."""
+    def first(*args):
+        load_soon(*modules)
+        if progress:
+            progress(*args)
+    return first
+
+
+os.register_at_fork(before=loaded)
 
 
 class Aside:
@@ -25,6 +76,7 @@ class Aside:
         self.results: dict = {}             # what -> the value of a child that ended
 
     def __enter__(self) -> "Aside":
+        loaded()
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot  # noqa: F401  (loaded once here, not in every child)

@@ -22,7 +22,7 @@ from ...master import atomic_write_text, ensure_dir, load_model_info, needs_fres
 from .cases import CompareStudy
 from ..case import Case, Fmu
 from ..kernel import ID_SPEED_KMH, file_label, map_rows, outcome
-from ..aside import Aside
+from ..aside import Aside, load_at_first, loaded
 from .report import coupled_section, growth_plot, overlays, report, step_check_lines
 from ..provenance import inputs_section, relative, study_inputs, torque_warnings, write_inputs
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
@@ -91,7 +91,9 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     isolate = needs_fresh_process([j.fmu for j in study.joints] + [study.vehicle_fmu])
     engine = Engine(workers=study.jobs, scheduler=study.scheduler, isolate=isolate, fresh=fresh,
                     sandbox=study.sandbox)
-    done = run_tasks(id_tasks + gust_tasks, out / "points", engine, progress)
+    done = run_tasks(id_tasks + gust_tasks, out / "points", engine,
+                     load_at_first(progress, "markdown"))
+    loaded()
     if counts is not None:
         counts.update(done)
     ids = [_record(out, t) for t in id_tasks]

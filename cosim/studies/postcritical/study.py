@@ -22,6 +22,7 @@ from ...analysis.lyapunov import hopf_point
 from ...analysis.periodic import Shooter, find_orbits, gust_grid
 from ...bus.system import DEFAULT_VEHICLE_FMU, RunOptions
 from ...master import ConfigError, ensure_dir, load_model_info
+from ..aside import load_at_first, loaded
 from ..case import Case, Fmu, Joint
 from ..taskpool import Engine, Task, read_record, run_tasks, task_key
 
@@ -163,7 +164,11 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
     tasks = [speed_task_for(study.joint, study.vehicle_fmu, study.load, v,
                             study.vehicle_params(), study.gusts, shas)
              for v in study_speeds(study, hopf)]
-    counts = run_tasks(tasks, out / "points", engine, progress)
+    # the report's imports are made while the speeds run (matplotlib: 0.4-1 s)
+    counts = run_tasks(tasks, out / "points", engine,
+                       load_at_first(progress, "markdown", f"{__package__}.report",
+                                     f"{__package__}.words"))
+    loaded()
     results = [(t.payload.inputs["speed_kmh"], read_record(out / "points", t.key))
                for t in tasks]
     folds = _folds(results, study, tasks[0].payload.inputs, shas, out, engine)

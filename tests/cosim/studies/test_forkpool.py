@@ -109,3 +109,37 @@ def test_a_worker_keeps_freed_case_memory_for_the_next_case():
            for how in ("keep", "default")}
     pages_64mb = (64 << 20) // os.sysconf("SC_PAGE_SIZE")
     assert rss["keep"] - rss["default"] > 0.9 * pages_64mb
+
+
+def test_a_fork_waits_for_the_imports_made_beside_the_cases():
+    """load_soon's thread imports matplotlib while a study's cases run; a fork meanwhile (a
+    worker replaced) waits for it, so the child has the modules whole, and so does the
+    report (loaded). In a fresh interpreter: this one has matplotlib already."""
+    import subprocess
+    import sys
+    code = """if True:
+        import os, sys
+        from cosim.studies.aside import load_soon, loaded
+        assert "matplotlib.pyplot" not in sys.modules
+        load_soon("markdown")
+        pid = os.fork()                          # at once: the thread is still importing
+        if pid == 0:
+            ok = "matplotlib.pyplot" in sys.modules and "markdown" in sys.modules
+            os._exit(0 if ok else 7)
+        _, status = os.waitpid(pid, 0)
+        loaded()
+        print(os.waitstatus_to_exitcode(status), "matplotlib.pyplot" in sys.modules)
+    """
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["0", "True"]
+
+
+def test_the_first_finished_case_starts_the_imports():
+    """The study's progress is passed on (or there is none), and the loading has begun."""
+    from cosim.studies import aside
+    calls = []
+    aside.load_at_first(lambda *a: calls.append(a), "json")(1, 10, 0)
+    aside.load_at_first(None, "json")(2, 10, 0)
+    aside.loaded()
+    assert calls == [(1, 10, 0)] and aside._LOADING
