@@ -76,14 +76,14 @@ class Aside:
         self.results: dict = {}             # what -> the value of a child that ended
 
     def __enter__(self) -> "Aside":
-        loaded()
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot  # noqa: F401  (loaded once here, not in every child)
         return self
 
     def draw(self, fn, what: str) -> None:
         """``fn()`` (it writes a figure: ``what`` names it) in a child, now."""
+        loaded()
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401  (loaded once here, not in every child)
         self.compute(fn, what)
 
     def compute(self, fn, what: str) -> None:

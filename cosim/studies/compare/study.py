@@ -91,23 +91,21 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
     isolate = needs_fresh_process([j.fmu for j in study.joints] + [study.vehicle_fmu])
     engine = Engine(workers=study.jobs, scheduler=study.scheduler, isolate=isolate, fresh=fresh,
                     sandbox=study.sandbox)
-    done = run_tasks(id_tasks + gust_tasks, out / "points", engine,
-                     load_at_first(progress, "markdown"))
-    loaded()
-    if counts is not None:
-        counts.update(done)
-    ids = [_record(out, t) for t in id_tasks]
-    gust_records = [_record(out, t) for t in gust_tasks]
-    rows = _rows(study, out, ids, gust_records,
-                 {j["path"]: j["sha256"] for j in inputs["joints"]})
-    _write_summary(rows, out / "summary.csv")
-    with Aside() as aside:      # beside the report: the coupled linearizations, the PNGs
+    with Aside() as aside:      # beside the cases and the report: the coupled linearization
+        # needs no case (0.9 s of CPU for six designs): it runs while the cases do
         aside.compute(lambda: coupled_section(study.joints, study.loads, study.speeds_kmh),
                       "the coupled linearization")
-        figures = overlays(rows, study.loads, study.speeds_kmh, out, aside.draw)
-        figures["_growth"] = growth_plot(rows, study.joints, study.loads, out, aside.draw)
-        report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md",
-               ids, aside.result("the coupled linearization"))
+        done = run_tasks(id_tasks + gust_tasks, out / "points", engine,
+                         load_at_first(progress, "markdown"))
+        loaded()
+        if counts is not None:
+            counts.update(done)
+        ids = [_record(out, t) for t in id_tasks]
+        gust_records = [_record(out, t) for t in gust_tasks]
+        rows = _rows(study, out, ids, gust_records,
+                     {j["path"]: j["sha256"] for j in inputs["joints"]})
+        _write_summary(rows, out / "summary.csv")
+        _write_report(study, rows, ids, out, aside)
         judged = judge_refs(study.refs, rows, out)
         extra = report_lines(judged) + sandbox_lines(ids + gust_records)
         if study.postcritical:
@@ -118,6 +116,14 @@ def run_compare(study: CompareStudy, out_dir, progress=None, fresh: bool = False
         charts["growth_rate.png"] = [growth_chart(rows, study.joints, study.loads)]
     html_report(out / "report.md", out / "report.html", charts=charts)   # the PNGs in it
     return rows
+
+
+def _write_report(study, rows, ids, out: Path, aside) -> None:
+    """report.md's tables and figures (the PNGs drawn ``aside``), the coupled section's."""
+    figures = overlays(rows, study.loads, study.speeds_kmh, out, aside.draw)
+    figures["_growth"] = growth_plot(rows, study.joints, study.loads, out, aside.draw)
+    report(rows, study.joints, study.loads, study.speeds_kmh, figures, out / "report.md",
+           ids, aside.result("the coupled linearization"))
 
 
 def _rows(study: CompareStudy, out: Path, ids: list, gusts: list, shas: dict) -> list[dict]:
