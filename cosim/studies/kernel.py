@@ -180,14 +180,31 @@ def map_rows(ident, load: str, speeds_kmh) -> dict:
                     "id_error": ident.get("error")} for v in speeds}
     c, k, f = ident["id"][load]
     sched = ident.get("scheduled")
+    known = ident.get("critical") or {}
+    v_crit, kind = (known[load] if known.get("speeds_kmh") == speeds and load in known
+                    else map_critical(ident, load, speeds))
     if not sched:
-        cs = critical_speed(identified_case(load, c, k))
-        row = {C_EQ.name: c, K_EQ.name: k, "f_eq_hz": f, V_CRIT.name: cs.v_crit_kmh,
-               "kind": cs.kind, "scheduled": False}
+        row = {C_EQ.name: c, K_EQ.name: k, "f_eq_hz": f, V_CRIT.name: v_crit,
+               "kind": kind, "scheduled": False}
         return {v: dict(row) for v in speeds}
     per_v = {v: (c, k, f) for ld, v, c, k, f in sched if ld == load}
+    return {v: {C_EQ.name: per_v[v][0], K_EQ.name: per_v[v][1], "f_eq_hz": per_v[v][2],
+                V_CRIT.name: v_crit, "kind": kind, "scheduled": True}
+            for v in speeds}
+
+
+def map_critical(ident, load: str, speeds_kmh) -> tuple:
+    """(V_crit [km/h] or None, kind) of the map with one joint's identified c, k at ``load``
+    (scheduled over ``speeds_kmh`` for a speed-scheduled valve); ``ident``: the record of a
+    ``compare-identify`` task, whose worker stores them as ``critical`` (the study's process
+    then computes none)."""
+    speeds = [float(v) for v in speeds_kmh]
+    sched = ident.get("scheduled")
+    if not sched:
+        c, k, _ = ident["id"][load]
+        cs = critical_speed(identified_case(load, c, k))
+        return cs.v_crit_kmh, cs.kind
+    per_v = {v: (c, k) for ld, v, c, k, _ in sched if ld == load}
     cs = critical_speed_scheduled(build_case(load, 0, 0).params, speeds,
                                   [per_v[v][0] for v in speeds], [per_v[v][1] for v in speeds])
-    return {v: {C_EQ.name: per_v[v][0], K_EQ.name: per_v[v][1], "f_eq_hz": per_v[v][2],
-                V_CRIT.name: cs.v_crit_kmh, "kind": cs.kind, "scheduled": True}
-            for v in speeds}
+    return cs.v_crit_kmh, cs.kind

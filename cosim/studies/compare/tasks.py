@@ -18,14 +18,20 @@ from pathlib import Path
 from ...bus.run import run_bus
 from ...bus.scenario import GUST_AT_S
 from ...bus.system import RunOptions
-from ..kernel import gust_metrics, half_step_check, identify_joint
+from ..kernel import gust_metrics, half_step_check, identify_joint, map_critical
 from ..taskpool import pack_file
 from ...bus.metrics import GROWTH_RATE
 
 
 def identify_task(case) -> dict:
-    """Equivalent (c, k, f) of one joint; see :func:`identify_joint`."""
-    return identify_joint(case.joint.spec, case.inputs["loads_f"], case.inputs["per_speed"])
+    """Equivalent (c, k, f) of one joint (see :func:`identify_joint`) and the map's critical
+    speed with them per load (``critical``: computed here, beside the gust cases)."""
+    out = identify_joint(case.joint.spec, case.inputs["loads_f"], case.inputs["per_speed"])
+    loads = [load for load, _ in case.inputs["loads_f"]]
+    speeds = [v for load, v, _ in case.inputs["per_speed"] if load == loads[0]]
+    out["critical"] = {"speeds_kmh": speeds,
+                       **{load: list(map_critical(out, load, speeds)) for load in loads}}
+    return out
 
 
 def gust_task(case) -> dict:
