@@ -29,9 +29,8 @@ VERSIONS = {"2": ("fmi2_shell.c", ("fmi2Functions.h", "fmi2FunctionTypes.h",
                                    "fmi2TypesPlatform.h"), "linux64"),
             "3": ("fmi3_shell.c", ("fmi3Functions.h", "fmi3FunctionTypes.h",
                                    "fmi3PlatformTypes.h"), "x86_64-linux")}
-#: IEEE arithmetic as written (no contraction into fused multiply-adds, no -ffast-math), so
-#: that the C models compute the Python models' numbers; -fno-math-errno lets sqrt be one
-#: (correctly rounded) instruction
+#: IEEE arithmetic as written (no fused multiply-adds, no -ffast-math): the Python models'
+#: numbers; -fno-math-errno lets sqrt be one (correctly rounded) instruction
 _CFLAGS = ("-shared", "-fPIC", "-O3", "-fno-math-errno", "-std=c99", "-ffp-contract=off",
            "-fvisibility=default")
 

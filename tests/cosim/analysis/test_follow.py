@@ -1,11 +1,12 @@
-"""The kick's following of θ in chunks (postcritical on the compiled core) against the step by
-step rules it replaced: the same crossings, rates, peaks and end, however the steps are cut."""
+"""The kick's following of θ in chunks (cosim/analysis/follow.py; postcritical on the
+compiled core) against the step by step rules it replaced: the same crossings, rates, peaks
+and end, however the steps are cut."""
 import math
 
 import numpy as np
 import pytest
 
-from cosim.analysis.periodic import ESCAPE_RAD, MIN_RATE_RADPS, _Follow
+from cosim.analysis.follow import ESCAPE_RAD, MIN_RATE_RADPS, Follow
 
 H, T0 = 1e-3, 0.0
 
@@ -50,7 +51,7 @@ def test_chunks_follow_like_single_steps(growth, crossings, t_end, seed):
         rng.standard_normal(len(t))
     rates = np.gradient(ths, H)
     ref = _one_by_one(-1e-6, t_end, crossings, ks.tolist(), ths.tolist(), rates.tolist())
-    f, done, cuts = _Follow(-1e-6, t_end, crossings, H), 0, rng.integers(1, 3000, 200)
+    f, done, cuts = Follow(-1e-6, t_end, crossings, H), 0, rng.integers(1, 3000, 200)
     rows = np.column_stack([ks, ths, rates])
     for c in cuts:
         if f.end is not None or done >= len(rows):

@@ -406,7 +406,7 @@ def test_find_orbits_follows_no_kick_twice(fmu_dir, v_crit):
 def test_a_kick_stops_stepping_near_its_last_crossing(fmu_dir, v_crit, monkeypatch):
     """Once the period is known the chunks end just past the last crossing wanted: the same
     kick as with whole chunks of 1024 steps, for fewer steps past its end."""
-    import cosim.analysis.periodic as periodic
+    from cosim.analysis import follow
     opts = _opts(fmu_dir, fmu_dir / "joint_linear.fmu", v_crit - 1.0, LIN)
 
     def kicks():
@@ -415,8 +415,8 @@ def test_a_kick_stops_stepping_near_its_last_crossing(fmu_dir, v_crit, monkeypat
             got = [sh.kick(g, crossings=c) for g, c in ((3e4, 4), (1e5, 6))]
             return got, sh.session.k - k0
     near, steps_near = kicks()
-    monkeypatch.setattr(periodic._Follow, "steps_to_end",
-                        lambda self, time_s: periodic.FOLLOW_CHUNK)
+    monkeypatch.setattr(follow.Follow, "steps_to_end",
+                        lambda self, time_s: follow.FOLLOW_CHUNK)
     whole, steps_whole = kicks()
     assert near == whole
     assert steps_near < steps_whole
