@@ -96,7 +96,16 @@ class Shooter:
         return self
 
     def __exit__(self, *exc):
+        for followed in self._kicks.values():   # the FMUs' states, before the instances
+            self._drop_resume(followed)
+        if self._trim is not None:
+            self.session.free(self._trim)
         self.session.close()
+
+    def _drop_resume(self, followed: "_Followed") -> None:
+        if followed.resume is not None:
+            self.session.free(followed.resume.snapshot)
+            followed.resume = None
 
     @property
     def restores_state(self) -> bool:
@@ -140,6 +149,8 @@ class Shooter:
             return _first_crossings(known.kick, crossings)
         followed = self._follow(gust_n, crossings, max_periods, period_guess_s,
                                 known.resume if known is not None else None)
+        if known is not None:                   # carried on: its state is used up
+            self._drop_resume(known)
         if self.restores_state:
             self._kicks[key] = followed
             self._keep_resumable(key, followed)
@@ -153,7 +164,7 @@ class Shooter:
         if followed.resume is not None:
             self._resumable.append(key)
         if len(self._resumable) > RESUMABLE:
-            self._kicks[self._resumable.pop(0)].resume = None
+            self._drop_resume(self._kicks[self._resumable.pop(0)])
 
     def _follow(self, gust_n: float, crossings: int, max_periods: float,
                 period_guess_s: float, resume) -> "_Followed":

@@ -90,6 +90,9 @@ class MockSlave:
     def set_state(self, state):
         self.values = dict(state)
 
+    def free_state(self, state):
+        pass
+
     def log_tail(self, n=3):
         return " | ".join(self.log[-n:])
 

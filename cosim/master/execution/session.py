@@ -195,6 +195,11 @@ class Session:
         self.execution.event_last[:] = snap.man_last
         self.k = snap.k
 
+    def free(self, snap: Snapshot) -> None:
+        """Give back the FMU states of a snapshot no longer wanted (once; before close)."""
+        for inst, state in zip(self.instances, snap.fmu_states):
+            inst.slave.free_state(state)
+
     def close(self) -> None:
         for inst in self.instances:
             inst.slave.close()

@@ -56,6 +56,12 @@ def may_free_instance(info) -> bool:
     return not info.made_by_pythonfmu
 
 
+def may_free_state(info) -> bool:
+    """Whether ``fmi2FreeFMUstate`` is safe (not for PythonFMU: it releases the state's Python
+    object once too often, and the process crashes later)."""
+    return not info.made_by_pythonfmu
+
+
 def loaded() -> bool:
     """True once a PythonFMU FMU was instantiated in this process."""
     return _loaded

@@ -193,6 +193,16 @@ class SlaveBase:
         finally:
             self._in_call.call = 0
 
+    def free_state(self, state) -> None:
+        """fmi2/fmi3FreeFMUState of a state of get_state, where it is safe (see the contract);
+        a failure to free leaves the state allocated, nothing else."""
+        if self.health == "fatal" or not pythonfmu.may_free_state(self.info):
+            return
+        try:
+            self._call("freeFMUState", state)
+        except ModelError:
+            pass
+
     def note_status(self, status: int) -> None:
         """Remember the worst status: after error only freeing, after fatal nothing is allowed."""
         rank = {2: "discard", 3: "error", 4: "fatal"}

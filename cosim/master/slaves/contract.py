@@ -108,6 +108,10 @@ class Slave(Protocol):
     # -- state
     def get_state(self) -> object: ...
     def set_state(self, state: object) -> None: ...
+    def free_state(self, state: object) -> None:
+        """Give back a state of :meth:`get_state` (before the instance is freed; each once).
+        Not for an FMU where freeing is unsafe (PythonFMU's over-release) or that failed
+        fatally: its states stay allocated."""
 
     # -- diagnostics
     def log_tail(self, n: int = 3) -> str:

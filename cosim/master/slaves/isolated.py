@@ -259,6 +259,9 @@ class IsolatedSlave:
     def set_state(self, state) -> None:
         self.get_state()
 
+    def free_state(self, state) -> None:
+        """Nothing to free: an isolated FMU's state is never saved."""
+
     def setup(self, start_time, stop_time=None, tolerance=None) -> None:
         self._request("setup", start_time, stop_time, tolerance,
                       what=self._name("SetupExperiment"))

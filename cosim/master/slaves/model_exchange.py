@@ -272,6 +272,9 @@ class ModelExchangeBase(PythonIntegration):
     def get_state(self):
         return (self._call("getFMUState"), self.time, self._next_event)
 
+    def free_state(self, state) -> None:
+        super().free_state(state[0])
+
     def set_state(self, state) -> None:
         fmu_state, self.time, self._next_event = state
         self._call("setFMUState", fmu_state)

@@ -420,3 +420,25 @@ def test_a_kick_stops_stepping_near_its_last_crossing(fmu_dir, v_crit, monkeypat
     whole, steps_whole = kicks()
     assert near == whole
     assert steps_near < steps_whole
+
+
+def test_every_fmu_state_a_shooter_takes_is_given_back(fmu_dir, v_crit, monkeypatch):
+    """The saved straight running and the kicks' end states (for carrying them on) are freed
+    (fmi2FreeFMUstate), each once, before the instances: a study of many speeds keeps none."""
+    from cosim.master.slaves.fmi2 import Fmi2Slave
+    taken, freed, alive = [], [], []
+    get, free, close = Fmi2Slave.get_state, Fmi2Slave.free_state, Fmi2Slave.close
+    monkeypatch.setattr(Fmi2Slave, "get_state",
+                        lambda self: taken.append(get(self)) or taken[-1])
+    monkeypatch.setattr(Fmi2Slave, "free_state", lambda self, st: (
+        freed.append(st), alive.append(self.health), free(self, st)))
+    monkeypatch.setattr(Fmi2Slave, "close", lambda self: (
+        alive.append("closed"), close(self)))
+    with Shooter(_opts(fmu_dir, fmu_dir / "joint_linear.fmu", v_crit - 1.0, LIN)) as sh:
+        for g in (3e4, 6e4, 3e4):
+            sh.kick(g, crossings=4)
+        sh.kick(3e4, crossings=8)              # carried on: its end state used up
+        sh.kick(2e6, crossings=4)              # escapes: no end state kept
+    assert len(taken) >= 6                      # trim + two kicks, two FMUs each
+    assert sorted(map(id, freed)) == sorted(map(id, taken))
+    assert "closed" not in alive[:len(freed)]  # freed before the instances were
