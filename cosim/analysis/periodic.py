@@ -166,24 +166,27 @@ class Shooter:
         if len(self._resumable) > RESUMABLE:
             self._drop_resume(self._kicks[self._resumable.pop(0)])
 
-    def _follow(self, gust_n: float, crossings: int, max_periods: float,
-                period_guess_s: float, resume) -> "_Followed":
+    def _begin(self, gust_n: float, crossings: int, limit_s: float, resume):
+        """(the follower, the rows it has used) of a new kick (from straight running, the gust
+        on) or of one carried on (from its saved end, the rows it had not looked at fed)."""
         s = self.session
-        h = s.step_s
-        pulse = int(round(GUST_DURATION_S / h))
-        n_max = int(max_periods * period_guess_s / h)
         if resume is None:
             self._to_trim()
             s.set(VEHICLE_GUST_INPUT, float(gust_n))
-            follow = Follow(self._theta(), s.time_s + max_periods * period_guess_s,
-                             crossings, h)
-            done, rest = 0, None
-        else:
-            s.restore(resume.snapshot)
-            follow, done, rest = resume.follow.carried_on(crossings), resume.done, resume.rest
+            return Follow(self._theta(), s.time_s + limit_s, crossings, s.step_s), 0
+        s.restore(resume.snapshot)
+        follow, done = resume.follow.carried_on(crossings), resume.done
+        if follow.end is None:
+            done += follow.feed(resume.rest, s.execution.t0)
+        return follow, done
+
+    def _follow(self, gust_n: float, crossings: int, max_periods: float,
+                period_guess_s: float, resume) -> "_Followed":
+        s = self.session
+        pulse = int(round(GUST_DURATION_S / s.step_s))
+        n_max = int(max_periods * period_guess_s / s.step_s)
         try:
-            if rest is not None and follow.end is None:
-                done += follow.feed(rest, s.execution.t0)
+            follow, done = self._begin(gust_n, crossings, max_periods * period_guess_s, resume)
             while done < n_max and follow.end is None:
                 on = pulse - (s.k - self._k_trim)
                 if on == 0:
@@ -196,15 +199,15 @@ class Shooter:
                     follow.end = "escaped"             # the vehicle jackknifed
                 if follow.end == "crossings" and error is None and on <= 0 \
                         and self.restores_state:
-                    resume = _Resume(s.save(), follow.copy(), rows[used:], done)
+                    kept = _Resume(s.save(), follow.copy(), rows[used:], done)
                     break
             else:
-                resume = None
+                kept = None                 # it did not stop at its last crossing
         finally:
             s.set(VEHICLE_GUST_INPUT, 0.0)
         kick = Kick(float(gust_n), tuple(follow.times), tuple(follow.rates),
                     tuple(follow.peaks), follow.end or "died out")
-        return _Followed(kick, resume if kick.end == "crossings" else None)
+        return _Followed(kick, kept if kick.end == "crossings" else None)
 
 
 #: kicks of one shooter that keep the state where their following stopped
