@@ -44,12 +44,12 @@ class ForkPool:
         todo, busy = deque(items), {}       # connection -> (process, item)
         try:
             while todo or busy:
-                while todo and len(busy) < self.size:
-                    proc, conn = self._idle.pop() if self._idle else self._start()
-                    item = todo.popleft()
-                    conn.send(item)
-                    busy[conn] = (proc, item)
-                yield from self._finished(busy)
+                self._dispatch(todo, busy)
+                done = list(self._finished(busy))
+                # the freed workers get their next items before the caller handles the
+                # finished ones (writing a record, the progress): they do not wait for it
+                self._dispatch(todo, busy)
+                yield from done
         except BaseException:
             for proc, _ in busy.values():
                 _kill(proc)
@@ -58,6 +58,13 @@ class ForkPool:
         finally:
             for conn, (proc, _) in list(busy.items()):      # closed early: not reusable
                 _kill(proc)
+
+    def _dispatch(self, todo: deque, busy: dict) -> None:
+        while todo and len(busy) < self.size:
+            proc, conn = self._idle.pop() if self._idle else self._start()
+            item = todo.popleft()
+            conn.send(item)
+            busy[conn] = (proc, item)
 
     def _finished(self, busy: dict):
         """Wait for one or more busy workers to answer or die; yield what they did."""

@@ -143,3 +143,24 @@ def test_the_first_finished_case_starts_the_imports():
     aside.load_at_first(None, "json")(2, 10, 0)
     aside.loaded()
     assert calls == [(1, 10, 0)] and aside._LOADING
+
+
+def _mark(path):
+    from pathlib import Path
+    Path(path).write_text("started")
+    return path
+
+
+def test_a_freed_worker_has_its_next_item_while_the_caller_handles_the_last(tmp_path):
+    """One worker, two items: the second starts while the caller still holds the first's
+    outcome (a study writes its record then), not after."""
+    import time
+    first, second = tmp_path / "1", tmp_path / "2"
+    with ForkPool(_mark, 1) as pool:
+        for item, (kind, value) in pool.run([str(first), str(second)]):
+            if item == str(first):
+                waited = 0.0
+                while not second.exists() and waited < 120:   # a guard, not a measure
+                    time.sleep(0.01)
+                    waited += 0.01
+                assert second.exists(), "the second item waited for the caller"
