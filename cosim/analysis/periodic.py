@@ -199,7 +199,7 @@ class Shooter:
                     follow.end = "escaped"             # the vehicle jackknifed
                 if follow.end == "crossings" and error is None and on <= 0 \
                         and self.restores_state:
-                    kept = _Resume(s.save(), follow.copy(), rows[used:], done)
+                    kept = _Resume(s.save(), follow, rows[used:], done)   # carried_on copies it
                     break
             else:
                 kept = None                 # it did not stop at its last crossing

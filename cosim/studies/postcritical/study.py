@@ -166,8 +166,7 @@ def run_postcritical(study: PostcriticalStudy, out_dir, engine: Engine = Engine(
              for v in study_speeds(study, hopf)]
     # the report's imports are made while the speeds run (matplotlib: 0.4-1 s)
     counts = run_tasks(tasks, out / "points", engine,
-                       load_at_first(progress, "markdown", f"{__package__}.report",
-                                     f"{__package__}.words"))
+                       load_at_first(progress, "markdown", f"{__package__}.words"))
     loaded()
     results = [(t.payload.inputs["speed_kmh"], read_record(out / "points", t.key))
                for t in tasks]
