@@ -95,7 +95,8 @@ def main(argv=None) -> int:
 
 
 def entry() -> None:
-    """Console entry point: :func:`main`, then the process ends through the PythonFMU rules."""
+    """Console entry point: :func:`main`, then the process ends through the PythonFMU rules,
+    without the interpreter's teardown (every output is written and closed by then)."""
     from ..master import exit_process
     from ..master.process import abandoned_calls
     code = EXIT_INTERRUPTED
@@ -107,7 +108,7 @@ def entry() -> None:
         sys.stderr.write("interrupted (while ending)\n")
         code = EXIT_INTERRUPTED
     _forget_handled_interrupt()
-    exit_process(code, hard=bool(abandoned_calls()))
+    exit_process(code, hard=bool(abandoned_calls()), teardown=False)
 
 
 def _forget_handled_interrupt() -> None:

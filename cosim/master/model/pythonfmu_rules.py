@@ -67,19 +67,40 @@ def loaded() -> bool:
     return _loaded
 
 
-def exit_process(code: int, hard: bool = False) -> None:
+def exit_process(code: int, hard: bool = False, teardown: bool = True) -> None:
     """End the process with ``code``; hard (``os._exit``, after flushing) if PythonFMU was loaded
     or ``hard`` (an FMU call left stuck in a thread: it can be neither joined nor freed).
+
+    ``teardown`` False (a command whose outputs are all written): the process ends after what
+    a normal exit runs first — its other threads joined, its ``atexit`` functions (temporary
+    folders, multiprocessing's children, logging) — without the interpreter's teardown of
+    every module, which costs 0.2-0.3 s once numpy, scipy and matplotlib are loaded (a study).
 
     Every output must have been written and closed before: nothing is finalized.
     """
     if _loaded or hard:
-        sys.stdout.flush()
-        sys.stderr.flush()
+        _flush()
         for func in _cleanups:
             try:
                 func()
             except OSError:
                 pass            # a folder that cannot be removed must not change the exit code
         os._exit(code)
+    if not teardown:
+        import atexit
+        import threading
+        for thread in threading.enumerate():   # as the interpreter waits for them
+            if thread is not threading.current_thread() and not thread.daemon:
+                thread.join()
+        atexit._run_exitfuncs()     # CPython's own: what its Py_Finalize runs after the threads
+        _flush()
+        os._exit(code)
     sys.exit(code)
+
+
+def _flush() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):   # a closed pipe (| head) or stream: nothing to add
+            pass

@@ -158,12 +158,15 @@ class SlaveBase:
         error naming its file (exit 2)."""
         from cosim.master.model.archive import extracted
         from cosim.master.model.info import PLATFORM_DIRS
+        from .fmpy_classes import bound
         info = self.info
         claim_instance(info)
         self._in_call.call = CODE["Instantiate"]
         try:
-            return fmpy_class(guid=info.guid, unzipDirectory=unzip_dir or extracted(info),
-                              modelIdentifier=info.model_identifier, instanceName=self.name)
+            return bound(fmpy_class)(guid=info.guid,
+                                     unzipDirectory=unzip_dir or extracted(info),
+                                     modelIdentifier=info.model_identifier,
+                                     instanceName=self.name)
         except Exception as exc:                # not a loadable library for this platform
             raise FmuFileError(f"{info.path}: cannot load binaries/"
                                f"{PLATFORM_DIRS.get(info.fmi_version, 'linux64')}/"
