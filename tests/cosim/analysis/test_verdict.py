@@ -200,3 +200,27 @@ def test_undetermined_cases_are_marked_in_the_growth_plot(tmp_path, monkeypatch)
     report.growth_plot(rows, [SimpleNamespace(name="A")], ["empty"], tmp_path)
     labels = [line.get_label() for line in drawn["fig"].axes[0].get_lines()]
     assert "undetermined (1)" in labels
+
+
+@pytest.mark.parametrize("n", [24, 25, 57, 133, 400])
+def test_the_pencils_right_factor_has_the_hankel_matrixs_singular_values_and_vectors(n):
+    """The pencil takes its singular values and right vectors from R of the Hankel matrix's
+    QR (no left vectors formed): those of the full SVD of the Hankel matrix itself, to
+    round-off (rtol 1e-12 of the largest value; the vectors' signs are each SVD's own)."""
+    from cosim.analysis.modes import right_factor
+    rng = np.random.default_rng(n)
+    t = np.arange(n) * 0.02
+    y = (np.exp(-0.1 * t) * np.cos(2 * np.pi * 0.7 * t)
+         + 0.4 * np.exp(0.05 * t) * np.cos(2 * np.pi * 1.9 * t) + 1e-4 * rng.standard_normal(n))
+    hankel = np.lib.stride_tricks.sliding_window_view(y, n // 3 + 1)
+    _, s_full, v_full = np.linalg.svd(np.array(hankel), full_matrices=False)
+    _, s_r, v_r = np.linalg.svd(right_factor(hankel), full_matrices=False)
+    np.testing.assert_allclose(s_r, s_full, rtol=0, atol=1e-12 * s_full[0])
+    # the vectors of the modes' values (above the noise), each 1 % apart from its neighbours
+    # (so that it is unique up to its sign)
+    ratio = s_full[:-1] / s_full[1:]
+    gap = np.minimum(np.r_[np.inf, ratio], np.r_[ratio, np.inf])
+    unique = np.nonzero((s_full > 1e-2 * s_full[0]) & (gap > 1.01))[0]
+    assert len(unique) >= 2
+    signs = np.sign(np.sum(v_r[unique] * v_full[unique], axis=1))
+    np.testing.assert_allclose(v_r[unique] * signs[:, None], v_full[unique], rtol=0, atol=1e-8)
