@@ -405,7 +405,7 @@ def test_find_orbits_follows_no_kick_twice(fmu_dir, v_crit):
 
 def test_a_kick_stops_stepping_near_its_last_crossing(fmu_dir, v_crit, monkeypatch):
     """Once the period is known the chunks end just past the last crossing wanted: the same
-    kick as with whole chunks of 1024 steps, for fewer steps past its end."""
+    kick as with whole chunks of FOLLOW_CHUNK steps, for fewer steps past its end."""
     from cosim.analysis import follow
     opts = _opts(fmu_dir, fmu_dir / "joint_linear.fmu", v_crit - 1.0, LIN)
 
@@ -420,6 +420,22 @@ def test_a_kick_stops_stepping_near_its_last_crossing(fmu_dir, v_crit, monkeypat
     whole, steps_whole = kicks()
     assert near == whole
     assert steps_near < steps_whole
+
+
+def test_a_kick_is_the_same_in_chunks_of_any_size(fmu_dir, v_crit, monkeypatch):
+    """The rows are looked at as if step by step: a kick that returns, one carried on and one
+    that escapes are the same followed 256 or 4096 steps at a time (the chunk size sets
+    only how many steps go past an escape unlooked at)."""
+    from cosim.analysis import follow
+    opts = _opts(fmu_dir, fmu_dir / "joint_linear.fmu", v_crit - 1.0, LIN)
+
+    def kicks(chunk):
+        monkeypatch.setattr(follow, "FOLLOW_CHUNK", chunk)
+        with Shooter(opts) as sh:
+            return [sh.kick(g, crossings=c) for g, c in ((3e4, 4), (2e6, 4), (3e4, 8))]
+    small, large = kicks(256), kicks(4096)
+    assert small == large
+    assert [k.end for k in large] == ["crossings", "escaped", "crossings"]
 
 
 def test_every_fmu_state_a_shooter_takes_is_given_back(fmu_dir, v_crit, monkeypatch):
