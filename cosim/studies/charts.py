@@ -58,9 +58,34 @@ def colour(i: int) -> str:
 
 
 def rounded(values) -> list:
-    """5 significant digits; NaN and ±inf as null (JSON has neither)."""
-    return [float(f"{x:.5g}") if x is not None and math.isfinite(x) else None
-            for x in np.asarray(values, dtype=float).tolist()]
+    """5 significant digits, the numbers of ``float(f"{x:.5g}")``; NaN and ±inf as null
+    (JSON has neither).
+
+    In numpy (a compare report rounds about 400 000 numbers): ``x`` times ``10^k`` to the
+    nearest integer ``m`` of five digits, then ``m / 10^k``, which IEEE division rounds to
+    the double nearest the decimal, as ``float`` of the text does. The product is off by at
+    most 1e-11: where that could flip the rounding (a half within 1e-9, or a power of ten
+    misjudged by ``log10``), and for ``10^k`` not exact (|k| > 22), the text's way is taken.
+    """
+    x = np.asarray(values, dtype=float).ravel()
+    finite = np.isfinite(x)
+    out = np.where(finite, x, 0.0)                # zeros are their own rounding (±0)
+    mag = np.abs(out)
+    with np.errstate(all="ignore"):               # (|k| > 22: taken the text's way)
+        k = 4 - np.floor(np.log10(np.where(mag > 0, mag, 1.0)))
+        scale = 10.0 ** np.abs(k)
+        up = k >= 0
+        f = np.where(up, out * scale, out / scale)
+        m = np.rint(f)
+        doubt = (mag > 0) & ((np.abs(np.abs(f - np.trunc(f)) - 0.5) < 1e-9)
+                             | (np.abs(f) < 1e4) | (np.abs(f) >= 1e5) | (np.abs(k) > 22))
+        out = np.where(mag > 0, np.where(up, m / scale, m * scale), out)
+    listed = out.tolist()
+    for i in np.nonzero(doubt & finite)[0].tolist():
+        listed[i] = float(f"{x[i]:.5g}")
+    for i in np.nonzero(~finite)[0].tolist():
+        listed[i] = None
+    return listed
 
 
 def envelope(t, y, max_points: int = MAX_POINTS) -> tuple[list, list]:
