@@ -105,6 +105,36 @@ def mark_without_value(ax, points) -> None:
                     label=f"{word} ({len(xs)})")
 
 
+def fit_legends(fig, pad_in: float = 0.1) -> None:
+    """Grow ``fig`` until the legends outside its axes (:func:`legend_outside`) are in the
+    picture, ``pad_in`` [in] from its edges; every axes keeps its size, and its place
+    relative to the others, in inches.
+
+    For a figure whose margins are laid out by hand (the labels fit): what the tight box of
+    :func:`save_figure` does for its legends, from their own extents, without the tight box's
+    drawing of the whole figure (0.1-0.3 s of ticks and labels). Save it with ``tight=False``.
+    """
+    renderer = fig.canvas.get_renderer()
+    legends = [a.get_legend() for a in fig.axes if a.get_legend() is not None] + fig.legends
+    if not legends:
+        return
+    width, height = fig.get_size_inches()
+    boxes = [leg.get_window_extent(renderer) for leg in legends]
+    dpi = fig.dpi
+    left = max(0.0, pad_in - min(b.x0 for b in boxes) / dpi)
+    below = max(0.0, pad_in - min(b.y0 for b in boxes) / dpi)
+    right = max(0.0, max(b.x1 for b in boxes) / dpi + pad_in - width)
+    above = max(0.0, max(b.y1 for b in boxes) / dpi + pad_in - height)
+    if left == below == right == above == 0.0:
+        return
+    places = [(a, a.get_position()) for a in fig.axes]
+    w, h = width + left + right, height + below + above
+    fig.set_size_inches(w, h)
+    for a, p in places:              # the same size, moved by the margins added
+        a.set_position([(p.x0 * width + left) / w, (p.y0 * height + below) / h,
+                        p.width * width / w, p.height * height / h])
+
+
 def save_figure(fig, path, tight: bool = True) -> None:
     """Write ``fig`` to ``path`` atomically, legends outside the axes included (``tight``;
     a figure of many panels laid out by hand saves without: the tight box costs a drawing)."""

@@ -9,7 +9,8 @@ from pathlib import Path
 from ...bus.scenario import verdict_start_s
 from ...bus.scenario import GUST_AT_S
 from ..kernel import ID_SPEED_KMH, SCHEDULE_RTOL, SWEEP_AMPS_DEG, outcome
-from ...bus.plots import has_value, legend_outside, mark_without_value, save_figure
+from ...bus.plots import (fit_legends, has_value, legend_outside, mark_without_value,
+                          save_figure)
 from ...master import atomic_write_text, csv_row
 from ..panels import Panel, draw_grid
 from ..report_html import md_cell
@@ -104,10 +105,11 @@ def _growth_png(rows, joints, loads, path: Path) -> None:
         ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel("growth rate σ [1/s]")
     legend_outside(axes[0, -1], title="design (dotted: V_crit of the map)", title_fontsize=7)
-    # fixed margins, not tight_layout (a drawing of its own): the saved picture's tight box
-    # takes in the legend at the right and the labels
+    # fixed margins, not tight_layout nor the tight box (each a drawing of its own, 0.1 s):
+    # the labels fit in them, and the figure grows by the legend at the right
     fig.subplots_adjust(left=0.07, right=0.98, top=0.9, bottom=0.14, wspace=0.08)
-    save_figure(fig, path)
+    fit_legends(fig)
+    save_figure(fig, path, tight=False)
     plt.close(fig)
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from ...analysis.periodic import ESCAPE_RAD
 from ...bus.scenario import GUST_FORCE_N as PAPER_GUST_N
-from ...bus.plots import legend_outside, save_figure
+from ...bus.plots import fit_legends, legend_outside, save_figure
 from ..provenance import inputs_section, study_inputs, write_inputs
 from ...master import atomic_write_text, json_text
 from ..report_html import html_report
@@ -162,10 +162,11 @@ def _plot(study, hopf, branches, safe, path: Path, folds=()) -> None:
     ax.set_title(f"{study.joint.name}, {study.load}, {study.tyre} tyres: limit cycles")
     legend_outside(ax, below=True, fontsize=8)
     _safe_gusts(bx, safe)
-    # fixed margins, not tight_layout (a drawing of its own, 0.4 s): the saved picture's
-    # tight box takes in the legends below and the labels
+    # fixed margins, not tight_layout nor the tight box (each a drawing of its own, 0.1-0.4
+    # s): the labels fit in them, and the figure grows by the legends below
     fig.subplots_adjust(left=0.06, right=0.98, top=0.93, bottom=0.1, wspace=0.2)
-    save_figure(fig, path)
+    fit_legends(fig)
+    save_figure(fig, path, tight=False)
     plt.close(fig)
 
 
