@@ -193,7 +193,8 @@ def test_undetermined_cases_are_marked_in_the_growth_plot(tmp_path, monkeypatch)
     from types import SimpleNamespace
     from cosim.studies.compare import report
     drawn = {}
-    monkeypatch.setattr(report, "save_figure", lambda fig, path: drawn.update(fig=fig))
+    monkeypatch.setattr(report, "save_figure",
+                        lambda fig, path, tight=True: drawn.update(fig=fig))
     rows = [dict(design="A", load="empty", speed_kmh=v, status="ok", verdict=kind,
                  growth_rate_per_s=sigma)
             for v, kind, sigma in ((30.0, "stable", -0.1), (40.0, "undetermined", float("nan")))]
