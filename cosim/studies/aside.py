@@ -131,10 +131,9 @@ class Aside:
 
 
 def _child(fn, conn) -> None:
-    import signal
-
     from ..master import adopt_inherited_extractions, exit_process
-    signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the study's: it ends us
+    from .forkpool import ignore_study_signals
+    ignore_study_signals()                 # Ctrl-C and TERM are the study's: it ends us
     adopt_inherited_extractions()          # the study's extracted FMUs stay the study's
     why, value = "", None
     try:

@@ -104,10 +104,21 @@ class ForkPool:
             _kill(proc)
 
 
-def _serve(conn, parents_ends, fn) -> None:
-    """A worker: items from ``conn`` until it closes; never Ctrl-C (the study ends it), and
-    ended by the kernel when the study's process ends."""
+def ignore_study_signals() -> None:
+    """In a child forked by a study (a worker, a figure's process): SIGINT and SIGTERM are
+    ignored. Ctrl-C, or a TERM sent to the study's process group (``timeout``, a job
+    scheduler), reaches every process of the group: it is the study's to handle, which ends
+    its children (SIGKILL). The command line's own handler, inherited, would raise
+    KeyboardInterrupt in the child and print its traceback."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
+def _serve(conn, parents_ends, fn) -> None:
+    """A worker: items from ``conn`` until it closes; never Ctrl-C nor TERM (the study ends
+    it, see :func:`ignore_study_signals`), and ended by the kernel when the study's process
+    ends."""
+    ignore_study_signals()
     from ..master import adopt_inherited_extractions, die_with_parent, exit_process
     for end in parents_ends:
         end.close()

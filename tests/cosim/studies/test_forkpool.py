@@ -164,3 +164,28 @@ def test_a_freed_worker_has_its_next_item_while_the_caller_handles_the_last(tmp_
                     time.sleep(0.01)
                     waited += 0.01
                 assert second.exists(), "the second item waited for the caller"
+
+
+def _signals(_item):
+    return signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+
+
+def _raise_interrupt(signum, frame):        # as the command line's handler does
+    raise KeyboardInterrupt
+
+
+def test_a_signal_to_the_studys_group_is_the_studys():
+    """Ctrl-C or a TERM to the whole process group (timeout, a job scheduler) reaches the
+    workers and the figures' processes too: they ignore both (the study ends them), instead
+    of the command line's inherited handler raising KeyboardInterrupt with a traceback."""
+    old = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        with ForkPool(_signals, 1) as pool:
+            (_, (kind, got)), = pool.run([0])
+        with Aside() as aside:
+            aside.compute(lambda: _signals(0), "signals")
+            drawn = aside.result("signals")
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    assert kind == "ok" and got == (signal.SIG_IGN, signal.SIG_IGN)
+    assert drawn == (signal.SIG_IGN, signal.SIG_IGN)
