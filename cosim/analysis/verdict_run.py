@@ -17,7 +17,7 @@ from ..bus.interface import JOINT_TORQUE, VEHICLE_THETA, VEHICLE_THETA_DOT
 from ..bus.run import RunOutcome, RunPlan, execute_plan, plan_bus
 from ..bus.scenario import GUST_AT_S
 from ..bus.system import RunOptions
-from ..master import ConfigError
+from ..master import ConfigError, stop_waits
 from .step_check import StepCheck, StepChoice, auto_sentence, auto_step, check_at_half, \
     half_step_problem
 from .verdict import LINEAR_LIMIT_RAD, Verdict, judge_outcome
@@ -73,6 +73,11 @@ def run_system_with_verdict(plan: RunPlan, outputs: RunOutputs = RunOutputs(),
     """A system file's run (``plan``: of :func:`cosim.bus.run.plan_system`); when it is a bus
     (θ of the vehicle recorded, a gust event), the verdict of ``buscosim run`` in the sidecar
     and plot title: (outcome, sentence or None)."""
+    with stop_waits():      # as run_with_verdict: a signal stops the run, then it is written
+        return _system_run(plan, outputs, observers)
+
+
+def _system_run(plan: RunPlan, outputs: RunOutputs, observers) -> tuple:
     system = plan.system
     outcome = execute_plan(plan, outputs.csv_path, observers, outputs.units_row)
     gusts = [e for e in system.spec.events if e.kind == "gust"]
@@ -164,17 +169,18 @@ def run_with_verdict(opts: RunOptions, outputs: RunOutputs = RunOutputs(), obser
             opts, plan = dataclasses.replace(opts, step_s=h), None
     elif step is not None and step.check and half_step_problem(opts):
         raise ConfigError(half_step_problem(opts))          # said before anything runs
-    outcome = execute_plan(plan or plan_bus(opts), outputs.csv_path, observers,
-                           outputs.units_row)
-    if chosen:
-        outcome.notices.insert(0, chosen)
-    v, word, sentence = judge(outcome, opts)
-    bus = BusRun(outcome, v, word, sentence, check_joint(outcome, opts))
-    try:
-        if step is not None and step.check:
-            bus = dataclasses.replace(bus, step_check=_step_check(opts, bus, step, made))
-    finally:                # an interrupted step check loses nothing of the run: written
-        _finish(bus, outputs, made)
+    plan = plan or plan_bus(opts)
+    with stop_waits():      # a signal from here on: the run stops at a step, then is written
+        outcome = execute_plan(plan, outputs.csv_path, observers, outputs.units_row)
+        if chosen:
+            outcome.notices.insert(0, chosen)
+        v, word, sentence = judge(outcome, opts)
+        bus = BusRun(outcome, v, word, sentence, check_joint(outcome, opts))
+        try:
+            if step is not None and step.check:
+                bus = dataclasses.replace(bus, step_check=_step_check(opts, bus, step, made))
+        finally:            # an interrupted step check loses nothing of the run: written
+            _finish(bus, outputs, made)
     return bus
 
 

@@ -97,6 +97,7 @@ _EXPORTS = {
     "Execution": ("execution.execution", "Execution"),
     "RunResult": ("execution.execution", "RunResult"),
     "loop_cpu_total": ("execution.cpu", "loop_cpu_total"),
+    "stop_waits": ("execution.interrupt", "stop_waits"),
     "Session": ("execution.session", "Session"),
     "GENERIC_EVENTS": ("execution.manipulators", "GENERIC_EVENTS"),
     "Pulse": ("execution.manipulators", "Pulse"),

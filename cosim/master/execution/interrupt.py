@@ -4,6 +4,8 @@ functions. A run that is stepping ends at its next step boundary, never inside a
 with no run stepping, the handler may raise at once."""
 from __future__ import annotations
 
+import contextlib
+
 #: "requested": a stop was asked for; "running": how many runs are stepping now (read and
 #: changed only through the functions below)
 _STATE = {"requested": False, "running": 0}
@@ -33,3 +35,17 @@ def stepping_started() -> None:
 def stepping_ended() -> None:
     """A run of this process has stopped stepping."""
     _STATE["running"] = max(0, _STATE["running"] - 1)
+
+
+@contextlib.contextmanager
+def stop_waits():
+    """A block in which a stop request is only noted, as while a run steps: a run started in
+    it stops at its first step boundary, and the block's own work — a finished run's
+    verdict, its trace and sidecar — is done whole before the command ends (exit 130). A
+    signal between a run's end and its files' writing had raised at once and left the run's
+    partial pair behind."""
+    stepping_started()
+    try:
+        yield
+    finally:
+        stepping_ended()

@@ -27,6 +27,8 @@ API = {
     "variable_unit", "write_results", "group_members", "warnings_in",
     "SandboxSettings", "confinement_for",     "sandbox_mode_of", "sandbox_unavailable", "is_sandbox_refusal", "SANDBOX_POSSIBLE_CAUSE",
     "loop_cpu_total", "adopt_inherited_extractions", "die_with_parent",
+    # a finished run's verdict and files made whole before a signal ends the command
+    "stop_waits",
     # the guard of an in-process run: the CLI's --isolate never and the API's isolate="never"
     "crash_guarded", "CRASH_SIGNAL_SLOT",
     # the API's isolate="never": a crash in the core's stepping fails the run, not the caller
