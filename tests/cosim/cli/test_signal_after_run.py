@@ -5,19 +5,12 @@ import json
 import signal
 
 from cosim.analysis import verdict_run
-from cosim.cli.app import main
+
+from ..util import cli_here
 
 
-def _run_cli(*argv) -> int:
-    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        return main([str(a) for a in argv])
-    finally:
-        for s, h in handlers.items():
-            signal.signal(s, h)
-
-
-def test_a_signal_while_the_run_is_judged_loses_nothing(fmu_dir, tmp_path, monkeypatch):
+def test_a_signal_while_the_run_is_judged_loses_nothing(fmu_dir, tmp_path, monkeypatch,
+                                                        capsys):
     judge = verdict_run.judge
 
     def judged_under_a_signal(outcome, opts):
@@ -25,11 +18,11 @@ def test_a_signal_while_the_run_is_judged_loses_nothing(fmu_dir, tmp_path, monke
         return judge(outcome, opts)
     monkeypatch.setattr(verdict_run, "judge", judged_under_a_signal)
     out = tmp_path / "e.csv"
-    rc = _run_cli("run", "--joint", fmu_dir / "joint_linear.fmu", "--param",
-                  "joint.c_nms_per_rad=5000", "--param", "joint.k_nm_per_rad=20000",
-                  "--vehicle", fmu_dir / "vehicle.fmu", "--stop-time", 8, "--out", out,
-                  "--quiet")
-    assert rc == 130
+    r = cli_here(capsys, "run", "--joint", fmu_dir / "joint_linear.fmu", "--param",
+                 "joint.c_nms_per_rad=5000", "--param", "joint.k_nm_per_rad=20000",
+                 "--vehicle", fmu_dir / "vehicle.fmu", "--stop-time", 8, "--out", out)
+    assert r.returncode == 130
     assert sorted(p.name for p in tmp_path.iterdir()) == ["e.csv", "e.json"]
     side = json.loads((tmp_path / "e.json").read_text())
-    assert side["status"] == "ok" and side["verdict"]["word"] in ("stable", "unstable", "undetermined")
+    assert side["status"] == "ok"
+    assert side["verdict"]["word"] in ("stable", "unstable", "undetermined")
