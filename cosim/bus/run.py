@@ -14,7 +14,8 @@ from pathlib import Path
 from .._version import __version__
 from ..master import (
     CsvStream, DEFAULT_TIMEOUT_S, Execution, RunResult, System, SystemSpec, TraceTable,
-    import_ssp, is_parquet, load_system, spec_as_dict, variable_unit, write_results)
+    import_ssp, is_parquet, load_system, spec_as_dict, stop_waits, variable_unit,
+    write_results)
 from .metrics import GROWTH_RATE
 from .plots import TracePlot
 from .scenario import BUS_EVENTS
@@ -224,9 +225,10 @@ def run_plan(plan: RunPlan, csv_path=None, observers=(), plot_path=None,
              plot_title=None) -> RunOutcome:
     """Run a plan; write the CSV + sidecar and the plot if asked (``plot_title`` defaults to
     the CSV name and the run's status)."""
-    outcome = execute_plan(plan, csv_path, observers)
-    if csv_path is not None:
-        outcome.write(csv_path, plot_path, plot_title)
+    with stop_waits():      # a signal waits until the run's files are written whole
+        outcome = execute_plan(plan, csv_path, observers)
+        if csv_path is not None:
+            outcome.write(csv_path, plot_path, plot_title)
     return outcome
 
 

@@ -76,9 +76,9 @@ def rounded(values) -> list:
         scale = 10.0 ** np.abs(k)
         up = k >= 0
         f = np.where(up, out * scale, out / scale)
-        m = np.rint(f)
-        doubt = (mag > 0) & ((np.abs(np.abs(f - np.trunc(f)) - 0.5) < 1e-9)
-                             | (np.abs(f) < 1e4) | (np.abs(f) >= 1e5) | (np.abs(k) > 22))
+        m, af = np.rint(f), np.abs(f)
+        doubt = (mag > 0) & ((np.abs(af - np.trunc(af) - 0.5) < 1e-9)
+                             | (af < 1e4) | (af >= 1e5) | (np.abs(k) > 22))
         out = np.where(mag > 0, np.where(up, m / scale, m * scale), out)
     listed = out.tolist()
     for i in np.nonzero(doubt & finite)[0].tolist():

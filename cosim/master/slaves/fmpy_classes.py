@@ -17,10 +17,10 @@ _BOUND: dict = {}
 def bound(fmpy_class):
     """``fmpy_class`` (FMU2Slave, FMU2Model, FMU3Slave …) with its function table read once;
     the class itself where fmpy reads no table in ``_loadFunctions`` (other fmpy versions)."""
-    if "_loadFunctions" not in vars(_root(fmpy_class)):
-        return fmpy_class
     cls = _BOUND.get(fmpy_class)
     if cls is None:
+        if "_loadFunctions" not in vars(_root(fmpy_class)):
+            return fmpy_class
         # the same name: fmpy picks the FMI version's prefix from the class's name
         cls = type(fmpy_class.__name__, (fmpy_class,),
                    {"_loadFunctions": _load_functions, "_table": None,
