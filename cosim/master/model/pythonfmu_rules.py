@@ -89,10 +89,12 @@ def exit_process(code: int, hard: bool = False, teardown: bool = True) -> None:
     if not teardown:
         import atexit
         import threading
-        for thread in threading.enumerate():   # as the interpreter waits for them
-            if thread is not threading.current_thread() and not thread.daemon:
-                thread.join()
-        atexit._run_exitfuncs()     # CPython's own: what its Py_Finalize runs after the threads
+        # CPython's own two first steps of Py_Finalize: threading's exit hooks (an executor
+        # left running is told to shut down) and the join of the other threads, then the
+        # atexit functions. A join of the threads alone waited for ever on a process pool
+        # of an interrupted command (paper-manoeuvres).
+        threading._shutdown()
+        atexit._run_exitfuncs()
         _flush()
         os._exit(code)
     sys.exit(code)

@@ -31,3 +31,21 @@ def test_an_exit_without_teardown_keeps_what_a_normal_exit_does(tmp_path):
     assert not (tmp_path / "after").exists()
     folder = (tmp_path / "folder").read_text()
     assert not os.path.exists(folder)
+
+
+def test_an_exit_without_teardown_shuts_a_process_pool_left_running_down(tmp_path):
+    """An interrupted command can leave a ProcessPoolExecutor that was never shut down (its
+    ``with`` block left by the KeyboardInterrupt): the exit tells it to shut down, as the
+    interpreter's own does, instead of joining its threads for ever (paper-manoeuvres hung
+    so after an interrupt). The 120 s limit only keeps a hang from blocking the suite."""
+    script = textwrap.dedent("""
+        from concurrent.futures import ProcessPoolExecutor
+        from cosim.master import exit_process
+        pool = ProcessPoolExecutor(2)
+        print(pool.submit(pow, 2, 10).result(), flush=True)
+        exit_process(3, teardown=False)
+    """)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 3, r.stderr
+    assert r.stdout.split() == ["1024"]
